@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Set up everything the README's two commands need, on a fresh machine of this kind:
+#   scripts/setup.sh runtime   → .venv with quadcatch (runtime dependencies)
+#   scripts/setup.sh dev       → .venv with quadcatch[dev,train] (tests, pyrealsense2, training)
+# Idempotent: a stamp keyed on pyproject.toml skips work that is already done.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+what="${1:-runtime}"
+PYTHON="${PYTHON:-python3.11}"
+command -v "$PYTHON" >/dev/null 2>&1 || PYTHON=python3
+VENV="${VENV:-.venv}"
+
+# System library: pyrealsense2 needs libusb-1.0 (Debian: libusb-1.0-0).
+if [ "$what" = dev ] && ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  echo "setup: installing libusb-1.0-0 (needed by pyrealsense2)" >&2
+  $SUDO apt-get update -qq >&2 && $SUDO DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0 >&2 \
+    || { echo "setup: could not install libusb-1.0-0; install it with: sudo apt-get install libusb-1.0-0" >&2; exit 2; }
+fi
+
+hash=$(cat pyproject.toml | sha1sum | cut -c1-12)
+stamp="$VENV/.stamp-$what-$hash"
+[ -f "$stamp" ] && exit 0
+[ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
+"$VENV/bin/python" -m pip install -q --upgrade pip >&2
+case "$what" in
+  runtime) extras="" ;;
+  dev) extras="[dev,train]" ;;
+  *) echo "setup: unknown target $what (runtime|dev)" >&2; exit 2 ;;
+esac
+echo "setup: installing quadcatch$extras into $VENV (first run only)" >&2
+"$VENV/bin/python" -m pip install -q -e ".$extras" >&2
+touch "$stamp"

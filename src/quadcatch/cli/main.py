@@ -1,0 +1,55 @@
+"""``quadcatch`` — the command-line entry point.
+
+Each module in :mod:`quadcatch.cli` that defines ``register(subparsers)`` adds its command
+group; the module's handlers are thin shells over library functions. Errors map to the exit
+statuses of :mod:`quadcatch.conventions`: an :class:`~quadcatch.errors.InputError` prints its
+message and exits 2, any other failure exits 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+from collections.abc import Sequence
+
+import quadcatch.cli as cli_pkg
+from quadcatch import __version__
+from quadcatch.conventions import EXIT_BAD_INPUT, EXIT_INTERNAL
+from quadcatch.errors import InputError, QuadcatchError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="quadcatch",
+        description="A Go1 stands on its rear legs and catches a thrown object with its front feet.",
+    )
+    parser.add_argument("--version", action="version", version=f"quadcatch {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for info in sorted(pkgutil.iter_modules(cli_pkg.__path__), key=lambda m: m.name):
+        if info.name.startswith("_") or info.name == "main":
+            continue
+        module = importlib.import_module(f"quadcatch.cli.{info.name}")
+        register = getattr(module, "register", None)
+        if register is not None:
+            register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"quadcatch {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except QuadcatchError as exc:
+        print(f"quadcatch {args.command}: internal error: {exc}", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,107 @@
+"""The conventions every part of quadcatch shares, written once (the project's CONTRACT).
+
+Frames
+------
+* **C, the catch frame** — fixed in the world, set when an episode starts: origin at the
+  midpoint of the two front abduction (hip) joints in the kneeling pose; z against gravity; x the
+  horizontal direction the belly faces; y to the left (right-handed). Every position in a CSV,
+  JSON file, GMM file, plot or log is in C, in metres. The predictor assumes gravity along −z,
+  which is why C is world-fixed and not attached to the pitched, swaying trunk.
+* **Camera optical frame** — as librealsense: x right, y down, z forward (depth).
+* **Hip/leg frames** — the Cartesian PD maps targets from C into each front leg's frame with the
+  current trunk pose.
+* The seed paper's ``x_offset = 0.25 m`` is measured along C's x from C's origin. The paper
+  prints its lateral axis with the opposite sign; quadcatch uses y to the left.
+
+Time
+----
+One clock: seconds since the episode started (simulation time; on hardware, the camera's
+hardware timestamps mapped to the control clock). Every ``t`` in a CSV or JSON is absolute on that
+clock; only fitted polynomial coefficients are relative, to the ``t0`` reported beside them. A
+measurement carries its capture time and becomes usable at capture time + delivery latency +
+processing time; nothing may act on it earlier.
+
+Command line
+------------
+Every command has ``--help``; with ``--json`` stdout carries exactly one JSON object (or JSON
+lines where a command says so). Exit status: :data:`EXIT_OK` (a missed catch is a result),
+:data:`EXIT_BAD_INPUT` with a message naming what is wrong and how to fix it, :data:`EXIT_INTERNAL`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Final
+
+# --- physics ---------------------------------------------------------------------------------
+GRAVITY_M_S2: Final[float] = 9.81  # paper Sec. III-C, along −z of C
+AIR_DENSITY_KG_M3: Final[float] = 1.2
+AIR_VISCOSITY_PA_S: Final[float] = 1.8e-5
+
+# --- clocks ----------------------------------------------------------------------------------
+CONTROL_DT_S: Final[float] = 0.001  # 1 kHz control, paper Sec. III-A/III-D
+SIM_DT_S: Final[float] = 0.001  # physics step; CONTROL_DT_S / SIM_DT_S must be an integer
+CAMERA_FPS: Final[float] = 30.0  # D455 RGB + depth, paper Sec. III-B
+STANDUP_GRID_DT_S: Final[float] = 0.010  # stand-up trajectory grid, paper Sec. III-A
+
+# --- exit codes ------------------------------------------------------------------------------
+EXIT_OK: Final[int] = 0
+EXIT_INTERNAL: Final[int] = 1
+EXIT_BAD_INPUT: Final[int] = 2
+
+# --- catching (paper Sec. III-D) -------------------------------------------------------------
+X_OFFSET_M: Final[float] = 0.25  # plane-intersection catch plane, along C's x
+Y_OPENED_M: Final[float] = 0.15
+Y_CLOSED_M: Final[float] = 0.01
+T_THRESH_PAPER_S: Final[float] = 0.15  # the paper's closing threshold (found on its real robot)
+KP_CARTESIAN_N_M: Final[float] = 400.0
+KD_CARTESIAN_N_S_M: Final[float] = 8.0
+KD_JOINT_N_M_S_RAD: Final[float] = 1.0
+GMM_COMPONENTS_MAX: Final[int] = 6
+THROW_START_SPEED_M_S: Final[float] = 1.5  # see estimation.throw_start for the justification
+RIDGE_LAMBDA: Final[float] = 1.0  # λ of the paper's gravity-informed normal equations
+
+# --- the throw (CONTRACT "Throws") ---------------------------------------------------------------
+RELEASE_DISTANCE_M: Final[float] = 2.0  # in front of C's origin, along x
+RELEASE_HEIGHT_RANGE_M: Final[tuple[float, float]] = (1.0, 1.2)  # above the ground
+FLIGHT_TIME_S: Final[float] = 0.45
+FLIGHT_TIME_HALF_WIDTH_S: Final[float] = 0.05  # uniform ± around FLIGHT_TIME_S
+AIM_SCATTER_SIGMA_M: Final[float] = 0.04  # per axis at the aim point
+RELEASE_JITTER_T_SIGMA_S: Final[float] = 0.010
+RELEASE_JITTER_POS_SIGMA_M: Final[float] = 0.02
+SPIN_SIGMA_REV_S: Final[float] = 2.0  # about a random axis
+HAND_PHASE_S: Final[float] = 0.3  # the hand carries the object along a short arc first
+AIM_PRESETS: Final[tuple[str, ...]] = ("center", "low", "left", "right", "up")
+LOW_AIM_BELOW_SHOULDER_M: Final[float] = 0.18  # the paper's "lower than 15 cm below the shoulders"
+AIM_INSET_M: Final[float] = 0.02  # left/right/up presets sit 2 cm inside the closed-feet workspace
+
+
+# --- the objects (CONTRACT "Objects") ------------------------------------------------------------
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A thrown box: full size along its own x, y, z [m], mass [kg], RGBA colour, role."""
+
+    name: str
+    size_m: tuple[float, float, float]
+    mass_kg: float
+    rgba: tuple[float, float, float, float]
+    test_only: bool = False
+
+
+OBJECTS: Final[dict[str, ObjectSpec]] = {
+    "A": ObjectSpec("A", (0.15, 0.10, 0.07), 0.20, (0.85, 0.25, 0.20, 1.0)),
+    "B": ObjectSpec("B", (0.12, 0.09, 0.06), 0.17, (0.20, 0.45, 0.85, 1.0)),
+    "C": ObjectSpec("C", (0.14, 0.08, 0.08), 0.19, (0.95, 0.75, 0.15, 1.0)),
+    "D": ObjectSpec("D", (0.10, 0.07, 0.05), 0.15, (0.30, 0.75, 0.35, 1.0), test_only=True),
+}
+TRAINING_OBJECTS: Final[tuple[str, ...]] = ("A", "B", "C")  # nothing is ever tuned on D
+TEST_OBJECT: Final[str] = "D"
+
+# --- the D455-like sensor (CONTRACT "The D455-like sensor") ---------------------------------------
+STEREO_BASELINE_M: Final[float] = 0.095
+STEREO_SUBPIXEL_PX: Final[float] = 0.08
+DEPTH_MIN_RANGE_1280_M: Final[float] = 0.52  # at 1280×720; scales with the depth resolution
+DEPTH_MAX_RANGE_M: Final[float] = 6.0  # beyond this a D455 reading is not trusted
+DEPTH_QUANTUM_M: Final[float] = 0.001  # 1 mm depth units
+DEPTH_HFOV_DEG: Final[float] = 87.0  # D455 depth field of view (horizontal)
+COLOR_HFOV_DEG: Final[float] = 90.0  # D455 colour field of view (horizontal), approx.
