@@ -64,15 +64,15 @@ def _coerce(name: str, tp: Any, value: Any) -> Any:
             raise ConfigError(f"{name}: expected {len(args)} values, got {len(value)}")
         return tuple(_coerce(name, a, v) for a, v in zip(args, value, strict=True))
     if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        members = [a for a in typing.get_args(tp) if a is not type(None)]
         if value is None:
             return None
-        for a in args:
+        for a in members:
             try:
                 return _coerce(name, a, value)
             except ConfigError:
                 continue
-        raise ConfigError(f"{name}: {value!r} matches none of {args}")
+        raise ConfigError(f"{name}: {value!r} matches none of {members}")
     if dataclasses.is_dataclass(tp) and isinstance(tp, type):
         if not isinstance(value, Mapping):
             raise ConfigError(f"{name}: expected a table, got {value!r}")

@@ -40,7 +40,9 @@ def parse_vector(text: str, n: int = 3, *, what: str = "vector") -> np.ndarray:
     """Parse ``"x,y,z"`` into a float array, or raise :class:`InputError` saying what is wrong."""
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != n:
-        raise InputError(f"{what} must be {n} comma-separated numbers like 0.25,0,-0.05, got {text!r}")
+        raise InputError(
+            f"{what} must be {n} comma-separated numbers like 0.25,0,-0.05, got {text!r}"
+        )
     try:
         v = np.array([float(p) for p in parts])
     except ValueError:

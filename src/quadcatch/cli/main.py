@@ -23,7 +23,7 @@ from quadcatch.errors import InputError, QuadcatchError
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="quadcatch",
-        description="A Go1 stands on its rear legs and catches a thrown object with its front feet.",
+        description="A Go1 on its rear legs catches a thrown object with its front feet.",
     )
     parser.add_argument("--version", action="version", version=f"quadcatch {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

@@ -10,7 +10,7 @@ import pkgutil
 import quadcatch.cli as cli_pkg
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("sim", help="simulated robot and world (hold, throw)")
     simsub = parser.add_subparsers(dest="sim_command", metavar="SIM_COMMAND")
     simsub.required = True

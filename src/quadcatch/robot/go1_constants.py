@@ -164,7 +164,7 @@ def thigh_inertial(leg: str) -> Inertial:
     return Inertial(_THIGH_FR.mass_kg, (cx, ys * cy, cz), (ixx, iyy, izz, ixy * ys, ixz, iyz * ys))
 
 
-def calf_inertial(leg: str) -> Inertial:  # noqa: ARG001 - same on every leg
+def calf_inertial(leg: str) -> Inertial:
     return CALF_INERTIAL
 
 
@@ -197,8 +197,12 @@ def per_joint(table: dict[str, float]) -> np.ndarray:
 
 TORQUE_LIMITS_NM: Final[np.ndarray] = per_joint(TORQUE_LIMIT_NM)
 VELOCITY_LIMITS_RAD_S: Final[np.ndarray] = per_joint(VELOCITY_LIMIT_RAD_S)
-JOINT_LOWER_RAD: Final[np.ndarray] = np.array([JOINT_RANGE_RAD[k][0] for _ in LEGS for k in JOINT_KINDS])
-JOINT_UPPER_RAD: Final[np.ndarray] = np.array([JOINT_RANGE_RAD[k][1] for _ in LEGS for k in JOINT_KINDS])
+JOINT_LOWER_RAD: Final[np.ndarray] = np.array(
+    [JOINT_RANGE_RAD[k][0] for _ in LEGS for k in JOINT_KINDS]
+)
+JOINT_UPPER_RAD: Final[np.ndarray] = np.array(
+    [JOINT_RANGE_RAD[k][1] for _ in LEGS for k in JOINT_KINDS]
+)
 
 # --------------------------------------------------------------------------------------------
 # Contact [M]
