@@ -1,0 +1,392 @@
+"""Object detection in RGB frames: the :class:`Detector` protocol and a YOLOv8 detector that runs
+an exported ONNX model with ONNX Runtime (paper Sec. III-B1: a fine-tuned YOLOv8 finds the thrown
+box in every colour frame).
+
+The inference path, all in numpy around one ``InferenceSession.run``:
+
+1. **letterbox** — resize the frame keeping its aspect ratio so that it fits the model's input
+   (``H_in × W_in``, a rectangle such as 192×320 for a 16:9 frame, not a wasteful square), pad
+   the rest with grey 114 as ultralytics does;
+2. the network → YOLOv8's raw head, ``(1, 4 + n_classes, N)``: per anchor the box centre, width and
+   height in input pixels and the per-class scores (already sigmoid);
+3. **decode** — confidence = best class score, threshold, centre/size → corners;
+4. **NMS** — greedy non-maximum suppression at an IoU threshold;
+5. undo the letterbox → boxes in the original frame's pixels.
+
+A **crop** mode runs the same network on a full-resolution window of the frame around a predicted
+pixel (:meth:`OnnxYoloDetector.detect` with ``roi_center_uv``): the object is then seen at the
+camera's full resolution instead of the down-scaled one, which doubles its size in pixels for a
+640-px frame and a 320-px input (the object at 2 m is ≈ 13 px in the frame, ≈ 6 px after
+down-scaling). The locator (:mod:`quadcatch.perception.locate`) uses it once it knows where to look.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from quadcatch.errors import ArtifactError, ConfigError, InputError
+
+LETTERBOX_PAD_VALUE = 114  # ultralytics' grey padding
+STRIDE_PX = 32  # YOLOv8's largest stride: input sides must be multiples of it
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One detected object.
+
+    Attributes:
+        xyxy: box corners ``(x1, y1, x2, y2)`` in the frame's pixels (continuous coordinates, the
+            top-left corner of the image at 0, 0).
+        confidence: detector score in [0, 1].
+    """
+
+    xyxy: tuple[float, float, float, float]
+    confidence: float
+
+    @property
+    def center_uv(self) -> tuple[float, float]:
+        """Box centre ``(u, v)`` [px]."""
+        x1, y1, x2, y2 = self.xyxy
+        return (0.5 * (x1 + x2), 0.5 * (y1 + y2))
+
+    @property
+    def size_wh(self) -> tuple[float, float]:
+        """Box width and height [px]."""
+        x1, y1, x2, y2 = self.xyxy
+        return (x2 - x1, y2 - y1)
+
+
+@runtime_checkable
+class Detector(Protocol):
+    """RGB frame in, boxes with confidences out (best first)."""
+
+    def detect(self, rgb: np.ndarray) -> list[Detection]:
+        """Detect objects in one ``(H, W, 3)`` uint8 RGB frame."""
+        ...
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Settings of :class:`OnnxYoloDetector`.
+
+    Attributes:
+        conf_threshold: minimum confidence kept (ultralytics' default predict threshold 0.25).
+        iou_threshold: NMS IoU above which the weaker of two boxes is dropped.
+        max_detections: at most this many boxes are returned, best first.
+        input_hw: model input ``(height, width)`` [px] for a model exported with dynamic axes;
+            ``None`` → the model's own fixed input shape. Both sides multiples of 32.
+        crop_hw: size ``(height, width)`` [px] of the full-resolution window of crop mode;
+            ``None`` → the same as the input.
+        intra_op_threads: ONNX Runtime intra-op threads (this machine has 2 cores).
+    """
+
+    conf_threshold: float = 0.25
+    iou_threshold: float = 0.45
+    max_detections: int = 10
+    input_hw: tuple[int, int] | None = None
+    crop_hw: tuple[int, int] | None = None
+    intra_op_threads: int = 2
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.conf_threshold <= 1.0:
+            raise ConfigError(f"conf_threshold must be in [0, 1], got {self.conf_threshold}")
+        if not 0.0 < self.iou_threshold <= 1.0:
+            raise ConfigError(f"iou_threshold must be in (0, 1], got {self.iou_threshold}")
+        if self.max_detections < 1:
+            raise ConfigError(f"max_detections must be ≥ 1, got {self.max_detections}")
+        if self.intra_op_threads < 1:
+            raise ConfigError(f"intra_op_threads must be ≥ 1, got {self.intra_op_threads}")
+        for name in ("input_hw", "crop_hw"):
+            hw = getattr(self, name)
+            if hw is None:
+                continue
+            if len(hw) != 2 or any(int(s) != s or s <= 0 or s % STRIDE_PX for s in hw):
+                raise ConfigError(
+                    f"{name} must be (height, width) in positive multiples of {STRIDE_PX} px, "
+                    f"e.g. (192, 320); got {hw!r}"
+                )
+
+
+@dataclass(frozen=True)
+class Letterbox:
+    """How a frame was mapped into the model input: ``u_in = u * scale + pad_x``."""
+
+    scale: float
+    pad_x: float
+    pad_y: float
+
+    def to_frame(self, xyxy: np.ndarray) -> np.ndarray:
+        """Map ``(N, 4)`` boxes from input pixels back to frame pixels."""
+        out = np.array(xyxy, dtype=np.float64, copy=True)
+        out[:, [0, 2]] = (out[:, [0, 2]] - self.pad_x) / self.scale
+        out[:, [1, 3]] = (out[:, [1, 3]] - self.pad_y) / self.scale
+        return out
+
+
+def check_rgb(rgb: Any) -> np.ndarray:
+    """Return ``rgb`` if it is an ``(H, W, 3)`` uint8 array, else raise :class:`InputError`."""
+    if not isinstance(rgb, np.ndarray):
+        raise InputError(f"expected an RGB image as a numpy array, got {type(rgb).__name__}")
+    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.shape[0] < 1 or rgb.shape[1] < 1:
+        raise InputError(
+            f"expected an RGB image of shape (H, W, 3), got shape {rgb.shape}; "
+            "convert grey or RGBA images to 3 channels first"
+        )
+    if rgb.dtype != np.uint8:
+        raise InputError(
+            f"expected an RGB image of dtype uint8 (0–255), got {rgb.dtype}; "
+            "scale float images with (img * 255).astype(np.uint8)"
+        )
+    return rgb
+
+
+def resize_bilinear(img: np.ndarray, out_hw: tuple[int, int]) -> np.ndarray:
+    """Bilinear resize of an ``(H, W, C)`` uint8 image (pixel centres aligned, like OpenCV's
+    ``INTER_LINEAR``), in numpy so that the runtime needs no OpenCV."""
+    h, w = img.shape[:2]
+    oh, ow = out_hw
+    if (oh, ow) == (h, w):
+        return img
+    ys = (np.arange(oh) + 0.5) * (h / oh) - 0.5
+    xs = (np.arange(ow) + 0.5) * (w / ow) - 0.5
+    ys = np.clip(ys, 0, h - 1)
+    xs = np.clip(xs, 0, w - 1)
+    y0 = np.floor(ys).astype(np.intp)
+    x0 = np.floor(xs).astype(np.intp)
+    y1 = np.minimum(y0 + 1, h - 1)
+    x1 = np.minimum(x0 + 1, w - 1)
+    wy = (ys - y0)[:, None, None].astype(np.float32)
+    wx = (xs - x0)[None, :, None].astype(np.float32)
+    f = img.astype(np.float32)
+    top = f[y0][:, x0] * (1 - wx) + f[y0][:, x1] * wx
+    bot = f[y1][:, x0] * (1 - wx) + f[y1][:, x1] * wx
+    out = top * (1 - wy) + bot * wy
+    return np.clip(out + 0.5, 0, 255).astype(np.uint8)
+
+
+def letterbox(rgb: np.ndarray, input_hw: tuple[int, int]) -> tuple[np.ndarray, Letterbox]:
+    """Resize ``rgb`` keeping its aspect so that it fits ``input_hw``, centre it, pad with grey.
+
+    Returns:
+        the ``(H_in, W_in, 3)`` uint8 input image and the :class:`Letterbox` mapping.
+    """
+    h, w = rgb.shape[:2]
+    ih, iw = input_hw
+    scale = min(ih / h, iw / w)
+    nh, nw = max(1, round(h * scale)), max(1, round(w * scale))
+    resized = resize_bilinear(rgb, (nh, nw))
+    out = np.full((ih, iw, 3), LETTERBOX_PAD_VALUE, dtype=np.uint8)
+    top = (ih - nh) // 2
+    left = (iw - nw) // 2
+    out[top : top + nh, left : left + nw] = resized
+    # the scale actually applied per axis is nw / w and nh / h; they differ from `scale` by < 1 px
+    return out, Letterbox(scale=nw / w, pad_x=float(left), pad_y=float(top))
+
+
+def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of every box in ``a (N, 4)`` with every box in ``b (M, 4)``, xyxy → ``(N, M)``."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 4)
+    lt = np.maximum(a[:, None, :2], b[None, :, :2])
+    rb = np.minimum(a[:, None, 2:], b[None, :, 2:])
+    inter = np.prod(np.clip(rb - lt, 0, None), axis=2)
+    area_a = np.prod(np.clip(a[:, 2:] - a[:, :2], 0, None), axis=1)
+    area_b = np.prod(np.clip(b[:, 2:] - b[:, :2], 0, None), axis=1)
+    union = area_a[:, None] + area_b[None, :] - inter
+    return np.where(union > 0, inter / np.where(union > 0, union, 1.0), 0.0)
+
+
+def nms(boxes_xyxy: np.ndarray, scores: np.ndarray, iou_threshold: float) -> np.ndarray:
+    """Greedy non-maximum suppression: indices of the kept boxes, highest score first.
+
+    A box is dropped when its IoU with an already kept, higher-scoring box exceeds
+    ``iou_threshold``; ties in score keep the earlier box.
+    """
+    boxes = np.asarray(boxes_xyxy, dtype=np.float64).reshape(-1, 4)
+    order = np.argsort(-np.asarray(scores, dtype=np.float64), kind="stable")
+    keep: list[int] = []
+    while order.size:
+        i = int(order[0])
+        keep.append(i)
+        if order.size == 1:
+            break
+        ious = box_iou(boxes[i : i + 1], boxes[order[1:]])[0]
+        order = order[1:][ious <= iou_threshold]
+    return np.asarray(keep, dtype=np.intp)
+
+
+def decode_yolov8(
+    raw: np.ndarray, conf_threshold: float, iou_threshold: float, max_detections: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Decode YOLOv8's raw ONNX head into boxes in input pixels.
+
+    Args:
+        raw: ``(1, 4 + n_classes, N)`` float array: rows ``cx, cy, w, h`` [input px] then one
+            score per class (ultralytics' exported detect head, sigmoid applied).
+        conf_threshold: minimum best-class score.
+        iou_threshold: NMS threshold (class-agnostic: quadcatch has one class).
+        max_detections: keep at most this many.
+
+    Returns:
+        ``(K, 4)`` xyxy boxes and ``(K,)`` confidences, best first.
+
+    Raises:
+        ArtifactError: the array is not a YOLOv8 detect head.
+    """
+    raw = np.asarray(raw)
+    if raw.ndim != 3 or raw.shape[0] != 1 or raw.shape[1] < 5:
+        raise ArtifactError(
+            f"expected a YOLOv8 detect output of shape (1, 4 + n_classes, N), got {raw.shape}; "
+            "export the model with `quadcatch detector train` (ultralytics format='onnx')"
+        )
+    pred = raw[0].astype(np.float64, copy=False)
+    scores_all = pred[4:]
+    conf = scores_all.max(axis=0)
+    sel = np.flatnonzero(conf >= conf_threshold)
+    if sel.size == 0:
+        return np.zeros((0, 4)), np.zeros((0,))
+    cx, cy, w, h = pred[0, sel], pred[1, sel], pred[2, sel], pred[3, sel]
+    boxes = np.stack([cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2], axis=1)
+    scores = conf[sel]
+    keep = nms(boxes, scores, iou_threshold)[:max_detections]
+    return boxes[keep], scores[keep]
+
+
+class OnnxYoloDetector:
+    """YOLOv8 detector exported to ONNX, run with ONNX Runtime on the CPU.
+
+    Args:
+        model_path: the ``.onnx`` file (the shipped one is
+            :func:`shipped_model_path`).
+        cfg: :class:`DetectorConfig`; ``None`` → defaults.
+
+    Raises:
+        ArtifactError: the file is missing, not an ONNX model, or not a YOLOv8 detect model.
+    """
+
+    def __init__(self, model_path: str | os.PathLike[str], cfg: DetectorConfig | None = None):
+        import onnxruntime as ort
+
+        self.cfg = cfg if cfg is not None else DetectorConfig()
+        self.model_path = Path(model_path)
+        if not self.model_path.is_file():
+            raise ArtifactError(
+                f"detector model {self.model_path} not found; train one with "
+                "`quadcatch detector train` or use the shipped model"
+            )
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = self.cfg.intra_op_threads
+        opts.inter_op_num_threads = 1
+        opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+        try:
+            self.session = ort.InferenceSession(
+                str(self.model_path), sess_options=opts, providers=["CPUExecutionProvider"]
+            )
+        except Exception as exc:  # onnxruntime raises its own untyped errors
+            raise ArtifactError(f"{self.model_path} is not a loadable ONNX model: {exc}") from exc
+        inputs = self.session.get_inputs()
+        if len(inputs) != 1 or len(inputs[0].shape) != 4:
+            raise ArtifactError(
+                f"{self.model_path}: expected one NCHW image input, got "
+                f"{[(i.name, i.shape) for i in inputs]}"
+            )
+        self._input_name = inputs[0].name
+        shape = inputs[0].shape
+        fixed = all(isinstance(s, int) for s in shape[2:])
+        if self.cfg.input_hw is not None:
+            if fixed and tuple(shape[2:]) != tuple(self.cfg.input_hw):
+                raise ConfigError(
+                    f"{self.model_path} has a fixed input of {tuple(shape[2:])} px; "
+                    f"input_hw={self.cfg.input_hw} needs a model exported with dynamic axes"
+                )
+            self.input_hw: tuple[int, int] = (int(self.cfg.input_hw[0]), int(self.cfg.input_hw[1]))
+        elif fixed:
+            self.input_hw = (int(shape[2]), int(shape[3]))
+        else:
+            raise ConfigError(
+                f"{self.model_path} has dynamic input axes: set DetectorConfig.input_hw, "
+                "e.g. (192, 320)"
+            )
+        self.dynamic = not fixed
+        self.crop_hw: tuple[int, int] = (
+            (int(self.cfg.crop_hw[0]), int(self.cfg.crop_hw[1]))
+            if self.cfg.crop_hw is not None
+            else self.input_hw
+        )
+        if fixed and self.crop_hw != self.input_hw:
+            raise ConfigError(
+                f"crop_hw={self.crop_hw} differs from the fixed input {self.input_hw} of "
+                f"{self.model_path}; export with dynamic axes or leave crop_hw unset"
+            )
+
+    # --- inference --------------------------------------------------------------------------
+    def _run(self, img: np.ndarray) -> np.ndarray:
+        x = np.ascontiguousarray(img.transpose(2, 0, 1)[None], dtype=np.float32)
+        x *= 1.0 / 255.0
+        out = self.session.run(None, {self._input_name: x})[0]
+        return np.asarray(out)
+
+    def _boxes(self, img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return decode_yolov8(
+            self._run(img),
+            self.cfg.conf_threshold,
+            self.cfg.iou_threshold,
+            self.cfg.max_detections,
+        )
+
+    def detect(
+        self, rgb: np.ndarray, roi_center_uv: tuple[float, float] | None = None
+    ) -> list[Detection]:
+        """Detect boxes in one frame.
+
+        Args:
+            rgb: ``(H, W, 3)`` uint8 RGB frame.
+            roi_center_uv: when given, crop mode: run the network on the ``crop_hw``
+                full-resolution window centred (as far as the frame allows) on this pixel
+                instead of on the whole down-scaled frame.
+
+        Returns:
+            detections in frame pixels, best first.
+
+        Raises:
+            InputError: ``rgb`` is not an ``(H, W, 3)`` uint8 array.
+        """
+        rgb = check_rgb(rgb)
+        h, w = rgb.shape[:2]
+        if roi_center_uv is not None:
+            ch, cw = self.crop_hw
+            if h >= ch and w >= cw:
+                u, v = roi_center_uv
+                x0 = int(np.clip(round(u - cw / 2), 0, w - cw))
+                y0 = int(np.clip(round(v - ch / 2), 0, h - ch))
+                boxes, scores = self._boxes(rgb[y0 : y0 + ch, x0 : x0 + cw])
+                boxes = boxes + np.array([x0, y0, x0, y0], dtype=np.float64)
+                return self._to_detections(boxes, scores, w, h)
+        img, lb = letterbox(rgb, self.input_hw)
+        boxes, scores = self._boxes(img)
+        return self._to_detections(lb.to_frame(boxes), scores, w, h)
+
+    @staticmethod
+    def _to_detections(boxes: np.ndarray, scores: np.ndarray, w: int, h: int) -> list[Detection]:
+        boxes = boxes.copy()
+        boxes[:, [0, 2]] = np.clip(boxes[:, [0, 2]], 0, w)
+        boxes[:, [1, 3]] = np.clip(boxes[:, [1, 3]], 0, h)
+        return [
+            Detection((float(b[0]), float(b[1]), float(b[2]), float(b[3])), float(s))
+            for b, s in zip(boxes, scores, strict=True)
+        ]
+
+
+def shipped_model_path() -> Path:
+    """The ONNX model shipped in :mod:`quadcatch.perception.models`."""
+    return Path(__file__).resolve().parent / "models" / "quadcatch_yolov8n.onnx"
+
+
+def load_shipped_detector(cfg: DetectorConfig | None = None) -> OnnxYoloDetector:
+    """The shipped detector with its shipped configuration (``models/TRAINING.md``)."""
+    return OnnxYoloDetector(shipped_model_path(), cfg)

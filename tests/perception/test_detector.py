@@ -1,0 +1,216 @@
+"""ONNX YOLO detector: letterbox, decode and NMS against known answers, the ONNX Runtime path on
+constant-output models, and clear errors for bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import onnx
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from onnx import TensorProto, helper, numpy_helper
+
+from quadcatch.errors import ArtifactError, ConfigError, InputError
+from quadcatch.perception.detector import (
+    LETTERBOX_PAD_VALUE,
+    Detection,
+    DetectorConfig,
+    OnnxYoloDetector,
+    box_iou,
+    decode_yolov8,
+    letterbox,
+    nms,
+    resize_bilinear,
+)
+
+
+def head(boxes_cxcywh: list[tuple[float, float, float, float]], scores: list[float], n: int = 8):
+    """A YOLOv8 raw head (1, 5, n) holding the given boxes, the other anchors at score 0."""
+    raw = np.zeros((1, 5, n), dtype=np.float32)
+    for i, (b, s) in enumerate(zip(boxes_cxcywh, scores, strict=True)):
+        raw[0, :4, i] = b
+        raw[0, 4, i] = s
+    return raw
+
+
+def constant_model(path: Path, raw: np.ndarray, input_hw: tuple[int, int] | None) -> Path:
+    """An ONNX model whose output is ``raw`` whatever the image (plus 0 × mean(image))."""
+    shape: list[int | str] = [1, 3, *(input_hw if input_hw else ("h", "w"))]
+    x = helper.make_tensor_value_info("images", TensorProto.FLOAT, shape)
+    y = helper.make_tensor_value_info("output0", TensorProto.FLOAT, list(raw.shape))
+    nodes = [
+        helper.make_node("ReduceMean", ["images"], ["m"], keepdims=0),
+        helper.make_node("Mul", ["m", "zero"], ["z"]),
+        helper.make_node("Add", ["raw", "z"], ["output0"]),
+    ]
+    inits = [
+        numpy_helper.from_array(raw.astype(np.float32), "raw"),
+        numpy_helper.from_array(np.zeros((), np.float32), "zero"),
+    ]
+    graph = helper.make_graph(nodes, "const", [x], [y], initializer=inits)
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
+    model.ir_version = 8
+    onnx.save(model, str(path))
+    return path
+
+
+# --- geometry helpers ---------------------------------------------------------------------------
+def test_box_iou_known_answers():
+    a = np.array([[0, 0, 10, 10]])
+    b = np.array([[0, 0, 10, 10], [5, 0, 15, 10], [20, 20, 30, 30], [0, 0, 5, 5]])
+    np.testing.assert_allclose(box_iou(a, b)[0], [1.0, 50 / 150, 0.0, 0.25])
+
+
+def test_nms_keeps_best_of_overlapping_and_separate_boxes():
+    boxes = np.array([[0, 0, 10, 10], [1, 0, 11, 10], [50, 50, 60, 60], [0, 0, 10, 10.5]])
+    scores = np.array([0.8, 0.9, 0.5, 0.7])
+    keep = nms(boxes, scores, iou_threshold=0.5)
+    assert keep.tolist() == [1, 2]
+    # a threshold above every overlap keeps everything, best first
+    assert nms(boxes, scores, iou_threshold=0.99).tolist() == [1, 0, 3, 2]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(*(st.floats(0, 100),) * 4, st.floats(0.01, 1)), min_size=1, max_size=12))
+def test_nms_kept_boxes_never_overlap_above_threshold(rows):
+    boxes = np.array(
+        [[min(a, c), min(b, d), max(a, c) + 1, max(b, d) + 1] for a, b, c, d, _ in rows]
+    )
+    scores = np.array([r[4] for r in rows])
+    keep = nms(boxes, scores, 0.45)
+    if len(keep) > 1:
+        iou = box_iou(boxes[keep], boxes[keep])
+        np.fill_diagonal(iou, 0)
+        assert iou.max() <= 0.45
+    assert scores[keep[0]] == scores.max()
+
+
+def test_decode_threshold_nms_and_corners():
+    raw = head([(50, 40, 20, 10), (51, 40, 20, 10), (200, 100, 30, 30)], [0.9, 0.6, 0.3])
+    boxes, conf = decode_yolov8(raw, conf_threshold=0.25, iou_threshold=0.45, max_detections=10)
+    np.testing.assert_allclose(boxes, [[40, 35, 60, 45], [185, 85, 215, 115]])
+    np.testing.assert_allclose(conf, [0.9, 0.3], rtol=1e-6)
+    boxes, conf = decode_yolov8(raw, conf_threshold=0.5, iou_threshold=0.45, max_detections=10)
+    assert conf.tolist() == pytest.approx([0.9])
+    boxes, conf = decode_yolov8(raw, 0.95, 0.45, 10)
+    assert boxes.shape == (0, 4) and conf.shape == (0,)
+
+
+def test_decode_multi_class_takes_best_class_score():
+    raw = np.zeros((1, 6, 3), np.float32)
+    raw[0, :4, 0] = (10, 10, 4, 4)
+    raw[0, 4:, 0] = (0.2, 0.7)
+    _, conf = decode_yolov8(raw, 0.5, 0.45, 10)
+    assert conf.tolist() == pytest.approx([0.7])
+
+
+def test_decode_rejects_foreign_output_shape():
+    with pytest.raises(ArtifactError, match="YOLOv8 detect output"):
+        decode_yolov8(np.zeros((1, 84)), 0.25, 0.45, 10)
+
+
+def test_letterbox_keeps_aspect_and_maps_back():
+    rgb = np.zeros((360, 640, 3), np.uint8)
+    rgb[100:140, 300:380] = 255
+    img, lb = letterbox(rgb, (192, 320))
+    assert img.shape == (192, 320, 3)
+    assert lb.scale == pytest.approx(0.5)
+    assert (lb.pad_x, lb.pad_y) == (0.0, 6.0)
+    assert np.all(img[:6] == LETTERBOX_PAD_VALUE) and np.all(img[-6:] == LETTERBOX_PAD_VALUE)
+    # the white patch lands at (150..190, 56..76) in the input
+    assert img[6 + 60, 170].min() == 255 and img[6 + 45, 170].max() == 0
+    back = lb.to_frame(np.array([[150.0, 56.0, 190.0, 76.0]]))
+    np.testing.assert_allclose(back, [[300, 100, 380, 140]])
+
+
+def test_resize_bilinear_constant_and_identity():
+    img = np.full((7, 9, 3), 77, np.uint8)
+    assert np.all(resize_bilinear(img, (4, 5)) == 77)
+    rng = np.random.default_rng(0)
+    img = rng.integers(0, 255, (6, 8, 3), dtype=np.uint8)
+    assert resize_bilinear(img, (6, 8)) is img
+    # exact 2× down-sampling averages each 2×2 block (pixel-centre alignment)
+    down = resize_bilinear(img, (3, 4)).astype(float)
+    blocks = img.astype(float).reshape(3, 2, 4, 2, 3).mean(axis=(1, 3))
+    assert np.abs(down - blocks).max() <= 0.5 + 1e-9
+
+
+# --- the ONNX Runtime path ----------------------------------------------------------------------
+def test_detector_full_frame_maps_input_boxes_to_frame(tmp_path):
+    # a box at input (160, 96) 20×10 px → frame (320, 180) 40×20 px for 640×360 into 192×320
+    path = constant_model(tmp_path / "c.onnx", head([(160, 96, 20, 10)], [0.8]), (192, 320))
+    det = OnnxYoloDetector(path, DetectorConfig(intra_op_threads=1))
+    assert det.input_hw == (192, 320)
+    out = det.detect(np.zeros((360, 640, 3), np.uint8))
+    assert len(out) == 1
+    np.testing.assert_allclose(out[0].xyxy, (300, 170, 340, 190), atol=1e-4)
+    assert out[0].confidence == pytest.approx(0.8)
+    assert out[0].center_uv == pytest.approx((320, 180))
+    assert out[0].size_wh == pytest.approx((40, 20))
+
+
+def test_detector_crop_mode_runs_at_full_resolution(tmp_path):
+    path = constant_model(tmp_path / "d.onnx", head([(80, 80, 12, 8)], [0.9]), None)
+    cfg = DetectorConfig(input_hw=(192, 320), crop_hw=(160, 160), intra_op_threads=1)
+    det = OnnxYoloDetector(path, cfg)
+    rgb = np.zeros((360, 640, 3), np.uint8)
+    # centred on (400, 100): the window starts at (320, 20); the box centre → (400, 100)
+    out = det.detect(rgb, roi_center_uv=(400.0, 100.0))
+    np.testing.assert_allclose(out[0].center_uv, (400, 100), atol=1e-4)
+    np.testing.assert_allclose(out[0].size_wh, (12, 8), atol=1e-4)
+    # near the border the window is clamped inside the frame: starts at (480, 200)
+    out = det.detect(rgb, roi_center_uv=(639.0, 359.0))
+    np.testing.assert_allclose(out[0].center_uv, (560, 280), atol=1e-4)
+
+
+def test_detector_clips_boxes_to_the_frame(tmp_path):
+    path = constant_model(tmp_path / "e.onnx", head([(2, 100, 20, 20)], [0.9]), (192, 320))
+    out = OnnxYoloDetector(path).detect(np.zeros((360, 640, 3), np.uint8))
+    assert out[0].xyxy[0] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("rgb", "match"),
+    [
+        (np.zeros((360, 640), np.uint8), "shape"),
+        (np.zeros((360, 640, 4), np.uint8), "shape"),
+        (np.zeros((360, 640, 3), np.float32), "uint8"),
+        ([[0, 0, 0]], "numpy array"),
+    ],
+)
+def test_detector_rejects_bad_images(tmp_path, rgb, match):
+    path = constant_model(tmp_path / "f.onnx", head([(10, 10, 4, 4)], [0.9]), (192, 320))
+    with pytest.raises(InputError, match=match):
+        OnnxYoloDetector(path).detect(rgb)
+
+
+def test_detector_rejects_missing_or_foreign_models(tmp_path):
+    with pytest.raises(ArtifactError, match="not found"):
+        OnnxYoloDetector(tmp_path / "missing.onnx")
+    junk = tmp_path / "junk.onnx"
+    junk.write_bytes(b"not a model")
+    with pytest.raises(ArtifactError, match="not a loadable ONNX model"):
+        OnnxYoloDetector(junk)
+    dyn = constant_model(tmp_path / "g.onnx", head([(10, 10, 4, 4)], [0.9]), None)
+    with pytest.raises(ConfigError, match="input_hw"):
+        OnnxYoloDetector(dyn)
+    fixed = constant_model(tmp_path / "h.onnx", head([(10, 10, 4, 4)], [0.9]), (192, 320))
+    with pytest.raises(ConfigError, match="dynamic axes"):
+        OnnxYoloDetector(fixed, DetectorConfig(input_hw=(256, 448)))
+
+
+def test_detector_config_validation():
+    with pytest.raises(ConfigError, match="multiples of 32"):
+        DetectorConfig(input_hw=(190, 320))
+    with pytest.raises(ConfigError, match="conf_threshold"):
+        DetectorConfig(conf_threshold=1.5)
+    with pytest.raises(ConfigError, match="intra_op_threads"):
+        DetectorConfig(intra_op_threads=0)
+
+
+def test_detection_is_a_value():
+    d = Detection((1.0, 2.0, 5.0, 10.0), 0.5)
+    assert d == Detection((1.0, 2.0, 5.0, 10.0), 0.5)
+    assert d.center_uv == (3.0, 6.0)
