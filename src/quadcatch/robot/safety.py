@@ -1,0 +1,692 @@
+"""The safety layer that every joint command passes, on the simulated and the real Go1 alike.
+
+:class:`SafeRobot` wraps any :class:`~quadcatch.robot.interface.Robot`; the pipeline never talks
+to a robot any other way. Each command is filtered by :class:`SafetyLayer` against the latest
+measured state before it leaves:
+
+1. **Stop states.** After an emergency stop, a watchdog trip or while disarmed, the command is
+   replaced by a *damped stop*: ``kp = 0``, ``dq_des = 0``, ``kd = kd_stop``, ``tau_ff = 0``, the
+   Unitree "damping mode" — the motors resist motion and hold no position. Stops latch until
+   :meth:`SafetyLayer.reset`.
+2. **Gains** are clipped to ``[0, kp_max]`` and ``[0, kd_max]``.
+3. **Targets.** ``q_des`` is clipped into the soft joint range (the hard range of
+   :mod:`~quadcatch.robot.go1_constants` shrunk by ``soft_limit_margin_rad``) and moves at most
+   ``target_rate_limit · control_dt`` per tick from the previous target (from the measured
+   position when the previous tick had ``kp = 0``); ``|dq_des|`` is clipped to the velocity limit.
+4. **Torque at the measured state**, ``τ = kp (q_des − q) + kd (dq_des − dq) + tau_ff``, is
+   limited joint by joint to an interval ``[τ_lo, τ_hi]`` that is the torque limit
+   ``±torque_limit_fraction · τ_max`` intersected with
+
+   * beyond the upper soft limit: ``τ ≤ −k_soft (q − q_hi)``; below the lower one:
+     ``τ ≥ k_soft (q_lo − q)`` — a torque that never pushes further out and pulls back in;
+   * above the velocity limit: ``τ ≤ −k_vel (dq − dq_max)``; below ``−dq_max`` the mirror image.
+
+   Where the two restoring bounds contradict each other (beyond the upper limit while moving
+   inwards too fast), ``τ = 0``: it pushes out of neither. The corrected torque is expressed by
+   changing ``tau_ff`` so that the SDK form is kept; when that would need ``|tau_ff| > τ_max``,
+   the joint is sent as a pure torque command instead.
+
+The guarantee (property-tested with hypothesis in ``tests/robot/test_safety.py``): whatever the
+input, every command that leaves has gains, targets and target steps within their limits,
+``|tau_ff| ≤ τ_max``, and a torque at the measured state within ``[τ_lo, τ_hi]`` above.
+The torque holds exactly at the state the command was filtered against; between ticks the motor's
+own PD sees a slightly different state (the motors saturate at their hardware limits anyway).
+
+The watchdog trips on a stale state (the state's time lags the control clock by more than
+``stale_state_timeout_s``, or a non-finite reading) and on a late control tick (more than
+``max_tick_gap_s`` between two commands on the wall clock). The emergency stop is a
+:class:`threading.Event` set by a signal handler (SIGINT, SIGUSR1), by a key on stdin, or by code.
+In dry-run mode the whole loop runs and every filtered command is logged, but nothing is sent.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+import threading
+import types
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.errors import SafetyError
+from quadcatch.robot.go1_constants import (
+    JOINT_LOWER_RAD,
+    JOINT_NAMES,
+    JOINT_UPPER_RAD,
+    KNEEL_TRUNK_QUAT,
+    N_JOINTS,
+    TORQUE_LIMITS_NM,
+    VELOCITY_LIMITS_RAD_S,
+    kneel_q,
+)
+from quadcatch.robot.interface import JointCommand, Robot, RobotState
+
+#: Names of the limits a filter can apply, in the order reported.
+LIMIT_NAMES: tuple[str, ...] = (
+    "gain",
+    "target_position",
+    "target_rate",
+    "target_velocity",
+    "torque",
+    "soft_position",
+    "velocity",
+    "pure_torque",
+)
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """Limits of the safety layer (defaults: the Go1's published limits, see go1_constants).
+
+    Attributes:
+        torque_limit_fraction: fraction of the per-joint torque limit (23.7 / 23.7 / 35.55 N m)
+            that may be commanded; lower it for first trials on hardware.
+        velocity_limit_fraction: fraction of the per-joint velocity limit (30.1 / 30.1 /
+            20.06 rad/s) above which the torque may no longer accelerate the joint.
+        soft_limit_margin_rad: the soft joint range is the hard range shrunk by this on each side.
+        soft_limit_kp_nm_rad: stiffness pulling a joint back inside the soft range [N m/rad].
+        velocity_limit_kd_nms_rad: damping on the excess over the velocity limit [N m s/rad].
+        kp_max_nm_rad: largest joint stiffness a command may use [N m/rad].
+        kd_max_nms_rad: largest joint damping a command may use [N m s/rad].
+        target_rate_limit_rad_s: largest speed of ``q_des`` [rad/s]; ``None`` = the joint
+            velocity limits scaled by ``velocity_limit_fraction``.
+        kd_stop_nms_rad: joint damping of the damped stop [N m s/rad].
+        stale_state_timeout_s: a state older than this (control clock) trips the watchdog.
+        max_tick_gap_s: two commands further apart than this on the wall clock trip the
+            watchdog (only with a wall clock, i.e. on hardware).
+        require_arming: start disarmed (damped stop) until :meth:`SafetyLayer.arm`.
+    """
+
+    torque_limit_fraction: float = 1.0
+    velocity_limit_fraction: float = 1.0
+    soft_limit_margin_rad: float = 0.05
+    soft_limit_kp_nm_rad: float = 20.0
+    velocity_limit_kd_nms_rad: float = 1.0
+    kp_max_nm_rad: float = 300.0
+    kd_max_nms_rad: float = 30.0
+    target_rate_limit_rad_s: float | None = None
+    kd_stop_nms_rad: float = 2.0
+    stale_state_timeout_s: float = 0.010
+    max_tick_gap_s: float = 0.010
+    require_arming: bool = False
+
+    def __post_init__(self) -> None:
+        require(
+            0.0 < self.torque_limit_fraction <= 1.0,
+            f"torque_limit_fraction must be in (0, 1], got {self.torque_limit_fraction!r}",
+        )
+        require(
+            0.0 < self.velocity_limit_fraction <= 1.0,
+            f"velocity_limit_fraction must be in (0, 1], got {self.velocity_limit_fraction!r}",
+        )
+        span = float(np.min(JOINT_UPPER_RAD - JOINT_LOWER_RAD))
+        require(
+            0.0 <= self.soft_limit_margin_rad < span / 2,
+            f"soft_limit_margin_rad must be in [0, {span / 2:.3f}) (half the narrowest joint "
+            f"range), got {self.soft_limit_margin_rad!r}",
+        )
+        require_non_negative("soft_limit_kp_nm_rad", self.soft_limit_kp_nm_rad)
+        require_non_negative("velocity_limit_kd_nms_rad", self.velocity_limit_kd_nms_rad)
+        require_non_negative("kp_max_nm_rad", self.kp_max_nm_rad)
+        require_non_negative("kd_max_nms_rad", self.kd_max_nms_rad)
+        if self.target_rate_limit_rad_s is not None:
+            require_positive("target_rate_limit_rad_s", self.target_rate_limit_rad_s)
+        require_non_negative("kd_stop_nms_rad", self.kd_stop_nms_rad)
+        require(
+            self.kd_stop_nms_rad <= self.kd_max_nms_rad,
+            f"kd_stop_nms_rad ({self.kd_stop_nms_rad}) must not exceed kd_max_nms_rad "
+            f"({self.kd_max_nms_rad})",
+        )
+        require_positive("stale_state_timeout_s", self.stale_state_timeout_s)
+        require_positive("max_tick_gap_s", self.max_tick_gap_s)
+
+    # -- derived per-joint limits -------------------------------------------------------------
+    @property
+    def torque_max_nm(self) -> np.ndarray:
+        """Per-joint torque limit [N m], (12,)."""
+        return TORQUE_LIMITS_NM * self.torque_limit_fraction
+
+    @property
+    def velocity_max_rad_s(self) -> np.ndarray:
+        """Per-joint velocity limit [rad/s], (12,)."""
+        return VELOCITY_LIMITS_RAD_S * self.velocity_limit_fraction
+
+    @property
+    def soft_lower_rad(self) -> np.ndarray:
+        return JOINT_LOWER_RAD + self.soft_limit_margin_rad
+
+    @property
+    def soft_upper_rad(self) -> np.ndarray:
+        return JOINT_UPPER_RAD - self.soft_limit_margin_rad
+
+    @property
+    def target_rate_max_rad_s(self) -> np.ndarray:
+        """Per-joint limit on the speed of ``q_des`` [rad/s], (12,)."""
+        if self.target_rate_limit_rad_s is None:
+            return self.velocity_max_rad_s
+        return np.full(N_JOINTS, float(self.target_rate_limit_rad_s))
+
+
+def torque_bounds(
+    cfg: SafetyConfig, q_rad: np.ndarray, dq_rad_s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The interval ``[τ_lo, τ_hi]`` a joint torque must lie in at the state ``(q, dq)`` [N m].
+
+    Torque limit ∩ soft-position bound ∩ velocity bound (see the module docstring); where the
+    restoring bounds contradict each other, the interval is ``[0, 0]``.
+    """
+    tmax = cfg.torque_max_nm
+    lo = -tmax.copy()
+    hi = tmax.copy()
+    q_hi, q_lo = cfg.soft_upper_rad, cfg.soft_lower_rad
+    over = q_rad > q_hi
+    under = q_rad < q_lo
+    hi = np.where(over, np.minimum(hi, -cfg.soft_limit_kp_nm_rad * (q_rad - q_hi)), hi)
+    lo = np.where(under, np.maximum(lo, cfg.soft_limit_kp_nm_rad * (q_lo - q_rad)), lo)
+    vmax = cfg.velocity_max_rad_s
+    fast_up = dq_rad_s > vmax
+    fast_down = dq_rad_s < -vmax
+    hi = np.where(fast_up, np.minimum(hi, -cfg.velocity_limit_kd_nms_rad * (dq_rad_s - vmax)), hi)
+    lo = np.where(fast_down, np.maximum(lo, cfg.velocity_limit_kd_nms_rad * (-vmax - dq_rad_s)), lo)
+    # Restoring bounds larger than the torque limit saturate at it.
+    hi = np.maximum(hi, -tmax)
+    lo = np.minimum(lo, tmax)
+    empty = lo > hi
+    lo = np.where(empty, 0.0, lo)
+    hi = np.where(empty, 0.0, hi)
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class FilterResult:
+    """What :meth:`SafetyLayer.filter` did to one command.
+
+    Attributes:
+        command: the command that leaves.
+        torque_nm: its torque at the state it was filtered against [N m], (12,).
+        limited: names (from :data:`LIMIT_NAMES`) of the limits that changed something.
+        stopped: the command is the damped stop.
+        stop_reason: why, when stopped.
+    """
+
+    command: JointCommand
+    torque_nm: np.ndarray
+    limited: tuple[str, ...]
+    stopped: bool
+    stop_reason: str | None
+
+
+class SafetyLayer:
+    """Filters joint commands against limits, watches the control loop, latches stops.
+
+    Args:
+        cfg: the limits.
+        control_dt_s: control period [s] (for the target rate limit).
+        estop: an :class:`EmergencyStop` shared with signal/key handlers; a private one if None.
+    """
+
+    def __init__(
+        self,
+        cfg: SafetyConfig | None = None,
+        *,
+        control_dt_s: float,
+        estop: EmergencyStop | None = None,
+    ) -> None:
+        self.cfg = cfg if cfg is not None else SafetyConfig()
+        require_positive("control_dt_s", control_dt_s)
+        self.control_dt_s = float(control_dt_s)
+        self.estop = estop if estop is not None else EmergencyStop()
+        self._armed = not self.cfg.require_arming
+        self._stop_reason: str | None = None
+        self._prev_q_des: np.ndarray | None = None
+        self._prev_kp_active = np.zeros(N_JOINTS, dtype=bool)
+        self._last_tick_wall_s: float | None = None
+        self.counts: dict[str, int] = dict.fromkeys(LIMIT_NAMES, 0)
+        self.n_filtered = 0
+
+    # -- state --------------------------------------------------------------------------------
+    @property
+    def armed(self) -> bool:
+        return self._armed
+
+    @property
+    def stop_reason(self) -> str | None:
+        """Why the layer is in the damped stop (``None`` when commands pass)."""
+        if self.estop.is_set():
+            return f"emergency stop ({self.estop.reason})"
+        if self._stop_reason is not None:
+            return self._stop_reason
+        if not self._armed:
+            return "disarmed"
+        return None
+
+    @property
+    def stopped(self) -> bool:
+        return self.stop_reason is not None
+
+    def arm(self) -> None:
+        """Let commands through (after the caller checked the robot, e.g. :func:`check_kneeling`).
+
+        Raises:
+            SafetyError: while an emergency stop or a watchdog trip is latched.
+        """
+        if self.estop.is_set() or self._stop_reason is not None:
+            raise SafetyError(f"cannot arm: {self.stop_reason}; call reset() first")
+        self._armed = True
+
+    def disarm(self) -> None:
+        self._armed = False
+
+    def trip(self, reason: str) -> None:
+        """Latch the damped stop with ``reason`` (the first reason is kept)."""
+        if self._stop_reason is None:
+            self._stop_reason = reason
+
+    def reset(self) -> None:
+        """Clear a latched watchdog trip and the emergency stop (a deliberate operator action);
+        the layer goes back to its initial armed/disarmed state."""
+        self.estop.clear()
+        self._stop_reason = None
+        self._armed = not self.cfg.require_arming
+        self._prev_q_des = None
+        self._prev_kp_active[:] = False
+        self._last_tick_wall_s = None
+
+    # -- watchdog -----------------------------------------------------------------------------
+    def check_state(self, state: RobotState, now_s: float) -> None:
+        """Trip on a non-finite or stale state (``now_s`` on the control clock)."""
+        for name in ("q_rad", "dq_rad_s", "tau_nm", "imu_quat_wxyz"):
+            a = np.asarray(getattr(state, name), dtype=float)
+            if not np.all(np.isfinite(a)):
+                self.trip(f"watchdog: non-finite {name} in the robot state")
+                return
+        if not math.isfinite(state.t_s):
+            self.trip("watchdog: non-finite state time")
+            return
+        age = now_s - state.t_s
+        if age > self.cfg.stale_state_timeout_s:
+            self.trip(
+                f"watchdog: stale state ({age * 1e3:.1f} ms old > "
+                f"{self.cfg.stale_state_timeout_s * 1e3:.1f} ms)"
+            )
+
+    def check_tick(self, wall_s: float) -> None:
+        """Trip when the control tick at ``wall_s`` comes late after the previous one."""
+        if self._last_tick_wall_s is not None:
+            gap = wall_s - self._last_tick_wall_s
+            if gap > self.cfg.max_tick_gap_s:
+                self.trip(
+                    f"watchdog: late control tick ({gap * 1e3:.1f} ms since the previous > "
+                    f"{self.cfg.max_tick_gap_s * 1e3:.1f} ms)"
+                )
+        self._last_tick_wall_s = wall_s
+
+    # -- the filter ---------------------------------------------------------------------------
+    def damped_stop(self) -> JointCommand:
+        """The damped-stop command (Unitree damping mode)."""
+        z = np.zeros(N_JOINTS)
+        return JointCommand(z, z, z, np.full(N_JOINTS, self.cfg.kd_stop_nms_rad), z)
+
+    def filter(self, cmd: JointCommand, state: RobotState) -> FilterResult:
+        """The command that may leave, given the latest measured ``state``."""
+        self.n_filtered += 1
+        cfg = self.cfg
+        q = np.asarray(state.q_rad, dtype=float)
+        dq = np.asarray(state.dq_rad_s, dtype=float)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            self.trip("watchdog: non-finite joint state")
+            q = np.nan_to_num(q)
+            dq = np.nan_to_num(dq)
+        limited: set[str] = set()
+        reason = self.stop_reason
+        stopped = reason is not None
+        if stopped:
+            cmd = self.damped_stop()
+
+        kp = np.clip(cmd.kp_nm_rad, 0.0, cfg.kp_max_nm_rad)
+        kd = np.clip(cmd.kd_nms_rad, 0.0, cfg.kd_max_nms_rad)
+        if np.any(kp != cmd.kp_nm_rad) or np.any(kd != cmd.kd_nms_rad):
+            limited.add("gain")
+
+        q_des = np.clip(cmd.q_des_rad, cfg.soft_lower_rad, cfg.soft_upper_rad)
+        if np.any(q_des != cmd.q_des_rad) and np.any(kp[q_des != cmd.q_des_rad] > 0):
+            limited.add("target_position")
+        active = kp > 0
+        # Rate limit from the previous target where the previous tick was a PD command, else
+        # from the measured position (a switch from torque to PD starts where the joint is).
+        q_ref = np.clip(q, cfg.soft_lower_rad, cfg.soft_upper_rad)
+        if self._prev_q_des is not None:
+            q_ref = np.where(self._prev_kp_active, self._prev_q_des, q_ref)
+        step = cfg.target_rate_max_rad_s * self.control_dt_s
+        q_rated = np.clip(q_des, q_ref - step, q_ref + step)
+        if np.any((q_rated != q_des) & active):
+            limited.add("target_rate")
+        q_des = np.where(active, q_rated, q_des)
+        self._prev_q_des = np.where(active, q_des, q)
+        self._prev_kp_active = active
+
+        vmax = cfg.velocity_max_rad_s
+        dq_des = np.clip(cmd.dq_des_rad_s, -vmax, vmax)
+        if np.any((dq_des != cmd.dq_des_rad_s) & (kd > 0)):
+            limited.add("target_velocity")
+
+        tau_ff = np.asarray(cmd.tau_ff_nm, dtype=float)
+        tau = kp * (q_des - q) + kd * (dq_des - dq) + tau_ff
+        lo, hi = torque_bounds(cfg, q, dq)
+        tau_safe = np.clip(tau, lo, hi)
+        changed = tau_safe != tau
+        if np.any(changed):
+            tmax = cfg.torque_max_nm
+            if np.any(changed & ((tau > tmax) | (tau < -tmax))):
+                limited.add("torque")
+            if np.any(changed & ((q > cfg.soft_upper_rad) | (q < cfg.soft_lower_rad))):
+                limited.add("soft_position")
+            if np.any(changed & (np.abs(dq) > vmax)):
+                limited.add("velocity")
+        tau_ff = tau_ff + (tau_safe - tau)
+        tmax = cfg.torque_max_nm
+        pure = np.abs(tau_ff) > tmax
+        if np.any(pure):
+            limited.add("pure_torque")
+            kp = np.where(pure, 0.0, kp)
+            kd = np.where(pure, 0.0, kd)
+            tau_ff = np.where(pure, tau_safe, tau_ff)
+            self._prev_kp_active = kp > 0
+            self._prev_q_des = np.where(self._prev_kp_active, q_des, q)
+        out = JointCommand(q_des, dq_des, kp, kd, tau_ff)
+        for name in limited:
+            self.counts[name] += 1
+        return FilterResult(
+            out,
+            out.torque_at(q, dq),
+            tuple(n for n in LIMIT_NAMES if n in limited),
+            stopped,
+            reason,
+        )
+
+
+def check_kneeling(
+    state: RobotState,
+    *,
+    q_tol_rad: float = 0.15,
+    pitch_tol_rad: float = 0.20,
+    dq_tol_rad_s: float = 0.5,
+) -> tuple[bool, str]:
+    """Is the robot resting in the kneeling pose (the state catching starts from)?
+
+    Checks the joints against the kneel keyframe of :mod:`~quadcatch.robot.go1_constants`, the
+    trunk's nose-up elevation from the IMU against the keyframe's (≈ 85°), and that it is still.
+
+    Returns:
+        ``(ok, message)``: the message names the worst joint or the pitch error when not ok.
+    """
+    q_ref = kneel_q()
+    err = np.abs(np.asarray(state.q_rad, dtype=float) - q_ref)
+    if not np.all(np.isfinite(err)):
+        return False, "joint positions are not finite"
+    worst = int(np.argmax(err))
+    if err[worst] > q_tol_rad:
+        return False, (
+            f"{JOINT_NAMES[worst]} is {err[worst]:.3f} rad from the kneeling pose "
+            f"(tolerance {q_tol_rad} rad); put the robot in the kneeling pose first"
+        )
+    speed = float(np.max(np.abs(state.dq_rad_s)))
+    if speed > dq_tol_rad_s:
+        return False, f"joints are moving ({speed:.2f} rad/s > {dq_tol_rad_s}); wait until still"
+    elev = trunk_elevation_rad(np.asarray(state.imu_quat_wxyz, dtype=float))
+    elev_ref = trunk_elevation_rad(np.asarray(KNEEL_TRUNK_QUAT, dtype=float))
+    if abs(elev - elev_ref) > pitch_tol_rad:
+        return False, (
+            f"trunk elevation {math.degrees(elev):.1f}° differs from the kneeling "
+            f"{math.degrees(elev_ref):.1f}° by more than {math.degrees(pitch_tol_rad):.1f}°"
+        )
+    return True, "kneeling"
+
+
+def trunk_elevation_rad(quat_wxyz: np.ndarray) -> float:
+    """Angle of the trunk's x axis above the horizontal [rad] (nose up positive), from the IMU's
+    world ← trunk quaternion; yaw-free, so it reads the same on the real IMU."""
+    w, x, y, z = np.asarray(quat_wxyz, dtype=float) / max(float(np.linalg.norm(quat_wxyz)), 1e-12)
+    r20 = 2.0 * (x * z - w * y)
+    return math.asin(max(-1.0, min(1.0, r20)))
+
+
+# ------------------------------------------------------------------------------------------
+# Emergency stop
+# ------------------------------------------------------------------------------------------
+class EmergencyStop:
+    """A latched stop request: a :class:`threading.Event` with a reason.
+
+    Set it from code (:meth:`trigger`), from signals (:meth:`install_signal_handlers`: SIGINT
+    — Ctrl-C — and SIGUSR1, e.g. ``kill -USR1 <pid>`` from another terminal or a wireless
+    button's daemon) or from a key (:meth:`watch_keys`: Enter or any line on stdin).
+    """
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self.reason: str | None = None
+        self._previous: dict[int, Any] = {}
+
+    def trigger(self, reason: str = "requested") -> None:
+        if not self._event.is_set():
+            self.reason = reason
+        self._event.set()
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+    def clear(self) -> None:
+        self._event.clear()
+        self.reason = None
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        return self._event.wait(timeout_s)
+
+    def install_signal_handlers(
+        self, signals: Iterable[int] = (signal.SIGINT, signal.SIGUSR1)
+    ) -> None:
+        """Route the signals to :meth:`trigger` (main thread only); :meth:`restore_signal_handlers`
+        puts the previous handlers back."""
+
+        def handler(signum: int, _frame: types.FrameType | None) -> None:
+            self.trigger(f"signal {signal.Signals(signum).name}")
+
+        for s in signals:
+            self._previous[s] = signal.signal(s, handler)
+
+    def restore_signal_handlers(self) -> None:
+        for s, prev in self._previous.items():
+            signal.signal(s, prev)
+        self._previous.clear()
+
+    def watch_keys(self, stream: IO[str] | None = None) -> threading.Thread:
+        """Start a daemon thread that triggers on the first line read from ``stream`` (stdin):
+        pressing Enter stops the robot."""
+        src = stream if stream is not None else sys.stdin
+
+        def run() -> None:
+            line = src.readline()
+            if line:  # EOF (no terminal) is not a key press
+                self.trigger(f"key {line.strip()!r}" if line.strip() else "key Enter")
+
+        t = threading.Thread(target=run, name="quadcatch-estop-keys", daemon=True)
+        t.start()
+        return t
+
+
+# ------------------------------------------------------------------------------------------
+# The wrapper every robot is driven through
+# ------------------------------------------------------------------------------------------
+@dataclass
+class CommandRecord:
+    """One filtered command as logged (dry run or ``log_path``)."""
+
+    t_s: float
+    requested: JointCommand
+    sent: JointCommand
+    torque_nm: np.ndarray
+    limited: tuple[str, ...]
+    stop_reason: str | None
+    dry_run: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        def cmd(c: JointCommand) -> dict[str, list[float]]:
+            return {
+                "q_des_rad": c.q_des_rad.tolist(),
+                "dq_des_rad_s": c.dq_des_rad_s.tolist(),
+                "kp_nm_rad": c.kp_nm_rad.tolist(),
+                "kd_nms_rad": c.kd_nms_rad.tolist(),
+                "tau_ff_nm": c.tau_ff_nm.tolist(),
+            }
+
+        return {
+            "t_s": self.t_s,
+            "requested": cmd(self.requested),
+            "sent": cmd(self.sent),
+            "torque_nm": self.torque_nm.tolist(),
+            "limited": list(self.limited),
+            "stop_reason": self.stop_reason,
+            "dry_run": self.dry_run,
+        }
+
+
+class SafeRobot:
+    """A :class:`~quadcatch.robot.interface.Robot` whose every command passes a
+    :class:`SafetyLayer`.
+
+    Args:
+        robot: the robot driven (``SimRobot``, ``Go1LowLevelRobot``, ...).
+        safety: a :class:`SafetyLayer`, or a :class:`SafetyConfig` to build one from; default
+            limits when None.
+        dry_run: log the commands that would be sent, send none. (The wrapped robot keeps
+            whatever it had: on the real Go1 adapter in dry run, nothing is ever sent.)
+        wall_clock: seconds on the control clock, e.g. ``time.monotonic`` shifted to the
+            episode start; enables the late-tick and stale-state watchdog against real time.
+            ``None`` (simulation): the clock is the tick count × ``control_dt_s``.
+        log_path: write every :class:`CommandRecord` as a JSON line there.
+        keep_records: keep the records in :attr:`records` (dry runs, tests).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        safety: SafetyLayer | SafetyConfig | None = None,
+        *,
+        dry_run: bool = False,
+        wall_clock: Callable[[], float] | None = None,
+        log_path: str | Path | None = None,
+        keep_records: bool = False,
+    ) -> None:
+        self.robot = robot
+        if safety is None or isinstance(safety, SafetyConfig):
+            safety = SafetyLayer(safety, control_dt_s=robot.control_dt_s)
+        self._layer: SafetyLayer = safety
+        self.dry_run = dry_run
+        self.wall_clock = wall_clock
+        self.keep_records = keep_records
+        self.records: list[CommandRecord] = []
+        self._t0_state: float | None = None
+        self._n_steps = 0
+        self._log: IO[str] | None = None
+        if log_path is not None:
+            self._log = Path(log_path).open("w", encoding="utf-8")  # noqa: SIM115 - see close()
+        self._last_sent: JointCommand | None = None
+        self._stop_sent = False
+
+    # -- Robot protocol -----------------------------------------------------------------------
+    @property
+    def control_dt_s(self) -> float:
+        return self.robot.control_dt_s
+
+    def state(self) -> RobotState:
+        return self.robot.state()
+
+    def command(self, cmd: JointCommand) -> None:
+        """Filter ``cmd`` against the latest state and send the result (unless dry run)."""
+        state = self.robot.state()
+        self._watch(state)
+        res = self._layer.filter(cmd, state)
+        self._send(res, cmd, state)
+
+    def step(self) -> RobotState:
+        """Advance one tick; a stop that latched since the last command (a signal, a key) goes
+        out before the tick."""
+        if self._layer.stopped and not self._stop_sent:
+            state = self.robot.state()
+            res = self._layer.filter(self._layer.damped_stop(), state)
+            self._send(res, res.command, state)
+        new = self.robot.step()
+        self._n_steps += 1
+        return new
+
+    # -- extras -------------------------------------------------------------------------------
+    @property
+    def layer(self) -> SafetyLayer:
+        return self._layer
+
+    @property
+    def stopped(self) -> bool:
+        return self._layer.stopped
+
+    @property
+    def stop_reason(self) -> str | None:
+        return self._layer.stop_reason
+
+    @property
+    def last_sent(self) -> JointCommand | None:
+        """The last command that left (or would have, in a dry run)."""
+        return self._last_sent
+
+    def now_s(self) -> float:
+        """The control clock the watchdog uses."""
+        if self.wall_clock is not None:
+            return float(self.wall_clock())
+        t0 = self._t0_state if self._t0_state is not None else self.robot.state().t_s
+        return t0 + self._n_steps * self.robot.control_dt_s
+
+    def __enter__(self) -> SafeRobot:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the command log (the wrapped robot is the caller's to close)."""
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+
+    def _watch(self, state: RobotState) -> None:
+        if self._t0_state is None:
+            self._t0_state = state.t_s
+        now = self.now_s()
+        self._layer.check_state(state, now)
+        if self.wall_clock is not None:
+            self._layer.check_tick(now)
+
+    def _send(self, res: FilterResult, requested: JointCommand, state: RobotState) -> None:
+        if not self.dry_run:
+            self.robot.command(res.command)
+        self._last_sent = res.command
+        self._stop_sent = res.stopped
+        if self.keep_records or self._log is not None:
+            rec = CommandRecord(
+                state.t_s,
+                requested,
+                res.command,
+                res.torque_nm,
+                res.limited,
+                res.stop_reason,
+                self.dry_run,
+            )
+            if self.keep_records:
+                self.records.append(rec)
+            if self._log is not None:
+                self._log.write(json.dumps(rec.to_dict()) + "\n")
