@@ -1,0 +1,428 @@
+"""The catching controller: Cartesian PD of the two front feet around the catch point, closing
+when the object is about to arrive (seed paper Sec. III-D2).
+
+Per front leg, at every 1 kHz tick (paper Eq. for the catching torque)::
+
+    τ = J(q)ᵀ [K_p (p_d − p) − K_d v] − K_d,joint q̇
+
+with ``p`` the foot position and ``v = J(q) q̇`` its velocity, both in the trunk frame (the
+"leg frame" of the paper up to a constant translation, which the PD does not see), ``K_p = 400 I``,
+``K_d = 8 I``, ``K_d,joint = I``. The desired feet are ``p_d = (x_c, y_c ± y_opened, z_c)`` around
+the catch point ``(x_c, y_c, z_c)`` while open and ``(x_c, y_c ± y_closed, z_c)`` once closed;
+the left foot takes ``+``, the right foot ``−`` (y is to the left in C).
+
+The catch point lives in the world-fixed catch frame C; the trunk sways and pitches, so each tick
+maps it into the trunk frame with the *current* trunk pose, estimated from measured state only (what
+a real Go1 also has): the orientation from the IMU (referenced to C at reset), the position from
+the rear feet, which stay on the ground — legged odometry through the rear-leg kinematics.
+
+Closing: ``t_remain = t_catch − t`` is checked on **every** tick with the latest target (frames are
+33 ms apart, the catch tolerates about ±15 ms), and once ``t_remain < t_thresh`` the feet close and
+the target freezes. The paper found ``t_thresh = 0.15 s`` by experiment on its robot; ours comes
+from the same kind of experiment on our simulated robot (``quadcatch tune t-thresh``, objects A–C)
+and is :data:`T_THRESH_TUNED_S`; the paper's value stays selectable (``t_thresh_s("paper")``).
+
+Torques are clamped to the Go1's limits; the rear legs keep the kneeling hold given by a callable
+(the simulator's or the hardware's ``kneel_hold_command``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.conventions import (
+    KD_CARTESIAN_N_S_M,
+    KD_JOINT_N_M_S_RAD,
+    KP_CARTESIAN_N_M,
+    T_THRESH_PAPER_S,
+    Y_CLOSED_M,
+    Y_OPENED_M,
+)
+from quadcatch.errors import ConfigError
+from quadcatch.robot.go1_constants import (
+    FRONT_LEGS,
+    LEGS,
+    N_JOINTS,
+    REAR_LEGS,
+    TORQUE_LIMITS_NM,
+)
+from quadcatch.robot.interface import JointCommand, RobotState
+
+#: The closing threshold found by ``quadcatch tune t-thresh`` on objects A–C in simulation
+#: (see docs/catching.md for the sweep that produced it). The paper's 0.15 s closes too early on
+#: the simulated robot, whose feet close in ≈ 70 ms.
+T_THRESH_TUNED_S: float = 0.15
+
+T_THRESH_PRESETS: dict[str, float] = {"paper": T_THRESH_PAPER_S, "tuned": T_THRESH_TUNED_S}
+
+
+def t_thresh_s(value: str | float) -> float:
+    """A closing threshold from a preset name (``"paper"``, ``"tuned"``) or a number [s].
+
+    Raises:
+        ConfigError: an unknown preset, or a number that is not positive.
+    """
+    if isinstance(value, str):
+        key = value.strip().lower()
+        if key in T_THRESH_PRESETS:
+            return T_THRESH_PRESETS[key]
+        try:
+            value = float(key)
+        except ValueError:
+            raise ConfigError(
+                f"t_thresh must be a number of seconds or one of {sorted(T_THRESH_PRESETS)}, "
+                f"got {value!r}"
+            ) from None
+    v = float(value)
+    require(math.isfinite(v) and v > 0, f"t_thresh must be > 0 s, got {v!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class CatchControllerConfig:
+    """Gains and geometry of the catching PD (defaults: seed paper Sec. III-D2).
+
+    Attributes:
+        kp_n_m: Cartesian stiffness K_p (scalar × I₃) [N/m].
+        kd_n_s_m: Cartesian damping K_d (scalar × I₃) [N s/m].
+        kd_joint_nm_s_rad: joint damping K_d,joint (scalar × I₃) [N m s/rad].
+        y_opened_m: lateral half-gap of the open feet around the catch point [m].
+        y_closed_m: lateral half-gap once closed [m].
+        t_thresh_s: close when the time remaining to the catch drops below this [s].
+        clip_to_workspace: clip the catch point to the reachable (closed-feet) workspace.
+        torque_scale: fraction of the Go1's torque limits the front legs may use (≤ 1).
+        trunk_position_from_rear_feet: estimate the trunk position from the rear-foot odometry;
+            ``False`` keeps the trunk position of the reset (orientation still from the IMU).
+    """
+
+    kp_n_m: float = KP_CARTESIAN_N_M
+    kd_n_s_m: float = KD_CARTESIAN_N_S_M
+    kd_joint_nm_s_rad: float = KD_JOINT_N_M_S_RAD
+    y_opened_m: float = Y_OPENED_M
+    y_closed_m: float = Y_CLOSED_M
+    t_thresh_s: float = T_THRESH_TUNED_S
+    clip_to_workspace: bool = True
+    torque_scale: float = 1.0
+    trunk_position_from_rear_feet: bool = True
+
+    def __post_init__(self) -> None:
+        require_positive("kp_n_m", self.kp_n_m)
+        require_non_negative("kd_n_s_m", self.kd_n_s_m)
+        require_non_negative("kd_joint_nm_s_rad", self.kd_joint_nm_s_rad)
+        require_non_negative("y_closed_m", self.y_closed_m)
+        require(
+            self.y_opened_m > self.y_closed_m,
+            f"y_opened_m ({self.y_opened_m}) must exceed y_closed_m ({self.y_closed_m})",
+        )
+        require_positive("t_thresh_s", self.t_thresh_s)
+        require(
+            0 < self.torque_scale <= 1.0, f"torque_scale must be in (0, 1], got {self.torque_scale}"
+        )
+
+
+class LegKinematics(Protocol):
+    """What the controller needs from the leg kinematics (``quadcatch.robot.kinematics``)."""
+
+    def foot_position(self, leg: str, q_leg: np.ndarray) -> np.ndarray: ...
+
+    def foot_jacobian(self, leg: str, q_leg: np.ndarray) -> np.ndarray: ...
+
+
+def _position_and_jacobian(
+    kin: LegKinematics,
+) -> Callable[[str, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """The kinematics' one-pass FK + Jacobian when it has one (``foot_position_and_jacobian``),
+    else the two calls."""
+    fpj = getattr(kin, "foot_position_and_jacobian", None)
+    if callable(fpj):
+        return fpj
+
+    def both(leg: str, q_leg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return kin.foot_position(leg, q_leg), kin.foot_jacobian(leg, q_leg)
+
+    return both
+
+
+class WorkspaceLike(Protocol):
+    """What the controller needs from the front feet's workspace (``quadcatch.robot.workspace``)."""
+
+    @property
+    def nominal_center_C(self) -> np.ndarray: ...
+
+    def nearest_reachable(self, p_C: np.ndarray, closed: bool) -> np.ndarray: ...
+
+
+class _ModuleKinematics:
+    """Adapter: the module-level functions of :mod:`quadcatch.robot.kinematics`."""
+
+    def __init__(self) -> None:
+        from quadcatch.robot import kinematics
+
+        self._fp = kinematics.foot_position
+        self._fj = kinematics.foot_jacobian
+        self.foot_position_and_jacobian = kinematics.foot_position_and_jacobian
+
+    def foot_position(self, leg: str, q_leg: np.ndarray) -> np.ndarray:
+        return np.asarray(self._fp(leg, q_leg), dtype=float)
+
+    def foot_jacobian(self, leg: str, q_leg: np.ndarray) -> np.ndarray:
+        return np.asarray(self._fj(leg, q_leg), dtype=float)
+
+
+def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z) (normalised here)."""
+    w, x, y, z = (float(v) for v in q)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not n > 0:
+        raise ValueError(f"not a quaternion: {q!r}")
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+class TrunkPoseEstimator:
+    """The trunk's pose in C from measured state: IMU orientation + rear-foot odometry.
+
+    At :meth:`reset` the true pose ``T_C_trunk0`` is given (the catch frame is defined from the
+    kneeling pose, so the pose at the start is known by construction); it fixes the IMU's yaw
+    reference (``R_C_imuworld``) and the rear feet's anchors in C. Afterwards
+
+    * ``R_C_trunk = R_C_imuworld · R_imuworld_trunk(IMU)``,
+    * ``p_C_trunk = mean over rear legs of (anchor_C − R_C_trunk · foot_trunk(q_rear))``,
+
+    i.e. the rear feet are assumed not to slip (they rest on the ground during the catch).
+    """
+
+    def __init__(self, kinematics: LegKinematics, use_rear_feet: bool = True) -> None:
+        self._kin = kinematics
+        self._use_rear = use_rear_feet
+        self._R_C_w = np.eye(3)
+        self._p0 = np.zeros(3)
+        self._anchors: dict[str, np.ndarray] = {}
+        self._ready = False
+
+    def reset(self, state: RobotState, T_C_trunk0: np.ndarray) -> None:
+        T = np.asarray(T_C_trunk0, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise ValueError(f"T_C_trunk0 must be a finite 4×4 transform, got shape {T.shape}")
+        R0 = T[:3, :3]
+        self._R_C_w = R0 @ quat_wxyz_to_matrix(state.imu_quat_wxyz).T
+        self._p0 = T[:3, 3].copy()
+        q = np.asarray(state.q_rad, dtype=float)
+        self._anchors = {
+            leg: self._p0 + R0 @ self._kin.foot_position(leg, _leg_q(q, leg)) for leg in REAR_LEGS
+        }
+        self._ready = True
+
+    def pose(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
+        """(R_C_trunk (3,3), p_C_trunk (3,)) at this state."""
+        if not self._ready:
+            raise RuntimeError("TrunkPoseEstimator.reset() must be called first")
+        R = self._R_C_w @ quat_wxyz_to_matrix(state.imu_quat_wxyz)
+        if not self._use_rear:
+            return R, self._p0
+        q = state.q_rad
+        p = np.zeros(3)
+        for leg in REAR_LEGS:
+            p += self._anchors[leg] - R @ self._kin.foot_position(leg, _leg_q(q, leg))
+        return R, p / len(REAR_LEGS)
+
+
+def _leg_q(q: np.ndarray, leg: str) -> np.ndarray:
+    i = LEGS.index(leg) * 3
+    return np.asarray(q[i : i + 3], dtype=float)
+
+
+_FRONT_SLICES = {leg: slice(LEGS.index(leg) * 3, LEGS.index(leg) * 3 + 3) for leg in FRONT_LEGS}
+_REAR_MASK = np.zeros(N_JOINTS, dtype=bool)
+for _leg in REAR_LEGS:
+    _REAR_MASK[LEGS.index(_leg) * 3 : LEGS.index(_leg) * 3 + 3] = True
+_LATERAL_SIGN = {"FL": 1.0, "FR": -1.0}  # y is to the left in C and in the trunk frame
+
+
+@dataclass(frozen=True)
+class ControllerStatus:
+    """What the controller did at its latest tick (for logs and the episode's bookkeeping)."""
+
+    t_s: float
+    closed: bool
+    t_remain_s: float | None
+    center_C_m: np.ndarray
+    feet_des_C_m: dict[str, np.ndarray]
+
+
+class CatchController:
+    """Cartesian PD of the front feet around the catch point, with the closing rule.
+
+    Args:
+        cfg: gains, gaps and the closing threshold.
+        workspace: the front feet's workspace in C (``nominal_center_C`` for the waiting pose,
+            ``nearest_reachable`` for clipping).
+        hold_command: the rear legs' kneeling hold, ``state → JointCommand``; only its rear-leg
+            entries are used.
+        kinematics: leg kinematics in the trunk frame; the project's analytic kinematics by
+            default.
+    """
+
+    def __init__(
+        self,
+        cfg: CatchControllerConfig,
+        workspace: WorkspaceLike,
+        hold_command: Callable[[RobotState], JointCommand],
+        kinematics: LegKinematics | None = None,
+    ) -> None:
+        self.cfg = cfg
+        self.workspace = workspace
+        self._hold = hold_command
+        self._kin: LegKinematics = kinematics if kinematics is not None else _ModuleKinematics()
+        self._fpj = _position_and_jacobian(self._kin)
+        self._pose = TrunkPoseEstimator(self._kin, cfg.trunk_position_from_rear_feet)
+        self._tau_max = TORQUE_LIMITS_NM * cfg.torque_scale
+        self._kp = float(cfg.kp_n_m)
+        self._kd = float(cfg.kd_n_s_m)
+        self._kdj = float(cfg.kd_joint_nm_s_rad)
+        self._zeros = np.zeros(N_JOINTS)
+        self.reset_targets()
+
+    # ------------------------------------------------------------------ state
+    def reset_targets(self) -> None:
+        self._target_C: np.ndarray | None = None
+        self._t_catch: float | None = None
+        self._closed = False
+        self._t_close: float | None = None
+        self._center_C = np.asarray(self.workspace.nominal_center_C, dtype=float).copy()
+        self._clip_dist = 0.0
+        self._raw_target_C: np.ndarray | None = None
+
+    def reset(self, state: RobotState, T_C_trunk0: np.ndarray) -> None:
+        """Start an episode: forget targets, anchor the trunk-pose estimate (see
+        :class:`TrunkPoseEstimator`)."""
+        self.reset_targets()
+        self._pose.reset(state, T_C_trunk0)
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
+    def t_close_s(self) -> float | None:
+        """When the feet were told to close [s], or ``None``."""
+        return self._t_close
+
+    @property
+    def t_catch_s(self) -> float | None:
+        """The latest (or frozen) predicted catch time [s]."""
+        return self._t_catch
+
+    @property
+    def center_C_m(self) -> np.ndarray:
+        """The catch point the feet are placed around, after clipping [m, C]."""
+        return self._center_C.copy()
+
+    @property
+    def raw_target_C_m(self) -> np.ndarray | None:
+        """The latest target as the selector gave it, before clipping [m, C]."""
+        return None if self._raw_target_C is None else self._raw_target_C.copy()
+
+    @property
+    def clip_distance_m(self) -> float:
+        """How far clipping moved the latest (or frozen) target [m]."""
+        return self._clip_dist
+
+    # ------------------------------------------------------------------ inputs
+    def set_target(self, position_C_m: np.ndarray | None, t_catch_s: float | None) -> bool:
+        """A new catch target from the selector; ignored once closed (the target is frozen).
+
+        Returns:
+            True when the target was taken.
+        """
+        if self._closed or position_C_m is None or t_catch_s is None:
+            return False
+        p = np.asarray(position_C_m, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)) or not math.isfinite(t_catch_s):
+            return False
+        self._raw_target_C = p.copy()
+        if self.cfg.clip_to_workspace:
+            c = np.asarray(self.workspace.nearest_reachable(p, True), dtype=float)
+        else:
+            c = p.copy()
+        self._clip_dist = float(np.linalg.norm(c - p))
+        self._center_C = c
+        self._target_C = c
+        self._t_catch = float(t_catch_s)
+        return True
+
+    # ------------------------------------------------------------------ the tick
+    def feet_desired_C(self) -> dict[str, np.ndarray]:
+        """Desired foot positions in C for the current mode [m]."""
+        gap = self.cfg.y_closed_m if self._closed else self.cfg.y_opened_m
+        c = self._center_C
+        return {leg: c + np.array([0.0, _LATERAL_SIGN[leg] * gap, 0.0]) for leg in FRONT_LEGS}
+
+    def t_remain_s(self, t_s: float) -> float | None:
+        return None if self._t_catch is None else self._t_catch - t_s
+
+    def step(self, state: RobotState) -> JointCommand:
+        """One 1 kHz tick: the closing check, then the torques for all 12 joints."""
+        t = float(state.t_s)
+        if (
+            not self._closed
+            and self._t_catch is not None
+            and self._t_catch - t < self.cfg.t_thresh_s
+        ):
+            self._closed = True
+            self._t_close = t
+        R_C_trunk, p_C_trunk = self._pose.pose(state)
+        q = np.asarray(state.q_rad, dtype=float)
+        dq = np.asarray(state.dq_rad_s, dtype=float)
+        gap = self.cfg.y_closed_m if self._closed else self.cfg.y_opened_m
+        tau = self._zeros.copy()
+        for leg in FRONT_LEGS:
+            sl = _FRONT_SLICES[leg]
+            ql = q[sl]
+            dql = dq[sl]
+            p_des_C = self._center_C.copy()
+            p_des_C[1] += _LATERAL_SIGN[leg] * gap
+            p_des = R_C_trunk.T @ (p_des_C - p_C_trunk)  # C → trunk frame
+            p, J = self._fpj(leg, ql)
+            v = J @ dql
+            force = self._kp * (p_des - p) - self._kd * v
+            tau[sl] = J.T @ force - self._kdj * dql
+        hold = self._hold(state)
+        tau_ff = np.where(_REAR_MASK, hold.tau_ff_nm, tau)
+        tau_ff = np.clip(tau_ff, -self._tau_max, self._tau_max)
+        kp = np.where(_REAR_MASK, hold.kp_nm_rad, 0.0)
+        kd = np.where(_REAR_MASK, hold.kd_nms_rad, 0.0)
+        q_des = np.where(_REAR_MASK, hold.q_des_rad, q)
+        dq_des = np.where(_REAR_MASK, hold.dq_des_rad_s, 0.0)
+        return JointCommand(q_des, dq_des, kp, kd, tau_ff)
+
+    def status(self, t_s: float) -> ControllerStatus:
+        return ControllerStatus(
+            t_s, self._closed, self.t_remain_s(t_s), self._center_C.copy(), self.feet_desired_C()
+        )
+
+    def front_torques(self, state: RobotState) -> np.ndarray:
+        """The front legs' Cartesian-PD torques (6,) at this state, unclamped, without the
+        closing check (for tests and analysis)."""
+        R_C_trunk, p_C_trunk = self._pose.pose(state)
+        out = []
+        for leg, p_des_C in self.feet_desired_C().items():
+            sl = _FRONT_SLICES[leg]
+            ql, dql = state.q_rad[sl], state.dq_rad_s[sl]
+            J = self._kin.foot_jacobian(leg, ql)
+            p = self._kin.foot_position(leg, ql)
+            p_des = R_C_trunk.T @ (p_des_C - p_C_trunk)
+            out.append(J.T @ (self._kp * (p_des - p) - self._kd * (J @ dql)) - self._kdj * dql)
+        return np.concatenate(out)

@@ -1,0 +1,327 @@
+"""The catching pipeline: one object, used unchanged by the simulator and the hardware.
+
+Per camera frame (30 fps), seed paper Fig. 2 B → C → D1::
+
+    Frame → Locator → Measurement → throw-start trigger → predictor → selector → target
+
+and per 1 kHz control tick (paper Sec. III-D2)::
+
+    target → CatchController → JointCommand
+
+**Honest timing** (CONTRACT "Time"). A frame is located when the camera delivers it
+(``t_available_s`` = capture + delivery latency); its measurement becomes *usable* only at
+``frame.t_available_s + processing_time_s`` and nothing acts on it earlier. The processing time is
+configurable and defaults to the median the perception in use reports
+(``locator.processing_time_s``, measured by the benchmarks). The predictor works in capture
+time; the selector is asked at the tick at which the measurement became usable, and looks only
+into the future from there.
+
+**Episode log.** With a :class:`EpisodeLog`, every frame's measurement, the prediction and the
+target, and every tick's command are written as JSON lines (:mod:`quadcatch.catching.episode_log`
+reads them back; ``quadcatch replay`` re-runs estimation and selection on them through the very
+same :class:`CatchEstimator`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from quadcatch.catching.controller import CatchController
+from quadcatch.catching.episode_log import EpisodeLog
+from quadcatch.config import require, require_non_negative
+from quadcatch.conventions import THROW_START_SPEED_M_S, X_OFFSET_M
+from quadcatch.errors import ConfigError
+from quadcatch.perception.frame import Camera
+from quadcatch.perception.measurement import Locator, Measurement
+from quadcatch.robot.interface import JointCommand, RobotState
+
+METHODS: tuple[str, ...] = ("plane", "min-distance", "gmm")
+PREDICTORS: tuple[str, ...] = ("paper", "ols", "known-g", "weighted")
+DEFAULT_GMM_PATH: Path = Path(__file__).with_name("assets") / "reach_gmm.json"
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """How the pipeline turns frames into targets.
+
+    Attributes:
+        method: catch-point method, one of :data:`METHODS` (paper Sec. III-D1).
+        predictor: trajectory predictor, one of :data:`PREDICTORS` (paper Sec. III-C is
+            ``"paper"``).
+        processing_time_s: time from a frame's delivery until its measurement is usable [s];
+            ``None`` = the locator's own measured median (``locator.processing_time_s``).
+        throw_start_speed_m_s: speed between detections above which the object has left the
+            hand (paper Sec. III-C; :mod:`quadcatch.estimation.throw_start`).
+        x_offset_m: the plane-intersection method's catch plane along C's x [m].
+        gmm_path: the reach mixture for ``method="gmm"``; ``None`` = the shipped default.
+    """
+
+    method: str = "gmm"
+    predictor: str = "paper"
+    processing_time_s: float | None = None
+    throw_start_speed_m_s: float = THROW_START_SPEED_M_S
+    x_offset_m: float = X_OFFSET_M
+    gmm_path: str | None = None
+
+    def __post_init__(self) -> None:
+        require(
+            self.method in METHODS,
+            f"unknown catch method {self.method!r}; choose one of {', '.join(METHODS)}",
+        )
+        require(
+            self.predictor in PREDICTORS,
+            f"unknown predictor {self.predictor!r}; choose one of {', '.join(PREDICTORS)}",
+        )
+        if self.processing_time_s is not None:
+            require(
+                math.isfinite(self.processing_time_s),
+                f"processing_time_s must be finite, got {self.processing_time_s}",
+            )
+            require_non_negative("processing_time_s", self.processing_time_s)
+        require(self.throw_start_speed_m_s > 0, "throw_start_speed_m_s must be > 0")
+
+
+class Selector(Protocol):
+    def select(self, pred: Any, t_now_s: float) -> Any: ...
+
+
+def load_gmm(path: str | Path | None) -> Any:
+    """The reach mixture from ``path`` (``None`` = the shipped default).
+
+    Raises:
+        ArtifactError / DataError / ConfigError (all :class:`~quadcatch.errors.InputError`): a
+            missing or malformed file, named with how to fix it.
+    """
+    from quadcatch.catching.reach_gmm import ReachGmm
+    from quadcatch.errors import ArtifactError
+
+    p = Path(path) if path is not None else DEFAULT_GMM_PATH
+    if not p.is_file():
+        hint = (
+            "run `quadcatch demos collect` then `quadcatch demos fit` to make one"
+            if path is None
+            else "give an existing file written by `quadcatch demos fit`"
+        )
+        raise ArtifactError(f"GMM file {p} does not exist; {hint}")
+    try:
+        return ReachGmm.load(p)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ArtifactError(
+            f"GMM file {p} is not a valid reach-GMM JSON ({type(exc).__name__}: {exc}); "
+            "regenerate it with `quadcatch demos fit`"
+        ) from None
+
+
+def build_selector(
+    method: str, *, x_offset_m: float, center_C_m: np.ndarray, gmm: Any = None
+) -> Selector:
+    """The catch-point method by name (paper Sec. III-D1).
+
+    Args:
+        method: ``"plane"``, ``"min-distance"`` or ``"gmm"``.
+        x_offset_m: catch plane of ``"plane"`` [m, C].
+        center_C_m: the nominal centre between the front feet for ``"min-distance"`` [m, C].
+        gmm: a loaded :class:`~quadcatch.catching.reach_gmm.ReachGmm` for ``"gmm"``.
+    """
+    from quadcatch.catching import selection
+
+    if method == "plane":
+        return selection.PlaneIntersection(x_offset_m=x_offset_m)
+    if method == "min-distance":
+        return selection.MinDistanceToCenter(center_m=tuple(float(v) for v in center_C_m))
+    if method == "gmm":
+        if gmm is None:
+            raise ConfigError("method 'gmm' needs a reach GMM (see load_gmm)")
+        return selection.GmmMaxLikelihood(gmm)
+    raise ConfigError(f"unknown catch method {method!r}; choose one of {', '.join(METHODS)}")
+
+
+def build_predictor(name: str) -> Any:
+    """The trajectory predictor by name (:func:`quadcatch.estimation.ballistic.make_predictor`)."""
+    from quadcatch.estimation.ballistic import make_predictor
+
+    if name not in PREDICTORS:
+        raise ConfigError(f"unknown predictor {name!r}; choose one of {', '.join(PREDICTORS)}")
+    return make_predictor(name)
+
+
+def build_throw_start(speed_m_s: float) -> Any:
+    from quadcatch.estimation.throw_start import ThrowStartDetector
+
+    return ThrowStartDetector(speed_threshold_m_s=speed_m_s)
+
+
+@dataclass(frozen=True)
+class FrameOutcome:
+    """What the estimator made of one measurement."""
+
+    measurement: Measurement
+    t_processed_s: float
+    throw_started: bool
+    used: bool
+    prediction: dict[str, Any] | None
+    target_position_C_m: np.ndarray | None
+    target_t_s: float | None
+    target_reason: str | None
+
+    def target_dict(self) -> dict[str, Any]:
+        return {
+            "position_m": None
+            if self.target_position_C_m is None
+            else [float(v) for v in self.target_position_C_m],
+            "t_s": self.target_t_s,
+            "reason": self.target_reason,
+        }
+
+
+class CatchEstimator:
+    """The frame-rate half of the pipeline: throw start → predictor → selector.
+
+    Pure (no clock, no IO): fed measurements in the order they became usable, with the time at
+    which each did, it gives the same targets bit for bit — which is how ``quadcatch replay``
+    reproduces a logged episode.
+    """
+
+    def __init__(self, predictor: Any, selector: Selector, throw_start: Any) -> None:
+        self.predictor = predictor
+        self.selector = selector
+        self.throw_start = throw_start
+        self.started = False
+
+    def process(self, m: Measurement, t_now_s: float) -> FrameOutcome:
+        used = False
+        if m.ok and m.p_C_m is not None:
+            if not self.started and self.throw_start.update(m.t_capture_s, m.p_C_m):
+                self.started = True
+            if self.started:
+                used = bool(self.predictor.update(m.t_capture_s, m.p_C_m, m.cov_C_m2))
+        prediction: dict[str, Any] | None = None
+        pos: np.ndarray | None = None
+        t_catch: float | None = None
+        reason: str | None = "no_prediction"
+        if self.started and self.predictor.ready:
+            prediction = {
+                "t0": float(self.predictor.t0),
+                "n_used": int(self.predictor.n_used),
+                "coefficients": {
+                    k: [float(c) for c in v] for k, v in self.predictor.coefficients().items()
+                },
+            }
+            target = self.selector.select(self.predictor, t_now_s)
+            if target:
+                pos = np.asarray(target.position_m, dtype=float).copy()
+                t_catch = float(target.t_s)
+                reason = None
+            else:
+                reason = str(getattr(target, "reason", None) or "no_target")
+        return FrameOutcome(m, t_now_s, self.started, used, prediction, pos, t_catch, reason)
+
+
+def measurement_dict(m: Measurement) -> dict[str, Any]:
+    """A measurement as a JSON-able dict (exact floats)."""
+    return {
+        "t_capture_s": float(m.t_capture_s),
+        "t_available_s": float(m.t_available_s),
+        "p_C_m": None if m.p_C_m is None else [float(v) for v in m.p_C_m],
+        "cov_C_m2": None if m.cov_C_m2 is None else [[float(v) for v in r] for r in m.cov_C_m2],
+        "reason": m.reason,
+        "source": m.source,
+        "pixel_uv": None if m.pixel_uv is None else [float(v) for v in m.pixel_uv],
+        "confidence": None if m.confidence is None else float(m.confidence),
+    }
+
+
+def measurement_from_dict(d: dict[str, Any]) -> Measurement:
+    """Inverse of :func:`measurement_dict` (raises KeyError/TypeError/ValueError if malformed)."""
+    return Measurement(
+        t_capture_s=float(d["t_capture_s"]),
+        t_available_s=float(d["t_available_s"]),
+        p_C_m=None if d["p_C_m"] is None else np.asarray(d["p_C_m"], dtype=float),
+        cov_C_m2=None if d["cov_C_m2"] is None else np.asarray(d["cov_C_m2"], dtype=float),
+        reason=d["reason"],
+        source=str(d.get("source", "log")),
+    )
+
+
+class CatchPipeline:
+    """Camera + locator + estimator + controller, ticked at 1 kHz by its owner.
+
+    Args:
+        camera: the frame source (simulated onboard camera, oracle frames, or a RealSense).
+        locator: frame → :class:`Measurement`.
+        estimator: the frame-rate logic (:class:`CatchEstimator`).
+        controller: the 1 kHz catching PD.
+        cfg: the pipeline's configuration (processing time...).
+        log: optional episode log.
+        on_outcome: optional callback for every processed measurement (videos, plots).
+    """
+
+    def __init__(
+        self,
+        camera: Camera,
+        locator: Locator,
+        estimator: CatchEstimator,
+        controller: CatchController,
+        cfg: PipelineConfig,
+        log: EpisodeLog | None = None,
+        on_outcome: Callable[[FrameOutcome], None] | None = None,
+    ) -> None:
+        self.camera = camera
+        self.locator = locator
+        self.estimator = estimator
+        self.controller = controller
+        self.cfg = cfg
+        self.log = log
+        self.on_outcome = on_outcome
+        proc = cfg.processing_time_s
+        if proc is None:
+            proc = float(getattr(locator, "processing_time_s", 0.0))
+        self.processing_time_s = float(proc)
+        self._pending: list[Measurement] = []
+        self.outcomes: list[FrameOutcome] = []
+        self.first_target_t_s: float | None = None
+
+    def reset(self, state: RobotState, T_C_trunk0: np.ndarray) -> None:
+        self.controller.reset(state, T_C_trunk0)
+        self._pending = []
+        self.outcomes = []
+        self.first_target_t_s = None
+
+    def _ingest(self, t_s: float) -> None:
+        for frame in self.camera.frames_until(t_s):
+            m = self.locator.locate(frame)
+            t_use = max(m.t_available_s, frame.t_available_s + self.processing_time_s)
+            if t_use != m.t_available_s:
+                m = dataclasses.replace(m, t_available_s=t_use)
+            self._pending.append(m)
+        if len(self._pending) > 1:
+            self._pending.sort(key=lambda mm: mm.t_available_s)
+
+    def tick(self, state: RobotState) -> JointCommand:
+        """One control tick at ``state.t_s``: take in delivered frames, act on the measurements
+        that have become usable, then run the controller."""
+        t = float(state.t_s)
+        self._ingest(t)
+        while self._pending and self._pending[0].t_available_s <= t:
+            m = self._pending.pop(0)
+            out = self.estimator.process(m, t)
+            self.outcomes.append(out)
+            if out.target_position_C_m is not None and out.target_t_s is not None:
+                taken = self.controller.set_target(out.target_position_C_m, out.target_t_s)
+                if taken and self.first_target_t_s is None:
+                    self.first_target_t_s = t
+            if self.log is not None:
+                self.log.frame(out)
+            if self.on_outcome is not None:
+                self.on_outcome(out)
+        cmd = self.controller.step(state)
+        if self.log is not None:
+            self.log.tick(t, self.controller, cmd)
+        return cmd

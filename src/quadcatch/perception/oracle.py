@@ -1,0 +1,72 @@
+"""The oracle locator: the object's **true** position passed through the one D455 sensor model —
+no rendering, no detector. For fast simulated runs (campaigns, tuning, demonstrations).
+
+What it keeps from a real camera: the frame's capture time and delivery time, the camera's pose at
+capture, the stereo depth noise along the viewing ray, pixel jitter, the minimum range and depth
+holes (all from :class:`quadcatch.perception.sensor_model.SensorModel`). What it leaves out: the
+detector (missed or misplaced boxes), occlusion by the thrower's hand or the robot's own legs, and
+the object's extent (the true *centre* is observed, while a real depth reading sees the front face;
+the YOLO locator corrects face → centre itself). Its results are therefore an upper bound on what
+the rendered pipeline achieves.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from quadcatch.perception.camera import CameraPose
+from quadcatch.perception.measurement import Measurement
+
+if TYPE_CHECKING:
+    from quadcatch.perception.frame import Frame
+    from quadcatch.perception.sensor_model import SensorModel
+
+#: Median cost of one :meth:`OracleLocator.locate` on this project's 2-core machines [s]
+#: (``benchmarks/bench_episode.py`` prints it). The pipeline's default processing time for the
+#: oracle: honest timing charges what the perception in use costs.
+ORACLE_PROCESSING_TIME_S: float = 5e-5
+
+
+class OracleLocator:
+    """Frame → :class:`Measurement` from the frame's ground truth through the sensor model.
+
+    Args:
+        sensor: the sensor model (its noise, jitter, holes and minimum range apply).
+        rng: the random generator for the sensor noise (seeded by the episode).
+        processing_time_s: what this locator reports as its processing time (the pipeline's
+            default).
+
+    Raises (from :meth:`locate`): nothing for a bad frame — a frame without ground truth is
+    rejected with reason ``"no_truth"``.
+    """
+
+    name = "oracle"
+
+    def __init__(
+        self,
+        sensor: SensorModel,
+        rng: np.random.Generator,
+        processing_time_s: float = ORACLE_PROCESSING_TIME_S,
+    ) -> None:
+        self.sensor = sensor
+        self.rng = rng
+        self.processing_time_s = float(processing_time_s)
+
+    def locate(self, frame: Frame) -> Measurement:
+        """The true centre at capture, observed through the sensor model (``source="oracle"``)."""
+        if frame.truth_p_C_m is None:
+            return Measurement.rejected(
+                frame.t_capture_s, frame.t_available_s, "no_truth", source=self.name
+            )
+        pose = CameraPose.from_T(frame.T_C_cam)
+        return self.sensor.observe(
+            np.asarray(frame.truth_p_C_m, dtype=float),
+            pose,
+            frame.intrinsics,
+            self.rng,
+            frame.t_capture_s,
+            frame.t_available_s,
+            source=self.name,
+        )

@@ -1,0 +1,343 @@
+"""The catching controller: the Cartesian PD law, the trunk-pose estimate, the closing rule and
+the target freeze (seed paper Sec. III-D2)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from quadcatch.catching.controller import (
+    T_THRESH_PRESETS,
+    CatchController,
+    CatchControllerConfig,
+    TrunkPoseEstimator,
+    quat_wxyz_to_matrix,
+    t_thresh_s,
+)
+from quadcatch.conventions import T_THRESH_PAPER_S
+from quadcatch.errors import ConfigError
+from quadcatch.robot import kinematics
+from quadcatch.robot.go1_constants import (
+    JOINT_LOWER_RAD,
+    JOINT_UPPER_RAD,
+    KNEEL_TRUNK_QUAT,
+    TORQUE_LIMITS_NM,
+    kneel_q,
+)
+from quadcatch.robot.interface import JointCommand, RobotState
+
+
+class BoxWorkspace:
+    """A box-shaped stand-in workspace with a known nearest point (clipping)."""
+
+    def __init__(self, lo: tuple[float, float, float], hi: tuple[float, float, float]) -> None:
+        self.lo = np.array(lo)
+        self.hi = np.array(hi)
+        self.nominal_center_C = 0.5 * (self.lo + self.hi)
+
+    def nearest_reachable(self, p_C: np.ndarray, closed: bool) -> np.ndarray:
+        return np.clip(p_C, self.lo, self.hi)
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
+
+
+def _state(t: float, q: np.ndarray, dq: np.ndarray | None = None, quat=KNEEL_TRUNK_QUAT):
+    z = np.zeros(12)
+    return RobotState(
+        t_s=t,
+        q_rad=np.asarray(q, dtype=float),
+        dq_rad_s=z if dq is None else np.asarray(dq, dtype=float),
+        tau_nm=z,
+        imu_quat_wxyz=np.asarray(quat, dtype=float),
+        imu_gyro_rad_s=np.zeros(3),
+        imu_acc_m_s2=np.zeros(3),
+    )
+
+
+def _T_C_trunk0() -> np.ndarray:
+    """The kneeling trunk in C: rotation = world ← trunk (C's axes are the world's here), origin
+    such that the front hips' midpoint (0.1881, 0, 0) in the trunk frame is C's origin."""
+    R = quat_wxyz_to_matrix(np.array(KNEEL_TRUNK_QUAT))
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = -R @ np.array([0.1881, 0.0, 0.0])
+    return T
+
+
+def _hold(state: RobotState) -> JointCommand:
+    return JointCommand.pd(kneel_q(), 50.0, 1.0)
+
+
+WS = BoxWorkspace((0.17, -0.10, -0.25), (0.33, 0.10, 0.15))
+
+
+def _controller(**kw) -> CatchController:
+    cfg = CatchControllerConfig(**({"t_thresh_s": 0.1} | kw))
+    c = CatchController(cfg, WS, _hold)
+    c.reset(_state(0.0, kneel_q()), _T_C_trunk0())
+    return c
+
+
+def test_config_defaults_are_the_papers():
+    cfg = CatchControllerConfig()
+    assert (cfg.kp_n_m, cfg.kd_n_s_m, cfg.kd_joint_nm_s_rad) == (400.0, 8.0, 1.0)
+    assert (cfg.y_opened_m, cfg.y_closed_m) == (0.15, 0.01)
+    assert T_THRESH_PRESETS["paper"] == T_THRESH_PAPER_S == 0.15
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"kp_n_m": -1.0},
+        {"kd_n_s_m": -0.1},
+        {"y_opened_m": 0.01, "y_closed_m": 0.02},
+        {"t_thresh_s": 0.0},
+        {"torque_scale": 1.5},
+    ],
+)
+def test_bad_config_is_refused(kw):
+    with pytest.raises(ConfigError):
+        CatchControllerConfig(**kw)
+
+
+def test_t_thresh_presets_and_numbers():
+    assert t_thresh_s("paper") == 0.15
+    assert t_thresh_s("tuned") == T_THRESH_PRESETS["tuned"]
+    assert t_thresh_s("0.1") == 0.1
+    assert t_thresh_s(0.09) == 0.09
+    with pytest.raises(ConfigError, match="paper"):
+        t_thresh_s("soon")
+    with pytest.raises(ConfigError):
+        t_thresh_s(-0.1)
+
+
+def test_quaternion_matrix_is_a_rotation():
+    R = quat_wxyz_to_matrix(np.array(KNEEL_TRUNK_QUAT))
+    assert np.allclose(R.T @ R, np.eye(3), atol=1e-12)
+    assert math.isclose(np.linalg.det(R), 1.0, abs_tol=1e-12)
+    # about −y by ≈ 85°: the trunk's x axis (the nose) points almost straight up
+    assert R[2, 0] > 0.99
+
+
+def test_trunk_pose_estimator_recovers_a_moved_trunk():
+    """Rotate the trunk about the rear feet's midpoint, solve the rear legs so that the feet stay
+    on their world anchors: the estimator must return the new pose."""
+    T0 = _T_C_trunk0()
+    q0 = kneel_q()
+    est = TrunkPoseEstimator(kinematics)
+    est.reset(_state(0.0, q0), T0)
+    R0, p0 = T0[:3, :3], T0[:3, 3]
+    anchors = {
+        leg: p0 + R0 @ kinematics.foot_position(leg, q0[6 + 3 * i : 9 + 3 * i])
+        for i, leg in enumerate(("RR", "RL"))
+    }
+    dq = np.array([math.cos(0.02), 0.0, math.sin(0.02), 0.0])  # +2.3° about y (pitch)
+    quat1 = _quat_mul(dq, np.array(KNEEL_TRUNK_QUAT))
+    R1 = quat_wxyz_to_matrix(quat1)
+    pivot = 0.5 * (anchors["RR"] + anchors["RL"])
+    dR = R1 @ R0.T
+    p1 = pivot + dR @ (p0 - pivot)
+    q1 = q0.copy()
+    for i, leg in enumerate(("RR", "RL")):
+        target_trunk = R1.T @ (anchors[leg] - p1)
+        ql, ok = kinematics.inverse_kinematics(leg, target_trunk, q0[6 + 3 * i : 9 + 3 * i])
+        assert ok
+        q1[6 + 3 * i : 9 + 3 * i] = ql
+    R_est, p_est = est.pose(_state(0.1, q1, quat=quat1))
+    assert np.allclose(R_est, R1, atol=1e-12)
+    assert np.allclose(p_est, p1, atol=1e-9)
+
+
+def test_imu_yaw_reference_is_taken_from_the_reset():
+    """An IMU whose world frame is yawed against C (hardware) gives the same trunk pose."""
+    yaw = np.array([math.cos(0.4), 0.0, 0.0, math.sin(0.4)])
+    q = kneel_q()
+    a = TrunkPoseEstimator(kinematics)
+    b = TrunkPoseEstimator(kinematics)
+    a.reset(_state(0.0, q), _T_C_trunk0())
+    b.reset(_state(0.0, q, quat=_quat_mul(yaw, np.array(KNEEL_TRUNK_QUAT))), _T_C_trunk0())
+    tilt = np.array([math.cos(0.01), math.sin(0.01), 0.0, 0.0])
+    qa = _quat_mul(tilt, np.array(KNEEL_TRUNK_QUAT))
+    qb = _quat_mul(yaw, qa)
+    Ra, _ = a.pose(_state(0.1, q, quat=qa))
+    Rb, _ = b.pose(_state(0.1, q, quat=qb))
+    assert np.allclose(Ra, Rb, atol=1e-12)
+
+
+def test_pd_law_matches_the_papers_equation():
+    """τ = Jᵀ[K_p (p_d − p) − K_d J q̇] − K_d,joint q̇ per front leg, p_d mapped into the trunk."""
+    c = _controller()
+    rng = np.random.default_rng(3)
+    q = kneel_q() + 0.05 * rng.standard_normal(12)
+    dq = 0.5 * rng.standard_normal(12)
+    st_ = _state(0.0, q, dq)
+    tau = c.front_torques(st_)
+    R = _T_C_trunk0()[:3, :3]
+    _, p_est = c._pose.pose(st_)
+    for k, leg in enumerate(("FR", "FL")):
+        ql, dql = q[3 * k : 3 * k + 3], dq[3 * k : 3 * k + 3]
+        sign = -1.0 if leg == "FR" else 1.0
+        p_d_C = WS.nominal_center_C + np.array([0.0, sign * 0.15, 0.0])
+        p_d = R.T @ (p_d_C - p_est)
+        J = kinematics.foot_jacobian(leg, ql)
+        p = kinematics.foot_position(leg, ql)
+        expected = J.T @ (400.0 * (p_d - p) - 8.0 * (J @ dql)) - dql
+        assert np.allclose(tau[3 * k : 3 * k + 3], expected, atol=1e-9)
+
+
+def test_virtual_work_of_the_pd_force():
+    """With q̇ = 0 the torque is Jᵀ F: for a small joint move δq, τ·δq = F·δp (finite
+    differences through the kinematics)."""
+    c = _controller(kd_joint_nm_s_rad=0.0)
+    q = kneel_q()
+    st_ = _state(0.0, q)
+    tau = c.front_torques(st_)
+    R, p_est = c._pose.pose(st_)
+    rng = np.random.default_rng(0)
+    for k, leg in enumerate(("FR", "FL")):
+        ql = q[3 * k : 3 * k + 3]
+        p_d_C = c.feet_desired_C()[leg]
+        F = 400.0 * (R.T @ (p_d_C - p_est) - kinematics.foot_position(leg, ql))
+        dqv = 1e-6 * rng.standard_normal(3)
+        dp = kinematics.foot_position(leg, ql + dqv) - kinematics.foot_position(leg, ql - dqv)
+        assert math.isclose(
+            float(tau[3 * k : 3 * k + 3] @ (2 * dqv)), float(F @ dp), rel_tol=1e-5, abs_tol=1e-12
+        )
+
+
+def test_no_torque_at_the_target_at_rest():
+    """Put the feet exactly on their open targets (IK): the Cartesian PD torque vanishes."""
+    c = _controller()
+    q = kneel_q()
+    st0 = _state(0.0, q)
+    R, p_est = c._pose.pose(st0)
+    for k, leg in enumerate(("FR", "FL")):
+        p_d = R.T @ (c.feet_desired_C()[leg] - p_est)
+        ql, ok = kinematics.inverse_kinematics(leg, p_d, q[3 * k : 3 * k + 3])
+        assert ok
+        q[3 * k : 3 * k + 3] = ql
+    tau = c.front_torques(_state(0.0, q))
+    assert np.allclose(tau, 0.0, atol=1e-9)
+
+
+def test_rear_legs_keep_the_hold_and_front_legs_are_pure_torque():
+    c = _controller()
+    cmd = c.step(_state(0.0, kneel_q()))
+    hold = _hold(_state(0.0, kneel_q()))
+    assert np.array_equal(cmd.kp_nm_rad[6:], hold.kp_nm_rad[6:])
+    assert np.array_equal(cmd.q_des_rad[6:], hold.q_des_rad[6:])
+    assert np.all(cmd.kp_nm_rad[:6] == 0) and np.all(cmd.kd_nms_rad[:6] == 0)
+
+
+def test_torques_are_clamped_to_the_limits():
+    c = _controller()
+    c.set_target(np.array([0.33, 0.10, 0.15]), 5.0)
+    q = np.clip(kneel_q() + np.array([0.8, -0.6, 0.9] * 4), JOINT_LOWER_RAD, JOINT_UPPER_RAD)
+    cmd = c.step(_state(0.0, q, dq=np.full(12, 20.0)))
+    assert np.all(np.abs(cmd.tau_ff_nm) <= TORQUE_LIMITS_NM + 1e-12)
+    assert np.any(np.isclose(np.abs(cmd.tau_ff_nm[:6]), TORQUE_LIMITS_NM[:6]))
+
+
+def test_waits_open_around_the_nominal_centre_without_a_target():
+    c = _controller()
+    feet = c.feet_desired_C()
+    assert np.allclose(feet["FL"] - feet["FR"], [0.0, 0.30, 0.0])
+    assert np.allclose(0.5 * (feet["FL"] + feet["FR"]), WS.nominal_center_C)
+    for t in np.arange(0.0, 1.0, 0.001):
+        c.step(_state(float(t), kneel_q()))
+    assert not c.closed
+
+
+def test_closes_on_the_tick_between_frames():
+    """One target at t = 0 with t_catch = 0.2 s and t_thresh = 0.1 s: the feet close at the first
+    tick with t_remain < 0.1 s — at 1 kHz resolution, with no new frame in between."""
+    c = _controller(t_thresh_s=0.1)
+    assert c.set_target(np.array([0.25, 0.02, -0.05]), 0.2)
+    ticks = np.round(np.arange(0.0, 0.2, 0.001), 6)
+    t_closed = None
+    for t in ticks:
+        c.step(_state(float(t), kneel_q()))
+        if c.closed and t_closed is None:
+            t_closed = float(t)
+    assert t_closed == pytest.approx(0.101, abs=1e-9)
+    assert c.t_close_s == t_closed
+    feet = c.feet_desired_C()
+    assert np.allclose(feet["FL"] - feet["FR"], [0.0, 0.02, 0.0])
+
+
+def test_target_freezes_on_close():
+    c = _controller(t_thresh_s=0.1)
+    c.set_target(np.array([0.25, 0.02, -0.05]), 0.15)
+    c.step(_state(0.06, kneel_q()))
+    assert c.closed
+    frozen = c.center_C_m
+    assert not c.set_target(np.array([0.30, -0.05, 0.0]), 0.5)
+    assert np.array_equal(c.center_C_m, frozen)
+    assert c.t_catch_s == 0.15
+
+
+def test_target_is_clipped_to_the_workspace():
+    c = _controller()
+    assert c.set_target(np.array([0.50, 0.0, -0.60]), 1.0)
+    assert np.allclose(c.center_C_m, [0.33, 0.0, -0.25])
+    assert c.clip_distance_m == pytest.approx(math.hypot(0.17, 0.35))
+    assert np.allclose(c.raw_target_C_m, [0.50, 0.0, -0.60])
+    c2 = _controller(clip_to_workspace=False)
+    c2.set_target(np.array([0.50, 0.0, -0.60]), 1.0)
+    assert np.allclose(c2.center_C_m, [0.50, 0.0, -0.60])
+
+
+def test_non_finite_targets_are_ignored():
+    c = _controller()
+    assert not c.set_target(np.array([np.nan, 0.0, 0.0]), 1.0)
+    assert not c.set_target(np.array([0.25, 0.0, 0.0]), math.inf)
+    assert not c.set_target(None, None)
+    assert c.t_catch_s is None
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    t_catch=st.floats(0.0, 2.0),
+    thresh=st.floats(0.01, 0.3),
+    t=st.floats(0.0, 2.0),
+)
+def test_closing_rule_property(t_catch, thresh, t):
+    """closed ⇔ (some tick so far had t_catch − t < t_thresh); here a single tick at t."""
+    c = _controller(t_thresh_s=thresh)
+    c.set_target(np.array([0.25, 0.0, -0.05]), t_catch)
+    c.step(_state(t, kneel_q()))
+    assert c.closed == (t_catch - t < thresh)
+
+
+def test_feet_converge_on_a_kinematic_double_integrator():
+    """Unit-mass joints driven by the controller's torques (no gravity) settle with the feet on
+    their targets: the PD is stable and its fixed point is the target."""
+    c = _controller(t_thresh_s=0.05)
+    c.set_target(np.array([0.26, 0.01, -0.04]), 10.0)
+    q, dq = kneel_q().copy(), np.zeros(12)
+    inertia = 0.02
+    for i in range(3000):
+        st_ = _state(i * 1e-3, q, dq)
+        tau = c.step(st_).torque_at(q, dq)
+        tau[6:] = 0.0
+        dq = dq + 1e-3 * tau / inertia
+        q = q + 1e-3 * dq
+    R, p_est = c._pose.pose(_state(3.0, q, dq))
+    for k, leg in enumerate(("FR", "FL")):
+        p = kinematics.foot_position(leg, q[3 * k : 3 * k + 3])
+        assert np.allclose(R @ p + p_est, c.feet_desired_C()[leg], atol=2e-3)
