@@ -219,10 +219,11 @@ HOME_TRUNK_QUAT: Final[tuple[float, float, float, float]] = (1.0, 0.0, 0.0, 0.0)
 HOME_LEG_Q_RAD: Final[tuple[float, float, float]] = (0.0, 0.9, -1.8)  # every leg
 HOME_SETTLED_TRUNK_Z_M: Final[float] = 0.261  # [D] primitive rebuild settles here after 3 s
 
-# Kneeling on the rear feet and rear knees, trunk pitched ≈ 85° nose-up [SIM]. The robot model
-# issue re-measures and may refine these; whatever it ships lives here.
-KNEEL_TRUNK_POS_M: Final[tuple[float, float, float]] = (0.0, 0.0, 0.401)
-KNEEL_TRUNK_QUAT: Final[tuple[float, float, float, float]] = (0.7373, 0.0, -0.6756, 0.0)
+# Kneeling on the rear feet and rear knees, trunk pitched ≈ 80.5° nose-up. Joint angles from
+# [SIM]; the trunk pose re-measured in quadcatch's own model (knee capsules, soft rubber feet) as
+# the equilibrium of the kneel hold: `python -m quadcatch.sim.kneel` prints it.
+KNEEL_TRUNK_POS_M: Final[tuple[float, float, float]] = (0.0, 0.0, 0.40428)
+KNEEL_TRUNK_QUAT: Final[tuple[float, float, float, float]] = (0.76337, 0.0, -0.64596, 0.0)
 KNEEL_LEG_Q_RAD: Final[dict[str, tuple[float, float, float]]] = {
     "FR": (-0.102, 1.118, -1.974),
     "FL": (0.102, 1.118, -1.974),

@@ -1,0 +1,166 @@
+"""The actuator model between a controller's :class:`~quadcatch.robot.interface.JointCommand` and
+the simulated joints: command delay, motor-side PD, torque clamping, first-order torque lag.
+
+How a command becomes a joint torque on the real Go1, and what this model assumes:
+
+1. The controller sends a per-motor command (q_des, dq_des, kp, kd, tau_ff) over UDP to the
+   Go1's motor-control board at 1 kHz (Unitree ``unitree_legged_sdk`` low-level mode); the board
+   forwards it to the motor drivers over RS-485. **ASSUMPTION** (no published measurement):
+   the command takes effect ``delay_s = 2 ms`` after it is sent — one 1 kHz UDP cycle plus one
+   driver update cycle.
+2. The motor driver evaluates ``τ = kp (q_des − q) + kd (dq_des − dq) + tau_ff`` with its own,
+   fresh encoder reading (the SDK documents this form), here at every physics step, so the PD
+   loop itself is *not* delayed — only the command is.
+3. The torque is clamped to the joint-side limits 23.7 / 23.7 / 35.55 N m [U].
+4. The motor does not produce torque instantly (current-loop bandwidth, winding inductance,
+   gearbox compliance). **ASSUMPTION**: a first-order lag ``τ̇ = (τ_cmd − τ) / lag_tau_s`` with
+   ``lag_tau_s = 3 ms`` (≈ 53 Hz torque bandwidth), discretised exactly per physics step,
+   ``α = 1 − exp(−dt / lag_tau_s)``. The seed paper's real robot needed ``t_thresh = 0.15 s``
+   while an ideal simulated actuator closes the feet in ≈ 70 ms (``shared/SIM-NOTES.md``);
+   both numbers are configurable so that catch timing can be studied against them.
+
+``delay_s = 0`` and ``lag_tau_s = 0`` give an ideal torque source with the motor-side PD.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.robot.go1_constants import N_JOINTS, TORQUE_LIMITS_NM
+from quadcatch.robot.interface import JointCommand
+
+DEFAULT_DELAY_S = 0.002  # ASSUMPTION, see module docstring
+DEFAULT_LAG_TAU_S = 0.003  # ASSUMPTION, see module docstring
+
+
+@dataclass(frozen=True)
+class ActuatorConfig:
+    """Actuator model parameters.
+
+    Attributes:
+        delay_s: command transport delay [s]; must be a whole number of physics steps.
+        lag_tau_s: first-order torque-response time constant [s]; 0 = instantaneous.
+        torque_scale: multiplies the torque limits (1 = the Go1's limits [U]; < 1 derates).
+    """
+
+    delay_s: float = DEFAULT_DELAY_S
+    lag_tau_s: float = DEFAULT_LAG_TAU_S
+    torque_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        require_non_negative("ActuatorConfig.delay_s", self.delay_s)
+        require_non_negative("ActuatorConfig.lag_tau_s", self.lag_tau_s)
+        require_positive("ActuatorConfig.torque_scale", self.torque_scale)
+        require(
+            math.isfinite(self.delay_s + self.lag_tau_s), "ActuatorConfig values must be finite"
+        )
+
+
+def delay_steps(delay_s: float, sim_dt_s: float) -> int:
+    """The delay as a whole number of physics steps, or a :class:`ConfigError` if it is not."""
+    n = delay_s / sim_dt_s
+    k = round(n)
+    require(
+        abs(n - k) < 1e-6,
+        f"ActuatorConfig.delay_s = {delay_s} s is not a whole number of physics steps of "
+        f"{sim_dt_s} s; use a multiple of sim_dt_s",
+    )
+    return k
+
+
+class ActuatorModel:
+    """Delay line + motor-side PD + clamp + first-order lag for the 12 joints.
+
+    Usage per physics step: :meth:`send` the command at control ticks, then call
+    :meth:`torque` once per physics step with the current joint state; it advances the delay line
+    by one step and returns the torque the motors apply [N m].
+    """
+
+    def __init__(self, cfg: ActuatorConfig, sim_dt_s: float):
+        require_positive("sim_dt_s", sim_dt_s)
+        self.cfg = cfg
+        self.sim_dt_s = sim_dt_s
+        self.delay_steps = delay_steps(cfg.delay_s, sim_dt_s)
+        self.alpha = 1.0 if cfg.lag_tau_s == 0 else -math.expm1(-sim_dt_s / cfg.lag_tau_s)
+        self.limit_nm = TORQUE_LIMITS_NM * cfg.torque_scale
+        self._neg_limit_nm = -self.limit_nm
+        self._pending: deque[tuple[int, np.ndarray]] = deque()
+        self._active = np.zeros((5, N_JOINTS))  # q_des, dq_des, kp, kd, tau_ff
+        self._tau = np.zeros(N_JOINTS)
+        self._tau_cmd = np.zeros(N_JOINTS)
+        self._tmp = np.zeros(N_JOINTS)
+        self._step = 0
+
+    @staticmethod
+    def _pack(cmd: JointCommand) -> np.ndarray:
+        return np.array(
+            [cmd.q_des_rad, cmd.dq_des_rad_s, cmd.kp_nm_rad, cmd.kd_nms_rad, cmd.tau_ff_nm]
+        )
+
+    def reset(
+        self,
+        initial: JointCommand | None = None,
+        q_rad: np.ndarray | None = None,
+        dq_rad_s: np.ndarray | None = None,
+    ) -> None:
+        """Empty the delay line. With ``initial`` (and the joint state), the motors start as if
+        that command had been applied for a long time: active command = ``initial`` and the lag
+        state at its steady torque; otherwise zero torque."""
+        self._pending.clear()
+        self._step = 0
+        if initial is None:
+            self._active[:] = 0.0
+            self._tau[:] = 0.0
+            return
+        self._active[:] = self._pack(initial)
+        q = np.zeros(N_JOINTS) if q_rad is None else q_rad
+        dq = np.zeros(N_JOINTS) if dq_rad_s is None else dq_rad_s
+        self._tau[:] = np.clip(initial.torque_at(q, dq), self._neg_limit_nm, self.limit_nm)
+
+    def send(self, cmd: JointCommand) -> None:
+        """Queue ``cmd``; it becomes active ``delay_steps`` physics steps from now."""
+        packed = self._pack(cmd)
+        if self.delay_steps == 0:
+            self._active = packed
+        else:
+            self._pending.append((self._step + self.delay_steps, packed))
+
+    def torque(self, q_rad: np.ndarray, dq_rad_s: np.ndarray) -> np.ndarray:
+        """Advance one physics step and return the applied joint torques [N m] (a view that the
+        next call overwrites; copy it to keep it)."""
+        pending = self._pending
+        while pending and pending[0][0] <= self._step:
+            self._active = pending.popleft()[1]
+        self._step += 1
+        a = self._active
+        cmd = self._tau_cmd
+        tmp = self._tmp
+        np.subtract(a[0], q_rad, out=cmd)
+        cmd *= a[2]
+        np.subtract(a[1], dq_rad_s, out=tmp)
+        tmp *= a[3]
+        cmd += tmp
+        cmd += a[4]
+        np.clip(cmd, self._neg_limit_nm, self.limit_nm, out=cmd)
+        if self.alpha == 1.0:
+            self._tau[:] = cmd
+        else:
+            cmd -= self._tau
+            cmd *= self.alpha
+            self._tau += cmd
+        return self._tau
+
+    @property
+    def applied_nm(self) -> np.ndarray:
+        """The torque of the last step [N m] (what the motors report as their estimate)."""
+        return self._tau
+
+    @property
+    def active_command(self) -> np.ndarray:
+        """The command the motors execute now, (5, 12): q_des, dq_des, kp, kd, tau_ff."""
+        return self._active

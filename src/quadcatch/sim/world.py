@@ -1,0 +1,404 @@
+"""The simulated world: the Go1 of :mod:`quadcatch.robot.go1_model` plus whatever extras add to its
+spec, stepped at a physics dt inside a 1 kHz control loop, behind the :class:`Robot` protocol.
+
+* :class:`WorldConfig` — physics dt and control dt (their ratio must be an integer), the
+  actuator model, the model options, the kneel-hold gains, sensor noise, the seed.
+* :class:`World` — builds ``spec = build_go1_spec() + extras`` (each extra a
+  ``Callable[[mujoco.MjSpec], None]``, e.g. engineer C's objects, scene, camera, thrower hand),
+  compiles and validates it; :meth:`World.reset` puts the robot in a keyframe; one
+  :meth:`World.step_control` is one control tick (``n_substeps`` physics steps, each through the
+  :class:`~quadcatch.sim.actuator.ActuatorModel`).
+* :class:`SimRobot` — the :class:`~quadcatch.robot.interface.Robot` the controllers talk to:
+  measured state only (encoders, motor torques, IMU sensors); :meth:`SimRobot.truth` is the
+  simulator-only ground truth (trunk world pose and velocity, contacts), kept apart.
+
+The kneeling hold (:meth:`World.kneel_hold_command`): joint PD toward the kneeling keyframe with
+K_p = ``hold_kp_nm_rad`` (≥ 50 N m/rad: below that the trunk on its knees, an inverted pendulum,
+falls forward — ``shared/SIM-NOTES.md``) plus constant feed-forward torques measured once from a
+stiff settle (:func:`measure_kneel_feedforward`). Deterministic: same config + seed ⇒ the same
+run bit for bit (MuJoCo is deterministic on one thread; the only randomness is ``World.rng``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import mujoco
+import numpy as np
+
+from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.conventions import CONTROL_DT_S, SIM_DT_S
+from quadcatch.errors import ConfigError
+from quadcatch.robot import go1_constants as c
+from quadcatch.robot.go1_model import (
+    IMU_ACC_SENSOR,
+    IMU_GYRO_SENSOR,
+    IMU_QUAT_SENSOR,
+    Go1ModelConfig,
+    build_go1_spec,
+    validate_model,
+)
+from quadcatch.robot.interface import JointCommand, RobotState
+from quadcatch.robot.workspace import CatchFrame, Workspace, quat_to_matrix
+from quadcatch.sim.actuator import ActuatorConfig, ActuatorModel
+
+Extra = Callable[[mujoco.MjSpec], None]
+KEYFRAMES = ("kneel", "home")
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Simulation settings.
+
+    Attributes:
+        sim_dt_s: physics step [s].
+        control_dt_s: control period [s] (1 kHz, paper Sec. III-A); an integer multiple of
+            ``sim_dt_s``.
+        actuator: command delay, torque lag, derating (:class:`ActuatorConfig`).
+        model: model options (contacts, solver); its ``timestep_s`` is replaced by ``sim_dt_s``.
+        hold_kp_nm_rad: kneel-hold joint stiffness [N m/rad], ≥ 50 (SIM-NOTES).
+        hold_kd_nms_rad: kneel-hold joint damping [N m s/rad].
+        encoder_noise_rad: σ of Gaussian noise on measured joint angles [rad] (0 = exact).
+        gyro_noise_rad_s: σ of Gaussian noise on the measured angular velocity [rad/s].
+        seed: default seed of :meth:`World.reset`.
+    """
+
+    sim_dt_s: float = SIM_DT_S
+    control_dt_s: float = CONTROL_DT_S
+    actuator: ActuatorConfig = field(default_factory=ActuatorConfig)
+    model: Go1ModelConfig = field(default_factory=Go1ModelConfig)
+    hold_kp_nm_rad: float = 60.0
+    hold_kd_nms_rad: float = 2.0
+    encoder_noise_rad: float = 0.0
+    gyro_noise_rad_s: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        require_positive("WorldConfig.sim_dt_s", self.sim_dt_s)
+        require_positive("WorldConfig.control_dt_s", self.control_dt_s)
+        self.n_substeps  # noqa: B018 - validates the ratio
+        require(
+            self.hold_kp_nm_rad >= 50.0,
+            f"WorldConfig.hold_kp_nm_rad must be ≥ 50 N m/rad (softer gains let the kneeling "
+            f"trunk fall forward), got {self.hold_kp_nm_rad}",
+        )
+        require_non_negative("WorldConfig.hold_kd_nms_rad", self.hold_kd_nms_rad)
+        require_non_negative("WorldConfig.encoder_noise_rad", self.encoder_noise_rad)
+        require_non_negative("WorldConfig.gyro_noise_rad_s", self.gyro_noise_rad_s)
+
+    @property
+    def n_substeps(self) -> int:
+        """Physics steps per control tick (control_dt / sim_dt, checked to be an integer)."""
+        ratio = self.control_dt_s / self.sim_dt_s
+        n = round(ratio)
+        if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
+            raise ConfigError(
+                f"control_dt_s / sim_dt_s must be a positive integer, got "
+                f"{self.control_dt_s} / {self.sim_dt_s} = {ratio:.6g}; choose sim_dt_s = "
+                f"control_dt_s / k for an integer k"
+            )
+        return n
+
+    def model_config(self) -> Go1ModelConfig:
+        return dataclasses.replace(self.model, timestep_s=self.sim_dt_s)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One active contact (simulator truth)."""
+
+    geom1: str
+    geom2: str
+    body1: str
+    body2: str
+    pos_world_m: np.ndarray
+    normal_force_n: float
+    dim: int
+
+
+@dataclass(frozen=True)
+class SimTruth:
+    """What only the simulator knows.
+
+    Attributes:
+        t_s: time [s].
+        T_world_trunk: trunk pose in the world, 4×4.
+        trunk_quat_wxyz: trunk orientation (w, x, y, z).
+        trunk_vel_world_m_s: trunk-origin linear velocity in the world [m/s].
+        trunk_angvel_world_rad_s: trunk angular velocity in the world [rad/s].
+        contacts: active contacts (empty unless requested).
+    """
+
+    t_s: float
+    T_world_trunk: np.ndarray
+    trunk_quat_wxyz: np.ndarray
+    trunk_vel_world_m_s: np.ndarray
+    trunk_angvel_world_rad_s: np.ndarray
+    contacts: tuple[Contact, ...] = ()
+
+
+@dataclass(frozen=True)
+class KneelFeedforward:
+    """Result of the stiff settle: feed-forward torques and the equilibrium it found."""
+
+    tau_ff_nm: np.ndarray
+    trunk_pos_m: np.ndarray
+    trunk_quat_wxyz: np.ndarray
+    q_rad: np.ndarray
+
+
+def _joint_addresses(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    qadr, vadr = [], []
+    for name in c.JOINT_NAMES:
+        j = model.joint(name)
+        qadr.append(int(j.qposadr[0]))
+        vadr.append(int(j.dofadr[0]))
+    return np.array(qadr), np.array(vadr)
+
+
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    if np.all(np.diff(idx) == 1):
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
+
+
+def _place_robot(
+    model: mujoco.MjModel, data: mujoco.MjData, keyframe: str, qsl: slice | np.ndarray, root_q: int
+) -> None:
+    if keyframe == "kneel":
+        pos, quat, q = c.KNEEL_TRUNK_POS_M, c.KNEEL_TRUNK_QUAT, c.kneel_q()
+    elif keyframe == "home":
+        pos, quat, q = c.HOME_TRUNK_POS_M, c.HOME_TRUNK_QUAT, c.home_q()
+    else:
+        raise ConfigError(f"unknown keyframe {keyframe!r}; valid: {', '.join(KEYFRAMES)}")
+    data.qpos[root_q : root_q + 3] = pos
+    data.qpos[root_q + 3 : root_q + 7] = np.asarray(quat) / np.linalg.norm(quat)
+    data.qpos[qsl] = q
+
+
+@lru_cache(maxsize=4)
+def measure_kneel_feedforward(
+    model_cfg: Go1ModelConfig,
+    settle_s: float = 2.0,
+    kp_nm_rad: float = 400.0,
+    kd_nms_rad: float = 8.0,
+) -> KneelFeedforward:
+    """Feed-forward torques that hold the kneeling keyframe, measured from a stiff settle.
+
+    The robot-only model starts in the kneeling keyframe under stiff joint PD (ideal actuators,
+    ``kp_nm_rad``), settles for ``settle_s``, and the mean PD torque over the last 0.5 s is the
+    gravity/contact load each joint carries there. With that as ``tau_ff`` a much softer PD holds
+    the same pose (SIM-NOTES: K_p 50 + this feed-forward held 10 s; pure PD sags 5–7°).
+    """
+    model = build_go1_spec(model_cfg).compile()
+    data = mujoco.MjData(model)
+    qadr, vadr = _joint_addresses(model)
+    qsl, vsl = _as_slice(qadr), _as_slice(vadr)
+    _place_robot(model, data, "kneel", qsl, 0)
+    mujoco.mj_forward(model, data)
+    q_des = c.kneel_q()
+    n = round(settle_s / model.opt.timestep)
+    n_avg = round(0.5 / model.opt.timestep)
+    acc = np.zeros(c.N_JOINTS)
+    lim = c.TORQUE_LIMITS_NM
+    for i in range(n):
+        tau = kp_nm_rad * (q_des - data.qpos[qsl]) - kd_nms_rad * data.qvel[vsl]
+        np.clip(tau, -lim, lim, out=tau)
+        data.ctrl[:] = tau
+        mujoco.mj_step(model, data)
+        if i >= n - n_avg:
+            acc += tau
+    return KneelFeedforward(
+        acc / n_avg, data.qpos[0:3].copy(), data.qpos[3:7].copy(), data.qpos[qsl].copy()
+    )
+
+
+class SimRobot:
+    """The simulated Go1 behind the :class:`~quadcatch.robot.interface.Robot` protocol."""
+
+    def __init__(self, world: World):
+        self._world = world
+
+    @property
+    def control_dt_s(self) -> float:
+        return self._world.cfg.control_dt_s
+
+    def state(self) -> RobotState:
+        return self._world.measured_state()
+
+    def command(self, cmd: JointCommand) -> None:
+        self._world.actuator.send(cmd)
+
+    def step(self) -> RobotState:
+        self._world.step_control()
+        return self._world.measured_state()
+
+    def truth(self, contacts: bool = True) -> SimTruth:
+        """Simulator-only ground truth (trunk world pose/velocity, and contacts if asked)."""
+        return self._world.truth(contacts)
+
+
+class World:
+    """MuJoCo model + data of the Go1 and its extras, stepped at 1 kHz (see module docstring).
+
+    Args:
+        cfg: the settings (:class:`WorldConfig`).
+        extras: callables that add to the spec before it is compiled (objects, scene, cameras).
+    """
+
+    def __init__(self, cfg: WorldConfig | None = None, extras: Sequence[Extra] = ()):
+        self.cfg = cfg or WorldConfig()
+        self.n_substeps = self.cfg.n_substeps
+        self.spec = build_go1_spec(self.cfg.model_config())
+        for extra in extras:
+            extra(self.spec)
+        self.model = self.spec.compile()
+        validate_model(self.model)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        qadr, vadr = _joint_addresses(m)
+        self._qsl = _as_slice(qadr)
+        self._vsl = _as_slice(vadr)
+        root = m.joint(c.ROOT_JOINT)
+        self._root_q = int(root.qposadr[0])
+        self._root_v = int(root.dofadr[0])
+        self._trunk_id = int(m.body(c.TRUNK_BODY).id)
+        act_ids = [int(m.actuator(n).id) for n in c.ACTUATOR_NAMES]
+        self._ctrl_sl = _as_slice(np.array(act_ids))
+
+        def sensor_slice(name: str) -> slice:
+            s = m.sensor(name)
+            return slice(int(s.adr[0]), int(s.adr[0]) + int(s.dim[0]))
+
+        self._s_quat = sensor_slice(IMU_QUAT_SENSOR)
+        self._s_gyro = sensor_slice(IMU_GYRO_SENSOR)
+        self._s_acc = sensor_slice(IMU_ACC_SENSOR)
+        self.actuator = ActuatorModel(self.cfg.actuator, self.cfg.sim_dt_s)
+        self.feedforward = measure_kneel_feedforward(self.cfg.model_config())
+        self._hold = JointCommand.pd(
+            c.kneel_q(),
+            self.cfg.hold_kp_nm_rad,
+            self.cfg.hold_kd_nms_rad,
+            tau_ff_nm=self.feedforward.tau_ff_nm,
+        )
+        self.robot = SimRobot(self)
+        self.rng = np.random.default_rng(self.cfg.seed)
+        self.catch_frame = CatchFrame.from_kneel_keyframe()
+        self.workspace = Workspace(self.catch_frame)
+        self.T_world_C = self.catch_frame.T_world_C
+        self.reset(self.cfg.seed)
+
+    # -- time and reset ------------------------------------------------------------------------
+    @property
+    def t_s(self) -> float:
+        """Simulation time on the episode clock [s]."""
+        return float(self.data.time)
+
+    def reset(self, seed: int | None = None, keyframe: str = "kneel") -> RobotState:
+        """Reset physics, put the robot in ``keyframe`` ("kneel" or "home") at rest, re-seed
+        :attr:`rng`, recompute C from the trunk pose, and prime the actuators with the matching
+        hold command (so there is no zero-torque gap while the first command is in flight)."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        _place_robot(m, d, keyframe, self._qsl, self._root_q)
+        mujoco.mj_forward(m, d)
+        self.rng = np.random.default_rng(self.cfg.seed if seed is None else seed)
+        self.keyframe = keyframe
+        if keyframe == "kneel":
+            T = self.truth(contacts=False)
+            self.catch_frame = CatchFrame.from_trunk_pose(T.T_world_trunk[:3, 3], T.trunk_quat_wxyz)
+            self.T_world_C = self.catch_frame.T_world_C
+            initial = self._hold
+        else:
+            initial = JointCommand.pd(c.home_q(), self.cfg.hold_kp_nm_rad, self.cfg.hold_kd_nms_rad)
+        self.actuator.reset(initial, d.qpos[self._qsl], d.qvel[self._vsl])
+        self._state_cache: RobotState | None = None
+        return self.measured_state()
+
+    # -- stepping ------------------------------------------------------------------------------
+    def step_control(self) -> None:
+        """One control tick: ``n_substeps`` physics steps through the actuator model."""
+        m, d = self.model, self.data
+        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
+        qsl, vsl, csl = self._qsl, self._vsl, self._ctrl_sl
+        torque = self.actuator.torque
+        for _ in range(self.n_substeps):
+            ctrl[csl] = torque(qpos[qsl], qvel[vsl])
+            mujoco.mj_step(m, d)
+        self._state_cache = None
+
+    def kneel_hold_command(self, state: RobotState | None = None) -> JointCommand:
+        """The kneeling hold: joint PD toward the keyframe + the measured feed-forward torques.
+
+        Constant (it does not depend on ``state``; the motors close the loop), so the same
+        object is returned every tick.
+        """
+        return self._hold
+
+    # -- measurement and truth -----------------------------------------------------------------
+    def measured_state(self) -> RobotState:
+        """What a real Go1 would report now: encoders, motor torques, IMU (sensors)."""
+        if self._state_cache is not None:
+            return self._state_cache
+        d = self.data
+        q = d.qpos[self._qsl].copy()
+        gyro = d.sensordata[self._s_gyro].copy()
+        if self.cfg.encoder_noise_rad > 0:
+            q += self.rng.normal(0.0, self.cfg.encoder_noise_rad, q.shape)
+        if self.cfg.gyro_noise_rad_s > 0:
+            gyro += self.rng.normal(0.0, self.cfg.gyro_noise_rad_s, 3)
+        st = RobotState(
+            t_s=float(d.time),
+            q_rad=q,
+            dq_rad_s=d.qvel[self._vsl].copy(),
+            tau_nm=self.actuator.applied_nm.copy(),
+            imu_quat_wxyz=d.sensordata[self._s_quat].copy(),
+            imu_gyro_rad_s=gyro,
+            imu_acc_m_s2=d.sensordata[self._s_acc].copy(),
+        )
+        self._state_cache = st
+        return st
+
+    def truth(self, contacts: bool = True) -> SimTruth:
+        """Simulator-only ground truth; ``contacts=False`` skips the (slower) contact list."""
+        d = self.data
+        rq = self._root_q
+        quat = d.qpos[rq + 3 : rq + 7].copy()
+        T = np.eye(4)
+        T[:3, :3] = quat_to_matrix(quat)
+        T[:3, 3] = d.qpos[rq : rq + 3]
+        rv = self._root_v
+        vel = d.qvel[rv : rv + 3].copy()
+        angvel = T[:3, :3] @ d.qvel[rv + 3 : rv + 6]  # free-joint angular velocity is local
+        return SimTruth(float(d.time), T, quat, vel, angvel, self.contacts() if contacts else ())
+
+    def contacts(self) -> tuple[Contact, ...]:
+        """All active contacts with their normal force [N]."""
+        m, d = self.model, self.data
+        out = []
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            mujoco.mj_contactForce(m, d, i, f6)
+            g1, g2 = int(con.geom1), int(con.geom2)
+            out.append(
+                Contact(
+                    m.geom(g1).name,
+                    m.geom(g2).name,
+                    m.body(int(m.geom_bodyid[g1])).name,
+                    m.body(int(m.geom_bodyid[g2])).name,
+                    con.pos.copy(),
+                    float(f6[0]),
+                    int(con.dim),
+                )
+            )
+        return tuple(out)
+
+    def trunk_pitch_rad(self) -> float:
+        """Trunk pitch from the truth quaternion [rad]: angle of trunk x above the horizontal."""
+        rq = self._root_q
+        R = quat_to_matrix(self.data.qpos[rq + 3 : rq + 7])
+        return float(np.arctan2(R[2, 0], np.hypot(R[0, 0], R[1, 0])))
