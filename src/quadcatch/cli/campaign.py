@@ -1,0 +1,132 @@
+"""``quadcatch campaign`` — many throws per method on the same throws: the paper's Table I.
+
+A thin shell over :func:`quadcatch.experiments.campaign.run_campaign`: options (or a TOML file)
+→ :class:`~quadcatch.experiments.campaign.CampaignConfig` → results in ``--out``. Without
+``--json`` a progress bar runs on stderr and the Table I-like summary is printed as markdown; with
+``--json`` stdout carries JSON lines: one ``{"type": "throw", …}`` per throw as soon as it ends,
+then one ``{"type": "summary", …}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Mapping
+from typing import Any
+
+from quadcatch.cli._common import dumps, log
+from quadcatch.config import load_toml
+from quadcatch.errors import ConfigError
+from quadcatch.experiments.campaign import (
+    BUILTIN_METHODS,
+    DEFAULT_EPISODE_FN,
+    PERCEPTION_MODES,
+    CampaignConfig,
+    run_campaign,
+    summary_markdown,
+)
+
+_CLI_KEYS = {
+    "methods": "methods",
+    "aim": "aim",
+    "throws": "throws",
+    "seed": "seed",
+    "object": "object_name",
+    "perception": "perception",
+    "predictor": "predictor",
+    "episode_fn": "episode_fn",
+}
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "campaign",
+        help="run many throws per catch method (Table I), resumable and parallel",
+        description=(
+            "Run every method on the same seeded throws and summarise success (Wilson 95 %% "
+            "interval) and mean power like the paper's Table I. Re-running with the same --out "
+            "resumes; a different configuration there is refused."
+        ),
+    )
+    add_campaign_arguments(p)
+    p.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
+    p.add_argument("--out", required=True, help="output folder (manifest, results.jsonl, summary)")
+    p.add_argument(
+        "--json", action="store_true", help="JSON lines on stdout: one per throw, then a summary"
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=handle)
+
+
+def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
+    """The options that make a :class:`CampaignConfig` (shared with other commands)."""
+    p.add_argument(
+        "--methods",
+        help=f"comma-separated: {', '.join(BUILTIN_METHODS)} or user classes by import path "
+        "mypkg.module:MyMethod (default: all three)",
+    )
+    p.add_argument(
+        "--aim", help="center (default), low, left, right, up, or x,y,z in the catch frame [m]"
+    )
+    p.add_argument("--throws", type=int, help="throws per method (default 50)")
+    p.add_argument("--seed", type=int, help="campaign seed S; throw i uses SeedSequence(S) child i")
+    p.add_argument("--object", help="thrown object A–D (default D, the test object)")
+    p.add_argument(
+        "--perception", choices=PERCEPTION_MODES, help="yolo (default) or oracle (no rendering)"
+    )
+    p.add_argument("--predictor", help="trajectory predictor name or mypkg.module:MyPredictor")
+    p.add_argument(
+        "--config",
+        metavar="FILE.toml",
+        help="TOML with a [campaign] table (these options) and an [episode] table (episode "
+        "settings: latency, noise, delays…); command-line options win",
+    )
+    p.add_argument(
+        "--episode-fn",
+        help=f"advanced: your own episode function (config, seed) -> dict by import path "
+        f"(default {DEFAULT_EPISODE_FN})",
+    )
+
+
+def config_from_args(args: argparse.Namespace) -> CampaignConfig:
+    """Merge the TOML file (if any) and the explicit options into a :class:`CampaignConfig`."""
+    data: dict[str, Any] = {}
+    if args.config:
+        doc = load_toml(args.config)
+        unknown = sorted(set(doc) - {"campaign", "episode"})
+        if unknown:
+            raise ConfigError(
+                f"{args.config}: unknown table(s) {', '.join(unknown)}; valid: campaign, episode"
+            )
+        camp = doc.get("campaign", {})
+        if not isinstance(camp, Mapping):
+            raise ConfigError(f"{args.config}: [campaign] must be a table")
+        data.update(camp)
+        if "object" in data:
+            data["object_name"] = data.pop("object")
+        if "episode" in doc:
+            data["episode"] = doc["episode"]
+    for opt, key in _CLI_KEYS.items():
+        value = getattr(args, opt, None)
+        if value is not None:
+            data[key] = value
+    return CampaignConfig.from_dict(data)
+
+
+def handle(args: argparse.Namespace) -> int:
+    cfg = config_from_args(args)
+
+    def on_record(rec: dict[str, Any]) -> None:
+        if args.json:
+            print(dumps({"type": "throw", **rec}), flush=True)
+
+    res = run_campaign(
+        cfg, args.out, workers=args.workers, on_record=on_record, progress=not args.no_progress
+    )
+    if res.resumed:
+        log(f"campaign: resumed {res.resumed} throws already in {args.out}")
+    if args.json:
+        print(dumps({"type": "summary", "out": str(res.out), **res.summary}), flush=True)
+    else:
+        print(summary_markdown(res.summary))
+        log(f"campaign: results in {res.out}/results.jsonl, summary in {res.out}/summary.md")
+    return 0

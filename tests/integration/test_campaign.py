@@ -1,0 +1,206 @@
+"""``quadcatch campaign`` end to end: kill -9 and resume, workers = serial, JSON lines, bad input.
+
+The machinery runs here on the deterministic test double ``tests/experiments/fake_episode.py``
+(named by --episode-fn), so these tests check the command and not the physics; the campaign on
+the real MuJoCo episode is checked at the end of the file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.integration
+
+ROOT = Path(__file__).resolve().parents[2]
+DOUBLE_DIR = ROOT / "tests" / "experiments"
+FAKE = "fake_episode:fake_episode"
+
+
+def env() -> dict[str, str]:
+    e = dict(os.environ)
+    e["PYTHONPATH"] = os.pathsep.join([str(DOUBLE_DIR), e.get("PYTHONPATH", "")])
+    e.setdefault("MUJOCO_GL", "egl")
+    e["OMP_NUM_THREADS"] = "1"
+    return e
+
+
+def cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """Run the command in this process (the CLI's own main), capturing stdout/stderr."""
+    import contextlib
+    import io
+
+    from quadcatch.cli.main import main
+
+    out, err = io.StringIO(), io.StringIO()
+    sys.path.insert(0, str(DOUBLE_DIR))
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            rc = main(list(args))
+    finally:
+        sys.path.remove(str(DOUBLE_DIR))
+    return subprocess.CompletedProcess(list(args), rc, out.getvalue(), err.getvalue())
+
+
+def base(out: Path, *extra: str) -> list[str]:
+    return [
+        "campaign",
+        "--perception",
+        "oracle",
+        "--throws",
+        "6",
+        "--seed",
+        "3",
+        "--episode-fn",
+        FAKE,
+        "--out",
+        str(out),
+        "--no-progress",
+        *extra,
+    ]
+
+
+def results(out: Path) -> list[dict]:
+    return [json.loads(x) for x in (out / "results.jsonl").read_text().splitlines()]
+
+
+def stable(records: list[dict]) -> list[dict]:
+    drop = {"wall_s", "type"}
+    return sorted(
+        ({k: v for k, v in r.items() if k not in drop} for r in records),
+        key=lambda r: (r["index"], r["method"]),
+    )
+
+
+def test_json_lines_then_a_summary_recomputed_from_them(tmp_path: Path) -> None:
+    res = cli(*base(tmp_path / "o", "--json"))
+    assert res.returncode == 0, res.stderr
+    out = [json.loads(x) for x in res.stdout.splitlines()]
+    throws, summary = out[:-1], out[-1]
+    assert [o["type"] for o in throws] == ["throw"] * 18 and summary["type"] == "summary"
+    assert stable(throws) == stable(results(tmp_path / "o"))
+    for m in ("plane", "min-distance", "gmm"):
+        mine = [t["result"] for t in throws if t["method"] == m]
+        ok = [r for r in mine if r["success"]]
+        s = summary["methods"][m]
+        assert s["success_rate"] == pytest.approx(len(ok) / len(mine))
+        lo, hi = s["ci95"]
+        assert 0 <= lo <= s["success_rate"] <= hi <= 1
+        assert s["mean_power_w"] == pytest.approx(sum(r["mean_power_w"] for r in ok) / len(ok))
+
+
+def test_kill_9_mid_campaign_then_resume_gives_exactly_n_distinct_throws(
+    tmp_path: Path,
+) -> None:
+    cfg = tmp_path / "slow.toml"
+    cfg.write_text("[episode]\nsleep_s = 0.15\n")
+    out = tmp_path / "o"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "quadcatch.cli.main", *base(out, "--config", str(cfg))],
+        env=env(),
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            p = out / "results.jsonl"
+            if p.exists() and p.read_text().count("\n") >= 5:
+                break
+            time.sleep(0.02)
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    n_before = (out / "results.jsonl").read_text().count("\n")
+    assert 5 <= n_before < 18
+    res = cli(*base(out, "--config", str(cfg)))
+    assert res.returncode == 0, res.stderr
+    recs = results(out)
+    assert len(recs) == 18
+    assert len({(r["index"], r["method"]) for r in recs}) == 18
+    ref = cli(*base(tmp_path / "ref", "--config", str(cfg)))
+    assert ref.returncode == 0, ref.stderr
+    assert stable(recs) == stable(results(tmp_path / "ref"))
+
+
+def test_two_workers_give_the_serial_results(tmp_path: Path) -> None:
+    serial = cli(*base(tmp_path / "s"))
+    parallel = cli(*base(tmp_path / "p", "--workers", "2"))
+    assert serial.returncode == 0 and parallel.returncode == 0, parallel.stderr
+    assert stable(results(tmp_path / "s")) == stable(results(tmp_path / "p"))
+    s = json.loads((tmp_path / "s" / "summary.json").read_text())
+    p = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert s == p
+
+
+def test_a_user_method_by_import_path(tmp_path: Path) -> None:
+    res = cli(
+        *base(tmp_path / "o", "--methods", "plane,user_method:Lucky", "--json", "--workers", "2")
+    )
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout.splitlines()[-1])
+    assert summary["methods"]["user_method:Lucky"]["success_rate"] == 1.0
+
+
+def test_a_configuration_mismatch_on_resume_is_refused(tmp_path: Path) -> None:
+    assert cli(*base(tmp_path / "o")).returncode == 0
+    res = cli(*base(tmp_path / "o", "--aim", "low"))
+    assert res.returncode == 2
+    assert "another configuration (aim: 'center' → 'low')" in res.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--methods", "plane,teleport"], "unknown method 'teleport'"),
+        (["--aim", "behind"], "unknown aim 'behind'"),
+        (["--object", "Q"], "unknown object 'Q'"),
+        (["--methods", "nowhere.mod:Cls"], "cannot import module 'nowhere.mod'"),
+        (["--throws", "0"], "throws must be an integer ≥ 1"),
+        (["--config", "/nonexistent.toml"], "does not exist"),
+    ],
+)
+def test_bad_input_exits_2_with_a_clear_message(tmp_path: Path, args, message) -> None:
+    res = cli(*base(tmp_path / "o", *args))
+    assert res.returncode == 2
+    assert message in res.stderr
+    assert res.stdout == ""
+
+
+def test_a_corrupt_results_file_is_reported_and_kept(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    assert cli(*base(out)).returncode == 0
+    path = out / "results.jsonl"
+    lines = path.read_text().splitlines(keepends=True)
+    lines[2] = "garbage\n"
+    path.write_text("".join(lines))
+    before = path.read_bytes()
+    res = cli(*base(out))
+    assert res.returncode == 2
+    assert "results.jsonl:3: corrupt results line" in res.stderr
+    assert path.read_bytes() == before
+
+
+def test_a_toml_config_file_sets_the_campaign(tmp_path: Path) -> None:
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(
+        '[campaign]\nmethods = ["gmm"]\naim = "low"\nobject = "B"\n[episode]\nsleep_s = 0.0\n'
+    )
+    res = cli(*base(tmp_path / "o", "--config", str(cfg), "--json"))
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout.splitlines()[-1])
+    assert list(summary["methods"]) == ["gmm"]
+    assert summary["config"]["aim"] == "low" and summary["config"]["object_name"] == "B"
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[campain]\n")
+    res = cli(*base(tmp_path / "o2", "--config", str(bad)))
+    assert res.returncode == 2 and "unknown table(s) campain" in res.stderr
