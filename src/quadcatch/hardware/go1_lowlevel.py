@@ -1,0 +1,255 @@
+"""The real Go1 behind the :class:`~quadcatch.robot.interface.Robot` protocol, over Unitree's
+legged SDK (``unitree_legged_sdk`` v3.8.x for the Go1, its pybind11 module ``robot_interface``).
+
+The SDK's documented Python surface is all this module uses (its ``example_py/example_position.py``
+and ``example_torque.py``)::
+
+    udp = sdk.UDP(LOWLEVEL, 8080, "192.168.123.10", 8007)   # LOWLEVEL = 0xff
+    safe = sdk.Safety(sdk.LeggedType.Go1)
+    cmd, state = sdk.LowCmd(), sdk.LowState()
+    udp.InitCmdData(cmd)
+    loop:  udp.Recv(); udp.GetRecv(state)
+           cmd.motorCmd[i].q / .dq / .Kp / .Kd / .tau = ...
+           safe.PowerProtect(cmd, state, level)            # the SDK's own power protection
+           udp.SetSend(cmd); udp.Send()
+
+Motor indices ``FR_0 … RL_2`` (0…11: leg FR, FL, RR, RL × hip, thigh, calf) are quadcatch's joint
+order, so the mapping is explicit (:data:`SDK_MOTOR_INDEX`) but the identity. The SDK's angles
+are the URDF's, which the menagerie model (and so the simulator) shares. A joint with ``kp = 0``
+gets ``q = PosStopF`` and, with ``kd = 0`` too, ``dq = VelStopF``: the SDK's way of switching the
+motor's position/velocity loop off (``example_torque.py``).
+
+The binding is not on PyPI; it is imported only when a :class:`Go1LowLevelRobot` is made, and a
+missing one raises :class:`~quadcatch.errors.HardwareError` saying how to build it (see
+``docs/hardware.md``). Every command should come through
+:class:`~quadcatch.robot.safety.SafeRobot`; this adapter adds only what the SDK itself offers.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.conventions import CONTROL_DT_S
+from quadcatch.errors import HardwareError
+from quadcatch.hardware.clock import EpisodeClock
+from quadcatch.robot.go1_constants import JOINT_KINDS, LEGS, N_JOINTS
+from quadcatch.robot.interface import JointCommand, RobotState
+
+LOWLEVEL: int = 0xFF
+HIGHLEVEL: int = 0xEE
+POS_STOP_F: float = 2.146e9  # the SDK's PosStopF: "no position target"
+VEL_STOP_F: float = 16000.0  # the SDK's VelStopF: "no velocity target"
+MOTOR_MODE_SERVO: int = 0x0A  # motorCmd.mode: servo (PMSM) mode
+
+#: quadcatch joint index → the SDK's motor index (``d['FR_0'] = 0`` … ``d['RL_2'] = 11``).
+SDK_MOTOR_NAMES: tuple[str, ...] = tuple(f"{leg}_{k}" for leg in LEGS for k in range(3))
+SDK_MOTOR_INDEX: np.ndarray = np.array(
+    [LEGS.index(leg) * 3 + k for leg in LEGS for k in range(len(JOINT_KINDS))], dtype=int
+)
+
+BUILD_HINT = (
+    "the Unitree legged SDK's Python binding `robot_interface` is not importable. Build it "
+    "from source (it is not on PyPI): clone https://github.com/unitreerobotics/unitree_legged_sdk "
+    "at a Go1 release (v3.8.x), install Boost and msgpack-c, then mkdir build && cd build && "
+    "cmake -DPYTHON_BUILD=TRUE .. && make; then point "
+    "QUADCATCH_UNITREE_SDK (or Go1Config.sdk_path) at the folder holding "
+    "robot_interface*.so (lib/python/amd64 or lib/python/arm64). See docs/hardware.md."
+)
+
+
+def import_sdk(sdk_path: str | None = None) -> ModuleType:
+    """Import ``robot_interface``, from ``sdk_path`` or ``$QUADCATCH_UNITREE_SDK`` if given.
+
+    Raises:
+        HardwareError: the binding is missing, with the build instructions.
+    """
+    path = sdk_path or os.environ.get("QUADCATCH_UNITREE_SDK")
+    if path:
+        if not os.path.isdir(path):
+            raise HardwareError(f"unitree SDK path {path!r} is not a directory; {BUILD_HINT}")
+        if path not in sys.path:
+            sys.path.insert(0, path)
+    try:
+        return importlib.import_module("robot_interface")
+    except ImportError as exc:
+        raise HardwareError(f"{BUILD_HINT} (import error: {exc})") from None
+
+
+@dataclass(frozen=True)
+class Go1Config:
+    """How to reach the Go1's low-level controller.
+
+    Attributes:
+        robot_ip: the Go1's MCU on its Ethernet (192.168.123.10 on a stock Go1).
+        robot_port: its low-level UDP port (8007).
+        local_port: our UDP port (8080).
+        control_dt_s: control period [s]; quadcatch controls at 1 kHz (CONTRACT), the SDK's
+            Python examples at 500 Hz.
+        power_protect_level: the SDK's ``Safety.PowerProtect`` factor, 1 … 10 (bigger allows
+            more power); always applied.
+        kd_close_nms_rad: damping sent by :meth:`Go1LowLevelRobot.close` [N m s/rad].
+        sdk_path: folder with ``robot_interface*.so`` (else ``$QUADCATCH_UNITREE_SDK``/sys.path).
+    """
+
+    robot_ip: str = "192.168.123.10"
+    robot_port: int = 8007
+    local_port: int = 8080
+    control_dt_s: float = CONTROL_DT_S
+    power_protect_level: int = 1
+    kd_close_nms_rad: float = 2.0
+    sdk_path: str | None = None
+
+    def __post_init__(self) -> None:
+        require_positive("control_dt_s", self.control_dt_s)
+        require(
+            1 <= self.power_protect_level <= 10,
+            f"power_protect_level must be 1 … 10 (the SDK's PowerProtect factor), got "
+            f"{self.power_protect_level}",
+        )
+        require_non_negative("kd_close_nms_rad", self.kd_close_nms_rad)
+        for name in ("robot_port", "local_port"):
+            port = getattr(self, name)
+            require(0 < port < 65536, f"{name} must be a UDP port 1 … 65535, got {port}")
+
+
+class Go1LowLevelRobot:
+    """The Go1 over the legged SDK's low-level UDP.
+
+    Args:
+        cfg: connection settings.
+        clock: the episode clock [s] (shared with the camera and the safety layer).
+        sleep: how to wait (``time.sleep``; tests pass one that advances a fake clock).
+        send_enabled: ``False`` never sends a motor command (dry run): only state is read.
+        sdk: the ``robot_interface`` module; imported lazily when None.
+    """
+
+    def __init__(
+        self,
+        cfg: Go1Config | None = None,
+        *,
+        clock: Callable[[], float] | None = None,
+        sleep: Callable[[float], None] = time.sleep,
+        send_enabled: bool = True,
+        sdk: ModuleType | Any | None = None,
+    ) -> None:
+        self.cfg = cfg if cfg is not None else Go1Config()
+        self._sdk = sdk if sdk is not None else import_sdk(self.cfg.sdk_path)
+        self._clock: Callable[[], float] = clock if clock is not None else EpisodeClock()
+        self._sleep = sleep
+        self.send_enabled = send_enabled
+        s = self._sdk
+        try:
+            self._udp = s.UDP(LOWLEVEL, self.cfg.local_port, self.cfg.robot_ip, self.cfg.robot_port)
+            self._safe = s.Safety(s.LeggedType.Go1)
+            self._cmd = s.LowCmd()
+            self._low = s.LowState()
+            self._udp.InitCmdData(self._cmd)
+        except (OSError, RuntimeError) as exc:
+            raise HardwareError(
+                f"could not open the Go1 low-level UDP link to {self.cfg.robot_ip}:"
+                f"{self.cfg.robot_port}: {exc}; check the Ethernet cable and that this host is on "
+                "192.168.123.x"
+            ) from None
+        self._command: JointCommand | None = None
+        self._last_tick: int | None = None
+        self._state: RobotState | None = None
+        self._t_next = float(self._clock())
+        self.n_sent = 0
+        self.n_received = 0
+        self._receive()
+
+    # -- Robot protocol -----------------------------------------------------------------------
+    @property
+    def control_dt_s(self) -> float:
+        return self.cfg.control_dt_s
+
+    def state(self) -> RobotState:
+        """The latest state received; its ``t_s`` is when it arrived, so a robot that stopped
+        answering shows up as a stale state to the watchdog."""
+        if self._state is None:
+            raise HardwareError(
+                "no LowState received from the Go1 yet; is it powered, in low-level mode "
+                "(L2+A, L2+B, L1+L2+Start on the remote) and reachable on 192.168.123.10?"
+            )
+        return self._state
+
+    def command(self, cmd: JointCommand) -> None:
+        self._command = cmd
+
+    def step(self) -> RobotState:
+        """Send the pending command (unless dry run), wait for the next tick, read the state."""
+        if self.send_enabled and self._command is not None:
+            self._send(self._command)
+        self._t_next += self.cfg.control_dt_s
+        now = float(self._clock())
+        if self._t_next > now:
+            self._sleep(self._t_next - now)
+        else:
+            self._t_next = now  # late: do not try to catch up with a burst
+        self._receive()
+        return self.state()
+
+    # -- extras -------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Leave the motors in damping mode (kp = 0, kd = ``kd_close_nms_rad``)."""
+        if self.send_enabled:
+            z = np.zeros(N_JOINTS)
+            self._send(JointCommand(z, z, z, np.full(N_JOINTS, self.cfg.kd_close_nms_rad), z))
+
+    @property
+    def raw_state(self) -> Any:
+        """The SDK's ``LowState`` (battery, foot forces, remote) for diagnostics."""
+        return self._low
+
+    def _send(self, cmd: JointCommand) -> None:
+        mc = self._cmd.motorCmd
+        for j in range(N_JOINTS):
+            m = mc[int(SDK_MOTOR_INDEX[j])]
+            kp = float(cmd.kp_nm_rad[j])
+            kd = float(cmd.kd_nms_rad[j])
+            m.mode = MOTOR_MODE_SERVO
+            m.q = float(cmd.q_des_rad[j]) if kp > 0 else POS_STOP_F
+            m.dq = float(cmd.dq_des_rad_s[j]) if (kd > 0 or kp > 0) else VEL_STOP_F
+            m.Kp = kp
+            m.Kd = kd
+            m.tau = float(cmd.tau_ff_nm[j])
+        self._cmd.levelFlag = LOWLEVEL
+        self._safe.PowerProtect(self._cmd, self._low, int(self.cfg.power_protect_level))
+        self._udp.SetSend(self._cmd)
+        self._udp.Send()
+        self.n_sent += 1
+
+    def _receive(self) -> None:
+        self._udp.Recv()
+        self._udp.GetRecv(self._low)
+        low = self._low
+        tick = int(low.tick)
+        if self._state is not None and tick == self._last_tick:
+            return  # nothing new: the state keeps its arrival time and goes stale
+        self._last_tick = tick
+        ms = low.motorState
+        idx = SDK_MOTOR_INDEX
+        q = np.array([ms[int(i)].q for i in idx], dtype=float)
+        dq = np.array([ms[int(i)].dq for i in idx], dtype=float)
+        tau = np.array([ms[int(i)].tauEst for i in idx], dtype=float)
+        imu = low.imu
+        self._state = RobotState(
+            t_s=float(self._clock()),
+            q_rad=q,
+            dq_rad_s=dq,
+            tau_nm=tau,
+            imu_quat_wxyz=np.array(imu.quaternion, dtype=float),  # SDK order (w, x, y, z)
+            imu_gyro_rad_s=np.array(imu.gyroscope, dtype=float),
+            imu_acc_m_s2=np.array(imu.accelerometer, dtype=float),
+        )
+        self.n_received += 1
