@@ -43,7 +43,8 @@ IMU_QUAT_SENSOR: Final[str] = "imu_quat"
 IMU_GYRO_SENSOR: Final[str] = "imu_gyro"
 IMU_ACC_SENSOR: Final[str] = "imu_acc"
 OBJECT_DEFAULT_CLASS: Final[str] = "object"
-ROBOT_COLLISION_GROUP: Final[int] = 3  # as the menagerie [M]
+ROBOT_GEOM_GROUP: Final[int] = 1  # visible by default; there are no visual meshes
+SITE_GROUP: Final[int] = 4  # hidden by default (keeps sites out of rendered images)
 
 # Knee capsule on each calf: a capsule along the calf axis from the knee joint down to
 # KNEE_CAPSULE_LENGTH_M, radius KNEE_CAPSULE_RADIUS_M. ASSUMPTION: sized like the Go1's knee
@@ -244,7 +245,7 @@ def _robot_geom(body: mujoco.MjsBody, cc: ContactConfig, **kw: Any) -> mujoco.Mj
     geom.condim = cc.robot_condim
     geom.friction = [cc.robot_friction, 0.005, 0.0001]
     geom.margin = cc.margin_m
-    geom.group = ROBOT_COLLISION_GROUP
+    geom.group = ROBOT_GEOM_GROUP
     geom.rgba = [0.25, 0.25, 0.28, 1.0]
     return geom
 
@@ -303,7 +304,7 @@ def _add_leg(trunk: mujoco.MjsBody, leg: str, cfg: Go1ModelConfig) -> None:
     knee.priority = cc.knee_priority
     knee.friction = list(cc.knee_friction)
     knee.margin = cc.margin_m
-    knee.group = ROBOT_COLLISION_GROUP
+    knee.group = ROBOT_GEOM_GROUP
     knee.rgba = [0.35, 0.35, 0.38, 1.0]
     foot = calf.add_geom(
         name=c.foot_geom(leg), type=_SPH, size=[c.FOOT_RADIUS_M, 0, 0], pos=[0, 0, -c.CALF_LENGTH_M]
@@ -314,9 +315,11 @@ def _add_leg(trunk: mujoco.MjsBody, leg: str, cfg: Go1ModelConfig) -> None:
     foot.solimp = [*cc.foot_solimp, 0.5, 2.0]
     foot.solref = list(cc.foot_solref)
     foot.margin = cc.margin_m
-    foot.group = ROBOT_COLLISION_GROUP
+    foot.group = ROBOT_GEOM_GROUP
     foot.rgba = [0.1, 0.1, 0.1, 1.0]
-    calf.add_site(name=c.foot_site(leg), pos=[0, 0, -c.CALF_LENGTH_M], size=[0.005, 0, 0])
+    calf.add_site(
+        name=c.foot_site(leg), pos=[0, 0, -c.CALF_LENGTH_M], size=[0.005, 0, 0], group=SITE_GROUP
+    )
 
 
 def _joint(body: mujoco.MjsBody, leg: str, kind: str, axis: tuple[int, int, int]) -> None:
@@ -352,6 +355,8 @@ def build_go1_spec(cfg: Go1ModelConfig | None = None) -> mujoco.MjSpec:
     spec.option.iterations = cfg.iterations
     spec.option.ls_iterations = cfg.ls_iterations
     spec.visual.quality.shadowsize = 1024
+    spec.visual.global_.offwidth = 1280  # off-screen buffer for videos / onboard frames
+    spec.visual.global_.offheight = 720
     spec.stat.center = [0.0, 0.0, 0.3]
     spec.stat.extent = 1.0
 
@@ -374,8 +379,10 @@ def build_go1_spec(cfg: Go1ModelConfig | None = None) -> mujoco.MjSpec:
     trunk.add_freejoint(name=c.ROOT_JOINT)
     _inertial(trunk, c.TRUNK_INERTIAL, cfg.mass_scale)
     _add_trunk_geoms(trunk, cc)
-    trunk.add_site(name=c.IMU_SITE, pos=[0, 0, 0], size=[0.01, 0, 0])
-    trunk.add_site(name=CAMERA_MOUNT_SITE, pos=list(CAMERA_MOUNT_POS_M), size=[0.01, 0, 0])
+    trunk.add_site(name=c.IMU_SITE, pos=[0, 0, 0], size=[0.01, 0, 0], group=SITE_GROUP)
+    trunk.add_site(
+        name=CAMERA_MOUNT_SITE, pos=list(CAMERA_MOUNT_POS_M), size=[0.01, 0, 0], group=SITE_GROUP
+    )
     for leg in c.LEGS:
         _add_leg(trunk, leg, cfg)
 

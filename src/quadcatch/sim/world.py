@@ -64,6 +64,8 @@ class WorldConfig:
         encoder_noise_rad: σ of Gaussian noise on measured joint angles [rad] (0 = exact).
         gyro_noise_rad_s: σ of Gaussian noise on the measured angular velocity [rad/s].
         seed: default seed of :meth:`World.reset`.
+        kneel_trunk_pos_m: trunk position of the kneeling keyframe [m] (go1_constants).
+        kneel_trunk_quat_wxyz: trunk orientation of the kneeling keyframe (go1_constants).
     """
 
     sim_dt_s: float = SIM_DT_S
@@ -75,6 +77,8 @@ class WorldConfig:
     encoder_noise_rad: float = 0.0
     gyro_noise_rad_s: float = 0.0
     seed: int = 0
+    kneel_trunk_pos_m: tuple[float, float, float] = c.KNEEL_TRUNK_POS_M
+    kneel_trunk_quat_wxyz: tuple[float, float, float, float] = c.KNEEL_TRUNK_QUAT
 
     def __post_init__(self) -> None:
         require_positive("WorldConfig.sim_dt_s", self.sim_dt_s)
@@ -88,6 +92,15 @@ class WorldConfig:
         require_non_negative("WorldConfig.hold_kd_nms_rad", self.hold_kd_nms_rad)
         require_non_negative("WorldConfig.encoder_noise_rad", self.encoder_noise_rad)
         require_non_negative("WorldConfig.gyro_noise_rad_s", self.gyro_noise_rad_s)
+        require(
+            len(self.kneel_trunk_pos_m) == 3 and len(self.kneel_trunk_quat_wxyz) == 4,
+            "WorldConfig.kneel_trunk_pos_m needs 3 values and kneel_trunk_quat_wxyz 4",
+        )
+        require(
+            float(np.linalg.norm(self.kneel_trunk_quat_wxyz)) > 0.5,
+            f"WorldConfig.kneel_trunk_quat_wxyz must be a unit quaternion, got "
+            f"{self.kneel_trunk_quat_wxyz}",
+        )
 
     @property
     def n_substeps(self) -> int:
@@ -165,11 +178,20 @@ def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
     return idx
 
 
+KneelPose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
+
+
 def _place_robot(
-    model: mujoco.MjModel, data: mujoco.MjData, keyframe: str, qsl: slice | np.ndarray, root_q: int
+    data: mujoco.MjData,
+    keyframe: str,
+    qsl: slice | np.ndarray,
+    root_q: int,
+    kneel_trunk: KneelPose = (c.KNEEL_TRUNK_POS_M, c.KNEEL_TRUNK_QUAT),
 ) -> None:
+    pos: tuple[float, ...]
+    quat: tuple[float, ...]
     if keyframe == "kneel":
-        pos, quat, q = c.KNEEL_TRUNK_POS_M, c.KNEEL_TRUNK_QUAT, c.kneel_q()
+        (pos, quat), q = kneel_trunk, c.kneel_q()
     elif keyframe == "home":
         pos, quat, q = c.HOME_TRUNK_POS_M, c.HOME_TRUNK_QUAT, c.home_q()
     else:
@@ -177,27 +199,30 @@ def _place_robot(
     data.qpos[root_q : root_q + 3] = pos
     data.qpos[root_q + 3 : root_q + 7] = np.asarray(quat) / np.linalg.norm(quat)
     data.qpos[qsl] = q
+    data.qvel[:] = 0.0
 
 
-@lru_cache(maxsize=4)
+@lru_cache(maxsize=8)
 def measure_kneel_feedforward(
     model_cfg: Go1ModelConfig,
+    kneel_trunk: KneelPose = (c.KNEEL_TRUNK_POS_M, c.KNEEL_TRUNK_QUAT),
     settle_s: float = 2.0,
     kp_nm_rad: float = 400.0,
     kd_nms_rad: float = 8.0,
 ) -> KneelFeedforward:
     """Feed-forward torques that hold the kneeling keyframe, measured from a stiff settle.
 
-    The robot-only model starts in the kneeling keyframe under stiff joint PD (ideal actuators,
-    ``kp_nm_rad``), settles for ``settle_s``, and the mean PD torque over the last 0.5 s is the
-    gravity/contact load each joint carries there. With that as ``tau_ff`` a much softer PD holds
-    the same pose (SIM-NOTES: K_p 50 + this feed-forward held 10 s; pure PD sags 5–7°).
+    The robot-only model starts in the kneeling keyframe (trunk pose ``kneel_trunk``, joints
+    :func:`go1_constants.kneel_q`) under stiff joint PD (ideal actuators, ``kp_nm_rad``), settles
+    for ``settle_s``, and the mean PD torque over the last 0.5 s is the gravity/contact load each
+    joint carries there. With that as ``tau_ff`` a much softer PD holds the same pose
+    (SIM-NOTES: K_p 50 + this feed-forward held 10 s; pure PD sags 5–7°).
     """
     model = build_go1_spec(model_cfg).compile()
     data = mujoco.MjData(model)
     qadr, vadr = _joint_addresses(model)
     qsl, vsl = _as_slice(qadr), _as_slice(vadr)
-    _place_robot(model, data, "kneel", qsl, 0)
+    _place_robot(data, "kneel", qsl, 0, kneel_trunk)
     mujoco.mj_forward(model, data)
     q_des = c.kneel_q()
     n = round(settle_s / model.opt.timestep)
@@ -277,7 +302,11 @@ class World:
         self._s_gyro = sensor_slice(IMU_GYRO_SENSOR)
         self._s_acc = sensor_slice(IMU_ACC_SENSOR)
         self.actuator = ActuatorModel(self.cfg.actuator, self.cfg.sim_dt_s)
-        self.feedforward = measure_kneel_feedforward(self.cfg.model_config())
+        self._kneel_trunk: KneelPose = (
+            self.cfg.kneel_trunk_pos_m,
+            self.cfg.kneel_trunk_quat_wxyz,
+        )
+        self.feedforward = measure_kneel_feedforward(self.cfg.model_config(), self._kneel_trunk)
         self._hold = JointCommand.pd(
             c.kneel_q(),
             self.cfg.hold_kp_nm_rad,
@@ -286,9 +315,11 @@ class World:
         )
         self.robot = SimRobot(self)
         self.rng = np.random.default_rng(self.cfg.seed)
-        self.catch_frame = CatchFrame.from_kneel_keyframe()
-        self.workspace = Workspace(self.catch_frame)
+        self.catch_frame = CatchFrame.from_trunk_pose(
+            np.array(self._kneel_trunk[0]), np.array(self._kneel_trunk[1])
+        )
         self.T_world_C = self.catch_frame.T_world_C
+        self.workspace = Workspace(self.catch_frame)
         self.reset(self.cfg.seed)
 
     # -- time and reset ------------------------------------------------------------------------
@@ -303,7 +334,7 @@ class World:
         hold command (so there is no zero-torque gap while the first command is in flight)."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        _place_robot(m, d, keyframe, self._qsl, self._root_q)
+        _place_robot(d, keyframe, self._qsl, self._root_q, self._kneel_trunk)
         mujoco.mj_forward(m, d)
         self.rng = np.random.default_rng(self.cfg.seed if seed is None else seed)
         self.keyframe = keyframe

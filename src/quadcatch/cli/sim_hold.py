@@ -1,0 +1,119 @@
+"""``quadcatch sim hold`` — the simulated Go1 holds the kneeling pose; prints the hold figures.
+
+A thin shell over :func:`quadcatch.sim.kneel.run_kneel_hold`: pitch drift, largest slip of a
+ground contact, largest torque / limit ratio; optionally an external-view MP4 (headless,
+``MUJOCO_GL=egl``) or MuJoCo's interactive viewer where a display exists.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Callable
+
+if "mujoco" not in sys.modules and not (
+    os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+):
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering unless the user chose
+
+from quadcatch.cli._common import log, print_json
+from quadcatch.errors import HardwareError, InputError
+
+
+def add_parser(simsub: argparse._SubParsersAction) -> None:
+    p = simsub.add_parser(
+        "hold",
+        help="hold the kneeling pose and report pitch drift, slip and torque ratio",
+        description=(
+            "Reset the simulated Go1 to the kneeling keyframe and hold it with joint PD + "
+            "feed-forward at 1 kHz. Prints trunk_pitch_drift_deg, max_slip_m, max_torque_ratio."
+        ),
+    )
+    p.add_argument("--seconds", type=float, default=10.0, help="simulated duration [s] (10)")
+    p.add_argument("--video", metavar="FILE", help="write an external-view MP4 (headless)")
+    p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer")
+    p.add_argument("--seed", type=int, default=0, help="reset seed (0)")
+    p.add_argument("--delay-ms", type=float, default=None, help="actuator command delay [ms]")
+    p.add_argument("--lag-ms", type=float, default=None, help="actuator torque lag τ [ms]")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from quadcatch.sim.actuator import ActuatorConfig
+    from quadcatch.sim.kneel import run_kneel_hold
+    from quadcatch.sim.world import World, WorldConfig
+
+    if not (args.seconds > 0) or args.seconds > 3600:
+        raise InputError(f"--seconds must be in (0, 3600], got {args.seconds}")
+    if args.video and args.viewer:
+        raise InputError("choose one of --video and --viewer")
+    act = ActuatorConfig()
+    if args.delay_ms is not None:
+        act = dataclasses.replace(act, delay_s=args.delay_ms / 1000.0)
+    if args.lag_ms is not None:
+        act = dataclasses.replace(act, lag_tau_s=args.lag_ms / 1000.0)
+    cfg = WorldConfig(actuator=act, seed=args.seed)
+    world = World(cfg)
+    on_tick: Callable[[World], None] | None = None
+    recorder = None
+    viewer = None
+    if args.video:
+        from quadcatch.sim.video import VideoRecorder
+
+        recorder = VideoRecorder(world.model, args.video)
+        on_tick = recorder
+    elif args.viewer:
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise HardwareError("--viewer needs a display (DISPLAY is not set); use --video FILE")
+        import mujoco.viewer
+
+        viewer = mujoco.viewer.launch_passive(world.model, world.data)
+        t_wall0 = time.perf_counter()
+
+        def sync(w: World) -> None:
+            if round(w.t_s * 1000) % 16 == 0:  # ≈ 60 Hz, paced to real time
+                viewer.sync()
+                lag = w.t_s - (time.perf_counter() - t_wall0)
+                if lag > 0:
+                    time.sleep(lag)
+
+        on_tick = sync
+    t0 = time.perf_counter()
+    try:
+        report = run_kneel_hold(world, args.seconds, on_tick=on_tick)
+    finally:
+        if recorder is not None:
+            recorder.close()
+        if viewer is not None:
+            viewer.close()
+    wall = time.perf_counter() - t0
+    out = report.to_dict()
+    out.update(
+        {
+            "wall_s": wall,
+            "actuator_delay_s": act.delay_s,
+            "actuator_lag_tau_s": act.lag_tau_s,
+            "hold_kp_nm_rad": cfg.hold_kp_nm_rad,
+            "hold_kd_nms_rad": cfg.hold_kd_nms_rad,
+            "video": args.video,
+            "video_frames": recorder.writer.frames_written if recorder is not None else 0,
+        }
+    )
+    if args.json:
+        print_json(out)
+    else:
+        if args.video:
+            log(f"wrote {args.video} ({out['video_frames']} frames)")
+        print(
+            f"held {report.seconds:.1f} s at pitch {report.trunk_pitch_deg:.2f}°: "
+            f"pitch drift {report.trunk_pitch_drift_deg:.3f}° (final "
+            f"{report.final_pitch_drift_deg:+.3f}°), max slip {report.max_slip_m * 1000:.2f} mm, "
+            f"max torque/limit {report.max_torque_ratio:.3f}, "
+            f"{'FELL' if report.fell else 'stable'}; wall {wall:.2f} s"
+        )
+    return 0
