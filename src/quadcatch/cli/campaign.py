@@ -37,7 +37,7 @@ _CLI_KEYS = {
 }
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "campaign",
         help="run many throws per catch method (Table I), resumable and parallel",

@@ -1,0 +1,105 @@
+"""``quadcatch reproduce`` — every experiment of the paper's Sec. IV and the sensitivity studies
+into one folder with a markdown report (:mod:`quadcatch.experiments.report`)."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+
+from quadcatch.cli._common import log, print_json
+from quadcatch.errors import ConfigError
+from quadcatch.experiments.campaign import BUILTIN_METHODS, PERCEPTION_MODES
+from quadcatch.experiments.report import ReproduceConfig, reproduce
+from quadcatch.experiments.studies import ALL_STUDIES
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "reproduce",
+        help="run Table I, the low throws, the limits, the sweeps and the figures into a report",
+        description=(
+            "Run every study (Table I, low throws, workspace limits, aim offset, sensitivity "
+            "sweeps) and Figs. 5-6 into --out with report.md. Re-running with the same --out "
+            "resumes campaign by campaign."
+        ),
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--quick", action="store_true", help="small version of every study (CI)")
+    p.add_argument("--seed", type=int, default=0, help="seed shared by every campaign")
+    p.add_argument(
+        "--perception",
+        choices=PERCEPTION_MODES,
+        default="yolo",
+        help="yolo (default: the shipped detector on rendered frames) or oracle",
+    )
+    p.add_argument("--workers", type=int, default=1, help="processes per campaign")
+    p.add_argument(
+        "--studies",
+        default=",".join(ALL_STUDIES),
+        help=f"comma-separated subset of: {', '.join(ALL_STUDIES)}",
+    )
+    p.add_argument(
+        "--methods",
+        default=",".join(BUILTIN_METHODS),
+        help="methods compared (built-ins or mypkg.module:MyMethod)",
+    )
+    p.add_argument("--throws", type=int, help="throws per method and campaign (overrides presets)")
+    p.add_argument("--no-paper-figures", action="store_true", help="skip Fig. 5 and Fig. 6")
+    p.add_argument("--json", action="store_true", help="print the summaries as one JSON object")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
+    p.set_defaults(func=handle)
+
+
+def _names(text: str, what: str) -> tuple[str, ...]:
+    names = tuple(s.strip() for s in text.split(",") if s.strip())
+    if not names:
+        raise ConfigError(f"--{what} must name at least one, got {text!r}")
+    return names
+
+
+def handle(args: argparse.Namespace) -> int:
+    cfg = ReproduceConfig(
+        quick=args.quick,
+        seed=args.seed,
+        perception=args.perception,
+        workers=args.workers,
+        studies=_names(args.studies, "studies"),
+        methods=_names(args.methods, "methods"),
+        throws=args.throws,
+        extra_figures=not args.no_paper_figures,
+    )
+    parts = [
+        "quadcatch",
+        "reproduce",
+        "--out",
+        args.out,
+        "--perception",
+        args.perception,
+        "--seed",
+        str(args.seed),
+        "--workers",
+        str(args.workers),
+    ]
+    parts += ["--quick"] if args.quick else []
+    if cfg.studies != ALL_STUDIES:
+        parts += ["--studies", ",".join(cfg.studies)]
+    if cfg.methods != BUILTIN_METHODS:
+        parts += ["--methods", ",".join(cfg.methods)]
+    parts += ["--throws", str(args.throws)] if args.throws is not None else []
+    parts += ["--no-paper-figures"] if args.no_paper_figures else []
+    command = " ".join(shlex.quote(a) for a in parts)
+    res = reproduce(args.out, cfg, progress=not args.no_progress, command=command)
+    if args.json:
+        print_json(
+            {
+                "report": str(res.report_md),
+                "wall_s": res.wall_s,
+                "summaries": {
+                    st: {c: s["methods"] for c, s in cs.items()} for st, cs in res.summaries.items()
+                },
+            }
+        )
+    else:
+        print(res.report_md.read_text())
+        log(f"reproduce: report in {res.report_md} ({res.wall_s:.0f} s)")
+    return 0

@@ -1,0 +1,261 @@
+"""Figures of the experiments: the paper's Fig. 5 and Fig. 6, success curves, Table I bars.
+
+Every function takes plain arrays or summaries and writes one PNG (matplotlib's Agg backend, no
+display needed); nothing here runs a simulation.
+
+* :func:`plot_prediction` — the paper's Fig. 5: the trajectory predicted from the first 3
+  observations against the one from all of them, with the observations and the true path.
+* :func:`plot_reach_gmm` — the paper's Fig. 6: the demonstrations' catch positions with the
+  fitted mixture's density, side (x–z) and front (y–z) views.
+* :func:`plot_success_curves` — success rate with Wilson 95 % intervals per method against a
+  swept value (sensitivity studies, aim offset).
+* :func:`plot_table` — success rates and mean power per method, as bars with intervals.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["plot_prediction", "plot_reach_gmm", "plot_success_curves", "plot_table"]
+
+METHOD_COLOURS = {"plane": "#1f77b4", "min-distance": "#ff7f0e", "gmm": "#2ca02c"}
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _colour(method: str, k: int) -> str:
+    return METHOD_COLOURS.get(method, f"C{3 + k}")
+
+
+def _save(fig: Any, path: str | Path) -> Path:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(p, dpi=120)
+    _plt().close(fig)
+    return p
+
+
+def plot_prediction(
+    path: str | Path,
+    t_obs_s: np.ndarray,
+    p_obs_C_m: np.ndarray,
+    predict_first: Callable[[np.ndarray], np.ndarray],
+    predict_all: Callable[[np.ndarray], np.ndarray],
+    *,
+    t_truth_s: np.ndarray | None = None,
+    p_truth_C_m: np.ndarray | None = None,
+    n_first: int = 3,
+    x_offset_m: float | None = None,
+    title: str = "",
+) -> Path:
+    """The paper's Fig. 5: prediction from the first ``n_first`` vs all observations.
+
+    Args:
+        path: PNG to write.
+        t_obs_s: (n,) capture times of the used observations [s].
+        p_obs_C_m: (n, 3) observed positions in C [m].
+        predict_first: t (m,) → (m, 3), the predictor fitted on the first ``n_first``.
+        predict_all: the same, fitted on all n.
+        t_truth_s, p_truth_C_m: the object's true path (optional).
+        x_offset_m: draw the plane-intersection catch plane.
+    """
+    plt = _plt()
+    t_obs = np.asarray(t_obs_s, float)
+    p_obs = np.asarray(p_obs_C_m, float)
+    t_end = float(t_truth_s[-1]) if t_truth_s is not None else float(t_obs[-1]) + 0.15
+    tt = np.linspace(float(t_obs[0]), t_end, 200)
+    first, every = predict_first(tt), predict_all(tt)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, (i, j, xl, yl) in zip(
+        axes, [(0, 2, "x [m]", "z [m]"), (1, 2, "y [m]", "z [m]")], strict=True
+    ):
+        if p_truth_C_m is not None:
+            ax.plot(
+                p_truth_C_m[:, i],
+                p_truth_C_m[:, j],
+                color="0.6",
+                lw=3,
+                alpha=0.5,
+                label="true path",
+            )
+        ax.plot(
+            first[:, i], first[:, j], "--", color="#d62728", label=f"predicted from first {n_first}"
+        )
+        ax.plot(
+            every[:, i], every[:, j], "-", color="#1f77b4", label=f"predicted from all {len(t_obs)}"
+        )
+        ax.plot(p_obs[:n_first, i], p_obs[:n_first, j], "o", color="#d62728", ms=7)
+        ax.plot(
+            p_obs[n_first:, i], p_obs[n_first:, j], "o", color="#1f77b4", ms=5, label="observations"
+        )
+        if x_offset_m is not None and i == 0:
+            ax.axvline(x_offset_m, color="k", lw=0.8, ls=":", label="catch plane x_offset")
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.grid(alpha=0.3)
+    axes[0].invert_xaxis()  # the object flies towards −x, drawn left to right
+    axes[0].set_title("side view (catch frame C)")
+    axes[1].set_title("front view")
+    axes[1].legend(fontsize=8, loc="best")
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)
+
+
+def plot_reach_gmm(
+    path: str | Path,
+    points_C_m: np.ndarray,
+    logpdf: Callable[[np.ndarray], np.ndarray],
+    *,
+    means_C_m: np.ndarray | None = None,
+    title: str = "",
+) -> Path:
+    """The paper's Fig. 6: demonstrations and the mixture density, side and front views.
+
+    The density is shown on the plane through the best mean (x–z at that y, y–z at that x).
+
+    Args:
+        points_C_m: (n, 3) successful catch positions of the demonstrations [m, C].
+        logpdf: (m, 3) → (m,) log density of the fitted mixture.
+        means_C_m: (K, 3) component means, drawn as crosses.
+    """
+    plt = _plt()
+    pts = np.asarray(points_C_m, float)
+    centre = pts.mean(axis=0) if means_C_m is None else np.asarray(means_C_m, float)[0]
+    lo, hi = pts.min(axis=0) - 0.05, pts.max(axis=0) + 0.05
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    for ax, (i, j, xl, yl) in zip(
+        axes, [(0, 2, "x [m]", "z [m]"), (1, 2, "y [m]", "z [m]")], strict=True
+    ):
+        a, b = np.meshgrid(np.linspace(lo[i], hi[i], 120), np.linspace(lo[j], hi[j], 120))
+        q = np.tile(centre, (a.size, 1))
+        q[:, i], q[:, j] = a.ravel(), b.ravel()
+        dens = np.exp(np.asarray(logpdf(q), float)).reshape(a.shape)
+        cf = ax.contourf(a, b, dens, levels=12, cmap="viridis")
+        ax.scatter(
+            pts[:, i],
+            pts[:, j],
+            s=10,
+            c="w",
+            edgecolors="k",
+            linewidths=0.4,
+            label=f"demonstrations (n={len(pts)})",
+        )
+        if means_C_m is not None:
+            m = np.asarray(means_C_m, float)
+            ax.plot(m[:, i], m[:, j], "rx", ms=10, mew=2, label="component means")
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_aspect("equal")
+        fig.colorbar(cf, ax=ax, label="density [1/m³]")
+    axes[0].set_title("side view")
+    axes[1].set_title("front view")
+    axes[1].legend(fontsize=8, loc="lower right")
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)
+
+
+def plot_success_curves(
+    path: str | Path,
+    curves: Mapping[str, Sequence[tuple[float, Mapping[str, Any]]]],
+    *,
+    x_label: str,
+    default_x: float | None = None,
+    title: str = "",
+) -> Path:
+    """Success rate per method against a swept value, with Wilson 95 % intervals.
+
+    Args:
+        curves: series name → [(x, campaign summary["methods"])…]; one panel per series.
+        x_label: axis label with unit.
+        default_x: mark the default configuration's value.
+    """
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(curves), figsize=(5.2 * len(curves), 3.8), squeeze=False)
+    for ax, (series, pts) in zip(axes[0], curves.items(), strict=True):
+        pts = sorted(pts, key=lambda p: p[0])
+        methods = list(pts[0][1]) if pts else []
+        n_m = max(len(methods), 1)
+        span = (pts[-1][0] - pts[0][0]) if len(pts) > 1 else 1.0
+        for k, m in enumerate(methods):
+            xs = np.array([p[0] for p in pts]) + (k - (n_m - 1) / 2) * 0.012 * span
+            rate = np.array([p[1][m]["success_rate"] for p in pts], float)
+            lo = np.array([p[1][m]["ci95"][0] for p in pts], float)
+            hi = np.array([p[1][m]["ci95"][1] for p in pts], float)
+            ax.errorbar(
+                xs,
+                100 * rate,
+                yerr=100 * np.vstack([rate - lo, hi - rate]),
+                marker="o",
+                capsize=3,
+                color=_colour(m, k),
+                label=m,
+            )
+        if default_x is not None:
+            ax.axvline(default_x, color="0.5", ls=":", lw=1, label="default")
+        ax.set_ylim(-3, 103)
+        ax.set_xlabel(x_label)
+        ax.set_ylabel("success [%]")
+        ax.grid(alpha=0.3)
+        if series:
+            ax.set_title(series)
+        ax.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)
+
+
+def plot_table(
+    path: str | Path, groups: Mapping[str, Mapping[str, Any]], *, title: str = ""
+) -> Path:
+    """Success rate (with Wilson intervals) and mean power per method, one bar group per
+    campaign (e.g. centre, low, right, left, up)."""
+    plt = _plt()
+    names = list(groups)
+    methods = list(next(iter(groups.values()))) if groups else []
+    width = 0.8 / max(len(methods), 1)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.8))
+    x = np.arange(len(names))
+    for k, m in enumerate(methods):
+        rate = np.array([groups[g][m]["success_rate"] or 0.0 for g in names])
+        lo = np.array([groups[g][m]["ci95"][0] for g in names])
+        hi = np.array([groups[g][m]["ci95"][1] for g in names])
+        pw = np.array(
+            [
+                np.nan if groups[g][m]["mean_power_w"] is None else groups[g][m]["mean_power_w"]
+                for g in names
+            ]
+        )
+        off = x + (k - (len(methods) - 1) / 2) * width
+        a1.bar(
+            off,
+            100 * rate,
+            width,
+            yerr=100 * np.vstack([rate - lo, hi - rate]),
+            capsize=3,
+            color=_colour(m, k),
+            label=m,
+        )
+        a2.bar(off, pw, width, color=_colour(m, k), label=m)
+    for ax, yl in ((a1, "success [%] (95 % CI)"), (a2, "mean total power [W]")):
+        ax.set_xticks(x, names)
+        ax.set_ylabel(yl)
+        ax.grid(alpha=0.3, axis="y")
+    a1.set_ylim(0, 105)
+    a1.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return _save(fig, path)

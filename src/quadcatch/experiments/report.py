@@ -1,0 +1,422 @@
+"""``quadcatch reproduce``: every study of :mod:`quadcatch.experiments.studies` into one folder,
+with a markdown report of the tables and figures (paper Sec. IV, Table I, Figs. 5–6).
+
+Layout of ``out``::
+
+    report.md            the report (tables, comparisons, figures, the command that made it)
+    report.json          every campaign's summary, machine-readable
+    figures/*.png        Table I bars, success curves, Fig. 5, Fig. 6
+    <study>/<campaign>/  one campaign folder each (manifest.json, results.jsonl, summary.*)
+
+Each campaign folder is resumable on its own (:func:`~quadcatch.experiments.campaign.run_campaign`),
+so an interrupted ``reproduce`` continues where it stopped when run again with the same options.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from quadcatch import __version__
+from quadcatch.config import require
+from quadcatch.experiments import figures
+from quadcatch.experiments.campaign import (
+    BUILTIN_METHODS,
+    PERCEPTION_MODES,
+    git_revision,
+    run_campaign,
+)
+from quadcatch.experiments.stats import compare_rates
+from quadcatch.experiments.studies import ALL_STUDIES, Study, make_study
+
+__all__ = ["ReproduceConfig", "ReproduceResult", "reproduce", "study_markdown"]
+
+
+@dataclass(frozen=True)
+class ReproduceConfig:
+    """What ``quadcatch reproduce`` runs.
+
+    Attributes:
+        quick: the small version of every study (CI).
+        seed: the seed every campaign shares.
+        perception: ``yolo`` or ``oracle``.
+        workers: processes per campaign.
+        studies: which presets (default: all).
+        methods: methods compared.
+        throws: throws per method and campaign, overriding every preset's.
+        episode_fn: the episode function (None = the simulator).
+        extra_figures: Fig. 5 and Fig. 6 (they need the simulator and the shipped GMM).
+    """
+
+    quick: bool = False
+    seed: int = 0
+    perception: str = "yolo"
+    workers: int = 1
+    studies: tuple[str, ...] = ALL_STUDIES
+    methods: tuple[str, ...] = BUILTIN_METHODS
+    throws: int | None = None
+    episode_fn: str | None = None
+    extra_figures: bool = True
+
+    def __post_init__(self) -> None:
+        require(
+            self.perception in PERCEPTION_MODES,
+            f"unknown perception {self.perception!r}; choose from {', '.join(PERCEPTION_MODES)}",
+        )
+        unknown = [s for s in self.studies if s not in ALL_STUDIES]
+        require(
+            not unknown,
+            f"unknown stud(y/ies) {', '.join(unknown)}; choose from {', '.join(ALL_STUDIES)}",
+        )
+        require(len(self.studies) > 0, "studies must name at least one study")
+        require(self.workers >= 1, f"workers must be ≥ 1, got {self.workers}")
+
+
+@dataclass
+class ReproduceResult:
+    """Where the report is, and every campaign summary by study and campaign name."""
+
+    out: Path
+    report_md: Path
+    summaries: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
+    figures: list[Path] = field(default_factory=list)
+    wall_s: float = 0.0
+
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.0f}"
+
+
+def _rate_cell(s: Mapping[str, Any]) -> str:
+    return (
+        f"{_pct(s['success_rate'])} ({_pct(s['ci95'][0])}–{_pct(s['ci95'][1])}) "
+        f"[{s['successes']}/{s['n']}]"
+    )
+
+
+def study_markdown(study: Study, summaries: Mapping[str, Mapping[str, Any]]) -> str:
+    """One study's table: a row per campaign, a column per method (success % (95 % CI)
+    [caught/thrown]), then mean power rows for the paper's Table I shape."""
+    methods = list(next(iter(summaries.values()))["methods"])
+    first = "value" if study.x_label else "throws"
+    lines = [f"| {first} | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
+    for c in study.campaigns:
+        ms = summaries[c.name]["methods"]
+        lines.append(f"| {c.label} | " + " | ".join(_rate_cell(ms[m]) for m in methods) + " |")
+    if not study.x_label:
+        for c in study.campaigns:
+            ms = summaries[c.name]["methods"]
+            cells = [
+                "–" if ms[m]["mean_power_w"] is None else f"{ms[m]['mean_power_w']:.2f}"
+                for m in methods
+            ]
+            lines.append(f"| {c.label}: mean total power [W] | " + " | ".join(cells) + " |")
+            cells = [
+                "–" if ms[m]["mean_power_mech_w"] is None else f"{ms[m]['mean_power_mech_w']:.2f}"
+                for m in methods
+            ]
+            lines.append(f"| {c.label}: mean mechanical power [W] | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def comparison_markdown(summary: Mapping[str, Any], reference: str = "gmm") -> str:
+    """``reference`` against every other method: difference of success rates with its Newcombe
+    95 % interval and Fisher's exact p-value."""
+    ms = summary["methods"]
+    if reference not in ms:
+        return ""
+    r = ms[reference]
+    rows = []
+    for m, s in ms.items():
+        if m == reference or not s["n"] or not r["n"]:
+            continue
+        c = compare_rates(r["successes"], r["n"], s["successes"], s["n"])
+        rows.append(
+            f"| {reference} − {m} | {100 * c.difference:+.0f} | "
+            f"{100 * c.ci95[0]:+.0f} to {100 * c.ci95[1]:+.0f} | {c.p_value:.3g} |"
+        )
+    if not rows:
+        return ""
+    return "\n".join(
+        ["| comparison | difference [points] | 95 % CI | Fisher p |", "|---|---|---|---|", *rows]
+    )
+
+
+def _study_figure(study: Study, summaries: Mapping[str, Mapping[str, Any]], fig_dir: Path) -> Path:
+    if study.x_label is None:
+        groups = {c.label: summaries[c.name]["methods"] for c in study.campaigns}
+        return figures.plot_table(fig_dir / f"{study.name}.png", groups, title=study.title)
+    curves: dict[str, list[tuple[float, Mapping[str, Any]]]] = {}
+    for c in study.campaigns:
+        curves.setdefault(c.series or "", []).append(
+            (float(c.x if c.x is not None else 0.0), summaries[c.name]["methods"])
+        )
+    return figures.plot_success_curves(
+        fig_dir / f"{study.name}.png",
+        curves,
+        x_label=study.x_label,
+        default_x=study.default_x,
+        title=study.title,
+    )
+
+
+def reproduce(
+    out: str | Path,
+    cfg: ReproduceConfig,
+    *,
+    progress: bool = True,
+    command: str | None = None,
+    extra_figures: Callable[[Path, ReproduceConfig], list[tuple[str, Path, str]]] | None = None,
+) -> ReproduceResult:
+    """Run every study of ``cfg`` into ``out`` and write ``report.md`` / ``report.json``.
+
+    Args:
+        out: output folder; an interrupted run resumes (campaign by campaign).
+        cfg: what to run.
+        progress: progress bars on stderr.
+        command: the command line to print in the report.
+        extra_figures: makes Fig. 5 / Fig. 6 into the figures folder and returns (title, path,
+            caption) for each; default :func:`paper_figures` when ``cfg.extra_figures``.
+
+    Returns:
+        The :class:`ReproduceResult`.
+    """
+    t0 = time.perf_counter()
+    out = Path(out)
+    fig_dir = out / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    studies = [
+        make_study(
+            n,
+            quick=cfg.quick,
+            seed=cfg.seed,
+            perception=cfg.perception,
+            methods=cfg.methods,
+            throws=cfg.throws,
+            episode_fn=cfg.episode_fn,
+        )
+        for n in cfg.studies
+    ]
+    result = ReproduceResult(out=out, report_md=out / "report.md")
+    sections: list[str] = []
+    for study in studies:
+        sums: dict[str, dict[str, Any]] = {}
+        for c in study.campaigns:
+            if progress:
+                print(f"reproduce: {study.name} / {c.label}", file=sys.stderr)
+            res = run_campaign(
+                c.config, out / study.name / _safe(c.name), workers=cfg.workers, progress=progress
+            )
+            sums[c.name] = res.summary
+        result.summaries[study.name] = sums
+        fig = _study_figure(study, sums, fig_dir)
+        result.figures.append(fig)
+        n_throws = sorted({c.config.throws for c in study.campaigns})
+        part = [
+            f"## {study.title}",
+            "",
+            f"{'/'.join(map(str, n_throws))} throws per method and campaign, object "
+            f"{study.campaigns[0].config.object_name}, perception {cfg.perception}, seed "
+            f"{cfg.seed}; success % (Wilson 95 % CI) [caught/thrown].",
+            "",
+            study_markdown(study, sums),
+            "",
+        ]
+        if study.name in ("table1", "low"):
+            comp = comparison_markdown(next(iter(sums.values())))
+            if comp:
+                part += [comp, ""]
+        part += [f"![{study.title}](figures/{fig.name})", ""]
+        sections.append("\n".join(part))
+    if cfg.extra_figures:
+        maker = extra_figures if extra_figures is not None else paper_figures
+        for title, path, caption in maker(fig_dir, cfg):
+            result.figures.append(path)
+            sections.append(f"## {title}\n\n{caption}\n\n![{title}](figures/{path.name})\n")
+    result.wall_s = time.perf_counter() - t0
+    header = [
+        "# quadcatch reproduction report",
+        "",
+        f"- command: `{command or 'quadcatch reproduce'}`",
+        f"- quadcatch {__version__}, git {git_revision() or 'unknown'}, "
+        f"{datetime.now(UTC).isoformat(timespec='seconds')}",
+        f"- perception {cfg.perception}, seed {cfg.seed}, {'quick' if cfg.quick else 'full'} "
+        f"studies, {cfg.workers} worker(s), {result.wall_s:.0f} s wall time",
+        "- every rate is a fraction of throws with its Wilson 95 % interval; power is averaged "
+        "over successful catches only (paper Table I); each campaign folder holds its "
+        "manifest (configuration, seeds, model hashes) and per-throw JSON lines",
+        "",
+    ]
+    result.report_md.write_text("\n".join(header + sections))
+    (out / "report.json").write_text(
+        json.dumps(
+            {
+                "config": {
+                    **cfg.__dict__,
+                    "studies": list(cfg.studies),
+                    "methods": list(cfg.methods),
+                },
+                "summaries": result.summaries,
+                "wall_s": result.wall_s,
+            },
+            indent=2,
+        )
+        + "\n"
+    )
+    return result
+
+
+def _safe(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_.=+" else "_" for ch in name)
+
+
+def paper_figures(fig_dir: Path, cfg: ReproduceConfig) -> list[tuple[str, Path, str]]:
+    """Fig. 5 (prediction from the first 3 vs all observations of one throw) and Fig. 6 (the
+    demonstrations and the reach GMM)."""
+    return [figure5(fig_dir, seed=cfg.seed, perception=cfg.perception), figure6(fig_dir)]
+
+
+def figure5(
+    fig_dir: Path, *, seed: int = 0, perception: str = "oracle", n_first: int = 3
+) -> tuple[str, Path, str]:
+    """The paper's Fig. 5 from one simulated centre throw of object D (throw 0 of the study
+    seed): the measurements the predictor used, its prediction after the first ``n_first`` and
+    after all of them (the paper's predictor, Sec. III-C), and the object's true path."""
+    import tempfile
+
+    import numpy as np
+
+    from quadcatch.catching.episode_log import read_log
+    from quadcatch.conventions import X_OFFSET_M
+    from quadcatch.errors import ModelError
+    from quadcatch.estimation.ballistic import make_predictor
+    from quadcatch.experiments.campaign import throw_seed
+    from quadcatch.sim.episode import EpisodeConfig, TickObserver, run_episode
+
+    class _Truth(TickObserver):
+        def __init__(self) -> None:
+            self.t: list[float] = []
+            self.p: list[np.ndarray] = []
+
+        def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
+            self._thrower = thrower
+
+        def on_tick(self, world: Any, pipeline: Any) -> None:
+            if self._thrower.released:
+                self.t.append(float(world.t_s))
+                self.p.append(np.array(self._thrower.object_C(world.data), dtype=float))
+
+    s = throw_seed(seed, 0)
+    truth = _Truth()
+    with tempfile.TemporaryDirectory() as tmp:
+        log_path = Path(tmp) / "episode.jsonl"
+        res = run_episode(
+            EpisodeConfig(method="gmm", aim="center", object_name="D", perception=perception),
+            s,
+            log_path=str(log_path),
+            log_ticks=False,
+            observer=truth,
+        )
+        log = read_log(log_path)
+    used = [f["measurement"] for f in log.frames if f["used"]]
+    if len(used) < n_first + 1:
+        raise ModelError(
+            f"Fig. 5 needs ≥ {n_first + 1} used observations; the throw with seed "
+            f"{s} gave {len(used)}"
+        )
+    t_obs = np.array([m["t_capture_s"] for m in used], float)
+    p_obs = np.array([m["p_C_m"] for m in used], float)
+
+    def fitted(n: int) -> Callable[[np.ndarray], np.ndarray]:
+        pred = make_predictor("paper")
+        for t, p in zip(t_obs[:n], p_obs[:n], strict=True):
+            pred.update(float(t), p)
+        return lambda ts: np.array([pred.position(float(t)) for t in ts])
+
+    t_true, p_true = np.array(truth.t), np.array(truth.p)
+    t_end = float(res.t_arrival_s or t_obs[-1]) + 0.05
+    keep = t_true <= t_end
+    path = figures.plot_prediction(
+        fig_dir / "fig5_prediction.png",
+        t_obs,
+        p_obs,
+        fitted(n_first),
+        fitted(len(t_obs)),
+        t_truth_s=t_true[keep],
+        p_truth_C_m=p_true[keep],
+        n_first=n_first,
+        x_offset_m=X_OFFSET_M,
+        title=f"Fig. 5: prediction from the first {n_first} vs all {len(t_obs)} observations",
+    )
+    caption = (
+        f"One centre throw of object D (seed {s}, perception {perception}, GMM method): "
+        f"{'caught' if res.success else 'missed: ' + str(res.reason)}. The prediction "
+        f"from the first {n_first} observations against the one from all {len(t_obs)} "
+        "the predictor used, and the true path (grey)."
+    )
+    return ("Fig. 5: trajectory prediction", path, caption)
+
+
+def figure6(fig_dir: Path) -> tuple[str, Path, str]:
+    """The paper's Fig. 6: the shipped demonstrations and the reach GMM fitted to them."""
+    import numpy as np
+
+    from quadcatch.catching.pipeline import DEFAULT_GMM_PATH, load_gmm
+    from quadcatch.errors import ArtifactError
+
+    gmm = load_gmm(None)
+    demos = DEFAULT_GMM_PATH.with_name("demonstrations.csv")
+    if not demos.is_file():
+        raise ArtifactError(
+            f"the demonstrations {demos} are missing; make them with "
+            "`quadcatch demos collect` (then `quadcatch demos fit`)"
+        )
+    pts = _demo_points(demos)
+    path = figures.plot_reach_gmm(
+        fig_dir / "fig6_reach_gmm.png",
+        pts,
+        gmm.logpdf,
+        means_C_m=np.asarray(gmm.means),
+        title="Fig. 6: demonstrations and the reach GMM",
+    )
+    caption = (
+        f"{len(pts)} successful demonstration catch positions ({demos.name}) and the "
+        f"density of the shipped mixture (K = {gmm.n_components}), on planes through "
+        "its first mean."
+    )
+    return ("Fig. 6: demonstrations and the reach GMM", path, caption)
+
+
+def _demo_points(path: Path) -> Any:
+    """The x, y, z [m, C] columns of a demonstrations CSV (the successful catches)."""
+    import csv
+
+    import numpy as np
+
+    from quadcatch.errors import DataError
+
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise DataError("no demonstrations in the file", path=str(path))
+    cols = next(
+        (
+            (a, b, c)
+            for a, b, c in [("x_m", "y_m", "z_m"), ("x", "y", "z"), ("x_C_m", "y_C_m", "z_C_m")]
+            if a in rows[0]
+        ),
+        None,
+    )
+    if cols is None:
+        raise DataError(f"no x/y/z columns (found {', '.join(rows[0])})", path=str(path))
+    ok = [r for r in rows if str(r.get("success", "1")).lower() in ("1", "true", "yes")]
+    try:
+        return np.array([[float(r[c]) for c in cols] for r in ok], float)
+    except ValueError as exc:
+        raise DataError(f"a position is not a number ({exc})", path=str(path)) from None
