@@ -1,0 +1,395 @@
+"""Catch-point selection (seed paper Sec. III-D1): where on the predicted trajectory to catch.
+
+Each method takes the prediction (anything with ``ready``, ``t0`` and ``coefficients()`` like
+:class:`~quadcatch.estimation.ballistic.BallisticPredictor`) and the current time, and returns a
+:class:`CatchTarget` — a position in C and the time of arrival, or a falsy result with a reason.
+Only the future counts, up to the end of the search horizon (:class:`SearchHorizon`): the object
+reaching the robot's body plane, the ground, or a maximum time ahead, whichever comes first.
+
+1. :class:`PlaneIntersection` — x_pred(t) = x_offset (0.25 m): t = (x_offset − b_x)/a_x.
+2. :class:`MinDistanceToCenter` — the point closest to the nominal centre between the front feet.
+   Along the parabola the squared distance is a quartic in τ; its minimum over the horizon is at
+   a real root of the cubic derivative or at an end of the interval — evaluated exactly.
+3. :class:`GmmMaxLikelihood` — the point of highest likelihood under a mixture of catch positions
+   (:class:`~quadcatch.catching.reach_gmm.ReachGmm`). One component: maximum likelihood =
+   minimum Mahalanobis distance, the same quartic argument, exact. Several: a dense search over
+   the horizon, then bounded refinement around the best local maxima.
+
+Reasons of a falsy target: ``"not_ready"`` (no prediction yet), ``"moving_away"`` (x not
+decreasing towards the robot), ``"already_past"`` (the relevant point is behind ``t_now``),
+``"never_in_reach"`` (the object hits the ground / leaves the horizon before, or is never close
+enough).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+
+from quadcatch.config import require, require_positive
+from quadcatch.conventions import X_OFFSET_M
+from quadcatch.errors import ConfigError
+
+if TYPE_CHECKING:
+    from quadcatch.catching.reach_gmm import ReachGmm
+
+#: Front-hip height above the ground in the kneeling pose [m] (SIM-NOTES; the simulator passes
+#: its own value through :class:`SearchHorizon`).
+DEFAULT_GROUND_Z_C_M = -0.588
+METHODS = ("plane", "min-distance", "gmm")
+
+
+@dataclass(frozen=True)
+class CatchTarget:
+    """A catch point, or why there is none (falsy).
+
+    Attributes:
+        position_m: (3,) target in C [m], ``None`` when not found.
+        t_s: absolute time of arrival at it [s], ``None`` when not found.
+        reason: ``None`` when found, else ``"not_ready"``, ``"moving_away"``,
+            ``"already_past"`` or ``"never_in_reach"``.
+        score: the method's objective at the target (distance [m], log-likelihood, or 0).
+    """
+
+    position_m: np.ndarray | None
+    t_s: float | None
+    reason: str | None = None
+    score: float | None = None
+
+    def __bool__(self) -> bool:
+        return self.position_m is not None
+
+    @classmethod
+    def none(cls, reason: str) -> CatchTarget:
+        return cls(None, None, reason)
+
+
+@dataclass(frozen=True)
+class SearchHorizon:
+    """Where the search for a catch point stops.
+
+    Attributes:
+        body_plane_x_m: the robot's body plane, x in C [m] (C's origin is at the front hips).
+        ground_z_m: the ground, z in C [m].
+        max_time_s: at most this far ahead of ``t_now`` [s].
+    """
+
+    body_plane_x_m: float = 0.0
+    ground_z_m: float = DEFAULT_GROUND_Z_C_M
+    max_time_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        require_positive("max_time_s", self.max_time_s)
+        require(
+            math.isfinite(self.body_plane_x_m) and math.isfinite(self.ground_z_m),
+            "body_plane_x_m and ground_z_m must be finite",
+        )
+
+
+class Selector(Protocol):
+    def select(self, pred: Any, t_now_s: float) -> CatchTarget: ...
+
+
+@dataclass(frozen=True)
+class _Traj:
+    """r(τ) = P2 τ² + P1 τ + P0 in C, τ from t0."""
+
+    t0: float
+    P0: np.ndarray
+    P1: np.ndarray
+    P2: np.ndarray
+
+    def at(self, tau: Any) -> np.ndarray:
+        tau = np.asarray(tau, dtype=float)
+        return (tau[..., None] * self.P2 + self.P1) * tau[..., None] + self.P0
+
+
+def _trajectory(pred: Any) -> _Traj | None:
+    if not pred.ready:
+        return None
+    c = pred.coefficients()
+    ax, bx = c["x"]
+    ay, by = c["y"]
+    az, bz, cz = c["z"]
+    return _Traj(
+        float(pred.t0),
+        np.array([bx, by, cz], dtype=float),
+        np.array([ax, ay, bz], dtype=float),
+        np.array([0.0, 0.0, az], dtype=float),
+    )
+
+
+def _window(tr: _Traj, t_now_s: float, h: SearchHorizon) -> tuple[float, float] | CatchTarget:
+    """[τ_now, τ_end] of the search, or a falsy target with its reason."""
+    tau_now = float(t_now_s) - tr.t0
+    ax, bx = tr.P1[0], tr.P0[0]
+    if ax >= -1e-9:
+        return CatchTarget.none("moving_away")
+    tau_body = (h.body_plane_x_m - bx) / ax
+    if tau_body <= tau_now:
+        return CatchTarget.none("already_past")
+    az, bz, cz = tr.P2[2], tr.P1[2], tr.P0[2] - h.ground_z_m
+    z_now = (az * tau_now + bz) * tau_now + cz
+    if z_now <= 0:
+        return CatchTarget.none("already_past")
+    tau_ground = math.inf
+    if abs(az) > 1e-12:
+        disc = bz * bz - 4 * az * cz
+        if disc >= 0:
+            sq = math.sqrt(disc)
+            roots = [r for r in ((-bz - sq) / (2 * az), (-bz + sq) / (2 * az)) if r > tau_now]
+            if roots:
+                tau_ground = min(roots)
+    elif bz < 0:
+        tau_ground = -cz / bz
+    tau_end = min(tau_body, tau_ground, tau_now + h.max_time_s)
+    return tau_now, tau_end
+
+
+def _real_roots_cubic(a: float, b: float, c: float, d: float) -> list[float]:
+    """Real roots of a t³ + b t² + c t + d (closed form; degenerates to quadratic/linear)."""
+    scale = max(abs(a), abs(b), abs(c), abs(d))
+    if scale == 0.0:
+        return []
+    if abs(a) <= 1e-14 * scale:
+        if abs(b) <= 1e-14 * scale:
+            return [] if abs(c) <= 1e-14 * scale else [-d / c]
+        disc = c * c - 4 * b * d
+        if disc < 0:
+            return []
+        sq = math.sqrt(disc)
+        q = -0.5 * (c + math.copysign(sq, c))
+        roots = [q / b]
+        if q != 0.0:
+            roots.append(d / q)
+        return roots
+    # depressed cubic t = x − b/(3a):  x³ + p x + q = 0
+    b, c, d = b / a, c / a, d / a
+    shift = b / 3.0
+    p = c - b * b / 3.0
+    q = 2.0 * b * b * b / 27.0 - b * c / 3.0 + d
+    disc = (q / 2.0) ** 2 + (p / 3.0) ** 3
+    if disc > 0:
+        sq = math.sqrt(disc)
+        u = -q / 2.0 + sq
+        v = -q / 2.0 - sq
+        x = math.copysign(abs(u) ** (1 / 3), u) + math.copysign(abs(v) ** (1 / 3), v)
+        roots = [x - shift]
+    elif p == 0.0:
+        roots = [-shift]
+    else:
+        r = 2.0 * math.sqrt(-p / 3.0)
+        arg = max(-1.0, min(1.0, 3.0 * q / (p * r)))
+        phi = math.acos(arg) / 3.0
+        roots = [r * math.cos(phi - 2.0 * math.pi * k / 3.0) - shift for k in range(3)]
+    # one Newton step each polishes the closed form to machine precision
+    out = []
+    for t in roots:
+        f = ((t + b) * t + c) * t + d
+        df = (3 * t + 2 * b) * t + c
+        if df != 0.0:
+            t -= f / df
+        out.append(t)
+    return out
+
+
+def _min_quadratic_form(
+    tr: _Traj, center: np.ndarray, M: np.ndarray, lo: float, hi: float
+) -> tuple[float, float]:
+    """argmin over τ ∈ [lo, hi] of q(τ) = (r(τ) − c)ᵀ M (r(τ) − c), exactly: q is a quartic, so
+    its minimum is at a real root of the cubic q' or at an end. Returns (τ*, q(τ*))."""
+    P0 = tr.P0 - center
+    MP2 = M @ tr.P2
+    MP1 = M @ tr.P1
+    a4 = float(tr.P2 @ MP2)
+    a3 = 2.0 * float(tr.P1 @ MP2)
+    a2 = float(tr.P1 @ MP1) + 2.0 * float(P0 @ MP2)
+    a1 = 2.0 * float(P0 @ MP1)
+    a0 = float(P0 @ (M @ P0))
+    cands = [lo, hi]
+    cands += [r for r in _real_roots_cubic(4 * a4, 3 * a3, 2 * a2, a1) if lo < r < hi]
+    best_t, best_q = lo, math.inf
+    for t in cands:
+        q = (((a4 * t + a3) * t + a2) * t + a1) * t + a0
+        if q < best_q:
+            best_t, best_q = t, q
+    return best_t, max(best_q, 0.0)
+
+
+class PlaneIntersection:
+    """Catch where the object crosses the plane x = ``x_offset_m`` (paper method 1)."""
+
+    name = "plane"
+
+    def __init__(self, x_offset_m: float = X_OFFSET_M, horizon: SearchHorizon | None = None):
+        require(math.isfinite(x_offset_m), f"x_offset_m must be finite, got {x_offset_m!r}")
+        self.x_offset_m = float(x_offset_m)
+        self.horizon = horizon if horizon is not None else SearchHorizon()
+        require(
+            self.x_offset_m > self.horizon.body_plane_x_m,
+            f"x_offset_m ({x_offset_m}) must lie in front of the body plane "
+            f"({self.horizon.body_plane_x_m})",
+        )
+
+    def select(self, pred: Any, t_now_s: float) -> CatchTarget:
+        tr = _trajectory(pred)
+        if tr is None:
+            return CatchTarget.none("not_ready")
+        w = _window(tr, t_now_s, self.horizon)
+        if isinstance(w, CatchTarget):
+            return w
+        lo, hi = w
+        tau = (self.x_offset_m - tr.P0[0]) / tr.P1[0]
+        if tau < lo:
+            return CatchTarget.none("already_past")
+        if tau > hi:
+            return CatchTarget.none("never_in_reach")
+        return CatchTarget(tr.at(tau), float(tr.t0 + tau), None, 0.0)
+
+
+class MinDistanceToCenter:
+    """Catch at the trajectory's closest future point to ``center_m`` (paper method 2).
+
+    Args:
+        center_m: the nominal centre between the front feet, in C [m]
+            (:attr:`quadcatch.robot.workspace.Workspace.nominal_center_C`).
+        horizon: the search horizon.
+        max_distance_m: a closest approach farther than this is ``"never_in_reach"``
+            (``None``: no limit).
+    """
+
+    name = "min-distance"
+
+    def __init__(
+        self,
+        center_m: Any,
+        horizon: SearchHorizon | None = None,
+        max_distance_m: float | None = None,
+    ):
+        c = np.asarray(center_m, dtype=float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise ConfigError(f"center_m must be 3 finite numbers in C [m], got {center_m!r}")
+        if max_distance_m is not None:
+            require_positive("max_distance_m", max_distance_m)
+        self.center_m = c
+        self.horizon = horizon if horizon is not None else SearchHorizon()
+        self.max_distance_m = max_distance_m
+
+    def select(self, pred: Any, t_now_s: float) -> CatchTarget:
+        tr = _trajectory(pred)
+        if tr is None:
+            return CatchTarget.none("not_ready")
+        w = _window(tr, t_now_s, self.horizon)
+        if isinstance(w, CatchTarget):
+            return w
+        tau, q = _min_quadratic_form(tr, self.center_m, np.eye(3), *w)
+        d = math.sqrt(q)
+        if self.max_distance_m is not None and d > self.max_distance_m:
+            return CatchTarget.none("never_in_reach")
+        return CatchTarget(tr.at(tau), float(tr.t0 + tau), None, d)
+
+
+class GmmMaxLikelihood:
+    """Catch at the future point of highest likelihood under ``gmm`` (paper method 3).
+
+    Args:
+        gmm: the mixture of catch positions in C.
+        horizon: the search horizon.
+        min_logpdf: a best log-likelihood below this is ``"never_in_reach"`` (``None``: no
+            limit).
+        n_dense: samples of the dense search (several components).
+        n_refine: samples per refinement pass around each of the best local maxima.
+    """
+
+    name = "gmm"
+
+    def __init__(
+        self,
+        gmm: ReachGmm,
+        horizon: SearchHorizon | None = None,
+        min_logpdf: float | None = None,
+        n_dense: int = 64,
+        n_refine: int = 24,
+    ):
+        require(n_dense >= 8 and n_refine >= 4, "n_dense must be ≥ 8 and n_refine ≥ 4")
+        self.gmm = gmm
+        self.horizon = horizon if horizon is not None else SearchHorizon()
+        self.min_logpdf = min_logpdf
+        self.n_dense = int(n_dense)
+        self.n_refine = int(n_refine)
+        if gmm.n_components == 1:
+            self._precision = np.linalg.inv(gmm.covariances[0])
+
+    def select(self, pred: Any, t_now_s: float) -> CatchTarget:
+        tr = _trajectory(pred)
+        if tr is None:
+            return CatchTarget.none("not_ready")
+        w = _window(tr, t_now_s, self.horizon)
+        if isinstance(w, CatchTarget):
+            return w
+        lo, hi = w
+        if self.gmm.n_components == 1:
+            tau, _ = _min_quadratic_form(tr, self.gmm.means[0], self._precision, lo, hi)
+            cands = np.array([tau])
+        else:
+            cands = self._search(tr, lo, hi)
+        pts = tr.at(cands)
+        lps = self.gmm.logpdf(pts)
+        i = int(np.argmax(lps))
+        tau, p, lp = float(cands[i]), pts[i], float(lps[i])
+        if self.min_logpdf is not None and lp < self.min_logpdf:
+            return CatchTarget.none("never_in_reach")
+        return CatchTarget(p, float(tr.t0 + tau), None, lp)
+
+    def _search(self, tr: _Traj, lo: float, hi: float) -> np.ndarray:
+        """Candidate τ's: the best refined sample and the parabolic vertex beside it."""
+        taus = np.linspace(lo, hi, self.n_dense)
+        lp = self.gmm.logpdf(tr.at(taus))
+        # the best few local maxima (ends included) are refined, bracketed by their neighbours
+        is_max = np.ones(lp.shape, dtype=bool)
+        is_max[1:] &= lp[1:] >= lp[:-1]
+        is_max[:-1] &= lp[:-1] >= lp[1:]
+        idx = np.flatnonzero(is_max)
+        idx = idx[np.argsort(lp[idx])[::-1][:3]]
+        step = (hi - lo) / (self.n_dense - 1)
+        a = np.maximum(taus[idx] - step, lo)
+        b = np.minimum(taus[idx] + step, hi)
+        u = np.linspace(0.0, 1.0, self.n_refine)
+        grid = a[:, None] + (b - a)[:, None] * u[None, :]
+        vals = self.gmm.logpdf(tr.at(grid.ravel())).reshape(grid.shape)
+        k, j = np.unravel_index(int(np.argmax(vals)), vals.shape)
+        best_t = float(grid[k, j])
+        vertex = best_t
+        # parabolic vertex through the best refined sample and its neighbours (bounded to them)
+        if 0 < j < self.n_refine - 1:
+            y0, y1, y2 = vals[k, j - 1], vals[k, j], vals[k, j + 1]
+            den = y0 - 2 * y1 + y2
+            if den < 0:
+                h = float(grid[k, 1] - grid[k, 0])
+                vertex += float(np.clip(0.5 * h * (y0 - y2) / den, -h, h))
+        return np.array([best_t, vertex])
+
+
+def make_selector(
+    name: str,
+    *,
+    x_offset_m: float = X_OFFSET_M,
+    center_m: Any = None,
+    gmm: ReachGmm | None = None,
+    horizon: SearchHorizon | None = None,
+) -> PlaneIntersection | MinDistanceToCenter | GmmMaxLikelihood:
+    """The catch-point method by name: ``"plane"``, ``"min-distance"`` or ``"gmm"``."""
+    if name == "plane":
+        return PlaneIntersection(x_offset_m=x_offset_m, horizon=horizon)
+    if name == "min-distance":
+        if center_m is None:
+            raise ConfigError("min-distance needs center_m, the nominal centre between the feet")
+        return MinDistanceToCenter(center_m=center_m, horizon=horizon)
+    if name == "gmm":
+        if gmm is None:
+            raise ConfigError("gmm needs a fitted ReachGmm (ReachGmm.load(path))")
+        return GmmMaxLikelihood(gmm, horizon=horizon)
+    raise ConfigError(f"unknown catch method {name!r}; choose one of {', '.join(METHODS)}")

@@ -1,0 +1,631 @@
+"""The ballistic predictor of the seed paper (Sec. III-C) and its variants, one interface.
+
+Model (no drag), time ``τ = t − t0`` from the first accepted point::
+
+    x(τ) = a_x τ + b_x,   y(τ) = a_y τ + b_y,   z(τ) = a_z τ² + b_z τ + c_z      (a_z ≈ −g/2)
+
+Kinds (:attr:`PredictorConfig.kind`):
+
+* ``"paper"`` — the paper's gravity-informed normal equations: per axis OLS, for z with λ added to
+  the Σ τ⁴ entry and −λ·g/2 to the Σ z τ² entry (λ = 1, g = 9.81)::
+
+      [Στ⁴+λ  Στ³  Στ²] [a_z]   [Σzτ² − λg/2]
+      [Στ³    Στ²  Στ ] [b_z] = [Σzτ        ]
+      [Στ²    Στ   n  ] [c_z]   [Σz         ]
+
+* ``"ols"`` — the same with λ = 0 (gravity estimated freely; needs three distinct times, else it
+  stays not ready rather than returning a degenerate parabola).
+* ``"known-g"`` — a_z = −g/2 exactly; z − a_z τ² is fitted by a line.
+* ``"weighted"`` — weighted least squares with each measurement's 3×3 covariance (the sensor
+  model's, range dependent, correlated across axes in C) and a Gaussian prior
+  a_z ~ N(−g/2, σ_az²): the 7×7 information matrix and vector are updated in O(1) per point.
+  With range-dependent noise this is the efficient (Cramér–Rao) estimator of the linear model.
+
+Every update is O(1): running sums (information form), no refit. The solve is done lazily at
+the first query after an update.
+
+Outlier gating (Forrai et al. use RANSAC for the same problem): once ready, a point whose
+Mahalanobis distance to the prediction (prediction covariance + measurement covariance)
+exceeds ``gate_chi2`` is rejected and recorded in :attr:`BallisticPredictor.rejections`. Early
+outliers must not poison the fit, so (a) during the first ``early_window`` points, a fit whose
+χ² is implausible drops its worst point (leave-one-out over the few stored points), and (b)
+after ``gate_reset_after`` consecutive rejections the rejected points are fitted on their own;
+if that fit explains more of all points than the current one, it replaces it.
+
+Covariances: from the noise model (``measurement_sigma_m`` or the mean of the given
+covariances) until an axis has three more points than its parameters, then inflated by the
+residuals when they are larger (σ² = max(model, RSS/(n − p))).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Final
+
+import numpy as np
+
+from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.conventions import GRAVITY_M_S2, RIDGE_LAMBDA
+from quadcatch.errors import ConfigError, NotReadyError
+
+PREDICTOR_KINDS: Final[tuple[str, ...]] = ("paper", "ols", "known-g", "weighted")
+_Z999: Final[float] = 3.090232306167813  # standard normal quantile of 0.999
+
+
+def chi2_quantile_999(dof: int) -> float:
+    """χ² 0.999 quantile (Wilson–Hilferty approximation, within 1 % for dof ≥ 1)."""
+    k = max(int(dof), 1)
+    c = 2.0 / (9.0 * k)
+    return k * (1.0 - c + _Z999 * math.sqrt(c)) ** 3
+
+
+@dataclass(frozen=True)
+class PredictorConfig:
+    """Configuration of :class:`BallisticPredictor` (defaults: the paper's, Sec. III-C).
+
+    Attributes:
+        kind: ``"paper"``, ``"ols"``, ``"known-g"`` or ``"weighted"``.
+        ridge_lambda: λ of the paper's normal equations (``"paper"`` only; 0 = ``"ols"``).
+        gravity_m_s2: g [m/s²].
+        measurement_sigma_m: per-axis σ of a measurement without a covariance [m] (≈ the
+            D455's σ_z at 2 m).
+        prior_sigma_az_m_s2: σ of the weighted fit's prior on a_z around −g/2 [m/s²].
+        gate: reject measurements far outside the predicted uncertainty.
+        gate_chi2: Mahalanobis² threshold (χ²₃ 0.999 quantile ≈ 16.27).
+        gate_reset_after: consecutive rejections that trigger a re-examination.
+        early_window: points during which an implausible fit χ² drops its worst point.
+        max_stored_points: points kept for re-examination (the running sums keep all).
+    """
+
+    kind: str = "paper"
+    ridge_lambda: float = RIDGE_LAMBDA
+    gravity_m_s2: float = GRAVITY_M_S2
+    measurement_sigma_m: float = 0.01
+    prior_sigma_az_m_s2: float = 0.05
+    gate: bool = True
+    gate_chi2: float = 16.27
+    gate_reset_after: int = 3
+    early_window: int = 8
+    max_stored_points: int = 256
+
+    def __post_init__(self) -> None:
+        require(
+            self.kind in PREDICTOR_KINDS,
+            f"unknown predictor kind {self.kind!r}; choose one of {', '.join(PREDICTOR_KINDS)}",
+        )
+        require_non_negative("ridge_lambda", self.ridge_lambda)
+        require_positive("gravity_m_s2", self.gravity_m_s2)
+        require_positive("measurement_sigma_m", self.measurement_sigma_m)
+        require_positive("prior_sigma_az_m_s2", self.prior_sigma_az_m_s2)
+        require_positive("gate_chi2", self.gate_chi2)
+        require(self.gate_reset_after >= 2, "gate_reset_after must be ≥ 2")
+        require(self.early_window >= 3, "early_window must be ≥ 3")
+        require(self.max_stored_points >= 8, "max_stored_points must be ≥ 8")
+
+
+def make_predictor(name: str = "paper", **overrides: Any) -> BallisticPredictor:
+    """A predictor of kind ``name`` (``paper``, ``ols``, ``known-g``, ``weighted``)."""
+    if name not in PREDICTOR_KINDS:
+        raise ConfigError(f"unknown predictor {name!r}; choose one of {', '.join(PREDICTOR_KINDS)}")
+    cfg = PredictorConfig(kind=name, **overrides)
+    if name == "ols":
+        cfg = replace(cfg, ridge_lambda=0.0)
+    return BallisticPredictor(cfg)
+
+
+@dataclass(frozen=True)
+class Rejection:
+    """A measurement the predictor did not use.
+
+    Attributes:
+        t_s: its capture time [s].
+        p_C_m: the point [m].
+        reason: ``"gate"`` (outside the predicted uncertainty), ``"early_outlier"`` (dropped
+            from an implausible early fit), ``"replaced"`` (dropped when a re-examination
+            switched fits), ``"nan"`` (not finite).
+        mahalanobis2: its squared Mahalanobis distance to the prediction, when computed.
+    """
+
+    t_s: float
+    p_C_m: np.ndarray
+    reason: str
+    mahalanobis2: float | None = None
+
+
+@dataclass
+class _Point:
+    t_s: float
+    p: np.ndarray
+    cov: np.ndarray | None
+    W: np.ndarray | None = None
+    d2: float | None = None
+
+
+@dataclass
+class _Sums:
+    n: int = 0
+    s1: float = 0.0
+    s2: float = 0.0
+    s3: float = 0.0
+    s4: float = 0.0
+    sx: float = 0.0
+    sxt: float = 0.0
+    sxx: float = 0.0
+    sy: float = 0.0
+    syt: float = 0.0
+    syy: float = 0.0
+    sz: float = 0.0
+    szt: float = 0.0
+    sztt: float = 0.0
+    szz: float = 0.0
+    var_sum: np.ndarray = field(default_factory=lambda: np.zeros(3))  # Σ diag(cov) for σ_model
+    n_cov: int = 0
+    # weighted only: M[a, b, q] = Σ W[a, b] τ^q, E[a, q] = Σ (W p)[a] τ^q (the information
+    # matrix and vector are gathered from them at the solve)
+    M: np.ndarray = field(default_factory=lambda: np.zeros((3, 3, 5)))
+    E: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    pwp: float = 0.0
+
+
+def _inv3(a: float, b: float, c: float, d: float, e: float, f: float) -> tuple[float, ...] | None:
+    """Inverse of the symmetric 3×3 [[a, b, c], [b, d, e], [c, e, f]] as its 6 upper entries
+    (pure floats: ~10× faster than numpy at this size), None when singular."""
+    A = d * f - e * e
+    B = c * e - b * f
+    C = b * e - c * d
+    det = a * A + b * B + c * C
+    if det == 0.0 or not math.isfinite(det):
+        return None
+    r = 1.0 / det
+    return (A * r, B * r, C * r, (a * f - c * c) * r, (b * c - a * e) * r, (a * d - b * b) * r)
+
+
+def _mahalanobis2_3(S: tuple[float, ...], r0: float, r1: float, r2: float) -> float:
+    """rᵀ S⁻¹ r for a symmetric 3×3 S given as its 6 upper entries."""
+    inv = _inv3(*S)
+    if inv is None:
+        return math.inf
+    i00, i01, i02, i11, i12, i22 = inv
+    return (
+        i00 * r0 * r0
+        + i11 * r1 * r1
+        + i22 * r2 * r2
+        + 2.0 * (i01 * r0 * r1 + i02 * r0 * r2 + i12 * r1 * r2)
+    )
+
+
+_AX = np.array([0, 0, 1, 1, 2, 2, 2])  # axis of each parameter of θ
+_POW = np.array([1, 0, 1, 0, 2, 1, 0])  # power of τ that multiplies each parameter
+_IA, _IB = np.meshgrid(_AX, _AX, indexing="ij")
+_IQ = _POW[:, None] + _POW[None, :]
+
+
+def _H(tau: float) -> np.ndarray:
+    H = np.zeros((3, 7))
+    H[0, 0] = tau
+    H[0, 1] = 1.0
+    H[1, 2] = tau
+    H[1, 3] = 1.0
+    H[2, 4] = tau * tau
+    H[2, 5] = tau
+    H[2, 6] = 1.0
+    return H
+
+
+class BallisticPredictor:
+    """Gravity-informed ballistic fit, refined in O(1) per measurement (paper Sec. III-C).
+
+    Absolute times in and out; coefficients are relative to :attr:`t0`, the time of the first
+    accepted point. Fewer than 3 points (or a degenerate time set) → :attr:`ready` is False and
+    queries raise :class:`NotReadyError`; :meth:`update` never raises for that.
+    """
+
+    def __init__(self, cfg: PredictorConfig | None = None):
+        self.cfg = cfg if cfg is not None else PredictorConfig()
+        self.reset()
+
+    # --- state ---------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget every point (a new throw)."""
+        self._t0: float | None = None
+        self._s = _Sums()
+        self._points: list[_Point] = []
+        self._pending: list[_Point] = []
+        self._theta: np.ndarray | None = None
+        self._P: np.ndarray | None = None
+        self._dirty = True
+        self._ready = False
+        self.rejections: list[Rejection] = []
+
+    @property
+    def kind(self) -> str:
+        return self.cfg.kind
+
+    @property
+    def n_used(self) -> int:
+        """Number of points in the fit."""
+        return self._s.n
+
+    @property
+    def t0(self) -> float:
+        """Time origin of the coefficients [s] (the first accepted point)."""
+        if self._t0 is None:
+            raise NotReadyError("no point accepted yet, so there is no t0")
+        return self._t0
+
+    @property
+    def ready(self) -> bool:
+        """True once there are ≥ 3 points with distinct enough times to fit."""
+        self._solve()
+        return self._ready
+
+    @property
+    def n_params_z(self) -> int:
+        return 2 if self.cfg.kind == "known-g" else 3
+
+    # --- updates -------------------------------------------------------------------------------
+    def update(self, t_s: float, p_C_m: Any, cov: Any = None) -> bool:
+        """Add one measurement (absolute capture time, point in C, optional 3×3 covariance).
+
+        Returns:
+            True if the point entered the fit, False if it was rejected (see :attr:`rejections`).
+        """
+        p = np.asarray(p_C_m, dtype=float)
+        if p.shape != (3,):
+            raise ValueError(f"p_C_m must be a 3-vector, got shape {p.shape}")
+        t_s = float(t_s)
+        if not (math.isfinite(t_s) and np.all(np.isfinite(p))):
+            self.rejections.append(Rejection(t_s, p, "nan"))
+            return False
+        c = None
+        if cov is not None:
+            c = np.asarray(cov, dtype=float)
+            if c.shape != (3, 3) or not np.all(np.isfinite(c)):
+                raise ValueError("cov must be a finite 3×3 matrix")
+        pt = _Point(t_s, p, c)
+        if self.cfg.gate and self.ready:
+            d2 = self._mahalanobis2(pt)
+            pt.d2 = d2
+            if d2 > self.cfg.gate_chi2:
+                self._pending.append(pt)
+                self.rejections.append(Rejection(t_s, p, "gate", d2))
+                if len(self._pending) >= self.cfg.gate_reset_after:
+                    self._reexamine()
+                    return any(q is pt for q in self._points)
+                return False
+        self._pending.clear()
+        if self._t0 is None:
+            self._t0 = t_s
+        self._add(pt, +1)
+        self._points.append(pt)
+        if len(self._points) > self.cfg.max_stored_points:
+            self._points.pop(0)
+        if self.cfg.gate and 4 <= self._s.n <= self.cfg.early_window:
+            self._early_check()
+        return any(q is pt for q in self._points[-1:])
+
+    def update_measurement(self, m: Any) -> bool:
+        """Convenience: add a :class:`~quadcatch.perception.measurement.Measurement` if valid."""
+        if not m.ok:
+            return False
+        return self.update(m.t_capture_s, m.p_C_m, m.cov_C_m2)
+
+    def _add(self, pt: _Point, sign: int) -> None:
+        assert self._t0 is not None
+        s = self._s
+        tau = pt.t_s - self._t0
+        x, y, z = float(pt.p[0]), float(pt.p[1]), float(pt.p[2])
+        t2 = tau * tau
+        s.n += sign
+        s.s1 += sign * tau
+        s.s2 += sign * t2
+        s.s3 += sign * t2 * tau
+        s.s4 += sign * t2 * t2
+        s.sx += sign * x
+        s.sxt += sign * x * tau
+        s.sxx += sign * x * x
+        s.sy += sign * y
+        s.syt += sign * y * tau
+        s.syy += sign * y * y
+        s.sz += sign * z
+        s.szt += sign * z * tau
+        s.sztt += sign * z * t2
+        s.szz += sign * z * z
+        if pt.cov is not None:
+            s.var_sum += sign * np.diag(pt.cov)
+            s.n_cov += sign
+        if self.cfg.kind == "weighted":
+            if pt.W is None:
+                if pt.cov is not None:
+                    c = pt.cov
+                    inv = _inv3(c[0, 0], c[0, 1], c[0, 2], c[1, 1], c[1, 2], c[2, 2])
+                    if inv is None:
+                        raise ValueError(f"measurement covariance is singular: {c!r}")
+                    i00, i01, i02, i11, i12, i22 = inv
+                    pt.W = np.array([[i00, i01, i02], [i01, i11, i12], [i02, i12, i22]])
+                else:
+                    pt.W = np.eye(3) / self.cfg.measurement_sigma_m**2
+            tp = np.array([1.0, tau, t2, t2 * tau, t2 * t2])
+            Wp = pt.W @ pt.p
+            if sign < 0:
+                tp = -tp
+            s.M += pt.W[:, :, None] * tp
+            s.E += Wp[:, None] * tp[:3]
+            s.pwp += sign * float(pt.p @ Wp)
+        self._dirty = True
+
+    # --- the solve -----------------------------------------------------------------------------
+    def _sigma2_model(self) -> np.ndarray:
+        s = self._s
+        if s.n_cov > 0:
+            return np.maximum(s.var_sum / s.n_cov, 1e-12)
+        return np.full(3, self.cfg.measurement_sigma_m**2)
+
+    def _solve(self) -> None:
+        if not self._dirty:
+            return
+        self._dirty = False
+        self._ready = False
+        self._theta = None
+        self._P = None
+        s = self._s
+        if s.n < 3:
+            return
+        n = float(s.n)
+        det_t = n * s.s2 - s.s1 * s.s1
+        if det_t <= 1e-12 * n * n:  # fewer than two distinct times
+            return
+        kind = self.cfg.kind
+        g = self.cfg.gravity_m_s2
+        if kind == "weighted":
+            info = s.M[_IA, _IB, _IQ]
+            w_prior = 1.0 / self.cfg.prior_sigma_az_m_s2**2
+            info[4, 4] += w_prior
+            eta = s.E[_AX, _POW]
+            eta[4] += -0.5 * g * w_prior
+            try:
+                P = np.linalg.inv(info)
+            except np.linalg.LinAlgError:
+                return
+            theta = P @ eta
+            # χ² of the fit (measurements + prior) for the residual inflation
+            chi2 = s.pwp - 2 * float(theta @ eta) + float(theta @ info @ theta)
+            chi2 += w_prior * (0.5 * g) ** 2
+            dof = 3 * s.n - 6
+            if s.n >= 6 and dof > 0:
+                P = P * max(1.0, chi2 / dof)
+            self._theta, self._P, self._chi2 = theta, P, chi2
+            self._ready = True
+            return
+        ax = (n * s.sxt - s.s1 * s.sx) / det_t
+        bx = (s.s2 * s.sx - s.s1 * s.sxt) / det_t
+        ay = (n * s.syt - s.s1 * s.sy) / det_t
+        by = (s.s2 * s.sy - s.s1 * s.syt) / det_t
+        lin = (n / det_t, -s.s1 / det_t, s.s2 / det_t)  # (A⁻¹)₀₀, ₀₁, ₁₁ of [[Στ², Στ], [Στ, n]]
+        lam = 0.0
+        if kind == "known-g":
+            az = -0.5 * g
+            zs = s.sz - az * s.s2  # Σ (z − a_z τ²)
+            zts = s.szt - az * s.s3
+            bz = (n * zts - s.s1 * zs) / det_t
+            cz = (s.s2 * zs - s.s1 * zts) / det_t
+            zinv: tuple[float, ...] = (0.0, 0.0, 0.0, lin[0], lin[1], lin[2])
+        else:
+            lam = self.cfg.ridge_lambda if kind == "paper" else 0.0
+            inv = _inv3(s.s4 + lam, s.s3, s.s2, s.s2, s.s1, n)
+            if inv is None:
+                return
+            if lam == 0.0:
+                det = (
+                    s.s4 * (s.s2 * n - s.s1 * s.s1)
+                    - s.s3 * (s.s3 * n - s.s1 * s.s2)
+                    + s.s2 * (s.s3 * s.s1 - s.s2 * s.s2)
+                )
+                if det <= 1e-10 * s.s4 * s.s2 * n:  # fewer than three distinct times
+                    return
+            zinv = inv
+            r0, r1, r2 = s.sztt - lam * 0.5 * g, s.szt, s.sz
+            i00, i01, i02, i11, i12, i22 = inv
+            az = i00 * r0 + i01 * r1 + i02 * r2
+            bz = i01 * r0 + i11 * r1 + i12 * r2
+            cz = i02 * r0 + i12 * r1 + i22 * r2
+        theta = np.array([ax, bx, ay, by, az, bz, cz])
+        # residual sums of squares per axis (the data part, without the ridge's pseudo-point)
+        rss_x = (
+            s.sxx - 2 * (ax * s.sxt + bx * s.sx) + ax * ax * s.s2 + 2 * ax * bx * s.s1 + bx * bx * n
+        )
+        rss_y = (
+            s.syy - 2 * (ay * s.syt + by * s.sy) + ay * ay * s.s2 + 2 * ay * by * s.s1 + by * by * n
+        )
+        rss_z = (
+            s.szz
+            - 2 * (az * s.sztt + bz * s.szt + cz * s.sz)
+            + az * az * s.s4
+            + 2 * az * bz * s.s3
+            + (bz * bz + 2 * az * cz) * s.s2
+            + 2 * bz * cz * s.s1
+            + cz * cz * n
+        )
+        rss = [max(rss_x, 0.0), max(rss_y, 0.0), max(rss_z, 0.0)]
+        model = self._sigma2_model()
+        sig2 = [float(model[0]), float(model[1]), float(model[2])]
+        p_axis = (2, 2, self.n_params_z)
+        for i in range(3):
+            if s.n >= p_axis[i] + 3:
+                sig2[i] = max(sig2[i], rss[i] / (s.n - p_axis[i]))
+        if lam > 0:
+            rss[2] += lam * (az + 0.5 * g) ** 2
+        self._theta = theta
+        self._lin = lin
+        self._zinv = zinv
+        self._sig2 = sig2
+        self._P = None  # built on request (parameter_covariance)
+        self._chi2 = rss[0] / model[0] + rss[1] / model[1] + rss[2] / model[2]
+        self._ready = True
+
+    def _require(self) -> np.ndarray:
+        self._solve()
+        if not self._ready or self._theta is None:
+            raise NotReadyError(
+                f"the {self.cfg.kind} predictor has {self._s.n} usable point(s); it needs at least "
+                "3 with distinct capture times"
+            )
+        return self._theta
+
+    # --- queries -------------------------------------------------------------------------------
+    def position(self, t_s: float) -> np.ndarray:
+        """(3,) predicted position in C at absolute time ``t_s`` [m]."""
+        th = self._require()
+        tau = float(t_s) - self.t0
+        return np.array(
+            [th[0] * tau + th[1], th[2] * tau + th[3], (th[4] * tau + th[5]) * tau + th[6]]
+        )
+
+    def velocity(self, t_s: float) -> np.ndarray:
+        """(3,) predicted velocity in C at absolute time ``t_s`` [m/s]."""
+        th = self._require()
+        tau = float(t_s) - self.t0
+        return np.array([th[0], th[2], 2 * th[4] * tau + th[5]])
+
+    def time_at_x(self, x_m: float) -> float | None:
+        """Absolute time at which x(t) = ``x_m`` (past or future), None if x does not change."""
+        th = self._require()
+        if abs(th[0]) < 1e-9:
+            return None
+        return self.t0 + (float(x_m) - th[1]) / th[0]
+
+    def coefficients(self) -> dict[str, list[float]]:
+        """``{"x": [a, b], "y": [a, b], "z": [a, b, c]}``, highest power first, τ = t − t0."""
+        th = self._require()
+        return {
+            "x": [float(th[0]), float(th[1])],
+            "y": [float(th[2]), float(th[3])],
+            "z": [float(th[4]), float(th[5]), float(th[6])],
+        }
+
+    def theta(self) -> np.ndarray:
+        """(7,) ``[a_x, b_x, a_y, b_y, a_z, b_z, c_z]`` (copy)."""
+        return self._require().copy()
+
+    def parameter_covariance(self) -> np.ndarray:
+        """(7, 7) covariance of :meth:`theta`."""
+        self._require()
+        if self._P is None:
+            l00, l01, l11 = self._lin
+            L = np.array([[l00, l01], [l01, l11]])
+            i00, i01, i02, i11, i12, i22 = self._zinv
+            Z = np.array([[i00, i01, i02], [i01, i11, i12], [i02, i12, i22]])
+            P = np.zeros((7, 7))
+            P[0:2, 0:2] = self._sig2[0] * L
+            P[2:4, 2:4] = self._sig2[1] * L
+            P[4:7, 4:7] = self._sig2[2] * Z
+            self._P = P
+        return self._P.copy()
+
+    def _cov6(self, t_s: float) -> tuple[float, ...]:
+        """Prediction covariance at ``t_s`` as its 6 upper entries (xx, xy, xz, yy, yz, zz)."""
+        tau = float(t_s) - self.t0
+        if self.cfg.kind == "weighted":
+            assert self._P is not None
+            C = _H(tau) @ self._P @ _H(tau).T
+            return (C[0, 0], C[0, 1], C[0, 2], C[1, 1], C[1, 2], C[2, 2])
+        l00, l01, l11 = self._lin
+        lin = l00 * tau * tau + 2 * l01 * tau + l11
+        i00, i01, i02, i11, i12, i22 = self._zinv
+        t2 = tau * tau
+        zq = i00 * t2 * t2 + i11 * t2 + i22 + 2 * (i01 * t2 * tau + i02 * t2 + i12 * tau)
+        return (self._sig2[0] * lin, 0.0, 0.0, self._sig2[1] * lin, 0.0, self._sig2[2] * zq)
+
+    def covariance(self, t_s: float) -> np.ndarray:
+        """(3, 3) covariance of :meth:`position` at ``t_s`` [m²]."""
+        self._require()
+        xx, xy, xz, yy, yz, zz = self._cov6(t_s)
+        return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+    def chi2(self) -> float:
+        """χ² of the current fit against the noise model (prior included)."""
+        self._require()
+        return float(self._chi2)
+
+    def chi2_dof(self) -> int:
+        n = self._s.n
+        if self.cfg.kind == "known-g":
+            return 3 * n - 6
+        if self.cfg.kind == "ols":
+            return 3 * n - 7
+        return 3 * n - 6  # paper / weighted: the prior acts as one more observation
+
+    # --- gating --------------------------------------------------------------------------------
+    def _meas_cov(self, pt: _Point) -> np.ndarray:
+        if pt.cov is not None:
+            return pt.cov
+        return np.eye(3) * self.cfg.measurement_sigma_m**2
+
+    def _mahalanobis2(self, pt: _Point) -> float:
+        th = self._require()
+        tau = pt.t_s - self.t0
+        r0 = float(pt.p[0]) - (th[0] * tau + th[1])
+        r1 = float(pt.p[1]) - (th[2] * tau + th[3])
+        r2 = float(pt.p[2]) - ((th[4] * tau + th[5]) * tau + th[6])
+        xx, xy, xz, yy, yz, zz = self._cov6(pt.t_s)
+        if pt.cov is not None:
+            c = pt.cov
+            S = (xx + c[0, 0], xy + c[0, 1], xz + c[0, 2], yy + c[1, 1], yz + c[1, 2], zz + c[2, 2])
+        else:
+            v = self.cfg.measurement_sigma_m**2
+            S = (xx + v, xy, xz, yy + v, yz, zz + v)
+        return _mahalanobis2_3(S, r0, r1, r2)
+
+    def _remove(self, pt: _Point, reason: str) -> None:
+        self._add(pt, -1)
+        self._points = [q for q in self._points if q is not pt]
+        self.rejections.append(Rejection(pt.t_s, pt.p, reason, pt.d2))
+
+    def _early_check(self) -> None:
+        self._solve()
+        if not self._ready:
+            return
+        dof = self.chi2_dof()
+        if self._chi2 <= chi2_quantile_999(dof):
+            return
+        best: _Point | None = None
+        best_chi2 = math.inf
+        for q in list(self._points):
+            self._add(q, -1)
+            self._solve()
+            c = self._chi2 if self._ready else math.inf
+            self._add(q, +1)
+            if c < best_chi2:
+                best, best_chi2 = q, c
+        if best is not None:
+            self._remove(best, "early_outlier")
+        self._solve()
+
+    def _reexamine(self) -> None:
+        """Fit the consecutive rejected points alone; adopt that fit if it explains more."""
+        pending = list(self._pending)
+        cand = BallisticPredictor(replace(self.cfg, gate=False))
+        for q in pending:
+            cand.update(q.t_s, q.p, q.cov)
+        if not cand.ready:
+            return
+        inliers = [q for q in self._points if cand._mahalanobis2(q) <= self.cfg.gate_chi2]
+        if len(inliers) + len(pending) <= len(self._points):
+            self._pending = pending[1:]  # keep a sliding window
+            return
+        keep = sorted(inliers + pending, key=lambda q: q.t_s)
+        dropped = [q for q in self._points if all(q is not k for k in keep)]
+        # rebuild from the adopted set (rare event; O(stored points))
+        self.rejections = [r for r in self.rejections if all(r.t_s != q.t_s for q in pending)]
+        for q in dropped:
+            self.rejections.append(Rejection(q.t_s, q.p, "replaced", None))
+        self._t0 = keep[0].t_s
+        self._s = _Sums()
+        self._points = []
+        self._pending = []
+        for q in keep:
+            q.W = None
+            self._add(q, +1)
+            self._points.append(q)
+        self._solve()

@@ -1,0 +1,367 @@
+"""The one D455-like error model (CONTRACT "The D455-like sensor"): the renderer's depth images
+(:meth:`SensorModel.corrupt_depth`) and the oracle perception (:meth:`SensorModel.observe`) both go
+through it; nothing else models the sensor.
+
+What it models, with defaults and sources:
+
+* **Stereo depth noise** ``σ_z = z² · σ_subpixel / (f · B)`` along the ray (B = 95 mm,
+  σ_subpixel = 0.08 px; f the depth focal length in pixels at the depth stream's resolution,
+  ``(W/2)/tan(HFOV/2)`` with the D455's 87° depth HFOV): ≈ 7.5 mm at 2 m at 848 px wide,
+  ≈ 10 mm at 640 px.
+* **Spatial correlation within a frame**: a fraction ``correlated_fraction`` (0.9) of the noise
+  variance is a smooth per-frame field (unit-variance Gaussian nodes every
+  ``correlation_length_px`` pixels, bilinearly upsampled and renormalised to unit variance per
+  pixel), the rest is speckle on 2×2-pixel blocks. A median over a detection box therefore keeps
+  ≈ √0.9 ≈ 95 % of σ_z; frames are independent of each other.
+* **Minimum range** 0.52 m at 1280 px wide, scaling linearly with the depth width (0.26 m at 640).
+* **Holes**: random ``hole_block_px``-square blocks with probability ``hole_prob``;
+  **edge dropouts** at depth jumps > ``edge_jump_m`` (and at the border of ``mask``), each edge
+  pixel lost with probability ``edge_dropout_prob``; beyond ``max_range_m`` → 0.
+* **1 mm quantisation** (librealsense's default depth unit).
+* **Detection pixel jitter**: σ = ``pixel_jitter_px`` per axis on the detected centre (oracle).
+
+Every random draw goes through the caller's :class:`numpy.random.Generator`; ``enabled=False``
+turns every corruption off (exact copies, quantisation-free), ``noise_scale`` scales the depth
+noise and the pixel jitter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.conventions import (
+    DEPTH_HFOV_DEG,
+    DEPTH_MAX_RANGE_M,
+    DEPTH_MIN_RANGE_1280_M,
+    DEPTH_QUANTUM_M,
+    STEREO_BASELINE_M,
+    STEREO_SUBPIXEL_PX,
+)
+from quadcatch.errors import InvalidMeasurement
+from quadcatch.perception.camera import CameraPose, Intrinsics, check_pixel_depth, project
+from quadcatch.perception.measurement import Measurement
+
+_VARIANCE_FLOOR_M2 = 1e-8  # (0.1 mm)²: keeps the covariance invertible with the noise switched off
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Parameters of the D455-like sensor (CONTRACT defaults).
+
+    Attributes:
+        enabled: False → no corruption at all (ideal depth, ideal detections).
+        noise_scale: multiplies the depth noise σ and the pixel jitter σ (0 = noise-free).
+        baseline_m: stereo baseline B [m].
+        subpixel_px: stereo matching error σ_subpixel [px].
+        depth_hfov_deg: horizontal field of view of the depth imager [deg].
+        depth_width_px: width of the depth stream [px]; ``None`` → the frame's width (depth
+            streamed at the colour resolution and aligned to it).
+        min_range_1280_m: minimum range at 1280 px wide [m] (scales with the depth width).
+        max_range_m: depth beyond this reads as "no data" [m].
+        quantum_m: depth unit [m].
+        correlated_fraction: share of the depth-noise variance that is spatially correlated.
+        correlation_length_px: node spacing of the correlated field [px].
+        hole_prob: probability that a hole block has no depth.
+        hole_block_px: side of a hole block [px] (rounded down to an even number, ≥ 2).
+        edge_jump_m: a depth step larger than this between neighbours is an edge [m].
+        edge_dropout_prob: probability that an edge pixel has no depth.
+        pixel_jitter_px: σ of the detection centre per axis [px] (oracle observations).
+        depth_noise, holes, edges, min_range, quantise, pixel_jitter: switch each effect.
+    """
+
+    enabled: bool = True
+    noise_scale: float = 1.0
+    baseline_m: float = STEREO_BASELINE_M
+    subpixel_px: float = STEREO_SUBPIXEL_PX
+    depth_hfov_deg: float = DEPTH_HFOV_DEG
+    depth_width_px: int | None = None
+    min_range_1280_m: float = DEPTH_MIN_RANGE_1280_M
+    max_range_m: float = DEPTH_MAX_RANGE_M
+    quantum_m: float = DEPTH_QUANTUM_M
+    correlated_fraction: float = 0.9
+    correlation_length_px: float = 48.0
+    hole_prob: float = 0.01
+    hole_block_px: int = 4
+    edge_jump_m: float = 0.05
+    edge_dropout_prob: float = 0.5
+    pixel_jitter_px: float = 1.0
+    depth_noise: bool = True
+    holes: bool = True
+    edges: bool = True
+    min_range: bool = True
+    quantise: bool = True
+    pixel_jitter: bool = True
+
+    def __post_init__(self) -> None:
+        require_non_negative("noise_scale", self.noise_scale)
+        for name in ("baseline_m", "subpixel_px", "max_range_m", "quantum_m"):
+            require_positive(name, getattr(self, name))
+        require(0 < self.depth_hfov_deg < 180, "depth_hfov_deg must be in (0, 180)")
+        require(
+            self.depth_width_px is None or self.depth_width_px > 0,
+            f"depth_width_px must be None or > 0, got {self.depth_width_px!r}",
+        )
+        require_non_negative("min_range_1280_m", self.min_range_1280_m)
+        require(0 <= self.correlated_fraction <= 1, "correlated_fraction must be in [0, 1]")
+        require(self.correlation_length_px >= 2, "correlation_length_px must be ≥ 2")
+        require(0 <= self.hole_prob <= 1, "hole_prob must be in [0, 1]")
+        require(self.hole_block_px >= 1, "hole_block_px must be ≥ 1")
+        require_positive("edge_jump_m", self.edge_jump_m)
+        require(0 <= self.edge_dropout_prob <= 1, "edge_dropout_prob must be in [0, 1]")
+        require_non_negative("pixel_jitter_px", self.pixel_jitter_px)
+
+
+@lru_cache(maxsize=16)
+def _field_basis(h: int, w: int, length_px: float) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Bilinear interpolation matrices (H×gh, gw×W) with per-pixel unit-variance normalisation
+    folded into them (separable: var = (wy²+(1−wy)²)(wx²+(1−wx)²))."""
+
+    def axis(n: int) -> tuple[np.ndarray, int]:
+        g = math.ceil((n - 1) / length_px) + 2
+        pos = np.arange(n) / length_px
+        i0 = np.floor(pos).astype(int)
+        f = pos - i0
+        A = np.zeros((n, g), dtype=np.float32)
+        A[np.arange(n), i0] = 1 - f
+        A[np.arange(n), i0 + 1] = f
+        A /= np.sqrt((1 - f) ** 2 + f**2)[:, None].astype(np.float32)
+        return A, g
+
+    Ay, gh = axis(h)
+    Ax, gw = axis(w)
+    return Ay, np.ascontiguousarray(Ax.T), gh, gw
+
+
+class SensorModel:
+    """The D455-like sensor: truth in, what the camera would report out (seeded, pure)."""
+
+    def __init__(self, cfg: SensorConfig | None = None):
+        self.cfg = cfg if cfg is not None else SensorConfig()
+
+    # --- the noise model ---------------------------------------------------------------------
+    def depth_focal_px(self, K: Intrinsics) -> float:
+        """Depth focal length f [px] at the depth stream's resolution."""
+        w = self.cfg.depth_width_px if self.cfg.depth_width_px is not None else K.width
+        return (w / 2.0) / math.tan(math.radians(self.cfg.depth_hfov_deg) / 2.0)
+
+    def min_range_m(self, K: Intrinsics) -> float:
+        """Minimum range at the depth resolution: 0.52 m × width / 1280."""
+        w = self.cfg.depth_width_px if self.cfg.depth_width_px is not None else K.width
+        return self.cfg.min_range_1280_m * w / 1280.0
+
+    def depth_sigma_m(self, z_m: Any, K: Intrinsics) -> Any:
+        """σ_z = z² σ_subpixel / (f B) × noise_scale [m] (0 when disabled)."""
+        if not (self.cfg.enabled and self.cfg.depth_noise):
+            return 0.0 * np.asarray(z_m, dtype=float)
+        f = self.depth_focal_px(K)
+        return (
+            self.cfg.noise_scale
+            * np.asarray(z_m, dtype=float) ** 2
+            * self.cfg.subpixel_px
+            / (f * self.cfg.baseline_m)
+        )
+
+    def _jitter_px(self) -> float:
+        if not (self.cfg.enabled and self.cfg.pixel_jitter):
+            return 0.0
+        return self.cfg.noise_scale * self.cfg.pixel_jitter_px
+
+    def covariance_cam(self, p_cam: Any, K: Intrinsics) -> np.ndarray:
+        """(3, 3) covariance [m²] of an optical-frame point measured at ``p_cam``.
+
+        First-order propagation of the pixel jitter (σ_u = σ_v) and the depth noise (σ_z plus
+        the quantisation variance q²/12) through ``p = d · [(u−ppx)/fx, (v−ppy)/fy, 1]`` (the
+        undistorted ray; the distortion's effect on the Jacobian is below 1 % for a D455). The
+        depth term lies along the ray. A floor of (0.1 mm)² keeps it invertible.
+        """
+        x, y, z = (float(c) for c in np.asarray(p_cam, dtype=float))
+        s_px = self._jitter_px()
+        s_z = float(self.depth_sigma_m(z, K))
+        q = self.cfg.quantum_m if (self.cfg.enabled and self.cfg.quantise) else 0.0
+        var_z = s_z * s_z + q * q / 12.0
+        ray = np.array([x / z, y / z, 1.0])
+        cov = var_z * np.outer(ray, ray)
+        cov[0, 0] += (z * s_px / K.fx) ** 2
+        cov[1, 1] += (z * s_px / K.fy) ** 2
+        cov += _VARIANCE_FLOOR_M2 * np.eye(3)
+        return cov
+
+    def covariance_C(self, p_C: Any, pose: CameraPose, K: Intrinsics) -> np.ndarray:
+        """(3, 3) covariance [m²] of a measurement of ``p_C``, expressed in C."""
+        p_cam = pose.to_cam(p_C)
+        if p_cam[2] <= 0:
+            raise InvalidMeasurement("behind_camera", f"point {p_C!r} is behind the camera")
+        R = pose.R_C_cam
+        return R @ self.covariance_cam(p_cam, K) @ R.T
+
+    # --- the oracle ---------------------------------------------------------------------------
+    def observe(
+        self,
+        p_C_true: Any,
+        pose: CameraPose,
+        K: Intrinsics,
+        rng: np.random.Generator,
+        t_capture_s: float,
+        t_available_s: float,
+        source: str = "oracle",
+    ) -> Measurement:
+        """What the camera + an ideal detector would report for an object centred at ``p_C_true``.
+
+        The true centre is projected, its pixel jittered, its depth corrupted along the ray
+        (σ_z, quantised), and deprojected again with the pose. Rejections (a
+        :class:`Measurement` with a reason, never an exception): ``"behind_camera"``,
+        ``"outside_image"``, ``"min_range"``, ``"out_of_range"``, ``"no_depth"`` (a hole).
+        """
+        cfg = self.cfg
+        p_cam = pose.to_cam(np.asarray(p_C_true, dtype=float))
+        z = float(p_cam[2])
+        if not math.isfinite(z) or z <= 0:
+            return Measurement.rejected(t_capture_s, t_available_s, "behind_camera", source)
+        u, v = project(K, p_cam)
+        if not bool(K.inside(u, v)):
+            return Measurement.rejected(t_capture_s, t_available_s, "outside_image", source)
+        on = cfg.enabled
+        if on and cfg.min_range and z < self.min_range_m(K):
+            return Measurement.rejected(t_capture_s, t_available_s, "min_range", source)
+        if z > cfg.max_range_m:
+            return Measurement.rejected(t_capture_s, t_available_s, "out_of_range", source)
+        if on and cfg.holes and rng.random() < cfg.hole_prob:
+            return Measurement.rejected(t_capture_s, t_available_s, "no_depth", source)
+        s_px = self._jitter_px()
+        if s_px > 0:
+            du, dv = rng.standard_normal(2)
+            u, v = u + s_px * du, v + s_px * dv
+            # a detection centre stays on the image
+            u = min(max(u, -0.5), K.width - 0.5 - 1e-9)
+            v = min(max(v, -0.5), K.height - 0.5 - 1e-9)
+        d = z + float(self.depth_sigma_m(z, K)) * (float(rng.standard_normal()) if on else 0.0)
+        if on and cfg.quantise:
+            d = round(d / cfg.quantum_m) * cfg.quantum_m
+        reason = check_pixel_depth(K, u, v, d, cfg.max_range_m)
+        if reason is not None:
+            return Measurement.rejected(t_capture_s, t_available_s, reason, source)
+        p_C = pose.pixel_to_C(K, u, v, d, max_range_m=cfg.max_range_m)
+        cov = self.covariance_C(p_C, pose, K)
+        return Measurement(
+            t_capture_s,
+            t_available_s,
+            p_C_m=p_C,
+            cov_C_m2=cov,
+            source=source,
+            pixel_uv=(float(u), float(v)),
+        )
+
+    # --- rendered depth -------------------------------------------------------------------------
+    def correlated_field(self, h: int, w: int, rng: np.random.Generator) -> np.ndarray:
+        """(H, W) float32 smooth unit-variance Gaussian field, fresh per call (per frame)."""
+        Ay, AxT, gh, gw = _field_basis(h, w, float(self.cfg.correlation_length_px))
+        G = rng.standard_normal((gh, gw), dtype=np.float32)
+        return (Ay @ G) @ AxT
+
+    def corrupt_depth(
+        self,
+        depth_true_m: np.ndarray,
+        K: Intrinsics,
+        rng: np.random.Generator,
+        mask: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """A true (H, W) depth image → what the D455 would deliver (float32, 0 = no data).
+
+        Args:
+            depth_true_m: (H, W) true optical-z depth [m] (non-finite or ≤ 0: no surface).
+            K: the image's intrinsics (sets the depth focal length and minimum range).
+            rng: the random source.
+            mask: optional (H, W) bool object mask; its border counts as an edge too.
+
+        Returns:
+            (H, W) float32 depth [m], quantised to ``quantum_m``, 0 where there is no data.
+        """
+        depth = np.asarray(depth_true_m)
+        if depth.ndim != 2:
+            raise ValueError(f"depth_true_m must be (H, W), got shape {depth.shape}")
+        h, w = depth.shape
+        cfg = self.cfg
+        clean = np.array(depth, dtype=np.float32, copy=True)
+        with np.errstate(invalid="ignore"):
+            bad = ~((clean > 0) & np.isfinite(clean))
+        np.copyto(clean, np.float32(0), where=bad)
+        if not cfg.enabled:
+            return clean
+        drop = bad | (clean > np.float32(cfg.max_range_m))
+        if cfg.min_range:
+            drop |= clean < np.float32(self.min_range_m(K))
+        # edge dropouts and holes are decided on 2×2-pixel blocks (a D455's dropouts are bands
+        # and blobs a few pixels wide), then expanded once
+        hb, wb = (h + 1) // 2, (w + 1) // 2
+        lost = np.zeros((hb, wb), dtype=bool)
+        if cfg.edges and cfg.edge_dropout_prob > 0:
+            edge = self._edges(clean, mask)
+            lost |= edge & (rng.random(edge.shape, dtype=np.float32) < cfg.edge_dropout_prob)
+        if cfg.holes and cfg.hole_prob > 0:
+            n = max(1, cfg.hole_block_px // 2)  # hole side in 2×2 blocks
+            gh, gw = -(-hb // n), -(-wb // n)
+            holes = rng.random((gh, gw), dtype=np.float32) < cfg.hole_prob
+            if holes.any():
+                grid = np.empty((gh, n, gw, n), dtype=bool)
+                grid[...] = holes[:, None, :, None]
+                lost |= grid.reshape(gh * n, gw * n)[:hb, :wb]
+        if lost.any():
+            full = np.empty((hb, 2, wb, 2), dtype=bool)
+            full[...] = lost[:, None, :, None]
+            drop |= full.reshape(2 * hb, 2 * wb)[:h, :w]
+        if cfg.depth_noise and cfg.noise_scale > 0:
+            f = self.depth_focal_px(K)
+            k = np.float32(cfg.noise_scale * cfg.subpixel_px / (f * cfg.baseline_m))
+            c = cfg.correlated_fraction
+            hb, wb = (h + 1) // 2, (w + 1) // 2
+            noise = self.correlated_field(2 * hb, 2 * wb, rng)
+            if c < 1:
+                noise *= np.float32(math.sqrt(c))
+                # speckle on 2×2 blocks, uniform with unit variance (cheap; the sum with the
+                # Gaussian field is Gaussian to within a few per cent of its variance)
+                speckle = rng.random((hb, 1, wb, 1), dtype=np.float32)
+                speckle -= np.float32(0.5)
+                speckle *= np.float32(math.sqrt(12.0 * (1 - c)))
+                noise.reshape(hb, 2, wb, 2)[...] += speckle
+            out = noise[:h, :w]
+            out *= clean
+            out *= clean
+            out *= k
+            out += clean
+        else:
+            out = clean
+        if cfg.quantise:
+            q = cfg.quantum_m
+            out *= np.float32(1.0 / q)
+            np.rint(out, out=out)
+            out *= np.float32(q)
+        np.copyto(out, np.float32(0), where=drop)
+        return np.ascontiguousarray(out, dtype=np.float32)
+
+    def _edges(self, clean: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
+        """(⌈H/2⌉, ⌈W/2⌉) bool: 2×2 blocks beside a depth step > ``edge_jump_m`` (no surface
+        counts as depth 0) or on the border of ``mask``, sampled on every other pixel."""
+        c = clean[::2, ::2]
+        jump = np.float32(self.cfg.edge_jump_m)
+        edge = np.zeros(c.shape, dtype=bool)
+        dx = np.abs(c[:, 1:] - c[:, :-1]) > jump
+        dy = np.abs(c[1:, :] - c[:-1, :]) > jump
+        if mask is not None:
+            m = np.asarray(mask, dtype=bool)
+            if m.shape != clean.shape:
+                raise ValueError(f"mask shape {m.shape} differs from the depth's {clean.shape}")
+            m = m[::2, ::2]
+            dx |= m[:, 1:] != m[:, :-1]
+            dy |= m[1:, :] != m[:-1, :]
+        edge[:, 1:] |= dx
+        edge[:, :-1] |= dx
+        edge[1:, :] |= dy
+        edge[:-1, :] |= dy
+        edge &= c > 0
+        return edge
