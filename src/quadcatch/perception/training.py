@@ -131,7 +131,11 @@ def import_ultralytics() -> Any:
         from ultralytics.utils import SETTINGS
     except ImportError as exc:
         raise ModelError(f"{TRAIN_EXTRA_HINT} ({exc})") from exc
-    SETTINGS.update({"sync": False, "hub": False})
+    # no hub sync and no experiment-tracker callbacks (none can reach a server from here)
+    off = ("sync", "hub", "mlflow", "raytune", "clearml", "comet", "dvc", "neptune", "wandb")
+    updates = {k: False for k in off if k in SETTINGS.defaults and SETTINGS.get(k) is not False}
+    if updates:
+        SETTINGS.update(updates)
     return ultralytics
 
 

@@ -1,0 +1,79 @@
+"""``quadcatch dataset make`` — render a YOLO-format detector dataset from the simulator."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from quadcatch.cli._common import log, print_json
+from quadcatch.errors import InputError
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser("dataset", help="synthetic detector datasets (YOLO format)")
+    dsub = p.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND")
+    dsub.required = True
+    m = dsub.add_parser(
+        "make",
+        help="render onboard frames of simulated throws into a YOLO dataset (train/val/test)",
+        description="Render domain-randomised onboard frames of thrown boxes and write a dataset "
+        "in the YOLO format (data.yaml, one class 'box'). Train/val show the training objects, "
+        "test only the held-out objects against held-out backgrounds.",
+    )
+    m.add_argument("--out", required=True, help="dataset folder (new or empty)")
+    m.add_argument("--n", type=int, default=500, help="images over all splits (default 500)")
+    m.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
+    m.add_argument("--objects", default="A,B,C", help="train/val objects (default A,B,C)")
+    m.add_argument("--test-objects", default="D", help="test objects (default D)")
+    m.add_argument(
+        "--imgsz", type=int, default=320, help="long side of train/val images [px] (default 320)"
+    )
+    m.add_argument(
+        "--frame-size",
+        default="640x480",
+        help="rendered camera frame WxH [px] (default 640x480, the onboard camera's)",
+    )
+    m.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    m.set_defaults(func=_make)
+
+
+def _parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InputError(f"--frame-size must look like 640x480, got {text!r}") from None
+    if w <= 0 or h <= 0:
+        raise InputError(f"--frame-size must be positive, got {text!r}")
+    return w, h
+
+
+def _make(args: argparse.Namespace) -> int:
+    from quadcatch.perception.dataset import DatasetConfig, make_dataset, parse_objects
+
+    w, h = _parse_size(args.frame_size)
+    cfg = DatasetConfig(
+        n_images=args.n,
+        seed=args.seed,
+        objects=parse_objects(args.objects),
+        test_objects=parse_objects(args.test_objects),
+        imgsz=args.imgsz,
+        width=w,
+        height=h,
+    )
+
+    def progress(split: str, done: int, total: int) -> None:
+        if done == total or done % 50 == 0:
+            log(f"{split}: {done}/{total} images")
+
+    summary = make_dataset(cfg, args.out, progress=progress)
+    if args.json:
+        print_json(summary)
+    else:
+        for split, s in summary["splits"].items():
+            log(
+                f"{split}: {s['images']} images ({s['with_object']} with the object, "
+                f"{s['empty']} empty; {s['ambiguous_skipped']} ambiguous frames skipped), "
+                f"objects {','.join(s['objects'])}"
+            )
+        log(f"wrote {summary['data_yaml']} in {summary['seconds']:.0f} s")
+    return 0

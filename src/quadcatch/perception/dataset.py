@@ -1,0 +1,485 @@
+"""Synthetic YOLO-format datasets of thrown boxes, rendered from the simulator's onboard camera.
+
+The seed paper fine-tunes YOLOv8 on 389 annotated images of thrown boxes (Sec. III-B1); here the
+images are rendered (:mod:`quadcatch.perception.dataset_render`) and the labels are exact:
+
+* **Labels from segmentation.** The box is the tight box of the object's *visible* pixels in the
+  segmentation render, so the thrower's hand or the robot's legs hiding part of it shrink the box
+  to what can be seen. The visible fraction is the visible pixel count over the area of the
+  unoccluded, unclipped silhouette (the convex hull of the projected corners, exact for a box).
+  A frame is labelled when that fraction is at least ``min_visible_fraction`` and the box is at
+  least ``min_box_px`` on its shorter side in the stored image; it is an empty frame when no pixel
+  of the object is visible; anything in between (a sliver at the border, an object almost hidden
+  in the hand, a speck too small to annotate) is *ambiguous* and left out, neither taught as a
+  box nor as background.
+* **Splits.** ``train`` and ``val`` show the training objects (A, B, C) against the training
+  background families; ``test`` shows only the held-out object D against held-out background
+  families (the paper's protocol: nothing is tuned on D).
+* **Sizes.** Train/val images are stored at the model's training size (long side ``imgsz``): a
+  whole frame down-scaled (what the detector sees before it has found the object) or a
+  full-resolution window around the object (what its crop mode sees afterwards), so that the
+  network learns both scales without ultralytics resizing. Test images are whole frames at the
+  camera's resolution with depth and truth (``meta/test.jsonl``, ``depth/test/*.png`` in mm) so
+  that ``quadcatch detector eval`` runs the shipped pipeline, detection and location, on them.
+* **Augmentation written into the data.** Exposure, white balance, gamma and sensor noise on every
+  image; the paper's Gaussian blur on ``blur_fraction`` of the training images (ultralytics' own
+  blur needs the optional albumentations package). Flip and rotation are left to ultralytics.
+* About ``empty_fraction`` (10 %) frames without the object.
+
+Layout (what ultralytics and Roboflow exports use)::
+
+    DIR/data.yaml                       path, train/val/test image folders, names {0: box}
+    DIR/images/{train,val,test}/*.png
+    DIR/labels/{train,val,test}/*.txt   "0 cx cy w h" normalised, one line per object
+    DIR/meta/{train,val,test}.jsonl     per image: object, distance, box, intrinsics, T_C_cam…
+    DIR/depth/test/*.png                uint16 depth [mm] aligned to the test images
+    DIR/dataset.json                    the configuration, seed and counts
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+
+from quadcatch.config import require
+from quadcatch.conventions import OBJECTS, TEST_OBJECT, TRAINING_OBJECTS
+from quadcatch.errors import ConfigError, DataError, InputError
+from quadcatch.perception.detector import resize_bilinear
+
+SPLITS: Final[tuple[str, ...]] = ("train", "val", "test")
+CLASS_NAME: Final[str] = "box"
+DEPTH_SCALE_M: Final[float] = 0.001  # depth PNGs in millimetres (librealsense's depth unit)
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """What ``quadcatch dataset make`` renders.
+
+    Attributes:
+        n_images: images over all splits.
+        seed: the dataset's seed (every draw derives from it).
+        objects: objects of the train/val splits (CONTRACT: A, B, C).
+        test_objects: objects of the test split (CONTRACT: D only).
+        imgsz: long side of the stored train/val images [px] (the model's training size).
+        split_fractions: shares of train, val and test.
+        empty_fraction: share of frames without the object.
+        crop_fraction: share of labelled train/val images that are full-resolution windows.
+        frames_per_throw: frames rendered per randomised scene and throw.
+        hand_phase_fraction: share of frames drawn from the hand phase.
+        blur_fraction: share of training images blurred (the paper's Gaussian blur).
+        blur_sigma_px_range: blur σ range [px].
+        min_visible_fraction: visible share of the silhouette below which a frame is ambiguous.
+        min_box_px: shorter box side in the stored image below which a frame is ambiguous [px].
+        width: rendered frame width [px] (the onboard camera's default, sim.render.CameraConfig).
+        height: rendered frame height [px].
+    """
+
+    n_images: int = 500
+    seed: int = 0
+    objects: tuple[str, ...] = TRAINING_OBJECTS
+    test_objects: tuple[str, ...] = (TEST_OBJECT,)
+    imgsz: int = 320
+    split_fractions: tuple[float, float, float] = (0.7, 0.15, 0.15)
+    empty_fraction: float = 0.10
+    crop_fraction: float = 0.4
+    frames_per_throw: int = 4
+    hand_phase_fraction: float = 0.25
+    blur_fraction: float = 0.3
+    blur_sigma_px_range: tuple[float, float] = (0.5, 1.5)
+    min_visible_fraction: float = 0.3
+    min_box_px: float = 2.0
+    width: int = 640
+    height: int = 480
+
+    def __post_init__(self) -> None:
+        require(self.n_images >= 3, f"n_images must be ≥ 3 (one per split), got {self.n_images}")
+        for name in ("objects", "test_objects"):
+            objs = getattr(self, name)
+            require(len(objs) > 0, f"{name} must name at least one object")
+            bad = [o for o in objs if o not in OBJECTS]
+            require(
+                not bad,
+                f"{name}: unknown object(s) {bad}; choose from {', '.join(sorted(OBJECTS))}",
+            )
+        leak = set(self.objects) & set(self.test_objects)
+        require(not leak, f"objects {sorted(leak)} are in both training and test; keep D for test")
+        require(
+            self.imgsz >= 32 and self.imgsz % 32 == 0,
+            f"imgsz must be a multiple of 32, got {self.imgsz}",
+        )
+        fr = self.split_fractions
+        require(
+            len(fr) == 3 and all(f >= 0 for f in fr) and abs(sum(fr) - 1.0) < 1e-9,
+            f"split_fractions must be three shares summing to 1, got {fr}",
+        )
+        for name in ("empty_fraction", "crop_fraction", "hand_phase_fraction", "blur_fraction"):
+            v = getattr(self, name)
+            require(0.0 <= v <= 1.0, f"{name} must be in [0, 1], got {v}")
+        require(self.empty_fraction < 1.0, "empty_fraction must leave room for the object")
+        require(self.frames_per_throw >= 1, "frames_per_throw must be ≥ 1")
+        require(0.0 < self.min_visible_fraction <= 1.0, "min_visible_fraction must be in (0, 1]")
+        require(self.width >= self.imgsz, f"width {self.width} must be ≥ imgsz {self.imgsz}")
+        require(self.height > 0, "height must be > 0")
+
+    def split_counts(self) -> dict[str, int]:
+        """Images per split (train gets the rounding remainder, every split at least 1)."""
+        n_val = max(1, round(self.n_images * self.split_fractions[1]))
+        n_test = max(1, round(self.n_images * self.split_fractions[2]))
+        return {"train": self.n_images - n_val - n_test, "val": n_val, "test": n_test}
+
+
+# --- labels ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Label:
+    """The label decision for one rendered frame.
+
+    Attributes:
+        kind: ``"box"``, ``"empty"`` or ``"ambiguous"``.
+        xyxy: visible-pixel box in frame pixels (continuous coordinates), for ``"box"``.
+        n_visible_px: object pixels visible in the frame.
+        visible_fraction: visible pixels / unoccluded unclipped silhouette area.
+    """
+
+    kind: str
+    xyxy: tuple[float, float, float, float] | None
+    n_visible_px: int
+    visible_fraction: float
+
+
+def label_from_mask(
+    mask: np.ndarray,
+    silhouette_area_px: float,
+    *,
+    scale: float = 1.0,
+    min_visible_fraction: float = 0.3,
+    min_box_px: float = 2.0,
+) -> Label:
+    """Decide a frame's label from the object's visible-pixel mask.
+
+    Args:
+        mask: (H, W) bool, the object's visible pixels.
+        silhouette_area_px: area of the object's whole silhouette [px²] (unoccluded, unclipped).
+        scale: stored image size / frame size (the box must be ``min_box_px`` after scaling).
+        min_visible_fraction: below this visible share the frame is ambiguous.
+        min_box_px: the box's shorter side in the stored image below which it is ambiguous.
+
+    Returns:
+        the :class:`Label`.
+    """
+    mask = np.asarray(mask, dtype=bool)
+    n = int(mask.sum())
+    if n == 0:
+        return Label("empty", None, 0, 0.0)
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    xyxy = (float(cols[0]), float(rows[0]), float(cols[-1] + 1), float(rows[-1] + 1))
+    frac = min(1.0, n / silhouette_area_px) if silhouette_area_px > 0 else 0.0
+    short = min(xyxy[2] - xyxy[0], xyxy[3] - xyxy[1]) * scale
+    if frac < min_visible_fraction or short < min_box_px:
+        return Label("ambiguous", xyxy, n, frac)
+    return Label("box", xyxy, n, frac)
+
+
+def yolo_line(xyxy: Sequence[float], width: int, height: int) -> str:
+    """One YOLO label line ``0 cx cy w h`` (normalised to the image)."""
+    x1, y1, x2, y2 = (float(v) for v in xyxy)
+    cx, cy = 0.5 * (x1 + x2) / width, 0.5 * (y1 + y2) / height
+    return f"0 {cx:.6f} {cy:.6f} {(x2 - x1) / width:.6f} {(y2 - y1) / height:.6f}"
+
+
+def parse_yolo_labels(text: str, width: int, height: int, path: str = "") -> np.ndarray:
+    """YOLO label text → ``(N, 4)`` xyxy boxes in pixels.
+
+    Raises:
+        DataError: a line is not ``class cx cy w h`` with normalised numbers.
+    """
+    boxes = []
+    for i, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        parts = line.split()
+        try:
+            vals = [float(p) for p in parts]
+        except ValueError:
+            raise DataError(f"label line is not numbers: {line!r}", path=path, line=i) from None
+        if len(vals) != 5 or not all(0.0 <= v <= 1.0 for v in vals[1:]):
+            raise DataError(
+                f"expected 'class cx cy w h' with normalised values, got {line!r}",
+                path=path,
+                line=i,
+            )
+        _, cx, cy, w, h = vals
+        boxes.append(
+            [
+                (cx - w / 2) * width,
+                (cy - h / 2) * height,
+                (cx + w / 2) * width,
+                (cy + h / 2) * height,
+            ]
+        )
+    return np.asarray(boxes, dtype=float).reshape(-1, 4)
+
+
+def write_data_yaml(out_dir: Path) -> Path:
+    """The ultralytics dataset yaml (absolute ``path``, one class ``box``)."""
+    path = out_dir / "data.yaml"
+    path.write_text(
+        f"path: {out_dir.resolve()}\n"
+        "train: images/train\nval: images/val\ntest: images/test\n"
+        f"nc: 1\nnames:\n  0: {CLASS_NAME}\n"
+    )
+    return path
+
+
+def read_meta(data_dir: str | Path, split: str) -> list[dict[str, Any]]:
+    """The per-image records of one split (``meta/<split>.jsonl``).
+
+    Raises:
+        InputError: the folder is not a dataset written by :func:`make_dataset`.
+        DataError: a line is not JSON.
+    """
+    if split not in SPLITS:
+        raise InputError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
+    path = Path(data_dir) / "meta" / f"{split}.jsonl"
+    if not path.is_file():
+        raise InputError(
+            f"{path} not found: {data_dir} is not a dataset made by `quadcatch dataset make`"
+        )
+    out = []
+    for i, line in enumerate(path.read_text().splitlines(), start=1):
+        if line.strip():
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError as exc:
+                raise DataError(f"not JSON: {exc}", path=str(path), line=i) from None
+    return out
+
+
+# --- the writer ------------------------------------------------------------------------------
+def _frame_times(
+    cfg: DatasetConfig, rng: np.random.Generator, flight_s: float, hand_s: float
+) -> list[float | None]:
+    times: list[float | None] = []
+    for _ in range(cfg.frames_per_throw):
+        r = rng.random()
+        if r < cfg.empty_fraction:
+            times.append(None)
+        elif r < cfg.empty_fraction + cfg.hand_phase_fraction:
+            times.append(float(rng.uniform(-hand_s, 0.0)))
+        else:
+            times.append(float(rng.uniform(0.0, flight_s + 0.02)))
+    return times
+
+
+def make_dataset(
+    cfg: DatasetConfig,
+    out_dir: str | Path,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> dict[str, Any]:
+    """Render and write a dataset (see the module docstring for the layout).
+
+    Args:
+        cfg: :class:`DatasetConfig`.
+        out_dir: the dataset folder (created; must be empty or absent).
+        progress: called as ``progress(split, done, total)`` after every stored image.
+
+    Returns:
+        the summary written to ``dataset.json`` (counts per split and kind, seconds).
+
+    Raises:
+        InputError: ``out_dir`` exists and is not empty.
+    """
+    from quadcatch.perception.dataset_render import (
+        SCENE_BACKGROUND,
+        TEST_BACKGROUNDS,
+        TRAIN_BACKGROUNDS,
+        RenderConfig,
+        ThrowScene,
+        gaussian_blur,
+        post_process,
+    )
+
+    out = Path(out_dir)
+    if out.exists() and any(out.iterdir()):
+        raise InputError(f"{out} exists and is not empty; choose a new --out folder")
+    for sub in ("images", "labels"):
+        for split in SPLITS:
+            (out / sub / split).mkdir(parents=True, exist_ok=True)
+    (out / "meta").mkdir(parents=True, exist_ok=True)
+    (out / "depth" / "test").mkdir(parents=True, exist_ok=True)
+    import imageio.v3 as iio
+
+    rcfg = RenderConfig(width=cfg.width, height=cfg.height)
+    t0 = time.perf_counter()
+    counts = cfg.split_counts()
+    summary: dict[str, Any] = {"splits": {}, "config": _cfg_dict(cfg)}
+    seqs = np.random.SeedSequence(cfg.seed).spawn(len(SPLITS))
+    for split, seq in zip(SPLITS, seqs, strict=True):
+        rng = np.random.default_rng(seq)
+        n_total = counts[split]
+        n_empty_target = round(n_total * cfg.empty_fraction)
+        n_box_target = n_total - n_empty_target
+        objects = cfg.test_objects if split == "test" else cfg.objects
+        families = TEST_BACKGROUNDS if split == "test" else TRAIN_BACKGROUNDS
+        stored_w = cfg.width if split == "test" else cfg.imgsz
+        scale = stored_w / cfg.width
+        stored_h = round(cfg.height * scale)
+        n_box = n_empty = n_ambiguous = n_rendered = 0
+        n_throws = 0
+        meta_f = (out / "meta" / f"{split}.jsonl").open("w")
+        while n_box < n_box_target or n_empty < n_empty_target:
+            if n_throws > 20 * n_total + 50:
+                raise RuntimeError(f"{split}: could not fill the split after {n_throws} throws")
+            n_throws += 1
+            obj = str(rng.choice(objects))
+            if split == "test":
+                fam = str(rng.choice(families))
+            else:
+                fam = SCENE_BACKGROUND if rng.random() < 0.5 else str(rng.choice(families[1:]))
+            scene = ThrowScene(rcfg, np.random.default_rng(rng.integers(2**63)), obj, fam)
+            try:
+                times = _frame_times(cfg, rng, scene.flight_s, scene.hand_phase_s)
+                if n_box >= n_box_target:
+                    times = [None]
+                for t in times:
+                    frame = scene.render(t)
+                    n_rendered += 1
+                    lab = label_from_mask(
+                        frame.mask,
+                        frame.hull_area_px,
+                        scale=scale,
+                        min_visible_fraction=cfg.min_visible_fraction,
+                        min_box_px=cfg.min_box_px,
+                    )
+                    if lab.kind == "ambiguous":
+                        n_ambiguous += 1
+                        continue
+                    if lab.kind == "box" and n_box >= n_box_target:
+                        continue
+                    if lab.kind == "empty" and n_empty >= n_empty_target:
+                        continue
+                    idx = n_box + n_empty
+                    name = f"{split}_{idx:05d}"
+                    rgb = post_process(frame.rgb, rng)
+                    K = frame.intrinsics
+                    box = lab.xyxy
+                    mode = "full"
+                    if split == "test":
+                        img = rgb
+                    elif (
+                        lab.kind == "box"
+                        and box is not None
+                        and rng.random() < cfg.crop_fraction
+                        and box[2] - box[0] <= stored_w
+                        and box[3] - box[1] <= stored_h
+                    ):
+                        mode = "crop"
+                        lo_x = max(0.0, box[2] - stored_w)
+                        hi_x = min(box[0], cfg.width - stored_w)
+                        lo_y = max(0.0, box[3] - stored_h)
+                        hi_y = min(box[1], cfg.height - stored_h)
+                        x0 = int(np.floor(rng.uniform(lo_x, max(lo_x, hi_x))))
+                        y0 = int(np.floor(rng.uniform(lo_y, max(lo_y, hi_y))))
+                        img = rgb[y0 : y0 + stored_h, x0 : x0 + stored_w]
+                        box = (box[0] - x0, box[1] - y0, box[2] - x0, box[3] - y0)
+                        K = dataclasses.replace(K, ppx=K.ppx - x0, ppy=K.ppy - y0)
+                        K = dataclasses.replace(K, width=stored_w, height=stored_h)
+                    else:
+                        img = resize_bilinear(rgb, (stored_h, stored_w))
+                        if box is not None:
+                            box = tuple(v * scale for v in box)  # type: ignore[assignment]
+                        K = dataclasses.replace(
+                            K,
+                            fx=K.fx * scale,
+                            fy=K.fy * scale,
+                            ppx=(K.ppx + 0.5) * scale - 0.5,
+                            ppy=(K.ppy + 0.5) * scale - 0.5,
+                            width=stored_w,
+                            height=stored_h,
+                        )
+                    blur = 0.0
+                    if split == "train" and rng.random() < cfg.blur_fraction:
+                        blur = float(rng.uniform(*cfg.blur_sigma_px_range))
+                        img = gaussian_blur(img, blur)
+                    iio.imwrite(out / "images" / split / f"{name}.png", img)
+                    label_text = (
+                        yolo_line(box, img.shape[1], img.shape[0]) + "\n"
+                        if lab.kind == "box" and box is not None
+                        else ""
+                    )
+                    (out / "labels" / split / f"{name}.txt").write_text(label_text)
+                    p_cam = scene.pose.to_cam(frame.p_C_m)
+                    record: dict[str, Any] = {
+                        "image": f"images/{split}/{name}.png",
+                        "object": obj,
+                        "background": fam,
+                        "kind": lab.kind,
+                        "mode": mode,
+                        "box_xyxy": list(box) if lab.kind == "box" and box is not None else None,
+                        "n_visible_px": lab.n_visible_px,
+                        "visible_fraction": lab.visible_fraction,
+                        "t_s": None if t is None else t,
+                        "in_hand": frame.in_hand,
+                        "distance_m": float(np.linalg.norm(p_cam)) if t is not None else None,
+                        "z_cam_m": float(p_cam[2]) if t is not None else None,
+                        "p_C_m": frame.p_C_m.tolist() if t is not None else None,
+                        "T_C_cam": frame.T_C_cam.tolist(),
+                        "intrinsics": K.to_dict(),
+                        "blur_sigma_px": blur,
+                        "tilt_deg": frame.extra["tilt_deg"],
+                    }
+                    if split == "test":
+                        depth_mm = np.clip(np.round(frame.depth_m / DEPTH_SCALE_M), 0, 65535)
+                        iio.imwrite(
+                            out / "depth" / split / f"{name}.png", depth_mm.astype(np.uint16)
+                        )
+                        record["depth"] = f"depth/{split}/{name}.png"
+                    meta_f.write(json.dumps(record) + "\n")
+                    if lab.kind == "box":
+                        n_box += 1
+                    else:
+                        n_empty += 1
+                    if progress is not None:
+                        progress(split, n_box + n_empty, n_total)
+            finally:
+                scene.close()
+        meta_f.close()
+        summary["splits"][split] = {
+            "images": n_box + n_empty,
+            "with_object": n_box,
+            "empty": n_empty,
+            "ambiguous_skipped": n_ambiguous,
+            "rendered": n_rendered,
+            "throws": n_throws,
+            "objects": list(objects),
+            "backgrounds": list(families),
+        }
+    write_data_yaml(out)
+    summary["seconds"] = time.perf_counter() - t0
+    summary["data_yaml"] = str((out / "data.yaml").resolve())
+    (out / "dataset.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def _cfg_dict(cfg: DatasetConfig) -> dict[str, Any]:
+    d = dataclasses.asdict(cfg)
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+
+def parse_objects(text: str) -> tuple[str, ...]:
+    """``"A,B,C"`` → ``("A", "B", "C")``, or :class:`ConfigError` naming the valid objects."""
+    names = tuple(p.strip().upper() for p in text.split(",") if p.strip())
+    bad = [n for n in names if n not in OBJECTS]
+    if not names or bad:
+        raise ConfigError(
+            f"--objects must be a comma-separated list of {', '.join(sorted(OBJECTS))}, "
+            f"got {text!r}"
+        )
+    return names

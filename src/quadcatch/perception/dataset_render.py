@@ -1,0 +1,550 @@
+"""Domain-randomised onboard frames of thrown boxes for the detector's dataset.
+
+One *scene* = one randomised world — the simulator's own scene (:func:`quadcatch.sim.scene
+.add_scene` with :meth:`~quadcatch.sim.scene.SceneConfig.randomized`: floor and backdrop textures,
+lights, the thrower's person, arm and hand) with, per background family, the floor and walls
+re-textured, background clutter, the kneeling Go1 (B's model) with its front legs at random
+catching poses, one object A–D with a random colour or a printed label — and one throw in it.
+The object's path is ballistic from a release point to an aim point around the catch centre
+(CONTRACT "Throws", with the ranges widened for variety), preceded by the hand phase in which the
+thrower's hand carries it along the simulator's arc (:class:`quadcatch.sim.thrower.HandArc`), and
+tumbling with a random spin. Drag is left out: the dataset needs plausible positions, not the
+exact flight.
+
+Each frame is rendered from the onboard camera at the Go1's ``camera_mount`` site (B's model,
+kneeling pose, tilted by a random θ about the horizontal, seed paper Sec. III-B2) as RGB, depth
+(MuJoCo's z-buffer in metres, the sensor model's input) and segmentation (geom ids), so that labels
+are exact and account for occlusion by the hand or the legs. Exposure, white balance, gamma and
+sensor noise are applied to the RGB afterwards.
+
+Backgrounds come in *families*: :data:`TRAIN_BACKGROUNDS` for the train/val splits,
+:data:`TEST_BACKGROUNDS` (held out) for the test split, as the issue's "backgrounds not seen in
+training" asks.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+from typing import Final
+
+import mujoco
+import numpy as np
+
+from quadcatch.conventions import (
+    COLOR_HFOV_DEG,
+    GRAVITY_M_S2,
+    HAND_PHASE_S,
+    OBJECTS,
+)
+from quadcatch.perception.camera import CameraPose, Intrinsics
+from quadcatch.robot import go1_constants as c
+from quadcatch.robot.go1_model import CAMERA_MOUNT_SITE, FLOOR_GEOM, build_go1_spec
+from quadcatch.sim.objects import OBJECT_GEOM, OBJECT_JOINT, ObjectConfig, add_object
+from quadcatch.sim.scene import SceneConfig, add_scene
+from quadcatch.sim.thrower import (
+    ARM_BODY,
+    HAND_BODY,
+    PERSON_BODY,
+    HandArc,
+    HandPose,
+    ThrowConfig,
+)
+
+#: train/val backgrounds: the scene's own randomised draw (sim.scene's texture kinds: noise,
+#: stripes, tiles, checker, flat) or one of this module's families; the test split's families are
+#: held out (never in training)
+SCENE_BACKGROUND: Final[str] = "scene"  # the scene's own randomised draw (SceneConfig.randomized)
+TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (SCENE_BACKGROUND, "gradient", "stripes", "checker")
+TEST_BACKGROUNDS: Final[tuple[str, ...]] = ("rings", "plaid", "blobs", "bricks")
+_LABEL_FAMILIES: Final[tuple[str, ...]] = ("checker", "stripes", "gradient")
+TEXTURE_PX: Final[int] = 128
+CAMERA_NAME: Final[str] = "dataset_cam"
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """Camera and randomisation ranges of the dataset renderer.
+
+    Attributes:
+        width: rendered frame width [px] (the onboard camera's colour resolution, 640×480).
+        height: rendered frame height [px].
+        hfov_deg: horizontal field of view (D455 colour ≈ 90°).
+        tilt_deg_range: camera pitch θ [deg], positive down (paper Sec. III-B2); around the
+            onboard camera's default 10° (sim.render.CameraConfig).
+        release_distance_m_range: release point's x in C [m] (CONTRACT: 2.0; widened).
+        release_lateral_m: release point's |y| in C ≤ this [m].
+        release_height_m_range: release height above the ground [m] (CONTRACT 1.0–1.2; widened).
+        aim_center_C_m: the centre of the aim points in C [m] (≈ the catch centre).
+        aim_spread_m: aim points uniform within ± this per axis [m].
+        flight_time_s_range: flight time to the aim point [s] (CONTRACT 0.45 ± 0.05; widened).
+        spin_rev_s_sigma: spin σ [rev/s] about a random axis (CONTRACT: 2).
+        shadowsize: MuJoCo shadow map size (1024: ≈ 9 ms per frame instead of ≈ 44 ms).
+    """
+
+    width: int = 640
+    height: int = 480
+    hfov_deg: float = COLOR_HFOV_DEG
+    tilt_deg_range: tuple[float, float] = (-2.0, 22.0)
+    release_distance_m_range: tuple[float, float] = (1.4, 3.0)
+    release_lateral_m: float = 0.4
+    release_height_m_range: tuple[float, float] = (0.9, 1.35)
+    aim_center_C_m: tuple[float, float, float] = (0.25, 0.0, -0.05)
+    aim_spread_m: tuple[float, float, float] = (0.12, 0.2, 0.15)
+    flight_time_s_range: tuple[float, float] = (0.38, 0.55)
+    spin_rev_s_sigma: float = 2.0
+    shadowsize: int = 1024
+
+    def intrinsics(self) -> Intrinsics:
+        """The rendered frame's intrinsics (square pixels, centred principal point)."""
+        return Intrinsics.from_hfov(self.width, self.height, self.hfov_deg)
+
+
+@dataclass
+class RenderedFrame:
+    """One rendered onboard frame with its truth.
+
+    Attributes:
+        rgb: (H, W, 3) uint8 after exposure/noise post-processing.
+        depth_m: (H, W) float32 true z-depth [m] (0 where nothing within 50 m).
+        mask: (H, W) bool, the object's visible pixels.
+        hull_area_px: area of the object's unoccluded, unclipped silhouette [px²] (convex hull of
+            its projected corners); 0 when the object is behind the camera or parked.
+        intrinsics: of ``rgb``.
+        T_C_cam: 4×4 camera pose in C.
+        p_C_m: object centre in C [m].
+        object_name: ``"A"``–``"D"``.
+        t_s: time since release [s] (negative in the hand phase).
+        background: the background family.
+        in_hand: the frame is in the hand phase.
+    """
+
+    rgb: np.ndarray
+    depth_m: np.ndarray
+    mask: np.ndarray
+    hull_area_px: float
+    intrinsics: Intrinsics
+    T_C_cam: np.ndarray
+    p_C_m: np.ndarray
+    object_name: str
+    t_s: float
+    background: str
+    in_hand: bool
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+# --- procedural textures ---------------------------------------------------------------------
+def _colour(rng: np.random.Generator) -> np.ndarray:
+    return rng.uniform(0.0, 1.0, 3)
+
+
+def procedural_texture(family: str, rng: np.random.Generator, px: int = TEXTURE_PX) -> np.ndarray:
+    """A ``(px, px, 3)`` uint8 texture of the given family, with random colours and scales."""
+    yy, xx = np.mgrid[0:px, 0:px].astype(np.float64) / px
+    c1, c2, c3 = _colour(rng), _colour(rng), _colour(rng)
+    if family == "flat":
+        img = np.broadcast_to(c1, (px, px, 3)) + rng.normal(0, 0.02, (px, px, 1))
+    elif family == "checker":
+        n_cells = int(rng.integers(2, 10))
+        k = ((np.floor(xx * n_cells) + np.floor(yy * n_cells)) % 2)[..., None]
+        img = k * c1 + (1 - k) * c2
+    elif family == "gradient":
+        a = rng.uniform(0, 2 * np.pi)
+        s = (np.cos(a) * xx + np.sin(a) * yy)[..., None]
+        s = (s - s.min()) / max(np.ptp(s), 1e-9)
+        img = s * c1 + (1 - s) * c2
+    elif family == "stripes":
+        a = rng.uniform(0, np.pi)
+        freq = rng.uniform(2, 12)
+        k = (np.sin(2 * np.pi * freq * (np.cos(a) * xx + np.sin(a) * yy)) > 0)[..., None]
+        img = k * c1 + (1 - k) * c2
+    elif family == "blobs":
+        img = np.broadcast_to(c1, (px, px, 3)).copy()
+        for _ in range(int(rng.integers(3, 9))):
+            cx, cy, r = rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0.05, 0.3)
+            w = np.exp(-((xx - cx) ** 2 + (yy - cy) ** 2) / (2 * r**2))[..., None]
+            img = img * (1 - w) + w * _colour(rng)
+    elif family == "rings":  # held out
+        freq = rng.uniform(3, 12)
+        cx, cy = rng.uniform(0, 1, 2)
+        k = (np.sin(2 * np.pi * freq * np.hypot(xx - cx, yy - cy)) > 0)[..., None]
+        img = k * c1 + (1 - k) * c2
+    elif family == "plaid":  # held out
+        freq = rng.uniform(2, 8)
+        kx = (np.sin(2 * np.pi * freq * xx) > 0.3)[..., None]
+        ky = (np.sin(2 * np.pi * freq * yy) > 0.3)[..., None]
+        img = c1 * 0.5 + kx * c2 * 0.5 + ky * c3 * 0.5
+    elif family == "bricks":  # held out
+        rows = int(rng.integers(4, 12))
+        cols = rows // 2 + 1
+        r = np.floor(yy * rows)
+        shift = (r % 2) * 0.5 / cols
+        fx = (xx + shift) * cols
+        mortar = (((yy * rows) % 1) < 0.1) | ((fx % 1) < 0.06)
+        img = np.where(mortar[..., None], c2 * 0.3 + 0.6, c1 * rng.uniform(0.8, 1.0, (px, px, 1)))
+    else:
+        raise ValueError(f"unknown background family {family!r}")
+    return np.clip(np.asarray(img) * 255.0, 0, 255).astype(np.uint8)
+
+
+def _add_textured_material(
+    spec: mujoco.MjSpec, name: str, img: np.ndarray, repeat: tuple[float, float]
+) -> str:
+    tex = spec.add_texture(
+        name=f"{name}_tex",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        width=img.shape[1],
+        height=img.shape[0],
+        nchannel=3,
+    )
+    tex.data = np.ascontiguousarray(img).tobytes()
+    mat = spec.add_material(name=f"{name}_mat")
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"{name}_tex"
+    mat.texrepeat = list(repeat)
+    return f"{name}_mat"
+
+
+# --- geometry helpers ------------------------------------------------------------------------
+def _quat_from_axis_angle(axis: np.ndarray, ang: float) -> np.ndarray:
+    axis = axis / max(np.linalg.norm(axis), 1e-12)
+    return np.concatenate([[math.cos(ang / 2)], math.sin(ang / 2) * axis])
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, a, b)
+    return out
+
+
+def _random_quat(rng: np.random.Generator) -> np.ndarray:
+    q = rng.normal(size=4)
+    return q / np.linalg.norm(q)
+
+
+def _look_quat(z_axis: np.ndarray, x_hint: np.ndarray) -> np.ndarray:
+    """Quaternion (w, x, y, z) of the frame whose z is ``z_axis`` and x is ``x_hint`` ⟂ z."""
+    z = z_axis / np.linalg.norm(z_axis)
+    x = x_hint - float(x_hint @ z) * z
+    if np.linalg.norm(x) < 1e-9:
+        x = np.array([1.0, 0.0, 0.0]) - z[0] * z
+        if np.linalg.norm(x) < 1e-9:
+            x = np.array([0.0, 1.0, 0.0]) - z[1] * z
+    x = x / np.linalg.norm(x)
+    y = np.cross(z, x)
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, np.column_stack([x, y, z]).ravel())
+    return q
+
+
+def _hull_area(pts: np.ndarray) -> float:
+    """Area of the convex hull of 2-D points (monotone chain + shoelace)."""
+    p = sorted(map(tuple, pts))
+    if len(p) < 3:
+        return 0.0
+
+    def cross(o: tuple[float, ...], a: tuple[float, ...], b: tuple[float, ...]) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[tuple[float, ...]] = []
+    for q in p:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], q) <= 0:
+            lower.pop()
+        lower.append(q)
+    upper: list[tuple[float, ...]] = []
+    for q in reversed(p):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], q) <= 0:
+            upper.pop()
+        upper.append(q)
+    hull = np.array(lower[:-1] + upper[:-1])
+    x, y = hull[:, 0], hull[:, 1]
+    return float(0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def silhouette_area_px(
+    size_m: tuple[float, float, float],
+    p_cam: np.ndarray,
+    R_cam_obj: np.ndarray,
+    K: Intrinsics,
+) -> float:
+    """Area of a box's silhouette in the image [px²], unoccluded and not clipped by the border
+    (the convex hull of its 8 projected corners; exact for a convex box fully in front)."""
+    half = 0.5 * np.asarray(size_m)
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    corners = p_cam + (signs * half) @ R_cam_obj.T
+    if np.any(corners[:, 2] <= 0.05):
+        return 0.0
+    u = K.fx * corners[:, 0] / corners[:, 2] + K.ppx
+    v = K.fy * corners[:, 1] / corners[:, 2] + K.ppy
+    return _hull_area(np.stack([u, v], axis=1))
+
+
+# --- the scene -------------------------------------------------------------------------------
+class ThrowScene:
+    """One randomised world and throw; :meth:`frames` renders it at chosen times.
+
+    Args:
+        cfg: :class:`RenderConfig`.
+        rng: the scene's generator (every draw comes from it).
+        object_name: ``"A"``–``"D"``.
+        background: a family of :data:`TRAIN_BACKGROUNDS` or :data:`TEST_BACKGROUNDS`.
+    """
+
+    def __init__(
+        self, cfg: RenderConfig, rng: np.random.Generator, object_name: str, background: str
+    ):
+        self.cfg = cfg
+        self.rng = rng
+        self.object_name = object_name
+        self.background = background
+        self.obj = OBJECTS[object_name]
+        self.K = cfg.intrinsics()
+        self._draw_throw()
+        self.spec = self._build_spec()
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self._pose_robot()
+        self._place_camera()
+        self.gid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, OBJECT_GEOM)
+        self.renderer = mujoco.Renderer(self.model, cfg.height, cfg.width)
+
+    # -- randomisation ------------------------------------------------------------------------
+    def _draw_throw(self) -> None:
+        cfg, rng = self.cfg, self.rng
+        self.tilt_rad = math.radians(rng.uniform(*cfg.tilt_deg_range))
+        self.flight_s = float(rng.uniform(*cfg.flight_time_s_range))
+        # C's origin (front hips) sits ≈ 0.588 m above the ground in the kneeling pose; the exact
+        # value comes from the compiled model in _pose_robot, the release height is drawn here
+        self.release_height_m = float(rng.uniform(*cfg.release_height_m_range))
+        self.release_xy = np.array(
+            [rng.uniform(*cfg.release_distance_m_range), rng.uniform(-1, 1) * cfg.release_lateral_m]
+        )
+        self.aim_C = np.asarray(cfg.aim_center_C_m) + rng.uniform(-1, 1, 3) * np.asarray(
+            cfg.aim_spread_m
+        )
+        self.spin_axis = rng.normal(size=3)
+        self.spin_rad_s = 2 * np.pi * abs(rng.normal(0, cfg.spin_rev_s_sigma))
+        self.q0 = _random_quat(rng)
+        self.hand_phase_s = HAND_PHASE_S
+
+    def _build_spec(self) -> mujoco.MjSpec:
+        rng, fam = self.rng, self.background
+        spec = build_go1_spec()
+        # the object first, so that the scene's randomised object colour recolours it
+        add_object(spec, ObjectConfig(name=self.object_name, drag=False))
+        scene = SceneConfig(shadowsize=self.cfg.shadowsize).randomized(
+            rng, object_colour=rng.random() < 0.8
+        )
+        add_scene(spec, scene)
+        spec.visual.map.znear = 0.01
+        # the scene draws from its own texture kinds; any other family replaces floor and walls
+        if fam != SCENE_BACKGROUND:
+            floor_mat = _add_textured_material(
+                spec, "dr_floor", procedural_texture(fam, rng), (rng.uniform(1, 8),) * 2
+            )
+            spec.geom(FLOOR_GEOM).material = floor_mat
+            wall_mat = _add_textured_material(
+                spec, "dr_wall", procedural_texture(fam, rng), (rng.uniform(1, 3),) * 2
+            )
+            for name in ("backdrop_back", "backdrop_left", "backdrop_right", "backdrop_rear"):
+                g = spec.geom(name)
+                if g is not None:
+                    g.material = wall_mat
+        # clutter: non-box primitives between the thrower and the backdrop
+        wb = spec.worldbody
+        for i in range(int(rng.integers(0, 6))):
+            kind = rng.choice(
+                [
+                    mujoco.mjtGeom.mjGEOM_SPHERE,
+                    mujoco.mjtGeom.mjGEOM_CYLINDER,
+                    mujoco.mjtGeom.mjGEOM_CAPSULE,
+                ]
+            )
+            wb.add_geom(
+                name=f"clutter{i}",
+                type=kind,
+                size=[rng.uniform(0.05, 0.3), rng.uniform(0.1, 0.6), 0],
+                pos=[
+                    rng.uniform(2.8, scene.backdrop_distance_m - 0.2),
+                    rng.uniform(-2.5, 2.5),
+                    rng.uniform(0, 1.5),
+                ],
+                rgba=[*_colour(rng), 1.0],
+                contype=0,
+                conaffinity=0,
+            )
+        # the object: sometimes a printed label, a random finish
+        geom = spec.geom(OBJECT_GEOM)
+        if rng.random() < 0.3:
+            geom.material = _add_textured_material(
+                spec, "label", procedural_texture(str(rng.choice(_LABEL_FAMILIES)), rng, 32), (1, 1)
+            )
+            geom.rgba = [1, 1, 1, 1]
+        else:
+            mat = spec.add_material(name="object_finish")
+            mat.specular = float(rng.uniform(0.0, 0.6))
+            mat.shininess = float(rng.uniform(0.0, 0.8))
+            geom.material = "object_finish"
+        spec.worldbody.add_camera(name=CAMERA_NAME, pos=[0, 0, 1], fovy=45.0)
+        return spec
+
+    def _pose_robot(self) -> None:
+        m, d, rng = self.model, self.data, self.rng
+        d.qpos[:3] = c.KNEEL_TRUNK_POS_M
+        d.qpos[3:7] = c.KNEEL_TRUNK_QUAT
+        q = c.kneel_q()
+        # front legs at random catching poses (abduction open/closed, thigh and knee ± 0.35 rad)
+        for leg in ("FR", "FL"):
+            for kind, spread in (("hip", 0.3), ("thigh", 0.35), ("calf", 0.35)):
+                i = c.joint_index(leg, kind)
+                q[i] += rng.uniform(-spread, spread)
+        d.qpos[7:19] = q
+        mujoco.mj_forward(m, d)
+        hips = [d.joint(c.joint_name(leg, "hip")).id for leg in ("FR", "FL")]
+        anchors = np.array([d.xanchor[j] for j in hips])
+        self.origin_C_world = anchors.mean(axis=0)  # C: world-aligned axes at the front hips
+        release_C = np.array(
+            [*self.release_xy, self.release_height_m - self.origin_C_world[2]], dtype=float
+        )
+        self.release_C = release_C
+        T = self.flight_s
+        g = np.array([0.0, 0.0, -GRAVITY_M_S2])
+        self.v0_C = (self.aim_C - release_C - 0.5 * g * T**2) / T
+        self.throw_cfg = ThrowConfig(object=self.object_name, hand_phase_s=self.hand_phase_s)
+        plan = SimpleNamespace(
+            release_vel_C=self.v0_C,
+            release_pos_C=release_C,
+            hand_start_t_s=-self.hand_phase_s,
+            release_t_s=0.0,
+        )
+        self.arc = HandArc(plan, self.throw_cfg)  # type: ignore[arg-type]
+
+    def _to_world(self, p_C: np.ndarray) -> np.ndarray:
+        return np.asarray(p_C) + self.origin_C_world
+
+    def _set_mocap(self, body: str, pos: np.ndarray, quat: np.ndarray) -> None:
+        mid = self.model.body(body).mocapid[0]
+        self.data.mocap_pos[mid] = pos
+        self.data.mocap_quat[mid] = quat
+
+    def _place_camera(self) -> None:
+        m, d = self.model, self.data
+        mount_world = d.site(CAMERA_MOUNT_SITE).xpos.copy()
+        pose = CameraPose.from_tilt(self.tilt_rad, mount_world - self.origin_C_world)
+        self.pose = pose
+        # MuJoCo cameras look along their −z with y up: R_mj = R_optical · diag(1, −1, −1)
+        R_world_mj = pose.R_C_cam @ np.diag([1.0, -1.0, -1.0])
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, R_world_mj.reshape(-1))
+        cam = m.camera(CAMERA_NAME)
+        cam.pos[:] = mount_world
+        cam.quat[:] = quat
+        m.cam_fovy[cam.id] = math.degrees(2 * math.atan((self.cfg.height / 2) / self.K.fy))
+
+    # -- the throw ----------------------------------------------------------------------------
+    def object_pose_C(self, t_s: float) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Object centre in C, orientation quaternion and whether it is in the hand at ``t_s``
+        (seconds since release; the hand phase, C's :class:`HandArc`, is ``[-T_h, 0)``)."""
+        if t_s < 0:
+            return self.arc.pose(t_s).p_C, self.q0, True
+        g = np.array([0.0, 0.0, -GRAVITY_M_S2])
+        p = self.release_C + self.v0_C * t_s + 0.5 * g * t_s**2
+        q = _quat_mul(_quat_from_axis_angle(self.spin_axis, self.spin_rad_s * t_s), self.q0)
+        return p, q, False
+
+    def _pose_thrower(self, hp: HandPose) -> None:
+        """Place C's thrower bodies as :class:`quadcatch.sim.thrower.Thrower` does."""
+        p_hand = self._to_world(hp.p_C)
+        shoulder = self._to_world(hp.shoulder_C)
+        arm_dir = p_hand - shoulder
+        self._set_mocap(HAND_BODY, p_hand, _look_quat(-hp.tangent_C, arm_dir))
+        self._set_mocap(ARM_BODY, shoulder, _look_quat(arm_dir, hp.tangent_C))
+        start = self.arc.pose(self.arc.t_start)
+        self._set_mocap(
+            PERSON_BODY,
+            self._to_world(start.shoulder_C),
+            _look_quat(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])),
+        )
+
+    def render(self, t_s: float | None) -> RenderedFrame:
+        """Render the frame at ``t_s`` after release; ``None`` → the object parked out of view
+        (an empty frame with the thrower's arm at rest)."""
+        m, d = self.model, self.data
+        jadr = m.joint(OBJECT_JOINT).qposadr[0]
+        if t_s is None:
+            p_C, q, in_hand = np.array([0.0, 8.0, 1.0]) - self.origin_C_world, self.q0, False
+            self._pose_thrower(self.arc.pose(self.arc.t_start))
+        else:
+            p_C, q, in_hand = self.object_pose_C(t_s)
+            self._pose_thrower(self.arc.pose(t_s))
+        d.qpos[jadr : jadr + 3] = self._to_world(p_C)
+        d.qpos[jadr + 3 : jadr + 7] = q
+        mujoco.mj_forward(m, d)
+        r = self.renderer
+        r.update_scene(d, camera=CAMERA_NAME)
+        rgb = r.render().copy()
+        r.enable_depth_rendering()
+        r.update_scene(d, camera=CAMERA_NAME)
+        depth = r.render().astype(np.float32)
+        r.disable_depth_rendering()
+        r.enable_segmentation_rendering()
+        r.update_scene(d, camera=CAMERA_NAME)
+        seg = r.render()
+        r.disable_segmentation_rendering()
+        mask = (seg[..., 0] == self.gid) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+        depth[depth > 49.0] = 0.0
+        R_C_obj = np.zeros(9)
+        mujoco.mju_quat2Mat(R_C_obj, q)
+        p_cam = self.pose.to_cam(p_C)
+        hull = (
+            silhouette_area_px(
+                self.obj.size_m, p_cam, self.pose.R_C_cam.T @ R_C_obj.reshape(3, 3), self.K
+            )
+            if t_s is not None
+            else 0.0
+        )
+        return RenderedFrame(
+            rgb=rgb,
+            depth_m=depth,
+            mask=mask,
+            hull_area_px=hull,
+            intrinsics=self.K,
+            T_C_cam=self.pose.T,
+            p_C_m=p_C,
+            object_name=self.object_name,
+            t_s=float("nan") if t_s is None else float(t_s),
+            background=self.background,
+            in_hand=in_hand,
+            extra={"tilt_deg": math.degrees(self.tilt_rad)},
+        )
+
+    def frames(self, times_s: list[float | None]) -> Iterator[RenderedFrame]:
+        for t in times_s:
+            yield self.render(t)
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def post_process(rgb: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Exposure gain, white balance, gamma and sensor noise on a rendered RGB frame."""
+    x = rgb.astype(np.float32) / 255.0
+    x = x * rng.uniform(0.65, 1.4) * rng.uniform(0.9, 1.1, 3)
+    x = np.clip(x, 0.0, 1.0) ** rng.uniform(0.8, 1.25)
+    sigma = rng.uniform(0.0, 0.03)
+    if sigma > 0:
+        x = x + rng.normal(0.0, sigma, x.shape).astype(np.float32)
+    return np.clip(x * 255.0 + 0.5, 0, 255).astype(np.uint8)
+
+
+def gaussian_blur(rgb: np.ndarray, sigma_px: float) -> np.ndarray:
+    """Separable Gaussian blur (the paper's blur augmentation, applied offline)."""
+    r = max(1, math.ceil(3 * sigma_px))
+    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma_px) ** 2)
+    k /= k.sum()
+    x = rgb.astype(np.float32)
+    pad = np.pad(x, ((r, r), (r, r), (0, 0)), mode="edge")
+    tmp = sum(k[i] * pad[:, i : i + x.shape[1]] for i in range(2 * r + 1))
+    out = sum(k[i] * tmp[i : i + x.shape[0]] for i in range(2 * r + 1))
+    return np.clip(np.asarray(out) + 0.5, 0, 255).astype(np.uint8)
