@@ -130,8 +130,13 @@ def test_quaternion_matrix_is_a_rotation():
     R = quat_wxyz_to_matrix(np.array(KNEEL_TRUNK_QUAT))
     assert np.allclose(R.T @ R, np.eye(3), atol=1e-12)
     assert math.isclose(np.linalg.det(R), 1.0, abs_tol=1e-12)
-    # about −y by ≈ 85°: the trunk's x axis (the nose) points almost straight up
-    assert R[2, 0] > 0.99
+    w, x, y, z = KNEEL_TRUNK_QUAT
+    n2 = w * w + y * y
+    # a rotation about y: closed form R[2, 0] = −2wy, R[0, 0] = 1 − 2y² (normalised)
+    assert x == z == 0.0
+    assert R[2, 0] == pytest.approx(-2 * w * y / n2, abs=1e-12)
+    assert R[0, 0] == pytest.approx(1 - 2 * y * y / n2, abs=1e-12)
+    assert R[2, 0] > 0.9  # the trunk's nose points up: kneeling
 
 
 def test_trunk_pose_estimator_recovers_a_moved_trunk():

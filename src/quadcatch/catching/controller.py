@@ -248,7 +248,34 @@ _FRONT_SLICES = {leg: slice(LEGS.index(leg) * 3, LEGS.index(leg) * 3 + 3) for le
 _REAR_MASK = np.zeros(N_JOINTS, dtype=bool)
 for _leg in REAR_LEGS:
     _REAR_MASK[LEGS.index(_leg) * 3 : LEGS.index(_leg) * 3 + 3] = True
+_FRONT_MASK = ~_REAR_MASK
 _LATERAL_SIGN = {"FL": 1.0, "FR": -1.0}  # y is to the left in C and in the trunk frame
+_LATERAL_UNIT = {leg: np.array([0.0, sgn, 0.0]) for leg, sgn in _LATERAL_SIGN.items()}
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def _joint_command(
+    q_des: np.ndarray, dq_des: np.ndarray, kp: np.ndarray, kd: np.ndarray, tau: np.ndarray
+) -> JointCommand:
+    """A :class:`JointCommand` from arrays that are (12,) floats by construction: the shape and
+    sign checks of ``JointCommand.__post_init__`` hold already (gains come from a validated hold
+    command), so only finiteness is checked here, in one pass — the constructor's five
+    separate checks cost more than the whole control law on this hot path. The safety layer
+    re-validates whatever it sends on."""
+    if not (np.isfinite(tau).all() and np.isfinite(q_des).all()):
+        return JointCommand(q_des, dq_des, kp, kd, tau)  # raises, naming the bad field
+    cmd = object.__new__(JointCommand)
+    object.__setattr__(cmd, "q_des_rad", q_des)
+    object.__setattr__(cmd, "dq_des_rad_s", dq_des)
+    object.__setattr__(cmd, "kp_nm_rad", kp)
+    object.__setattr__(cmd, "kd_nms_rad", kd)
+    object.__setattr__(cmd, "tau_ff_nm", tau)
+    return cmd
 
 
 @dataclass(frozen=True)
@@ -292,7 +319,10 @@ class CatchController:
         self._kp = float(cfg.kp_n_m)
         self._kd = float(cfg.kd_n_s_m)
         self._kdj = float(cfg.kd_joint_nm_s_rad)
-        self._zeros = np.zeros(N_JOINTS)
+        self._hold_cached: JointCommand | None = None
+        self._rear_tau = np.zeros(int(_REAR_MASK.sum()))
+        self._rear_q_des = np.zeros(N_JOINTS)
+        self._rear_dq_des = self._rear_kp = self._rear_kd = _frozen(np.zeros(N_JOINTS))
         self.reset_targets()
 
     # ------------------------------------------------------------------ state
@@ -387,26 +417,36 @@ class CatchController:
         q = np.asarray(state.q_rad, dtype=float)
         dq = np.asarray(state.dq_rad_s, dtype=float)
         gap = self.cfg.y_closed_m if self._closed else self.cfg.y_opened_m
-        tau = self._zeros.copy()
+        tau = np.empty(N_JOINTS)
+        kp, kd, kdj = self._kp, self._kd, self._kdj
         for leg in FRONT_LEGS:
             sl = _FRONT_SLICES[leg]
             ql = q[sl]
             dql = dq[sl]
-            p_des_C = self._center_C.copy()
-            p_des_C[1] += _LATERAL_SIGN[leg] * gap
-            p_des = R_C_trunk.T @ (p_des_C - p_C_trunk)  # C → trunk frame
+            p_des_C = self._center_C + gap * _LATERAL_UNIT[leg]
+            p_des = (p_des_C - p_C_trunk) @ R_C_trunk  # = R_C_trunkᵀ (p_des_C − p): C → trunk
             p, J = self._fpj(leg, ql)
-            v = J @ dql
-            force = self._kp * (p_des - p) - self._kd * v
-            tau[sl] = J.T @ force - self._kdj * dql
-        hold = self._hold(state)
-        tau_ff = np.where(_REAR_MASK, hold.tau_ff_nm, tau)
-        tau_ff = np.clip(tau_ff, -self._tau_max, self._tau_max)
-        kp = np.where(_REAR_MASK, hold.kp_nm_rad, 0.0)
-        kd = np.where(_REAR_MASK, hold.kd_nms_rad, 0.0)
-        q_des = np.where(_REAR_MASK, hold.q_des_rad, q)
-        dq_des = np.where(_REAR_MASK, hold.dq_des_rad_s, 0.0)
-        return JointCommand(q_des, dq_des, kp, kd, tau_ff)
+            force = kp * (p_des - p) - kd * (J @ dql)
+            tau[sl] = force @ J - kdj * dql  # Jᵀ F − K_d,joint q̇
+        self._rear_parts(self._hold(state))
+        tau[_REAR_MASK] = self._rear_tau
+        np.clip(tau, -self._tau_max, self._tau_max, out=tau)
+        q_des = self._rear_q_des.copy()
+        q_des[_FRONT_MASK] = q[_FRONT_MASK]
+        return _joint_command(q_des, self._rear_dq_des, self._rear_kp, self._rear_kd, tau)
+
+    def _rear_parts(self, hold: JointCommand) -> None:
+        """Cache the rear legs' part of the hold command (the same object every tick in the
+        simulator; recomputed whenever another one comes)."""
+        if hold is self._hold_cached:
+            return
+        self._hold_cached = hold
+        z = np.zeros(N_JOINTS)
+        self._rear_tau = np.asarray(hold.tau_ff_nm, dtype=float)[_REAR_MASK].copy()
+        self._rear_q_des = np.where(_REAR_MASK, hold.q_des_rad, 0.0)
+        self._rear_dq_des = _frozen(np.where(_REAR_MASK, hold.dq_des_rad_s, z))
+        self._rear_kp = _frozen(np.where(_REAR_MASK, hold.kp_nm_rad, z))
+        self._rear_kd = _frozen(np.where(_REAR_MASK, hold.kd_nms_rad, z))
 
     def status(self, t_s: float) -> ControllerStatus:
         return ControllerStatus(

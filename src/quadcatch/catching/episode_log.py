@@ -247,8 +247,6 @@ def replay(
         DataError: the header lacks what a replay needs.
         ConfigError / ArtifactError: an unknown method or predictor, a bad GMM file.
     """
-    import tempfile
-
     from quadcatch.catching.pipeline import (
         CatchEstimator,
         PipelineConfig,
@@ -278,13 +276,19 @@ def replay(
         if gmm_path is not None:
             gmm = load_gmm(gmm_path)
         elif h.get("gmm") is not None:
-            with tempfile.TemporaryDirectory() as d:
-                f = Path(d) / "gmm.json"
-                f.write_text(json.dumps(h["gmm"]), encoding="utf-8")
-                gmm = load_gmm(f)
+            from quadcatch.catching.reach_gmm import ReachGmm
+
+            gmm = ReachGmm.from_dict(h["gmm"], source=f"{log.path} (header)")
         else:
             gmm = load_gmm(None)
-    selector = build_selector(m_name, x_offset_m=x_offset, center_C_m=center, gmm=gmm)
+    gz = h.get("ground_z_C_m")
+    selector = build_selector(
+        m_name,
+        x_offset_m=x_offset,
+        center_C_m=center,
+        gmm=gmm,
+        ground_z_C_m=None if gz is None else float(gz),
+    )
     from quadcatch.catching.pipeline import build_throw_start
 
     est = CatchEstimator(build_predictor(p_name), selector, build_throw_start(speed))

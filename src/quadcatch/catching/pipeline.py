@@ -25,7 +25,10 @@ same :class:`CatchEstimator`).
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import json
 import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,7 +40,7 @@ from quadcatch.catching.controller import CatchController
 from quadcatch.catching.episode_log import EpisodeLog
 from quadcatch.config import require, require_non_negative
 from quadcatch.conventions import THROW_START_SPEED_M_S, X_OFFSET_M
-from quadcatch.errors import ConfigError
+from quadcatch.errors import ConfigError, InputError
 from quadcatch.perception.frame import Camera
 from quadcatch.perception.measurement import Locator, Measurement
 from quadcatch.robot.interface import JointCommand, RobotState
@@ -72,12 +75,14 @@ class PipelineConfig:
 
     def __post_init__(self) -> None:
         require(
-            self.method in METHODS,
-            f"unknown catch method {self.method!r}; choose one of {', '.join(METHODS)}",
+            self.method in METHODS or is_import_path(self.method),
+            f"unknown catch method {self.method!r}; choose one of {', '.join(METHODS)} or a "
+            "user class by import path like mypkg.module:MyMethod",
         )
         require(
-            self.predictor in PREDICTORS,
-            f"unknown predictor {self.predictor!r}; choose one of {', '.join(PREDICTORS)}",
+            self.predictor in PREDICTORS or is_import_path(self.predictor),
+            f"unknown predictor {self.predictor!r}; choose one of {', '.join(PREDICTORS)} or a "
+            "user class by import path like mypkg.module:MyPredictor",
         )
         if self.processing_time_s is not None:
             require(
@@ -90,6 +95,47 @@ class PipelineConfig:
 
 class Selector(Protocol):
     def select(self, pred: Any, t_now_s: float) -> Any: ...
+
+
+_IMPORT_PATH = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
+
+
+def is_import_path(name: str) -> bool:
+    """Whether ``name`` looks like ``package.module:Attribute`` (a user class)."""
+    return bool(_IMPORT_PATH.match(name))
+
+
+def load_user_class(path: str, what: str) -> Any:
+    """Import ``package.module:Attribute`` and return the attribute.
+
+    Raises:
+        InputError: a malformed path, a module that cannot be imported, a missing attribute.
+    """
+    if not is_import_path(path):
+        raise InputError(f"{what} {path!r} is not an import path like mypkg.module:MyClass")
+    module_name, attr = path.split(":", 1)
+    try:
+        obj: Any = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise InputError(
+            f"{what} {path!r}: cannot import {module_name!r} ({exc}); install it or add its "
+            "folder to PYTHONPATH"
+        ) from None
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise InputError(f"{what} {path!r}: {module_name!r} has no attribute {attr!r}")
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise InputError(f"{what} {path!r} is not a class or factory")
+    return obj
+
+
+def gmm_json(path: str | Path | None) -> dict[str, Any]:
+    """The reach-GMM file's JSON (for embedding into an episode log), validated by loading it."""
+    load_gmm(path)
+    p = Path(path) if path is not None else DEFAULT_GMM_PATH
+    data: dict[str, Any] = json.loads(p.read_text(encoding="utf-8"))
+    return data
 
 
 def load_gmm(path: str | Path | None) -> Any:
@@ -120,26 +166,46 @@ def load_gmm(path: str | Path | None) -> Any:
 
 
 def build_selector(
-    method: str, *, x_offset_m: float, center_C_m: np.ndarray, gmm: Any = None
+    method: str,
+    *,
+    x_offset_m: float,
+    center_C_m: np.ndarray,
+    gmm: Any = None,
+    ground_z_C_m: float | None = None,
 ) -> Selector:
-    """The catch-point method by name (paper Sec. III-D1).
+    """The catch-point method by name (paper Sec. III-D1), or a user class by import path
+    (instantiated without arguments; it must have ``.select(prediction, t_now_s)``).
 
     Args:
-        method: ``"plane"``, ``"min-distance"`` or ``"gmm"``.
+        method: ``"plane"``, ``"min-distance"``, ``"gmm"`` or ``"pkg.mod:Class"``.
         x_offset_m: catch plane of ``"plane"`` [m, C].
         center_C_m: the nominal centre between the front feet for ``"min-distance"`` [m, C].
         gmm: a loaded :class:`~quadcatch.catching.reach_gmm.ReachGmm` for ``"gmm"``.
+        ground_z_C_m: the floor's height in C, where the search horizon ends [m]; ``None`` =
+            the selection module's default.
     """
     from quadcatch.catching import selection
 
+    horizon = (
+        selection.SearchHorizon()
+        if ground_z_C_m is None
+        else selection.SearchHorizon(ground_z_m=float(ground_z_C_m))
+    )
+    if is_import_path(method):
+        obj = load_user_class(method, "method")()
+        if not callable(getattr(obj, "select", None)):
+            raise InputError(f"method {method!r} builds an object without .select(pred, t_now_s)")
+        return obj
     if method == "plane":
-        return selection.PlaneIntersection(x_offset_m=x_offset_m)
+        return selection.PlaneIntersection(x_offset_m=x_offset_m, horizon=horizon)
     if method == "min-distance":
-        return selection.MinDistanceToCenter(center_m=tuple(float(v) for v in center_C_m))
+        return selection.MinDistanceToCenter(
+            center_m=tuple(float(v) for v in center_C_m), horizon=horizon
+        )
     if method == "gmm":
         if gmm is None:
             raise ConfigError("method 'gmm' needs a reach GMM (see load_gmm)")
-        return selection.GmmMaxLikelihood(gmm)
+        return selection.GmmMaxLikelihood(gmm, horizon=horizon)
     raise ConfigError(f"unknown catch method {method!r}; choose one of {', '.join(METHODS)}")
 
 
@@ -147,6 +213,8 @@ def build_predictor(name: str) -> Any:
     """The trajectory predictor by name (:func:`quadcatch.estimation.ballistic.make_predictor`)."""
     from quadcatch.estimation.ballistic import make_predictor
 
+    if is_import_path(name):
+        return load_user_class(name, "predictor")()
     if name not in PREDICTORS:
         raise ConfigError(f"unknown predictor {name!r}; choose one of {', '.join(PREDICTORS)}")
     return make_predictor(name)

@@ -1,0 +1,818 @@
+"""One simulated throw and catch: the world, the thrower, the camera and the catching pipeline,
+ticked together at 1 kHz until the object is held, falls, or time runs out.
+
+:func:`run_episode` (``EpisodeConfig``, seed) → :class:`EpisodeResult`. The robot starts kneeling
+(the stand-up's end pose); the thrower carries the object along its arc and releases it ≈ 2 m in
+front; the onboard camera delivers 30 fps frames (oracle: ground truth through the sensor model,
+nothing rendered; yolo: rendered RGB-D + the shipped detector); the :class:`CatchPipeline` turns
+them into targets and torques, every command passing the safety layer (:class:`SafeRobot`) and
+the actuator model on its way to the joints.
+
+**Success** (seed paper Sec. IV: "the legs close and hold the object without it falling"), here:
+the feet closed, the object never touched the floor from release until ``t_close + hold_s``, and
+it was *held* — touching the left and the right front leg's calf/foot at the same time — at the
+last tick and in ≥ 95 % of the ticks from ``t_close + 0.5 s`` to ``t_close + hold_s`` (hold_s =
+1 s). Resting on the trunk alone or hanging on one foot is not held.
+
+**Failure reasons**, checked in this order:
+
+``never_closed``
+    no target ever made ``t_remain < t_thresh`` (no prediction, or the object never came).
+``out_of_reach``
+    the frozen target had to be clipped by more than 2 cm onto the closed-feet workspace, or
+    the object's true path never entered that workspace.
+``dropped``
+    the object was held (≥ 20 consecutive ticks) but not at the end.
+``knocked_away``
+    the object hit the robot before the feet closed (and was not held afterwards).
+``closed_too_early``
+    the first contact with a front calf/foot came more than 15 ms before the object's true path
+    reached the frozen catch point: the closing feet were in its way.
+``closed_too_late``
+    no front calf/foot contact at all, or the first one came more than 15 ms after the true
+    arrival: the object went through the open feet.
+``knocked_away`` (again)
+    the object touched the feet on time but bounced off.
+
+The ±15 ms band is the catch's timing tolerance measured by the feasibility study
+(``shared/SIM-NOTES.md``).
+
+**Power** (:mod:`quadcatch.sim.power`): measured motor torques and joint velocities over the
+window 0.5 s before to 1 s after the true arrival (the free-flight path's crossing of
+``x = x_offset``).
+
+**Speed.** Worlds are compiled once per process and configuration and reset for each episode
+(``mj_resetData`` clears all state, so a reused world runs bit for bit as a fresh one; a test
+checks it). Oracle perception renders nothing.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from quadcatch.catching.controller import (
+    T_THRESH_TUNED_S,
+    CatchController,
+    CatchControllerConfig,
+)
+from quadcatch.catching.episode_log import EpisodeLog
+from quadcatch.catching.pipeline import (
+    CatchEstimator,
+    CatchPipeline,
+    PipelineConfig,
+    build_predictor,
+    build_selector,
+    build_throw_start,
+    gmm_json,
+    load_gmm,
+)
+from quadcatch.config import require, require_non_negative, require_positive, to_dict
+from quadcatch.conventions import (
+    FLIGHT_TIME_S,
+    OBJECTS,
+    RELEASE_DISTANCE_M,
+    TRAINING_OBJECTS,
+    X_OFFSET_M,
+)
+from quadcatch.errors import ConfigError
+from quadcatch.perception.frame import Frame
+from quadcatch.robot.go1_constants import LEGS, TRUNK_BODY, body_name
+from quadcatch.robot.go1_model import FLOOR_GEOM
+from quadcatch.sim.actuator import DEFAULT_DELAY_S, DEFAULT_LAG_TAU_S, ActuatorConfig
+from quadcatch.sim.objects import OBJECT_GEOM, ObjectConfig, add_object
+from quadcatch.sim.power import summarize_power
+from quadcatch.sim.render import CameraConfig, OnboardCamera, camera_extra
+from quadcatch.sim.thrower import FlightModel, ThrowConfig, Thrower, plan_throw, plane_crossing
+from quadcatch.sim.world import World, WorldConfig
+
+PERCEPTIONS: tuple[str, ...] = ("oracle", "yolo")
+REASONS: tuple[str, ...] = (
+    "never_closed",
+    "out_of_reach",
+    "dropped",
+    "knocked_away",
+    "closed_too_early",
+    "closed_too_late",
+)
+TIMING_TOLERANCE_S = 0.015  # SIM-NOTES: the catch tolerates about ±15 ms
+OUT_OF_REACH_CLIP_M = 0.02
+HELD_FRACTION_MIN = 0.95
+DROPPED_MIN_HELD_TICKS = 20
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """One episode's settings (defaults: CONTRACT throws, the paper's controller, oracle).
+
+    Attributes:
+        method: catch-point method (``plane``, ``min-distance``, ``gmm`` or ``pkg.mod:Class``).
+        predictor: trajectory predictor (``paper``, ``ols``, ``known-g``, ``weighted`` or
+            ``pkg.mod:Class``).
+        aim: aim preset (``center``, ``low``, ``left``, ``right``, ``up``) or ``"x,y,z"`` in C.
+        object_name: thrown object A–D.
+        perception: ``oracle`` (truth through the sensor model) or ``yolo``.
+        t_thresh_s: closing threshold [s] (default: the tuned one; the paper's is 0.15).
+        processing_time_s: perception processing time [s]; ``None`` = the locator's median.
+        camera_latency_s: camera delivery latency [s]; ``None`` = the camera model's default.
+        depth_noise_scale: multiplies the sensor model's noise (0 = noise-free depth and pixels).
+        camera_tilt_error_deg: the camera's true tilt differs from the calibrated one by this
+            (the pipeline keeps using the calibrated pose) [deg].
+        actuator_delay_s: command transport delay of the actuator model [s].
+        actuator_lag_tau_s: torque-response time constant of the actuator model [s].
+        drag: air drag on the object.
+        release_distance_m: release point along C's x [m].
+        flight_time_s: mean flight time to the aim point [s].
+        release_time_s: nominal release time after the episode start [s].
+        hold_s: how long the object must stay held after closing [s].
+        max_time_s: hard end of the episode [s].
+        gmm_path: reach mixture for ``gmm``; ``None`` = the shipped default.
+        safety: pass every command through the safety layer.
+        start: ``kneel`` (start in the kneeling pose).
+    """
+
+    method: str = "gmm"
+    predictor: str = "paper"
+    aim: str = "center"
+    object_name: str = "B"
+    perception: str = "oracle"
+    t_thresh_s: float = T_THRESH_TUNED_S
+    processing_time_s: float | None = None
+    camera_latency_s: float | None = None
+    depth_noise_scale: float = 1.0
+    camera_tilt_error_deg: float = 0.0
+    actuator_delay_s: float = DEFAULT_DELAY_S
+    actuator_lag_tau_s: float = DEFAULT_LAG_TAU_S
+    drag: bool = True
+    release_distance_m: float = RELEASE_DISTANCE_M
+    flight_time_s: float = FLIGHT_TIME_S
+    release_time_s: float = 0.4
+    hold_s: float = 1.0
+    max_time_s: float = 4.0
+    gmm_path: str | None = None
+    safety: bool = True
+    start: str = "kneel"
+
+    def __post_init__(self) -> None:
+        PipelineConfig(  # validates method, predictor, processing time
+            method=self.method, predictor=self.predictor, processing_time_s=self.processing_time_s
+        )
+        require(
+            self.object_name in OBJECTS,
+            f"unknown object {self.object_name!r}; choose one of {', '.join(OBJECTS)}",
+        )
+        require(
+            self.perception in PERCEPTIONS,
+            f"unknown perception {self.perception!r}; choose one of {', '.join(PERCEPTIONS)}",
+        )
+        require_positive("t_thresh_s", self.t_thresh_s)
+        if self.camera_latency_s is not None:
+            require_non_negative("camera_latency_s", self.camera_latency_s)
+        require_non_negative("depth_noise_scale", self.depth_noise_scale)
+        require(math.isfinite(self.camera_tilt_error_deg), "camera_tilt_error_deg must be finite")
+        require_non_negative("actuator_delay_s", self.actuator_delay_s)
+        require_non_negative("actuator_lag_tau_s", self.actuator_lag_tau_s)
+        require_positive("release_distance_m", self.release_distance_m)
+        require_positive("flight_time_s", self.flight_time_s)
+        require_positive("hold_s", self.hold_s)
+        require(self.max_time_s > self.release_time_s, "max_time_s must exceed release_time_s")
+        require(self.start in ("kneel",), f"start must be 'kneel', got {self.start!r}")
+
+    def pipeline_config(self) -> PipelineConfig:
+        return PipelineConfig(
+            method=self.method,
+            predictor=self.predictor,
+            processing_time_s=self.processing_time_s,
+            gmm_path=self.gmm_path,
+        )
+
+    def throw_config(self) -> ThrowConfig:
+        return ThrowConfig(
+            object=self.object_name,
+            drag=self.drag,
+            release_distance_m=self.release_distance_m,
+            flight_time_s=self.flight_time_s,
+            release_time_s=self.release_time_s,
+        )
+
+    def world_config(self) -> WorldConfig:
+        return WorldConfig(
+            actuator=ActuatorConfig(
+                delay_s=self.actuator_delay_s, lag_tau_s=self.actuator_lag_tau_s
+            )
+        )
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """What happened in one episode (see the module docstring for success and reasons).
+
+    Every time is on the episode clock [s]; every position in C [m].
+    """
+
+    seed: int
+    success: bool
+    reason: str | None
+    method: str
+    predictor: str
+    object_name: str
+    aim: str
+    perception: str
+    t_thresh_s: float
+    mean_power_w: float | None
+    mean_power_mech_w: float | None
+    mean_power_elec_w: float | None
+    power_elec_range_w: tuple[float, float] | None
+    power_window_coverage: float
+    target_err_at_close_m: float | None
+    target_path_dist_m: float | None
+    target_time_err_s: float | None
+    clip_distance_m: float | None
+    t_close_s: float | None
+    t_catch_s: float | None
+    t_arrival_s: float | None
+    arrival_point_C_m: list[float] | None
+    target_at_close_C_m: list[float] | None
+    first_capture_t_s: float | None
+    first_target_t_s: float | None
+    first_held_t_s: float | None
+    held_fraction: float | None
+    n_frames: int
+    n_used: int
+    release_t_s: float
+    throw: dict[str, Any]
+    timings: dict[str, float]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able (no NaN: missing values are ``None``)."""
+        out: dict[str, Any] = {}
+        for k, v in self.__dict__.items():
+            out[k] = _jsonable(v)
+        return out
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _jsonable(v.tolist())
+    if isinstance(v, np.generic):
+        return _jsonable(v.item())
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+# --------------------------------------------------------------------------------------------
+# Cached worlds and flight models (compile once per process and configuration)
+# --------------------------------------------------------------------------------------------
+_WORLDS: dict[tuple[Any, ...], World] = {}
+_FLIGHTS: dict[tuple[Any, ...], FlightModel] = {}
+
+
+def camera_config(cfg: EpisodeConfig, rendered: bool) -> CameraConfig:
+    """The onboard camera of an episode: the camera model's defaults (640×480, 30 fps, 80 ms
+    latency, 10° tilt); without rendering (oracle) no image is drawn, only pose and truth."""
+    base = CameraConfig()
+    latency = base.latency_s if cfg.camera_latency_s is None else cfg.camera_latency_s
+    return dataclasses.replace(
+        base, latency_s=latency, rgb=rendered, depth=rendered, segmentation=rendered
+    )
+
+
+def _world_key(cfg: EpisodeConfig, rendered: bool) -> tuple[Any, ...]:
+    return (cfg.object_name, cfg.drag, cfg.actuator_delay_s, cfg.actuator_lag_tau_s, rendered)
+
+
+def get_world(cfg: EpisodeConfig, rendered: bool = False) -> World:
+    """The (cached) world for this configuration: the Go1, the object, the onboard camera, and
+    for rendered runs the scene (textures, lights, the thrower's body, external cameras)."""
+    key = _world_key(cfg, rendered)
+    w = _WORLDS.get(key)
+    if w is None:
+        obj = ObjectConfig(name=cfg.object_name, drag=cfg.drag)
+        extras: list[Callable[[mujoco.MjSpec], None]] = [
+            lambda s: add_object(s, obj),
+            camera_extra(camera_config(cfg, rendered)),
+        ]
+        if rendered:
+            from quadcatch.sim.scene import add_scene
+
+            extras.append(lambda s: add_scene(s))
+        w = World(cfg.world_config(), extras=extras)
+        if len(_WORLDS) > 8:
+            _WORLDS.clear()
+        _WORLDS[key] = w
+    return w
+
+
+def get_flight(world: World, cfg: EpisodeConfig) -> FlightModel:
+    key = (cfg.object_name, cfg.drag, float(world.T_world_C[2, 3]))
+    f = _FLIGHTS.get(key)
+    if f is None:
+        f = FlightModel.from_world(world, ObjectConfig(name=cfg.object_name, drag=cfg.drag))
+        _FLIGHTS[key] = f
+    return f
+
+
+# --------------------------------------------------------------------------------------------
+# Contacts of the object, by category
+# --------------------------------------------------------------------------------------------
+class ObjectContacts:
+    """Classifies the object's contacts each tick: left / right front calf+foot, floor, any
+    other robot part (trunk, thighs, hips, rear legs)."""
+
+    OTHER, LEFT, RIGHT, FLOOR, ROBOT = 0, 1, 2, 3, 4
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.obj = int(model.geom(OBJECT_GEOM).id)
+        cat = np.zeros(model.ngeom, dtype=np.int8)
+        robot_bodies = {int(model.body(TRUNK_BODY).id)}
+        for leg in LEGS:
+            for kind in ("hip", "thigh", "calf"):
+                robot_bodies.add(int(model.body(body_name(leg, kind)).id))
+        left = int(model.body(body_name("FL", "calf")).id)
+        right = int(model.body(body_name("FR", "calf")).id)
+        for g in range(model.ngeom):
+            b = int(model.geom_bodyid[g])
+            if b == left:
+                cat[g] = self.LEFT
+            elif b == right:
+                cat[g] = self.RIGHT
+            elif b in robot_bodies:
+                cat[g] = self.ROBOT
+        cat[int(model.geom(FLOOR_GEOM).id)] = self.FLOOR
+        self.cat = cat
+
+    def touching(self, data: mujoco.MjData) -> tuple[bool, bool, bool, bool]:
+        """(left front calf/foot, right front calf/foot, floor, other robot part)."""
+        n = data.ncon
+        if n == 0:
+            return False, False, False, False
+        g = data.contact.geom[:n]
+        hit = (g[:, 0] == self.obj) | (g[:, 1] == self.obj)
+        if not hit.any():
+            return False, False, False, False
+        gg = g[hit]
+        other = np.where(gg[:, 0] == self.obj, gg[:, 1], gg[:, 0])
+        cats = set(self.cat[other].tolist())
+        return (
+            self.LEFT in cats,
+            self.RIGHT in cats,
+            self.FLOOR in cats,
+            self.ROBOT in cats,
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# A camera whose calibrated tilt is wrong (sensitivity studies)
+# --------------------------------------------------------------------------------------------
+class MiscalibratedCamera:
+    """Wraps a camera so that the pipeline believes a tilt ``error_rad`` off the true one.
+
+    Each frame's ``T_C_cam`` becomes the believed pose ``T_b = T_true · R_x(error)`` (a rotation
+    about the optical x axis, i.e. a pitch error of the mount). ``truth_p_C_m`` becomes the point
+    that a camera believed at ``T_b`` would report for the true object, ``T_b T_true⁻¹ p``, so that
+    the oracle locator sees the same pixel and depth as the true camera and deprojects them with
+    the wrong pose — exactly what a rendered frame + the detector does with ``T_b``.
+    """
+
+    def __init__(self, camera: Any, error_rad: float) -> None:
+        self.camera = camera
+        c, s_ = math.cos(error_rad), math.sin(error_rad)
+        self._E = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, c, -s_, 0.0], [0.0, s_, c, 0.0],
+                            [0.0, 0.0, 0.0, 1.0]])  # fmt: skip
+
+    @property
+    def intrinsics(self) -> Any:
+        return self.camera.intrinsics
+
+    def capture_due(self, t_s: float | None = None) -> bool:
+        return bool(self.camera.capture_due(t_s))
+
+    def capture(self) -> Frame:
+        return self.camera.capture()
+
+    def frames_until(self, t_s: float) -> list[Frame]:
+        out = []
+        for f in self.camera.frames_until(t_s):
+            T_true = np.asarray(f.T_C_cam, dtype=float)
+            T_b = T_true @ self._E
+            truth = f.truth_p_C_m
+            if truth is not None:
+                p = np.append(np.asarray(truth, dtype=float), 1.0)
+                truth = (T_b @ np.linalg.solve(T_true, p))[:3]
+            out.append(dataclasses.replace(f, T_C_cam=T_b, truth_p_C_m=truth))
+        return out
+
+    def close(self) -> None:
+        self.camera.close()
+
+
+# --------------------------------------------------------------------------------------------
+# The episode
+# --------------------------------------------------------------------------------------------
+class TickObserver:
+    """Hooks for videos and live views: called after every tick (override what you need)."""
+
+    def on_start(self, world: World, pipeline: CatchPipeline, thrower: Thrower) -> None: ...
+
+    def on_tick(self, world: World, pipeline: CatchPipeline) -> None: ...
+
+
+def _seeds(seed: int) -> tuple[np.random.Generator, np.random.Generator, int]:
+    """Independent streams for the throw, the sensor and the world, from one seed."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be an integer ≥ 0, got {seed!r}")
+    ss = np.random.SeedSequence(int(seed))
+    s_throw, s_sensor, s_world = ss.spawn(3)
+    return (
+        np.random.default_rng(s_throw),
+        np.random.default_rng(s_sensor),
+        int(s_world.generate_state(1)[0]),
+    )
+
+
+def _true_path(flight: FlightModel, plan: Any, t_end_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The object's contact-free true path after release (the world's own flight dynamics)."""
+    n = max(2, math.ceil((t_end_s - plan.release_t_s) / flight.timestep_s) + 1)
+    ps, _ = flight.simulate(
+        plan.release_pos_C, plan.release_vel_C, plan.release_quat_C, plan.spin_C_rad_s, n
+    )
+    ts = plan.release_t_s + flight.timestep_s * np.arange(n + 1)
+    return ts, ps
+
+
+def _closest_on_path(ts: np.ndarray, ps: np.ndarray, p: np.ndarray) -> tuple[float, float]:
+    """(time, distance) of the path sample closest to ``p``."""
+    d = np.linalg.norm(ps - p, axis=1)
+    i = int(np.argmin(d))
+    return float(ts[i]), float(d[i])
+
+
+def ground_z_C(world: World) -> float:
+    """The floor's height in C (the floor is the world plane z = 0; C is z-up) [m]."""
+    return -float(world.T_world_C[2, 3])
+
+
+def build_pipeline(
+    cfg: EpisodeConfig,
+    world: World,
+    camera: Any,
+    locator: Any,
+    log: EpisodeLog | None = None,
+    estimator: Any = None,
+) -> CatchPipeline:
+    """The :class:`CatchPipeline` of an episode (also used by ``quadcatch run``)."""
+    pcfg = cfg.pipeline_config()
+    gmm = load_gmm(cfg.gmm_path) if cfg.method == "gmm" else None
+    if estimator is None:
+        selector = build_selector(
+            cfg.method,
+            x_offset_m=pcfg.x_offset_m,
+            center_C_m=world.workspace.nominal_center_C,
+            gmm=gmm,
+            ground_z_C_m=ground_z_C(world),
+        )
+        estimator = CatchEstimator(
+            build_predictor(cfg.predictor), selector, build_throw_start(pcfg.throw_start_speed_m_s)
+        )
+    controller = CatchController(
+        CatchControllerConfig(t_thresh_s=cfg.t_thresh_s),
+        world.workspace,
+        world.kneel_hold_command,
+    )
+    return CatchPipeline(camera, locator, estimator, controller, pcfg, log=log)
+
+
+def make_perception(
+    cfg: EpisodeConfig, world: World, rng_sensor: np.random.Generator, rendered: bool
+) -> tuple[Any, Any]:
+    """(camera, locator) for the episode's perception mode: the onboard camera (rendering only
+    for ``yolo``) and the oracle or YOLO locator, both on the one sensor model."""
+    from quadcatch.perception.sensor_model import SensorConfig, SensorModel
+
+    sensor = SensorModel(SensorConfig(noise_scale=cfg.depth_noise_scale))
+    camera: Any = OnboardCamera(world, camera_config(cfg, rendered), sensor, seed=rng_sensor)
+    if cfg.camera_tilt_error_deg != 0.0:
+        camera = MiscalibratedCamera(camera, math.radians(cfg.camera_tilt_error_deg))
+    if cfg.perception == "oracle":
+        from quadcatch.perception.oracle import OracleLocator
+
+        return camera, OracleLocator(sensor, rng_sensor)
+    return camera, _yolo_locator(sensor)
+
+
+def _yolo_locator(sensor: Any) -> Any:
+    try:
+        from quadcatch.perception.locate import default_yolo_locator
+    except ImportError as exc:
+        raise ConfigError(
+            f"perception 'yolo' needs the detector's locator (quadcatch.perception.locate): "
+            f"{exc}; use --perception oracle"
+        ) from None
+    return default_yolo_locator(sensor)
+
+
+def run_episode(
+    cfg: EpisodeConfig,
+    seed: int,
+    *,
+    log_path: str | None = None,
+    log_ticks: bool = True,
+    observer: TickObserver | None = None,
+    operator: Any = None,
+) -> EpisodeResult:
+    """Run one throw and catch (see the module docstring).
+
+    Args:
+        cfg: the episode's settings.
+        seed: the throw's seed (a campaign derives it per throw; the same seed gives the same
+            episode bit for bit).
+        log_path: write the episode log (JSON lines) there.
+        log_ticks: include every tick's command in the log.
+        observer: per-tick hooks (videos).
+        operator: a replacement for the estimator (demonstrations): an object with
+            ``process(measurement, t_now_s) -> FrameOutcome`` and ``start(plan, path)``.
+
+    Raises:
+        ConfigError / ArtifactError: bad settings or a missing GMM file.
+    """
+    wall0 = time.perf_counter()
+    rng_throw, rng_sensor, world_seed = _seeds(seed)
+    rendered = cfg.perception != "oracle"
+    world = get_world(cfg, rendered)
+    world.reset(world_seed, keyframe="kneel")
+    flight = get_flight(world, cfg)
+    tcfg = cfg.throw_config()
+    plan = plan_throw(tcfg, rng_throw, world.workspace, cfg.aim, flight=flight)
+    thrower = Thrower(world, plan, tcfg)
+    thrower.reset(world)
+    ts_true, ps_true = _true_path(flight, plan, plan.release_t_s + 2.5 * plan.flight_time_s)
+    cross = plane_crossing(ts_true, ps_true, X_OFFSET_M)
+    t_arrival = cross[0] if cross is not None else plan.release_t_s + plan.flight_time_s
+    arrival_point = None if cross is None else cross[1]
+    if operator is not None:
+        operator.start(plan, (ts_true, ps_true), world.workspace)
+
+    camera, locator = make_perception(cfg, world, rng_sensor, rendered)
+    log = None
+    if log_path is not None:
+        log = EpisodeLog(log_path, _log_header(cfg, seed, world, plan), ticks=log_ticks)
+    pipeline = build_pipeline(cfg, world, camera, locator, log=log, estimator=operator)
+    robot: Any = world.robot
+    if cfg.safety:
+        from quadcatch.robot.safety import SafeRobot
+
+        robot = SafeRobot(world.robot)
+    state = robot.state()
+    pipeline.reset(state, world.catch_frame.T_C_trunk)
+    contacts = ObjectContacts(world.model)
+    if observer is not None:
+        observer.on_start(world, pipeline, thrower)
+
+    dt = world.cfg.control_dt_s
+    n_max = math.ceil(cfg.max_time_s / dt) + 1
+    t_log = np.empty(n_max)
+    tau_log = np.empty((n_max, 12))
+    dq_log = np.empty((n_max, 12))
+    held_log = np.zeros(n_max, dtype=bool)
+    n = 0
+    first_capture: float | None = None
+    first_front_contact: float | None = None
+    robot_contact_before_close = False
+    floor_contact = False
+    t_floor: float | None = None
+    run = 0
+    max_run = 0
+    first_held: float | None = None
+    t_end = cfg.max_time_s
+    ctl = pipeline.controller
+    ctl_s = 0.0
+    while n < n_max:
+        t = float(state.t_s)
+        thrower.before_step(world)
+        if camera.capture_due(t):
+            camera.capture()
+            if first_capture is None:
+                first_capture = t
+        c0 = time.perf_counter()
+        cmd = pipeline.tick(state)
+        ctl_s += time.perf_counter() - c0
+        robot.command(cmd)
+        state = robot.step()
+        thrower.after_step(world)
+        t_log[n] = t
+        tau_log[n] = state.tau_nm
+        dq_log[n] = state.dq_rad_s
+        left, right, floor, body = contacts.touching(world.data)
+        released = thrower.released
+        if released:
+            if floor and not floor_contact:
+                floor_contact, t_floor = True, t
+            if (left or right) and first_front_contact is None:
+                first_front_contact = t
+            if (left or right or body) and not ctl.closed:
+                robot_contact_before_close = True
+        held = left and right and not floor
+        held_log[n] = held
+        if held:
+            run += 1
+            max_run = max(max_run, run)
+            if first_held is None and ctl.closed:
+                first_held = t
+        else:
+            run = 0
+        n += 1
+        if observer is not None:
+            observer.on_tick(world, pipeline)
+        # --- when to stop
+        if ctl.closed and ctl.t_close_s is not None:
+            t_end = max(ctl.t_close_s + cfg.hold_s, t_arrival + 1.0)
+        elif t > t_arrival + 0.6:
+            t_end = t
+        if floor_contact and t_floor is not None and t > t_floor + 0.05:
+            t_end = min(t_end, t)
+        if t >= t_end - 1e-9:
+            break
+    sim_wall = time.perf_counter() - wall0
+    result = _result(
+        cfg, seed, plan, pipeline, ctl, world,
+        t_log[:n], tau_log[:n], dq_log[:n], held_log[:n],
+        ts_true, ps_true, t_arrival, arrival_point,
+        first_capture, first_front_contact, robot_contact_before_close, floor_contact,
+        t_floor, max_run, first_held, n, sim_wall, ctl_s,
+    )  # fmt: skip
+    if log is not None:
+        log.result(result.to_dict())
+        log.close()
+    camera.close()
+    return result
+
+
+def _log_header(cfg: EpisodeConfig, seed: int, world: World, plan: Any) -> dict[str, Any]:
+    pcfg = cfg.pipeline_config()
+    return {
+        "seed": int(seed),
+        "episode": to_dict(cfg),
+        "pipeline": to_dict(pcfg),
+        "center_C_m": world.workspace.nominal_center_C.tolist(),
+        "ground_z_C_m": ground_z_C(world),
+        "gmm": gmm_json(cfg.gmm_path) if cfg.method == "gmm" else None,
+        "throw": plan.to_dict(),
+    }
+
+
+def _result(
+    cfg: EpisodeConfig,
+    seed: int,
+    plan: Any,
+    pipeline: CatchPipeline,
+    ctl: CatchController,
+    world: World,
+    t: np.ndarray,
+    tau: np.ndarray,
+    dq: np.ndarray,
+    held: np.ndarray,
+    ts_true: np.ndarray,
+    ps_true: np.ndarray,
+    t_arrival: float,
+    arrival_point: np.ndarray | None,
+    first_capture: float | None,
+    first_front_contact: float | None,
+    robot_contact_before_close: bool,
+    floor_contact: bool,
+    t_floor: float | None,
+    max_run: int,
+    first_held: float | None,
+    n_ticks: int,
+    wall_s: float,
+    ctl_s: float,
+) -> EpisodeResult:
+    closed = ctl.closed and ctl.t_close_s is not None
+    t_close = ctl.t_close_s if closed else None
+    held_fraction: float | None = None
+    success = False
+    target = ctl.center_C_m if closed else None
+    err = path_dist = time_err = None
+    if closed and t_close is not None:
+        w = (t >= t_close + 0.5 - 1e-9) & (t <= t_close + cfg.hold_s + 1e-9)
+        held_fraction = float(np.mean(held[w])) if np.any(w) else 0.0
+        long_enough = bool(t[-1] >= t_close + cfg.hold_s - 2e-3)
+        floor_in_window = floor_contact and t_floor is not None and t_floor <= t_close + cfg.hold_s
+        success = bool(
+            long_enough
+            and not floor_in_window
+            and held_fraction >= HELD_FRACTION_MIN
+            and bool(held[-1])
+        )
+        assert target is not None
+        t_catch = ctl.t_catch_s
+        if t_catch is not None:
+            p_true = np.array([np.interp(t_catch, ts_true, ps_true[:, i]) for i in range(3)])
+            err = float(np.linalg.norm(p_true - target))
+        t_near, path_dist = _closest_on_path(ts_true, ps_true, target)
+        time_err = None if t_catch is None else float(t_catch - t_near)
+    reason: str | None = None
+    if not success:
+        reason = _reason(
+            closed, ctl, world, ts_true, ps_true, target, first_front_contact,
+            robot_contact_before_close, max_run,
+        )  # fmt: skip
+    power = None
+    try:
+        power = summarize_power(t, tau, dq, t_arrival, dt_s=world.cfg.control_dt_s)
+    except ValueError:
+        power = None
+    n_used = sum(1 for o in pipeline.outcomes if o.used)
+    return EpisodeResult(
+        seed=int(seed),
+        success=success,
+        reason=reason,
+        method=cfg.method,
+        predictor=cfg.predictor,
+        object_name=cfg.object_name,
+        aim=cfg.aim,
+        perception=cfg.perception,
+        t_thresh_s=cfg.t_thresh_s,
+        mean_power_w=None if power is None else power.mean_power_elec_w,
+        mean_power_mech_w=None if power is None else power.mean_power_mech_w,
+        mean_power_elec_w=None if power is None else power.mean_power_elec_w,
+        power_elec_range_w=None if power is None else power.elec_range_w,
+        power_window_coverage=0.0 if power is None else power.coverage,
+        target_err_at_close_m=err,
+        target_path_dist_m=path_dist,
+        target_time_err_s=time_err,
+        clip_distance_m=ctl.clip_distance_m if closed else None,
+        t_close_s=t_close,
+        t_catch_s=ctl.t_catch_s if closed else None,
+        t_arrival_s=t_arrival,
+        arrival_point_C_m=None if arrival_point is None else arrival_point.tolist(),
+        target_at_close_C_m=None if target is None else target.tolist(),
+        first_capture_t_s=first_capture,
+        first_target_t_s=pipeline.first_target_t_s,
+        first_held_t_s=first_held,
+        held_fraction=held_fraction,
+        n_frames=len(pipeline.outcomes),
+        n_used=n_used,
+        release_t_s=plan.release_t_s,
+        throw={
+            "aim_C": plan.aim_C.tolist(),
+            "target_C": plan.target_C.tolist(),
+            "flight_time_s": plan.flight_time_s,
+            "release_pos_C": plan.release_pos_C.tolist(),
+            "release_vel_C": plan.release_vel_C.tolist(),
+            "spin_C_rad_s": plan.spin_C_rad_s.tolist(),
+        },
+        timings={
+            "wall_s": wall_s,
+            "sim_s": float(t[-1] + world.cfg.control_dt_s) if len(t) else 0.0,
+            "ticks": float(n_ticks),
+            "pipeline_us_per_tick": 1e6 * ctl_s / max(n_ticks, 1),
+        },
+    )
+
+
+def _reason(
+    closed: bool,
+    ctl: CatchController,
+    world: World,
+    ts_true: np.ndarray,
+    ps_true: np.ndarray,
+    target: np.ndarray | None,
+    first_front_contact: float | None,
+    robot_contact_before_close: bool,
+    max_run: int,
+) -> str:
+    if not closed or target is None:
+        return "never_closed"
+    inside = world.workspace.reachable_many(ps_true[::5], True)
+    if ctl.clip_distance_m > OUT_OF_REACH_CLIP_M or not bool(np.any(inside)):
+        return "out_of_reach"
+    if max_run >= DROPPED_MIN_HELD_TICKS:
+        return "dropped"
+    t_near, _ = _closest_on_path(ts_true, ps_true, target)
+    if ctl.t_close_s is not None and ctl.t_close_s > t_near:
+        return "closed_too_late"
+    if robot_contact_before_close:
+        return "knocked_away"
+    if first_front_contact is not None and first_front_contact < t_near - TIMING_TOLERANCE_S:
+        return "closed_too_early"
+    if first_front_contact is None or first_front_contact > t_near + TIMING_TOLERANCE_S:
+        return "closed_too_late"
+    return "knocked_away"
+
+
+def training_objects() -> tuple[str, ...]:
+    """Objects tuning and demonstrations may use (never the test object D)."""
+    return TRAINING_OBJECTS

@@ -1,0 +1,122 @@
+"""One simulated catch episode end to end (oracle perception): every method, determinism, the
+latency rule, the log and its exact replay."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from quadcatch.catching.episode_log import read_log, replay
+from quadcatch.catching.reach_gmm import ReachGmm
+from quadcatch.errors import ConfigError
+from quadcatch.sim.episode import REASONS, EpisodeConfig, get_world, run_episode
+from quadcatch.sim.render import DEFAULT_LATENCY_S
+
+pytestmark = pytest.mark.integration
+
+
+@pytest.fixture(scope="module")
+def gmm_file(tmp_path_factory):
+    """A one-component reach mixture around the nominal centre (a stand-in fitted here from
+    points scattered about the centre; the shipped default comes from `quadcatch demos fit`)."""
+    world = get_world(EpisodeConfig(method="plane"))
+    c = world.workspace.nominal_center_C
+    pts = c + np.random.default_rng(0).normal(0.0, [0.03, 0.04, 0.04], size=(200, 3))
+    path = tmp_path_factory.mktemp("gmm") / "gmm.json"
+    ReachGmm.fit(pts, k_max=2, seed=0).save(path)
+    return str(path)
+
+
+def _cfg(method: str, gmm_file: str, **kw) -> EpisodeConfig:
+    return EpisodeConfig(
+        method=method, gmm_path=gmm_file if method == "gmm" else None, t_thresh_s=0.1, **kw
+    )
+
+
+@pytest.mark.parametrize("method", ["plane", "min-distance", "gmm"])
+def test_one_episode_per_method(method, gmm_file):
+    r = run_episode(_cfg(method, gmm_file), seed=1)
+    d = r.to_dict()
+    json.dumps(d, allow_nan=False)
+    for key in ("success", "reason", "mean_power_w", "mean_power_mech_w", "target_err_at_close_m"):
+        assert key in d
+    assert d["method"] == method
+    assert d["success"] == (d["reason"] is None)
+    assert d["reason"] is None or d["reason"] in REASONS
+    assert d["t_close_s"] is not None, "a centre throw must at least close the feet"
+    assert d["target_err_at_close_m"] < 0.06
+    assert d["mean_power_mech_w"] >= 0 and d["mean_power_w"] >= d["mean_power_mech_w"]
+    assert d["timings"]["ticks"] > 500
+
+
+def test_min_distance_catches_a_centre_throw(gmm_file):
+    r = run_episode(_cfg("min-distance", gmm_file), seed=0)
+    assert r.success, r.to_dict()
+    assert r.held_fraction is not None and r.held_fraction >= 0.95
+    assert r.first_held_t_s is not None and r.t_close_s is not None
+    assert r.t_close_s < r.first_held_t_s < r.t_close_s + 0.3
+
+
+def test_no_target_before_the_first_capture_plus_latency(gmm_file):
+    proc = 0.02
+    r = run_episode(_cfg("min-distance", gmm_file, processing_time_s=proc), seed=0)
+    assert r.first_capture_t_s is not None and r.first_target_t_s is not None
+    assert r.first_target_t_s >= r.first_capture_t_s + DEFAULT_LATENCY_S + proc - 1e-9
+    # and more: the first target needs 3 points after the release
+    assert r.first_target_t_s >= r.release_t_s + DEFAULT_LATENCY_S + proc
+
+
+def test_latency_delays_the_first_target(gmm_file):
+    fast = run_episode(_cfg("plane", gmm_file, camera_latency_s=0.0), seed=2)
+    slow = run_episode(_cfg("plane", gmm_file, camera_latency_s=0.1), seed=2)
+    assert fast.first_target_t_s is not None and slow.first_target_t_s is not None
+    assert slow.first_target_t_s - fast.first_target_t_s == pytest.approx(0.1, abs=0.0011)
+
+
+def test_same_seed_same_episode_bit_for_bit(gmm_file):
+    a = run_episode(_cfg("min-distance", gmm_file), seed=3).to_dict()
+    get_world(_cfg("min-distance", gmm_file)).reset(123)  # disturb the cached world
+    b = run_episode(_cfg("min-distance", gmm_file), seed=3).to_dict()
+    a.pop("timings")
+    b.pop("timings")
+    assert a == b
+    c = run_episode(_cfg("min-distance", gmm_file), seed=4).to_dict()
+    c.pop("timings")
+    assert c["throw"] != a["throw"]
+
+
+@pytest.mark.parametrize("method", ["min-distance", "gmm"])
+def test_replay_reproduces_the_logged_targets_exactly(method, gmm_file, tmp_path):
+    log_path = tmp_path / "ep.jsonl"
+    r = run_episode(_cfg(method, gmm_file), seed=5, log_path=str(log_path))
+    log = read_log(log_path)
+    assert log.result is not None and log.result["success"] == r.success
+    assert len(log.frames) == r.n_frames and len(log.ticks) == int(r.timings["ticks"])
+    rep = replay(log)
+    assert rep.exact, rep.to_dict()
+    assert rep.n_targets_logged > 0 and rep.max_position_diff_m == 0.0
+    frozen = np.asarray(rep.final_logged["position_m"])
+    assert r.target_at_close_C_m is not None
+    # the controller's frozen centre is the last logged target (clipped if it had to be)
+    assert np.linalg.norm(frozen - np.asarray(r.target_at_close_C_m)) <= (
+        (r.clip_distance_m or 0.0) + 1e-12
+    )
+    other = replay(log, method="plane")
+    assert not other.exact and other.settings["method"] == "plane"
+    assert math.isfinite(other.max_position_diff_m)
+
+
+def test_bad_episode_configs_are_refused():
+    with pytest.raises(ConfigError, match="unknown catch method"):
+        EpisodeConfig(method="closest")
+    with pytest.raises(ConfigError, match="unknown object"):
+        EpisodeConfig(object_name="Z")
+    with pytest.raises(ConfigError, match="perception"):
+        EpisodeConfig(perception="lidar")
+    with pytest.raises(ConfigError):
+        EpisodeConfig(t_thresh_s=-1.0)
+    with pytest.raises(ConfigError, match="seed"):
+        run_episode(EpisodeConfig(method="plane"), seed=-1)
