@@ -260,6 +260,10 @@ class BallisticPredictor:
         self._solve()
         return self._ready
 
+    def accepted_times(self) -> list[float]:
+        """Capture times of the points in the fit (the most recent ``max_stored_points``)."""
+        return [q.t_s for q in self._points]
+
     @property
     def n_params_z(self) -> int:
         return 2 if self.cfg.kind == "known-g" else 3

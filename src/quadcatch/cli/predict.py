@@ -1,0 +1,232 @@
+"""``quadcatch predict`` — replay a track of observed positions through the throw-start trigger,
+a trajectory predictor and a catch-point method, row by row (the seed paper's Fig. 5).
+
+::
+
+    quadcatch predict TRACK.csv --method {plane,min-distance,gmm} [--gmm FILE] [--x-offset M]
+        [--center X,Y,Z] [--predictor {paper,ols,known-g,weighted}] [--start-speed M_S]
+        [--json] [--plot FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadcatch.catching.selection import METHODS, CatchTarget, make_selector
+from quadcatch.cli._common import log, parse_vector, print_json
+from quadcatch.conventions import THROW_START_SPEED_M_S, X_OFFSET_M
+from quadcatch.errors import InputError
+from quadcatch.estimation.ballistic import PREDICTOR_KINDS
+from quadcatch.estimation.track import TrackReplay, read_track, replay_track
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        "predict",
+        help="predict a thrown object's trajectory and catch point from a t,x,y,z track",
+        description=(
+            "Reads rows t,x,y,z (absolute seconds, metres in the catch frame C), waits for the "
+            "throw start (speed between rows above --start-speed), refines the ballistic fit row "
+            "by row and prints how the prediction and the catch target evolve; 'now' is the last "
+            "row's time. Exit 2 on a malformed row (with its row number)."
+        ),
+    )
+    p.add_argument("track", metavar="TRACK.csv", help="rows t,x,y,z; '#' comments, optional header")
+    p.add_argument("--method", choices=METHODS, required=True, help="catch-point method")
+    p.add_argument("--gmm", metavar="FILE", help="reach GMM JSON (required for --method gmm)")
+    p.add_argument(
+        "--x-offset",
+        type=float,
+        default=X_OFFSET_M,
+        metavar="M",
+        help=f"catch plane x for --method plane [m] (default {X_OFFSET_M})",
+    )
+    p.add_argument(
+        "--center",
+        metavar="X,Y,Z",
+        help="centre for --method min-distance [m, C] (default: the Go1's nominal centre between "
+        "the front feet in the kneeling pose)",
+    )
+    p.add_argument("--predictor", choices=PREDICTOR_KINDS, default="paper", help="trajectory fit")
+    p.add_argument(
+        "--start-speed",
+        type=float,
+        default=THROW_START_SPEED_M_S,
+        metavar="M_S",
+        help=f"throw-start speed threshold [m/s] (default {THROW_START_SPEED_M_S})",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--plot", metavar="FILE", help="write a Fig. 5-style plot (PNG/PDF/SVG)")
+    p.set_defaults(func=run)
+
+
+@lru_cache(maxsize=1)
+def nominal_center_C() -> tuple[float, float, float]:
+    """The nominal centre between the front feet (kneeling keyframe), from the robot model."""
+    from quadcatch.robot.workspace import CatchFrame, Workspace
+
+    c = Workspace(CatchFrame.from_kneel_keyframe()).nominal_center_C
+    return (float(c[0]), float(c[1]), float(c[2]))
+
+
+def _build_selector(args: argparse.Namespace) -> Any:
+    if args.method == "gmm":
+        if not args.gmm:
+            raise InputError("--method gmm needs --gmm FILE (a reach GMM written by ReachGmm.save)")
+        from quadcatch.catching.reach_gmm import ReachGmm
+
+        return make_selector("gmm", gmm=ReachGmm.load(args.gmm))
+    if args.method == "min-distance":
+        center = parse_vector(args.center, what="--center") if args.center else nominal_center_C()
+        return make_selector("min-distance", center_m=center)
+    if not math.isfinite(args.x_offset):
+        raise InputError(f"--x-offset must be finite, got {args.x_offset}")
+    return make_selector("plane", x_offset_m=args.x_offset)
+
+
+def _target_dict(t: CatchTarget) -> dict[str, Any] | None:
+    if not t:
+        return None
+    assert t.position_m is not None
+    return {"t": float(t.t_s or 0.0), "position": [float(v) for v in t.position_m]}
+
+
+def result_dict(rep: TrackReplay, args: argparse.Namespace) -> dict[str, Any]:
+    pred = rep.predictor
+    ready = pred.ready
+    return {
+        "track": str(args.track),
+        "method": args.method,
+        "predictor": args.predictor,
+        "now": rep.t_now_s,
+        "throw_start_t": rep.throw_start_t_s,
+        "t0": float(pred.t0) if ready else None,
+        "coefficients": pred.coefficients() if ready else None,
+        "n_used": pred.n_used,
+        "used": rep.used,
+        "catch": _target_dict(rep.target),
+        "catch_reason": rep.target.reason,
+        "rows": [
+            {
+                "t": r.t_s,
+                "started": r.started,
+                "n_used": r.n_used,
+                "catch": _target_dict(r.target),
+                "reason": r.target.reason,
+            }
+            for r in rep.rows
+        ],
+        "rejections": [
+            {"t": r.t_s, "reason": r.reason, "mahalanobis2": r.mahalanobis2}
+            for r in pred.rejections
+        ],
+    }
+
+
+def _fmt_target(t: CatchTarget) -> str:
+    if not t:
+        return f"— ({t.reason})"
+    assert t.position_m is not None and t.t_s is not None
+    x, y, z = t.position_m
+    return f"t={t.t_s:.3f} s  ({x:+.3f}, {y:+.3f}, {z:+.3f}) m"
+
+
+def print_human(rep: TrackReplay, args: argparse.Namespace) -> None:
+    print(f"{args.track}: {len(rep.rows)} rows, method {args.method}, predictor {args.predictor}")
+    print(f"{'row':>4} {'t [s]':>8} {'x':>7} {'y':>7} {'z':>7}  used  n  target")
+    for i, (r, line) in enumerate(zip(rep.rows, rep.track.lines, strict=True)):
+        x, y, z = rep.track.p_C_m[i]
+        mark = "yes" if rep.used[i] else ("—" if not r.started else "no")
+        print(
+            f"{line:>4} {r.t_s:8.3f} {x:7.3f} {y:7.3f} {z:7.3f}  {mark:>4} {r.n_used:>2}  "
+            f"{_fmt_target(r.target)}"
+        )
+    pred = rep.predictor
+    if pred.ready:
+        c = pred.coefficients()
+        print(f"coefficients (τ = t − t0, t0 = {pred.t0:.6f} s, {pred.n_used} points):")
+        print(f"  x(τ) = {c['x'][0]:+.4f} τ {c['x'][1]:+.4f}")
+        print(f"  y(τ) = {c['y'][0]:+.4f} τ {c['y'][1]:+.4f}")
+        print(f"  z(τ) = {c['z'][0]:+.4f} τ² {c['z'][1]:+.4f} τ {c['z'][2]:+.4f}")
+    else:
+        print(f"no prediction: {pred.n_used} point(s) used, at least 3 needed")
+    print(f"catch (now = {rep.t_now_s:.3f} s): {_fmt_target(rep.target)}")
+
+
+def plot(rep: TrackReplay, path: str, method: str) -> Path:
+    """Observed points with the predictions from the first 3 points and from all (Fig. 5)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tr = rep.track
+    used = np.array(rep.used, dtype=bool)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    views = ((0, 2, "z [m]", "side view"), (0, 1, "y [m] (left)", "top view"))
+    preds = [(rep.first_points_predictor(3), "prediction from the first 3 points", "--")]
+    preds.append((rep.predictor if rep.predictor.ready else None, "prediction from all", "-"))
+    for ax, (i, j, ylabel, title) in zip(axes, views, strict=True):
+        ax.scatter(tr.p_C_m[used, i], tr.p_C_m[used, j], c="k", s=18, label="observed (used)")
+        if (~used).any():
+            ax.scatter(
+                tr.p_C_m[~used, i],
+                tr.p_C_m[~used, j],
+                facecolors="none",
+                edgecolors="0.5",
+                s=18,
+                label="observed (not used)",
+            )
+        for pred, label, style in preds:
+            if pred is None:
+                continue
+            t_end = rep.target.t_s if rep.target.t_s is not None else rep.t_now_s + 0.2
+            ts = np.linspace(pred.t0, max(t_end, rep.t_now_s), 100)
+            pts = np.array([pred.position(t) for t in ts])
+            ax.plot(pts[:, i], pts[:, j], style, label=label)
+        if rep.target:
+            assert rep.target.position_m is not None
+            ax.scatter(
+                [rep.target.position_m[i]],
+                [rep.target.position_m[j]],
+                marker="*",
+                s=160,
+                c="tab:red",
+                label=f"catch point ({method})",
+                zorder=5,
+            )
+        ax.set_xlabel("x [m] (forward)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        ax.invert_xaxis()
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(f"{tr.path or 'track'} — catch frame C")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    if not (math.isfinite(args.start_speed) and args.start_speed > 0):
+        raise InputError(f"--start-speed must be a positive number, got {args.start_speed}")
+    selector = _build_selector(args)
+    track = read_track(args.track)
+    rep = replay_track(track, selector, args.predictor, args.start_speed)
+    if args.plot:
+        out = plot(rep, args.plot, args.method)
+        log(f"plot written to {out}")
+    if args.json:
+        print_json(result_dict(rep, args))
+    else:
+        print_human(rep, args)
+    return 0

@@ -1,0 +1,174 @@
+"""Tracks of observed positions (``t,x,y,z`` CSV rows) and their replay through the throw-start
+trigger, a predictor and a selector, row by row — the library half of ``quadcatch predict``.
+
+CSV format: one row per observation, ``t,x,y,z`` (absolute seconds on the episode clock,
+metres in C). Blank lines and lines starting with ``#`` are ignored; one header line ``t,x,y,z``
+is allowed before the first row. Times must increase strictly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadcatch.catching.selection import CatchTarget
+from quadcatch.errors import DataError
+from quadcatch.estimation.ballistic import BallisticPredictor, make_predictor
+from quadcatch.estimation.throw_start import ThrowStartDetector
+
+
+@dataclass(frozen=True)
+class Track:
+    """Observed positions: ``t_s`` (N,), ``p_C_m`` (N, 3), ``lines`` (N,) their line numbers."""
+
+    t_s: np.ndarray
+    p_C_m: np.ndarray
+    lines: tuple[int, ...]
+    path: str | None = None
+
+    def __len__(self) -> int:
+        return int(self.t_s.shape[0])
+
+
+def parse_track(text: str, path: str | None = None) -> Track:
+    """Parse ``t,x,y,z`` rows; a malformed row raises :class:`DataError` with its row number."""
+    ts: list[float] = []
+    ps: list[list[float]] = []
+    lines: list[int] = []
+    seen_data = False
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        fields = [f.strip() for f in line.split(",")]
+        if not seen_data and [f.lower() for f in fields] == ["t", "x", "y", "z"]:
+            seen_data = True  # the header
+            continue
+        seen_data = True
+        if len(fields) != 4:
+            raise DataError(
+                f"row {lineno}: expected 4 comma-separated numbers t,x,y,z, got {len(fields)} "
+                f"field(s): {line!r}",
+                path=path,
+                line=lineno,
+            )
+        try:
+            vals = [float(f) for f in fields]
+        except ValueError:
+            raise DataError(
+                f"row {lineno}: t,x,y,z must be numbers, got {line!r}", path=path, line=lineno
+            ) from None
+        if not all(math.isfinite(v) for v in vals):
+            raise DataError(
+                f"row {lineno}: t,x,y,z must be finite (no nan/inf), got {line!r}",
+                path=path,
+                line=lineno,
+            )
+        if ts and vals[0] <= ts[-1]:
+            raise DataError(
+                f"row {lineno}: time {vals[0]} s does not increase (previous row: {ts[-1]} s); "
+                "rows must be in capture order",
+                path=path,
+                line=lineno,
+            )
+        ts.append(vals[0])
+        ps.append(vals[1:])
+        lines.append(lineno)
+    if not ts:
+        raise DataError("no data rows (expected lines like 0.033,1.85,0.01,0.42)", path=path)
+    return Track(np.array(ts), np.array(ps, dtype=float).reshape(-1, 3), tuple(lines), path)
+
+
+def read_track(path: str | Path) -> Track:
+    """Read a track CSV; missing or malformed files raise :class:`DataError`."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise DataError("track file does not exist", path=str(p)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"cannot read the track file: {exc}", path=str(p)) from None
+    return parse_track(text, str(p))
+
+
+def write_track(path: str | Path, t_s: Any, p_C_m: Any, header: str = "") -> Path:
+    """Write ``t,x,y,z`` rows (6 decimals: µs and µm), with optional ``#`` comment lines."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    out = [f"# {line}" for line in header.splitlines()] + ["t,x,y,z"]
+    for t, q in zip(np.asarray(t_s, dtype=float), np.asarray(p_C_m, dtype=float), strict=True):
+        out.append(f"{t:.6f},{q[0]:.6f},{q[1]:.6f},{q[2]:.6f}")
+    p.write_text("\n".join(out) + "\n")
+    return p
+
+
+@dataclass
+class RowResult:
+    """What one row did: fed to the predictor or not, and the target right after it."""
+
+    t_s: float
+    started: bool
+    used: bool
+    n_used: int
+    target: CatchTarget
+
+
+@dataclass
+class TrackReplay:
+    """The replay of a whole track (see :func:`replay_track`)."""
+
+    track: Track
+    rows: list[RowResult]
+    predictor: BallisticPredictor
+    target: CatchTarget
+    t_now_s: float
+    throw_start_t_s: float | None
+    used: list[bool] = field(default_factory=list)
+
+    def first_points_predictor(self, n: int = 3) -> BallisticPredictor | None:
+        """A predictor of the same kind fitted to the first ``n`` used rows only (the paper's
+        Fig. 5 "from the first 3 points"); None when fewer rows were used."""
+        idx = [i for i, u in enumerate(self.used) if u][:n]
+        if len(idx) < n:
+            return None
+        pred = BallisticPredictor(self.predictor.cfg)
+        for i in idx:
+            pred.update(float(self.track.t_s[i]), self.track.p_C_m[i])
+        return pred if pred.ready else None
+
+
+def replay_track(
+    track: Track,
+    selector: Any,
+    predictor: str = "paper",
+    start_speed_m_s: float | None = None,
+) -> TrackReplay:
+    """Feed a track row by row through the throw-start trigger, a predictor and ``selector``.
+
+    "Now" for each row's target is that row's time; the final target is evaluated at the last
+    row's time. ``used`` is the final membership of each row in the fit (a row accepted early
+    can be dropped later as an outlier).
+    """
+    pred = make_predictor(predictor, max_stored_points=max(256, len(track)))
+    trigger = (
+        ThrowStartDetector()
+        if start_speed_m_s is None
+        else ThrowStartDetector(speed_threshold_m_s=start_speed_m_s)
+    )
+    rows: list[RowResult] = []
+    started = False
+    for t, p in zip(track.t_s, track.p_C_m, strict=True):
+        if not started and trigger.update(float(t), p):
+            started = True
+        used = bool(pred.update(float(t), p)) if started else False
+        target = selector.select(pred, float(t))
+        rows.append(RowResult(float(t), started, used, pred.n_used, target))
+    t_now = float(track.t_s[-1])
+    final = selector.select(pred, t_now)
+    in_fit = set(pred.accepted_times())
+    used_final = [float(t) in in_fit for t in track.t_s]
+    return TrackReplay(track, rows, pred, final, t_now, trigger.t_fired_s, used_final)
