@@ -334,6 +334,20 @@ def simulate_episode(config: Mapping[str, Any], seed: int) -> dict[str, Any]:
     return dict(out)
 
 
+def validate_sim_config(config: Mapping[str, Any]) -> None:
+    """Check one method's episode settings before a campaign starts: a valid
+    :class:`~quadcatch.sim.episode.EpisodeConfig` and, where needed, the reach GMM and the
+    detector model present — so a missing part fails at once with its fix, not at throw 1."""
+    from quadcatch.config import from_mapping
+
+    episode = importlib.import_module("quadcatch.sim.episode")
+    cfg = from_mapping(episode.EpisodeConfig, dict(config))
+    if cfg.method == "gmm":
+        from quadcatch.catching.pipeline import load_gmm
+
+        load_gmm(cfg.gmm_path)
+
+
 # --- model files ------------------------------------------------------------------------------
 _MODEL_DIRS = ("perception/models", "catching/assets", "standup/assets")
 _MODEL_SUFFIXES = (".onnx", ".json", ".npz", ".npy", ".pt", ".csv", ".toml")
@@ -662,6 +676,8 @@ def _run_unit(unit: _Unit, fn: EpisodeFn | None = None) -> tuple[str, Any]:
     t0 = time.perf_counter()
     try:
         result = fn(unit.episode_config, unit.seed)
+    except InputError as exc:
+        return ("input_error", f"{exc}")
     except QuadcatchError as exc:
         return ("error", f"{type(exc).__name__}: {exc}")
     except Exception as exc:
@@ -735,11 +751,14 @@ def run_campaign(
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError(f"workers must be an integer ≥ 1, got {workers!r}")
+    fn = _episode_fn(config.episode_fn)  # fail early, before any folder or process exists
+    if config.episode_fn == DEFAULT_EPISODE_FN:
+        for m in config.methods:
+            validate_sim_config(config.episode_config(m))
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    fn = _episode_fn(config.episode_fn)  # fail early, before any process starts
     with _locked(out):
         manifest = _check_manifest(out, config)
         if manifest is None:
@@ -793,6 +812,8 @@ def _execute(
     )
 
     def record(unit: _Unit, status: str, payload: Any) -> dict[str, Any]:
+        if status == "input_error":
+            raise InputError(f"throw {unit.index} ({unit.method}, seed {unit.seed}): {payload}")
         if status != "ok":
             raise EpisodeFailed(
                 f"throw {unit.index} ({unit.method}, seed {unit.seed}) failed: {payload}\n"

@@ -35,7 +35,15 @@ from quadcatch.experiments.campaign import (
 from quadcatch.experiments.stats import compare_rates
 from quadcatch.experiments.studies import ALL_STUDIES, Study, make_study
 
-__all__ = ["ReproduceConfig", "ReproduceResult", "reproduce", "study_markdown"]
+__all__ = [
+    "ReproduceConfig",
+    "ReproduceResult",
+    "campaign_dir",
+    "figure5",
+    "figure6",
+    "reproduce",
+    "study_markdown",
+]
 
 
 @dataclass(frozen=True)
@@ -108,20 +116,13 @@ def study_markdown(study: Study, summaries: Mapping[str, Mapping[str, Any]]) -> 
     lines = [f"| {first} | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
     for c in study.campaigns:
         ms = summaries[c.name]["methods"]
-        lines.append(f"| {c.label} | " + " | ".join(_rate_cell(ms[m]) for m in methods) + " |")
-    if not study.x_label:
-        for c in study.campaigns:
-            ms = summaries[c.name]["methods"]
-            cells = [
-                "–" if ms[m]["mean_power_w"] is None else f"{ms[m]['mean_power_w']:.2f}"
-                for m in methods
-            ]
-            lines.append(f"| {c.label}: mean total power [W] | " + " | ".join(cells) + " |")
-            cells = [
-                "–" if ms[m]["mean_power_mech_w"] is None else f"{ms[m]['mean_power_mech_w']:.2f}"
-                for m in methods
-            ]
-            lines.append(f"| {c.label}: mean mechanical power [W] | " + " | ".join(cells) + " |")
+        label = c.label if study.x_label else f"{c.label}: success [%] (95 % CI)"
+        lines.append(f"| {label} | " + " | ".join(_rate_cell(ms[m]) for m in methods) + " |")
+        if study.x_label:
+            continue
+        for key, what in (("mean_power_w", "total"), ("mean_power_mech_w", "mechanical")):
+            cells = ["–" if ms[m][key] is None else f"{ms[m][key]:.2f}" for m in methods]
+            lines.append(f"| {c.label}: mean {what} power [W] | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -157,6 +158,12 @@ def _study_figure(study: Study, summaries: Mapping[str, Mapping[str, Any]], fig_
         curves.setdefault(c.series or "", []).append(
             (float(c.x if c.x is not None else 0.0), summaries[c.name]["methods"])
         )
+    # a campaign at the default value (e.g. the centre aim) is the shared point of every series
+    for c in study.campaigns:
+        if study.default_x is not None and c.x == study.default_x:
+            for series, pts in curves.items():
+                if series != (c.series or "") and all(x != c.x for x, _ in pts):
+                    pts.append((float(c.x), summaries[c.name]["methods"]))
     return figures.plot_success_curves(
         fig_dir / f"{study.name}.png",
         curves,
@@ -211,7 +218,10 @@ def reproduce(
             if progress:
                 print(f"reproduce: {study.name} / {c.label}", file=sys.stderr)
             res = run_campaign(
-                c.config, out / study.name / _safe(c.name), workers=cfg.workers, progress=progress
+                c.config,
+                campaign_dir(out, study.name, c.name),
+                workers=cfg.workers,
+                progress=progress,
             )
             sums[c.name] = res.summary
         result.summaries[study.name] = sums
@@ -272,8 +282,10 @@ def reproduce(
     return result
 
 
-def _safe(name: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_.=+" else "_" for ch in name)
+def campaign_dir(out: str | Path, study: str, campaign: str) -> Path:
+    """The folder of one campaign of a study inside a reproduce folder."""
+    safe = "".join(ch if ch.isalnum() or ch in "-_.=+" else "_" for ch in campaign)
+    return Path(out) / study / safe
 
 
 def paper_figures(fig_dir: Path, cfg: ReproduceConfig) -> list[tuple[str, Path, str]]:
