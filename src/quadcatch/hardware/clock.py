@@ -11,8 +11,8 @@ mid-point → USB → driver → us). The smallest ``h_i − d_i`` over a slidin
 estimate of ``offset + L_min`` (a lower-envelope / minimum filter, as in NTP-style one-way clock
 estimation): queueing only ever adds delay. With ``L_min`` known (``min_latency_s``, the
 camera's fixed delivery latency), ``capture = d + offset``. A slow drift between the two crystals
-(tens of ppm) is followed by keeping the window short (``window``, default 90 frames = 3 s) and by
-a linear fit of the window's lower envelope when ``fit_drift`` is set.
+(tens of ppm) is followed by keeping the window short (``window``, default 90 frames = 3 s): the
+error it leaves is at most drift × window length (100 ppm × 3 s = 0.3 ms, 1 % of a frame period).
 """
 
 from __future__ import annotations
@@ -57,12 +57,10 @@ class ClockMapperConfig:
         min_latency_s: the smallest possible delay from capture to arrival [s] (D455 over USB 3
             at 30 fps: about one readout, ≈ 10–20 ms; measure it with a blinking LED to do better).
         window: number of recent (device, arrival) pairs the offset is estimated over.
-        fit_drift: also fit a clock-rate difference (slope) over the window's lower envelope.
     """
 
     min_latency_s: float = 0.015
     window: int = 90
-    fit_drift: bool = False
 
     def __post_init__(self) -> None:
         require_non_negative("min_latency_s", self.min_latency_s)
@@ -76,7 +74,6 @@ class ClockMapper:
         self.cfg = cfg if cfg is not None else ClockMapperConfig()
         self._pairs: deque[tuple[float, float]] = deque(maxlen=self.cfg.window)
         self._offset_s: float | None = None
-        self._slope = 0.0
 
     @property
     def ready(self) -> bool:
@@ -84,8 +81,7 @@ class ClockMapper:
 
     @property
     def offset_s(self) -> float:
-        """Current estimate of ``episode_time − device_time`` at device time 0 [s] (the drift
-        term ``slope · device_time`` is added on top when ``fit_drift``)."""
+        """Current estimate of ``episode_time − device_time`` [s]."""
         if self._offset_s is None:
             raise RuntimeError("ClockMapper has no sample yet; call observe() first")
         return self._offset_s
@@ -94,30 +90,10 @@ class ClockMapper:
         """Add one (device timestamp, host arrival time on the episode clock) pair."""
         d = float(device_ms) * 1e-3
         self._pairs.append((d, float(arrival_episode_s)))
-        ds = np.array([p[0] for p in self._pairs])
         gaps = np.array([p[1] - p[0] for p in self._pairs])
-        if self.cfg.fit_drift and len(self._pairs) >= 10 and np.ptp(ds) > 0:
-            # Lower envelope: the smallest gap in each of a few bins over the window, then a line.
-            edges = np.linspace(ds.min(), ds.max(), 6)
-            idx = np.clip(np.searchsorted(edges, ds, side="right") - 1, 0, 4)
-            xs, ys = [], []
-            for b in range(5):
-                sel = idx == b
-                if np.any(sel):
-                    k = int(np.argmin(np.where(sel, gaps, np.inf)))
-                    xs.append(ds[k])
-                    ys.append(gaps[k])
-            if len(xs) >= 2:
-                slope, icpt = np.polyfit(np.array(xs), np.array(ys), 1)
-                # The line must stay under every sample (a lower envelope): shift it down.
-                icpt += float(np.min(gaps - (slope * ds + icpt)))
-                self._slope = float(slope)
-                self._offset_s = float(icpt) - self.cfg.min_latency_s
-                return
-        self._slope = 0.0
         self._offset_s = float(np.min(gaps)) - self.cfg.min_latency_s
 
     def to_episode_s(self, device_ms: float) -> float:
         """Capture time on the episode clock for a device timestamp [ms]."""
         d = float(device_ms) * 1e-3
-        return d + self.offset_s + self._slope * d
+        return d + self.offset_s
