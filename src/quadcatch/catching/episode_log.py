@@ -264,6 +264,7 @@ def replay(
         logged_predictor = str(pcfg["predictor"])
         x_offset = float(pcfg["x_offset_m"])
         speed = float(pcfg["throw_start_speed_m_s"])
+        pairs = int(pcfg.get("throw_start_confirm_pairs", 1))
     except (KeyError, TypeError, ValueError) as exc:
         raise DataError(
             f"header lacks replay settings ({exc})", path=str(log.path), line=1
@@ -291,7 +292,7 @@ def replay(
     )
     from quadcatch.catching.pipeline import build_throw_start
 
-    est = CatchEstimator(build_predictor(p_name), selector, build_throw_start(speed))
+    est = CatchEstimator(build_predictor(p_name), selector, build_throw_start(speed, pairs))
     t_close = None if log.result is None else log.result.get("t_close_s")
     per: list[list[float | None]] = []
     n_log = n_rep = n_pres = 0

@@ -62,6 +62,12 @@ class PipelineConfig:
             ``None`` = the locator's own measured median (``locator.processing_time_s``).
         throw_start_speed_m_s: speed between detections above which the object has left the
             hand (paper Sec. III-C; :mod:`quadcatch.estimation.throw_start`).
+        throw_start_confirm_pairs: consecutive frame pairs that must exceed that speed. The
+            paper's rule is 1; we use 2 because the D455's depth noise alone makes a still
+            object "move" faster than 1.5 m/s between two frames often enough at the release
+            distance (σ_z ≈ 1.4 cm at 2.3 m and 640 px, so √2 σ_z / 33 ms ≈ 0.6 m/s per axis
+            of noise) that single-pair triggers fired during the hand phase in our episodes
+            and poisoned the fit; two pairs square that probability for one frame of delay.
         x_offset_m: the plane-intersection method's catch plane along C's x [m].
         gmm_path: the reach mixture for ``method="gmm"``; ``None`` = the shipped default.
     """
@@ -70,6 +76,7 @@ class PipelineConfig:
     predictor: str = "paper"
     processing_time_s: float | None = None
     throw_start_speed_m_s: float = THROW_START_SPEED_M_S
+    throw_start_confirm_pairs: int = 2
     x_offset_m: float = X_OFFSET_M
     gmm_path: str | None = None
 
@@ -91,6 +98,10 @@ class PipelineConfig:
             )
             require_non_negative("processing_time_s", self.processing_time_s)
         require(self.throw_start_speed_m_s > 0, "throw_start_speed_m_s must be > 0")
+        require(
+            self.throw_start_confirm_pairs >= 1,
+            f"throw_start_confirm_pairs must be ≥ 1, got {self.throw_start_confirm_pairs}",
+        )
 
 
 class Selector(Protocol):
@@ -220,10 +231,11 @@ def build_predictor(name: str) -> Any:
     return make_predictor(name)
 
 
-def build_throw_start(speed_m_s: float) -> Any:
+def build_throw_start(speed_m_s: float, confirm_pairs: int = 2) -> Any:
+    """The release trigger (:class:`quadcatch.estimation.throw_start.ThrowStartDetector`)."""
     from quadcatch.estimation.throw_start import ThrowStartDetector
 
-    return ThrowStartDetector(speed_threshold_m_s=speed_m_s)
+    return ThrowStartDetector(speed_threshold_m_s=speed_m_s, confirm_pairs=confirm_pairs)
 
 
 @dataclass(frozen=True)

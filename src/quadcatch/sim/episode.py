@@ -485,7 +485,9 @@ def build_pipeline(
             ground_z_C_m=ground_z_C(world),
         )
         estimator = CatchEstimator(
-            build_predictor(cfg.predictor), selector, build_throw_start(pcfg.throw_start_speed_m_s)
+            build_predictor(cfg.predictor),
+            selector,
+            build_throw_start(pcfg.throw_start_speed_m_s, pcfg.throw_start_confirm_pairs),
         )
     controller = CatchController(
         CatchControllerConfig(t_thresh_s=cfg.t_thresh_s),

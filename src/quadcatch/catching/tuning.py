@@ -1,0 +1,195 @@
+"""Finding the closing threshold t_thresh the way the seed paper did: by experiment on the
+training objects (Sec. III-D2: "Through experimentation, the optimal time threshold was
+determined to be t_thresh = 0.15 s"; Sec. IV: objects A, B and C were used for tuning it, D
+never).
+
+:func:`sweep_t_thresh` runs the same throws (paired seeds: throw i of object k has the same seed
+for every threshold) at each candidate threshold and counts successes; :func:`best_t_thresh`
+picks the threshold with the highest success rate, ties broken by the higher Wilson lower bound,
+then by the middle of the tied plateau (robust to timing errors on both sides).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from quadcatch.config import require
+from quadcatch.conventions import OBJECTS, TRAINING_OBJECTS
+from quadcatch.errors import ConfigError
+
+
+def wilson(successes: int, n: int) -> tuple[float, float]:
+    """Wilson 95 % interval (:func:`quadcatch.experiments.stats.wilson_interval`)."""
+    from quadcatch.experiments.stats import wilson_interval
+
+    return wilson_interval(successes, n)
+
+
+def throw_seed(seed: int, obj_index: int, i: int) -> int:
+    """Seed of throw ``i`` of object number ``obj_index`` in a sweep with seed ``seed``."""
+    return int(np.random.SeedSequence([int(seed), int(obj_index), int(i)]).generate_state(1)[0])
+
+
+@dataclass(frozen=True)
+class SweepRow:
+    """One threshold's outcome over all throws."""
+
+    t_thresh_s: float
+    n: int
+    successes: int
+    success_rate: float
+    ci95: tuple[float, float]
+    per_object: dict[str, list[int]]  # object → [successes, n]
+    reasons: dict[str, int]
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    rows: list[SweepRow]
+    best_t_thresh_s: float
+    settings: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "best_t_thresh_s": self.best_t_thresh_s,
+            "settings": self.settings,
+            "rows": [dataclasses.asdict(r) for r in self.rows],
+        }
+
+
+def check_objects(objects: Sequence[str]) -> tuple[str, ...]:
+    """Tuning objects: A–C only (the paper never tunes on the test object D)."""
+    out = tuple(objects)
+    require(len(out) > 0, "give at least one object to tune on")
+    for o in out:
+        require(o in OBJECTS, f"unknown object {o!r}; tune on {', '.join(TRAINING_OBJECTS)}")
+        if o not in TRAINING_OBJECTS:
+            raise ConfigError(
+                f"object {o!r} is the held-out test object: nothing is ever tuned on it; tune on "
+                f"{', '.join(TRAINING_OBJECTS)}"
+            )
+    return out
+
+
+def sweep_t_thresh(
+    values_s: Sequence[float],
+    *,
+    throws_per_object: int,
+    seed: int,
+    objects: Sequence[str] = TRAINING_OBJECTS,
+    episode: dict[str, Any] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> SweepResult:
+    """Success rate against t_thresh on the training objects.
+
+    Args:
+        values_s: candidate thresholds [s].
+        throws_per_object: throws per object and threshold.
+        seed: sweep seed (per-throw seeds from :func:`throw_seed`).
+        objects: training objects (A–C; D is refused).
+        episode: further :class:`~quadcatch.sim.episode.EpisodeConfig` fields (method, aim,
+            perception, latency…).
+        progress: called with (done, total) after every episode.
+    """
+    from quadcatch.config import from_mapping
+    from quadcatch.sim.episode import EpisodeConfig, run_episode
+
+    objs = check_objects(objects)
+    vals = [float(v) for v in values_s]
+    require(len(vals) > 0 and all(v > 0 and math.isfinite(v) for v in vals),
+            f"t_thresh values must be positive numbers of seconds, got {values_s!r}")  # fmt: skip
+    require(throws_per_object >= 1, "throws_per_object must be ≥ 1")
+    base = dict(episode or {})
+    for k in ("t_thresh_s", "object_name"):
+        if k in base:
+            raise ConfigError(f"episode setting {k!r} is set by the sweep itself")
+    total = len(vals) * len(objs) * throws_per_object
+    done = 0
+    rows = []
+    for v in vals:
+        k_all = 0
+        per: dict[str, list[int]] = {}
+        reasons: dict[str, int] = {}
+        for oi, obj in enumerate(objs):
+            cfg = from_mapping(EpisodeConfig, {**base, "t_thresh_s": v, "object_name": obj})
+            k = 0
+            for i in range(throws_per_object):
+                r = run_episode(cfg, throw_seed(seed, oi, i))
+                k += int(r.success)
+                if r.reason is not None:
+                    reasons[r.reason] = reasons.get(r.reason, 0) + 1
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+            per[obj] = [k, throws_per_object]
+            k_all += k
+        n = len(objs) * throws_per_object
+        rows.append(SweepRow(v, n, k_all, k_all / n, wilson(k_all, n), per, reasons))
+    settings = {
+        "values_s": vals,
+        "throws_per_object": throws_per_object,
+        "seed": seed,
+        "objects": list(objs),
+        "episode": base,
+    }
+    return SweepResult(rows, best_t_thresh(rows), settings)
+
+
+def best_t_thresh(rows: Sequence[SweepRow]) -> float:
+    """Highest success rate; ties → higher Wilson lower bound; then the middle of the plateau."""
+    require(len(rows) > 0, "no sweep rows")
+    top = max(r.success_rate for r in rows)
+    tied = [r for r in rows if r.success_rate == top]
+    lo = max(r.ci95[0] for r in tied)
+    tied = sorted((r for r in tied if r.ci95[0] == lo), key=lambda r: r.t_thresh_s)
+    return tied[(len(tied) - 1) // 2].t_thresh_s
+
+
+def parse_values(text: str) -> list[float]:
+    """``"0.05:0.16:0.01"`` (start:stop:step, stop included) or ``"0.08,0.1,0.12"`` [s]."""
+    try:
+        if ":" in text:
+            a, b, c = (float(x) for x in text.split(":"))
+            require(c > 0 and b >= a, "start:stop:step needs step > 0 and stop ≥ start")
+            n = math.floor((b - a) / c + 1e-9) + 1
+            return [round(a + i * c, 6) for i in range(n)]
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ConfigError(
+            f"t_thresh values must look like 0.05:0.16:0.01 or 0.08,0.1,0.12, got {text!r}"
+        ) from None
+
+
+def plot_sweep(result: SweepResult, path: str, *, paper_s: float = 0.15) -> None:
+    """Success rate (Wilson 95 % band) against t_thresh, the paper's value and ours marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = [r.t_thresh_s for r in result.rows]
+    y = [r.success_rate for r in result.rows]
+    lo = [r.ci95[0] for r in result.rows]
+    hi = [r.ci95[1] for r in result.rows]
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    ax.fill_between(x, lo, hi, alpha=0.25, label="Wilson 95 %")
+    ax.plot(x, y, "o-", label="success rate")
+    ax.axvline(result.best_t_thresh_s, color="g", ls="--",
+               label=f"chosen {result.best_t_thresh_s:.3f} s")  # fmt: skip
+    ax.axvline(paper_s, color="r", ls=":", label=f"paper {paper_s:.2f} s")
+    ax.set_xlabel("t_thresh [s]")
+    ax.set_ylabel("success rate")
+    ax.set_ylim(0, 1.02)
+    objs = ",".join(result.settings["objects"])
+    ax.set_title(f"closing threshold sweep, objects {objs}, "
+                 f"n={result.rows[0].n} per point")  # fmt: skip
+    ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,83 @@
+"""``quadcatch tune t-thresh`` — sweep the closing threshold on the training objects A–C and plot
+success against it (the seed paper's way of finding t_thresh, Sec. III-D2 / IV)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from quadcatch.cli._common import dumps, log, print_json
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    parser = sub.add_parser("tune", help="tune the catching controller (t_thresh sweep)")
+    tsub = parser.add_subparsers(dest="tune_command", metavar="WHAT")
+    tsub.required = True
+    p = tsub.add_parser(
+        "t-thresh",
+        help="success rate against the closing threshold on objects A–C (never D)",
+        description="Runs the same throws at every threshold (paired seeds) and reports the "
+        "success rate with its Wilson 95 %% interval; the best threshold is the default "
+        "shipped in quadcatch.catching.controller.T_THRESH_TUNED_S.",
+    )
+    p.add_argument(
+        "--values",
+        default="0.05:0.15:0.01",
+        help="thresholds [s]: start:stop:step or a comma list (default %(default)s)",
+    )
+    p.add_argument("--throws", type=int, default=10, help="throws per object and threshold")
+    p.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
+    p.add_argument("--method", default="min-distance", help="catch method (default %(default)s)")
+    p.add_argument("--perception", default="oracle", choices=("oracle", "yolo"))
+    p.add_argument("--aim", default="center", help="aim preset or x,y,z (default %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="sweep seed")
+    p.add_argument("--out", type=Path, help="write the sweep as JSON here")
+    p.add_argument("--plot", type=Path, help="write the success-vs-t_thresh plot here (PNG)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=_t_thresh)
+
+
+def _t_thresh(args: argparse.Namespace) -> int:
+    from quadcatch.catching.tuning import parse_values, plot_sweep, sweep_t_thresh
+    from quadcatch.errors import InputError
+
+    if args.throws < 1:
+        raise InputError(f"--throws must be ≥ 1, got {args.throws}")
+    values = parse_values(args.values)
+    objects = [o.strip() for o in args.objects.split(",") if o.strip()]
+    episode: dict[str, Any] = {
+        "method": args.method,
+        "perception": args.perception,
+        "aim": args.aim,
+    }
+
+    def progress(done: int, total: int) -> None:
+        if done % 10 == 0 or done == total:
+            log(f"tune t-thresh: {done}/{total} episodes")
+
+    res = sweep_t_thresh(
+        values,
+        throws_per_object=args.throws,
+        seed=args.seed,
+        objects=objects,
+        episode=episode,
+        progress=progress,
+    )
+    out = res.to_dict()
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(json.loads(dumps(out)), indent=1) + "\n", encoding="utf-8")
+    if args.plot is not None:
+        args.plot.parent.mkdir(parents=True, exist_ok=True)
+        plot_sweep(res, str(args.plot))
+    if args.json:
+        print_json(out)
+    else:
+        print("t_thresh [s]  successes  rate   Wilson 95 %")
+        for r in res.rows:
+            print(f"{r.t_thresh_s:10.3f}  {r.successes:4d}/{r.n:<4d}  {r.success_rate:5.2f}  "
+                  f"[{r.ci95[0]:.2f}, {r.ci95[1]:.2f}]")  # fmt: skip
+        print(f"best t_thresh: {res.best_t_thresh_s:.3f} s")
+    return 0
