@@ -27,6 +27,8 @@ few microseconds, because the catch controller evaluates FK + J of two legs ever
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from math import cos, sin
 from typing import Final
 
 import numpy as np
@@ -54,7 +56,14 @@ def _check_leg(leg: str) -> None:
         raise ValueError(f"unknown leg {leg!r}; valid legs: {', '.join(c.LEGS)}")
 
 
-def foot_position(leg: str, q_leg: np.ndarray) -> np.ndarray:
+def _angles(q_leg: np.ndarray | Sequence[float]) -> list[float]:
+    q = q_leg.tolist() if isinstance(q_leg, np.ndarray) else [float(v) for v in q_leg]
+    if len(q) != 3:
+        raise ValueError(f"q_leg must hold 3 angles (abduction, thigh, knee), got {len(q)}")
+    return q
+
+
+def foot_position(leg: str, q_leg: np.ndarray | Sequence[float]) -> np.ndarray:
     """Foot-sphere centre of ``leg`` in the trunk frame [m], (3,).
 
     Args:
@@ -63,135 +72,126 @@ def foot_position(leg: str, q_leg: np.ndarray) -> np.ndarray:
     """
     if leg not in _HIP:
         _check_leg(leg)
-    q0, q1, q2 = float(q_leg[0]), float(q_leg[1]), float(q_leg[2])
+    q0, q1, q2 = _angles(q_leg)
     hx, hy, hz = _HIP[leg]
     sd = _SIDE[leg] * D
-    s1, c1 = math.sin(q1), math.cos(q1)
-    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-    xp = -L1 * s1 - L2 * s12
-    zp = -L1 * c1 - L2 * c12
-    s0, c0 = math.sin(q0), math.cos(q0)
+    q12 = q1 + q2
+    xp = -L1 * sin(q1) - L2 * sin(q12)
+    zp = -L1 * cos(q1) - L2 * cos(q12)
+    s0, c0 = sin(q0), cos(q0)
     return np.array([hx + xp, hy + sd * c0 - zp * s0, hz + sd * s0 + zp * c0])
 
 
-def foot_jacobian(leg: str, q_leg: np.ndarray) -> np.ndarray:
-    """∂(foot position in the trunk frame)/∂(q₀, q₁, q₂), (3, 3) [m/rad]."""
-    if leg not in _HIP:
-        _check_leg(leg)
-    q0, q1, q2 = float(q_leg[0]), float(q_leg[1]), float(q_leg[2])
-    sd = _SIDE[leg] * D
-    s1, c1 = math.sin(q1), math.cos(q1)
-    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-    zp = -L1 * c1 - L2 * c12
-    dxp1 = -L1 * c1 - L2 * c12  # ∂xp/∂q1
-    dxp2 = -L2 * c12
-    dzp1 = L1 * s1 + L2 * s12  # ∂zp/∂q1
-    dzp2 = L2 * s12
-    s0, c0 = math.sin(q0), math.cos(q0)
-    return np.array(
-        [
-            [0.0, dxp1, dxp2],
-            [-sd * s0 - zp * c0, -dzp1 * s0, -dzp2 * s0],
-            [sd * c0 - zp * s0, dzp1 * c0, dzp2 * c0],
-        ]
-    )
+def foot_jacobian(leg: str, q_leg: np.ndarray | Sequence[float]) -> np.ndarray:
+    """∂(foot position in the trunk frame)/∂(q₀, q₁, q₂), (3, 3) [m/rad].
+
+    With y_r = s d cos q₀ − z_p sin q₀ and z_r = s d sin q₀ + z_p cos q₀ (foot relative to the
+    abduction joint): column 0 = (0, −z_r, y_r); columns 1, 2 = (∂x_p, −∂z_p sin q₀, ∂z_p cos q₀)
+    with ∂x_p/∂q₁ = z_p, ∂z_p/∂q₁ = −x_p, ∂x_p/∂q₂ = −l₂ cos(q₁+q₂), ∂z_p/∂q₂ = l₂ sin(q₁+q₂).
+    """
+    return foot_position_and_jacobian(leg, q_leg)[1]
 
 
-def foot_position_and_jacobian(leg: str, q_leg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`foot_position` and :func:`foot_jacobian` in one pass (the controller's hot path)."""
+def foot_position_and_jacobian(
+    leg: str, q_leg: np.ndarray | Sequence[float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`foot_position` and :func:`foot_jacobian` in one pass (the controller's hot path;
+    one allocation, the two results are views of it)."""
     if leg not in _HIP:
         _check_leg(leg)
-    q0, q1, q2 = float(q_leg[0]), float(q_leg[1]), float(q_leg[2])
+    q0, q1, q2 = _angles(q_leg)
     hx, hy, hz = _HIP[leg]
     sd = _SIDE[leg] * D
-    s1, c1 = math.sin(q1), math.cos(q1)
-    s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-    xp = -L1 * s1 - L2 * s12
-    zp = -L1 * c1 - L2 * c12
-    dzp1 = -xp
-    dzp2 = L2 * s12
-    dxp2 = -L2 * c12
-    s0, c0 = math.sin(q0), math.cos(q0)
-    y_rel = sd * c0 - zp * s0
-    z_rel = sd * s0 + zp * c0
-    p = np.array([hx + xp, hy + y_rel, hz + z_rel])
-    J = np.array(
+    q12 = q1 + q2
+    s12 = L2 * sin(q12)
+    c12 = L2 * cos(q12)
+    xp = -L1 * sin(q1) - s12
+    zp = -L1 * cos(q1) - c12
+    s0, c0 = sin(q0), cos(q0)
+    y_r = sd * c0 - zp * s0
+    z_r = sd * s0 + zp * c0
+    out = np.array(
         [
-            [0.0, zp, dxp2],
-            [-z_rel, -dzp1 * s0, -dzp2 * s0],
-            [y_rel, dzp1 * c0, dzp2 * c0],
+            hx + xp, hy + y_r, hz + z_r,
+            0.0, zp, -c12,
+            -z_r, xp * s0, -s12 * s0,
+            y_r, -xp * c0, s12 * c0,
         ]
-    )
-    return p, J
+    )  # fmt: skip
+    return out[:3], out[3:].reshape(3, 3)
 
 
-def _wrap_into(q: float, lo: float, hi: float) -> float:
-    """Shift an angle by multiples of 2π into [lo, hi] if possible (else the nearest copy)."""
-    best = q
-    best_err = math.inf
-    for k in (-1, 0, 1):
-        v = q + 2.0 * math.pi * k
-        err = max(lo - v, 0.0, v - hi)
-        if err < best_err:
-            best, best_err = v, err
-    return best
+_TWO_PI: Final[float] = 2.0 * math.pi
+LIMIT_TOL_RAD: Final[float] = 1e-9  # round-off allowance at the joint limits
 
 
 def inverse_kinematics(
-    leg: str, p_trunk: np.ndarray, q_init: np.ndarray | None = None
+    leg: str,
+    p_trunk: np.ndarray | Sequence[float],
+    q_init: np.ndarray | Sequence[float] | None = None,
 ) -> tuple[np.ndarray, bool]:
     """Joint angles that put ``leg``'s foot centre at ``p_trunk`` (trunk frame) [rad].
 
     Closed form: the knee from the distance to the thigh axis (law of cosines, knee bent
     backwards, q₂ < 0 as the joint range demands), the abduction from the lateral offset, the
     thigh from the planar angle. Of the two abduction branches (foot below or above the thigh
-    axis), the one within the joint limits and nearest ``q_init`` is returned.
+    axis), the one within the joint limits and nearest ``q_init`` is returned (the limits first,
+    then the distance).
 
     Returns:
         (q_leg (3,), reachable). If the point is out of reach or needs angles outside the joint
-        ranges, ``reachable`` is False and ``q_leg`` is the nearest solution clamped to the
-        limits (the foot then lies as close as the chain allows in the stretched/folded
-        direction).
+        ranges, ``reachable`` is False and ``q_leg`` is clamped to the limits: the knee first
+        (the leg then points at the target, as stretched or folded as its range allows), then
+        abduction and thigh.
     """
-    _check_leg(leg)
+    if leg not in _HIP:
+        _check_leg(leg)
     hx, hy, hz = _HIP[leg]
-    px = float(p_trunk[0]) - hx
-    py = float(p_trunk[1]) - hy
-    pz = float(p_trunk[2]) - hz
+    pt = p_trunk.tolist() if isinstance(p_trunk, np.ndarray) else [float(v) for v in p_trunk]
+    px, py, pz = pt[0] - hx, pt[1] - hy, pt[2] - hz
     sd = _SIDE[leg] * D
+    lo0, lo1, lo2 = _LO
+    hi0, hi1, hi2 = _HI
     reachable = True
     ryz2 = py * py + pz * pz
     if ryz2 < D * D:  # inside the cylinder of radius d about the abduction axis
         reachable = False
         ryz2 = D * D
-    zl_abs = math.sqrt(max(ryz2 - D * D, 0.0))
-    L2sum = px * px + zl_abs * zl_abs
-    cos_k = (L2sum - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
-    if cos_k > 1.0 or cos_k < -1.0:
-        reachable = False
-        cos_k = min(1.0, max(-1.0, cos_k))
+    zl_abs = math.sqrt(ryz2 - D * D)
+    cos_k = (px * px + zl_abs * zl_abs - L1 * L1 - L2 * L2) / (2.0 * L1 * L2)
+    if cos_k > 1.0:
+        reachable, cos_k = False, 1.0
+    elif cos_k < -1.0:
+        reachable, cos_k = False, -1.0
     q2 = -math.acos(cos_k)
-    a = L1 + L2 * math.cos(q2)
-    b = L2 * math.sin(q2)
-    candidates = []
+    if q2 < lo2 - LIMIT_TOL_RAD or q2 > hi2 + LIMIT_TOL_RAD:
+        reachable = False  # out of the knee range: clamp it first, then aim the thigh with it
+    q2 = min(max(q2, lo2), hi2)
+    beta = math.atan2(L2 * sin(q2), L1 + L2 * cos(q2))
+    phi = math.atan2(pz, py)
+    qi = None if q_init is None else _angles(q_init)
+    best: tuple[float, float, float, float] | None = None  # (violation, distance, q0, q1)
     for zl in (-zl_abs, zl_abs):
-        q0 = math.atan2(pz, py) - math.atan2(zl, sd)
-        q1 = math.atan2(-px, -zl) - math.atan2(b, a)
-        q0 = _wrap_into(q0, _LO[0], _HI[0])
-        q1 = _wrap_into(q1, _LO[1], _HI[1])
-        q = (q0, q1, q2)
-        viol = sum(max(lo - v, 0.0, v - hi) for v, lo, hi in zip(q, _LO, _HI, strict=True))
-        dist = (
-            0.0
-            if q_init is None
-            else sum((v - float(w)) ** 2 for v, w in zip(q, q_init, strict=False))
-        )
-        candidates.append((viol > 1e-12, viol, dist, q))
+        q0 = phi - math.atan2(zl, sd)
+        if q0 > math.pi:
+            q0 -= _TWO_PI
+        elif q0 < -math.pi:
+            q0 += _TWO_PI
+        q1 = math.atan2(-px, -zl) - beta
+        if q1 < lo1:
+            q1 += _TWO_PI
+        elif q1 > hi1:
+            q1 -= _TWO_PI
+        viol = max(lo0 - q0, 0.0, q0 - hi0) + max(lo1 - q1, 0.0, q1 - hi1)
+        dist = 0.0 if qi is None else (q0 - qi[0]) ** 2 + (q1 - qi[1]) ** 2
+        if best is None or (viol, dist) < (best[0], best[1]):
+            best = (viol, dist, q0, q1)
         if zl_abs == 0.0:
             break
-    candidates.sort(key=lambda t: (t[0], t[1] if t[0] else 0.0, t[2]))
-    in_limits, _, _, q = candidates[0]
-    if in_limits:  # the flag is "violates"
+    assert best is not None
+    viol, _, q0, q1 = best
+    if viol > LIMIT_TOL_RAD:
         reachable = False
-    q_arr = np.array([min(max(v, lo), hi) for v, lo, hi in zip(q, _LO, _HI, strict=True)])
-    return q_arr, reachable
+    q0 = min(max(q0, lo0), hi0)
+    q1 = min(max(q1, lo1), hi1)
+    return np.array([q0, q1, q2]), reachable

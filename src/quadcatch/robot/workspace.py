@@ -33,7 +33,7 @@ from quadcatch.config import require, require_positive
 from quadcatch.conventions import X_OFFSET_M, Y_CLOSED_M, Y_OPENED_M
 from quadcatch.errors import ModelError
 from quadcatch.robot import go1_constants as c
-from quadcatch.robot.kinematics import L1, L2, D, foot_position
+from quadcatch.robot.kinematics import L1, L2, LIMIT_TOL_RAD, D, foot_position, inverse_kinematics
 
 # The trunk's underside lies 0.058 m below its origin [M collision cylinders]; a foot sphere
 # (0.023 m) plus 5 mm clearance must stay below it alongside the trunk (|x_trunk| ≤ 0.3 m).
@@ -156,8 +156,8 @@ def _leg_reachable_vec(leg: str, P: np.ndarray) -> np.ndarray:
     _f, s = c.leg_signs(leg)
     h = c.hip_position_in_trunk(leg)
     px, py, pz = (P - h).T
-    lo = [c.JOINT_RANGE_RAD[k][0] for k in c.JOINT_KINDS]
-    hi = [c.JOINT_RANGE_RAD[k][1] for k in c.JOINT_KINDS]
+    lo = [c.JOINT_RANGE_RAD[k][0] - LIMIT_TOL_RAD for k in c.JOINT_KINDS]
+    hi = [c.JOINT_RANGE_RAD[k][1] + LIMIT_TOL_RAD for k in c.JOINT_KINDS]
     ryz2 = py * py + pz * pz
     ok = ryz2 >= D * D
     zl_abs = np.sqrt(np.maximum(ryz2 - D * D, 0.0))
@@ -204,7 +204,7 @@ class Workspace:
         frame: CatchFrame,
         y_opened_m: float = Y_OPENED_M,
         y_closed_m: float = Y_CLOSED_M,
-        grid_step_m: float = 0.01,
+        grid_step_m: float = 0.015,
         x_offset_m: float = X_OFFSET_M,
     ):
         require_positive("Workspace.y_opened_m", y_opened_m)
@@ -218,6 +218,7 @@ class Workspace:
         self.y_opened_m = y_opened_m
         self.y_closed_m = y_closed_m
         self.x_offset_m = x_offset_m
+        self.n_candidates = 8
         T = frame.T_C_trunk
         self._R_C_trunk = T[:3, :3].copy()
         self._p_C_trunk = T[:3, 3].copy()
@@ -246,8 +247,12 @@ class Workspace:
 
     # -- queries -------------------------------------------------------------------------------
     def foot_reachable(self, leg: str, p_foot_C: np.ndarray) -> bool:
-        """Can ``leg``'s foot centre reach ``p_foot_C`` (C) within its joint ranges?"""
-        return bool(_leg_reachable_vec(leg, self.C_to_trunk(np.atleast_2d(p_foot_C)))[0])
+        """Can ``leg``'s foot centre reach ``p_foot_C`` (C) within its joint ranges and in front
+        of the belly? (Scalar closed-form IK, a few µs.)"""
+        p = self._R_trunk_C @ (np.asarray(p_foot_C, dtype=float) - self._p_C_trunk)
+        if abs(p[0]) <= BELLY_X_EXTENT_M and p[2] > -BELLY_CLEARANCE_M:
+            return False
+        return inverse_kinematics(leg, p)[1]
 
     def reachable_many(self, p_C: np.ndarray, closed: bool) -> np.ndarray:
         """Vectorised :meth:`reachable` for points (N, 3) → bool (N,)."""
@@ -260,29 +265,43 @@ class Workspace:
 
     def reachable(self, p_C: np.ndarray, closed: bool) -> bool:
         """Is the catch point ``p_C`` reachable with the feet open (False) or closed (True)?"""
-        return bool(self.reachable_many(p_C, closed)[0])
+        p = np.asarray(p_C, dtype=float).reshape(3)
+        y = self.y_closed_m if closed else self.y_opened_m
+        off = np.array([0.0, y, 0.0])
+        return self.foot_reachable("FL", p + off) and self.foot_reachable("FR", p - off)
 
     def nearest_reachable(self, p_C: np.ndarray, closed: bool) -> np.ndarray:
         """The reachable catch point nearest ``p_C`` (``p_C`` itself if reachable) [m].
 
-        Nearest grid point of the reachable set, then bisection along the segment to the set's
-        boundary (accurate to 0.1 mm along that segment; within one grid step of the true
-        nearest point).
+        The ``n_candidates`` nearest points of the precomputed reachable grid, each bisected
+        along its segment towards ``p_C`` onto the set's boundary (to 0.1 mm); the closest of
+        those boundary points is returned. Exact when the nearest boundary point is seen along
+        one of those segments; otherwise within a small fraction of the grid step.
         """
         p = np.asarray(p_C, dtype=float).reshape(3)
         if self.reachable(p, closed):
             return p.copy()
         pts = self._grid.closed_pts if closed else self._grid.open_pts
-        _, idx = self._trees[closed].query(p)
-        inside = pts[int(idx)].copy()
-        outside = p.copy()
-        while float(np.linalg.norm(inside - outside)) > 1e-4:
-            mid = 0.5 * (inside + outside)
-            if self.reachable(mid, closed):
-                inside = mid
-            else:
-                outside = mid
-        return inside
+        k = min(self.n_candidates, len(pts))
+        _, idx = self._trees[closed].query(p, k=k)
+        best = None
+        best_d = math.inf
+        for i in np.atleast_1d(idx):
+            inside = pts[int(i)].copy()
+            if float(np.linalg.norm(inside - p)) >= best_d:
+                continue
+            outside = p.copy()
+            while float(np.linalg.norm(inside - outside)) > 1e-4:
+                mid = 0.5 * (inside + outside)
+                if self.reachable(mid, closed):
+                    inside = mid
+                else:
+                    outside = mid
+            d = float(np.linalg.norm(inside - p))
+            if d < best_d:
+                best, best_d = inside, d
+        assert best is not None  # k ≥ 1 reachable grid points exist (checked at build)
+        return best
 
     def extent_along(self, p_C: np.ndarray, axis: int, closed: bool) -> tuple[float, float]:
         """The reachable interval of coordinate ``axis`` (0 x, 1 y, 2 z) on the line through
@@ -336,11 +355,12 @@ def _build_grid(key: tuple[float, ...]) -> _Grid:
     T = np.array(key[:12]).reshape(3, 4)
     y_open, y_closed, step = key[12], key[13], key[14]
     R, t = T[:, :3], T[:, 3]
-    axes = (
-        np.arange(-0.20, 0.70 + 1e-9, step),
-        np.arange(-0.45, 0.45 + 1e-9, step),
-        np.arange(-0.60, 0.45 + 1e-9, step),
-    )
+
+    def axis(lo: float, hi: float) -> np.ndarray:  # multiples of step: symmetric about 0
+        return step * np.arange(math.floor(lo / step), math.ceil(hi / step) + 1)
+
+    # a box around the front feet's reach in C (each leg is at most 0.426 m long)
+    axes = (axis(-0.05, 0.55), axis(-0.35, 0.35), axis(-0.55, 0.45))
     G = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
     def mask(y: float) -> np.ndarray:

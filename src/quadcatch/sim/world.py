@@ -371,7 +371,11 @@ class World:
 
     # -- measurement and truth -----------------------------------------------------------------
     def measured_state(self) -> RobotState:
-        """What a real Go1 would report now: encoders, motor torques, IMU (sensors)."""
+        """What a real Go1 would report now: encoders and motor torques of the current state;
+        the IMU (MuJoCo framequat / gyro / accelerometer sensors at the ``imu`` site), which
+        MuJoCo evaluates at the start of each physics step, i.e. one physics step (1 ms) old —
+        like a real IMU's sample latency. Optional Gaussian encoder / gyro noise from
+        :attr:`rng`."""
         if self._state_cache is not None:
             return self._state_cache
         d = self.data
