@@ -36,6 +36,8 @@ from typing import Any
 from quadcatch.config import require
 from quadcatch.errors import ConfigError
 from quadcatch.experiments.campaign import BUILTIN_METHODS, CampaignConfig
+from quadcatch.sim.actuator import DEFAULT_DELAY_S
+from quadcatch.sim.render import DEFAULT_LATENCY_S
 
 __all__ = [
     "ALL_STUDIES",
@@ -73,10 +75,11 @@ class Sweep:
 SWEEPS: dict[str, Sweep] = {
     "sweep-latency": Sweep(
         "camera_latency_s",
-        (0.0, 0.033, 0.066, 0.1, 0.133),
-        (0.0, 0.1),
+        (0.0, 0.04, 0.08, 0.12, 0.16),
+        (0.08, 0.16),
         "camera delivery latency [ms]",
         1000.0,
+        DEFAULT_LATENCY_S,
     ),
     "sweep-noise": Sweep(
         "depth_noise_scale",
@@ -89,9 +92,10 @@ SWEEPS: dict[str, Sweep] = {
     "sweep-actuator": Sweep(
         "actuator_delay_s",
         (0.0, 0.002, 0.005, 0.01, 0.02),
-        (0.0, 0.01),
+        (0.002, 0.01),
         "actuator command delay [ms]",
         1000.0,
+        DEFAULT_DELAY_S,
     ),
     "sweep-tilt": Sweep(
         "camera_tilt_error_deg",
