@@ -106,9 +106,9 @@ def sweep_t_thresh(
             f"t_thresh values must be positive numbers of seconds, got {values_s!r}")  # fmt: skip
     require(throws_per_object >= 1, "throws_per_object must be ≥ 1")
     base = dict(episode or {})
-    for k in ("t_thresh_s", "object_name"):
-        if k in base:
-            raise ConfigError(f"episode setting {k!r} is set by the sweep itself")
+    for key in ("t_thresh_s", "object_name"):
+        if key in base:
+            raise ConfigError(f"episode setting {key!r} is set by the sweep itself")
     total = len(vals) * len(objs) * throws_per_object
     done = 0
     rows = []

@@ -11,7 +11,7 @@ from typing import Any
 from quadcatch.cli._common import dumps, log, print_json
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("tune", help="tune the catching controller (t_thresh sweep)")
     tsub = parser.add_subparsers(dest="tune_command", metavar="WHAT")
     tsub.required = True
