@@ -1,0 +1,413 @@
+"""The stand-up trajectory optimisation: direct transcription with time-based contact phases,
+solved by IPOPT through CasADi (seed paper Sec. III-A, Eq. (1)).
+
+.. math::
+
+    \\min_{x_k, u_k} J(x_N) + h \\sum_k w(x_k, u_k)
+    \\quad\\text{s.t.}\\quad d(x_k, u_k, x_{k+1}) = 0,\\ \\phi(x_k, u_k) = 0,
+    \\ \\psi(x_k, u_k) \\le 0 .
+
+* Grid: ``h`` = :data:`~quadcatch.conventions.STANDUP_GRID_DT_S` (10 ms), nodes ``k = 0..N``.
+* ``d`` — the planar full-body dynamics of :class:`~quadcatch.standup.planar_model.PlanarModel`
+  with semi-implicit Euler, ``M(q_k)(v_{k+1} − v_k) = h (Sτ_k + S_fτ_f(v_k) − C v_k − g +
+  Σ J_cᵀ f_k)``, ``q_{k+1} = q_k + h v_{k+1}``; a contact in stance holds its (rolling)
+  contact coordinates at their initial value, which is the position-level form of
+  ``J_c q̈ + J̇_c q̇ = 0``.
+* Contact phases by time: all four feet for ``t_all_feet_s``, then the rear feet only; the rear
+  knees come down at the end: the final node has them on the ground and is a *static
+  equilibrium* on rear feet and rear knees (``g(q_N) = Sτ_N + J_footᵀ f_foot + J_kneeᵀ f_knee``
+  with ``v_N = 0``), so holding ``(q_N, τ_N)`` keeps the robot there.
+* ``φ`` — initial configuration = the standing keyframe at rest; final joint angles = the
+  kneeling keyframe (``go1_constants.KNEEL_*``, read at run time).
+* ``ψ`` — joint angle, velocity and torque limits (Go1 values, doubled torques for a lumped
+  pair), friction cones ``|f_x| ≤ μ f_z``, minimum normal forces, the front feet above the
+  ground after lift-off, the rear knees never below it.
+* ``J`` — end upright at the keyframe's height and pitch; ``w`` — energy, the squared torques
+  (relative to their limits), plus a small torque-rate term that keeps ``τ_d`` smooth enough to
+  track.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.conventions import STANDUP_GRID_DT_S
+from quadcatch.errors import ModelError
+from quadcatch.standup.planar_model import IRC, IRT, ITH, IX, IZ, JOINT_COORDS, NQ, NU, PlanarModel
+
+PHASE_ALL_FEET = 0
+PHASE_REAR_FEET = 1
+PHASE_KNEEL = 2
+
+
+@dataclass(frozen=True)
+class StandupOptConfig:
+    """Settings of the stand-up transcription (seed paper Sec. III-A).
+
+    Attributes:
+        dt_s: grid step h [s]; the paper's 10 ms.
+        t_all_feet_s: duration of the four-feet phase [s].
+        t_rear_feet_s: duration of the rear-feet phase, ending with the knees touching [s].
+        t_knees_s: duration of the last phase, rear feet and rear knees on the ground, ending at
+            rest in static equilibrium [s].
+        knee_touchdown_speed_m_s: the largest speed of the knee contact point at touchdown [m/s].
+        friction_mu: friction-cone coefficient μ (≤ the smallest floor friction expected).
+        min_normal_force_n: minimum normal force of each active lumped contact [N].
+        front_clearance_m: the front feet's minimum height after lift-off, reached linearly over
+            the first 0.1 s of the rear-feet phase [m].
+        w_height: final-cost weight on (z_N − z_kneel)² [1/m²].
+        w_pitch: final-cost weight on (θ_N − θ_kneel)² [1/rad²].
+        w_energy: weight of Σ h (τ/τ_max)².
+        w_torque_rate: weight of Σ h ((τ_{k+1} − τ_k)/τ_max / h)² · 1e-4.
+        w_velocity: weight of Σ h |q̇_joints|² (a small regulariser).
+        max_iter: IPOPT iteration cap.
+        tol: IPOPT tolerance.
+        print_level: IPOPT verbosity (0 silent … 5).
+    """
+
+    dt_s: float = STANDUP_GRID_DT_S
+    t_all_feet_s: float = 0.40
+    t_rear_feet_s: float = 0.60
+    t_knees_s: float = 0.20
+    knee_touchdown_speed_m_s: float = 0.3
+    friction_mu: float = 0.5
+    min_normal_force_n: float = 5.0
+    front_clearance_m: float = 0.03
+    w_height: float = 1.0e4
+    w_pitch: float = 1.0e3
+    w_energy: float = 1.0
+    w_torque_rate: float = 1.0
+    w_velocity: float = 1.0e-3
+    max_iter: int = 1500
+    tol: float = 1.0e-6
+    print_level: int = 0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "dt_s",
+            "t_all_feet_s",
+            "t_rear_feet_s",
+            "t_knees_s",
+            "friction_mu",
+            "tol",
+            "knee_touchdown_speed_m_s",
+        ):
+            require_positive(f"StandupOptConfig.{name}", getattr(self, name))
+        for name in (
+            "min_normal_force_n",
+            "front_clearance_m",
+            "w_height",
+            "w_pitch",
+            "w_energy",
+            "w_torque_rate",
+            "w_velocity",
+        ):
+            require_non_negative(f"StandupOptConfig.{name}", getattr(self, name))
+        require(self.max_iter >= 1, f"StandupOptConfig.max_iter must be ≥ 1, got {self.max_iter}")
+        for name in ("t_all_feet_s", "t_rear_feet_s", "t_knees_s"):
+            n = getattr(self, name) / self.dt_s
+            require(
+                abs(n - round(n)) < 1e-9 and round(n) >= 2,
+                f"StandupOptConfig.{name} = {getattr(self, name)} must be a whole number (≥ 2) of "
+                f"grid steps dt_s = {self.dt_s}",
+            )
+
+    @property
+    def n_all_feet(self) -> int:
+        return round(self.t_all_feet_s / self.dt_s)
+
+    @property
+    def n_rear_feet(self) -> int:
+        return round(self.t_rear_feet_s / self.dt_s)
+
+    @property
+    def n_knees(self) -> int:
+        return round(self.t_knees_s / self.dt_s)
+
+    @property
+    def n_intervals(self) -> int:
+        return self.n_all_feet + self.n_rear_feet + self.n_knees
+
+
+@dataclass(frozen=True)
+class SolverReport:
+    """What IPOPT said: ``status`` (IPOPT's return status), ``success``, ``iterations``,
+    ``solve_time_s`` (wall, including building), ``max_constraint_violation`` (evaluated on the
+    returned point), ``objective``."""
+
+    status: str
+    success: bool
+    iterations: int
+    solve_time_s: float
+    max_constraint_violation: float
+    objective: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "status": self.status,
+            "success": self.success,
+            "iterations": self.iterations,
+            "solve_time_s": self.solve_time_s,
+            "max_constraint_violation": self.max_constraint_violation,
+            "objective": self.objective,
+        }
+
+
+@dataclass(frozen=True)
+class PlanarTrajectory:
+    """The optimised stand-up on the grid (planar, lumped legs). Arrays over nodes k = 0..N.
+
+    Attributes:
+        t_s: (N+1,) node times [s].
+        q: (N+1, 7) planar coordinates; v: (N+1, 7) their rates.
+        tau_nm: (N+1, 4) lumped joint torques (F thigh, F calf, R thigh, R calf) [N m]; row k
+            acts over [t_k, t_{k+1}); the last row is the static-equilibrium torque of the
+            kneeling pose.
+        f_front_n, f_rear_n, f_knee_n: (N+1, 2) ground forces (x, z) on the lumped front feet,
+            rear feet and rear knees [N]; zero where not in contact.
+        phase: (N+1,) the contact set acting over [t_k, t_{k+1}): PHASE_ALL_FEET,
+            PHASE_REAR_FEET, PHASE_KNEEL (rear feet + rear knees; the last node's is the static
+            equilibrium).
+        report: the :class:`SolverReport`.
+        config: the :class:`StandupOptConfig` used.
+    """
+
+    t_s: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau_nm: np.ndarray
+    f_front_n: np.ndarray
+    f_rear_n: np.ndarray
+    f_knee_n: np.ndarray
+    phase: np.ndarray
+    report: SolverReport
+    config: StandupOptConfig = field(default_factory=StandupOptConfig)
+
+
+def initial_guess(model: PlanarModel, cfg: StandupOptConfig) -> dict[str, np.ndarray]:
+    """A cold start: configurations blended (smoothstep) from standing to kneeling, rates by
+    finite differences, forces sharing the weight, torques zero."""
+    n = cfg.n_intervals
+    q0 = model.home_pose()
+    qN = model.kneel_pose(model.contact_point("rear_foot", q0)[0])
+    s = np.linspace(0.0, 1.0, n + 1)
+    s = 3 * s**2 - 2 * s**3
+    q = q0[None, :] + s[:, None] * (qN - q0)[None, :]
+    v = np.zeros_like(q)
+    v[1:] = np.diff(q, axis=0) / cfg.dt_s
+    w = model.total_mass_kg * model.params.gravity_m_s2
+    f_front = np.zeros((n + 1, 2))
+    f_rear = np.zeros((n + 1, 2))
+    f_front[: cfg.n_all_feet, 1] = w / 2
+    f_rear[:, 1] = w / 2
+    f_rear[cfg.n_all_feet :, 1] = w
+    n2 = cfg.n_all_feet + cfg.n_rear_feet
+    f_rear[n2:, 1] = w / 2
+    f_knee = np.zeros((n + 1, 2))
+    f_knee[n2:, 1] = w / 2
+    return {
+        "q": q,
+        "v": v,
+        "tau": np.zeros((n + 1, NU)),
+        "f_front": f_front,
+        "f_rear": f_rear,
+        "f_knee": f_knee,
+    }
+
+
+def solve_standup(
+    cfg: StandupOptConfig | None = None,
+    model: PlanarModel | None = None,
+    warm_start: PlanarTrajectory | None = None,
+) -> PlanarTrajectory:
+    """Solve the stand-up transcription (see the module docstring).
+
+    Args:
+        cfg: settings; defaults to :class:`StandupOptConfig`.
+        model: the planar model; defaults to one built from go1_constants.
+        warm_start: a previous solution on the same grid, used as the initial guess.
+
+    Returns:
+        The :class:`PlanarTrajectory`; check ``report.success``.
+
+    Raises:
+        ModelError: the warm start has another grid than ``cfg``.
+    """
+    cfg = cfg if cfg is not None else StandupOptConfig()
+    model = model if model is not None else PlanarModel()
+    t_start = time.perf_counter()
+    n, n1, h = cfg.n_intervals, cfg.n_all_feet, cfg.dt_s
+    n2 = n1 + cfg.n_rear_feet  # node at which the knees touch down
+    mu, fmin = cfg.friction_mu, cfg.min_normal_force_n
+
+    q0 = model.home_pose()
+    rear_x0 = float(model.contact_point("rear_foot", q0)[0])
+    q_kneel = model.kneel_pose(rear_x0)
+    q_key = model.kneel_keyframe(rear_x0)
+    p_front0 = model.contact_point("front_foot", q0)
+    p_rear0 = model.contact_point("rear_foot", q0)
+    tau_max = model.torque_limits()
+    v_max = model.velocity_limits()
+    q_lo, q_hi = model.joint_ranges()
+    joints = list(JOINT_COORDS)
+
+    opti = ca.Opti()
+    Q = opti.variable(NQ, n + 1)
+    V = opti.variable(NQ, n + 1)
+    TAU = opti.variable(NU, n + 1)
+    FF = opti.variable(2, n1)  # front feet, intervals 0..n1-1
+    FR = opti.variable(2, n + 1)  # rear feet, intervals 0..n-1 and the terminal equilibrium
+    FK = opti.variable(2, n + 1 - n2)  # rear knees, intervals n2..n-1 and the terminal one
+
+    S = ca.DM(model.S)
+    Jf, Jr, Jk = (model.contact_jac[c] for c in ("front_foot", "rear_foot", "rear_knee"))
+    pf, pr, pk = (model.contact_pos[c] for c in ("front_foot", "rear_foot", "rear_knee"))
+
+    def cone(f: Any) -> None:
+        opti.subject_to(f[1] >= fmin)
+        opti.subject_to(opti.bounded(-mu * f[1], f[0], mu * f[1]))
+
+    opti.subject_to(Q[:, 0] == q0)
+    opti.subject_to(V[:, 0] == 0)
+    knee_x = pk(Q[:, n2])[0]
+    cost: Any = 0
+    for k in range(n):
+        qk, vk = Q[:, k], V[:, k]
+        gen = S @ TAU[:, k] + model.tau_f(vk) - model.bias(qk, vk) + Jr(qk).T @ FR[:, k]
+        cone(FR[:, k])
+        if k < n1:
+            gen += Jf(qk).T @ FF[:, k]
+            cone(FF[:, k])
+        if k >= n2:
+            gen += Jk(qk).T @ FK[:, k - n2]
+            cone(FK[:, k - n2])
+        opti.subject_to(model.M(qk) @ (V[:, k + 1] - vk) == h * gen)
+        opti.subject_to(Q[:, k + 1] == qk + h * V[:, k + 1])
+        qn = Q[:, k + 1]
+        opti.subject_to(pr(qn) == p_rear0)
+        if k + 1 <= n1:
+            opti.subject_to(pf(qn) == p_front0)
+        else:
+            ramp = min(1.0, (k + 1 - n1) * h / 0.1)
+            opti.subject_to(pf(qn)[1] >= p_front0[1] + ramp * cfg.front_clearance_m)
+        if k + 1 < n2:
+            opti.subject_to(pk(qn)[1] >= 0.0)
+        elif k + 1 == n2:
+            opti.subject_to(pk(qn)[1] == 0.0)
+            vz = (Jk(qn) @ V[:, k + 1])[1]
+            opti.subject_to(vz >= -cfg.knee_touchdown_speed_m_s)
+        else:
+            opti.subject_to(pk(qn)[1] == 0.0)
+            opti.subject_to(pk(qn)[0] == knee_x)
+        tn = TAU[:, k] / tau_max
+        cost += h * cfg.w_energy * ca.sumsqr(tn)
+        cost += h * cfg.w_velocity * ca.sumsqr(vk[joints])
+        if k + 1 < n:
+            dtn = (TAU[:, k + 1] - TAU[:, k]) / tau_max / h
+            cost += h * cfg.w_torque_rate * 1e-4 * ca.sumsqr(dtn)
+    for k in range(n + 1):
+        opti.subject_to(opti.bounded(q_lo, Q[joints, k], q_hi))
+        opti.subject_to(opti.bounded(-v_max, V[joints, k], v_max))
+        opti.subject_to(opti.bounded(-tau_max, TAU[:, k], tau_max))
+
+    # Terminal: kneeling joints, at rest, static equilibrium on rear feet and knees.
+    qN = Q[:, n]
+    opti.subject_to(Q[joints, n] == q_kneel[joints])
+    opti.subject_to(V[:, n] == 0)
+    cone(FR[:, n])
+    cone(FK[:, -1])
+    opti.subject_to(model.g(qN) == S @ TAU[:, n] + Jr(qN).T @ FR[:, n] + Jk(qN).T @ FK[:, -1])
+    cost += cfg.w_height * (qN[IZ] - q_key[IZ]) ** 2 + cfg.w_pitch * (qN[ITH] - q_key[ITH]) ** 2
+    cost += h * cfg.w_energy * ca.sumsqr(TAU[:, n] / tau_max)
+    opti.minimize(cost)
+
+    guess = initial_guess(model, cfg)
+    if warm_start is not None:
+        if warm_start.q.shape != (n + 1, NQ) or int(np.sum(warm_start.phase == 0)) != n1:
+            raise ModelError(
+                f"warm start has {warm_start.q.shape[0] - 1} intervals / "
+                f"{int(np.sum(warm_start.phase == 0))} four-feet nodes; the config asks for "
+                f"{n} / {n1}. Use a solution made with the same t_all_feet_s, t_rear_feet_s, dt_s"
+            )
+        guess = {
+            "q": warm_start.q,
+            "v": warm_start.v,
+            "tau": warm_start.tau_nm,
+            "f_front": warm_start.f_front_n,
+            "f_rear": warm_start.f_rear_n,
+            "f_knee": warm_start.f_knee_n,
+        }
+    opti.set_initial(Q, guess["q"].T)
+    opti.set_initial(V, guess["v"].T)
+    opti.set_initial(TAU, guess["tau"].T)
+    opti.set_initial(FF, guess["f_front"][:n1].T)
+    opti.set_initial(FR, guess["f_rear"].T)
+    opti.set_initial(FK, guess["f_knee"][n2:].T)
+
+    ipopt_opts: dict[str, Any] = {
+        "max_iter": cfg.max_iter,
+        "tol": cfg.tol,
+        "print_level": cfg.print_level,
+        "mu_strategy": "adaptive",
+        "linear_solver": "mumps",
+    }
+    if warm_start is not None:
+        ipopt_opts.update({"warm_start_init_point": "yes", "mu_init": 1e-4})
+    opti.solver("ipopt", {"expand": True, "print_time": cfg.print_level > 0}, ipopt_opts)
+    try:
+        sol: Any = opti.solve()
+        success = True
+    except RuntimeError:
+        sol = opti.debug
+        success = False
+    stats = opti.stats()
+    g = np.asarray(sol.value(opti.g)).ravel()
+    lbg = np.asarray(sol.value(opti.lbg)).ravel()
+    ubg = np.asarray(sol.value(opti.ubg)).ravel()
+    viol = float(np.max(np.concatenate([[0.0], lbg - g, g - ubg])))
+    report = SolverReport(
+        status=str(stats.get("return_status", "unknown")),
+        success=bool(success and stats.get("success", False)),
+        iterations=int(stats.get("iter_count", -1)),
+        solve_time_s=time.perf_counter() - t_start,
+        max_constraint_violation=viol,
+        objective=float(sol.value(opti.f)),
+    )
+    f_front = np.zeros((n + 1, 2))
+    f_front[:n1] = np.asarray(sol.value(FF)).T
+    f_knee = np.zeros((n + 1, 2))
+    f_knee[n2:] = np.asarray(sol.value(FK)).T
+    phase = np.full(n + 1, PHASE_REAR_FEET)
+    phase[:n1] = PHASE_ALL_FEET
+    phase[n2:] = PHASE_KNEEL
+    return PlanarTrajectory(
+        t_s=np.arange(n + 1) * h,
+        q=np.asarray(sol.value(Q)).T,
+        v=np.asarray(sol.value(V)).T,
+        tau_nm=np.asarray(sol.value(TAU)).T,
+        f_front_n=f_front,
+        f_rear_n=np.asarray(sol.value(FR)).T,
+        f_knee_n=f_knee,
+        phase=phase,
+        report=report,
+        config=cfg,
+    )
+
+
+def final_errors(traj: PlanarTrajectory, model: PlanarModel | None = None) -> dict[str, float]:
+    """Final height and pitch of the plan against the kneeling keyframe (for the metadata)."""
+    model = model if model is not None else PlanarModel()
+    qk = model.kneel_keyframe(float(model.contact_point("rear_foot", traj.q[0])[0]))
+    return {
+        "final_height_err_m": float(traj.q[-1, IZ] - qk[IZ]),
+        "final_pitch_err_rad": float(traj.q[-1, ITH] - qk[ITH]),
+        "final_x_m": float(traj.q[-1, IX]),
+        "rear_thigh_final_rad": float(traj.q[-1, IRT]),
+        "rear_calf_final_rad": float(traj.q[-1, IRC]),
+    }
