@@ -204,3 +204,41 @@ def test_a_toml_config_file_sets_the_campaign(tmp_path: Path) -> None:
     bad.write_text("[campain]\n")
     res = cli(*base(tmp_path / "o2", "--config", str(bad)))
     assert res.returncode == 2 and "unknown table(s) campain" in res.stderr
+
+
+# --- on the real simulator ---------------------------------------------------------------------
+def without_timings(records: list[dict]) -> list[dict]:
+    out = []
+    for r in stable(records):
+        res = {k: v for k, v in r["result"].items() if k != "timings"}
+        out.append({**r, "result": res})
+    return out
+
+
+def test_real_episodes_two_workers_equal_serial_and_a_user_class_sees_the_same_throws(
+    tmp_path: Path,
+) -> None:
+    args = [
+        "campaign",
+        "--perception",
+        "oracle",
+        "--throws",
+        "2",
+        "--seed",
+        "9",
+        "--methods",
+        "plane,min-distance,user_method:PaperPlane",
+        "--no-progress",
+    ]
+    serial = cli(*args, "--out", str(tmp_path / "s"))
+    assert serial.returncode == 0, serial.stderr
+    parallel = cli(*args, "--out", str(tmp_path / "p"), "--workers", "2")
+    assert parallel.returncode == 0, parallel.stderr
+    s, p = results(tmp_path / "s"), results(tmp_path / "p")
+    assert len(s) == 6 and without_timings(s) == without_timings(p)
+    for i in range(2):
+        throws = [r["result"]["throw"] for r in s if r["index"] == i]
+        assert len(throws) == 3 and all(t == throws[0] for t in throws)
+    user = [r["result"] for r in s if r["method"] == "user_method:PaperPlane"]
+    assert all(r["method"] == "user_method:PaperPlane" and r["reason"] != "error" for r in user)
+    assert all(isinstance(r["success"], bool) for r in user)
