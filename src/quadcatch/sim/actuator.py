@@ -87,6 +87,7 @@ class ActuatorModel:
         self.sim_dt_s = sim_dt_s
         self.delay_steps = delay_steps(cfg.delay_s, sim_dt_s)
         self.alpha = 1.0 if cfg.lag_tau_s == 0 else -math.expm1(-sim_dt_s / cfg.lag_tau_s)
+        self._ideal = self.alpha == 1.0
         self.limit_nm = TORQUE_LIMITS_NM * cfg.torque_scale
         self._neg_limit_nm = -self.limit_nm
         self._pending: deque[tuple[int, np.ndarray]] = deque()
@@ -134,9 +135,10 @@ class ActuatorModel:
         """Advance one physics step and return the applied joint torques [N m] (a view that the
         next call overwrites; copy it to keep it)."""
         pending = self._pending
-        while pending and pending[0][0] <= self._step:
+        step = self._step
+        while pending and pending[0][0] <= step:
             self._active = pending.popleft()[1]
-        self._step += 1
+        self._step = step + 1
         a = self._active
         cmd = self._tau_cmd
         tmp = self._tmp
@@ -146,14 +148,16 @@ class ActuatorModel:
         tmp *= a[3]
         cmd += tmp
         cmd += a[4]
-        np.clip(cmd, self._neg_limit_nm, self.limit_nm, out=cmd)
-        if self.alpha == 1.0:
-            self._tau[:] = cmd
+        np.minimum(cmd, self.limit_nm, out=cmd)  # (cheaper than np.clip on 12 values)
+        np.maximum(cmd, self._neg_limit_nm, out=cmd)
+        tau = self._tau
+        if self._ideal:
+            tau[:] = cmd
         else:
-            cmd -= self._tau
+            cmd -= tau
             cmd *= self.alpha
-            self._tau += cmd
-        return self._tau
+            tau += cmd
+        return tau
 
     @property
     def applied_nm(self) -> np.ndarray:
