@@ -55,9 +55,9 @@ from quadcatch.robot.go1_constants import (
 from quadcatch.robot.interface import JointCommand, RobotState
 
 #: The closing threshold found by ``quadcatch tune t-thresh`` on objects A–C in simulation
-#: (see docs/catching.md for the sweep that produced it). The paper's 0.15 s closes too early on
-#: the simulated robot, whose feet close in ≈ 70 ms.
-T_THRESH_TUNED_S: float = 0.15
+#: (oracle perception, min-distance, 8 throws per object and value, seed 0: 0.12 and 0.14 s tied
+#: at 10/24, 0.10 s 9/24, 0.16 s 6/24, 0.06 s 3/24; docs/catching.md has the table and command).
+T_THRESH_TUNED_S: float = 0.12
 
 T_THRESH_PRESETS: dict[str, float] = {"paper": T_THRESH_PAPER_S, "tuned": T_THRESH_TUNED_S}
 

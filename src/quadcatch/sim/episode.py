@@ -243,6 +243,8 @@ class EpisodeResult:
     first_capture_t_s: float | None
     first_target_t_s: float | None
     first_held_t_s: float | None
+    catch_position_C_m: list[float] | None
+    final_position_C_m: list[float]
     held_fraction: float | None
     n_frames: int
     n_used: int
@@ -598,6 +600,7 @@ def run_episode(
     run = 0
     max_run = 0
     first_held: float | None = None
+    catch_pos: np.ndarray | None = None
     t_end = cfg.max_time_s
     ctl = pipeline.controller
     ctl_s = 0.0
@@ -633,6 +636,7 @@ def run_episode(
             max_run = max(max_run, run)
             if first_held is None and ctl.closed:
                 first_held = t
+                catch_pos = thrower.object_C(world.data).copy()
         else:
             run = 0
         n += 1
@@ -647,13 +651,14 @@ def run_episode(
             t_end = min(t_end, t)
         if t >= t_end - 1e-9:
             break
+    final_pos = thrower.object_C(world.data).copy()
     sim_wall = time.perf_counter() - wall0
     result = _result(
         cfg, seed, plan, pipeline, ctl, world,
         t_log[:n], tau_log[:n], dq_log[:n], held_log[:n],
         ts_true, ps_true, t_arrival, arrival_point,
         first_capture, first_front_contact, robot_contact_before_close, floor_contact,
-        t_floor, max_run, first_held, n, sim_wall, ctl_s,
+        t_floor, max_run, first_held, catch_pos, final_pos, n, sim_wall, ctl_s,
     )  # fmt: skip
     if log is not None:
         log.result(result.to_dict())
@@ -697,6 +702,8 @@ def _result(
     t_floor: float | None,
     max_run: int,
     first_held: float | None,
+    catch_pos: np.ndarray | None,
+    final_pos: np.ndarray,
     n_ticks: int,
     wall_s: float,
     ctl_s: float,
@@ -764,6 +771,8 @@ def _result(
         first_capture_t_s=first_capture,
         first_target_t_s=pipeline.first_target_t_s,
         first_held_t_s=first_held,
+        catch_position_C_m=None if catch_pos is None else catch_pos.tolist(),
+        final_position_C_m=final_pos.tolist(),
         held_fraction=held_fraction,
         n_frames=len(pipeline.outcomes),
         n_used=n_used,

@@ -1,0 +1,128 @@
+"""``quadcatch demos collect|fit`` — catch demonstrations by a simulated operator, and the reach
+mixture of the GMM method fitted to them (seed paper Sec. III-D1, method 3)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from quadcatch.cli._common import dumps, log, print_json
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    parser = sub.add_parser("demos", help="catch demonstrations and the reach GMM")
+    dsub = parser.add_subparsers(dest="demos_command", metavar="WHAT")
+    dsub.required = True
+
+    c = dsub.add_parser(
+        "collect",
+        help="throws at objects A–C caught by an operator that knows the true trajectory",
+        description="Aims are drawn over the whole closed-feet workspace; the operator picks a "
+        "catch point on the true path, preferring points near the centre between the feet "
+        "(Gaussian preference, σ = --preference m), and closes with the catching controller. "
+        "The catch positions of successful catches are written as CSV (frame C, metres).",
+    )
+    c.add_argument("--n", type=int, default=100, help="successful demonstrations to keep")
+    c.add_argument("--seed", type=int, default=0, help="collection seed")
+    c.add_argument("--out", type=Path, default=Path("out/demos/demos.csv"), help="CSV to write")
+    c.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
+    c.add_argument("--preference", type=float, default=0.05,
+                   help="σ of the operator's preference for the nominal centre [m]")  # fmt: skip
+    c.add_argument("--t-thresh", default=None,
+                   help="closing threshold [s] or paper/tuned (default: tuned)")  # fmt: skip
+    c.add_argument("--max-attempts", type=int, default=None, help="stop after this many throws")
+    c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    c.set_defaults(func=_collect)
+
+    f = dsub.add_parser(
+        "fit",
+        help="fit the reach GMM (EM, K by BIC) to demonstrations and write its JSON",
+    )
+    f.add_argument("--csv", type=Path, default=Path("out/demos/demos.csv"), help="demos CSV")
+    f.add_argument("--out", type=Path, default=Path("out/demos/reach_gmm.json"),
+                   help="GMM JSON to write")  # fmt: skip
+    f.add_argument("--k-max", type=int, default=None, help="largest K tried (default 6)")
+    f.add_argument("--seed", type=int, default=0, help="EM initialisation seed")
+    f.add_argument("--plot", type=Path, default=None, help="Fig. 6-like plot (PNG)")
+    f.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    f.set_defaults(func=_fit)
+
+
+def _collect(args: argparse.Namespace) -> int:
+    from quadcatch.catching.controller import t_thresh_s
+    from quadcatch.catching.demos import OperatorPolicy, collect_demos, write_csv
+    from quadcatch.errors import InputError
+
+    if args.n < 1:
+        raise InputError(f"--n must be ≥ 1, got {args.n}")
+    objects = [o.strip() for o in args.objects.split(",") if o.strip()]
+    tt = None if args.t_thresh is None else t_thresh_s(args.t_thresh)
+
+    def progress(kept: int, tried: int, n: int) -> None:
+        if tried % 10 == 0 or kept == n:
+            log(f"demos collect: {kept}/{n} kept after {tried} throws")
+
+    rep = collect_demos(
+        args.n,
+        args.seed,
+        policy=OperatorPolicy(preference_m=args.preference),
+        objects=objects,
+        t_thresh_s=tt,
+        max_attempts=args.max_attempts,
+        progress=progress,
+    )
+    path = write_csv(rep.demos, args.out)
+    out = {
+        "csv": str(path),
+        "kept": len(rep.demos),
+        "attempts": rep.attempts,
+        "success_rate": len(rep.demos) / max(rep.attempts, 1),
+        "reasons": rep.reasons,
+        "settings": rep.settings,
+    }
+    if args.json:
+        print_json(out)
+    else:
+        print(f"kept {len(rep.demos)} of {rep.attempts} throws → {path}")
+        print(f"failures: {rep.reasons}")
+    return 0
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from quadcatch.catching.demos import file_sha256, fit_demos, plot_fig6, read_csv
+    from quadcatch.conventions import GMM_COMPONENTS_MAX
+    from quadcatch.sim.episode import EpisodeConfig, get_world
+
+    pts, _ = read_csv(args.csv)
+    ws = get_world(EpisodeConfig(method="plane")).workspace
+    rep = fit_demos(
+        pts,
+        k_max=args.k_max if args.k_max is not None else GMM_COMPONENTS_MAX,
+        seed=args.seed,
+        workspace=ws,
+        source_sha256=file_sha256(args.csv),
+    )
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    rep.gmm.save(args.out)
+    if args.plot is not None:
+        args.plot.parent.mkdir(parents=True, exist_ok=True)
+        plot_fig6(rep.gmm, pts, args.plot, ws)
+    out = {
+        "gmm": str(args.out),
+        "n_points": rep.n_points,
+        "selected_k": rep.selected_k,
+        "bic": rep.bic,
+        "coverage": rep.coverage,
+        "weights": rep.gmm.weights.tolist(),
+        "means": rep.gmm.means.tolist(),
+    }
+    if args.json:
+        print_json(json.loads(dumps(out)))
+    else:
+        print(f"{rep.n_points} demonstrations → {args.out} (K = {rep.selected_k} by BIC)")
+        print("   K        BIC")
+        for r in rep.bic:
+            print(f"{int(r['k']):4d}  {r['bic']:10.2f}")
+        print(f"coverage: {rep.coverage}")
+    return 0
