@@ -25,14 +25,14 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Final, Protocol, runtime_checkable
 
 import numpy as np
 
 from quadcatch.errors import ArtifactError, ConfigError, InputError
 
-LETTERBOX_PAD_VALUE = 114  # ultralytics' grey padding
-STRIDE_PX = 32  # YOLOv8's largest stride: input sides must be multiples of it
+LETTERBOX_PAD_VALUE: Final[int] = 114  # ultralytics' grey padding
+STRIDE_PX: Final[int] = 32  # YOLOv8's largest stride: input sides must be multiples of it
 
 
 @dataclass(frozen=True)
@@ -269,6 +269,8 @@ class OnnxYoloDetector:
         ArtifactError: the file is missing, not an ONNX model, or not a YOLOv8 detect model.
     """
 
+    supports_crop = True  # detect() accepts roi_center_uv (the locator's crop mode)
+
     def __init__(self, model_path: str | os.PathLike[str], cfg: DetectorConfig | None = None):
         import onnxruntime as ort
 
@@ -382,6 +384,12 @@ class OnnxYoloDetector:
         ]
 
 
+#: The shipped model's input (height, width): a 640×480 frame letterboxed to 320×240, padded to
+#: 256 (multiples of 32); the crop window keeps the same size (docs/detector.md has the numbers).
+SHIPPED_INPUT_HW: Final[tuple[int, int]] = (256, 320)
+SHIPPED_CROP_HW: Final[tuple[int, int]] = (256, 320)
+
+
 def shipped_model_path() -> Path:
     """The ONNX model shipped in :mod:`quadcatch.perception.models`."""
     return Path(__file__).resolve().parent / "models" / "quadcatch_yolov8n.onnx"
@@ -389,4 +397,6 @@ def shipped_model_path() -> Path:
 
 def load_shipped_detector(cfg: DetectorConfig | None = None) -> OnnxYoloDetector:
     """The shipped detector with its shipped configuration (``models/TRAINING.md``)."""
+    if cfg is None:
+        cfg = DetectorConfig(input_hw=SHIPPED_INPUT_HW, crop_hw=SHIPPED_CROP_HW)
     return OnnxYoloDetector(shipped_model_path(), cfg)

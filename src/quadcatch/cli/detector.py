@@ -1,0 +1,121 @@
+"""``quadcatch detector train`` / ``quadcatch detector eval`` — fine-tune YOLOv8 on a synthetic
+dataset and export ONNX; evaluate a model on a dataset's test split."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from quadcatch.cli._common import log, print_json
+from quadcatch.errors import InputError
+
+
+def _hw(text: str) -> tuple[int, int]:
+    try:
+        h, w = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InputError(f"expected HxW like 256x320, got {text!r}") from None
+    return h, w
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser("detector", help="train and evaluate the YOLOv8 object detector")
+    dsub = p.add_subparsers(dest="detector_command", metavar="SUBCOMMAND")
+    dsub.required = True
+
+    t = dsub.add_parser(
+        "train",
+        help="fine-tune YOLOv8 (ultralytics, [train] extra) and export ONNX",
+        description="Fine-tune YOLOv8 with the seed paper's settings (AdamW, lr0 0.002, momentum "
+        "0.9, horizontal flip, ±15° rotation; Gaussian blur is in the dataset) and export the "
+        "best checkpoint to ONNX. Starts from the architecture yaml (no pretrained download) or "
+        "a local .pt.",
+    )
+    t.add_argument("--data", required=True, help="dataset folder or its data.yaml")
+    t.add_argument("--model", default="yolov8n.yaml", help="yolov8n.yaml, yolov8s.yaml or a .pt")
+    t.add_argument("--epochs", type=int, default=100, help="epochs (paper: 100)")
+    t.add_argument("--imgsz", type=int, default=320, help="training size [px] (default 320)")
+    t.add_argument("--batch", type=int, default=16, help="batch size (default 16)")
+    t.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    t.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    t.add_argument("--project", default="runs/detector", help="run folder (default runs/detector)")
+    t.add_argument("--name", default="train", help="run name (default train)")
+    t.add_argument(
+        "--export-hw", type=_hw, default=(256, 320), help="ONNX input HxW (default 256x320)"
+    )
+    t.add_argument("--onnx-out", default=None, help="copy the exported ONNX here")
+    t.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    t.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    t.set_defaults(func=_train)
+
+    e = dsub.add_parser(
+        "eval",
+        help="mAP, recall by range, localisation error and latency on a dataset's test split",
+    )
+    e.add_argument(
+        "--data", required=True, help="dataset folder (made by `quadcatch dataset make`)"
+    )
+    e.add_argument("--model", default=None, help="ONNX model (default: the shipped one)")
+    e.add_argument("--split", default="test", help="split to evaluate (default test)")
+    e.add_argument("--input-hw", type=_hw, default=None, help="model input HxW (default shipped)")
+    e.add_argument("--conf", type=float, default=None, help="confidence threshold override")
+    e.add_argument(
+        "--noise", action="store_true", help="pass depth through the sensor model (default: off)"
+    )
+    e.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
+    e.add_argument("--threads", type=int, default=2, help="ONNX Runtime threads (default 2)")
+    e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    e.set_defaults(func=_eval)
+
+
+def _train(args: argparse.Namespace) -> int:
+    from quadcatch.perception.training import TrainConfig, train
+
+    data = Path(args.data)
+    data_yaml = data / "data.yaml" if data.is_dir() else data
+    cfg = TrainConfig(
+        model=args.model,
+        epochs=args.epochs,
+        imgsz=args.imgsz,
+        batch=args.batch,
+        seed=args.seed,
+        threads=args.threads,
+        export_hw=args.export_hw,
+    )
+    res = train(
+        cfg, data_yaml, args.project, name=args.name, resume=args.resume, onnx_out=args.onnx_out
+    )
+    out = {
+        "run_dir": str(res.run_dir),
+        "best_pt": str(res.best_pt),
+        "onnx": str(res.onnx_path),
+        "seconds": res.seconds,
+        "epochs_done": res.epochs_done,
+        **res.metrics,
+    }
+    if args.json:
+        print_json(out)
+    else:
+        for k, v in out.items():
+            log(f"{k}: {v}")
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from quadcatch.perception.detector_eval import EvalConfig, evaluate, format_report
+
+    cfg = EvalConfig(
+        split=args.split,
+        input_hw=args.input_hw,
+        conf_threshold=args.conf,
+        sensor_noise=args.noise,
+        seed=args.seed,
+        threads=args.threads,
+    )
+    res = evaluate(args.data, args.model, cfg)
+    if args.json:
+        print_json(res)
+    else:
+        log(format_report(res))
+    return 0

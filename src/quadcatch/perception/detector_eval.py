@@ -1,0 +1,345 @@
+"""Evaluation of an ONNX detector (and the YOLO locator) on a dataset split.
+
+Metrics (``quadcatch detector eval``):
+
+* ``map50``, ``map50_95`` — COCO-style average precision (101-point interpolated precision–recall
+  area) at IoU 0.5 and averaged over IoU 0.50:0.05:0.95, from detections at a 0.001 confidence
+  floor (as ultralytics' validator).
+* ``map50_large`` — AP@50 counting only objects at least ``large_px`` (12 px) in the model's
+  input (size = √(w·h) of the labelled box times the letterbox scale). Smaller objects are
+  *ignored* as COCO's area ranges do: a detection matching one is neither true nor false.
+* ``recall_by_range`` — share of labelled objects detected (IoU ≥ 0.5) at the operating
+  confidence threshold, per camera-to-object distance bin; ``recall_by_range_crop`` the same with
+  the detector's full-resolution crop mode centred on the object's projected true centre (what
+  the locator does once it predicts the object).
+* ``loc_err_median_m`` — median |p_located − p_true| of the YOLO locator on the labelled frames
+  (depth from the stored true depth, through the sensor model only with ``sensor_noise``);
+  ``loc_err_median_1_2p5_m`` restricted to objects 1–2.5 m away, ``loc_err_by_range_m`` per bin.
+* ``latency_ms_median`` — median wall time of one whole-frame detection (letterbox + ONNX
+  Runtime + decode + NMS); ``locate_ms_median`` of one whole locate (detection + depth + pose).
+* ``false_positive_rate_empty`` — share of empty frames with any detection at the operating
+  threshold.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+
+from quadcatch.config import require
+from quadcatch.errors import InputError
+from quadcatch.perception.camera import CameraPose, Intrinsics, project
+from quadcatch.perception.dataset import DEPTH_SCALE_M, parse_yolo_labels, read_meta
+from quadcatch.perception.detector import (
+    DetectorConfig,
+    OnnxYoloDetector,
+    box_iou,
+    letterbox,
+    shipped_model_path,
+)
+
+RANGE_BINS_M: Final[tuple[float, ...]] = (0.0, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0)
+LARGE_PX: Final[float] = 12.0
+IOU_THRESHOLDS: Final[np.ndarray] = np.linspace(0.5, 0.95, 10)
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """Settings of :func:`evaluate`.
+
+    Attributes:
+        split: dataset split evaluated.
+        input_hw: model input (height, width) for a dynamic model; ``None`` → the shipped one.
+        conf_threshold: operating threshold (recall, false positives, location); ``None`` →
+            :class:`DetectorConfig`'s default.
+        sensor_noise: corrupt the stored true depth with the sensor model before locating.
+        seed: seed of the sensor noise.
+        threads: ONNX Runtime intra-op threads.
+        large_px: size in the model input from which an object counts for ``map50_large`` [px].
+    """
+
+    split: str = "test"
+    input_hw: tuple[int, int] | None = None
+    conf_threshold: float | None = None
+    sensor_noise: bool = False
+    seed: int = 0
+    threads: int = 2
+    large_px: float = LARGE_PX
+
+    def __post_init__(self) -> None:
+        require(self.threads >= 1, f"threads must be ≥ 1, got {self.threads}")
+        require(self.large_px > 0, f"large_px must be > 0, got {self.large_px}")
+
+
+def average_precision(
+    per_image: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+    iou_threshold: float,
+    min_det_size_px: float = 0.0,
+) -> float:
+    """COCO-style average precision over images.
+
+    Args:
+        per_image: per image ``(det_xyxy (N, 4), det_conf (N,), gt_xyxy (M, 4), gt_ignore (M,))``.
+        iou_threshold: IoU for a true positive.
+        min_det_size_px: unmatched detections smaller than this (√(w·h)) are ignored instead
+            of counted as false positives (COCO's area-range rule; 0 = count all).
+
+    Detections are matched greedily in descending confidence to the unmatched ground truth of
+    highest IoU ≥ the threshold, non-ignored ground truth first; a detection matched to an
+    ignored one is dropped.
+
+    Returns:
+        the 101-point interpolated area under the precision–recall curve; ``nan`` without any
+        non-ignored ground truth.
+    """
+    scores: list[float] = []
+    tps: list[bool] = []
+    n_gt = 0
+    for det, conf, gt, ignore in per_image:
+        ignore = np.asarray(ignore, dtype=bool)
+        n_gt += int((~ignore).sum())
+        matched = np.zeros(len(gt), dtype=bool)
+        ious = box_iou(det, gt) if len(gt) else np.zeros((len(det), 0))
+        for i in np.argsort(-conf, kind="stable"):
+            j_best = -1
+            for want_ignored in (False, True):
+                cand = np.flatnonzero((~matched) & (ignore == want_ignored))
+                cand = cand[ious[i, cand] >= iou_threshold]
+                if cand.size:
+                    j_best = int(cand[np.argmax(ious[i, cand])])
+                    break
+            if j_best >= 0:
+                matched[j_best] = True
+                if not ignore[j_best]:
+                    scores.append(float(conf[i]))
+                    tps.append(True)
+                continue
+            w, h = det[i, 2] - det[i, 0], det[i, 3] - det[i, 1]
+            if math.sqrt(max(w, 0.0) * max(h, 0.0)) < min_det_size_px:
+                continue
+            scores.append(float(conf[i]))
+            tps.append(False)
+    if n_gt == 0:
+        return float("nan")
+    if not scores:
+        return 0.0
+    order = np.argsort(-np.asarray(scores), kind="stable")
+    tp = np.asarray(tps)[order].astype(float)
+    ctp, cfp = np.cumsum(tp), np.cumsum(1.0 - tp)
+    recall = ctp / n_gt
+    precision = ctp / np.maximum(ctp + cfp, 1e-12)
+    # precision envelope (non-increasing from the right), sampled at 101 recall levels
+    envelope = np.maximum.accumulate(precision[::-1])[::-1]
+    grid = np.linspace(0.0, 1.0, 101)
+    idx = np.searchsorted(recall, grid, side="left")
+    sampled = np.where(idx < len(envelope), envelope[np.minimum(idx, len(envelope) - 1)], 0.0)
+    return float(sampled.mean())
+
+
+def _range_bin(d: float) -> str | None:
+    for lo, hi in itertools.pairwise(RANGE_BINS_M):
+        if lo <= d < hi:
+            return f"{lo:.1f}-{hi:.1f}"
+    return None
+
+
+def _load_frame(data_dir: Path, rec: dict[str, Any]) -> tuple[np.ndarray, np.ndarray | None]:
+    import imageio.v3 as iio
+
+    rgb = np.asarray(iio.imread(data_dir / rec["image"]))[..., :3]
+    depth = None
+    if rec.get("depth"):
+        depth = np.asarray(iio.imread(data_dir / rec["depth"])).astype(np.float32) * DEPTH_SCALE_M
+    return rgb, depth
+
+
+def evaluate(
+    data_dir: str | Path, model_path: str | Path | None = None, cfg: EvalConfig | None = None
+) -> dict[str, Any]:
+    """Evaluate ``model_path`` (default: the shipped model) on a dataset split.
+
+    Returns:
+        the metrics of the module docstring plus counts and the configuration used.
+
+    Raises:
+        InputError: the dataset or model is missing, or the split has no images.
+    """
+    from quadcatch.perception.frame import Frame
+    from quadcatch.perception.locate import YoloLocator
+    from quadcatch.perception.sensor_model import SensorConfig, SensorModel
+
+    cfg = cfg if cfg is not None else EvalConfig()
+    data = Path(data_dir)
+    records = read_meta(data, cfg.split)
+    if not records:
+        raise InputError(f"split {cfg.split!r} of {data} has no images")
+    model = Path(model_path) if model_path is not None else shipped_model_path()
+    base = DetectorConfig(intra_op_threads=cfg.threads, input_hw=cfg.input_hw)
+    if cfg.input_hw is None:
+        base = _shipped_config(model, base)
+    op_conf = cfg.conf_threshold if cfg.conf_threshold is not None else base.conf_threshold
+    det_all = OnnxYoloDetector(model, _replace(base, conf_threshold=0.001, max_detections=100))
+    det_op = OnnxYoloDetector(model, _replace(base, conf_threshold=op_conf))
+    sensor = SensorModel(SensorConfig(enabled=cfg.sensor_noise))
+    locator = YoloLocator(det_op, sensor)
+    rng = np.random.default_rng(cfg.seed)
+
+    per_image = []
+    per_image_large = []
+    hits: dict[str, list[bool]] = {}
+    hits_crop: dict[str, list[bool]] = {}
+    loc_err: dict[str, list[float]] = {}
+    loc_all: list[tuple[float, float]] = []
+    reasons: dict[str, int] = {}
+    latencies: list[float] = []
+    locate_ms: list[float] = []
+    n_empty = n_empty_fp = 0
+    for rec in records:
+        rgb, depth = _load_frame(data, rec)
+        h, w = rgb.shape[:2]
+        label_path = data / rec["image"].replace("images/", "labels/", 1)
+        gt = parse_yolo_labels(label_path.with_suffix(".txt").read_text(), w, h, str(label_path))
+        _, lb = letterbox(rgb, det_all.input_hw)
+        sizes = np.sqrt(np.prod(gt[:, 2:] - gt[:, :2], axis=1)) * lb.scale
+        dets = det_all.detect(rgb)
+        dxy = np.array([d.xyxy for d in dets]).reshape(-1, 4)
+        dcf = np.array([d.confidence for d in dets])
+        per_image.append((dxy, dcf, gt, np.zeros(len(gt), dtype=bool)))
+        per_image_large.append((dxy * lb.scale, dcf, gt * lb.scale, sizes < cfg.large_px))
+        t0 = time.perf_counter()
+        ops = det_op.detect(rgb)
+        latencies.append(1000.0 * (time.perf_counter() - t0))
+        if len(gt) == 0:
+            n_empty += 1
+            n_empty_fp += int(bool(ops))
+            continue
+        dist = rec.get("distance_m")
+        key = _range_bin(float(dist)) if dist is not None else None
+        oxy = np.array([d.xyxy for d in ops]).reshape(-1, 4)
+        hit = bool(len(ops) and box_iou(gt[:1], oxy).max() >= 0.5)
+        if key is not None:
+            hits.setdefault(key, []).append(hit)
+        K = Intrinsics(**rec["intrinsics"])
+        T = np.asarray(rec["T_C_cam"], dtype=float)
+        p_true = np.asarray(rec["p_C_m"], dtype=float)
+        p_cam = CameraPose.from_T(T).to_cam(p_true)
+        if p_cam[2] > 0 and key is not None:
+            u, v = project(K, p_cam)
+            crop = det_op.detect(rgb, roi_center_uv=(u + 0.5, v + 0.5))
+            cxy = np.array([d.xyxy for d in crop]).reshape(-1, 4)
+            hits_crop.setdefault(key, []).append(
+                bool(len(crop) and box_iou(gt[:1], cxy).max() >= 0.5)
+            )
+        if depth is None:
+            continue
+        if cfg.sensor_noise:
+            depth = sensor.corrupt_depth(depth, K, rng)
+        frame = Frame(
+            index=0,
+            t_capture_s=0.0,
+            t_available_s=0.0,
+            rgb=rgb,
+            depth_m=depth,
+            intrinsics=K,
+            T_C_cam=T,
+            truth_p_C_m=p_true,
+        )
+        locator.reset()
+        t0 = time.perf_counter()
+        m = locator.locate(frame)
+        locate_ms.append(1000.0 * (time.perf_counter() - t0))
+        if not m.ok or m.p_C_m is None:
+            reasons[m.reason or "?"] = reasons.get(m.reason or "?", 0) + 1
+            continue
+        err = float(np.linalg.norm(m.p_C_m - p_true))
+        loc_all.append((float(dist) if dist is not None else float("nan"), err))
+        if key is not None:
+            loc_err.setdefault(key, []).append(err)
+
+    map50 = average_precision(per_image, 0.5)
+    map50_95 = float(np.mean([average_precision(per_image, t) for t in IOU_THRESHOLDS]))
+    map50_large = average_precision(per_image_large, 0.5, min_det_size_px=cfg.large_px)
+    errs = np.array([e for _, e in loc_all])
+    mid = np.array([e for d, e in loc_all if 1.0 <= d <= 2.5])
+    n_labelled = sum(len(p[2]) for p in per_image)
+    n_large = sum(int((~p[3]).sum()) for p in per_image_large)
+    return {
+        "model": str(model),
+        "data": str(data),
+        "split": cfg.split,
+        "input_hw": list(det_op.input_hw),
+        "conf_threshold": op_conf,
+        "sensor_noise": cfg.sensor_noise,
+        "n_images": len(records),
+        "n_objects": n_labelled,
+        "n_objects_large": n_large,
+        "n_empty": n_empty,
+        "map50": _num(map50),
+        "map50_95": _num(map50_95),
+        "map50_large": _num(map50_large),
+        "recall_by_range": _rates(hits),
+        "recall_by_range_crop": _rates(hits_crop),
+        "n_by_range": {k: len(v) for k, v in sorted(hits.items())},
+        "loc_err_median_m": _num(float(np.median(errs))) if errs.size else None,
+        "loc_err_median_1_2p5_m": _num(float(np.median(mid))) if mid.size else None,
+        "loc_err_p90_m": _num(float(np.percentile(errs, 90))) if errs.size else None,
+        "loc_err_by_range_m": {k: float(np.median(v)) for k, v in sorted(loc_err.items())},
+        "n_located": int(errs.size),
+        "locate_rejections": reasons,
+        "false_positive_rate_empty": (n_empty_fp / n_empty) if n_empty else None,
+        "latency_ms_median": float(np.median(latencies)),
+        "locate_ms_median": float(np.median(locate_ms)) if locate_ms else None,
+    }
+
+
+def _num(x: float) -> float | None:
+    return None if not math.isfinite(x) else float(x)
+
+
+def _rates(d: dict[str, list[bool]]) -> dict[str, float]:
+    return {k: float(np.mean(v)) for k, v in sorted(d.items())}
+
+
+def _replace(cfg: DetectorConfig, **kw: Any) -> DetectorConfig:
+    import dataclasses
+
+    return dataclasses.replace(cfg, **kw)
+
+
+def _shipped_config(model: Path, base: DetectorConfig) -> DetectorConfig:
+    """For a dynamic-axes model without an explicit input size: the shipped input size."""
+    import onnxruntime as ort
+
+    shape = ort.InferenceSession(str(model), providers=["CPUExecutionProvider"]).get_inputs()[0]
+    if all(isinstance(s, int) for s in shape.shape[2:]):
+        return base
+    from quadcatch.perception.detector import SHIPPED_INPUT_HW
+
+    return _replace(base, input_hw=SHIPPED_INPUT_HW)
+
+
+def format_report(res: dict[str, Any]) -> str:
+    """Human-readable summary of :func:`evaluate`'s result."""
+    lines = [
+        f"{res['model']} on {res['data']} [{res['split']}], input {res['input_hw']}, "
+        f"conf ≥ {res['conf_threshold']}",
+        f"  images {res['n_images']} (objects {res['n_objects']}, ≥ 12 px "
+        f"{res['n_objects_large']}, empty {res['n_empty']})",
+        f"  mAP@50 {res['map50']}  mAP@50-95 {res['map50_95']}  mAP@50 (≥ 12 px) "
+        f"{res['map50_large']}",
+        f"  recall by range   {res['recall_by_range']}",
+        f"  recall, crop mode {res['recall_by_range_crop']}",
+        f"  location error median {res['loc_err_median_m']} m (1–2.5 m: "
+        f"{res['loc_err_median_1_2p5_m']} m), by range {res['loc_err_by_range_m']}",
+        f"  rejections {res['locate_rejections']}, false positives on empty frames "
+        f"{res['false_positive_rate_empty']}",
+        f"  latency: detect {res['latency_ms_median']:.1f} ms, locate "
+        f"{res['locate_ms_median']} ms (medians)",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,319 @@
+"""Detections + depth → a 3-D :class:`Measurement` in C: the YOLO locator (paper Sec. III-B).
+
+Per frame (:meth:`YoloLocator.locate`):
+
+1. **Where to look.** Once the object's position can be predicted — from the trajectory predictor
+   when one is attached and ready (its position at the frame's capture time projected with the
+   frame's camera pose), else from the last two accepted detections at constant pixel velocity —
+   the detector runs in crop mode on a full-resolution window around that pixel
+   (:meth:`~quadcatch.perception.detector.OnnxYoloDetector.detect` with ``roi_center_uv``); if the
+   crop finds nothing, the whole frame is searched as well. Without a prediction the whole frame
+   is searched.
+2. **Which detection.** With a predicted pixel, detections whose centre lies farther than the gate
+   (``gate_px`` plus ``gate_box_factor`` box sizes) are discarded; the most confident remaining
+   one is the object. No detection → ``"no_detection"``; none inside the gate → ``"gated_out"``.
+3. **Robust depth.** The median of the valid depth pixels (0 = librealsense's "no data", holes
+   and edge dropouts are ignored) in the central ``central_fraction`` of the box, refined once by
+   dropping pixels farther than ``depth_band_m`` from that median (background seen past an edge).
+   Fewer than ``min_depth_px`` valid pixels → ``"no_depth"``.
+4. **To C.** The box centre (continuous image coordinates → librealsense's pixel-centre
+   convention, −0.5 px) and the depth are deprojected (librealsense-exact, the paper's Sec. III-B2
+   equations for a tilted camera) and moved to C with the frame's camera pose at capture.
+5. **Front face → centre.** Depth sees the object's front face; the centre lies farther along the
+   viewing ray by ``face_to_center_m`` — by default the mean half-extent of the training objects
+   A–C (CONTRACT sizes; nothing is tuned on D).
+6. **Covariance** from the one sensor model (:meth:`SensorModel.covariance_C`: depth noise along
+   the ray, pixel jitter) plus the face-offset uncertainty ``face_offset_sigma_m`` along the ray.
+
+The measurement becomes usable at the frame's delivery time plus the locator's processing time;
+the pipeline adds :attr:`YoloLocator.processing_time_s` (the benchmark's median) to
+``t_available_s``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Final
+
+import numpy as np
+
+from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.conventions import OBJECTS, TRAINING_OBJECTS
+from quadcatch.errors import InputError, InvalidMeasurement
+from quadcatch.perception.camera import CameraPose, Intrinsics, project
+from quadcatch.perception.detector import Detection
+from quadcatch.perception.measurement import Measurement
+
+if TYPE_CHECKING:
+    from quadcatch.perception.frame import Frame
+    from quadcatch.perception.sensor_model import SensorModel
+
+
+def _training_half_extent() -> tuple[float, float]:
+    """Mean and standard deviation of the half-extents of the training objects [m]."""
+    halves = np.array([0.5 * s for name in TRAINING_OBJECTS for s in OBJECTS[name].size_m])
+    return float(halves.mean()), float(halves.std())
+
+
+FACE_TO_CENTER_M: Final[float] = _training_half_extent()[0]  # ≈ 0.049 m for A–C
+FACE_OFFSET_SIGMA_M: Final[float] = _training_half_extent()[1]  # ≈ 0.014 m for A–C
+#: Median detect + locate time per frame of the shipped configuration on this project's 2-core
+#: machine [s] (``benchmarks/bench_detector.py``): the pipeline charges it to every measurement.
+YOLO_PROCESSING_TIME_S: Final[float] = 0.010
+
+
+@dataclass(frozen=True)
+class LocatorConfig:
+    """Settings of :class:`YoloLocator`.
+
+    Attributes:
+        central_fraction: side share of the box whose depth pixels are used (0.5 = the middle
+            quarter of its area).
+        min_depth_px: fewest valid depth pixels for a measurement.
+        depth_band_m: after the first median, pixels farther than this from it are dropped [m].
+        face_to_center_m: front face → centre offset along the ray [m].
+        face_offset_sigma_m: its uncertainty [m] (added to the covariance along the ray).
+        gate_px: gate radius around the predicted pixel [px] (plus ``gate_box_factor`` × size).
+        gate_box_factor: gate growth with the detection's size [box sizes].
+        use_crop: search a full-resolution window around the predicted pixel once there is one.
+        track_max_gap_frames: the pixel track predicts from detections at most this many frames
+            old.
+        source: the measurements' ``source``.
+    """
+
+    central_fraction: float = 0.5
+    min_depth_px: int = 3
+    depth_band_m: float = 0.15
+    face_to_center_m: float = FACE_TO_CENTER_M
+    face_offset_sigma_m: float = FACE_OFFSET_SIGMA_M
+    gate_px: float = 40.0
+    gate_box_factor: float = 1.0
+    use_crop: bool = True
+    track_max_gap_frames: int = 3
+    source: str = "yolo"
+
+    def __post_init__(self) -> None:
+        require(
+            0.0 < self.central_fraction <= 1.0,
+            f"central_fraction must be in (0, 1], got {self.central_fraction}",
+        )
+        require(self.min_depth_px >= 1, f"min_depth_px must be ≥ 1, got {self.min_depth_px}")
+        require_positive("depth_band_m", self.depth_band_m)
+        require_non_negative("face_to_center_m", self.face_to_center_m)
+        require_non_negative("face_offset_sigma_m", self.face_offset_sigma_m)
+        require_positive("gate_px", self.gate_px)
+        require_non_negative("gate_box_factor", self.gate_box_factor)
+        require(self.track_max_gap_frames >= 1, "track_max_gap_frames must be ≥ 1")
+
+
+def robust_depth(
+    depth_m: np.ndarray,
+    xyxy: tuple[float, float, float, float],
+    central_fraction: float = 0.5,
+    min_pixels: int = 3,
+    band_m: float = 0.15,
+) -> tuple[float | None, int]:
+    """Median depth of the valid pixels in the central part of a box.
+
+    Args:
+        depth_m: (H, W) depth [m], 0 (or non-finite) = no data.
+        xyxy: the box in continuous image coordinates [px].
+        central_fraction: side share of the box used, centred on its centre.
+        min_pixels: fewest valid pixels for an answer.
+        band_m: second pass keeps the pixels within ± this of the first median [m].
+
+    Returns:
+        ``(depth, n_pixels)``; depth is ``None`` when fewer than ``min_pixels`` are valid.
+    """
+    h, w = depth_m.shape
+    x1, y1, x2, y2 = xyxy
+    cx, cy = 0.5 * (x1 + x2), 0.5 * (y1 + y2)
+    hw = 0.5 * central_fraction * (x2 - x1)
+    hh = 0.5 * central_fraction * (y2 - y1)
+    # pixels whose centres (i + 0.5) lie inside the central region; at least the centre pixel
+    c0 = max(0, min(w - 1, math.ceil(cx - hw - 0.5)))
+    c1 = max(c0 + 1, min(w, math.floor(cx + hw - 0.5) + 1))
+    r0 = max(0, min(h - 1, math.ceil(cy - hh - 0.5)))
+    r1 = max(r0 + 1, min(h, math.floor(cy + hh - 0.5) + 1))
+    patch = np.asarray(depth_m[r0:r1, c0:c1], dtype=np.float64).ravel()
+    valid = patch[np.isfinite(patch) & (patch > 0)]
+    if valid.size < min_pixels:
+        return None, int(valid.size)
+    med = float(np.median(valid))
+    near = valid[np.abs(valid - med) <= band_m]
+    if near.size >= min_pixels:
+        med = float(np.median(near))
+        return med, int(near.size)
+    return med, int(valid.size)
+
+
+def choose_detection(
+    detections: list[Detection],
+    predicted_uv: tuple[float, float] | None,
+    gate_px: float,
+    gate_box_factor: float,
+) -> tuple[Detection | None, str | None]:
+    """The object among detections: the most confident inside the gate (if predicted).
+
+    Returns:
+        ``(detection, None)`` or ``(None, reason)`` with reason ``"no_detection"`` or
+        ``"gated_out"``.
+    """
+    if not detections:
+        return None, "no_detection"
+    candidates = detections
+    if predicted_uv is not None:
+        pu, pv = predicted_uv
+        candidates = []
+        for d in detections:
+            u, v = d.center_uv
+            size = max(d.size_wh)
+            if math.hypot(u - pu, v - pv) <= gate_px + gate_box_factor * size:
+                candidates.append(d)
+        if not candidates:
+            return None, "gated_out"
+    return max(candidates, key=lambda d: d.confidence), None
+
+
+class YoloLocator:
+    """Frame → :class:`Measurement` with a YOLO detector, the frame's depth and its camera pose.
+
+    Args:
+        detector: a :class:`~quadcatch.perception.detector.Detector` (crop mode is used when it
+            has ``supports_crop``).
+        sensor: the sensor model whose covariance the measurements carry.
+        cfg: :class:`LocatorConfig`.
+        predictor: optional trajectory predictor (``.ready``, ``.position(t_s)``) used for the
+            crop window and the gate; settable later as the attribute ``predictor``.
+        processing_time_s: what the pipeline charges per frame (the benchmark's median).
+    """
+
+    name = "yolo"
+
+    def __init__(
+        self,
+        detector: Any,
+        sensor: SensorModel,
+        cfg: LocatorConfig | None = None,
+        predictor: Any = None,
+        processing_time_s: float = YOLO_PROCESSING_TIME_S,
+    ) -> None:
+        self.detector = detector
+        self.sensor = sensor
+        self.cfg = cfg if cfg is not None else LocatorConfig()
+        self.predictor = predictor
+        self.processing_time_s = float(processing_time_s)
+        self._track: list[tuple[int, float, float]] = []  # (frame index, u, v) of accepted ones
+
+    def reset(self) -> None:
+        """Forget the pixel track (a new throw)."""
+        self._track.clear()
+
+    # --- prediction --------------------------------------------------------------------------
+    def predicted_pixel(self, frame: Frame) -> tuple[float, float] | None:
+        """Where the object should appear in ``frame`` (continuous pixels), or ``None``."""
+        K = frame.intrinsics
+        pred = self.predictor
+        if pred is not None and bool(getattr(pred, "ready", False)):
+            try:
+                p_C = np.asarray(pred.position(frame.t_capture_s), dtype=float)
+                p_cam = CameraPose.from_T(frame.T_C_cam).to_cam(p_C)
+                u, v = project(K, p_cam)
+                if K.inside(u, v):
+                    return (float(u) + 0.5, float(v) + 0.5)
+            except (InvalidMeasurement, ValueError):
+                pass
+        track = [t for t in self._track if frame.index - t[0] <= self.cfg.track_max_gap_frames]
+        if not track:
+            return None
+        if len(track) == 1:
+            return (track[-1][1], track[-1][2])
+        (i0, u0, v0), (i1, u1, v1) = track[-2], track[-1]
+        k = (frame.index - i1) / max(i1 - i0, 1)
+        u, v = u1 + k * (u1 - u0), v1 + k * (v1 - v0)
+        if not (0 <= u <= K.width and 0 <= v <= K.height):
+            return None
+        return (u, v)
+
+    # --- the locator -------------------------------------------------------------------------
+    def detect(self, frame: Frame) -> tuple[list[Detection], tuple[float, float] | None, bool]:
+        """Run the detector on ``frame`` (crop first when predicted); returns the detections,
+        the predicted pixel and whether the crop produced them."""
+        if frame.rgb is None:
+            raise InputError("the frame has no RGB image to detect in")
+        pred_uv = self.predicted_pixel(frame)
+        if (
+            pred_uv is not None
+            and self.cfg.use_crop
+            and getattr(self.detector, "supports_crop", False)
+        ):
+            dets = self.detector.detect(frame.rgb, roi_center_uv=pred_uv)
+            if dets:
+                return dets, pred_uv, True
+        return self.detector.detect(frame.rgb), pred_uv, False
+
+    def locate(self, frame: Frame) -> Measurement:
+        """Locate the object in one frame; rejects (never raises) with a reason."""
+        t_start = time.perf_counter()
+        cfg = self.cfg
+        tc, ta = frame.t_capture_s, frame.t_available_s
+
+        def reject(reason: str) -> Measurement:
+            return Measurement.rejected(tc, ta, reason, source=cfg.source)
+
+        if frame.rgb is None:
+            return reject("no_rgb")
+        if frame.depth_m is None:
+            return reject("no_depth_image")
+        try:
+            dets, pred_uv, cropped = self.detect(frame)
+        except InputError:
+            return reject("bad_frame")
+        det, why = choose_detection(dets, pred_uv, cfg.gate_px, cfg.gate_box_factor)
+        if det is None:
+            return reject(why or "no_detection")
+        K: Intrinsics = frame.intrinsics
+        depth, n_px = robust_depth(
+            frame.depth_m, det.xyxy, cfg.central_fraction, cfg.min_depth_px, cfg.depth_band_m
+        )
+        if depth is None:
+            return reject("no_depth")
+        u, v = det.center_uv
+        pose = CameraPose.from_T(frame.T_C_cam)
+        try:
+            p_face = pose.pixel_to_C(K, u - 0.5, v - 0.5, depth)
+        except InvalidMeasurement as exc:
+            return reject(exc.reason)
+        ray = p_face - pose.p_C_cam
+        ray /= np.linalg.norm(ray)
+        p_C = p_face + cfg.face_to_center_m * ray
+        cov = self.sensor.covariance_C(p_C, pose, K)
+        cov = cov + cfg.face_offset_sigma_m**2 * np.outer(ray, ray)
+        self._track.append((frame.index, u, v))
+        del self._track[:-2]
+        return Measurement(
+            tc,
+            ta,
+            p_C_m=p_C,
+            cov_C_m2=cov,
+            source=cfg.source,
+            pixel_uv=(u - 0.5, v - 0.5),
+            bbox_xyxy=det.xyxy,
+            confidence=det.confidence,
+            extra={
+                "depth_m": float(depth),
+                "n_depth_px": float(n_px),
+                "n_detections": float(len(dets)),
+                "crop": float(cropped),
+                "locate_ms": 1000.0 * (time.perf_counter() - t_start),
+            },
+        )
+
+
+def default_yolo_locator(sensor: SensorModel, predictor: Any = None) -> YoloLocator:
+    """The shipped detector in its shipped configuration behind a :class:`YoloLocator`."""
+    from quadcatch.perception.detector import load_shipped_detector
+
+    return YoloLocator(load_shipped_detector(), sensor, predictor=predictor)

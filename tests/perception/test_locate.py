@@ -1,0 +1,228 @@
+"""YOLO locator: robust depth edge cases, choosing/gating detections, the closed-form 3-D answer
+through the camera model with the face → centre correction, rejections and the crop/track path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from quadcatch.conventions import OBJECTS
+from quadcatch.errors import ConfigError
+from quadcatch.perception.camera import CameraPose, Intrinsics, project
+from quadcatch.perception.detector import Detection
+from quadcatch.perception.frame import Frame
+from quadcatch.perception.locate import (
+    FACE_TO_CENTER_M,
+    LocatorConfig,
+    YoloLocator,
+    choose_detection,
+    robust_depth,
+)
+from quadcatch.perception.sensor_model import SensorConfig, SensorModel
+
+K = Intrinsics.from_hfov(640, 480, 90.0)
+
+
+class FakeDetector:
+    """Returns fixed detections and records how it was called."""
+
+    supports_crop = True
+
+    def __init__(self, dets: list[Detection]):
+        self.dets = dets
+        self.calls: list[tuple[float, float] | None] = []
+
+    def detect(self, rgb, roi_center_uv=None):
+        self.calls.append(roi_center_uv)
+        return list(self.dets)
+
+
+class FakePredictor:
+    ready = True
+
+    def __init__(self, p_C):
+        self.p_C = np.asarray(p_C, dtype=float)
+
+    def position(self, t_s):
+        return self.p_C
+
+
+def frame_with(depth: np.ndarray, pose: CameraPose, index: int = 0) -> Frame:
+    return Frame(
+        index=index,
+        t_capture_s=0.1 * index,
+        t_available_s=0.1 * index + 0.08,
+        rgb=np.zeros((480, 640, 3), np.uint8),
+        depth_m=depth,
+        intrinsics=K,
+        T_C_cam=pose.T,
+    )
+
+
+# --- robust depth -------------------------------------------------------------------------------
+def test_robust_depth_constant_patch_and_holes():
+    d = np.zeros((480, 640), np.float32)
+    d[100:140, 200:260] = 2.0
+    z, n = robust_depth(d, (200, 100, 260, 140))
+    assert z == pytest.approx(2.0) and n == 30 * 20
+    d[115:125, 220:240] = 0.0  # a hole in the middle: ignored
+    z, n = robust_depth(d, (200, 100, 260, 140))
+    assert z == pytest.approx(2.0) and n == 30 * 20 - 10 * 20
+    d[:] = np.nan  # no data at all
+    assert robust_depth(d, (200, 100, 260, 140)) == (None, 0)
+
+
+def test_robust_depth_ignores_background_outside_the_central_region_and_past_an_edge():
+    d = np.full((480, 640), 5.0, np.float32)  # background wall
+    d[100:140, 200:260] = 2.0
+    # the box is loose (includes background at its borders): the centre half is all object
+    z, _ = robust_depth(d, (190, 90, 270, 150), central_fraction=0.5)
+    assert z == pytest.approx(2.0)
+    # background pixels inside the centre (less than half) are dropped by the band
+    d[110:118, 215:245] = 5.0  # 240 of the 600 central pixels
+    z, _ = robust_depth(d, (200, 100, 260, 140))
+    assert z == pytest.approx(2.0)
+
+
+def test_robust_depth_tiny_box_uses_its_centre_pixel_and_clips_at_the_border():
+    d = np.zeros((480, 640), np.float32)
+    d[10, 20] = 1.5
+    assert robust_depth(d, (19.6, 9.6, 21.4, 11.4), min_pixels=1) == (pytest.approx(1.5), 1)
+    assert robust_depth(d, (19.6, 9.6, 21.4, 11.4), min_pixels=2)[0] is None
+    d[:, :] = 3.0
+    # a box hanging over the corner: its central region is clipped to the image
+    assert robust_depth(d, (-20, -20, 4, 4), min_pixels=1) == (pytest.approx(3.0), 1)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(0.05, 0.6))
+def test_robust_depth_equals_median_of_valid_central_pixels(seed, hole_share):
+    rng = np.random.default_rng(seed)
+    d = rng.uniform(1.9, 2.1, (60, 80)).astype(np.float32)
+    d[rng.random(d.shape) < hole_share] = 0.0
+    z, n = robust_depth(d, (0, 0, 80, 60), central_fraction=0.5, min_pixels=1, band_m=10.0)
+    centre = d[15:45, 20:60]
+    valid = centre[centre > 0]
+    if valid.size == 0:
+        assert z is None
+    else:
+        assert z == pytest.approx(float(np.median(valid)))
+        assert n == valid.size
+
+
+# --- choosing -----------------------------------------------------------------------------------
+def test_choose_detection_confidence_and_gate():
+    a = Detection((100, 100, 120, 120), 0.9)
+    b = Detection((300, 200, 316, 216), 0.6)
+    assert choose_detection([], None, 40, 1) == (None, "no_detection")
+    assert choose_detection([b, a], None, 40, 1) == (a, None)
+    assert choose_detection([a, b], (305, 205), 40, 1) == (b, None)
+    assert choose_detection([a, b], (500, 400), 40, 1) == (None, "gated_out")
+
+
+# --- the 3-D answer -----------------------------------------------------------------------------
+def locate_known(pose: CameraPose, c_cam: np.ndarray, off: float = FACE_TO_CENTER_M):
+    """A frame whose detection is centred on the projection of ``c_cam`` and whose depth is that
+    of the point ``off`` in front of the centre along the ray."""
+    u, v = project(K, c_cam)
+    p_face = c_cam * (1.0 - off / np.linalg.norm(c_cam))
+    depth = np.zeros((480, 640), np.float32)
+    cu, cv = u + 0.5, v + 0.5  # continuous image coordinates of the detection centre
+    depth[int(cv) - 6 : int(cv) + 7, int(cu) - 6 : int(cu) + 7] = p_face[2]
+    det = Detection((cu - 8, cv - 8, cu + 8, cv + 8), 0.9)
+    return frame_with(depth, pose), FakeDetector([det])
+
+
+@pytest.mark.parametrize("tilt_deg", [0.0, 10.0, -5.0])
+def test_locate_recovers_the_centre_through_pose_and_face_offset(tilt_deg):
+    pose = CameraPose.from_tilt(np.radians(tilt_deg), position_m=(0.05, 0.0, 0.1))
+    c_cam = np.array([0.21, -0.13, 1.9])
+    frame, det = locate_known(pose, c_cam)
+    sensor = SensorModel(SensorConfig(enabled=False))
+    m = YoloLocator(det, sensor).locate(frame)
+    assert m.ok, m.reason
+    # the depth image holds float32 values: the answer is exact to float32 rounding
+    np.testing.assert_allclose(m.p_C_m, pose.to_C(c_cam), atol=2e-6)
+    assert m.source == "yolo" and m.confidence == pytest.approx(0.9)
+    assert m.t_capture_s == frame.t_capture_s and m.t_available_s == frame.t_available_s
+    cov = m.cov_C_m2
+    assert cov is not None and np.allclose(cov, cov.T) and np.all(np.linalg.eigvalsh(cov) > 0)
+    # the largest uncertainty lies along the viewing ray (the face offset and depth terms)
+    ray = pose.to_C(c_cam) - pose.p_C_cam
+    ray /= np.linalg.norm(ray)
+    _w, vecs = np.linalg.eigh(cov)
+    assert abs(vecs[:, -1] @ ray) > 0.99
+
+
+def test_face_offset_default_is_the_training_objects_mean_half_extent():
+    halves = [s / 2 for n in ("A", "B", "C") for s in OBJECTS[n].size_m]
+    assert pytest.approx(np.mean(halves)) == FACE_TO_CENTER_M
+    # without the correction the point sits on the face, that far in front of the centre
+    pose = CameraPose.from_tilt(0.0)
+    c_cam = np.array([0.0, 0.0, 2.0])
+    frame, det = locate_known(pose, c_cam)
+    sensor = SensorModel(SensorConfig(enabled=False))
+    m = YoloLocator(det, sensor, LocatorConfig(face_to_center_m=0)).locate(frame)
+    assert m.p_C_m is not None
+    err = np.linalg.norm(m.p_C_m - pose.to_C(c_cam))
+    assert err == pytest.approx(FACE_TO_CENTER_M, abs=1e-6)
+
+
+def test_locate_rejections_carry_reasons():
+    pose = CameraPose.from_tilt(0.0)
+    sensor = SensorModel(SensorConfig(enabled=False))
+    depth = np.zeros((480, 640), np.float32)
+    det = FakeDetector([Detection((300, 200, 320, 220), 0.8)])
+    assert YoloLocator(det, sensor).locate(frame_with(depth, pose)).reason == "no_depth"
+    assert YoloLocator(FakeDetector([]), sensor).locate(frame_with(depth, pose)).reason == (
+        "no_detection"
+    )
+    far = np.full((480, 640), 9.0, np.float32)
+    assert YoloLocator(det, sensor).locate(frame_with(far, pose)).reason == "out_of_range"
+    no_rgb = Frame(0, 0.0, 0.0, None, depth, K, pose.T)
+    assert YoloLocator(det, sensor).locate(no_rgb).reason == "no_rgb"
+    no_depth = Frame(0, 0.0, 0.0, np.zeros((480, 640, 3), np.uint8), None, K, pose.T)
+    assert YoloLocator(det, sensor).locate(no_depth).reason == "no_depth_image"
+
+
+def test_predictor_gates_and_crops():
+    pose = CameraPose.from_tilt(0.0)
+    sensor = SensorModel(SensorConfig(enabled=False))
+    c_cam = np.array([0.3, 0.1, 2.0])
+    frame, _ = locate_known(pose, c_cam)
+    u, v = project(K, c_cam)
+    near = Detection((u + 0.5 - 8, v + 0.5 - 8, u + 0.5 + 8, v + 0.5 + 8), 0.5)
+    far = Detection((10, 10, 30, 30), 0.95)  # more confident, but nowhere near the prediction
+    det = FakeDetector([far, near])
+    loc = YoloLocator(det, sensor, predictor=FakePredictor(pose.to_C(c_cam)))
+    m = loc.locate(frame)
+    assert m.ok and m.confidence == pytest.approx(0.5)
+    assert det.calls[0] == pytest.approx((u + 0.5, v + 0.5))  # crop around the prediction
+    assert m.extra["crop"] == 1.0
+
+
+def test_pixel_track_predicts_the_next_window():
+    pose = CameraPose.from_tilt(0.0)
+    sensor = SensorModel(SensorConfig(enabled=False))
+    depth = np.full((480, 640), 2.0, np.float32)
+    det = FakeDetector([Detection((100, 100, 110, 110), 0.9)])
+    loc = YoloLocator(det, sensor)
+    loc.locate(frame_with(depth, pose, index=0))
+    assert det.calls[-1] is None  # nothing known yet: whole frame
+    det.dets = [Detection((110, 104, 120, 114), 0.9)]
+    loc.locate(frame_with(depth, pose, index=1))
+    assert det.calls[-1] == (105.0, 105.0)  # one detection: look where it was
+    loc.locate(frame_with(depth, pose, index=2))
+    assert det.calls[-1] == pytest.approx((125.0, 113.0))  # constant pixel velocity
+    loc.reset()
+    loc.locate(frame_with(depth, pose, index=3))
+    assert det.calls[-1] is None
+
+
+def test_locator_config_validation():
+    with pytest.raises(ConfigError, match="central_fraction"):
+        LocatorConfig(central_fraction=0.0)
+    with pytest.raises(ConfigError, match="min_depth_px"):
+        LocatorConfig(min_depth_px=0)
