@@ -60,8 +60,12 @@ def test_world_implements_the_robot_protocol(world: World) -> None:
     assert world.robot.control_dt_s == 0.001
     st = world.reset()
     assert isinstance(st, RobotState)
-    np.testing.assert_array_equal(st.q_rad, c.kneel_q())
+    # a kneel reset starts where the hold settles: near, not at, the keyframe angles (the target)
+    np.testing.assert_array_equal(st.q_rad, world.feedforward.q_hold_rad)
+    np.testing.assert_allclose(st.q_rad, c.kneel_q(), atol=0.03)
     assert st.t_s == 0.0
+    exact = World(WorldConfig(reset_at_hold_equilibrium=False))
+    np.testing.assert_array_equal(exact.reset().q_rad, c.kneel_q())
 
 
 def test_measured_state_is_what_a_go1_reports(world: World) -> None:
@@ -165,7 +169,7 @@ def test_extras_are_added_before_compiling() -> None:
     assert w.model.body("test_box").mass[0] == pytest.approx(0.17)
     w.reset()
     # the robot's joints are still found by name, whatever order the extras add things in
-    np.testing.assert_array_equal(w.robot.state().q_rad, c.kneel_q())
+    np.testing.assert_array_equal(w.robot.state().q_rad, w.feedforward.q_hold_rad)
     for _ in range(400):  # the box falls onto the floor
         w.robot.command(w.kneel_hold_command())
         w.step_control()

@@ -66,6 +66,8 @@ class WorldConfig:
         seed: default seed of :meth:`World.reset`.
         kneel_trunk_pos_m: trunk position of the kneeling keyframe [m] (go1_constants).
         kneel_trunk_quat_wxyz: trunk orientation of the kneeling keyframe (go1_constants).
+        reset_at_hold_equilibrium: a "kneel" reset puts the joints where the hold settles
+            (:class:`KneelFeedforward`) rather than exactly at the keyframe angles.
     """
 
     sim_dt_s: float = SIM_DT_S
@@ -79,6 +81,7 @@ class WorldConfig:
     seed: int = 0
     kneel_trunk_pos_m: tuple[float, float, float] = c.KNEEL_TRUNK_POS_M
     kneel_trunk_quat_wxyz: tuple[float, float, float, float] = c.KNEEL_TRUNK_QUAT
+    reset_at_hold_equilibrium: bool = True
 
     def __post_init__(self) -> None:
         require_positive("WorldConfig.sim_dt_s", self.sim_dt_s)
@@ -155,12 +158,23 @@ class SimTruth:
 
 @dataclass(frozen=True)
 class KneelFeedforward:
-    """Result of the stiff settle: feed-forward torques and the equilibrium it found."""
+    """The kneel hold's feed-forward and the equilibrium the hold settles to.
+
+    Attributes:
+        tau_ff_nm: feed-forward torques: mean PD torque of the stiff settle [N m].
+        stiff_q_rad: joint angles at the end of the stiff settle [rad].
+        q_hold_rad: joint angles the (soft) hold settles to, ideal actuators [rad]; a reset
+            starts here, so that a hold starts at rest (the PD target stays the keyframe's
+            :func:`go1_constants.kneel_q`).
+        hold_trunk_pos_m: trunk position the hold settles to [m].
+        hold_trunk_quat_wxyz: trunk orientation the hold settles to.
+    """
 
     tau_ff_nm: np.ndarray
-    trunk_pos_m: np.ndarray
-    trunk_quat_wxyz: np.ndarray
-    q_rad: np.ndarray
+    stiff_q_rad: np.ndarray
+    q_hold_rad: np.ndarray
+    hold_trunk_pos_m: np.ndarray
+    hold_trunk_quat_wxyz: np.ndarray
 
 
 def _joint_addresses(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
@@ -206,6 +220,7 @@ def _place_robot(
 def measure_kneel_feedforward(
     model_cfg: Go1ModelConfig,
     kneel_trunk: KneelPose = (c.KNEEL_TRUNK_POS_M, c.KNEEL_TRUNK_QUAT),
+    hold_gains: tuple[float, float] = (60.0, 2.0),
     settle_s: float = 2.0,
     kp_nm_rad: float = 400.0,
     kd_nms_rad: float = 8.0,
@@ -216,7 +231,9 @@ def measure_kneel_feedforward(
     :func:`go1_constants.kneel_q`) under stiff joint PD (ideal actuators, ``kp_nm_rad``), settles
     for ``settle_s``, and the mean PD torque over the last 0.5 s is the gravity/contact load each
     joint carries there. With that as ``tau_ff`` a much softer PD holds the same pose
-    (SIM-NOTES: K_p 50 + this feed-forward held 10 s; pure PD sags 5–7°).
+    (SIM-NOTES: K_p 50 + this feed-forward held 10 s; pure PD sags 5–7°). The hold itself
+    (``hold_gains`` = (K_p, K_d), ideal actuators) then runs ``settle_s`` more, and where it
+    settles is recorded (:class:`KneelFeedforward`).
     """
     model = build_go1_spec(model_cfg).compile()
     data = mujoco.MjData(model)
@@ -236,8 +253,16 @@ def measure_kneel_feedforward(
         mujoco.mj_step(model, data)
         if i >= n - n_avg:
             acc += tau
+    ff = acc / n_avg
+    stiff_q = data.qpos[qsl].copy()
+    kp, kd = hold_gains
+    for _ in range(n):
+        tau = kp * (q_des - data.qpos[qsl]) - kd * data.qvel[vsl] + ff
+        np.clip(tau, -lim, lim, out=tau)
+        data.ctrl[:] = tau
+        mujoco.mj_step(model, data)
     return KneelFeedforward(
-        acc / n_avg, data.qpos[0:3].copy(), data.qpos[3:7].copy(), data.qpos[qsl].copy()
+        ff, stiff_q, data.qpos[qsl].copy(), data.qpos[0:3].copy(), data.qpos[3:7].copy()
     )
 
 
@@ -306,7 +331,11 @@ class World:
             self.cfg.kneel_trunk_pos_m,
             self.cfg.kneel_trunk_quat_wxyz,
         )
-        self.feedforward = measure_kneel_feedforward(self.cfg.model_config(), self._kneel_trunk)
+        self.feedforward = measure_kneel_feedforward(
+            self.cfg.model_config(),
+            self._kneel_trunk,
+            (self.cfg.hold_kp_nm_rad, self.cfg.hold_kd_nms_rad),
+        )
         self._hold = JointCommand.pd(
             c.kneel_q(),
             self.cfg.hold_kp_nm_rad,
@@ -331,10 +360,17 @@ class World:
     def reset(self, seed: int | None = None, keyframe: str = "kneel") -> RobotState:
         """Reset physics, put the robot in ``keyframe`` ("kneel" or "home") at rest, re-seed
         :attr:`rng`, recompute C from the trunk pose, and prime the actuators with the matching
-        hold command (so there is no zero-torque gap while the first command is in flight)."""
+        hold command (so there is no zero-torque gap while the first command is in flight).
+
+        For "kneel" the trunk takes the keyframe pose and, with
+        ``cfg.reset_at_hold_equilibrium`` (default), the joints the angles the hold settles to
+        (within ≈ 0.03 rad of the keyframe's, which stay the PD target), so a hold starts at
+        rest instead of with a short sag."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         _place_robot(d, keyframe, self._qsl, self._root_q, self._kneel_trunk)
+        if keyframe == "kneel" and self.cfg.reset_at_hold_equilibrium:
+            d.qpos[self._qsl] = self.feedforward.q_hold_rad
         mujoco.mj_forward(m, d)
         self.rng = np.random.default_rng(self.cfg.seed if seed is None else seed)
         self.keyframe = keyframe
