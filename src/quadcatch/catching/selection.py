@@ -172,26 +172,29 @@ def _real_roots_cubic(a: float, b: float, c: float, d: float) -> list[float]:
     p = c - b * b / 3.0
     q = 2.0 * b * b * b / 27.0 - b * c / 3.0 + d
     disc = (q / 2.0) ** 2 + (p / 3.0) ** 3
-    if disc > 0:
+    tol = 1e-12 * max((q / 2.0) ** 2, abs(p / 3.0) ** 3, 1e-300)
+    if disc > tol:  # one real root (Cardano)
         sq = math.sqrt(disc)
         u = -q / 2.0 + sq
         v = -q / 2.0 - sq
         x = math.copysign(abs(u) ** (1 / 3), u) + math.copysign(abs(v) ** (1 / 3), v)
         roots = [x - shift]
-    elif p == 0.0:
-        roots = [-shift]
-    else:
+    elif p >= 0.0 or p * math.sqrt(-p / 3.0) == 0.0:  # a triple root (or p underflows)
+        roots = [math.copysign(abs(q) ** (1 / 3), -q) - shift]
+    else:  # three real roots (two may coincide): the trigonometric form
         r = 2.0 * math.sqrt(-p / 3.0)
         arg = max(-1.0, min(1.0, 3.0 * q / (p * r)))
         phi = math.acos(arg) / 3.0
         roots = [r * math.cos(phi - 2.0 * math.pi * k / 3.0) - shift for k in range(3)]
-    # one Newton step each polishes the closed form to machine precision
+    # one Newton step each polishes the closed form (kept only if it improves the residual)
     out = []
     for t in roots:
         f = ((t + b) * t + c) * t + d
         df = (3 * t + 2 * b) * t + c
         if df != 0.0:
-            t -= f / df
+            t2 = t - f / df
+            if abs(((t2 + b) * t2 + c) * t2 + d) < abs(f):
+                t = t2
         out.append(t)
     return out
 
