@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -29,25 +30,29 @@ def test_one_epoch_train_export_load_run(tmp_path):
     summary = json.loads(proc.stdout)
     n_train = DatasetConfig(n_images=10).split_counts()["train"]
     assert summary["splits"]["train"]["images"] == n_train
-    cfg = TrainConfig(
-        epochs=1, imgsz=64, batch=4, export_hw=(64, 96), threads=1, extra={"val": True}
-    )
-    result = train(cfg, data / "data.yaml", tmp_path / "runs", name="smoke")
-    assert result.best_pt.is_file()
-    assert result.onnx_path.is_file()
-    assert result.epochs_done == 1
-    assert set(result.metrics) >= {"val_map50", "val_map50_95"}
+    # training runs in a child process too, so that this test process never imports torch
+    cmd = [sys.executable, "-m", "quadcatch.cli.main", "detector", "train", "--data", str(data)]
+    cmd += ["--epochs", "1", "--imgsz", "64", "--batch", "4", "--threads", "1", "--export-hw"]
+    cmd += ["64x96", "--project", str(tmp_path / "runs"), "--name", "smoke", "--json"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240, check=False)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads(proc.stdout)
+    assert Path(result["best_pt"]).is_file()
+    assert Path(result["onnx"]).is_file()
+    assert result["epochs_done"] == 1
+    assert {"val_map50", "val_map50_95"} <= set(result)
     # the exported model loads in the runtime detector (dynamic axes) and runs on a frame
-    det = OnnxYoloDetector(result.onnx_path, DetectorConfig(input_hw=(96, 128), conf_threshold=0.0))
+    cfg = DetectorConfig(input_hw=(96, 128), conf_threshold=0.0)
+    det = OnnxYoloDetector(result["onnx"], cfg)
     rgb = np.zeros((96, 128, 3), np.uint8)
     out = det.detect(rgb)
     assert len(out) <= det.cfg.max_detections
     for d in out:
         x1, y1, x2, y2 = d.xyxy
         assert 0 <= x1 <= x2 <= 128 and 0 <= y1 <= y2 <= 96
-    # resuming a finished run is refused by ultralytics' own check, but a missing one is ours
+    # resuming a run that does not exist is refused before ultralytics is imported
     with pytest.raises(InputError, match="nothing to resume"):
-        train(cfg, data / "data.yaml", tmp_path / "runs", name="other", resume=True)
+        train(TrainConfig(), data / "data.yaml", tmp_path / "runs", name="other", resume=True)
     meta = [json.loads(x) for x in (data / "meta" / "train.jsonl").read_text().splitlines()]
     assert len(meta) == n_train
 

@@ -242,17 +242,17 @@ def train(
         raise InputError(
             f"dataset yaml {data_yaml} not found; make one with `quadcatch dataset make --out DIR`"
         )
+    project = Path(out_dir).resolve()
+    run_dir = project / name
+    last = run_dir / "weights" / "last.pt"
+    if resume and not last.is_file():
+        raise InputError(f"nothing to resume: {last} does not exist; start without --resume")
     ul = import_ultralytics()
     import torch
 
     torch.set_num_threads(cfg.threads)
-    project = Path(out_dir).resolve()
-    run_dir = project / name
-    last = run_dir / "weights" / "last.pt"
     t0 = time.perf_counter()
     if resume:
-        if not last.is_file():
-            raise InputError(f"nothing to resume: {last} does not exist; start without --resume")
         model = ul.YOLO(str(last))
         model.train(resume=True, workers=cfg.workers, device="cpu", plots=False)
     else:
