@@ -536,6 +536,7 @@ def run_episode(
     log_ticks: bool = True,
     observer: TickObserver | None = None,
     operator: Any = None,
+    render_scene: bool = False,
 ) -> EpisodeResult:
     """Run one throw and catch (see the module docstring).
 
@@ -547,7 +548,10 @@ def run_episode(
         log_ticks: include every tick's command in the log.
         observer: per-tick hooks (videos).
         operator: a replacement for the estimator (demonstrations): an object with
-            ``process(measurement, t_now_s) -> FrameOutcome`` and ``start(plan, path)``.
+            ``process(measurement, t_now_s) -> FrameOutcome`` and ``start(plan, path, ws)``.
+        render_scene: build the world with the rendered scene (textures, lights, the thrower's
+            body, external cameras) even for oracle perception — for videos. Physics is the
+            same (the scene's geoms are visual only).
 
     Raises:
         ConfigError / ArtifactError: bad settings or a missing GMM file.
@@ -555,7 +559,7 @@ def run_episode(
     wall0 = time.perf_counter()
     rng_throw, rng_sensor, world_seed = _seeds(seed)
     rendered = cfg.perception != "oracle"
-    world = get_world(cfg, rendered)
+    world = get_world(cfg, rendered or render_scene)
     world.reset(world_seed, keyframe="kneel")
     flight = get_flight(world, cfg)
     tcfg = cfg.throw_config()

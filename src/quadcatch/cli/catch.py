@@ -1,0 +1,93 @@
+"""``quadcatch catch`` — one simulated throw and catch (seed paper Sec. III-D, Sec. IV)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from quadcatch.cli._common import log, print_json
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "catch",
+        help="one simulated throw and catch; prints the outcome",
+        description="Throws one object at the kneeling robot and runs the catching pipeline "
+        "(perception → prediction → catch point → Cartesian PD, closing at t_thresh). A missed "
+        "catch is a result (exit 0), with its reason.",
+    )
+    p.add_argument("--method", default="gmm", help="plane, min-distance, gmm, or pkg.module:Class")
+    p.add_argument("--predictor", default="paper",
+                   help="paper, ols, known-g, weighted, or pkg.module:Class")  # fmt: skip
+    p.add_argument("--aim", default="center",
+                   help="center, low, left, right, up, or x,y,z in C [m]")  # fmt: skip
+    p.add_argument("--seed", type=int, default=0, help="the throw's seed")
+    p.add_argument("--object", dest="object_name", default="B", help="object A–D")
+    p.add_argument("--perception", default="oracle", choices=("oracle", "yolo"))
+    p.add_argument("--t-thresh", default="tuned", help="closing threshold [s], tuned or paper")
+    p.add_argument("--gmm", default=None, help="reach GMM JSON (default: the shipped one)")
+    p.add_argument("--latency", type=float, default=None, help="camera latency [s]")
+    p.add_argument("--processing", type=float, default=None, help="perception time [s]")
+    p.add_argument("--log", type=Path, default=None, help="write the episode log (JSON lines)")
+    p.add_argument(
+        "--video", type=Path, default=None, help="MP4: external + onboard view, prediction drawn"
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=_catch)
+
+
+def _catch(args: argparse.Namespace) -> int:
+    from quadcatch.catching.controller import t_thresh_s
+    from quadcatch.errors import InputError
+    from quadcatch.sim.episode import EpisodeConfig, run_episode
+
+    if args.seed < 0:
+        raise InputError(f"--seed must be ≥ 0, got {args.seed}")
+    if args.video is not None and args.video.suffix.lower() != ".mp4":
+        raise InputError(f"--video must name an .mp4 file, got {args.video}")
+    cfg = EpisodeConfig(
+        method=args.method,
+        predictor=args.predictor,
+        aim=args.aim,
+        object_name=args.object_name,
+        perception=args.perception,
+        t_thresh_s=t_thresh_s(args.t_thresh),
+        gmm_path=args.gmm,
+        camera_latency_s=args.latency,
+        processing_time_s=args.processing,
+    )
+    observer: Any = None
+    if args.video is not None:
+        from quadcatch.catching.episode_video import EpisodeVideo
+
+        observer = EpisodeVideo(args.video)
+    try:
+        r = run_episode(
+            cfg,
+            args.seed,
+            log_path=None if args.log is None else str(args.log),
+            observer=observer,
+            render_scene=args.video is not None,
+        )
+    finally:
+        if observer is not None:
+            observer.close()
+    d = r.to_dict()
+    if args.video is not None:
+        d["video"] = str(args.video)
+    if args.log is not None:
+        d["log"] = str(args.log)
+    if args.json:
+        print_json(d)
+    else:
+        outcome = "caught" if r.success else f"missed ({r.reason})"
+        print(f"{cfg.method} / {cfg.object_name} / aim {cfg.aim} / seed {args.seed}: {outcome}")
+        if r.t_close_s is not None:
+            print(f"  closed at {r.t_close_s:.3f} s, target error at close "
+                  f"{(r.target_err_at_close_m or 0) * 100:.1f} cm")  # fmt: skip
+        if r.mean_power_w is not None:
+            print(f"  mean power {r.mean_power_w:.1f} W electrical, "
+                  f"{r.mean_power_mech_w:.1f} W mechanical")  # fmt: skip
+        log(f"  {r.timings['ticks']:.0f} ticks in {r.timings['wall_s']:.2f} s wall")
+    return 0
