@@ -28,15 +28,18 @@ from quadcatch.sim.actuator import ActuatorConfig
 from quadcatch.sim.world import World, WorldConfig
 
 
-def physics_rate(world: World, seconds: float, python_pd: bool) -> float:
-    """Simulated s per wall s of a hold; with ``python_pd`` a fresh JointCommand is computed in
-    numpy every tick (a controller's cost), else the constant hold command is reused."""
+def physics_rate(world: World, seconds: float, python_pd: bool) -> tuple[float, float]:
+    """(simulated s per wall s, simulated s per CPU s of this process) of a kneel hold; with
+    ``python_pd`` a fresh JointCommand is computed in numpy every tick (a controller's cost),
+    else the constant hold command is reused. The CPU-time figure is what an uncontended core
+    would give; the wall figure is what this (shared) machine gave."""
     world.reset()
     hold = world.kneel_hold_command()
     q_des, ff = hold.q_des_rad, hold.tau_ff_nm
     n = round(seconds / world.cfg.control_dt_s)
     robot = world.robot
     t0 = time.perf_counter()
+    c0 = time.process_time()
     for _ in range(n):
         if python_pd:
             st = robot.state()
@@ -46,7 +49,7 @@ def physics_rate(world: World, seconds: float, python_pd: bool) -> float:
         else:
             robot.command(hold)
         robot.step()
-    return seconds / (time.perf_counter() - t0)
+    return seconds / (time.perf_counter() - t0), seconds / (time.process_time() - c0)
 
 
 def us_per_call(stmt, number: int = 20000, repeat: int = 5) -> float:
@@ -68,8 +71,9 @@ def main() -> None:
         world = World(cfg)
         for pd in (False, True):
             rates = [physics_rate(world, args.seconds, pd) for _ in range(args.repeats)]
-            key = f"{name}_{'python_pd' if pd else 'hold_cmd'}_realtime_x"
-            out[key] = statistics.median(rates)
+            key = f"{name}_{'python_pd' if pd else 'hold_cmd'}"
+            out[f"{key}_realtime_x_wall"] = statistics.median(r[0] for r in rates)
+            out[f"{key}_realtime_x_cpu"] = statistics.median(r[1] for r in rates)
 
     q = c.kneel_q()[3:6].copy()
     p = foot_position("FL", q)
