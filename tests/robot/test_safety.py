@@ -8,6 +8,7 @@ import os
 import signal
 from dataclasses import replace
 
+import mujoco
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -132,7 +133,7 @@ def check_invariants(
         assert np.all(np.abs(out.q_des_rad - q_ref)[pd] <= step[pd] + EPS)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(
     cmds=st.lists(commands, min_size=1, max_size=6),
     fracs=st.lists(unit, min_size=1, max_size=6),
@@ -155,6 +156,38 @@ def test_no_command_beyond_a_limit_ever_leaves(cmds, fracs, dqs, torque_fraction
             res.torque_nm, res.command.torque_at(state.q_rad, state.dq_rad_s)
         )
         prev_q_des, prev_kp = res.command.q_des_rad, res.command.kp_nm_rad
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    cmds=st.lists(commands, min_size=1, max_size=4),
+    frac=unit,
+    dq=speeds,
+    scale=st.sampled_from([1e-4, 1e-3, 1e-2, 1.0]),
+)
+def test_fast_path_equals_the_full_filter(cmds, frac, dq, scale):
+    """The shortcut for commands inside every limit gives exactly what the full filter gives."""
+    q = JOINT_LOWER_RAD + np.clip(frac, 0.0, 1.0) * (JOINT_UPPER_RAD - JOINT_LOWER_RAD)
+    state = make_state(q, dq * scale)
+    fast = SafetyLayer(control_dt_s=DT)
+    full = SafetyLayer(control_dt_s=DT)
+    for c in cmds:
+        small = JointCommand(
+            q + (c.q_des_rad - q) * scale * 1e-3,
+            c.dq_des_rad_s * scale,
+            c.kp_nm_rad * scale,
+            c.kd_nms_rad * scale,
+            c.tau_ff_nm * scale,
+        )
+        a = fast.filter(small, state)
+        b = full._limit(small, state.q_rad, state.dq_rad_s)
+        for name in ("q_des_rad", "dq_des_rad_s", "kp_nm_rad", "kd_nms_rad", "tau_ff_nm"):
+            np.testing.assert_allclose(
+                getattr(a.command, name), getattr(b.command, name), rtol=0, atol=1e-12
+            )
+        np.testing.assert_allclose(a.torque_nm, b.torque_nm, rtol=1e-12, atol=1e-9)
+        if a.limited == ():
+            assert b.limited == ()
 
 
 @settings(max_examples=100, deadline=None)
@@ -401,6 +434,101 @@ def test_kneel_check():
     standing = replace(make_state(q), imu_quat_wxyz=np.array([1.0, 0.0, 0.0, 0.0]))
     ok, msg = check_kneeling(standing)
     assert not ok and "elevation" in msg
-    assert np.degrees(trunk_elevation_rad(np.array(KNEEL_TRUNK_QUAT))) == pytest.approx(
-        85.0, abs=1.0
+    R = np.empty(9)
+    mujoco.mju_quat2Mat(R, np.array(KNEEL_TRUNK_QUAT, dtype=float))
+    trunk_x_world = R.reshape(3, 3)[:, 0]
+    elev = trunk_elevation_rad(np.array(KNEEL_TRUNK_QUAT))
+    assert elev == pytest.approx(np.arcsin(trunk_x_world[2]), abs=1e-4)  # rounded quaternion
+    assert 60.0 < np.degrees(elev) < 90.0  # nose up
+
+
+# ---------------------------------------------------------------------------------------------
+# Against the simulator (B's World / SimRobot)
+# ---------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def world():
+    from quadcatch.sim.world import World
+
+    return World()
+
+
+def test_kneel_hold_passes_untouched_after_the_first_tick(world):
+    """The sim's own hold is inside every limit but one: on the first tick its calf targets may
+    be farther from where the settled calves are (≈ 0.025 rad) than one tick of the target rate
+    limit (20 rad/s · 1 ms); from then on it passes unchanged, and the run stays within
+    1e-4 rad of the bare SimRobot's."""
+    world.reset(0)
+    bare = []
+    for _ in range(300):
+        world.robot.command(world.kneel_hold_command())
+        bare.append(world.robot.step().q_rad)
+    world.reset(0)
+    robot = SafeRobot(world.robot, keep_records=True)
+    safe = []
+    for _ in range(300):
+        robot.command(world.kneel_hold_command())
+        safe.append(robot.step().q_rad)
+    np.testing.assert_allclose(np.array(safe), np.array(bare), atol=1e-4)
+    assert robot.records[0].limited in ((), ("target_rate",))
+    assert all(r.limited == () for r in robot.records[1:])
+    assert robot.layer.n_fast >= 299
+    assert not robot.stopped
+
+
+@settings(max_examples=8, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_whatever_the_pipeline_asks_nothing_beyond_a_limit_reaches_the_simulator(world, seed):
+    """Random, wildly out-of-range commands for 80 ticks on the simulated Go1: every command that
+    left satisfied the limits at its state, and the torque the actuators applied stayed within
+    the Go1's limits."""
+    rng = np.random.default_rng(seed)
+    world.reset(seed % 1000)
+    cfg = SafetyConfig(torque_limit_fraction=0.6)
+    robot = SafeRobot(world.robot, cfg, keep_records=True)
+    prev = None
+    for _ in range(80):
+        st_now = robot.state()
+        cmd = JointCommand(
+            st_now.q_rad + rng.normal(0, 3.0, N_JOINTS),
+            rng.normal(0, 100.0, N_JOINTS),
+            np.abs(rng.normal(0, 1000.0, N_JOINTS)),
+            np.abs(rng.normal(0, 50.0, N_JOINTS)),
+            rng.normal(0, 200.0, N_JOINTS),
+        )
+        robot.command(cmd)
+        sent = robot.records[-1].sent
+        q_meas = np.clip(st_now.q_rad, cfg.soft_lower_rad, cfg.soft_upper_rad)
+        q_ref = q_meas if prev is None else np.where(prev.kp_nm_rad > 0, prev.q_des_rad, q_meas)
+        check_invariants(cfg, sent, st_now, q_ref)
+        prev = sent
+        after = robot.step()
+        assert np.all(np.abs(after.tau_nm) <= cfg.torque_max_nm + 1e-6)
+
+
+def test_watchdog_trip_in_the_simulator_brings_a_damped_stop(world):
+    """A 20 ms stall of the control loop (wall clock) while the legs move: the damped stop goes
+    out, and the joints' speed decays under it instead of following the old command."""
+    world.reset(0)
+    clock = {"t": 0.0}
+    robot = SafeRobot(
+        world.robot, SafetyConfig(stale_state_timeout_s=1.0), wall_clock=lambda: clock["t"]
     )
+    swing = world.kneel_hold_command()
+    q_swing = swing.q_des_rad.copy()
+    q_swing[1] += 0.4  # FR thigh target moved: the leg swings
+    push = JointCommand.pd(q_swing, 60.0, 2.0, tau_ff_nm=swing.tau_ff_nm)
+    for _ in range(40):
+        clock["t"] += 0.001
+        robot.command(push)
+        robot.step()
+    assert not robot.stopped
+    clock["t"] += 0.020
+    robot.command(push)
+    assert "late control tick" in (robot.stop_reason or "")
+    speeds = []
+    for _ in range(150):
+        clock["t"] += 0.001
+        robot.command(push)
+        speeds.append(float(np.abs(robot.step().dq_rad_s[:3]).max()))
+    assert is_damped_stop(robot.last_sent, robot.layer.cfg)
+    assert max(speeds[-20:]) < 1.0

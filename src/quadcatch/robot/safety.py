@@ -250,6 +250,25 @@ class SafetyLayer:
         self._last_tick_wall_s: float | None = None
         self.counts: dict[str, int] = dict.fromkeys(LIMIT_NAMES, 0)
         self.n_filtered = 0
+        self.n_fast = 0
+        c = self.cfg  # per-joint limits, computed once (the filter runs at 1 kHz)
+        self._tmax = c.torque_max_nm
+        self._vmax = c.velocity_max_rad_s
+        self._q_lo = c.soft_lower_rad
+        self._q_hi = c.soft_upper_rad
+        self._step = c.target_rate_max_rad_s * self.control_dt_s
+        self._kp_max = float(c.kp_max_nm_rad)
+        self._kd_max = float(c.kd_max_nms_rad)
+        self._limits = list(
+            zip(
+                self._q_lo.tolist(),
+                self._q_hi.tolist(),
+                self._vmax.tolist(),
+                self._tmax.tolist(),
+                self._step.tolist(),
+                strict=True,
+            )
+        )
 
     # -- state --------------------------------------------------------------------------------
     @property
@@ -302,12 +321,18 @@ class SafetyLayer:
     # -- watchdog -----------------------------------------------------------------------------
     def check_state(self, state: RobotState, now_s: float) -> None:
         """Trip on a non-finite or stale state (``now_s`` on the control clock)."""
-        for name in ("q_rad", "dq_rad_s", "tau_nm", "imu_quat_wxyz"):
-            a = np.asarray(getattr(state, name), dtype=float)
-            if not np.all(np.isfinite(a)):
-                self.trip(f"watchdog: non-finite {name} in the robot state")
-                return
-        if not math.isfinite(state.t_s):
+        # One sum per array: NaN and ±inf propagate through a sum of finite readings.
+        total = float(
+            state.q_rad.sum()
+            + state.dq_rad_s.sum()
+            + state.tau_nm.sum()
+            + state.imu_quat_wxyz.sum()
+        )
+        if not (math.isfinite(total) and math.isfinite(state.t_s)):
+            for name in ("q_rad", "dq_rad_s", "tau_nm", "imu_quat_wxyz"):
+                if not np.all(np.isfinite(getattr(state, name))):
+                    self.trip(f"watchdog: non-finite {name} in the robot state")
+                    return
             self.trip("watchdog: non-finite state time")
             return
         age = now_s - state.t_s
@@ -335,11 +360,71 @@ class SafetyLayer:
         return JointCommand(z, z, z, np.full(N_JOINTS, self.cfg.kd_stop_nms_rad), z)
 
     def filter(self, cmd: JointCommand, state: RobotState) -> FilterResult:
-        """The command that may leave, given the latest measured ``state``."""
+        """The command that may leave, given the latest measured ``state``.
+
+        A command already inside every limit leaves as it is (the common case, checked first);
+        anything else goes through :meth:`_limit`.
+        """
         self.n_filtered += 1
+        q = state.q_rad
+        dq = state.dq_rad_s
+        if self.stop_reason is None:
+            tau = self._passes(cmd, q, dq)
+            if tau is not None:
+                self.n_fast += 1
+                return FilterResult(cmd, tau, (), False, None)
+        return self._limit(cmd, np.asarray(q, dtype=float), np.asarray(dq, dtype=float))
+
+    def _passes(self, cmd: JointCommand, q: np.ndarray, dq: np.ndarray) -> np.ndarray | None:
+        """The torque at ``(q, dq)`` if ``cmd`` needs no change, else ``None``.
+
+        The same conditions as :meth:`_limit` changing nothing, joint by joint in plain Python
+        (twice as fast as a dozen numpy calls on 12-vectors; NaN fails every comparison).
+        """
+        kp_max, kd_max = self._kp_max, self._kd_max
+        prev = self._prev_q_des
+        q_l = q.tolist()
+        prev_l = q_l if prev is None else prev.tolist()
+        prev_on = self._prev_kp_active.tolist()
+        taus = []
+        new_prev = []
+        active = []
+        for qj, dqj, kp, kd, tff, qd, dqd, (lo, hi, vmax, tmax, step), pq, pon in zip(
+            q_l,
+            dq.tolist(),
+            cmd.kp_nm_rad.tolist(),
+            cmd.kd_nms_rad.tolist(),
+            cmd.tau_ff_nm.tolist(),
+            cmd.q_des_rad.tolist(),
+            cmd.dq_des_rad_s.tolist(),
+            self._limits,
+            prev_l,
+            prev_on,
+            strict=True,
+        ):
+            if kp > kp_max or kd > kd_max or not (lo <= qj <= hi) or not (-vmax <= dqj <= vmax):
+                return None
+            if kp > 0:
+                ref = pq if pon else qj
+                if not (lo <= qd <= hi) or not (-step <= qd - ref <= step):
+                    return None
+                new_prev.append(qd)
+                active.append(True)
+            else:
+                new_prev.append(qj)
+                active.append(False)
+            if kd > 0 and not (-vmax <= dqd <= vmax):
+                return None
+            tau = kp * (qd - qj) + kd * (dqd - dqj) + tff
+            if not (-tmax <= tau <= tmax) or not (-tmax <= tff <= tmax):
+                return None
+            taus.append(tau)
+        self._prev_q_des = np.array(new_prev)
+        self._prev_kp_active = np.array(active)
+        return np.array(taus)
+
+    def _limit(self, cmd: JointCommand, q: np.ndarray, dq: np.ndarray) -> FilterResult:
         cfg = self.cfg
-        q = np.asarray(state.q_rad, dtype=float)
-        dq = np.asarray(state.dq_rad_s, dtype=float)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
             self.trip("watchdog: non-finite joint state")
             q = np.nan_to_num(q)
@@ -349,30 +434,27 @@ class SafetyLayer:
         stopped = reason is not None
         if stopped:
             cmd = self.damped_stop()
+        q_lo, q_hi, vmax, tmax = self._q_lo, self._q_hi, self._vmax, self._tmax
 
-        kp = np.clip(cmd.kp_nm_rad, 0.0, cfg.kp_max_nm_rad)
-        kd = np.clip(cmd.kd_nms_rad, 0.0, cfg.kd_max_nms_rad)
+        kp = np.clip(cmd.kp_nm_rad, 0.0, self._kp_max)
+        kd = np.clip(cmd.kd_nms_rad, 0.0, self._kd_max)
         if np.any(kp != cmd.kp_nm_rad) or np.any(kd != cmd.kd_nms_rad):
             limited.add("gain")
 
-        q_des = np.clip(cmd.q_des_rad, cfg.soft_lower_rad, cfg.soft_upper_rad)
+        q_des = np.clip(cmd.q_des_rad, q_lo, q_hi)
         if np.any(q_des != cmd.q_des_rad) and np.any(kp[q_des != cmd.q_des_rad] > 0):
             limited.add("target_position")
         active = kp > 0
         # Rate limit from the previous target where the previous tick was a PD command, else
         # from the measured position (a switch from torque to PD starts where the joint is).
-        q_ref = np.clip(q, cfg.soft_lower_rad, cfg.soft_upper_rad)
+        q_ref = np.clip(q, q_lo, q_hi)
         if self._prev_q_des is not None:
             q_ref = np.where(self._prev_kp_active, self._prev_q_des, q_ref)
-        step = cfg.target_rate_max_rad_s * self.control_dt_s
-        q_rated = np.clip(q_des, q_ref - step, q_ref + step)
+        q_rated = np.clip(q_des, q_ref - self._step, q_ref + self._step)
         if np.any((q_rated != q_des) & active):
             limited.add("target_rate")
         q_des = np.where(active, q_rated, q_des)
-        self._prev_q_des = np.where(active, q_des, q)
-        self._prev_kp_active = active
 
-        vmax = cfg.velocity_max_rad_s
         dq_des = np.clip(cmd.dq_des_rad_s, -vmax, vmax)
         if np.any((dq_des != cmd.dq_des_rad_s) & (kd > 0)):
             limited.add("target_velocity")
@@ -383,23 +465,22 @@ class SafetyLayer:
         tau_safe = np.clip(tau, lo, hi)
         changed = tau_safe != tau
         if np.any(changed):
-            tmax = cfg.torque_max_nm
             if np.any(changed & ((tau > tmax) | (tau < -tmax))):
                 limited.add("torque")
-            if np.any(changed & ((q > cfg.soft_upper_rad) | (q < cfg.soft_lower_rad))):
+            if np.any(changed & ((q > q_hi) | (q < q_lo))):
                 limited.add("soft_position")
             if np.any(changed & (np.abs(dq) > vmax)):
                 limited.add("velocity")
         tau_ff = tau_ff + (tau_safe - tau)
-        tmax = cfg.torque_max_nm
         pure = np.abs(tau_ff) > tmax
         if np.any(pure):
             limited.add("pure_torque")
             kp = np.where(pure, 0.0, kp)
             kd = np.where(pure, 0.0, kd)
             tau_ff = np.where(pure, tau_safe, tau_ff)
-            self._prev_kp_active = kp > 0
-            self._prev_q_des = np.where(self._prev_kp_active, q_des, q)
+        active = kp > 0
+        self._prev_q_des = np.where(active, q_des, q)
+        self._prev_kp_active = active
         out = JointCommand(q_des, dq_des, kp, kd, tau_ff)
         for name in limited:
             self.counts[name] += 1
@@ -618,6 +699,8 @@ class SafeRobot:
     def step(self) -> RobotState:
         """Advance one tick; a stop that latched since the last command (a signal, a key) goes
         out before the tick."""
+        if self._t0_state is None:
+            self._t0_state = self.robot.state().t_s
         if self._layer.stopped and not self._stop_sent:
             state = self.robot.state()
             res = self._layer.filter(self._layer.damped_stop(), state)
