@@ -105,6 +105,9 @@ def plot_prediction(
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
         ax.grid(alpha=0.3)
+    y_mid = 0.5 * (float(np.min(p_obs[:, 1])) + float(np.max(p_obs[:, 1])))
+    half = max(0.15, 0.6 * float(np.ptp(p_obs[:, 1])))
+    axes[1].set_xlim(y_mid + half, y_mid - half)  # y to the left, seen from the thrower
     axes[0].invert_xaxis()  # the object flies towards −x, drawn left to right
     axes[0].set_title("side view (catch frame C)")
     axes[1].set_title("front view")

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -305,9 +305,6 @@ def figure5(
     import numpy as np
 
     from quadcatch.catching.episode_log import read_log
-    from quadcatch.conventions import X_OFFSET_M
-    from quadcatch.errors import ModelError
-    from quadcatch.estimation.ballistic import make_predictor
     from quadcatch.experiments.campaign import throw_seed
     from quadcatch.sim.episode import EpisodeConfig, TickObserver, run_episode
 
@@ -335,12 +332,55 @@ def figure5(
             log_ticks=False,
             observer=truth,
         )
-        log = read_log(log_path)
+        path = plot_episode_prediction(
+            log_path,
+            truth.t,
+            truth.p,
+            fig_dir / "fig5_prediction.png",
+            n_first=n_first,
+            title=f"Fig. 5: prediction from the first {n_first} vs all observations",
+            t_end_s=res.t_arrival_s,
+        )
+        n_used = sum(1 for f in read_log(log_path).frames if f["used"])
+    caption = (
+        f"One centre throw of object D (seed {s}, perception {perception}, GMM method): "
+        f"{'caught' if res.success else 'missed: ' + str(res.reason)}. The prediction "
+        f"from the first {n_first} observations against the one from all {n_used} "
+        "the predictor used, and the true path (grey)."
+    )
+    return ("Fig. 5: trajectory prediction", path, caption)
+
+
+def plot_episode_prediction(
+    log_path: str | Path,
+    t_true_s: Sequence[float],
+    p_true_C_m: Sequence[Any],
+    path: str | Path,
+    *,
+    n_first: int = 3,
+    title: str = "",
+    t_end_s: float | None = None,
+) -> Path:
+    """Fig. 5 for one logged episode: the paper's predictor (Sec. III-C) refitted on the first
+    ``n_first`` and on all the observations the episode's predictor used, against the true path
+    (``t_true_s``, ``p_true_C_m``, recorded after release).
+
+    Raises:
+        ModelError: fewer than ``n_first + 1`` observations were used.
+    """
+    import numpy as np
+
+    from quadcatch.catching.episode_log import read_log
+    from quadcatch.conventions import X_OFFSET_M
+    from quadcatch.errors import ModelError
+    from quadcatch.estimation.ballistic import make_predictor
+
+    log = read_log(log_path)
     used = [f["measurement"] for f in log.frames if f["used"]]
     if len(used) < n_first + 1:
         raise ModelError(
-            f"Fig. 5 needs ≥ {n_first + 1} used observations; the throw with seed "
-            f"{s} gave {len(used)}"
+            f"the prediction plot needs ≥ {n_first + 1} used observations; the episode in "
+            f"{log_path} used {len(used)}"
         )
     t_obs = np.array([m["t_capture_s"] for m in used], float)
     p_obs = np.array([m["p_C_m"] for m in used], float)
@@ -351,28 +391,21 @@ def figure5(
             pred.update(float(t), p)
         return lambda ts: np.array([pred.position(float(t)) for t in ts])
 
-    t_true, p_true = np.array(truth.t), np.array(truth.p)
-    t_end = float(res.t_arrival_s or t_obs[-1]) + 0.05
+    t_true, p_true = np.asarray(t_true_s, float), np.asarray(p_true_C_m, float)
+    t_end = float(t_end_s if t_end_s is not None else t_obs[-1]) + 0.05
     keep = t_true <= t_end
-    path = figures.plot_prediction(
-        fig_dir / "fig5_prediction.png",
+    return figures.plot_prediction(
+        path,
         t_obs,
         p_obs,
         fitted(n_first),
         fitted(len(t_obs)),
-        t_truth_s=t_true[keep],
-        p_truth_C_m=p_true[keep],
+        t_truth_s=t_true[keep] if keep.any() else None,
+        p_truth_C_m=p_true[keep] if keep.any() else None,
         n_first=n_first,
         x_offset_m=X_OFFSET_M,
-        title=f"Fig. 5: prediction from the first {n_first} vs all {len(t_obs)} observations",
+        title=title,
     )
-    caption = (
-        f"One centre throw of object D (seed {s}, perception {perception}, GMM method): "
-        f"{'caught' if res.success else 'missed: ' + str(res.reason)}. The prediction "
-        f"from the first {n_first} observations against the one from all {len(t_obs)} "
-        "the predictor used, and the true path (grey)."
-    )
-    return ("Fig. 5: trajectory prediction", path, caption)
 
 
 def figure6(fig_dir: Path) -> tuple[str, Path, str]:

@@ -1,0 +1,88 @@
+"""``quadcatch demo`` — the main job: one full simulated episode (stand up, throw, catch with the
+GMM method and the YOLO detector), its outcome printed, a video and a prediction plot written
+(:mod:`quadcatch.experiments.demo`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from quadcatch.cli._common import log, print_json
+from quadcatch.experiments.demo import DemoConfig, run_demo
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="one full episode: stand up, throw, catch (GMM + YOLO), video and plot",
+        description=(
+            "Stand up onto the rear legs, take a throw and catch it with the GMM method and "
+            "the shipped YOLO detector, in simulation. Writes OUT/demo.mp4 (external view "
+            "beside the onboard view with the detection box and the predicted trajectory), "
+            "OUT/prediction.png, OUT/episode.jsonl and OUT/result.json. A missing part "
+            "(stand-up artifact, GMM, detector) is an error naming how to make it."
+        ),
+    )
+    p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    p.add_argument("--seed", type=int, default=0, help="the throw's seed (default 0)")
+    p.add_argument("--method", default="gmm", help="catch method (default gmm)")
+    p.add_argument(
+        "--perception", choices=("yolo", "oracle"), default="yolo", help="yolo (default) or oracle"
+    )
+    p.add_argument("--object", default="D", help="thrown object A–D (default D)")
+    p.add_argument("--aim", default="center", help="aim preset or x,y,z (default center)")
+    p.add_argument("--no-standup", action="store_true", help="start kneeling (skip the stand-up)")
+    p.add_argument("--json", action="store_true", help="print the outcome as one JSON object")
+    p.set_defaults(func=handle)
+
+
+def handle(args: argparse.Namespace) -> int:
+    cfg = DemoConfig(
+        seed=args.seed,
+        method=args.method,
+        perception=args.perception,
+        object_name=args.object,
+        aim=args.aim,
+        standup=not args.no_standup,
+    )
+    res = run_demo(args.out, cfg)
+    ep = res.episode
+    outcome = {
+        "success": ep["success"],
+        "reason": ep["reason"],
+        "method": ep["method"],
+        "perception": ep["perception"],
+        "object": ep["object_name"],
+        "seed": ep["seed"],
+        "standup_success": None if res.standup is None else res.standup["success"],
+        "mean_power_w": ep["mean_power_w"],
+        "mean_power_mech_w": ep["mean_power_mech_w"],
+        "target_err_at_close_m": ep["target_err_at_close_m"],
+        "video": str(res.video),
+        "plot": str(res.plot),
+        "log": str(res.log),
+        "video_frames": res.frames,
+    }
+    if args.json:
+        print_json(outcome)
+        return 0
+    if res.standup is not None:
+        st = res.standup
+        print(
+            f"stand-up: {'ok' if st['success'] else 'FAILED'} ({st['reason']}), final pitch "
+            f"{st['final_pitch_deg']:.1f}° (target {st['target_pitch_deg']:.1f}°), height "
+            f"{st['final_height_m']:.3f} m"
+        )
+    verdict = "CAUGHT" if ep["success"] else f"missed ({ep['reason']})"
+    power = "–" if ep["mean_power_w"] is None else f"{ep['mean_power_w']:.1f} W"
+    err = ep["target_err_at_close_m"]
+    print(
+        f"catch: {verdict} — object {ep['object_name']}, method {ep['method']}, perception "
+        f"{ep['perception']}, seed {ep['seed']}; mean power {power}; target error at close "
+        f"{'–' if err is None else f'{100 * err:.1f} cm'}"
+    )
+    print(f"video: {res.video} ({res.frames} frames); plot: {res.plot}; log: {res.log}")
+    log(
+        f"replay the catch: quadcatch catch --method {ep['method']} --aim {args.aim} --object "
+        f"{ep['object_name']} --perception {ep['perception']} --seed {ep['seed']}"
+    )
+    return 0
