@@ -1,0 +1,162 @@
+"""Dataset: label decisions from masks (occlusion, border cuts, specks), the YOLO label format, the
+exact silhouette area, configuration errors, and a tiny rendered dataset (splits, held-out object
+and backgrounds, empty frames, determinism)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from quadcatch.errors import ConfigError, DataError, InputError
+from quadcatch.perception.camera import Intrinsics
+from quadcatch.perception.dataset import (
+    DatasetConfig,
+    label_from_mask,
+    make_dataset,
+    parse_objects,
+    parse_yolo_labels,
+    read_meta,
+    yolo_line,
+)
+from quadcatch.perception.dataset_render import (
+    TEST_BACKGROUNDS,
+    TRAIN_BACKGROUNDS,
+    procedural_texture,
+    silhouette_area_px,
+)
+
+
+def test_label_box_is_the_tight_visible_pixel_box():
+    mask = np.zeros((48, 64), bool)
+    mask[10:20, 30:45] = True
+    lab = label_from_mask(mask, silhouette_area_px=150.0)
+    assert lab.kind == "box" and lab.xyxy == (30.0, 10.0, 45.0, 20.0)
+    assert lab.n_visible_px == 150 and lab.visible_fraction == pytest.approx(1.0)
+
+
+def test_label_occluded_and_border_cut_objects():
+    mask = np.zeros((48, 64), bool)
+    mask[10:20, 30:45] = True
+    # a hand hides 60 % of the silhouette: still a box (the visible part) ...
+    assert label_from_mask(mask, 150.0 / 0.4).kind == "box"
+    # ... hiding 80 % makes it ambiguous (left out of the dataset)
+    assert label_from_mask(mask, 150.0 / 0.2).kind == "ambiguous"
+    # a sliver at the border: most of the silhouette lies outside the image
+    edge = np.zeros((48, 64), bool)
+    edge[10:20, 62:64] = True
+    assert label_from_mask(edge, 150.0).kind == "ambiguous"
+    # a speck: fine at full resolution, too small once down-scaled by 4
+    speck = np.zeros((48, 64), bool)
+    speck[5:9, 5:9] = True
+    assert label_from_mask(speck, 16.0).kind == "box"
+    assert label_from_mask(speck, 16.0, scale=0.25).kind == "ambiguous"
+    assert label_from_mask(np.zeros((4, 4), bool), 0.0).kind == "empty"
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.floats(0, 500),
+    st.floats(0, 300),
+    st.floats(1, 100),
+    st.floats(1, 100),
+    st.integers(16, 1280),
+    st.integers(16, 720),
+)
+def test_yolo_label_round_trip(x, y, w, h, width, height):
+    x2, y2 = min(x + w, width), min(y + h, height)
+    x, y = min(x, x2 - 0.5), min(y, y2 - 0.5)
+    if x < 0 or y < 0:
+        return
+    back = parse_yolo_labels(yolo_line((x, y, x2, y2), width, height), width, height)
+    np.testing.assert_allclose(back, [[x, y, x2, y2]], atol=1e-5 * max(width, height))
+
+
+def test_parse_labels_rejects_foreign_lines():
+    with pytest.raises(DataError, match="class cx cy w h"):
+        parse_yolo_labels("0 0.5 0.5 0.1\n", 64, 48, "x.txt")
+    with pytest.raises(DataError, match=r"x\.txt:2"):
+        parse_yolo_labels("0 0.5 0.5 0.1 0.1\nbox 1 2 3 4\n", 64, 48, "x.txt")
+    assert parse_yolo_labels("", 64, 48).shape == (0, 4)
+
+
+def test_silhouette_area_of_a_face_on_box_is_its_projected_rectangle():
+    K = Intrinsics(fx=500.0, fy=500.0, ppx=320.0, ppy=240.0, width=640, height=480)
+    # face-on at 2 m: the front face (0.1 × 0.06 m) at z = 2 − 0.025 hides the back face
+    area = silhouette_area_px((0.1, 0.06, 0.05), np.array([0.0, 0.0, 2.0]), np.eye(3), K)
+    expected = (0.1 * 500 / 1.975) * (0.06 * 500 / 1.975)
+    assert area == pytest.approx(expected, rel=1e-9)
+    # behind the camera: no silhouette
+    assert silhouette_area_px((0.1, 0.06, 0.05), np.array([0.0, 0.0, -1.0]), np.eye(3), K) == 0.0
+
+
+def test_background_families_are_disjoint_and_render():
+    assert not set(TRAIN_BACKGROUNDS) & set(TEST_BACKGROUNDS)
+    rng = np.random.default_rng(0)
+    for fam in (*TRAIN_BACKGROUNDS[1:], *TEST_BACKGROUNDS):
+        img = procedural_texture(fam, rng, 32)
+        assert img.shape == (32, 32, 3) and img.dtype == np.uint8
+    with pytest.raises(ValueError, match="unknown background family"):
+        procedural_texture("marble", rng)
+
+
+def test_dataset_config_errors():
+    with pytest.raises(ConfigError, match="both training and test"):
+        DatasetConfig(objects=("A", "D"))
+    with pytest.raises(ConfigError, match="unknown object"):
+        DatasetConfig(objects=("Z",))
+    with pytest.raises(ConfigError, match="multiple of 32"):
+        DatasetConfig(imgsz=300)
+    with pytest.raises(ConfigError, match="sum"):
+        DatasetConfig(split_fractions=(0.5, 0.2, 0.2))
+    with pytest.raises(ConfigError, match="comma-separated"):
+        parse_objects("A,,X")
+    assert parse_objects("a, b") == ("A", "B")
+    assert DatasetConfig(n_images=100).split_counts() == {"train": 70, "val": 15, "test": 15}
+
+
+def _digest(root) -> str:
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*")):
+        if p.is_file() and p.name not in ("dataset.json", "data.yaml"):  # absolute paths, time
+            h.update(p.relative_to(root).as_posix().encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def test_tiny_rendered_dataset_splits_and_determinism(tmp_path):
+    cfg = DatasetConfig(
+        n_images=12, seed=3, imgsz=64, width=128, height=96, frames_per_throw=3, empty_fraction=0.2
+    )
+    s1 = make_dataset(cfg, tmp_path / "a")
+    counts = cfg.split_counts()
+    for split, n in counts.items():
+        assert s1["splits"][split]["images"] == n
+        assert len(list((tmp_path / "a" / "images" / split).glob("*.png"))) == n
+        assert len(list((tmp_path / "a" / "labels" / split).glob("*.txt"))) == n
+    train = read_meta(tmp_path / "a", "train")
+    test = read_meta(tmp_path / "a", "test")
+    assert {r["object"] for r in train} <= {"A", "B", "C"}
+    assert {r["object"] for r in test} == {"D"}
+    assert {r["background"] for r in test} <= set(TEST_BACKGROUNDS)
+    assert {r["background"] for r in train} <= set(TRAIN_BACKGROUNDS)
+    assert sum(r["kind"] == "empty" for r in train) == round(counts["train"] * 0.2)
+    for r in train:  # labels agree with the meta records, empty frames have empty label files
+        text = (tmp_path / "a" / r["image"].replace("images", "labels")).with_suffix(".txt")
+        boxes = parse_yolo_labels(text.read_text(), 64, 48)
+        assert len(boxes) == (r["kind"] == "box")
+        if r["kind"] == "box":
+            np.testing.assert_allclose(boxes[0], r["box_xyxy"], atol=1e-3)
+    assert all("depth" in r for r in test)  # test frames carry depth for the locator
+    yaml = (tmp_path / "a" / "data.yaml").read_text()
+    assert "names:\n  0: box" in yaml and "test: images/test" in yaml
+    json.loads((tmp_path / "a" / "dataset.json").read_text())
+    # same seed, same bytes
+    make_dataset(cfg, tmp_path / "b")
+    assert _digest(tmp_path / "a") == _digest(tmp_path / "b")
+    with pytest.raises(InputError, match="not empty"):
+        make_dataset(cfg, tmp_path / "a")
