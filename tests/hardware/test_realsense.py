@@ -61,7 +61,7 @@ def measure(frame, mask) -> np.ndarray:
 def rendered():
     """Ten frames of the simulator's onboard camera (RGB + depth through the sensor model) while
     object B flies towards the kneeling robot."""
-    ccfg = CameraConfig(width=320, height=240, latency_s=LATENCY_S)
+    ccfg = CameraConfig(width=320, height=240, latency_s=LATENCY_S, tilt_deg=10.0)
     world = World(extras=[lambda s: add_object(s, "B"), camera_extra(ccfg), lambda s: add_scene(s)])
     world.reset(0)
     jnt = world.model.joint(OBJECT_JOINT)
@@ -279,16 +279,16 @@ def test_config_errors_named():
 
 
 def test_calibration_file_round_trip(tmp_path, rendered):
-    _, frames, _ = rendered
-    mount = CameraMount(tilt_deg=10.0, position_C_m=(0.05, 0.0, 0.28))
+    ccfg, frames, _ = rendered
+    mount = CameraMount(tilt_deg=ccfg.tilt_deg, position_C_m=(0.05, 0.0, 0.28))
     p = tmp_path / "cal.toml"
     p.write_text(mount.to_toml())
     back = CameraMount.from_toml(p)
     assert back == mount
     np.testing.assert_allclose(
-        back.pose().T, CameraPose.from_tilt(np.radians(10.0), (0.05, 0, 0.28)).T
+        back.pose().T, CameraPose.from_tilt(np.radians(ccfg.tilt_deg), (0.05, 0, 0.28)).T
     )
-    # The simulated camera's orientation at rest is the tilt-10° mount (the paper's θ case).
+    # The simulated camera's orientation at rest is the tilt-θ mount (the paper's simple case).
     R_sim = frames[0].T_C_cam[:3, :3]
     cos = (np.trace(back.pose().R_C_cam.T @ R_sim) - 1) / 2
     assert np.degrees(np.arccos(np.clip(cos, -1, 1))) < 1.0
