@@ -15,6 +15,7 @@ from onnx import TensorProto, helper, numpy_helper
 from quadcatch.errors import ArtifactError, ConfigError, InputError
 from quadcatch.perception.detector import (
     LETTERBOX_PAD_VALUE,
+    SHIPPED_INPUT_HW,
     Detection,
     DetectorConfig,
     OnnxYoloDetector,
@@ -194,8 +195,7 @@ def test_detector_rejects_missing_or_foreign_models(tmp_path):
     with pytest.raises(ArtifactError, match="not a loadable ONNX model"):
         OnnxYoloDetector(junk)
     dyn = constant_model(tmp_path / "g.onnx", head([(10, 10, 4, 4)], [0.9]), None)
-    with pytest.raises(ConfigError, match="input_hw"):
-        OnnxYoloDetector(dyn)
+    assert OnnxYoloDetector(dyn).input_hw == SHIPPED_INPUT_HW  # dynamic: the shipped input
     fixed = constant_model(tmp_path / "h.onnx", head([(10, 10, 4, 4)], [0.9]), (192, 320))
     with pytest.raises(ConfigError, match="dynamic axes"):
         OnnxYoloDetector(fixed, DetectorConfig(input_hw=(256, 448)))

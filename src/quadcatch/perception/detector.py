@@ -33,6 +33,10 @@ from quadcatch.errors import ArtifactError, ConfigError, InputError
 
 LETTERBOX_PAD_VALUE: Final[int] = 114  # ultralytics' grey padding
 STRIDE_PX: Final[int] = 32  # YOLOv8's largest stride: input sides must be multiples of it
+#: The shipped model's input (height, width): a 640×480 frame letterboxed to 320×240, padded to
+#: 256 (multiples of 32); the crop window keeps the same size (docs/detector.md has the numbers).
+SHIPPED_INPUT_HW: Final[tuple[int, int]] = (256, 320)
+SHIPPED_CROP_HW: Final[tuple[int, int]] = (256, 320)
 
 
 @dataclass(frozen=True)
@@ -79,7 +83,8 @@ class DetectorConfig:
         iou_threshold: NMS IoU above which the weaker of two boxes is dropped.
         max_detections: at most this many boxes are returned, best first.
         input_hw: model input ``(height, width)`` [px] for a model exported with dynamic axes;
-            ``None`` → the model's own fixed input shape. Both sides multiples of 32.
+            ``None`` → the model's own fixed input shape, or :data:`SHIPPED_INPUT_HW` for a
+            dynamic one. Both sides multiples of 32.
         crop_hw: size ``(height, width)`` [px] of the full-resolution window of crop mode;
             ``None`` → the same as the input.
         intra_op_threads: ONNX Runtime intra-op threads (this machine has 2 cores).
@@ -310,10 +315,7 @@ class OnnxYoloDetector:
         elif fixed:
             self.input_hw = (int(shape[2]), int(shape[3]))
         else:
-            raise ConfigError(
-                f"{self.model_path} has dynamic input axes: set DetectorConfig.input_hw, "
-                "e.g. (192, 320)"
-            )
+            self.input_hw = SHIPPED_INPUT_HW  # dynamic axes: the shipped configuration's input
         self.dynamic = not fixed
         self.crop_hw: tuple[int, int] = (
             (int(self.cfg.crop_hw[0]), int(self.cfg.crop_hw[1]))
@@ -384,12 +386,6 @@ class OnnxYoloDetector:
         ]
 
 
-#: The shipped model's input (height, width): a 640×480 frame letterboxed to 320×240, padded to
-#: 256 (multiples of 32); the crop window keeps the same size (docs/detector.md has the numbers).
-SHIPPED_INPUT_HW: Final[tuple[int, int]] = (256, 320)
-SHIPPED_CROP_HW: Final[tuple[int, int]] = (256, 320)
-
-
 def shipped_model_path() -> Path:
     """The ONNX model shipped in :mod:`quadcatch.perception.models`."""
     return Path(__file__).resolve().parent / "models" / "quadcatch_yolov8n.onnx"
@@ -398,5 +394,5 @@ def shipped_model_path() -> Path:
 def load_shipped_detector(cfg: DetectorConfig | None = None) -> OnnxYoloDetector:
     """The shipped detector with its shipped configuration (``models/TRAINING.md``)."""
     if cfg is None:
-        cfg = DetectorConfig(input_hw=SHIPPED_INPUT_HW, crop_hw=SHIPPED_CROP_HW)
+        cfg = DetectorConfig(crop_hw=SHIPPED_CROP_HW)
     return OnnxYoloDetector(shipped_model_path(), cfg)

@@ -181,8 +181,6 @@ def evaluate(
         raise InputError(f"split {cfg.split!r} of {data} has no images")
     model = Path(model_path) if model_path is not None else shipped_model_path()
     base = DetectorConfig(intra_op_threads=cfg.threads, input_hw=cfg.input_hw)
-    if cfg.input_hw is None:
-        base = _shipped_config(model, base)
     op_conf = cfg.conf_threshold if cfg.conf_threshold is not None else base.conf_threshold
     det_all = OnnxYoloDetector(model, _replace(base, conf_threshold=0.001, max_detections=100))
     det_op = OnnxYoloDetector(model, _replace(base, conf_threshold=op_conf))
@@ -310,18 +308,6 @@ def _replace(cfg: DetectorConfig, **kw: Any) -> DetectorConfig:
     import dataclasses
 
     return dataclasses.replace(cfg, **kw)
-
-
-def _shipped_config(model: Path, base: DetectorConfig) -> DetectorConfig:
-    """For a dynamic-axes model without an explicit input size: the shipped input size."""
-    import onnxruntime as ort
-
-    shape = ort.InferenceSession(str(model), providers=["CPUExecutionProvider"]).get_inputs()[0]
-    if all(isinstance(s, int) for s in shape.shape[2:]):
-        return base
-    from quadcatch.perception.detector import SHIPPED_INPUT_HW
-
-    return _replace(base, input_hw=SHIPPED_INPUT_HW)
 
 
 def format_report(res: dict[str, Any]) -> str:
