@@ -1,0 +1,244 @@
+"""The pipeline's frame-rate logic and timing rules, with a scripted camera and locator (no
+simulator): a measurement acts only once usable, rejected ones never feed the predictor, the
+throw-start gate, exact targets on a noiseless parabola, the log and its errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from quadcatch.catching.controller import CatchController, CatchControllerConfig
+from quadcatch.catching.episode_log import EpisodeLog, read_log, replay
+from quadcatch.catching.pipeline import (
+    CatchEstimator,
+    CatchPipeline,
+    PipelineConfig,
+    build_predictor,
+    build_selector,
+    build_throw_start,
+    load_gmm,
+    measurement_dict,
+    measurement_from_dict,
+)
+from quadcatch.conventions import GRAVITY_M_S2
+from quadcatch.errors import ArtifactError, ConfigError, DataError, InputError
+from quadcatch.perception.camera import Intrinsics
+from quadcatch.perception.frame import Frame
+from quadcatch.perception.measurement import Measurement
+from quadcatch.robot.go1_constants import KNEEL_TRUNK_QUAT, kneel_q
+from quadcatch.robot.interface import JointCommand, RobotState
+
+K = Intrinsics.from_hfov(640, 480, 90.0)
+P0 = np.array([2.0, 0.05, 0.45])
+V0 = np.array([-4.0, -0.1, 1.0])
+T_RELEASE = 0.2
+
+
+def truth(t: float) -> np.ndarray:
+    """At rest in the hand until T_RELEASE, then a noiseless parabola (paper Sec. III-C)."""
+    if t < T_RELEASE:
+        return P0.copy()
+    tau = t - T_RELEASE
+    return P0 + V0 * tau + np.array([0.0, 0.0, -0.5 * GRAVITY_M_S2 * tau * tau])
+
+
+class ScriptedCamera:
+    """Frames every 1/30 s with the truth, delivered ``latency_s`` after capture."""
+
+    def __init__(self, latency_s: float) -> None:
+        self.latency_s = latency_s
+        self.k = 0
+        self.intrinsics = K
+
+    def frames_until(self, t_s: float) -> list[Frame]:
+        out = []
+        while self.k / 30.0 + self.latency_s <= t_s + 1e-12:
+            tc = self.k / 30.0
+            out.append(Frame(self.k, tc, tc + self.latency_s, None, None, K, np.eye(4),
+                             truth_p_C_m=truth(tc)))  # fmt: skip
+            self.k += 1
+        return out
+
+    def close(self) -> None: ...
+
+
+class TruthLocator:
+    """Exact truth; every ``reject_every``-th frame rejected (no depth)."""
+
+    name = "truth"
+
+    def __init__(self, processing_time_s: float = 0.0, reject_every: int = 0) -> None:
+        self.processing_time_s = processing_time_s
+        self.reject_every = reject_every
+
+    def locate(self, frame: Frame) -> Measurement:
+        if self.reject_every and frame.index % self.reject_every == 0:
+            return Measurement.rejected(frame.t_capture_s, frame.t_available_s, "no_depth")
+        return Measurement(frame.t_capture_s, frame.t_available_s, p_C_m=frame.truth_p_C_m,
+                           source=self.name)  # fmt: skip
+
+
+class BoxWorkspace:
+    nominal_center_C = np.array([0.22, 0.0, -0.07])
+
+    def nearest_reachable(self, p: np.ndarray, closed: bool) -> np.ndarray:
+        return np.clip(p, [0.12, -0.15, -0.3], [0.38, 0.15, 0.3])
+
+
+def _state(t: float) -> RobotState:
+    z = np.zeros(12)
+    return RobotState(t, kneel_q(), z, z, np.array(KNEEL_TRUNK_QUAT), np.zeros(3), np.zeros(3))
+
+
+def _T0() -> np.ndarray:
+    from quadcatch.catching.controller import quat_wxyz_to_matrix
+
+    T = np.eye(4)
+    T[:3, :3] = quat_wxyz_to_matrix(np.array(KNEEL_TRUNK_QUAT))
+    T[:3, 3] = -T[:3, :3] @ np.array([0.1881, 0.0, 0.0])
+    return T
+
+
+def _pipeline(method="plane", latency=0.05, processing=None, locator=None, log=None):
+    cfg = PipelineConfig(method=method, processing_time_s=processing)
+    est = CatchEstimator(
+        build_predictor("paper"),
+        build_selector(method, x_offset_m=0.25, center_C_m=BoxWorkspace.nominal_center_C),
+        build_throw_start(cfg.throw_start_speed_m_s, cfg.throw_start_confirm_pairs),
+    )
+    ctl = CatchController(CatchControllerConfig(t_thresh_s=0.1), BoxWorkspace(),
+                          lambda s: JointCommand.pd(kneel_q(), 60.0, 2.0))  # fmt: skip
+    pipe = CatchPipeline(ScriptedCamera(latency), locator or TruthLocator(0.012), est, ctl, cfg,
+                         log=log)  # fmt: skip
+    pipe.reset(_state(0.0), _T0())
+    return pipe
+
+
+def _run(pipe: CatchPipeline, t_end: float = 0.9) -> None:
+    for i in range(round(t_end * 1000)):
+        pipe.tick(_state(i * 1e-3))
+
+
+def test_a_measurement_acts_only_once_usable():
+    pipe = _pipeline(latency=0.05, processing=0.02)
+    _run(pipe)
+    assert pipe.outcomes
+    for o in pipe.outcomes:
+        m = o.measurement
+        assert m.t_available_s == pytest.approx(m.t_capture_s + 0.05 + 0.02)
+        assert o.t_processed_s >= m.t_available_s - 1e-12
+        assert o.t_processed_s < m.t_available_s + 1e-3  # at the first tick it is allowed
+    # no target before the first capture + latency + processing
+    assert pipe.first_target_t_s is not None
+    assert pipe.first_target_t_s >= 0.0 + 0.05 + 0.02
+
+
+def test_processing_time_defaults_to_the_locators_median():
+    pipe = _pipeline(latency=0.0, processing=None, locator=TruthLocator(0.012))
+    assert pipe.processing_time_s == 0.012
+    _run(pipe, 0.2)
+    o = pipe.outcomes[0]
+    assert o.measurement.t_available_s == pytest.approx(o.measurement.t_capture_s + 0.012)
+
+
+def test_throw_start_gate_and_rejections():
+    pipe = _pipeline(locator=TruthLocator(0.0, reject_every=4))
+    _run(pipe)
+    still = [o for o in pipe.outcomes if o.measurement.t_capture_s < T_RELEASE - 1e-9]
+    assert still and not any(o.used for o in still)  # at rest in the hand: never used
+    rejected = [o for o in pipe.outcomes if not o.measurement.ok]
+    assert rejected and not any(o.used for o in rejected)
+    assert any(o.used for o in pipe.outcomes)
+
+
+def test_noiseless_parabola_gives_the_exact_plane_target():
+    pipe = _pipeline(method="plane", latency=0.05, processing=0.0)
+    _run(pipe)
+    last = [o for o in pipe.outcomes if o.target_position_C_m is not None][-1]
+    t_hit = T_RELEASE + (0.25 - P0[0]) / V0[0]
+    assert last.target_t_s == pytest.approx(t_hit, abs=1e-6)
+    assert np.allclose(last.target_position_C_m, truth(t_hit), atol=2e-3)
+    assert pipe.controller.closed
+    assert pipe.controller.t_close_s == pytest.approx(t_hit - 0.1, abs=1.01e-3)
+
+
+def test_log_round_trip_and_exact_replay(tmp_path):
+    header = {"pipeline": {"method": "plane", "predictor": "paper", "x_offset_m": 0.25,
+                           "throw_start_speed_m_s": 1.5, "throw_start_confirm_pairs": 2},
+              "center_C_m": BoxWorkspace.nominal_center_C.tolist(), "gmm": None}  # fmt: skip
+    path = tmp_path / "log.jsonl"
+    log = EpisodeLog(path, header)
+    pipe = _pipeline(log=log)
+    _run(pipe, 0.7)
+    log.result({"t_close_s": pipe.controller.t_close_s})
+    log.close()
+    back = read_log(path)
+    assert len(back.frames) == len(pipe.outcomes) and len(back.ticks) == 700
+    assert replay(back).exact
+    assert not replay(back, method="min-distance").exact
+
+
+def test_measurement_dict_round_trip():
+    m = Measurement(0.1, 0.2, p_C_m=np.array([1.0, 2.0, 3.0]), cov_C_m2=np.eye(3) * 1e-4,
+                    source="oracle", pixel_uv=(1.5, 2.5))  # fmt: skip
+    back = measurement_from_dict(json.loads(json.dumps(measurement_dict(m))))
+    assert np.array_equal(back.p_C_m, m.p_C_m) and np.array_equal(back.cov_C_m2, m.cov_C_m2)
+    r = measurement_from_dict(measurement_dict(Measurement.rejected(0.1, 0.2, "no_depth")))
+    assert r.reason == "no_depth" and r.p_C_m is None
+
+
+@pytest.mark.parametrize(
+    "text, msg",
+    [
+        ("", "empty episode log"),
+        ("not json\n", "not a JSON line"),
+        ('{"type": "frame"}\n', "header"),
+        ('{"type": "header", "format": "quadcatch-episode-log", "version": 99}\n', "version"),
+        ('{"type": "header", "format": "quadcatch-episode-log", "version": 1}\n'
+         '{"type": "frame", "t_processed_s": 0.1}\n', "malformed frame"),
+        ('{"type": "header", "format": "quadcatch-episode-log", "version": 1}\n'
+         '{"type": "weird"}\n', "unknown record type"),
+    ],
+)  # fmt: skip
+def test_corrupt_logs_are_refused_with_their_line(tmp_path, text, msg):
+    p = tmp_path / "bad.jsonl"
+    p.write_text(text, encoding="utf-8")
+    with pytest.raises(DataError, match=msg):
+        read_log(p)
+    with pytest.raises(DataError, match="does not exist"):
+        read_log(tmp_path / "missing.jsonl")
+
+
+def test_bad_pipeline_settings():
+    with pytest.raises(ConfigError, match="unknown catch method"):
+        PipelineConfig(method="nearest")
+    with pytest.raises(ConfigError, match="unknown predictor"):
+        PipelineConfig(predictor="kalman")
+    with pytest.raises(ConfigError):
+        PipelineConfig(processing_time_s=-0.01)
+    with pytest.raises(InputError, match="cannot import"):
+        build_selector("nosuchpkg.mod:Cls", x_offset_m=0.25, center_C_m=np.zeros(3))
+    with pytest.raises(ConfigError, match="needs a reach GMM"):
+        build_selector("gmm", x_offset_m=0.25, center_C_m=np.zeros(3))
+
+
+def test_user_method_by_import_path():
+    sel = build_selector("quadcatch.catching.selection:PlaneIntersection", x_offset_m=0.25,
+                         center_C_m=np.zeros(3))  # fmt: skip
+    assert hasattr(sel, "select")
+    assert PipelineConfig(method="quadcatch.catching.selection:PlaneIntersection")
+
+
+def test_missing_and_malformed_gmm_files(tmp_path):
+    with pytest.raises(ArtifactError, match="does not exist"):
+        load_gmm(tmp_path / "nope.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json", encoding="utf-8")
+    with pytest.raises(ArtifactError):
+        load_gmm(bad)
+    wrong = tmp_path / "wrong.json"
+    wrong.write_text(json.dumps({"format": "something else"}), encoding="utf-8")
+    with pytest.raises(ArtifactError):
+        load_gmm(wrong)
