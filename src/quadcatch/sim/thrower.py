@@ -390,12 +390,19 @@ class FlightModel:
         self, p0: np.ndarray, v0: np.ndarray, quat0: np.ndarray, spin_C: np.ndarray, t_s: float
     ) -> np.ndarray:
         """Position ``t_s`` after release, linearly interpolated between physics steps (as
-        :func:`path_position_at` interpolates the world's recorded path)."""
+        :func:`plane_crossing` interpolates the world's recorded path)."""
+        m, d = self._sim()
         h = self.timestep_s
         n = math.floor(t_s / h + 1e-12)
-        ps, _ = self.simulate(p0, v0, quat0, spin_C, n + 1)
-        a = t_s / h - n
-        return np.asarray((1 - a) * ps[n] + a * ps[n + 1])
+        mujoco.mj_resetData(m, d)
+        set_free_state(d, 0, 0, p0, quat0, v0, spin_C)
+        if n > 0:
+            mujoco.mj_step(m, d, nstep=n)
+        a = np.array(d.qpos[:3])
+        mujoco.mj_step(m, d)
+        b = np.array(d.qpos[:3])
+        f = t_s / h - n
+        return np.asarray((1 - f) * a + f * b)
 
     def solve_velocity(
         self,

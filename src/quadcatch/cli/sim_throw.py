@@ -1,0 +1,125 @@
+"""``quadcatch sim throw`` — one throw at the kneeling robot (nobody catches it).
+
+A thin shell over :func:`quadcatch.sim.throw_run.run_throw`: the robot holds the kneeling pose
+while the thrower's hand carries the object along its arc and releases it towards the aim;
+``--csv`` writes the object's true track in C at the onboard camera's frame times (hand phase
+included; readable by ``quadcatch predict``), ``--video`` an external view, ``--onboard-video``
+what the onboard camera sees (RGB beside colourised depth), ``--json`` one JSON object with at
+least ``release_t``, ``flight_time_s``, ``arrival_point`` and ``trunk_pitch_drift_deg``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+
+if "mujoco" not in sys.modules and not (
+    os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+):
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering unless the user chose
+
+from quadcatch.cli._common import log, print_json
+from quadcatch.conventions import AIM_PRESETS, OBJECTS
+from quadcatch.errors import InputError
+
+
+def add_parser(simsub: argparse._SubParsersAction) -> None:
+    p = simsub.add_parser(
+        "throw",
+        help="throw an object at the kneeling robot; track CSV, videos, arrival point",
+        description=(
+            "The simulated Go1 kneels and holds still while a thrower releases an object 2 m in "
+            "front of it towards an aim point (presets from the robot's workspace, or x,y,z in "
+            "the catch frame C). Same seed, same throw, bit for bit."
+        ),
+    )
+    p.add_argument(
+        "--aim",
+        default="center",
+        help=f"aim preset ({', '.join(AIM_PRESETS)}) or 'x,y,z' in C [m] (default center)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the throw and the sensor noise (0)")
+    p.add_argument("--object", default="B", help=f"object {', '.join(sorted(OBJECTS))} (default B)")
+    p.add_argument("--no-drag", action="store_true", help="switch air drag off")
+    p.add_argument("--exact", action="store_true", help="no scatter, jitter or spin (on the aim)")
+    p.add_argument("--flight-time", type=float, default=None, help="mean flight time [s] (0.45)")
+    p.add_argument("--video", metavar="FILE", help="external-view MP4")
+    p.add_argument("--onboard-video", metavar="FILE", help="onboard RGB | depth MP4")
+    p.add_argument("--resolution", default="640x480", help="onboard camera WxH (640x480)")
+    p.add_argument("--csv", metavar="FILE", help="write the true track t,x,y,z in C")
+    p.add_argument("--after", type=float, default=0.5, help="simulate this long after arrival [s]")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=run)
+
+
+def _resolution(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InputError(f"--resolution must look like 640x480, got {text!r}") from None
+    if w <= 0 or h <= 0 or w > 1280 or h > 720:
+        raise InputError(f"--resolution must be within 1x1 … 1280x720, got {text!r}")
+    return w, h
+
+
+def run(args: argparse.Namespace) -> int:
+    from quadcatch.sim.render import CameraConfig
+    from quadcatch.sim.throw_run import ThrowRunConfig, run_throw, write_track_csv
+    from quadcatch.sim.thrower import ThrowConfig
+
+    if args.object not in OBJECTS:
+        raise InputError(
+            f"unknown object {args.object!r}; choose one of {', '.join(sorted(OBJECTS))}"
+        )
+    tc = ThrowConfig(object=args.object, drag=not args.no_drag)
+    if args.flight_time is not None:
+        if not args.flight_time > 0:
+            raise InputError(f"--flight-time must be > 0 s, got {args.flight_time}")
+        half = min(tc.flight_time_half_width_s, 0.5 * args.flight_time)
+        tc = dataclasses.replace(tc, flight_time_s=args.flight_time, flight_time_half_width_s=half)
+    if args.exact:
+        tc = tc.exact()
+    w, h = _resolution(args.resolution)
+    cfg = ThrowRunConfig(
+        throw=tc,
+        aim=args.aim,
+        seed=args.seed,
+        camera=CameraConfig(width=w, height=h),
+        after_arrival_s=args.after,
+        external_video=args.video,
+        onboard_video=args.onboard_video,
+    )
+    result = run_throw(cfg)
+    if args.csv:
+        write_track_csv(args.csv, result.track)
+    out = result.to_dict()
+    out["seed"] = args.seed
+    out["csv"] = args.csv
+    if args.json:
+        print_json(out)
+    else:
+        a = result.arrival_point
+        where = (
+            "did not reach the catch plane"
+            if a is None
+            else (
+                f"crossed x = {a[0]:.2f} m at y = {a[1]:+.3f}, z = {a[2]:+.3f} m (t = "
+                f"{result.arrival_t_s:.3f} s)"
+            )
+        )
+        print(
+            f"object {out['object']} aimed {out['aim']} {[round(v, 3) for v in out['aim_C']]}: "
+            f"released at t = {out['release_t']:.3f} s, flight {out['flight_time_s']:.3f} s, "
+            f"{where}; trunk pitch drift {result.trunk_pitch_drift_deg:.3f}°; "
+            f"{result.frames} frames, {result.sim_s:.2f} s simulated in {result.wall_s:.2f} s"
+        )
+        for what, path in (
+            ("track", args.csv),
+            ("video", args.video),
+            ("onboard video", args.onboard_video),
+        ):
+            if path:
+                log(f"wrote {what} {path}")
+    return 0
