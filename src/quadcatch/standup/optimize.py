@@ -29,6 +29,7 @@ solved by IPOPT through CasADi (seed paper Sec. III-A, Eq. (1)).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -39,7 +40,18 @@ import numpy as np
 from quadcatch.config import require, require_non_negative, require_positive
 from quadcatch.conventions import STANDUP_GRID_DT_S
 from quadcatch.errors import ModelError
-from quadcatch.standup.planar_model import IRC, IRT, ITH, IX, IZ, JOINT_COORDS, NQ, NU, PlanarModel
+from quadcatch.standup.planar_model import (
+    IRC,
+    IRT,
+    ITH,
+    IX,
+    IZ,
+    JOINT_COORDS,
+    NQ,
+    NU,
+    PlanarModel,
+    PlanarParams,
+)
 
 PHASE_ALL_FEET = 0
 PHASE_REAR_FEET = 1
@@ -57,6 +69,14 @@ class StandupOptConfig:
         t_knees_s: duration of the last phase, rear feet and rear knees on the ground, ending at
             rest in static equilibrium [s].
         knee_touchdown_speed_m_s: the largest speed of the knee contact point at touchdown [m/s].
+        com_behind_m: from ``com_behind_after_s`` after the front feet lift off, the whole-body
+            COM stays at least this far behind the rear feet [m], so that a tracking error
+            tips the robot back onto its knees (the safe side) rather than forward.
+        com_behind_after_s: see ``com_behind_m`` [s].
+        torque_fraction: the plan may use this fraction of the Go1 torque limits, leaving the
+            rest to the tracking feedback.
+        foot_sink_m: how deep the soft feet sink into the floor [m]; None = measure it in the
+            simulation model (:func:`quadcatch.standup.simulate.measure_foot_sink`).
         friction_mu: friction-cone coefficient μ (≤ the smallest floor friction expected).
         min_normal_force_n: minimum normal force of each active lumped contact [N].
         front_clearance_m: the front feet's minimum height after lift-off, reached linearly over
@@ -73,9 +93,13 @@ class StandupOptConfig:
 
     dt_s: float = STANDUP_GRID_DT_S
     t_all_feet_s: float = 0.40
-    t_rear_feet_s: float = 0.60
+    t_rear_feet_s: float = 0.40
     t_knees_s: float = 0.20
     knee_touchdown_speed_m_s: float = 0.3
+    foot_sink_m: float | None = None
+    com_behind_m: float = 0.05
+    torque_fraction: float = 0.8
+    com_behind_after_s: float = 0.15
     friction_mu: float = 0.5
     min_normal_force_n: float = 5.0
     front_clearance_m: float = 0.03
@@ -102,6 +126,8 @@ class StandupOptConfig:
         for name in (
             "min_normal_force_n",
             "front_clearance_m",
+            "com_behind_m",
+            "com_behind_after_s",
             "w_height",
             "w_pitch",
             "w_energy",
@@ -109,6 +135,10 @@ class StandupOptConfig:
             "w_velocity",
         ):
             require_non_negative(f"StandupOptConfig.{name}", getattr(self, name))
+        require(
+            0.0 < self.torque_fraction <= 1.0,
+            f"StandupOptConfig.torque_fraction must be in (0, 1], got {self.torque_fraction}",
+        )
         require(self.max_iter >= 1, f"StandupOptConfig.max_iter must be ≥ 1, got {self.max_iter}")
         for name in ("t_all_feet_s", "t_rear_feet_s", "t_knees_s"):
             n = getattr(self, name) / self.dt_s
@@ -240,8 +270,15 @@ def solve_standup(
         ModelError: the warm start has another grid than ``cfg``.
     """
     cfg = cfg if cfg is not None else StandupOptConfig()
-    model = model if model is not None else PlanarModel()
     t_start = time.perf_counter()
+    if model is None:
+        if cfg.foot_sink_m is None:
+            from quadcatch.standup.simulate import measure_foot_sink
+
+            cfg = dataclasses.replace(cfg, foot_sink_m=round(measure_foot_sink(), 5))
+        model = PlanarModel(PlanarParams.from_constants(foot_sink_m=cfg.foot_sink_m or 0.0))
+    else:
+        cfg = dataclasses.replace(cfg, foot_sink_m=model.params.foot_sink_m)
     n, n1, h = cfg.n_intervals, cfg.n_all_feet, cfg.dt_s
     n2 = n1 + cfg.n_rear_feet  # node at which the knees touch down
     mu, fmin = cfg.friction_mu, cfg.min_normal_force_n
@@ -252,7 +289,7 @@ def solve_standup(
     q_key = model.kneel_keyframe(rear_x0)
     p_front0 = model.contact_point("front_foot", q0)
     p_rear0 = model.contact_point("rear_foot", q0)
-    tau_max = model.torque_limits()
+    tau_max = model.torque_limits() * cfg.torque_fraction
     v_max = model.velocity_limits()
     q_lo, q_hi = model.joint_ranges()
     joints = list(JOINT_COORDS)
@@ -296,6 +333,8 @@ def solve_standup(
         else:
             ramp = min(1.0, (k + 1 - n1) * h / 0.1)
             opti.subject_to(pf(qn)[1] >= p_front0[1] + ramp * cfg.front_clearance_m)
+        if k + 1 >= n1 + round(cfg.com_behind_after_s / h):
+            opti.subject_to(model.com(qn)[0] - pr(qn)[0] <= -cfg.com_behind_m)
         if k + 1 < n2:
             opti.subject_to(pk(qn)[1] >= 0.0)
         elif k + 1 == n2:
@@ -356,6 +395,7 @@ def solve_standup(
         "print_level": cfg.print_level,
         "mu_strategy": "adaptive",
         "linear_solver": "mumps",
+        "sb": "yes",
     }
     if warm_start is not None:
         ipopt_opts.update({"warm_start_init_point": "yes", "mu_init": 1e-4})
@@ -402,7 +442,8 @@ def solve_standup(
 
 def final_errors(traj: PlanarTrajectory, model: PlanarModel | None = None) -> dict[str, float]:
     """Final height and pitch of the plan against the kneeling keyframe (for the metadata)."""
-    model = model if model is not None else PlanarModel()
+    if model is None:
+        model = PlanarModel(PlanarParams.from_constants(foot_sink_m=traj.config.foot_sink_m or 0.0))
     qk = model.kneel_keyframe(float(model.contact_point("rear_foot", traj.q[0])[0]))
     return {
         "final_height_err_m": float(traj.q[-1, IZ] - qk[IZ]),

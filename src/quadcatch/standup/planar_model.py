@@ -117,6 +117,9 @@ class PlanarParams:
             doubled.
         thigh_range_rad, calf_range_rad: joint ranges.
         gravity_m_s2: gravity along −z.
+        foot_sink_m: how deep the (soft, rubber-like) foot spheres sink into the ground under
+            load [m]: the foot's ground point is ``foot_radius_m − foot_sink_m`` below its centre
+            (0 = rigid; the rolling radius stays ``foot_radius_m``).
     """
 
     trunk_mass_kg: float
@@ -142,9 +145,10 @@ class PlanarParams:
     thigh_range_rad: tuple[float, float]
     calf_range_rad: tuple[float, float]
     gravity_m_s2: float = GRAVITY_M_S2
+    foot_sink_m: float = 0.0
 
     @classmethod
-    def from_constants(cls) -> PlanarParams:
+    def from_constants(cls, *, foot_sink_m: float = 0.0) -> PlanarParams:
         """Build every number from :mod:`go1_constants` (read at call time).
 
         The knee sphere: the lower end (in the kneeling keyframe) of the MJCF's knee capsule,
@@ -187,6 +191,7 @@ class PlanarParams:
             ),
             thigh_range_rad=jr["thigh"],
             calf_range_rad=jr["calf"],
+            foot_sink_m=float(foot_sink_m),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -203,6 +208,8 @@ def constants_fingerprint() -> dict[str, Any]:
         "kneel_trunk_pos_m": list(g1.KNEEL_TRUNK_POS_M),
         "kneel_trunk_quat": list(g1.KNEEL_TRUNK_QUAT),
         "kneel_leg_q_rad": {k: list(v) for k, v in g1.KNEEL_LEG_Q_RAD.items()},
+        "foot_solimp": list(g1.FOOT_SOLIMP),
+        "foot_friction": list(g1.FOOT_FRICTION),
     }
 
 
@@ -294,7 +301,7 @@ class PlanarModel:
         bodies: list[tuple[Any, Any, float, float]] = []  # (com_xz, angle, mass, iyy)
         bodies.append((base + _rot(th) @ ca.DM(p.trunk_com_xz_m), th, p.trunk_mass_kg, p.trunk_iyy))
         self._pts: dict[str, Any] = {"trunk": base}
-        sphere: dict[str, tuple[Any, Any, float]] = {}
+        sphere: dict[str, tuple[Any, Any, float, float]] = {}
         for pre, sign, it, ic in (("F", 1.0, IFT, IFC), ("R", -1.0, IRT, IRC)):
             hip = base + _rot(th) @ ca.DM([sign * p.hip_x_m, 0.0])
             phi_t = th + q[it]
@@ -313,10 +320,10 @@ class PlanarModel:
                 foot,
             )
             name = "front_foot" if pre == "F" else "rear_foot"
-            sphere[name] = (foot, phi_c, p.foot_radius_m)
+            sphere[name] = (foot, phi_c, p.foot_radius_m, p.foot_radius_m - p.foot_sink_m)
             if pre == "R":
                 kc = knee + _rot(phi_c) @ ca.DM(p.knee_point_calf_xz_m)
-                sphere["rear_knee"] = (kc, phi_c, p.knee_radius_m)
+                sphere["rear_knee"] = (kc, phi_c, p.knee_radius_m, p.knee_radius_m)
 
         # Lagrangian dynamics.
         M = ca.SX.zeros(NQ, NQ)
@@ -363,8 +370,8 @@ class PlanarModel:
         self.contact_pos: dict[str, ca.Function] = {}
         self.contact_jac: dict[str, ca.Function] = {}
         self.contact_centre: dict[str, ca.Function] = {}
-        for name, (c, ang, r) in sphere.items():
-            pos = ca.vertcat(c[0] - r * ang, c[1] - r)
+        for name, (c, ang, r, r_z) in sphere.items():
+            pos = ca.vertcat(c[0] - r * ang, c[1] - r_z)
             self.contact_pos[name] = ca.Function(f"p_{name}", [q], [pos], ["q"], ["p"])
             self.contact_jac[name] = ca.Function(
                 f"J_{name}", [q], [ca.jacobian(pos, q)], ["q"], ["J"]

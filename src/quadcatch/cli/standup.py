@@ -1,0 +1,126 @@
+"""``quadcatch standup`` — the Go1 stands up onto its rear feet and knees in simulation.
+
+A thin shell over :mod:`quadcatch.standup`: load the shipped trajectory (or solve a new one with
+``--optimize``, printing IPOPT's report), track it at 1 kHz with joint PD + feed-forward, hold
+the kneeling pose, and print the outcome (``--json``: one object with ``success``,
+``final_pitch_deg``, ``final_height_m``, ``held_s``, ``max_torque_ratio`` and more).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+from pathlib import Path
+
+if "mujoco" not in sys.modules and not (
+    os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+):
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering unless the user chose
+
+from quadcatch.cli._common import log, print_json
+from quadcatch.errors import InputError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "standup",
+        help="stand up onto the rear legs in simulation (optimised trajectory + 1 kHz tracking)",
+        description=(
+            "Track the shipped stand-up trajectory (or, with --optimize, solve a new one with "
+            "IPOPT first) in the simulated Go1, hold the kneeling pose, and print the outcome."
+        ),
+    )
+    p.add_argument("--optimize", action="store_true", help="solve the trajectory first (IPOPT)")
+    p.add_argument("--save", metavar="PATH", help="with --optimize: write the artifact here")
+    p.add_argument("--artifact", metavar="PATH", help="track this artifact (.npz) instead")
+    p.add_argument("--mu", type=float, default=None, help="with --optimize: friction-cone μ")
+    p.add_argument("--pd-only", action="store_true", help="track without feed-forward torques")
+    p.add_argument("--hold-s", type=float, default=10.0, help="how long to hold [s] (10)")
+    p.add_argument("--seed", type=int, default=0, help="world seed (0)")
+    p.add_argument("--video", metavar="FILE", help="write an external-view MP4 (headless)")
+    p.add_argument("--plot", metavar="FILE", help="plot the planned trajectory (PNG/PDF/SVG)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from quadcatch.standup.artifact import interpolate, load_artifact, save_artifact
+    from quadcatch.standup.optimize import StandupOptConfig, solve_standup
+    from quadcatch.standup.simulate import StandupRunConfig, run_standup
+    from quadcatch.standup.tracking import TrackingConfig
+
+    if not (0 <= args.hold_s <= 3600):
+        raise InputError(f"--hold-s must be in [0, 3600], got {args.hold_s}")
+    if args.save and not args.optimize:
+        raise InputError("--save needs --optimize (it writes the newly solved trajectory)")
+    if args.optimize and args.artifact:
+        raise InputError("choose one of --optimize and --artifact")
+    if args.video and not args.video.lower().endswith(".mp4"):
+        raise InputError(f"--video must name an .mp4 file, got {args.video}")
+    out: dict[str, object] = {}
+    if args.optimize:
+        cfg = StandupOptConfig()
+        if args.mu is not None:
+            cfg = dataclasses.replace(cfg, friction_mu=args.mu)
+        log("solving the stand-up trajectory with IPOPT …")
+        traj = solve_standup(cfg)
+        rep = traj.report
+        log(
+            f"IPOPT: {rep.status}, {rep.iterations} iterations, {rep.solve_time_s:.1f} s, "
+            f"max constraint violation {rep.max_constraint_violation:.2e}"
+        )
+        out["solver"] = rep.to_dict()
+        if not rep.success:
+            log("the solver did not converge; tracking its last iterate anyway")
+        if args.save:
+            path = save_artifact(traj, args.save)
+            log(f"artifact written: {path} (+ {Path(path).with_suffix('.json').name})")
+            out["artifact"] = str(path)
+    else:
+        art = load_artifact(args.artifact)
+        traj = art.trajectory
+        out["artifact"] = str(art.path)
+        out["solver"] = traj.report.to_dict()
+    if args.plot:
+        from quadcatch.standup.plot import plot_plan
+
+        log(f"plot written: {plot_plan(traj, args.plot)}")
+    run_cfg = StandupRunConfig(
+        hold_s=float(args.hold_s), tracking=TrackingConfig(feedforward=not args.pd_only)
+    )
+    recorder = None
+    world = None
+    if args.video:
+        from quadcatch.sim.video import ExternalViewConfig, VideoRecorder
+        from quadcatch.sim.world import World
+
+        world = World(run_cfg.world)
+        view = ExternalViewConfig(
+            lookat_world_m=(-0.15, 0.0, 0.25),
+            distance_m=1.6,
+            azimuth_deg=100.0,
+            elevation_deg=-10.0,
+        )
+        recorder = VideoRecorder(world.model, args.video, view)
+    try:
+        res = run_standup(run_cfg, interpolate(traj), seed=args.seed, world=world, on_tick=recorder)
+    finally:
+        if recorder is not None:
+            recorder.close()
+    if recorder is not None:
+        log(f"video written: {args.video}")
+        out["video"] = args.video
+    result = {**res.to_dict(), **out}
+    if args.json:
+        print_json(result)
+    else:
+        status = "success" if res.success else f"failed ({res.reason})"
+        print(
+            f"stand-up {status}: pitch {res.final_pitch_deg:.1f}° (keyframe "
+            f"{res.target_pitch_deg:.1f}°), height {res.final_height_m:.3f} m (keyframe "
+            f"{res.target_height_m:.3f} m), held {res.held_s:.1f} s, max |τ|/limit "
+            f"{res.max_torque_ratio:.2f}"
+        )
+    return 0
