@@ -240,8 +240,8 @@ def write_csv(demos: Sequence[Demo], path: str | Path) -> Path:
         w = csv.writer(fh)
         w.writerow(CSV_COLUMNS)
         for d in demos:
-            w.writerow([d.index, d.seed, d.object, *map(repr, d.aim_C_m), *map(repr, d.pick_C_m),
-                        *map(repr, d.catch_C_m)])  # fmt: skip
+            nums = [*d.aim_C_m, *d.pick_C_m, *d.catch_C_m]
+            w.writerow([d.index, d.seed, d.object, *(repr(float(v)) for v in nums)])
     return p
 
 
