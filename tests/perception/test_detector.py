@@ -3,14 +3,11 @@ constant-output models, and clear errors for bad input."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
-import onnx
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from onnx import TensorProto, helper, numpy_helper
+from onnx_fixtures import constant_model, head
 
 from quadcatch.errors import ArtifactError, ConfigError, InputError
 from quadcatch.perception.detector import (
@@ -25,36 +22,6 @@ from quadcatch.perception.detector import (
     nms,
     resize_bilinear,
 )
-
-
-def head(boxes_cxcywh: list[tuple[float, float, float, float]], scores: list[float], n: int = 8):
-    """A YOLOv8 raw head (1, 5, n) holding the given boxes, the other anchors at score 0."""
-    raw = np.zeros((1, 5, n), dtype=np.float32)
-    for i, (b, s) in enumerate(zip(boxes_cxcywh, scores, strict=True)):
-        raw[0, :4, i] = b
-        raw[0, 4, i] = s
-    return raw
-
-
-def constant_model(path: Path, raw: np.ndarray, input_hw: tuple[int, int] | None) -> Path:
-    """An ONNX model whose output is ``raw`` whatever the image (plus 0 × mean(image))."""
-    shape: list[int | str] = [1, 3, *(input_hw if input_hw else ("h", "w"))]
-    x = helper.make_tensor_value_info("images", TensorProto.FLOAT, shape)
-    y = helper.make_tensor_value_info("output0", TensorProto.FLOAT, list(raw.shape))
-    nodes = [
-        helper.make_node("ReduceMean", ["images"], ["m"], keepdims=0),
-        helper.make_node("Mul", ["m", "zero"], ["z"]),
-        helper.make_node("Add", ["raw", "z"], ["output0"]),
-    ]
-    inits = [
-        numpy_helper.from_array(raw.astype(np.float32), "raw"),
-        numpy_helper.from_array(np.zeros((), np.float32), "zero"),
-    ]
-    graph = helper.make_graph(nodes, "const", [x], [y], initializer=inits)
-    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
-    model.ir_version = 8
-    onnx.save(model, str(path))
-    return path
 
 
 # --- geometry helpers ---------------------------------------------------------------------------

@@ -1,0 +1,101 @@
+"""Average precision against hand-computed answers, and the evaluation on a constant-output model
+over a tiny dataset written by hand."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from onnx_fixtures import constant_model, head
+
+from quadcatch.perception.camera import CameraPose, Intrinsics, project
+from quadcatch.perception.dataset import write_data_yaml, yolo_line
+from quadcatch.perception.detector_eval import EvalConfig, average_precision, evaluate
+
+
+def img(dets, confs, gts, ignore=None):
+    gts = np.asarray(gts, float).reshape(-1, 4)
+    ig = np.zeros(len(gts), bool) if ignore is None else np.asarray(ignore, bool)
+    return (np.asarray(dets, float).reshape(-1, 4), np.asarray(confs, float), gts, ig)
+
+
+GT = [10, 10, 30, 30]
+
+
+def test_ap_perfect_and_localisation_threshold():
+    shifted = [13, 10, 33, 30]  # IoU = 17·20 / (2·400 − 340) = 0.739
+    assert average_precision([img([GT], [0.9], [GT])], 0.5) == pytest.approx(1.0)
+    assert average_precision([img([shifted], [0.9], [GT])], 0.5) == pytest.approx(1.0)
+    assert average_precision([img([shifted], [0.9], [GT])], 0.75) == pytest.approx(0.0)
+
+
+def test_ap_with_a_more_confident_false_positive_is_one_half():
+    data = [img([[100, 100, 120, 120], GT], [0.95, 0.6], [GT])]
+    assert average_precision(data, 0.5) == pytest.approx(0.5)
+
+
+def test_ap_half_recall_is_51_of_101_recall_levels():
+    data = [img([GT], [0.9], [GT]), img([], [], [[50, 50, 70, 70]])]
+    assert average_precision(data, 0.5) == pytest.approx(51 / 101)
+
+
+def test_ap_ignored_ground_truth_and_small_detections():
+    # a detection of an ignored object is neither true nor false
+    data = [img([GT, [50, 50, 54, 54]], [0.9, 0.99], [GT, [50, 50, 54, 54]], [False, True])]
+    assert average_precision(data, 0.5) == pytest.approx(1.0)
+    # an unmatched small detection is ignored only with min_det_size_px
+    data = [img([GT, [80, 80, 84, 84]], [0.9, 0.99], [GT])]
+    assert average_precision(data, 0.5) == pytest.approx(0.5)
+    assert average_precision(data, 0.5, min_det_size_px=12) == pytest.approx(1.0)
+    assert math.isnan(average_precision([img([GT], [0.9], [GT], [True])], 0.5))
+    assert average_precision([img([], [], [GT])], 0.5) == 0.0
+
+
+def test_evaluate_on_a_hand_made_dataset(tmp_path):
+    """Two frames: the model's box is exactly the labelled box in the first (black, score 0.5);
+    the second is empty and grey (score 0.5 + 0.4 × 0.5), so the same box is a more confident
+    false positive there."""
+    K = Intrinsics.from_hfov(640, 480, 90.0)
+    pose = CameraPose.from_tilt(0.0)
+    c_cam = np.array([0.0, 0.0, 1.6])
+    u, v = project(K, c_cam)
+    cu, cv = u + 0.5, v + 0.5
+    box = (cu - 20, cv - 10, cu + 20, cv + 10)
+    (tmp_path / "meta").mkdir()
+    for sub in ("images/test", "labels/test", "depth/test"):
+        (tmp_path / sub).mkdir(parents=True)
+    recs = []
+    off = 0.049  # the face: FACE_TO_CENTER_M in front of the centre along the ray (on axis)
+    for i, (kind, label) in enumerate((("box", yolo_line(box, 640, 480)), ("empty", ""))):
+        name = f"test_{i:05d}"
+        grey = np.full((480, 640, 3), 0 if kind == "box" else 255, np.uint8)
+        iio.imwrite(tmp_path / "images/test" / f"{name}.png", grey)
+        (tmp_path / "labels/test" / f"{name}.txt").write_text(label)
+        depth = np.full((480, 640), round((1.6 - off) * 1000), np.uint16)
+        iio.imwrite(tmp_path / "depth/test" / f"{name}.png", depth)
+        recs.append(
+            {
+                "image": f"images/test/{name}.png",
+                "depth": f"depth/test/{name}.png",
+                "kind": kind,
+                "distance_m": 1.6,
+                "p_C_m": pose.to_C(c_cam).tolist(),
+                "T_C_cam": pose.T.tolist(),
+                "intrinsics": K.to_dict(),
+            }
+        )
+    (tmp_path / "meta" / "test.jsonl").write_text("".join(json.dumps(r) + "\n" for r in recs))
+    write_data_yaml(tmp_path)
+    # 640×480 → 320×240 in a 256×320 input (pad 8 px): the input box is the frame box / 2
+    raw = head([(cu / 2, cv / 2 + 8, 20, 10)], [0.5])
+    model = constant_model(tmp_path / "c.onnx", raw, (256, 320), score_gain=0.4)
+    res = evaluate(tmp_path, model, EvalConfig(threads=1))
+    assert res["n_images"] == 2 and res["n_objects"] == 1 and res["n_empty"] == 1
+    assert res["map50"] == pytest.approx(0.5)  # one TP after a more confident FP
+    assert res["recall_by_range"] == {"1.5-2.0": 1.0}
+    assert res["false_positive_rate_empty"] == 1.0
+    assert res["loc_err_median_m"] == pytest.approx(0.0, abs=2e-3)  # 1 mm depth quantisation
+    assert res["latency_ms_median"] > 0
