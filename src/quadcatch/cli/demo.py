@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 
 from quadcatch.cli._common import log, print_json
+from quadcatch.errors import InputError
 from quadcatch.experiments.demo import DemoConfig, run_demo
 
 
@@ -31,11 +32,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--object", default="D", help="thrown object A–D (default D)")
     p.add_argument("--aim", default="center", help="aim preset or x,y,z (default center)")
     p.add_argument("--no-standup", action="store_true", help="start kneeling (skip the stand-up)")
+    p.add_argument(
+        "--view-size", default="640x480", help="size of each view, WxH (default 640x480)"
+    )
     p.add_argument("--json", action="store_true", help="print the outcome as one JSON object")
     p.set_defaults(func=handle)
 
 
 def handle(args: argparse.Namespace) -> int:
+    try:
+        width, height = (int(v) for v in args.view_size.lower().split("x"))
+    except ValueError:
+        raise InputError(f"--view-size must be WxH like 640x480, got {args.view_size!r}") from None
     cfg = DemoConfig(
         seed=args.seed,
         method=args.method,
@@ -43,6 +51,8 @@ def handle(args: argparse.Namespace) -> int:
         object_name=args.object,
         aim=args.aim,
         standup=not args.no_standup,
+        width=width,
+        height=height,
     )
     res = run_demo(args.out, cfg)
     ep = res.episode
