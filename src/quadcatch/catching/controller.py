@@ -177,7 +177,7 @@ class _ModuleKinematics:
 
 def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (w, x, y, z) (normalised here)."""
-    w, x, y, z = (float(v) for v in q)
+    w, x, y, z = np.asarray(q, dtype=float).tolist()
     n = math.sqrt(w * w + x * x + y * y + z * z)
     if not n > 0:
         raise ValueError(f"not a quaternion: {q!r}")

@@ -607,7 +607,7 @@ def run_episode(
     catch_pos: np.ndarray | None = None
     t_end = cfg.max_time_s
     ctl = pipeline.controller
-    ctl_s = 0.0
+    ctl_s = cmd_s = step_s = 0.0
     while n < n_max:
         t = float(state.t_s)
         thrower.before_step(world)
@@ -617,9 +617,14 @@ def run_episode(
                 first_capture = t
         c0 = time.perf_counter()
         cmd = pipeline.tick(state)
-        ctl_s += time.perf_counter() - c0
+        c1 = time.perf_counter()
         robot.command(cmd)
+        c2 = time.perf_counter()
         state = robot.step()
+        c3 = time.perf_counter()
+        ctl_s += c1 - c0
+        cmd_s += c2 - c1
+        step_s += c3 - c2
         thrower.after_step(world)
         t_log[n] = t
         tau_log[n] = state.tau_nm
@@ -662,7 +667,8 @@ def run_episode(
         t_log[:n], tau_log[:n], dq_log[:n], held_log[:n],
         ts_true, ps_true, t_arrival, arrival_point,
         first_capture, first_front_contact, robot_contact_before_close, floor_contact,
-        t_floor, max_run, first_held, catch_pos, final_pos, n, sim_wall, ctl_s,
+        t_floor, max_run, first_held, catch_pos, final_pos, n, sim_wall,
+        (ctl_s, cmd_s, step_s),
     )  # fmt: skip
     if log is not None:
         log.result(result.to_dict())
@@ -710,7 +716,7 @@ def _result(
     final_pos: np.ndarray,
     n_ticks: int,
     wall_s: float,
-    ctl_s: float,
+    split_s: tuple[float, float, float],
 ) -> EpisodeResult:
     closed = ctl.closed and ctl.t_close_s is not None
     t_close = ctl.t_close_s if closed else None
@@ -793,7 +799,9 @@ def _result(
             "wall_s": wall_s,
             "sim_s": float(t[-1] + world.cfg.control_dt_s) if len(t) else 0.0,
             "ticks": float(n_ticks),
-            "pipeline_us_per_tick": 1e6 * ctl_s / max(n_ticks, 1),
+            "pipeline_us_per_tick": 1e6 * split_s[0] / max(n_ticks, 1),
+            "command_us_per_tick": 1e6 * split_s[1] / max(n_ticks, 1),
+            "physics_us_per_tick": 1e6 * split_s[2] / max(n_ticks, 1),
         },
     )
 
