@@ -242,3 +242,47 @@ def test_real_episodes_two_workers_equal_serial_and_a_user_class_sees_the_same_t
     user = [r["result"] for r in s if r["method"] == "user_method:PaperPlane"]
     assert all(r["method"] == "user_method:PaperPlane" and r["reason"] != "error" for r in user)
     assert all(isinstance(r["success"], bool) for r in user)
+
+
+def test_quadcatch_catch_with_a_records_seed_replays_that_throw_exactly(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from quadcatch.cli.main import main
+
+    res = cli(
+        "campaign",
+        "--perception",
+        "oracle",
+        "--throws",
+        "1",
+        "--seed",
+        "21",
+        "--methods",
+        "min-distance",
+        "--no-progress",
+        "--out",
+        str(tmp_path / "o"),
+    )
+    assert res.returncode == 0, res.stderr
+    (rec,) = results(tmp_path / "o")
+    capsys.readouterr()
+    rc = main(
+        [
+            "catch",
+            "--method",
+            "min-distance",
+            "--aim",
+            "center",
+            "--object",
+            "D",
+            "--perception",
+            "oracle",
+            "--seed",
+            str(rec["seed"]),
+            "--json",
+        ]
+    )
+    assert rc == 0
+    replay = json.loads(capsys.readouterr().out)
+    for key in ("success", "reason", "mean_power_w", "target_err_at_close_m", "t_close_s"):
+        assert replay[key] == rec["result"][key], key

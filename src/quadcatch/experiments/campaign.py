@@ -637,6 +637,8 @@ def replay_command(config: CampaignConfig, method: str, seed: int) -> str:
         f"quadcatch catch --method {method} --aim {config.aim} --object {config.object_name} "
         f"--perception {config.perception} --seed {seed}"
     )
+    if config.predictor is not None:
+        cmd += f" --predictor {config.predictor}"
     if config.episode:
         cmd += " (with the [episode] settings of the campaign's manifest.json)"
     return cmd

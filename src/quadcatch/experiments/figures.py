@@ -1,12 +1,11 @@
-"""Figures of the experiments: the paper's Fig. 5 and Fig. 6, success curves, Table I bars.
+"""Figures of the experiments: the paper's Fig. 5, success curves, Table I bars (Fig. 6 is
+drawn by :func:`quadcatch.catching.demos.plot_fig6`).
 
 Every function takes plain arrays or summaries and writes one PNG (matplotlib's Agg backend, no
 display needed); nothing here runs a simulation.
 
 * :func:`plot_prediction` — the paper's Fig. 5: the trajectory predicted from the first 3
   observations against the one from all of them, with the observations and the true path.
-* :func:`plot_reach_gmm` — the paper's Fig. 6: the demonstrations' catch positions with the
-  fitted mixture's density, side (x–z) and front (y–z) views.
 * :func:`plot_success_curves` — success rate with Wilson 95 % intervals per method against a
   swept value (sensitivity studies, aim offset).
 * :func:`plot_table` — success rates and mean power per method, as bars with intervals.
@@ -20,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_prediction", "plot_reach_gmm", "plot_success_curves", "plot_table"]
+__all__ = ["plot_prediction", "plot_success_curves", "plot_table"]
 
 METHOD_COLOURS = {"plane": "#1f77b4", "min-distance": "#ff7f0e", "gmm": "#2ca02c"}
 
@@ -112,60 +111,6 @@ def plot_prediction(
     axes[0].set_title("side view (catch frame C)")
     axes[1].set_title("front view")
     axes[1].legend(fontsize=8, loc="best")
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
-
-
-def plot_reach_gmm(
-    path: str | Path,
-    points_C_m: np.ndarray,
-    logpdf: Callable[[np.ndarray], np.ndarray],
-    *,
-    means_C_m: np.ndarray | None = None,
-    title: str = "",
-) -> Path:
-    """The paper's Fig. 6: demonstrations and the mixture density, side and front views.
-
-    The density is shown on the plane through the best mean (x–z at that y, y–z at that x).
-
-    Args:
-        points_C_m: (n, 3) successful catch positions of the demonstrations [m, C].
-        logpdf: (m, 3) → (m,) log density of the fitted mixture.
-        means_C_m: (K, 3) component means, drawn as crosses.
-    """
-    plt = _plt()
-    pts = np.asarray(points_C_m, float)
-    centre = pts.mean(axis=0) if means_C_m is None else np.asarray(means_C_m, float)[0]
-    lo, hi = pts.min(axis=0) - 0.05, pts.max(axis=0) + 0.05
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
-    for ax, (i, j, xl, yl) in zip(
-        axes, [(0, 2, "x [m]", "z [m]"), (1, 2, "y [m]", "z [m]")], strict=True
-    ):
-        a, b = np.meshgrid(np.linspace(lo[i], hi[i], 120), np.linspace(lo[j], hi[j], 120))
-        q = np.tile(centre, (a.size, 1))
-        q[:, i], q[:, j] = a.ravel(), b.ravel()
-        dens = np.exp(np.asarray(logpdf(q), float)).reshape(a.shape)
-        cf = ax.contourf(a, b, dens, levels=12, cmap="viridis")
-        ax.scatter(
-            pts[:, i],
-            pts[:, j],
-            s=10,
-            c="w",
-            edgecolors="k",
-            linewidths=0.4,
-            label=f"demonstrations (n={len(pts)})",
-        )
-        if means_C_m is not None:
-            m = np.asarray(means_C_m, float)
-            ax.plot(m[:, i], m[:, j], "rx", ms=10, mew=2, label="component means")
-        ax.set_xlabel(xl)
-        ax.set_ylabel(yl)
-        ax.set_aspect("equal")
-        fig.colorbar(cf, ax=ax, label="density [1/m³]")
-    axes[0].set_title("side view")
-    axes[1].set_title("front view")
-    axes[1].legend(fontsize=8, loc="lower right")
     if title:
         fig.suptitle(title)
     return _save(fig, path)

@@ -35,6 +35,9 @@ from quadcatch.experiments.campaign import (
 from quadcatch.experiments.stats import compare_rates
 from quadcatch.experiments.studies import ALL_STUDIES, Study, make_study
 
+#: the shipped demonstrations, beside the shipped reach GMM
+DEMOS_CSV_NAME = "demos.csv"
+
 __all__ = [
     "ReproduceConfig",
     "ReproduceResult",
@@ -409,59 +412,19 @@ def plot_episode_prediction(
 
 
 def figure6(fig_dir: Path) -> tuple[str, Path, str]:
-    """The paper's Fig. 6: the shipped demonstrations and the reach GMM fitted to them."""
-    import numpy as np
-
+    """The paper's Fig. 6 from the shipped demonstrations and reach GMM (the demonstrations
+    module's own plot, :func:`quadcatch.catching.demos.plot_fig6`)."""
+    from quadcatch.catching.demos import plot_fig6, read_csv
     from quadcatch.catching.pipeline import DEFAULT_GMM_PATH, load_gmm
-    from quadcatch.errors import ArtifactError
+    from quadcatch.robot.workspace import CatchFrame, Workspace
 
     gmm = load_gmm(None)
-    demos = DEFAULT_GMM_PATH.with_name("demonstrations.csv")
-    if not demos.is_file():
-        raise ArtifactError(
-            f"the demonstrations {demos} are missing; make them with "
-            "`quadcatch demos collect` (then `quadcatch demos fit`)"
-        )
-    pts = _demo_points(demos)
-    path = figures.plot_reach_gmm(
-        fig_dir / "fig6_reach_gmm.png",
-        pts,
-        gmm.logpdf,
-        means_C_m=np.asarray(gmm.means),
-        title="Fig. 6: demonstrations and the reach GMM",
-    )
+    demos = DEFAULT_GMM_PATH.with_name(DEMOS_CSV_NAME)
+    pts, _ = read_csv(demos)  # DataError naming `quadcatch demos collect` when missing
+    path = fig_dir / "fig6_reach_gmm.png"
+    plot_fig6(gmm, pts, path, workspace=Workspace(CatchFrame.from_kneel_keyframe()))
     caption = (
-        f"{len(pts)} successful demonstration catch positions ({demos.name}) and the "
-        f"density of the shipped mixture (K = {gmm.n_components}), on planes through "
-        "its first mean."
+        f"{len(pts)} successful demonstration catch positions ({demos.name}, objects A–C) "
+        f"and the density of the shipped mixture (K = {gmm.n_components}), side and front views."
     )
     return ("Fig. 6: demonstrations and the reach GMM", path, caption)
-
-
-def _demo_points(path: Path) -> Any:
-    """The x, y, z [m, C] columns of a demonstrations CSV (the successful catches)."""
-    import csv
-
-    import numpy as np
-
-    from quadcatch.errors import DataError
-
-    with path.open(newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    if not rows:
-        raise DataError("no demonstrations in the file", path=str(path))
-    cols = next(
-        (
-            (a, b, c)
-            for a, b, c in [("x_m", "y_m", "z_m"), ("x", "y", "z"), ("x_C_m", "y_C_m", "z_C_m")]
-            if a in rows[0]
-        ),
-        None,
-    )
-    if cols is None:
-        raise DataError(f"no x/y/z columns (found {', '.join(rows[0])})", path=str(path))
-    ok = [r for r in rows if str(r.get("success", "1")).lower() in ("1", "true", "yes")]
-    try:
-        return np.array([[float(r[c]) for c in cols] for r in ok], float)
-    except ValueError as exc:
-        raise DataError(f"a position is not a number ({exc})", path=str(path)) from None
