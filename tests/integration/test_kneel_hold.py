@@ -27,9 +27,12 @@ def _check(report) -> None:
     assert report.max_slip_m < 0.01
     assert report.max_torque_ratio < 1.0
     # the weight rests on the rear knees / calves and rear feet only
-    assert set(report.contact_loads_n) <= {
-        f"{leg}_{part}_geom" for leg in c.REAR_LEGS for part in ("foot", "knee", "calf")
-    }
+    rear_calf_geoms = (
+        {c.foot_geom(leg) for leg in c.REAR_LEGS}
+        | {c.knee_geom(leg) for leg in c.REAR_LEGS}
+        | {f"{leg}_calf_geom_{i}" for leg in c.REAR_LEGS for i in (0, 1)}
+    )
+    assert set(report.contact_loads_n) <= rear_calf_geoms
     assert sum(report.contact_loads_n.values()) == pytest.approx(c.TOTAL_MASS_KG * 9.81, rel=0.02)
 
 

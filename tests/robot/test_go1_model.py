@@ -179,6 +179,7 @@ def test_robot_self_contacts_are_frictionless_and_floor_contacts_have_friction()
         ({"foot_friction": (-0.1, 0.02, 0.01)}, "foot_friction"),
         ({"foot_solref": (-0.02, 1.0)}, "foot_solref"),
         ({"margin_m": -0.001}, "margin_m"),
+        ({"self_collision": "some"}, "self_collision"),
     ],
 )
 def test_bad_contact_config_fails_clearly(kwargs: dict, match: str) -> None:
@@ -247,3 +248,46 @@ def test_home_pose_settles_near_026(model: mujoco.MjModel) -> None:
         mujoco.mj_step(m, d)
     assert d.qpos[2] == pytest.approx(c.HOME_SETTLED_TRUNK_Z_M, abs=0.01)
     assert abs(d.qpos[4]) < 0.02 and abs(d.qpos[5]) < 0.02  # level
+
+
+def _front_feet_touching(mode: str) -> set[frozenset[str]]:
+    """Contacts with the FL foot placed 3 cm from the FR foot (spheres of 2.3 cm overlap) and
+    the FR foot pushed into the chest."""
+    from quadcatch.robot.kinematics import foot_position, inverse_kinematics
+
+    m = compile_go1(Go1ModelConfig(contact=ContactConfig(self_collision=mode)))
+    d = mujoco.MjData(m)
+    d.qpos[0:3] = (0.0, 0.0, 1.0)  # in the air: only self-contacts
+    d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
+    q = c.home_q()
+    fr = foot_position("FR", q[0:3])
+    q_fl, ok = inverse_kinematics("FL", fr + np.array([0.0, 0.03, 0.0]))
+    assert ok
+    q[3:6] = q_fl
+    d.qpos[7:19] = q
+    mujoco.mj_forward(m, d)
+    return {
+        frozenset((m.geom(int(con.geom1)).name, m.geom(int(con.geom2)).name))
+        for con in d.contact[: d.ncon]
+    }
+
+
+@pytest.mark.parametrize(("mode", "feet_touch"), [("feet", True), ("all", True), ("none", False)])
+def test_self_collision_modes(mode: str, feet_touch: bool) -> None:
+    pairs = _front_feet_touching(mode)
+    assert (frozenset((c.foot_geom("FR"), c.foot_geom("FL"))) in pairs) == feet_touch
+    # under "feet" no two links ever collide
+    if mode != "all":
+        feet = {c.foot_geom(leg) for leg in c.LEGS}
+        assert all(pair & feet for pair in pairs)
+
+
+def test_links_collide_with_the_floor_in_every_mode() -> None:
+    for mode in ("feet", "all", "none"):
+        m = compile_go1(Go1ModelConfig(contact=ContactConfig(self_collision=mode)))
+        d = mujoco.MjData(m)
+        d.qpos[0:3] = (0.0, 0.0, 0.03)  # trunk lying on the floor
+        d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
+        mujoco.mj_forward(m, d)
+        names = {m.geom(int(g)).name for con in d.contact[: d.ncon] for g in (con.geom1, con.geom2)}
+        assert "trunk_box" in names or "trunk_cylinder_left" in names

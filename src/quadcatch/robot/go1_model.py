@@ -95,6 +95,10 @@ class ContactConfig:
         object_solimp: object solimp [MJ default].
         object_priority: object priority; must exceed every robot priority.
         margin_m: contact margin of robot geoms [M].
+        self_collision: which robot geoms collide with each other: "feet" (default: the feet
+            with each other and with every link — the front feet can meet, or hit the chest or
+            a leg — but two links never; saves ≈ 25 % of a physics step), "all" (every pair of
+            non-adjacent bodies, the menagerie's behaviour), or "none".
     """
 
     floor_friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
@@ -114,6 +118,7 @@ class ContactConfig:
     object_solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
     object_priority: int = 2
     margin_m: float = 0.001
+    self_collision: str = "feet"
 
     def __post_init__(self) -> None:
         for name in ("robot_condim", "foot_condim", "knee_condim", "object_condim"):
@@ -138,6 +143,11 @@ class ContactConfig:
         require_positive("ContactConfig.foot_solref[0]", self.foot_solref[0])
         require_positive("ContactConfig.object_solref[0]", self.object_solref[0])
         require_non_negative("ContactConfig.margin_m", self.margin_m)
+        require(
+            self.self_collision in ("feet", "all", "none"),
+            f"ContactConfig.self_collision must be 'feet', 'all' or 'none', "
+            f"got {self.self_collision!r}",
+        )
 
 
 @dataclass(frozen=True)
@@ -238,10 +248,23 @@ def _inertial(body: mujoco.MjsBody, inertial: c.Inertial, scale: float) -> None:
     body.fullinertia = [scale * v for v in (ixx, iyy, izz, ixy, ixz, iyz)]
 
 
-def _robot_geom(body: mujoco.MjsBody, cc: ContactConfig, **kw: Any) -> mujoco.MjsGeom:
-    geom = body.add_geom(**kw)
-    geom.contype = 1
-    geom.conaffinity = 1
+def _collision_bits(cc: ContactConfig, foot: bool) -> tuple[int, int]:
+    """(contype, conaffinity) of a robot geom for ``cc.self_collision``.
+
+    Bit 1 is the world's: the floor and objects use (1, 1), so every robot geom touches them.
+    Links carry (2, 1): two links never collide. Feet carry (3, 3) under "feet" (they touch
+    links and each other), (1, 1) under "all" with links (1, 1) too, and (2, 1) under "none".
+    """
+    if cc.self_collision == "all":
+        return 1, 1
+    if cc.self_collision == "feet" and foot:
+        return 3, 3
+    return 2, 1
+
+
+def _robot_geom(body: mujoco.MjsBody, cc: ContactConfig, name: str, **kw: Any) -> mujoco.MjsGeom:
+    geom = body.add_geom(name=name, **kw)
+    geom.contype, geom.conaffinity = _collision_bits(cc, foot=False)
     geom.condim = cc.robot_condim
     geom.friction = [cc.robot_friction, 0.005, 0.0001]
     geom.margin = cc.margin_m
@@ -251,20 +274,25 @@ def _robot_geom(body: mujoco.MjsBody, cc: ContactConfig, **kw: Any) -> mujoco.Mj
 
 
 def _add_trunk_geoms(trunk: mujoco.MjsBody, cc: ContactConfig) -> None:
-    _robot_geom(trunk, cc, name="trunk_box", type=_BOX, size=[0.125, 0.04, 0.057])
-    for y in (0.04, -0.04):
+    _robot_geom(trunk, cc, "trunk_box", type=_BOX, size=[0.125, 0.04, 0.057])
+    for side, y in (("left", 0.04), ("right", -0.04)):
         _robot_geom(
-            trunk, cc, type=_CYL, size=[0.058, 0.125, 0], pos=[0, y, 0], quat=list(_ROT_Z_TO_X)
+            trunk, cc, f"trunk_cylinder_{side}", type=_CYL, size=[0.058, 0.125, 0],
+            pos=[0, y, 0], quat=list(_ROT_Z_TO_X),
+        )  # fmt: skip
+    _robot_geom(trunk, cc, "head_box", type=_BOX, size=[0.005, 0.06, 0.05], pos=[0.25, 0, 0])
+    for side, y in (("left", 0.06), ("right", -0.06)):
+        _robot_geom(
+            trunk, cc, f"head_post_{side}", type=_CAP, size=[0.009, 0.035, 0], pos=[0.25, y, -0.01]
         )
-    _robot_geom(trunk, cc, name="head_box", type=_BOX, size=[0.005, 0.06, 0.05], pos=[0.25, 0, 0])
-    for y in (0.06, -0.06):
-        _robot_geom(trunk, cc, type=_CAP, size=[0.009, 0.035, 0], pos=[0.25, y, -0.01])
     _robot_geom(
-        trunk, cc, type=_CAP, size=[0.01, 0.06, 0], pos=[0.25, 0, -0.05], quat=list(_ROT_X_TO_Y)
-    )
+        trunk, cc, "head_chin", type=_CAP, size=[0.01, 0.06, 0], pos=[0.25, 0, -0.05],
+        quat=list(_ROT_X_TO_Y),
+    )  # fmt: skip
     _robot_geom(
-        trunk, cc, type=_CAP, size=[0.021, 0.052, 0], pos=[0.255, 0, 0.0355], quat=list(_ROT_X_TO_Y)
-    )
+        trunk, cc, "head_brow", type=_CAP, size=[0.021, 0.052, 0], pos=[0.255, 0, 0.0355],
+        quat=list(_ROT_X_TO_Y),
+    )  # fmt: skip
 
 
 def _add_leg(trunk: mujoco.MjsBody, leg: str, cfg: Go1ModelConfig) -> None:
@@ -273,42 +301,40 @@ def _add_leg(trunk: mujoco.MjsBody, leg: str, cfg: Go1ModelConfig) -> None:
     hip = trunk.add_body(name=c.body_name(leg, "hip"), pos=list(c.hip_position_in_trunk(leg)))
     _inertial(hip, c.hip_inertial(leg), cfg.mass_scale)
     _joint(hip, leg, "hip", (1, 0, 0))
-    _robot_geom(
-        hip, cc, type=_CYL, size=[0.046, 0.02, 0], pos=[0, s * 0.045, 0], quat=list(_ROT_X_TO_Y)
-    )
-    _robot_geom(
-        hip, cc, type=_CYL, size=[0.031, 0.02, 0], pos=[0, s * 0.065, 0], quat=list(_ROT_X_TO_Y)
-    )
+    rot = list(_ROT_X_TO_Y)
+    _robot_geom(hip, cc, f"{leg}_hip_geom_0", type=_CYL, size=[0.046, 0.02, 0],
+                pos=[0, s * 0.045, 0], quat=rot)  # fmt: skip
+    _robot_geom(hip, cc, f"{leg}_hip_geom_1", type=_CYL, size=[0.031, 0.02, 0],
+                pos=[0, s * 0.065, 0], quat=rot)  # fmt: skip
     if f < 0:
-        _robot_geom(hip, cc, type=_CYL, size=[0.046, 0.02, 0], quat=list(_ROT_X_TO_Y))
+        _robot_geom(hip, cc, f"{leg}_hip_geom_2", type=_CYL, size=[0.046, 0.02, 0], quat=rot)
 
     thigh = hip.add_body(name=c.body_name(leg, "thigh"), pos=list(c.thigh_offset_in_hip(leg)))
     _inertial(thigh, c.thigh_inertial(leg), cfg.mass_scale)
     _joint(thigh, leg, "thigh", (0, 1, 0))
-    for a, b in (((-0.02, 0, 0), (-0.02, 0, -0.16)), ((0, 0, 0), (-0.02, 0, -0.10)),
-                 ((-0.02, 0, -0.16), (0, 0, -0.20))):  # fmt: skip
-        _robot_geom(thigh, cc, type=_CAP, size=[0.015, 0, 0], fromto=[*a, *b])
+    for i, (a, b) in enumerate((((-0.02, 0, 0), (-0.02, 0, -0.16)), ((0, 0, 0), (-0.02, 0, -0.10)),
+                                ((-0.02, 0, -0.16), (0, 0, -0.20)))):  # fmt: skip
+        _robot_geom(thigh, cc, f"{leg}_thigh_geom_{i}", type=_CAP, size=[0.015, 0, 0],
+                    fromto=[*a, *b])  # fmt: skip
 
     calf = thigh.add_body(name=c.body_name(leg, "calf"), pos=[0, 0, -c.THIGH_LENGTH_M])
     _inertial(calf, c.calf_inertial(leg), cfg.mass_scale)
     _joint(calf, leg, "calf", (0, 1, 0))
-    for a, b in (((0, 0, 0), (0.02, 0, -0.13)), ((0.02, 0, -0.13), (0, 0, -0.20))):
-        _robot_geom(calf, cc, type=_CAP, size=[0.01, 0, 0], fromto=[*a, *b])
-    knee = calf.add_geom(
-        name=c.knee_geom(leg),
-        type=_CAP,
-        size=[KNEE_CAPSULE_RADIUS_M, 0, 0],
+    for i, (a, b) in enumerate((((0, 0, 0), (0.02, 0, -0.13)), ((0.02, 0, -0.13), (0, 0, -0.20)))):
+        _robot_geom(calf, cc, f"{leg}_calf_geom_{i}", type=_CAP, size=[0.01, 0, 0],
+                    fromto=[*a, *b])  # fmt: skip
+    knee = _robot_geom(
+        calf, cc, c.knee_geom(leg), type=_CAP, size=[KNEE_CAPSULE_RADIUS_M, 0, 0],
         fromto=[0, 0, 0, 0, 0, -KNEE_CAPSULE_LENGTH_M],
-    )
+    )  # fmt: skip
     knee.condim = cc.knee_condim
     knee.priority = cc.knee_priority
     knee.friction = list(cc.knee_friction)
-    knee.margin = cc.margin_m
-    knee.group = ROBOT_GEOM_GROUP
     knee.rgba = [0.35, 0.35, 0.38, 1.0]
     foot = calf.add_geom(
         name=c.foot_geom(leg), type=_SPH, size=[c.FOOT_RADIUS_M, 0, 0], pos=[0, 0, -c.CALF_LENGTH_M]
     )
+    foot.contype, foot.conaffinity = _collision_bits(cc, foot=True)
     foot.condim = cc.foot_condim
     foot.priority = cc.foot_priority
     foot.friction = list(cc.foot_friction)
