@@ -1,0 +1,307 @@
+"""``quadcatch run`` — the catching pipeline on a chosen camera and robot, simulated or real.
+
+``--camera sim --robot sim`` is one simulated episode, exactly ``quadcatch catch`` (same seed,
+same result). ``--camera realsense --robot none`` runs perception and prediction on a desk and
+prints a JSON line per processed frame (measurement, prediction, catch target).
+``--camera realsense --robot go1`` drives the real Go1: it refuses to start without ``--dry-run``
+or ``--i-understand-the-risks``, checks that the robot is kneeling before arming, passes every
+command through the safety layer, and stops on Ctrl-C, SIGUSR1 or Enter (see docs/hardware.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+from quadcatch.cli._common import dumps, log, print_json
+from quadcatch.errors import InputError, SafetyError
+
+CAMERAS = ("sim", "realsense")
+ROBOTS = ("sim", "go1", "none")
+RISK_FLAG = "--i-understand-the-risks"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "run",
+        help="the pipeline on a simulated or real camera and robot",
+        description="Runs the catching pipeline (the same object as in simulation) on the chosen "
+        "camera and robot. On a real robot it refuses to start without --dry-run or "
+        f"{RISK_FLAG}, and checks the robot is kneeling before arming.",
+    )
+    p.add_argument("--camera", required=True, choices=CAMERAS)
+    p.add_argument("--robot", required=True, choices=ROBOTS)
+    p.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="real robot: run the whole loop, log the commands it would send, send none",
+    )
+    p.add_argument(
+        RISK_FLAG,
+        dest="risks_accepted",
+        action="store_true",
+        help="real robot: you have gone through the safety checklist in docs/hardware.md",
+    )
+    p.add_argument("--method", default="gmm", help="plane, min-distance, gmm, or pkg.module:Class")
+    p.add_argument("--predictor", default="paper", help="paper, ols, known-g, weighted")
+    p.add_argument("--t-thresh", default="tuned", help="closing threshold [s], tuned or paper")
+    p.add_argument("--gmm", default=None, help="reach GMM JSON (default: the shipped one)")
+    p.add_argument("--processing", type=float, default=None, help="perception time [s]")
+    p.add_argument(
+        "--perception",
+        default=None,
+        choices=("oracle", "yolo"),
+        help="oracle (simulation only) or yolo; default: oracle in simulation, yolo live",
+    )
+    p.add_argument("--log", type=Path, default=None, help="write the episode log (JSON lines)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    sim = p.add_argument_group("simulation (--camera sim)")
+    sim.add_argument("--seed", type=int, default=0, help="the throw's seed")
+    sim.add_argument("--aim", default="center", help="center, low, left, right, up, or x,y,z")
+    sim.add_argument("--object", dest="object_name", default="B", help="object A–D")
+    hw = p.add_argument_group("hardware")
+    hw.add_argument(
+        "--calibration",
+        type=Path,
+        default=None,
+        help="camera mount TOML: [mount] tilt_deg (or R_C_cam) and position_C_m",
+    )
+    hw.add_argument("--width", type=int, default=848, help="RealSense colour width [px]")
+    hw.add_argument("--height", type=int, default=480, help="RealSense colour height [px]")
+    hw.add_argument("--serial", default=None, help="RealSense serial number")
+    hw.add_argument("--duration", type=float, default=10.0, help="how long to run [s]")
+    hw.add_argument("--go1-ip", default="192.168.123.10", help="the Go1's low-level address")
+    hw.add_argument("--power-protect", type=int, default=1, help="SDK PowerProtect level 1 … 10")
+    hw.add_argument(
+        "--torque-fraction",
+        type=float,
+        default=0.5,
+        help="fraction of the Go1 torque limits the safety layer allows (live robot)",
+    )
+    hw.add_argument(
+        "--command-log",
+        type=Path,
+        default=None,
+        help="JSON lines of every command filtered by the safety layer",
+    )
+    p.set_defaults(func=_run)
+
+
+def _episode_config(args: argparse.Namespace) -> Any:
+    from quadcatch.catching.controller import t_thresh_s
+    from quadcatch.sim.episode import EpisodeConfig
+
+    return EpisodeConfig(
+        method=args.method,
+        predictor=args.predictor,
+        aim=args.aim,
+        object_name=args.object_name,
+        perception=args.perception or ("oracle" if args.camera == "sim" else "yolo"),
+        t_thresh_s=t_thresh_s(args.t_thresh),
+        gmm_path=args.gmm,
+        processing_time_s=args.processing,
+    )
+
+
+def _check_combination(args: argparse.Namespace) -> None:
+    if args.camera == "sim" and args.robot == "go1":
+        raise InputError(
+            "--camera sim cannot drive --robot go1: the simulated camera sees the simulated world; "
+            "use --camera realsense with the real robot"
+        )
+    if args.robot != "go1" and (args.dry_run or args.risks_accepted):
+        raise InputError(
+            f"--dry-run and {RISK_FLAG} are for the real robot (--robot go1); the simulator and "
+            "--robot none send nothing to a robot"
+        )
+    if args.robot == "go1" and not (args.dry_run or args.risks_accepted):
+        raise InputError(
+            f"refusing to drive the real Go1 without --dry-run or {RISK_FLAG}. Go through the "
+            "safety checklist in docs/hardware.md first, then try --dry-run"
+        )
+    if args.camera == "realsense" and args.perception == "oracle":
+        raise InputError(
+            "--perception oracle needs the simulator's ground truth; with a RealSense use yolo"
+        )
+    if args.duration <= 0:
+        raise InputError(f"--duration must be > 0 s, got {args.duration}")
+    if args.seed < 0:
+        raise InputError(f"--seed must be ≥ 0, got {args.seed}")
+
+
+def _run(args: argparse.Namespace) -> int:
+    _check_combination(args)
+    if args.camera == "sim":
+        return _run_sim(args)
+    return _run_hardware(args)
+
+
+# ------------------------------------------------------------------------------------------
+# --camera sim: one simulated episode (exactly `quadcatch catch`), outcomes printed for --robot none
+# ------------------------------------------------------------------------------------------
+def _run_sim(args: argparse.Namespace) -> int:
+    from quadcatch.hardware.live import outcome_record
+    from quadcatch.sim.episode import TickObserver, run_episode
+
+    cfg = _episode_config(args)
+    observer: Any = None
+    if args.robot == "none":
+
+        class Printer(TickObserver):
+            n = 0
+
+            def on_tick(self, world: Any, pipeline: Any) -> None:
+                for out in pipeline.outcomes[self.n :]:
+                    sys.stdout.write(dumps(outcome_record(out)) + "\n")
+                self.n = len(pipeline.outcomes)
+
+        observer = Printer()
+    r = run_episode(
+        cfg, args.seed, log_path=None if args.log is None else str(args.log), observer=observer
+    )
+    d = r.to_dict()
+    d["camera"], d["robot"] = args.camera, args.robot
+    if args.log is not None:
+        d["log"] = str(args.log)
+    if args.json or args.robot == "none":
+        print_json({"type": "result", **d} if args.robot == "none" else d)
+    else:
+        outcome = "caught" if r.success else f"missed ({r.reason})"
+        what = f"{cfg.method} / {cfg.object_name} / aim {cfg.aim} / seed {args.seed}"
+        print(f"sim/{args.robot}: {what}: {outcome}")
+    return 0
+
+
+# ------------------------------------------------------------------------------------------
+# --camera realsense: live
+# ------------------------------------------------------------------------------------------
+def _run_hardware(args: argparse.Namespace) -> int:
+    from quadcatch.catching.episode_log import EpisodeLog
+    from quadcatch.catching.pipeline import gmm_json
+    from quadcatch.config import to_dict
+    from quadcatch.hardware.calibration import CameraMount
+    from quadcatch.hardware.clock import EpisodeClock
+    from quadcatch.hardware.live import HardwareRig, run_live, run_perception
+    from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
+    from quadcatch.perception.sensor_model import SensorModel
+    from quadcatch.robot.safety import (
+        EmergencyStop,
+        SafeRobot,
+        SafetyConfig,
+        SafetyLayer,
+        check_kneeling,
+    )
+    from quadcatch.sim.episode import build_pipeline
+
+    if args.calibration is None:
+        raise InputError(
+            "--camera realsense needs --calibration FILE with the camera's mount in C "
+            "([mount] tilt_deg = θ, position_C_m = [x, y, z]); see docs/hardware.md"
+        )
+    mount = CameraMount.from_toml(args.calibration)
+    if not 0.0 < args.torque_fraction <= 1.0:
+        raise InputError(f"--torque-fraction must be in (0, 1], got {args.torque_fraction}")
+    cfg = _episode_config(args)
+    rig = HardwareRig()
+    clock = EpisodeClock()
+    estop = EmergencyStop()
+    emit_lines = not args.json
+
+    def emit(rec: dict[str, Any]) -> None:
+        if emit_lines:
+            sys.stdout.write(dumps(rec) + "\n")
+            sys.stdout.flush()
+
+    camera = RealSenseCamera(
+        RealSenseConfig(width=args.width, height=args.height, serial=args.serial),
+        mount,
+        clock=clock,
+    )
+    elog = None
+    robot: SafeRobot | None = None
+    go1: Any = None
+    try:
+        from quadcatch.perception.locate import default_yolo_locator
+
+        locator = default_yolo_locator(SensorModel())
+        if args.log is not None:
+            pcfg = cfg.pipeline_config()
+            header = {
+                "seed": None,
+                "episode": to_dict(cfg),
+                "pipeline": to_dict(pcfg),
+                "center_C_m": rig.workspace.nominal_center_C.tolist(),
+                "ground_z_C_m": -float(rig.T_world_C[2, 3]),
+                "gmm": gmm_json(cfg.gmm_path) if cfg.method == "gmm" else None,
+                "hardware": {
+                    "camera": args.camera,
+                    "robot": args.robot,
+                    "dry_run": args.dry_run,
+                    "mount": mount.to_toml(),
+                },
+            }
+            elog = EpisodeLog(args.log, header, ticks=args.robot != "none")
+        pipeline = build_pipeline(cfg, rig, camera, locator, log=elog)  # type: ignore[arg-type]
+        estop.install_signal_handlers((signal.SIGINT, signal.SIGUSR1))
+        if sys.stdin is not None and sys.stdin.isatty():
+            estop.watch_keys()
+        if args.robot == "none":
+            log("perception only: one JSON line per processed frame; Ctrl-C or Enter stops")
+            summary = run_perception(
+                pipeline, duration_s=args.duration, clock=clock, emit=emit, estop=estop
+            )
+        else:
+            safety = SafetyConfig(torque_limit_fraction=args.torque_fraction, require_arming=True)
+            if args.robot == "go1":
+                from quadcatch.hardware.go1_lowlevel import Go1Config, Go1LowLevelRobot
+
+                go1 = Go1LowLevelRobot(
+                    Go1Config(robot_ip=args.go1_ip, power_protect_level=args.power_protect),
+                    clock=clock,
+                    send_enabled=not args.dry_run,
+                )
+                raw: Any = go1
+            else:
+                from quadcatch.hardware.live import PacedRobot
+                from quadcatch.sim.world import World
+
+                world = World()
+                world.reset(0)
+                raw = PacedRobot(world.robot, clock)
+            layer = SafetyLayer(safety, control_dt_s=raw.control_dt_s, estop=estop)
+            robot = SafeRobot(
+                raw, layer, dry_run=args.dry_run, wall_clock=clock, log_path=args.command_log
+            )
+            for _ in range(20):  # a few fresh states before judging the pose
+                raw.step()
+            ok, why = check_kneeling(raw.state())
+            if not ok:
+                raise SafetyError(f"not arming: the robot is not kneeling: {why}")
+            layer.arm()
+            log(f"armed ({'dry run: nothing is sent' if args.dry_run else 'LIVE'}); Ctrl-C, "
+                "`kill -USR1` or Enter stops")  # fmt: skip
+            summary = run_live(
+                pipeline,
+                robot,
+                duration_s=args.duration,
+                clock=clock,
+                T_C_trunk0=rig.T_C_trunk0,
+                emit=emit,
+            )
+    finally:
+        estop.restore_signal_handlers()
+        if robot is not None:
+            robot.close()
+        if go1 is not None:
+            go1.close()
+        camera.close()
+    d = {"type": "summary", "camera": args.camera, "robot": args.robot, "dry_run": args.dry_run,
+         **summary.to_dict()}  # fmt: skip
+    if elog is not None:
+        elog.result(d)
+        elog.close()
+    print_json(d)
+    return 0

@@ -1,0 +1,239 @@
+"""Running the catching pipeline live: a real camera, a real (or simulated) robot, real time.
+
+The pipeline object is the one simulation builds (:func:`quadcatch.sim.episode.build_pipeline`);
+what changes on hardware is only where frames and states come from and what clock runs:
+
+* :class:`HardwareRig` — the robot-model quantities the pipeline needs off the simulator: the
+  catch frame C of the kneeling pose, the reachable workspace, the kneel hold (joint PD towards the
+  keyframe + the model's feed-forward), the floor's height in C. All are computed from the one
+  Go1 model (:mod:`quadcatch.robot.go1_constants`); on a real robot they are the starting point a
+  calibration refines (``docs/hardware.md``).
+* :func:`run_live` — the 1 kHz loop over any :class:`~quadcatch.robot.safety.SafeRobot`:
+  ``state → pipeline.tick → SafeRobot.command → step`` until the duration ends, a stop latches
+  (emergency stop, watchdog) or the camera fails; the stop goes out before it returns.
+* :func:`run_perception` — no robot at all: frames → locator → estimator; every processed
+  measurement with its prediction and catch target is emitted (``quadcatch run --robot none``).
+* :class:`PacedRobot` — a simulated robot stepped no faster than the wall clock, so that a real
+  camera can drive it (``--camera realsense --robot sim``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from quadcatch.catching.pipeline import CatchPipeline, FrameOutcome, measurement_dict
+from quadcatch.errors import HardwareError
+from quadcatch.robot.interface import JointCommand, Robot, RobotState
+from quadcatch.robot.safety import EmergencyStop, SafeRobot
+
+Emit = Callable[[dict[str, Any]], None]
+
+
+class HardwareRig:
+    """Model-derived catch frame, workspace and kneel hold for a robot that is not simulated.
+
+    Duck-types the parts of :class:`~quadcatch.sim.world.World` that
+    :func:`~quadcatch.sim.episode.build_pipeline` reads (``workspace``, ``T_world_C``,
+    ``kneel_hold_command``), computed once from a robot-only model settled in the kneeling hold.
+    """
+
+    def __init__(self) -> None:
+        from quadcatch.sim.world import World
+
+        world = World()
+        world.reset(0, keyframe="kneel")
+        self.catch_frame = world.catch_frame
+        self.workspace = world.workspace
+        self.T_world_C = np.array(world.T_world_C, dtype=float)
+        self._hold = world.kneel_hold_command()
+        self.settled_q_rad = world.robot.state().q_rad.copy()
+
+    @property
+    def T_C_trunk0(self) -> np.ndarray:
+        """The trunk's pose in C in the kneeling pose (the controller's reference at reset)."""
+        return np.asarray(self.catch_frame.T_C_trunk, dtype=float)
+
+    def kneel_hold_command(self, state: RobotState | None = None) -> JointCommand:
+        """Joint PD towards the kneeling keyframe + the model's feed-forward torques."""
+        return self._hold
+
+
+def outcome_record(out: FrameOutcome) -> dict[str, Any]:
+    """One processed measurement as a JSON-able record (``--robot none`` output, one per line)."""
+    return {
+        "type": "frame",
+        "t_s": float(out.t_processed_s),
+        "measurement": measurement_dict(out.measurement),
+        "throw_started": bool(out.throw_started),
+        "used": bool(out.used),
+        "prediction": out.prediction,
+        "target": out.target_dict(),
+    }
+
+
+@dataclass
+class LiveSummary:
+    """What a live run did."""
+
+    ticks: int
+    duration_s: float
+    frames: int
+    targets: int
+    stop_reason: str | None
+    closed: bool
+    safety_counts: dict[str, int]
+    late_ticks: int
+    camera: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def _camera_health(camera: Any) -> dict[str, Any]:
+    health = getattr(camera, "health", None)
+    return dict(health().__dict__) if callable(health) else {}
+
+
+def run_live(
+    pipeline: CatchPipeline,
+    robot: SafeRobot,
+    *,
+    duration_s: float,
+    clock: Callable[[], float],
+    T_C_trunk0: np.ndarray,
+    emit: Emit | None = None,
+) -> LiveSummary:
+    """Tick ``pipeline`` on ``robot`` for ``duration_s`` of the episode clock, or until a stop.
+
+    The robot paces the loop (its ``step`` waits for the next control tick). Every processed
+    measurement is passed to ``emit``. The safety layer's stop (damped) is sent before return,
+    also when the loop fails.
+    """
+    state = robot.state()
+    pipeline.reset(state, T_C_trunk0)
+    n_out = 0
+    ticks = late = 0
+    t_end = clock() + duration_s
+    prev = clock()
+    dt = robot.control_dt_s
+    try:
+        while clock() < t_end and not robot.stopped:
+            cmd = pipeline.tick(state)
+            robot.command(cmd)
+            state = robot.step()
+            ticks += 1
+            now = clock()
+            if now - prev > 2.0 * dt:
+                late += 1
+            prev = now
+            if emit is not None:
+                for out in pipeline.outcomes[n_out:]:
+                    emit(outcome_record(out))
+            n_out = len(pipeline.outcomes)
+    finally:
+        if not robot.stopped:
+            robot.layer.trip("end of run")
+        robot.step()  # the damped stop goes out
+    ctl = pipeline.controller
+    return LiveSummary(
+        ticks=ticks,
+        duration_s=float(clock() - (t_end - duration_s)),
+        frames=len(pipeline.outcomes),
+        targets=sum(1 for o in pipeline.outcomes if o.target_position_C_m is not None),
+        stop_reason=robot.stop_reason,
+        closed=bool(getattr(ctl, "closed", False)),
+        safety_counts=dict(robot.layer.counts),
+        late_ticks=late,
+        camera=_camera_health(pipeline.camera),
+    )
+
+
+def run_perception(
+    pipeline: CatchPipeline,
+    *,
+    duration_s: float,
+    clock: Callable[[], float],
+    emit: Emit,
+    estop: EmergencyStop | None = None,
+    poll_s: float = 0.002,
+    sleep: Callable[[float], None] = time.sleep,
+) -> LiveSummary:
+    """Perception and prediction only (no robot): frames → locator → estimator, each processed
+    measurement emitted with its prediction and catch target, for ``duration_s``.
+
+    Honest timing as in the pipeline: a measurement is used at the later of its own
+    ``t_available_s`` and the frame's delivery + the pipeline's processing time.
+    """
+    camera, locator, est = pipeline.camera, pipeline.locator, pipeline.estimator
+    t_end = clock() + duration_s
+    frames = targets = 0
+    while clock() < t_end and not (estop is not None and estop.is_set()):
+        for frame in camera.frames_until(clock()):
+            m = locator.locate(frame)
+            t_use = max(m.t_available_s, frame.t_available_s + pipeline.processing_time_s, clock())
+            out = est.process(m, t_use)
+            pipeline.outcomes.append(out)
+            if pipeline.log is not None:
+                pipeline.log.frame(out)
+            frames += 1
+            targets += int(out.target_position_C_m is not None)
+            emit(outcome_record(out))
+        sleep(poll_s)
+    return LiveSummary(
+        ticks=0,
+        duration_s=duration_s,
+        frames=frames,
+        targets=targets,
+        stop_reason=None if estop is None else estop.reason,
+        closed=False,
+        safety_counts={},
+        late_ticks=0,
+        camera=_camera_health(camera),
+    )
+
+
+class PacedRobot:
+    """A (simulated) robot stepped no faster than real time: ``step`` returns once the wall
+    clock has reached the new state's time (on the episode clock, ``clock``)."""
+
+    def __init__(
+        self, robot: Robot, clock: Callable[[], float], sleep: Callable[[float], None] = time.sleep
+    ):
+        self.robot = robot
+        self._clock = clock
+        self._sleep = sleep
+        self._offset = float(clock()) - robot.state().t_s
+
+    @property
+    def control_dt_s(self) -> float:
+        return self.robot.control_dt_s
+
+    def state(self) -> RobotState:
+        st = self.robot.state()
+        return _shift(st, self._offset)
+
+    def command(self, cmd: JointCommand) -> None:
+        self.robot.command(cmd)
+
+    def step(self) -> RobotState:
+        st = self.robot.step()
+        wait = st.t_s + self._offset - float(self._clock())
+        if wait > 0:
+            self._sleep(wait)
+        elif wait < -0.1:
+            raise HardwareError(
+                f"the simulated robot runs {-wait * 1e3:.0f} ms behind real time; this machine is "
+                "too slow for --robot sim with a live camera"
+            )
+        return _shift(st, self._offset)
+
+
+def _shift(st: RobotState, offset: float) -> RobotState:
+    from dataclasses import replace
+
+    return replace(st, t_s=st.t_s + offset)

@@ -1,0 +1,64 @@
+"""``quadcatch run``: the simulated run equals ``quadcatch catch``; the real robot is refused
+without confirmation; bad combinations and missing hardware are explained."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from quadcatch.cli.main import main
+
+
+def run_json(capsys, argv: list[str]) -> tuple[int, list[dict]]:
+    rc = main(argv)
+    out = capsys.readouterr().out
+    return rc, [json.loads(line) for line in out.splitlines() if line.strip()]
+
+
+def test_sim_run_equals_quadcatch_catch_for_the_same_seed(capsys):
+    common = ["--method", "plane", "--seed", "5", "--aim", "center", "--json"]
+    rc1, (run,) = run_json(capsys, ["run", "--camera", "sim", "--robot", "sim", *common])
+    rc2, (catch,) = run_json(capsys, ["catch", *common])
+    assert rc1 == rc2 == 0
+    assert (run["camera"], run["robot"]) == ("sim", "sim")
+    for d in (run, catch):
+        d.pop("timings")  # wall-clock seconds
+    run.pop("camera")
+    run.pop("robot")
+    assert run == catch
+
+
+def test_sim_without_robot_control_prints_frames_then_the_result(capsys):
+    rc, recs = run_json(capsys, ["run", "--camera", "sim", "--robot", "none", "--method", "plane"])
+    assert rc == 0
+    frames = [r for r in recs if r["type"] == "frame"]
+    assert recs[-1]["type"] == "result" and len(frames) == recs[-1]["n_frames"]
+    assert all({"measurement", "prediction", "target", "t_s"} <= set(f) for f in frames)
+    assert any(f["target"]["position_m"] is not None for f in frames)
+    assert all(f["t_s"] >= f["measurement"]["t_available_s"] for f in frames)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--camera", "realsense", "--robot", "go1"], "--i-understand-the-risks"),
+        (["--camera", "sim", "--robot", "go1", "--dry-run"], "cannot drive --robot go1"),
+        (["--camera", "sim", "--robot", "sim", "--dry-run"], "for the real robot"),
+        (["--camera", "realsense", "--robot", "none", "--perception", "oracle"], "ground truth"),
+        (["--camera", "realsense", "--robot", "none"], "--calibration"),
+        (["--camera", "sim", "--robot", "sim", "--seed", "-1"], "--seed"),
+    ],
+)
+def test_refusals_and_bad_combinations_exit_2(capsys, argv, message):
+    assert main(["run", *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_no_camera_connected_is_a_clear_hardware_error(capsys, tmp_path):
+    cal = tmp_path / "cal.toml"
+    cal.write_text("[mount]\ntilt_deg = 10.0\nposition_C_m = [0.05, 0.0, 0.3]\n")
+    rc = main(["run", "--camera", "realsense", "--robot", "none", "--calibration", str(cal)])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "RealSense" in err and "rs-enumerate-devices" in err
