@@ -14,6 +14,7 @@ import statistics
 import time
 import timeit
 
+import mujoco
 import numpy as np
 
 from quadcatch.robot import go1_constants as c
@@ -52,6 +53,26 @@ def physics_rate(world: World, seconds: float, python_pd: bool) -> tuple[float, 
     return seconds / (time.perf_counter() - t0), seconds / (time.process_time() - c0)
 
 
+def raw_rate(world: World, seconds: float) -> tuple[float, float]:
+    """The feasibility study's loop for comparison (≈ 30× there): a numpy joint PD written
+    straight to ``data.ctrl`` and ``mj_step`` — no actuator model, no Robot protocol."""
+    world.reset()
+    m, d = world.model, world.data
+    hold = world.kneel_hold_command()
+    q_des, ff = hold.q_des_rad, hold.tau_ff_nm
+    lim = c.TORQUE_LIMITS_NM
+    qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
+    n = round(seconds / world.cfg.sim_dt_s)
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    for _ in range(n):
+        tau = 60.0 * (q_des - qpos[7:19]) - 2.0 * qvel[6:18] + ff
+        np.clip(tau, -lim, lim, out=tau)
+        ctrl[:] = tau
+        mujoco.mj_step(m, d)
+    return seconds / (time.perf_counter() - t0), seconds / (time.process_time() - c0)
+
+
 def us_per_call(stmt, number: int = 20000, repeat: int = 5) -> float:
     return min(timeit.repeat(stmt, number=number, repeat=repeat)) / number * 1e6
 
@@ -74,6 +95,10 @@ def main() -> None:
             key = f"{name}_{'python_pd' if pd else 'hold_cmd'}"
             out[f"{key}_realtime_x_wall"] = statistics.median(r[0] for r in rates)
             out[f"{key}_realtime_x_cpu"] = statistics.median(r[1] for r in rates)
+        if name == "ideal_actuator":
+            raw = [raw_rate(world, args.seconds) for _ in range(args.repeats)]
+            out["raw_numpy_pd_mj_step_realtime_x_wall"] = statistics.median(r[0] for r in raw)
+            out["raw_numpy_pd_mj_step_realtime_x_cpu"] = statistics.median(r[1] for r in raw)
 
     q = c.kneel_q()[3:6].copy()
     p = foot_position("FL", q)
