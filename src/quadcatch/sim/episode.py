@@ -496,6 +496,11 @@ def build_pipeline(
         world.workspace,
         world.kneel_hold_command,
     )
+    if hasattr(locator, "predictor") and getattr(estimator, "predictor", None) is not None:
+        # the YOLO locator crops and gates around the predicted pixel (perception.locate)
+        locator.predictor = estimator.predictor
+    if callable(getattr(locator, "reset", None)):
+        locator.reset()
     return CatchPipeline(camera, locator, estimator, controller, pcfg, log=log)
 
 
