@@ -53,6 +53,8 @@ class ReachGmm:
     _prec_chol: np.ndarray = field(init=False, repr=False, compare=False)
     _log_norm: np.ndarray = field(init=False, repr=False, compare=False)
     _k: int = field(init=False, repr=False, compare=False)
+    _Lt: np.ndarray = field(init=False, repr=False, compare=False)
+    _muL: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         w = np.asarray(self.weights, dtype=float).reshape(-1)
@@ -74,6 +76,10 @@ class ReachGmm:
         object.__setattr__(self, "_prec_chol", prec_chol)
         object.__setattr__(self, "_log_norm", log_norm)
         object.__setattr__(self, "_k", k)
+        # stacked whitening: y_k = L_k (x − μ_k) for all k in one (N, 3) @ (3, 3K) product
+        Lt = np.concatenate([prec_chol[i].T for i in range(k)], axis=1)
+        object.__setattr__(self, "_Lt", Lt)
+        object.__setattr__(self, "_muL", np.concatenate([prec_chol[i] @ m[i] for i in range(k)]))
 
     @property
     def n_components(self) -> int:
@@ -83,14 +89,22 @@ class ReachGmm:
     def logpdf(self, p: Any) -> Any:
         """log density at (3,) → float, or (N, 3) → (N,) [log 1/m³]."""
         x = np.asarray(p, dtype=float)
-        single = x.ndim == 1
+        if x.shape[-1] != 3:
+            raise ValueError(f"points must have shape (3,) or (N, 3), got {x.shape}")
         X = x.reshape(-1, 3)
-        d = X[None, :, :] - self.means[:, None, :]  # (K, N, 3)
-        y = d @ self._prec_chol.transpose(0, 2, 1)  # (K, N, 3): L (x − μ) per component
-        comp = self._log_norm[:, None] - 0.5 * (y * y).sum(axis=2)
-        mx = comp.max(axis=0)
-        out = mx + np.log(np.exp(comp - mx).sum(axis=0))
-        return float(out[0]) if single else out
+        y = X @ self._Lt
+        y -= self._muL
+        y *= y
+        comp = y.reshape(X.shape[0], self._k, 3).sum(axis=2)  # (N, K) Mahalanobis²
+        comp *= -0.5
+        comp += self._log_norm
+        if self._k == 1:
+            out = comp[:, 0]
+        else:
+            mx = comp.max(axis=1)
+            comp -= mx[:, None]
+            out = mx + np.log(np.exp(comp).sum(axis=1))
+        return float(out[0]) if x.ndim == 1 else out
 
     def mahalanobis2(self, p: Any, component: int = 0) -> float:
         """Squared Mahalanobis distance of ``p`` to one component."""

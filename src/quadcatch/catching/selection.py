@@ -314,7 +314,7 @@ class GmmMaxLikelihood:
         gmm: ReachGmm,
         horizon: SearchHorizon | None = None,
         min_logpdf: float | None = None,
-        n_dense: int = 64,
+        n_dense: int = 48,
         n_refine: int = 24,
     ):
         require(n_dense >= 8 and n_refine >= 4, "n_dense must be ≥ 8 and n_refine ≥ 4")
@@ -323,6 +323,8 @@ class GmmMaxLikelihood:
         self.min_logpdf = min_logpdf
         self.n_dense = int(n_dense)
         self.n_refine = int(n_refine)
+        self._u_dense = np.linspace(0.0, 1.0, self.n_dense)
+        self._u_refine = np.linspace(0.0, 1.0, self.n_refine)
         if gmm.n_components == 1:
             self._precision = np.linalg.inv(gmm.covariances[0])
 
@@ -349,19 +351,18 @@ class GmmMaxLikelihood:
 
     def _search(self, tr: _Traj, lo: float, hi: float) -> np.ndarray:
         """Candidate τ's: the best refined sample and the parabolic vertex beside it."""
-        taus = np.linspace(lo, hi, self.n_dense)
+        taus = lo + (hi - lo) * self._u_dense
         lp = self.gmm.logpdf(tr.at(taus))
-        # the best few local maxima (ends included) are refined, bracketed by their neighbours
+        # the best two local maxima (ends included) are refined, bracketed by their neighbours
         is_max = np.ones(lp.shape, dtype=bool)
         is_max[1:] &= lp[1:] >= lp[:-1]
         is_max[:-1] &= lp[:-1] >= lp[1:]
         idx = np.flatnonzero(is_max)
-        idx = idx[np.argsort(lp[idx])[::-1][:3]]
+        idx = idx[np.argsort(lp[idx])[::-1][:2]]
         step = (hi - lo) / (self.n_dense - 1)
         a = np.maximum(taus[idx] - step, lo)
         b = np.minimum(taus[idx] + step, hi)
-        u = np.linspace(0.0, 1.0, self.n_refine)
-        grid = a[:, None] + (b - a)[:, None] * u[None, :]
+        grid = a[:, None] + (b - a)[:, None] * self._u_refine[None, :]
         vals = self.gmm.logpdf(tr.at(grid.ravel())).reshape(grid.shape)
         k, j = np.unravel_index(int(np.argmax(vals)), vals.shape)
         best_t = float(grid[k, j])

@@ -159,7 +159,9 @@ class _Sums:
     szt: float = 0.0
     sztt: float = 0.0
     szz: float = 0.0
-    var_sum: np.ndarray = field(default_factory=lambda: np.zeros(3))  # Σ diag(cov) for σ_model
+    vx: float = 0.0  # Σ diag(cov), for the noise model σ² when covariances are given
+    vy: float = 0.0
+    vz: float = 0.0
     n_cov: int = 0
     # weighted only: M[a, b, q] = Σ W[a, b] τ^q, E[a, q] = Σ (W p)[a] τ^q (the information
     # matrix and vector are gathered from them at the solve)
@@ -197,8 +199,8 @@ def _mahalanobis2_3(S: tuple[float, ...], r0: float, r1: float, r2: float) -> fl
 
 _AX = np.array([0, 0, 1, 1, 2, 2, 2])  # axis of each parameter of θ
 _POW = np.array([1, 0, 1, 0, 2, 1, 0])  # power of τ that multiplies each parameter
-_IA, _IB = np.meshgrid(_AX, _AX, indexing="ij")
-_IQ = _POW[:, None] + _POW[None, :]
+_FLAT_INFO = (15 * _AX[:, None] + 5 * _AX[None, :] + _POW[:, None] + _POW[None, :]).ravel()
+_FLAT_ETA = 3 * _AX + _POW  # flat indices into the moment arrays M (3, 3, 5) and E (3, 3)
 
 
 def _H(tau: float) -> np.ndarray:
@@ -279,13 +281,14 @@ class BallisticPredictor:
         if p.shape != (3,):
             raise ValueError(f"p_C_m must be a 3-vector, got shape {p.shape}")
         t_s = float(t_s)
-        if not (math.isfinite(t_s) and np.all(np.isfinite(p))):
+        x, y, z = p.tolist()
+        if not (math.isfinite(t_s) and math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             self.rejections.append(Rejection(t_s, p, "nan"))
             return False
         c = None
         if cov is not None:
             c = np.asarray(cov, dtype=float)
-            if c.shape != (3, 3) or not np.all(np.isfinite(c)):
+            if c.shape != (3, 3) or not math.isfinite(float(c.sum())):
                 raise ValueError("cov must be a finite 3×3 matrix")
         pt = _Point(t_s, p, c)
         if self.cfg.gate and self.ready:
@@ -337,7 +340,10 @@ class BallisticPredictor:
         s.sztt += sign * z * t2
         s.szz += sign * z * z
         if pt.cov is not None:
-            s.var_sum += sign * np.diag(pt.cov)
+            c = pt.cov
+            s.vx += sign * float(c[0, 0])
+            s.vy += sign * float(c[1, 1])
+            s.vz += sign * float(c[2, 2])
             s.n_cov += sign
         if self.cfg.kind == "weighted":
             if pt.W is None:
@@ -360,11 +366,13 @@ class BallisticPredictor:
         self._dirty = True
 
     # --- the solve -----------------------------------------------------------------------------
-    def _sigma2_model(self) -> np.ndarray:
+    def _sigma2_model(self) -> tuple[float, float, float]:
         s = self._s
         if s.n_cov > 0:
-            return np.maximum(s.var_sum / s.n_cov, 1e-12)
-        return np.full(3, self.cfg.measurement_sigma_m**2)
+            k = s.n_cov
+            return (max(s.vx / k, 1e-12), max(s.vy / k, 1e-12), max(s.vz / k, 1e-12))
+        v = self.cfg.measurement_sigma_m**2
+        return (v, v, v)
 
     def _solve(self) -> None:
         if not self._dirty:
@@ -383,10 +391,10 @@ class BallisticPredictor:
         kind = self.cfg.kind
         g = self.cfg.gravity_m_s2
         if kind == "weighted":
-            info = s.M[_IA, _IB, _IQ]
+            info = s.M.take(_FLAT_INFO).reshape(7, 7)
             w_prior = 1.0 / self.cfg.prior_sigma_az_m_s2**2
             info[4, 4] += w_prior
-            eta = s.E[_AX, _POW]
+            eta = s.E.take(_FLAT_ETA)
             eta[4] += -0.5 * g * w_prior
             try:
                 P = np.linalg.inv(info)
@@ -394,7 +402,8 @@ class BallisticPredictor:
                 return
             theta = P @ eta
             # χ² of the fit (measurements + prior) for the residual inflation
-            chi2 = s.pwp - 2 * float(theta @ eta) + float(theta @ info @ theta)
+            # (at the minimiser θ = P η, θᵀ Λ θ = θᵀ η)
+            chi2 = s.pwp - float(theta @ eta)
             chi2 += w_prior * (0.5 * g) ** 2
             dof = 3 * s.n - 6
             if s.n >= 6 and dof > 0:
@@ -453,7 +462,7 @@ class BallisticPredictor:
         )
         rss = [max(rss_x, 0.0), max(rss_y, 0.0), max(rss_z, 0.0)]
         model = self._sigma2_model()
-        sig2 = [float(model[0]), float(model[1]), float(model[2])]
+        sig2 = list(model)
         p_axis = (2, 2, self.n_params_z)
         for i in range(3):
             if s.n >= p_axis[i] + 3:
@@ -532,7 +541,8 @@ class BallisticPredictor:
         tau = float(t_s) - self.t0
         if self.cfg.kind == "weighted":
             assert self._P is not None
-            C = _H(tau) @ self._P @ _H(tau).T
+            H = _H(tau)
+            C = H @ self._P @ H.T
             return (C[0, 0], C[0, 1], C[0, 2], C[1, 1], C[1, 2], C[2, 2])
         l00, l01, l11 = self._lin
         lin = l00 * tau * tau + 2 * l01 * tau + l11

@@ -11,7 +11,7 @@ What it models, with defaults and sources:
 * **Spatial correlation within a frame**: a fraction ``correlated_fraction`` (0.9) of the noise
   variance is a smooth per-frame field (unit-variance Gaussian nodes every
   ``correlation_length_px`` pixels, bilinearly upsampled and renormalised to unit variance per
-  pixel), the rest is speckle on 2×2-pixel blocks. A median over a detection box therefore keeps
+  pixel), the rest is per-pixel speckle. A median over a detection box therefore keeps
   ≈ √0.9 ≈ 95 % of σ_z; frames are independent of each other.
 * **Minimum range** 0.52 m at 1280 px wide, scaling linearly with the depth width (0.26 m at 640).
 * **Holes**: random ``hole_block_px``-square blocks with probability ``hole_prob``;
@@ -47,6 +47,7 @@ from quadcatch.errors import InvalidMeasurement
 from quadcatch.perception.camera import CameraPose, Intrinsics, check_pixel_depth, project
 from quadcatch.perception.measurement import Measurement
 
+_BAND_ROWS = 32  # corrupt_depth works on bands of rows that stay in the CPU cache
 _VARIANCE_FLOOR_M2 = 1e-8  # (0.1 mm)²: keeps the covariance invertible with the noise switched off
 
 
@@ -70,7 +71,7 @@ class SensorConfig:
         hole_prob: probability that a hole block has no depth.
         hole_block_px: side of a hole block [px] (rounded down to an even number, ≥ 2).
         edge_jump_m: a depth step larger than this between neighbours is an edge [m].
-        edge_dropout_prob: probability that an edge pixel has no depth.
+        edge_dropout_prob: probability that an edge pixel has no depth (resolved in 1/256).
         pixel_jitter_px: σ of the detection centre per axis [px] (oracle observations).
         depth_noise, holes, edges, min_range, quantise, pixel_jitter: switch each effect.
     """
@@ -143,6 +144,23 @@ class SensorModel:
 
     def __init__(self, cfg: SensorConfig | None = None):
         self.cfg = cfg if cfg is not None else SensorConfig()
+        # full-size work buffers of corrupt_depth, reused across frames of one size: fresh
+        # 1 MB arrays cost more in page faults than the arithmetic on them
+        self._work: dict[tuple[int, int], dict[str, np.ndarray]] = {}
+
+    def _buffers(self, h: int, w: int) -> dict[str, np.ndarray]:
+        buf = self._work.get((h, w))
+        if buf is None:
+            buf = {
+                "clean": np.empty((h, w), dtype=np.float32),
+                "noise": np.empty((h, w), dtype=np.float32),
+                "speckle": np.empty((h, w), dtype=np.float32),
+                "drop": np.empty((h, w), dtype=bool),
+                "tmp": np.empty((h, w), dtype=bool),
+                "bad": np.empty((h, w), dtype=bool),
+            }
+            self._work = {(h, w): buf}  # one size at a time
+        return buf
 
     # --- the noise model ---------------------------------------------------------------------
     def depth_focal_px(self, K: Intrinsics) -> float:
@@ -258,11 +276,15 @@ class SensorModel:
         )
 
     # --- rendered depth -------------------------------------------------------------------------
-    def correlated_field(self, h: int, w: int, rng: np.random.Generator) -> np.ndarray:
+    def correlated_field(
+        self, h: int, w: int, rng: np.random.Generator, out: np.ndarray | None = None
+    ) -> np.ndarray:
         """(H, W) float32 smooth unit-variance Gaussian field, fresh per call (per frame)."""
         Ay, AxT, gh, gw = _field_basis(h, w, float(self.cfg.correlation_length_px))
         G = rng.standard_normal((gh, gw), dtype=np.float32)
-        return (Ay @ G) @ AxT
+        if out is None:
+            return (Ay @ G) @ AxT
+        return np.matmul(Ay @ G, AxT, out=out)
 
     def corrupt_depth(
         self,
@@ -287,22 +309,27 @@ class SensorModel:
             raise ValueError(f"depth_true_m must be (H, W), got shape {depth.shape}")
         h, w = depth.shape
         cfg = self.cfg
-        clean = np.array(depth, dtype=np.float32, copy=True)
-        with np.errstate(invalid="ignore"):
-            bad = ~((clean > 0) & np.isfinite(clean))
-        np.copyto(clean, np.float32(0), where=bad)
         if not cfg.enabled:
-            return clean
-        drop = bad | (clean > np.float32(cfg.max_range_m))
-        if cfg.min_range:
-            drop |= clean < np.float32(self.min_range_m(K))
-        # edge dropouts and holes are decided on 2×2-pixel blocks (a D455's dropouts are bands
-        # and blobs a few pixels wide), then expanded once
+            out = np.array(depth, dtype=np.float32, copy=True)
+            with np.errstate(invalid="ignore"):
+                np.copyto(out, np.float32(0), where=~(out > 0) | ~np.isfinite(out))
+            return out
+        # 1. block-level dropouts (edges, holes) from a half-resolution view of the truth
         hb, wb = (h + 1) // 2, (w + 1) // 2
         lost = np.zeros((hb, wb), dtype=bool)
         if cfg.edges and cfg.edge_dropout_prob > 0:
-            edge = self._edges(clean, mask)
-            lost |= edge & (rng.random(edge.shape, dtype=np.float32) < cfg.edge_dropout_prob)
+            half = np.array(depth[::2, ::2], dtype=np.float32)
+            with np.errstate(invalid="ignore"):
+                half[~(half > 0) | ~np.isfinite(half)] = 0.0
+            if mask is not None and np.shape(mask) != depth.shape:
+                raise ValueError(
+                    f"mask shape {np.shape(mask)} differs from the depth's {depth.shape}"
+                )
+            edge = self._edges(
+                half, None if mask is None else np.asarray(mask, dtype=bool)[::2, ::2]
+            )
+            coin = np.frombuffer(rng.bytes(edge.size), dtype=np.uint8).reshape(edge.shape)
+            lost |= edge & (coin < round(cfg.edge_dropout_prob * 256))
         if cfg.holes and cfg.hole_prob > 0:
             n = max(1, cfg.hole_block_px // 2)  # hole side in 2×2 blocks
             gh, gw = -(-hb // n), -(-wb // n)
@@ -311,52 +338,76 @@ class SensorModel:
                 grid = np.empty((gh, n, gw, n), dtype=bool)
                 grid[...] = holes[:, None, :, None]
                 lost |= grid.reshape(gh * n, gw * n)[:hb, :wb]
-        if lost.any():
-            full = np.empty((hb, 2, wb, 2), dtype=bool)
-            full[...] = lost[:, None, :, None]
-            drop |= full.reshape(2 * hb, 2 * wb)[:h, :w]
-        if cfg.depth_noise and cfg.noise_scale > 0:
+        # 2. per-pixel noise, range limits and quantisation, in bands of rows that stay in cache
+        noisy = cfg.depth_noise and cfg.noise_scale > 0
+        c = cfg.correlated_fraction
+        if noisy:
             f = self.depth_focal_px(K)
             k = np.float32(cfg.noise_scale * cfg.subpixel_px / (f * cfg.baseline_m))
-            c = cfg.correlated_fraction
-            hb, wb = (h + 1) // 2, (w + 1) // 2
-            noise = self.correlated_field(2 * hb, 2 * wb, rng)
-            if c < 1:
-                noise *= np.float32(math.sqrt(c))
-                # speckle on 2×2 blocks, uniform with unit variance (cheap; the sum with the
-                # Gaussian field is Gaussian to within a few per cent of its variance)
-                speckle = rng.random((hb, 1, wb, 1), dtype=np.float32)
-                speckle -= np.float32(0.5)
-                speckle *= np.float32(math.sqrt(12.0 * (1 - c)))
-                noise.reshape(hb, 2, wb, 2)[...] += speckle
-            out = noise[:h, :w]
-            out *= clean
-            out *= clean
-            out *= k
-            out += clean
-        else:
-            out = clean
-        if cfg.quantise:
-            q = cfg.quantum_m
-            out *= np.float32(1.0 / q)
-            np.rint(out, out=out)
-            out *= np.float32(q)
-        np.copyto(out, np.float32(0), where=drop)
-        return np.ascontiguousarray(out, dtype=np.float32)
+            Ay, AxT, gh, gw = _field_basis(h, w, float(cfg.correlation_length_px))
+            AyG = Ay @ rng.standard_normal((gh, gw), dtype=np.float32)
+            AyG *= np.float32(math.sqrt(c))
+            # a byte is uniform on 0..255: variance (256² − 1)/12
+            s_sp = np.float32(math.sqrt((1 - c) * 12.0 / (256.0**2 - 1)))
+        lo = np.float32(self.min_range_m(K)) if cfg.min_range else np.float32(0)
+        hi = np.float32(cfg.max_range_m)
+        inv_q, q = np.float32(1.0 / cfg.quantum_m), np.float32(cfg.quantum_m)
+        out = np.empty((h, w), dtype=np.float32)
+        band = _BAND_ROWS
+        buf = self._buffers(min(band, h), w)
+        for r0 in range(0, h, band):
+            r1 = min(h, r0 + band)
+            m = r1 - r0
+            z, drop, tmp = buf["clean"][:m], buf["drop"][:m], buf["tmp"][:m]
+            np.copyto(z, depth[r0:r1], casting="unsafe")
+            with np.errstate(invalid="ignore"):
+                np.greater_equal(z, lo, out=drop)  # False for NaN
+                np.less_equal(z, hi, out=tmp)  # False for NaN and beyond the range
+                drop &= tmp
+                np.greater(z, np.float32(0), out=tmp)
+                drop &= tmp
+            np.logical_not(drop, out=drop)  # no surface, too close or too far
+            o = out[r0:r1]
+            if noisy:
+                np.matmul(AyG[r0:r1], AxT, out=o)
+                if c < 1:
+                    # per-pixel speckle, uniform on 256 levels (random bytes: cheap; its sum
+                    # with the Gaussian field is Gaussian to within a few per cent of the
+                    # variance)
+                    u8 = np.frombuffer(rng.bytes(m * w), dtype=np.uint8).reshape(m, w)
+                    sp = np.multiply(u8, s_sp, out=buf["speckle"][:m], dtype=np.float32)
+                    o += sp
+                    o -= np.float32(127.5) * s_sp
+                np.copyto(z, np.float32(0), where=drop)  # no inf/NaN into the arithmetic
+                o *= z
+                o *= z
+                o *= k
+                o += z
+            else:
+                np.copyto(o, z)
+            if cfg.quantise:
+                o *= inv_q
+                np.rint(o, out=o)
+                o *= q
+            np.copyto(o, np.float32(0), where=drop)
+        if lost.any():
+            ys, xs = np.nonzero(lost)  # few: expand each lost 2×2 block by hand
+            for dy in (0, 1):
+                for dx in (0, 1):
+                    yy, xx = 2 * ys + dy, 2 * xs + dx
+                    keep = (yy < h) & (xx < w)
+                    out[yy[keep], xx[keep]] = 0.0
+        return out
 
-    def _edges(self, clean: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
-        """(⌈H/2⌉, ⌈W/2⌉) bool: 2×2 blocks beside a depth step > ``edge_jump_m`` (no surface
-        counts as depth 0) or on the border of ``mask``, sampled on every other pixel."""
-        c = clean[::2, ::2]
+    def _edges(self, c: np.ndarray, m: np.ndarray | None) -> np.ndarray:
+        """Half-resolution bool: 2×2 blocks beside a depth step > ``edge_jump_m`` (no surface
+        counts as depth 0) or on the border of the mask ``m``; ``c`` is the half-resolution
+        depth (every other pixel), ``m`` the same view of the mask."""
         jump = np.float32(self.cfg.edge_jump_m)
         edge = np.zeros(c.shape, dtype=bool)
         dx = np.abs(c[:, 1:] - c[:, :-1]) > jump
         dy = np.abs(c[1:, :] - c[:-1, :]) > jump
-        if mask is not None:
-            m = np.asarray(mask, dtype=bool)
-            if m.shape != clean.shape:
-                raise ValueError(f"mask shape {m.shape} differs from the depth's {clean.shape}")
-            m = m[::2, ::2]
+        if m is not None:
             dx |= m[:, 1:] != m[:, :-1]
             dy |= m[1:, :] != m[:-1, :]
         edge[:, 1:] |= dx

@@ -1,0 +1,154 @@
+#!/usr/bin/env python3
+"""Speed of the estimation core: one predictor update (per kind), one catch-point selection (per
+method; mixtures of 1 and 3 components), and one rendered-frame depth corruption at 640×480.
+
+    .venv/bin/python benchmarks/bench_estimation.py [--repeats 20]
+
+Prints medians per call, as wall-clock time and as the thread's CPU time (the two agree on an
+idle machine; on a shared, overloaded one the wall time includes waiting for a core). Targets
+(issue 2): ≤ 30 µs per update, ≤ 100 µs per selection, ≤ 3 ms per corrupt_depth.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np
+
+from quadcatch.catching.reach_gmm import ReachGmm
+from quadcatch.catching.selection import (
+    GmmMaxLikelihood,
+    MinDistanceToCenter,
+    PlaneIntersection,
+)
+from quadcatch.estimation.ballistic import PREDICTOR_KINDS, make_predictor
+from quadcatch.perception.camera import CameraPose, Intrinsics
+from quadcatch.perception.sensor_model import SensorModel
+
+G = 9.81
+CENTER = np.array([0.215, 0.0, -0.067])
+
+
+class Timer:
+    """Collects wall-clock and thread-CPU durations of repeated calls [ns]."""
+
+    def __init__(self) -> None:
+        self.wall: list[int] = []
+        self.cpu: list[int] = []
+
+    def __enter__(self) -> Timer:
+        self._w = time.perf_counter_ns()
+        self._c = time.thread_time_ns()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.cpu.append(time.thread_time_ns() - self._c)
+        self.wall.append(time.perf_counter_ns() - self._w)
+
+    def medians(self, unit: float) -> tuple[float, float]:
+        return float(np.median(self.wall)) / unit, float(np.median(self.cpu)) / unit
+
+
+def throw(rng: np.random.Generator, n: int = 14) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    K = Intrinsics.from_hfov(640, 480, 90.0)
+    pose = CameraPose.from_tilt(math.radians(10.0), (0.05, 0.0, 0.10))
+    sm = SensorModel()
+    taus = np.arange(n) / 30.0
+    ts, ps, covs = [], [], []
+    v0 = np.array([-3.97, 0.0, 0.95])
+    for tau in taus:
+        p = np.array([2.0, 0.02, 0.5]) + v0 * tau + np.array([0, 0, -0.5 * G * tau * tau])
+        m = sm.observe(p, pose, K, rng, float(tau), float(tau))
+        if m.ok:
+            assert m.p_C_m is not None and m.cov_C_m2 is not None
+            ts.append(float(tau))
+            ps.append(m.p_C_m)
+            covs.append(m.cov_C_m2)
+    return np.array(ts), np.array(ps), covs
+
+
+def bench_updates(repeats: int) -> dict[str, tuple[float, float]]:
+    rng = np.random.default_rng(0)
+    throws = [throw(rng) for _ in range(repeats)]
+    out = {}
+    for kind in PREDICTOR_KINDS:
+        timer = Timer()
+        for ts, ps, covs in throws:
+            pred = make_predictor(kind)
+            for t, p, c in zip(ts, ps, covs, strict=True):
+                with timer:
+                    pred.update(t, p, c)
+        out[kind] = timer.medians(1e3)
+    return out
+
+
+def bench_selection(repeats: int) -> dict[str, tuple[float, float]]:
+    rng = np.random.default_rng(1)
+    ts, ps, _ = throw(rng, 8)
+    pred = make_predictor("paper")
+    for t, p in zip(ts, ps, strict=True):
+        pred.update(t, p)
+    gm1 = ReachGmm(np.array([1.0]), CENTER[None], np.array([np.diag([0.03, 0.05, 0.04]) ** 2]))
+    gm3 = ReachGmm(
+        np.array([0.5, 0.3, 0.2]),
+        CENTER + np.array([[0, 0, 0], [0.02, 0.08, 0.03], [0.0, -0.08, -0.05]]),
+        np.array([np.diag([0.03, 0.04, 0.04]) ** 2] * 3),
+    )
+    sels = {
+        "plane": PlaneIntersection(),
+        "min-distance": MinDistanceToCenter(center_m=CENTER),
+        "gmm (K=1)": GmmMaxLikelihood(gm1),
+        "gmm (K=3)": GmmMaxLikelihood(gm3),
+    }
+    t_now = float(ts[-1])
+    out = {}
+    for name, sel in sels.items():
+        assert sel.select(pred, t_now), name
+        timer = Timer()
+        for _ in range(200 * repeats):
+            with timer:
+                sel.select(pred, t_now)
+        out[name] = timer.medians(1e3)
+    return out
+
+
+def bench_depth(repeats: int) -> tuple[float, float]:
+    K = Intrinsics.from_hfov(640, 480, 90.0)
+    sm = SensorModel()
+    rng = np.random.default_rng(2)
+    depth = np.full((480, 640), 3.0, dtype=np.float32)
+    depth[300:, :] = np.linspace(1.0, 2.5, 180)[::-1, None]  # a floor
+    depth[200:240, 300:340] = 1.8  # the object
+    mask = np.zeros(depth.shape, dtype=bool)
+    mask[200:240, 300:340] = True
+    sm.corrupt_depth(depth, K, rng, mask)
+    timer = Timer()
+    for _ in range(10 * repeats):
+        with timer:
+            sm.corrupt_depth(depth, K, rng, mask)
+    return timer.medians(1e6)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=20)
+    args = ap.parse_args()
+    print(f"load average: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print("median per call                               wall        CPU   target")
+    print("predictor update (sensor-model throws, gating on)")
+    for k, (w, c) in bench_updates(args.repeats).items():
+        print(f"  {k:<30} {w:8.1f} µs {c:7.1f} µs   ≤ 30 µs")
+    print("catch-point selection")
+    for k, (w, c) in bench_selection(args.repeats).items():
+        print(f"  {k:<30} {w:8.1f} µs {c:7.1f} µs   ≤ 100 µs")
+    w, c = bench_depth(args.repeats)
+    print(f"  {'corrupt_depth 640×480':<30} {w:8.2f} ms {c:7.2f} ms   ≤ 3 ms")
+
+
+if __name__ == "__main__":
+    main()
