@@ -269,7 +269,7 @@ def _robot_geom(body: mujoco.MjsBody, cc: ContactConfig, name: str, **kw: Any) -
     geom.friction = [cc.robot_friction, 0.005, 0.0001]
     geom.margin = cc.margin_m
     geom.group = ROBOT_GEOM_GROUP
-    geom.rgba = [0.25, 0.25, 0.28, 1.0]
+    geom.rgba = [0.55, 0.56, 0.6, 1.0]
     return geom
 
 
@@ -330,7 +330,7 @@ def _add_leg(trunk: mujoco.MjsBody, leg: str, cfg: Go1ModelConfig) -> None:
     knee.condim = cc.knee_condim
     knee.priority = cc.knee_priority
     knee.friction = list(cc.knee_friction)
-    knee.rgba = [0.35, 0.35, 0.38, 1.0]
+    knee.rgba = [0.4, 0.4, 0.44, 1.0]
     foot = calf.add_geom(
         name=c.foot_geom(leg), type=_SPH, size=[c.FOOT_RADIUS_M, 0, 0], pos=[0, 0, -c.CALF_LENGTH_M]
     )

@@ -62,7 +62,7 @@ class ExternalViewConfig:
     camera: str | None = None
     lookat_world_m: tuple[float, float, float] = (0.15, 0.0, 0.35)
     distance_m: float = 1.7
-    azimuth_deg: float = 140.0
+    azimuth_deg: float = 50.0
     elevation_deg: float = -12.0
 
     def __post_init__(self) -> None:
