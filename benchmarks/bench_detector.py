@@ -1,0 +1,135 @@
+"""Detect + locate latency per frame over whole throws, for the shipped configuration and the
+alternatives weighed (issue 6 §3: small objects vs time).
+
+Renders ``--throws`` throws of the held-out object D against held-out backgrounds with the
+dataset renderer (30 fps from the start of the hand phase to just past the aim point, true depth),
+then runs the YOLO locator over each throw's frames in order — so that the crop configurations
+search a full-resolution window around the predicted pixel once the object has been found — and
+prints per configuration: the median and mean detect + locate time per frame [ms], the share of
+frames with the object visible that gave a measurement, and the median 3-D error [m].
+
+    .venv/bin/python benchmarks/bench_detector.py [--model FILE] [--throws 4] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+
+from quadcatch.perception.dataset_render import TEST_BACKGROUNDS, RenderConfig, ThrowScene
+from quadcatch.perception.detector import DetectorConfig, OnnxYoloDetector, shipped_model_path
+from quadcatch.perception.frame import Frame
+from quadcatch.perception.locate import LocatorConfig, YoloLocator
+from quadcatch.perception.sensor_model import SensorConfig, SensorModel
+
+# name → (whole-frame input HxW, crop window HxW or None = never crop, ONNX Runtime threads)
+CONFIGS: dict[str, tuple[tuple[int, int], tuple[int, int] | None, int]] = {
+    "full 256x320 (no crop)": ((256, 320), None, 2),
+    "full 480x640 (no crop)": ((480, 640), None, 2),
+    "full 192x256 (no crop)": ((192, 256), None, 2),
+    "full 256x320 + crop 256x320 [shipped]": ((256, 320), (256, 320), 2),
+    "full 256x320 + crop 160x160": ((256, 320), (160, 160), 2),
+    "shipped, 1 thread": ((256, 320), (256, 320), 1),
+}
+
+
+def render_throws(n: int, seed: int) -> list[list[tuple[Frame, bool]]]:
+    """``n`` throws as lists of (frame, object visible) at 30 fps."""
+    rng = np.random.default_rng(seed)
+    throws = []
+    for i in range(n):
+        fam = TEST_BACKGROUNDS[i % len(TEST_BACKGROUNDS)]
+        scene = ThrowScene(RenderConfig(), np.random.default_rng(rng.integers(2**63)), "D", fam)
+        frames = []
+        times = np.arange(-scene.hand_phase_s, scene.flight_s + 0.03, 1.0 / 30.0)
+        for k, t in enumerate(times):
+            r = scene.render(float(t))
+            frames.append(
+                (
+                    Frame(
+                        index=k,
+                        t_capture_s=float(t),
+                        t_available_s=float(t) + 0.08,
+                        rgb=r.rgb,
+                        depth_m=r.depth_m,
+                        intrinsics=r.intrinsics,
+                        T_C_cam=r.T_C_cam,
+                        truth_p_C_m=r.p_C_m,
+                    ),
+                    bool(r.mask.sum() >= 4),
+                )
+            )
+        scene.close()
+        throws.append(frames)
+    return throws
+
+
+def run(model: Path, throws: list[list[tuple[Frame, bool]]]) -> dict[str, dict[str, float]]:
+    sensor = SensorModel(SensorConfig(enabled=False))
+    out: dict[str, dict[str, float]] = {}
+    for name, (input_hw, crop_hw, threads) in CONFIGS.items():
+        det = OnnxYoloDetector(
+            model,
+            DetectorConfig(input_hw=input_hw, crop_hw=crop_hw, intra_op_threads=threads),
+        )
+        loc = YoloLocator(det, sensor, LocatorConfig(use_crop=crop_hw is not None))
+        f0 = throws[0][0][0]
+        for _ in range(3):  # warm-up
+            loc.locate(f0)
+        times, errs = [], []
+        n_vis = n_ok = 0
+        for frames in throws:
+            loc.reset()
+            for frame, visible in frames:
+                t0 = time.perf_counter()
+                m = loc.locate(frame)
+                times.append(1000.0 * (time.perf_counter() - t0))
+                n_vis += visible
+                if m.ok and visible and m.p_C_m is not None and frame.truth_p_C_m is not None:
+                    n_ok += 1
+                    errs.append(float(np.linalg.norm(m.p_C_m - frame.truth_p_C_m)))
+        out[name] = {
+            "median_ms": float(np.median(times)),
+            "mean_ms": float(np.mean(times)),
+            "located_share": n_ok / max(n_vis, 1),
+            "loc_err_median_m": float(np.median(errs)) if errs else float("nan"),
+            "frames": float(len(times)),
+        }
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--model", default=str(shipped_model_path()))
+    ap.add_argument("--throws", type=int, default=4)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    throws = render_throws(args.throws, args.seed)
+    print(f"rendered {sum(len(t) for t in throws)} frames in {time.perf_counter() - t0:.0f} s "
+          f"(load average {os.getloadavg()[0]:.1f})", file=sys.stderr)  # fmt: skip
+    res = run(Path(args.model), throws)
+    if args.json:
+        print(json.dumps(res))
+        return 0
+    print(f"{'configuration':42s} {'median ms':>9s} {'mean ms':>8s} {'located':>8s} {'err m':>7s}")
+    base = res["full 256x320 + crop 256x320 [shipped]"]["mean_ms"]
+    for name, r in res.items():
+        print(
+            f"{name:42s} {r['median_ms']:9.1f} {r['mean_ms']:8.1f} {r['located_share']:8.2f} "
+            f"{r['loc_err_median_m']:7.3f}   ×{r['mean_ms'] / base:.2f} of shipped"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
