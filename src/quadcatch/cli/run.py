@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from quadcatch.cli._common import dumps, log, print_json
-from quadcatch.errors import InputError, SafetyError
+from quadcatch.errors import InputError
 
 CAMERAS = ("sim", "realsense")
 ROBOTS = ("sim", "go1", "none")
@@ -184,16 +184,10 @@ def _run_hardware(args: argparse.Namespace) -> int:
     from quadcatch.config import to_dict
     from quadcatch.hardware.calibration import CameraMount
     from quadcatch.hardware.clock import EpisodeClock
-    from quadcatch.hardware.live import HardwareRig, run_live, run_perception
+    from quadcatch.hardware.live import HardwareRig, arm_when_kneeling, run_live, run_perception
     from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
     from quadcatch.perception.sensor_model import SensorModel
-    from quadcatch.robot.safety import (
-        EmergencyStop,
-        SafeRobot,
-        SafetyConfig,
-        SafetyLayer,
-        check_kneeling,
-    )
+    from quadcatch.robot.safety import EmergencyStop, SafeRobot, SafetyConfig, SafetyLayer
     from quadcatch.sim.episode import build_pipeline
 
     if args.calibration is None:
@@ -275,12 +269,7 @@ def _run_hardware(args: argparse.Namespace) -> int:
             robot = SafeRobot(
                 raw, layer, dry_run=args.dry_run, wall_clock=clock, log_path=args.command_log
             )
-            for _ in range(20):  # a few fresh states before judging the pose
-                raw.step()
-            ok, why = check_kneeling(raw.state())
-            if not ok:
-                raise SafetyError(f"not arming: the robot is not kneeling: {why}")
-            layer.arm()
+            arm_when_kneeling(raw, robot)
             log(f"armed ({'dry run: nothing is sent' if args.dry_run else 'LIVE'}); Ctrl-C, "
                 "`kill -USR1` or Enter stops")  # fmt: skip
             summary = run_live(

@@ -99,6 +99,24 @@ def _camera_health(camera: Any) -> dict[str, Any]:
     return dict(health().__dict__) if callable(health) else {}
 
 
+def arm_when_kneeling(robot: Robot, safety: SafeRobot, *, settle_ticks: int = 20) -> None:
+    """Read a few fresh states from ``robot`` (nothing is commanded), check the kneeling pose
+    (:func:`~quadcatch.robot.safety.check_kneeling`), then arm ``safety``'s layer.
+
+    Raises:
+        SafetyError: the robot is not kneeling (joints, trunk elevation, or still moving).
+    """
+    from quadcatch.errors import SafetyError
+    from quadcatch.robot.safety import check_kneeling
+
+    for _ in range(settle_ticks):
+        robot.step()
+    ok, why = check_kneeling(robot.state())
+    if not ok:
+        raise SafetyError(f"not arming: the robot is not kneeling: {why}")
+    safety.layer.arm()
+
+
 def run_live(
     pipeline: CatchPipeline,
     robot: SafeRobot,

@@ -1,0 +1,189 @@
+"""The hardware loop end to end with stand-ins: rendered frames of a throw through librealsense's
+software device → RealSenseCamera → the simulation's CatchPipeline → SafeRobot → Go1LowLevelRobot
+→ the stand-in SDK binding → a simulated Go1. Nothing here touches hardware."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import fake_robot_interface as fake
+import mujoco
+import numpy as np
+import pytest
+from test_go1_lowlevel import FakeClock, SimPlant
+
+from quadcatch.conventions import GRAVITY_M_S2
+from quadcatch.errors import SafetyError
+from quadcatch.hardware.clock import ClockMapperConfig
+from quadcatch.hardware.go1_lowlevel import SDK_MOTOR_INDEX, Go1LowLevelRobot
+from quadcatch.hardware.live import HardwareRig, arm_when_kneeling, run_live
+from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig, SoftwareD455
+from quadcatch.perception.camera import CameraPose
+from quadcatch.perception.measurement import Measurement
+from quadcatch.robot.safety import SafeRobot, SafetyConfig, SafetyLayer
+from quadcatch.sim.episode import EpisodeConfig, build_pipeline
+from quadcatch.sim.objects import OBJECT_JOINT, add_object
+from quadcatch.sim.render import CameraConfig, OnboardCamera, camera_extra
+from quadcatch.sim.thrower import set_free_state
+from quadcatch.sim.world import World
+
+LATENCY_S = 0.06
+
+
+class BlueBoxLocator:
+    """A test locator for object B (blue) on a plain background: blue-dominant pixels → centroid
+    + median depth → C. Stands in for the YOLO locator, which needs the shipped model."""
+
+    name = "test-colour"
+    processing_time_s = 0.005
+
+    def locate(self, frame):
+        rgb = frame.rgb.astype(int)
+        mask = (rgb[..., 2] > rgb[..., 0] + 60) & (rgb[..., 2] > rgb[..., 1] + 30)
+        d = frame.depth_m[mask]
+        if mask.sum() < 6 or not np.any(d > 0):
+            return Measurement.rejected(
+                frame.t_capture_s, frame.t_available_s, "no_detection", source=self.name
+            )
+        vs, us = np.nonzero(mask)
+        p = CameraPose.from_T(frame.T_C_cam).pixel_to_C(
+            frame.intrinsics, float(us.mean()), float(vs.mean()), float(np.median(d[d > 0]))
+        )
+        return Measurement(
+            frame.t_capture_s, frame.t_available_s, p, np.eye(3) * 1e-4, source=self.name
+        )
+
+
+@pytest.fixture(scope="module")
+def throw_frames():
+    """A free ballistic throw of object B from 2 m towards the catch point, rendered at 30 fps."""
+    ccfg = CameraConfig(width=320, height=240, latency_s=LATENCY_S, tilt_deg=10.0)
+    world = World(extras=[lambda s: add_object(s, "B"), camera_extra(ccfg)])
+    world.reset(0)
+    T = world.T_world_C
+    p0, p1, tf = np.array([2.0, 0.0, 0.25]), world.workspace.nominal_center_C, 0.45
+    v = (p1 - p0) / tf + np.array([0.0, 0.0, 0.5 * GRAVITY_M_S2 * tf])
+    jnt = world.model.joint(OBJECT_JOINT)
+    t_release = 0.1
+    cam = OnboardCamera(world, ccfg, seed=2)
+    frames = []
+    while world.t_s < t_release + tf + 0.05:
+        if abs(world.t_s - t_release) < 5e-4:
+            set_free_state(
+                world.data, int(jnt.qposadr[0]), int(jnt.dofadr[0]), T[:3, :3] @ p0 + T[:3, 3],
+                np.array([1.0, 0, 0, 0]), T[:3, :3] @ v, np.zeros(3),
+            )  # fmt: skip
+            mujoco.mj_forward(world.model, world.data)
+        if cam.capture_due():
+            frames.append(cam.capture())
+        world.robot.command(world.kneel_hold_command())
+        world.robot.step()
+    masks = [cam.object_mask(f) for f in frames]
+    cam.close()
+    return ccfg, frames, masks
+
+
+class DeviceAtTheirTimes:
+    """A SoftwareD455 whose frames appear when the (fake) clock reaches their delivery time."""
+
+    def __init__(self, dev: SoftwareD455, frames, clock, epoch_ms: float = 4.2e6) -> None:
+        self.dev, self.frames, self.clock, self.epoch_ms = dev, list(frames), clock, epoch_ms
+
+    @property
+    def depth_scale_m(self) -> float:
+        return self.dev.depth_scale_m
+
+    def poll(self):
+        while self.frames and self.frames[0].t_available_s <= self.clock():
+            f = self.frames.pop(0)
+            self.dev.push(f.index, self.epoch_ms + 1000.0 * f.t_capture_s, f.rgb, f.depth_m)
+        return self.dev.poll()
+
+    def stop(self) -> None:
+        self.dev.stop()
+
+
+def test_the_colour_locator_finds_the_rendered_object(throw_frames):
+    _, frames, masks = throw_frames
+    loc = BlueBoxLocator()
+    errs = []
+    for f, mask in zip(frames, masks, strict=True):
+        m = loc.locate(f)
+        if mask.sum() > 30:
+            assert m.ok, m.reason
+            errs.append(float(np.linalg.norm(m.p_C_m - f.truth_p_C_m)))
+    assert len(errs) >= 6
+    assert np.median(errs) < 0.08  # no face → centre correction: within the box (½ diagonal 8 cm)
+
+
+def test_live_loop_catches_with_the_stand_ins(throw_frames):
+    fake.reset()
+    ccfg, frames, _ = throw_frames
+    plant_world = World()
+    plant_world.reset(0)
+    fake.UDP.plant = SimPlant(plant_world)
+    clock = FakeClock()
+    go1 = Go1LowLevelRobot(clock=clock, sleep=clock.sleep, sdk=fake)
+    layer = SafetyLayer(SafetyConfig(require_arming=True), control_dt_s=go1.control_dt_s)
+    robot = SafeRobot(go1, layer, wall_clock=clock, keep_records=True)
+    assert layer.stop_reason == "disarmed"
+    arm_when_kneeling(go1, robot)
+    assert layer.armed
+
+    dev = SoftwareD455(ccfg.K)
+    source = DeviceAtTheirTimes(dev, frames, clock)
+    t0 = clock()
+    shifted = [
+        replace(f, t_capture_s=f.t_capture_s + t0, t_available_s=f.t_available_s + t0)
+        for f in frames
+    ]
+    source.frames = shifted
+    poses = {round(f.t_capture_s, 6): f.T_C_cam for f in shifted}
+    camera = RealSenseCamera(
+        RealSenseConfig(
+            width=ccfg.width, height=ccfg.height, clock=ClockMapperConfig(min_latency_s=LATENCY_S)
+        ),
+        CameraPose.from_tilt(np.radians(10.0)),
+        clock=clock,
+        source=source,
+        pose_at=lambda t: poses[round(t, 6)],
+    )
+    rig = HardwareRig()
+    pipeline = build_pipeline(EpisodeConfig(method="plane"), rig, camera, BlueBoxLocator())
+    summary = run_live(pipeline, robot, duration_s=0.75, clock=clock, T_C_trunk0=rig.T_C_trunk0)
+
+    assert summary.frames == len(frames)
+    assert summary.targets >= 3
+    assert summary.closed, "the feet closed on the predicted catch point"
+    assert summary.stop_reason == "end of run"
+    assert summary.camera["dropped"] == 0
+    sent = fake.UDP.instances[0].record.sent
+    assert len(sent) == summary.ticks + 1
+    last = sent[-1]
+    assert all(last.motorCmd[i].Kp == 0.0 for i in range(12))  # the damped stop went out
+    assert all(last.motorCmd[i].Kd == pytest.approx(layer.cfg.kd_stop_nms_rad) for i in range(12))
+    # The front feet were commanded away from the hold (the catching PD), within the limits.
+    hold_tau = rig.kneel_hold_command().tau_ff_nm
+    front = [int(SDK_MOTOR_INDEX[j]) for j in range(6)]
+    moved = max(
+        abs(low.motorCmd[i].tau - hold_tau[j]) for low in sent[:-1] for j, i in enumerate(front)
+    )
+    assert moved > 0.5
+    tmax = layer.cfg.torque_max_nm
+    assert all(np.all(np.abs(r.torque_nm) <= tmax + 1e-6) for r in robot.records)
+    fake.reset()
+
+
+def test_arming_is_refused_when_the_robot_is_not_kneeling():
+    fake.reset()
+    w = World()
+    w.reset(0, keyframe="home")  # standing on four legs
+    fake.UDP.plant = SimPlant(w)
+    clock = FakeClock()
+    go1 = Go1LowLevelRobot(clock=clock, sleep=clock.sleep, sdk=fake)
+    robot = SafeRobot(go1, SafetyConfig(require_arming=True), wall_clock=clock)
+    with pytest.raises(SafetyError, match="not kneeling"):
+        arm_when_kneeling(go1, robot)
+    assert not robot.layer.armed
+    assert fake.UDP.instances[0].record.sent == []  # nothing was ever sent
+    fake.reset()
