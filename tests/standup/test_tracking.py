@@ -50,9 +50,15 @@ def test_torque_is_pd_plus_feedforward_within_limits(frac: float, seed: int) -> 
     expected = trk.kp * (trk.q_d[i] - q) + trk.kd * (trk.dq_d[i] - dq) + trk.tau_d[i]
     expected = np.clip(expected, -g1.TORQUE_LIMITS_NM, g1.TORQUE_LIMITS_NM)
     np.testing.assert_allclose(trk.torque(t, q, dq), expected, atol=1e-12)
+    # motor-PD form: the motor evaluates the same law (then clamps)
     cmd = trk.command(t, _state(q, dq))
-    np.testing.assert_allclose(cmd.tau_ff_nm, expected, atol=1e-12)
-    assert np.all(cmd.kp_nm_rad == 0) and np.all(cmd.kd_nms_rad == 0)
+    lim = g1.TORQUE_LIMITS_NM
+    np.testing.assert_allclose(np.clip(cmd.torque_at(q, dq), -lim, lim), expected, atol=1e-12)
+    # torque form: evaluated and clamped here
+    trk2 = StandupTracker(DENSE, TrackingConfig(motor_pd=False))
+    cmd2 = trk2.command(t, _state(q, dq))
+    np.testing.assert_allclose(cmd2.tau_ff_nm, expected, atol=1e-12)
+    assert np.all(cmd2.kp_nm_rad == 0) and np.all(cmd2.kd_nms_rad == 0)
 
 
 def test_large_errors_are_clamped() -> None:

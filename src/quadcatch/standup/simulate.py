@@ -1,11 +1,12 @@
 """The stand-up in the 3-D MuJoCo simulation: settle standing, track the plan at 1 kHz, hold the
 kneeling pose, and judge the result (issue "stand-up", Sec. 3).
 
-Success means: at the end the robot rests on its rear feet and rear knees only (no front foot,
-trunk, hip or thigh on the floor), the trunk pitch and height are within
-``pitch_tol_deg``/``height_tol_m`` of the kneeling keyframe, and this has held without a break
-for ``hold_s`` (≥ 10 s by default) after the plan ended. ``held_s`` is the length of the last
-unbroken stretch that satisfied the test (checked every ``check_every_s``).
+Success means: at the end the robot rests on its rear feet and rear knees (with nothing but the
+rear calves on the floor: no front foot, trunk, hip or thigh), the trunk pitch and height are
+within ``pitch_tol_deg``/``height_tol_m`` of the kneeling keyframe, and this has held without a
+break for ``hold_s`` (≥ 10 s by default). The run lasts the plan, then ``settle_after_s`` to
+come to rest, then ``hold_s``; ``held_s`` is the length of the last unbroken stretch that
+satisfied the test (checked every ``check_every_s`` from the plan's end on).
 
 :class:`Perturbation` holds the randomised quantities of the robustness study: trunk mass
 scale, floor/foot/knee friction, actuation delay, initial joint-angle noise.
@@ -83,6 +84,8 @@ class StandupRunConfig:
     Attributes:
         settle_s: standing PD hold before the plan starts [s].
         hold_s: how long the final pose must hold [s] (issue: ≥ 10 s).
+        settle_after_s: time after the plan's end to come to rest in the kneeling pose, before
+            the hold is judged [s]; the run lasts plan + ``settle_after_s`` + ``hold_s``.
         pitch_tol_deg, height_tol_m: tolerance against the kneeling keyframe.
         check_every_s: period of the success test during the hold [s].
         tracking: the controller gains.
@@ -91,6 +94,7 @@ class StandupRunConfig:
 
     settle_s: float = 0.5
     hold_s: float = 10.0
+    settle_after_s: float = 0.5
     pitch_tol_deg: float = 5.0
     height_tol_m: float = 0.03
     check_every_s: float = 0.01
@@ -99,6 +103,7 @@ class StandupRunConfig:
 
     def __post_init__(self) -> None:
         require_non_negative("StandupRunConfig.settle_s", self.settle_s)
+        require_non_negative("StandupRunConfig.settle_after_s", self.settle_after_s)
         require(self.hold_s >= 0, f"StandupRunConfig.hold_s must be ≥ 0, got {self.hold_s}")
         for name in ("pitch_tol_deg", "height_tol_m", "check_every_s"):
             require_positive(f"StandupRunConfig.{name}", getattr(self, name))
@@ -241,7 +246,7 @@ def run_standup(
 
     # 2. track, 3. hold
     n_track = round(tracker.duration_s / robot.control_dt_s)
-    n_hold = round(cfg.hold_s / robot.control_dt_s)
+    n_hold = round((cfg.settle_after_s + cfg.hold_s) / robot.control_dt_s)
     check_every = max(1, round(cfg.check_every_s / robot.control_dt_s))
     max_ratio = max_ratio_track = 0.0
     held_ticks = 0
@@ -289,7 +294,7 @@ def run_standup(
                 reason = f"fell at t={t:.2f}s (trunk height {height:.3f} m)"
                 break
     held_s = held_ticks * robot.control_dt_s
-    success = n_hold > 0 and held_s >= cfg.hold_s - 1e-9
+    success = held_s >= cfg.hold_s - 1e-9 and held_s > 0
     if success:
         reason = "ok"
     log = {}

@@ -14,8 +14,14 @@ pose — PD toward the kneeling keyframe plus the plan's static-equilibrium torq
 until catching takes over (the front legs are already in the keyframe's ready pose).
 
 The controller is pure (numpy only): it reads a :class:`~quadcatch.robot.interface.RobotState`
-and returns a :class:`~quadcatch.robot.interface.JointCommand` (a torque command, ``kp = kd =
-0`` in the motor), so the same object drives the simulated and the real Go1.
+and returns a :class:`~quadcatch.robot.interface.JointCommand`, so the same object drives the
+simulated and the real Go1. By default (``motor_pd=True``) the command is in the Unitree
+low-level form — ``q_des = q_d``, ``dq_des = q̇_d``, ``kp``, ``kd``, ``tau_ff = τ_d`` — so Eq. (3)
+is evaluated by the motor drivers with their fresh encoder readings and clamped by them (in
+simulation: :class:`~quadcatch.sim.actuator.ActuatorModel`); a command delay then delays the
+reference, not the feedback. The commands of the whole plan are built once, so a tick is an
+index lookup. With ``motor_pd=False`` the controller evaluates Eq. (3) itself, clamps it and
+sends a pure torque command.
 """
 
 from __future__ import annotations
@@ -47,6 +53,7 @@ class TrackingConfig:
         kp_hip_nm_rad, kd_hip_nms_rad: abduction gains.
         kp_hold_nm_rad, kd_hold_nms_rad: gains of the final hold.
         feedforward: add τ_d (False = PD only, the ablation).
+        motor_pd: send the PD in the motor's command form (True) or compute the torque here.
         torque_scale: the clamp, as a fraction of the Go1 torque limits.
     """
 
@@ -57,6 +64,7 @@ class TrackingConfig:
     kp_hold_nm_rad: float = 60.0
     kd_hold_nms_rad: float = 2.0
     feedforward: bool = True
+    motor_pd: bool = True
     torque_scale: float = 1.0
 
     def __post_init__(self) -> None:
@@ -131,6 +139,15 @@ class StandupTracker:
             self.tau_hold = np.zeros(g1.N_JOINTS)
         self._zero = np.zeros(g1.N_JOINTS)
         self._tau = np.zeros(g1.N_JOINTS)
+        self._hold_cmd = JointCommand.pd(
+            self.q_hold, self.kp_hold, self.kd_hold, tau_ff_nm=self.tau_hold
+        )
+        self._cmds: list[JointCommand] = []
+        if c.motor_pd:
+            self._cmds = [
+                JointCommand(self.q_d[i], self.dq_d[i], self.kp, self.kd, self.tau_d[i])
+                for i in range(self.n)
+            ]
 
     def done(self, t_s: float) -> bool:
         """Whether the plan is over at ``t_s`` (from then on :meth:`command` holds)."""
@@ -155,11 +172,17 @@ class StandupTracker:
         return tau
 
     def command(self, t_s: float, state: RobotState) -> JointCommand:
-        """The torque command for this tick (Unitree form with kp = kd = 0)."""
+        """The command for this tick: the plan's motor-PD command at ``t_s`` (``motor_pd``), or
+        a torque command with Eq. (3) evaluated on ``state`` and clamped; after the plan, the
+        hold."""
+        if self.cfg.motor_pd:
+            if t_s >= self.duration_s:
+                return self._hold_cmd
+            return self._cmds[min(int(t_s / self.dt_s + 0.5), self.n - 1)]
         tau = self.torque(t_s, state.q_rad, state.dq_rad_s)
         z = self._zero
         return JointCommand(z, z, z, z, tau.copy())
 
     def hold_command(self) -> JointCommand:
         """The final hold in the motors' own PD form (for handing over: constant command)."""
-        return JointCommand.pd(self.q_hold, self.kp_hold, self.kd_hold, tau_ff_nm=self.tau_hold)
+        return self._hold_cmd
