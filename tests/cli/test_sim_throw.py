@@ -50,7 +50,7 @@ def test_same_seed_same_throw_bit_for_bit(capsys, tmp_path):
     )
     da, db = json.loads(out_a), json.loads(out_b)
     for d in (da, db):
-        for k in ("wall_s", "realtime_factor", "csv"):
+        for k in ("wall_s", "loop_s", "realtime_factor", "csv"):
             d.pop(k)
     assert da == db
     assert a.read_bytes() == b.read_bytes()

@@ -58,6 +58,8 @@ def test_videos_and_rendered_determinism(tmp_path, capsys):
             "2",
             "--resolution",
             "424x240",
+            "--tilt",
+            "0",
             "--after",
             "0.1",
             "--video",

@@ -26,13 +26,16 @@ from quadcatch.sim.render import (
 EXACT = SensorModel(SensorConfig(enabled=False))
 
 
-def _place_object(world, p_C: np.ndarray, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
+def _place_object(world, p_C: np.ndarray, R_C_obj: np.ndarray | None = None) -> None:
     m, d = world.model, world.data
     j = m.joint(OBJECT_JOINT)
     a = int(j.qposadr[0])
     T = world.T_world_C
     d.qpos[a : a + 3] = T[:3, :3] @ p_C + T[:3, 3]
-    d.qpos[a + 3 : a + 7] = quat
+    R = T[:3, :3] @ (np.eye(3) if R_C_obj is None else R_C_obj)
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, R.ravel())
+    d.qpos[a + 3 : a + 7] = q
     d.qvel[int(j.dofadr[0]) : int(j.dofadr[0]) + 6] = 0.0
 
 
@@ -115,9 +118,10 @@ def test_exact_depth_and_segmentation():
         mujoco.mj_camlight(world.model, world.data)
         pose = CameraPose.from_T(cam.T_C_cam_now())
         # object B straight ahead on the optical axis, its 0.09×0.06 face towards the camera
-        # (C's x is the optical axis' horizontal direction at tilt 0)
+        # (its x axis along the optical axis)
         p_C = pose.to_C(np.array([0.0, 0.0, 1.5]))
-        _place_object(world, p_C)
+        Rc = pose.R_C_cam
+        _place_object(world, p_C, np.column_stack([Rc[:, 2], Rc[:, 0], Rc[:, 1]]))
         f = cam.capture()
         K = cam.intrinsics
         u, v = (round(x) for x in project(K, pose.to_cam(p_C)))

@@ -70,7 +70,7 @@ def test_bad_scene_configs_fail_clearly():
 def test_add_scene_on_the_robot_spec():
     spec = build_go1_spec()
     add_object(spec, "C")
-    add_scene(spec, SceneConfig(object_rgba=(0.1, 0.9, 0.1, 1.0)))
+    add_scene(spec, SceneConfig(object_rgba=(0.1, 0.9, 0.1, 1.0), shadows=True, shadowsize=512))
     m = spec.compile()
     floor = m.geom("floor")
     assert floor.matid[0] >= 0  # the robot model's floor got the scene's material
@@ -83,15 +83,16 @@ def test_add_scene_on_the_robot_spec():
     for cam in EXTERNAL_CAMERAS:
         assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, cam) >= 0
     np.testing.assert_allclose(m.geom(OBJECT_GEOM).rgba, (0.1, 0.9, 0.1, 1.0))
-    assert m.vis.quality.shadowsize == SceneConfig().shadowsize
+    assert m.vis.quality.shadowsize == 512
+    assert any(m.light_castshadow)
 
 
 def test_add_scene_on_a_bare_spec_adds_a_floor():
     spec = mujoco.MjSpec()
-    add_scene(spec, SceneConfig(shadows=False))
+    add_scene(spec)
     m = spec.compile()
     assert m.geom("floor").type[0] == mujoco.mjtGeom.mjGEOM_PLANE
-    assert m.vis.quality.shadowsize == 0
+    assert m.vis.quality.shadowsize == 0 and not any(m.light_castshadow)  # default: no shadows
 
 
 def _render(cfg: SceneConfig) -> np.ndarray:

@@ -48,6 +48,12 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
     p.add_argument("--video", metavar="FILE", help="external-view MP4")
     p.add_argument("--onboard-video", metavar="FILE", help="onboard RGB | depth MP4")
     p.add_argument("--resolution", default="640x480", help="onboard camera WxH (640x480)")
+    p.add_argument(
+        "--shadows", action="store_true", help="render cast shadows (nicer videos, ≈ 4× slower)"
+    )
+    p.add_argument(
+        "--tilt", type=float, default=None, help="camera tilt θ below horizontal [deg] (10)"
+    )
     p.add_argument("--csv", metavar="FILE", help="write the true track t,x,y,z in C")
     p.add_argument("--after", type=float, default=0.5, help="simulate this long after arrival [s]")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -66,6 +72,7 @@ def _resolution(text: str) -> tuple[int, int]:
 
 def run(args: argparse.Namespace) -> int:
     from quadcatch.sim.render import CameraConfig
+    from quadcatch.sim.scene import SceneConfig
     from quadcatch.sim.throw_run import ThrowRunConfig, run_throw, write_track_csv
     from quadcatch.sim.thrower import ThrowConfig
 
@@ -82,12 +89,14 @@ def run(args: argparse.Namespace) -> int:
     if args.exact:
         tc = tc.exact()
     w, h = _resolution(args.resolution)
+    tilt = {} if args.tilt is None else {"tilt_deg": args.tilt}
     cfg = ThrowRunConfig(
         throw=tc,
         aim=args.aim,
         seed=args.seed,
-        camera=CameraConfig(width=w, height=h),
+        camera=CameraConfig(width=w, height=h, **tilt),
         after_arrival_s=args.after,
+        scene=SceneConfig(shadows=args.shadows),
         external_video=args.video,
         onboard_video=args.onboard_video,
     )

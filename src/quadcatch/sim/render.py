@@ -71,9 +71,10 @@ class CameraConfig:
         fps: frame rate in simulation time [1/s] (D455: 30, paper Sec. III-B).
         latency_s: capture → delivery latency [s] (module docstring for the default).
         tilt_deg: θ, the optical axis' pitch below horizontal in the kneeling keyframe [deg].
-            Default 0: the camera sits ≈ 0.69 m above the floor; a throw's track spans from ≈ 24°
-            above the optical axis (the apex of a high throw, 1.6 m away) to ≈ 29° below it (the
-            catch point, 0.3 m away), and 424×240 has only ±29.5° vertically (640×480: ±36.9°).
+            The camera sits ≈ 0.69 m above the floor; a throw's track spans from ≈ 24° above the
+            horizontal (the apex of a high throw, 1.6 m away) to ≈ 29° below it (the catch point,
+            0.3 m away). 640×480 sees ±36.9° vertically: the default 10° keeps both in view
+            (+26.9° / −46.9°). 424×240 sees only ±29.5°: use a tilt of 0–3° there.
         hfov_deg: horizontal field of view when ``intrinsics`` is None [deg] (D455 colour: 90°).
         intrinsics: explicit pinhole intrinsics (model ``"none"``); overrides width, height
             and hfov_deg.
@@ -87,7 +88,7 @@ class CameraConfig:
     height: int = 480
     fps: float = CAMERA_FPS
     latency_s: float = DEFAULT_LATENCY_S
-    tilt_deg: float = 0.0
+    tilt_deg: float = 10.0
     hfov_deg: float = COLOR_HFOV_DEG
     intrinsics: Intrinsics | None = None
     phase_s: float = 0.0

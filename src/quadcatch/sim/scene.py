@@ -169,9 +169,13 @@ class SceneConfig:
         headlight_diffuse: headlight diffuse RGB.
         skin_rgb, shirt_rgb, trousers_rgb: the thrower's colours.
         object_rgba: override of the object's colour (``None``: the CONTRACT colour).
-        shadows: render shadows at all.
-        shadowsize: shadow-map size [px] (MuJoCo's default 4096 costs ≈ 5× the render time of
-            1024 on Mesa; 1024 gives slightly softer, blockier shadow edges).
+        shadows: render cast shadows. Off by default: on this machine's Mesa (llvmpipe) the
+            shadow pass costs 3–6× an unshadowed frame whatever the map size (128–1024 px
+            measured, ``benchmarks/bench_render.py``), which would make onboard rendering
+            slower than real time. Without them objects, robot and thrower cast no shadow on
+            the floor; diffuse/specular shading from the lights stays.
+        shadowsize: shadow-map size [px] when ``shadows`` (MuJoCo's default 4096 is slower still;
+            1024 gives slightly softer, blockier shadow edges).
         offsamples: MSAA samples of the off-screen buffer (0 = aliased edges, fastest).
         offwidth, offheight: off-screen buffer size [px] (≥ every rendered image).
     """
@@ -195,7 +199,7 @@ class SceneConfig:
     shirt_rgb: RGB = (0.45, 0.42, 0.36)
     trousers_rgb: RGB = (0.15, 0.15, 0.2)
     object_rgba: RGBA | None = None
-    shadows: bool = True
+    shadows: bool = False
     shadowsize: int = 1024
     offsamples: int = 0
     offwidth: int = 1280

@@ -79,7 +79,9 @@ class ThrowRunResult:
         trunk_pitch_drift_deg: max |pitch(t) − pitch(0)| of the trunk over the run [deg].
         frames: onboard frames captured (rendered or not).
         sim_s: simulated duration [s].
-        wall_s: wall-clock duration [s].
+        wall_s: wall-clock duration, world building included [s].
+        loop_s: wall-clock duration of the simulation loop alone (physics, hold, thrower,
+            captures, videos) [s]; ``sim_s / loop_s`` is the real-time factor.
     """
 
     plan: dict[str, Any]
@@ -90,6 +92,7 @@ class ThrowRunResult:
     frames: int
     sim_s: float
     wall_s: float
+    loop_s: float
 
     def to_dict(self) -> dict[str, Any]:
         p = self.plan
@@ -110,7 +113,8 @@ class ThrowRunResult:
             "frames": self.frames,
             "sim_s": self.sim_s,
             "wall_s": self.wall_s,
-            "realtime_factor": self.sim_s / self.wall_s if self.wall_s > 0 else None,
+            "loop_s": self.loop_s,
+            "realtime_factor": self.sim_s / self.loop_s if self.loop_s > 0 else None,
         }
 
 
@@ -171,6 +175,7 @@ def run_throw(cfg: ThrowRunConfig) -> ThrowRunResult:
         pitch0 = world.trunk_pitch_rad()
         drift = 0.0
         track: list[tuple[float, float, float, float]] = []
+        t_loop = time.perf_counter()
         while world.t_s < t_end - 1e-9:
             thrower.before_step(world)
             if camera.capture_due():
@@ -187,6 +192,7 @@ def run_throw(cfg: ThrowRunConfig) -> ThrowRunResult:
             thrower.after_step(world)
             drift = max(drift, abs(world.trunk_pitch_rad() - pitch0))
             camera.frames_until(world.t_s)  # nobody consumes them here
+        loop_s = time.perf_counter() - t_loop
     finally:
         camera.close()
         for closer in (ext, ext_writer, onb_writer):
@@ -202,4 +208,5 @@ def run_throw(cfg: ThrowRunConfig) -> ThrowRunResult:
         frames=camera.clock.index,
         sim_s=world.t_s,
         wall_s=time.perf_counter() - t_wall,
+        loop_s=loop_s,
     )
