@@ -8,6 +8,7 @@ the same call always gives the same record.
 
 from __future__ import annotations
 
+import os
 import time
 import zlib
 from collections.abc import Mapping
@@ -23,7 +24,10 @@ P_SUCCESS = {"plane": 0.55, "min-distance": 0.7, "gmm": 0.85}
 
 def fake_episode(config: Mapping[str, Any], seed: int) -> dict[str, Any]:
     """Fake one throw. Recognised settings: ``sleep_s`` (wall time per episode),
-    ``fail_seed`` (raise for that seed), ``nan_power`` (report NaN power)."""
+    ``fail_seed`` (raise for that seed), ``die_seed`` (end the process for that seed),
+    ``nan_power`` (report NaN power)."""
+    if config.get("die_seed") == seed:
+        os._exit(3)  # a worker process dying (as a crash inside a native library would)
     if config.get("fail_seed") == seed:
         raise RuntimeError(f"test double told to fail on seed {seed}")
     throw = np.random.default_rng(seed)

@@ -286,3 +286,32 @@ def test_quadcatch_catch_with_a_records_seed_replays_that_throw_exactly(
     replay = json.loads(capsys.readouterr().out)
     for key in ("success", "reason", "mean_power_w", "target_err_at_close_m", "t_close_s"):
         assert replay[key] == rec["result"][key], key
+
+
+def test_a_dying_worker_stops_the_campaign_with_a_clear_error_and_keeps_the_file_valid(
+    tmp_path: Path,
+) -> None:
+    from quadcatch.experiments.campaign import (
+        CampaignConfig,
+        EpisodeFailed,
+        read_results,
+        run_campaign,
+        throw_seed,
+    )
+
+    sys.path.insert(0, str(DOUBLE_DIR))
+    try:
+        cfg = CampaignConfig(
+            throws=6,
+            seed=3,
+            perception="oracle",
+            episode_fn=FAKE,
+            episode={"die_seed": throw_seed(3, 4), "sleep_s": 0.05},
+        )
+        with pytest.raises(EpisodeFailed, match="a worker process died"):
+            run_campaign(cfg, tmp_path, workers=2, progress=False)
+        done = read_results(tmp_path / "results.jsonl", cfg)
+    finally:
+        sys.path.remove(str(DOUBLE_DIR))
+    assert 0 < len(done) < 18
+    assert all(idx != 4 for idx, _ in done)

@@ -44,6 +44,8 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -840,23 +842,27 @@ def _execute(
             return
         ctx = mp.get_context("spawn")
         with _worker_environment():
-            pool = ctx.Pool(
-                min(workers, len(units)), initializer=_worker_init, initargs=(config.episode_fn,)
+            pool = ProcessPoolExecutor(
+                max_workers=min(workers, len(units)),
+                mp_context=ctx,
+                initializer=_worker_init,
+                initargs=(config.episode_fn,),
             )
         try:
-            by_key = {(u.index, u.method): u for u in units}
-            for key, (status, payload) in pool.imap_unordered(_keyed_unit, units, chunksize=1):
-                yield record(by_key[key], status, payload)
-            pool.close()
+            futures = {pool.submit(_run_unit, u): u for u in units}
+            try:
+                for fut in as_completed(futures):
+                    status, payload = fut.result()
+                    yield record(futures[fut], status, payload)
+            except BrokenProcessPool:
+                raise EpisodeFailed(
+                    "a worker process died (killed, or crashed inside MuJoCo/ONNX Runtime); the "
+                    "throws finished so far are kept — run the same command again to resume"
+                ) from None
         finally:
-            pool.terminate()
-            pool.join()
+            pool.shutdown(wait=True, cancel_futures=True)
     finally:
         bar.close()
-
-
-def _keyed_unit(unit: _Unit) -> tuple[tuple[int, str], tuple[str, Any]]:
-    return (unit.index, unit.method), _run_unit(unit)
 
 
 # --- summary ----------------------------------------------------------------------------------
