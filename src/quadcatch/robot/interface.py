@@ -10,6 +10,7 @@ form, so that the same command drives both: the motor computes
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -41,6 +42,11 @@ class RobotState:
     imu_acc_m_s2: np.ndarray
 
 
+_COMMAND_FIELDS = ("q_des_rad", "dq_des_rad_s", "kp_nm_rad", "kd_nms_rad", "tau_ff_nm")
+_ZERO12 = np.zeros(N_JOINTS)
+_ZERO12.flags.writeable = False
+
+
 @dataclass(frozen=True)
 class JointCommand:
     """Per-motor command in the Unitree SDK's form, (12,) each.
@@ -55,19 +61,30 @@ class JointCommand:
     tau_ff_nm: np.ndarray
 
     def __post_init__(self) -> None:
-        for name in ("q_des_rad", "dq_des_rad_s", "kp_nm_rad", "kd_nms_rad", "tau_ff_nm"):
-            a = np.asarray(getattr(self, name), dtype=float)
+        # Hot path (built every 1 ms tick): convert only what is not already a float64 (12,)
+        # array; then one concatenation checks finiteness (NaN/inf propagate through the sum)
+        # and the gains' signs.
+        fields = []
+        for name in _COMMAND_FIELDS:
+            a = getattr(self, name)
+            if type(a) is not np.ndarray or a.dtype != np.float64:
+                a = np.asarray(a, dtype=float)
+                object.__setattr__(self, name, a)
             if a.shape != (N_JOINTS,):
                 raise ValueError(f"JointCommand.{name} must have shape (12,), got {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"JointCommand.{name} has non-finite entries: {a}")
-            object.__setattr__(self, name, a)
-        if np.any(self.kp_nm_rad < 0) or np.any(self.kd_nms_rad < 0):
+            fields.append(a)
+        flat = np.concatenate(fields)
+        if not math.isfinite(flat.sum()):
+            bad = [
+                n for n, a in zip(_COMMAND_FIELDS, fields, strict=True) if not np.isfinite(a).all()
+            ]
+            raise ValueError(f"JointCommand.{', '.join(bad)} has non-finite entries")
+        if flat[2 * N_JOINTS : 4 * N_JOINTS].min() < 0:
             raise ValueError("JointCommand gains must be non-negative")
 
     @classmethod
     def torque(cls, tau_nm: np.ndarray) -> JointCommand:
-        z = np.zeros(N_JOINTS)
+        z = _ZERO12
         return cls(z, z, z, z, np.asarray(tau_nm, dtype=float))
 
     @classmethod
