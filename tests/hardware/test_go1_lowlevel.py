@@ -240,3 +240,29 @@ def test_robot_that_stops_answering_trips_the_watchdog(sdk, world):
     assert all(
         last.motorCmd[i].Kd == pytest.approx(robot.layer.cfg.kd_stop_nms_rad) for i in range(12)
     )
+
+
+def test_guard_sends_damping_when_the_control_loop_hangs(sdk, world):
+    world.reset(0)
+    sdk.UDP.plant = SimPlant(world)
+    clock = FakeClock()
+    robot = Go1LowLevelRobot(
+        Go1Config(guard_timeout_s=0.05), clock=clock, sleep=clock.sleep, sdk=sdk
+    )
+    for _ in range(5):
+        robot.command(world.kneel_hold_command())
+        robot.step()
+    assert not robot.guard_check()  # the loop is alive
+    clock.t += 0.2  # Python hangs for 200 ms: no step()
+    assert robot.guard_check()
+    last = sdk.UDP.instances[0].record.sent[-1]
+    assert all(
+        last.motorCmd[i].Kp == 0.0 and last.motorCmd[i].Kd == pytest.approx(2.0) for i in range(12)
+    )
+    assert robot.n_guard_stops == 1
+    robot.close()
+    dry = Go1LowLevelRobot(clock=clock, sleep=clock.sleep, sdk=sdk, send_enabled=False)
+    clock.t += 1.0
+    assert not dry.guard_check()  # a dry run never sends, not even from the guard
+    with pytest.raises(ConfigError, match="guard_timeout_s"):
+        Go1Config(guard_timeout_s=0.001)

@@ -22,7 +22,10 @@ motor's position/velocity loop off (``example_torque.py``).
 The binding is not on PyPI; it is imported only when a :class:`Go1LowLevelRobot` is made, and a
 missing one raises :class:`~quadcatch.errors.HardwareError` saying how to build it (see
 ``docs/hardware.md``). Every command should come through
-:class:`~quadcatch.robot.safety.SafeRobot`; this adapter adds only what the SDK itself offers.
+:class:`~quadcatch.robot.safety.SafeRobot`; this adapter adds the SDK's own ``PowerProtect`` on
+every send and a guard thread: when the control loop stops calling :meth:`Go1LowLevelRobot.step`
+for ``guard_timeout_s`` (50 ms; a hung Python process), it sends the damping command itself,
+since the motors would otherwise keep executing the last command.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -97,7 +101,11 @@ class Go1Config:
             Python examples at 500 Hz.
         power_protect_level: the SDK's ``Safety.PowerProtect`` factor, 1 … 10 (bigger allows
             more power); always applied.
-        kd_close_nms_rad: damping sent by :meth:`Go1LowLevelRobot.close` [N m s/rad].
+        kd_close_nms_rad: damping sent by :meth:`Go1LowLevelRobot.close` and by the guard
+            [N m s/rad].
+        guard_timeout_s: if the control loop does not call ``step`` for this long, a background
+            guard thread sends the damping command itself (the motors would otherwise keep the
+            last command while Python hangs); ``None`` = no guard.
         sdk_path: folder with ``robot_interface*.so`` (else ``$QUADCATCH_UNITREE_SDK``/sys.path).
     """
 
@@ -107,6 +115,7 @@ class Go1Config:
     control_dt_s: float = CONTROL_DT_S
     power_protect_level: int = 1
     kd_close_nms_rad: float = 2.0
+    guard_timeout_s: float | None = 0.05
     sdk_path: str | None = None
 
     def __post_init__(self) -> None:
@@ -117,6 +126,12 @@ class Go1Config:
             f"{self.power_protect_level}",
         )
         require_non_negative("kd_close_nms_rad", self.kd_close_nms_rad)
+        if self.guard_timeout_s is not None:
+            require(
+                self.guard_timeout_s >= 5 * self.control_dt_s,
+                f"guard_timeout_s must be ≥ 5 control periods ({5 * self.control_dt_s} s), got "
+                f"{self.guard_timeout_s}",
+            )
         for name in ("robot_port", "local_port"):
             port = getattr(self, name)
             require(0 < port < 65536, f"{name} must be a UDP port 1 … 65535, got {port}")
@@ -166,6 +181,11 @@ class Go1LowLevelRobot:
         self._t_next = float(self._clock())
         self.n_sent = 0
         self.n_received = 0
+        self.n_guard_stops = 0
+        self._lock = threading.Lock()  # the UDP link is shared with the guard thread
+        self._last_step = float(self._clock())
+        self._guard: threading.Thread | None = None
+        self._closing = threading.Event()
         self._receive()
 
     # -- Robot protocol -----------------------------------------------------------------------
@@ -188,23 +208,61 @@ class Go1LowLevelRobot:
 
     def step(self) -> RobotState:
         """Send the pending command (unless dry run), wait for the next tick, read the state."""
+        self._last_step = float(self._clock())
         if self.send_enabled and self._command is not None:
-            self._send(self._command)
+            with self._lock:
+                self._send(self._command)
+            self._start_guard()
         self._t_next += self.cfg.control_dt_s
         now = float(self._clock())
         if self._t_next > now:
             self._sleep(self._t_next - now)
         else:
             self._t_next = now  # late: do not try to catch up with a burst
-        self._receive()
+        with self._lock:
+            self._receive()
+        self._last_step = float(self._clock())
         return self.state()
 
     # -- extras -------------------------------------------------------------------------------
     def close(self) -> None:
-        """Leave the motors in damping mode (kp = 0, kd = ``kd_close_nms_rad``)."""
+        """Stop the guard and leave the motors in damping mode (kp = 0, kd = kd_close)."""
+        self._closing.set()
+        if self._guard is not None:
+            self._guard.join(timeout=1.0)
         if self.send_enabled:
-            z = np.zeros(N_JOINTS)
-            self._send(JointCommand(z, z, z, np.full(N_JOINTS, self.cfg.kd_close_nms_rad), z))
+            with self._lock:
+                self._send(self._damping())
+
+    def guard_check(self) -> bool:
+        """Send the damping command if ``step`` has not been called for ``guard_timeout_s``
+        (the guard thread calls this every few ms; returns whether it sent)."""
+        timeout = self.cfg.guard_timeout_s
+        if timeout is None or not self.send_enabled:
+            return False
+        if float(self._clock()) - self._last_step <= timeout:
+            return False
+        with self._lock:
+            self._command = self._damping()
+            self._send(self._command)
+        self.n_guard_stops += 1
+        return True
+
+    def _damping(self) -> JointCommand:
+        z = np.zeros(N_JOINTS)
+        return JointCommand(z, z, z, np.full(N_JOINTS, self.cfg.kd_close_nms_rad), z)
+
+    def _start_guard(self) -> None:
+        if self._guard is not None or self.cfg.guard_timeout_s is None:
+            return
+        period = min(0.01, self.cfg.guard_timeout_s / 5)
+
+        def run() -> None:
+            while not self._closing.wait(period):
+                self.guard_check()
+
+        self._guard = threading.Thread(target=run, name="quadcatch-go1-guard", daemon=True)
+        self._guard.start()
 
     @property
     def raw_state(self) -> Any:
