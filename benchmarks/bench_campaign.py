@@ -104,8 +104,9 @@ def main() -> int:
     ap.add_argument("--throws", type=int, default=10, help="throws per method (oracle)")
     ap.add_argument("--yolo-throws", type=int, default=2, help="throws per method (yolo)")
     ap.add_argument("--latency-episodes", type=int, default=2)
+    ap.add_argument("--methods", default="plane,min-distance,gmm", help="methods of the campaigns")
     args = ap.parse_args()
-    methods = ("plane", "min-distance", "gmm")
+    methods = tuple(m for m in args.methods.split(",") if m)
     print(f"# one core, OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}", file=sys.stderr)
     if args.part in ("all", "oracle"):
         r = throughput("oracle", args.throws, methods)

@@ -202,8 +202,8 @@ def plot_table(
         ax.set_xticks(x, names)
         ax.set_ylabel(yl)
         ax.grid(alpha=0.3, axis="y")
-    a1.set_ylim(0, 105)
-    a1.legend(fontsize=8)
+    a1.set_ylim(0, 118)
+    a1.legend(fontsize=8, loc="upper center", ncol=max(len(methods), 1))
     if title:
         fig.suptitle(title)
     return _save(fig, path)
