@@ -56,7 +56,7 @@ import numpy as np
 from quadcatch import __version__
 from quadcatch.config import require
 from quadcatch.conventions import AIM_PRESETS, OBJECTS
-from quadcatch.errors import ConfigError, DataError, InputError, QuadcatchError
+from quadcatch.errors import ArtifactError, ConfigError, DataError, InputError, QuadcatchError
 from quadcatch.experiments.stats import mean_interval, wilson_interval
 
 __all__ = [
@@ -348,6 +348,15 @@ def validate_sim_config(config: Mapping[str, Any]) -> None:
         from quadcatch.catching.pipeline import load_gmm
 
         load_gmm(cfg.gmm_path)
+    if cfg.perception == "yolo":
+        from quadcatch.perception.detector import shipped_model_path
+
+        model = shipped_model_path()
+        if not model.is_file():
+            raise ArtifactError(
+                f"perception 'yolo' needs the shipped detector {model}; train and export it "
+                "with `quadcatch detector train`, or use --perception oracle"
+            )
 
 
 # --- model files ------------------------------------------------------------------------------
