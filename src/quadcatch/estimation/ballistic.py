@@ -140,6 +140,14 @@ class _Point:
     cov: np.ndarray | None
     W: np.ndarray | None = None
     d2: float | None = None
+    c6: tuple[float, ...] | None = None  # cov's upper entries as floats (fast scalar math)
+    # weighted: (RLS state, H, P₀Hᵀ, HP₀Hᵀ) computed by the gate, reused by the RLS step
+    gate_cache: tuple[Any, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.cov is not None:
+            (a, b, c), (_, d, e), (_, _, f) = self.cov.tolist()
+            self.c6 = (a, b, c, d, e, f)
 
 
 @dataclass
@@ -238,6 +246,8 @@ class BallisticPredictor:
         self._P: np.ndarray | None = None
         self._dirty = True
         self._ready = False
+        # weighted: (θ, Λ⁻¹) of the current sums, carried forward by recursive least squares
+        self._rls: tuple[np.ndarray, np.ndarray] | None = None
         self.rejections: list[Rejection] = []
 
     @property
@@ -339,19 +349,18 @@ class BallisticPredictor:
         s.szt += sign * z * tau
         s.sztt += sign * z * t2
         s.szz += sign * z * z
-        if pt.cov is not None:
-            c = pt.cov
-            s.vx += sign * float(c[0, 0])
-            s.vy += sign * float(c[1, 1])
-            s.vz += sign * float(c[2, 2])
+        if pt.c6 is not None:
+            c6 = pt.c6
+            s.vx += sign * c6[0]
+            s.vy += sign * c6[3]
+            s.vz += sign * c6[5]
             s.n_cov += sign
         if self.cfg.kind == "weighted":
             if pt.W is None:
-                if pt.cov is not None:
-                    c = pt.cov
-                    inv = _inv3(c[0, 0], c[0, 1], c[0, 2], c[1, 1], c[1, 2], c[2, 2])
+                if pt.c6 is not None:
+                    inv = _inv3(*pt.c6)
                     if inv is None:
-                        raise ValueError(f"measurement covariance is singular: {c!r}")
+                        raise ValueError(f"measurement covariance is singular: {pt.cov!r}")
                     i00, i01, i02, i11, i12, i22 = inv
                     pt.W = np.array([[i00, i01, i02], [i01, i11, i12], [i02, i12, i22]])
                 else:
@@ -363,7 +372,35 @@ class BallisticPredictor:
             s.M += pt.W[:, :, None] * tp
             s.E += Wp[:, None] * tp[:3]
             s.pwp += sign * float(pt.p @ Wp)
+            if sign > 0 and self._rls is not None:
+                self._rls = self._rls_step(self._rls, tau, pt)
+            else:
+                self._rls = None  # a removal: the next solve inverts the information again
         self._dirty = True
+
+    def _rls_step(
+        self, state: tuple[np.ndarray, np.ndarray], tau: float, pt: _Point
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One recursive-least-squares (information-filter) step: the exact weighted solution
+        with one more point, without inverting the 7×7 information matrix again."""
+        theta, P = state
+        cache = pt.gate_cache
+        if cache is not None and cache[0] is state:
+            _, H, PHt, HPH = cache
+        else:
+            H = _H(tau)
+            PHt = P @ H.T
+            HPH = H @ PHt
+        S = HPH + self._meas_cov(pt)
+        (a, b, c), (_, d, e), (_, _, f) = S.tolist()
+        inv = _inv3(a, b, c, d, e, f)
+        if inv is None:
+            raise ValueError("singular innovation covariance")
+        i00, i01, i02, i11, i12, i22 = inv
+        K = PHt @ np.array([[i00, i01, i02], [i01, i11, i12], [i02, i12, i22]])
+        theta = theta + K @ (pt.p - H @ theta)
+        P = P - K @ PHt.T
+        return theta, P
 
     # --- the solve -----------------------------------------------------------------------------
     def _sigma2_model(self) -> tuple[float, float, float]:
@@ -391,24 +428,29 @@ class BallisticPredictor:
         kind = self.cfg.kind
         g = self.cfg.gravity_m_s2
         if kind == "weighted":
-            info = s.M.take(_FLAT_INFO).reshape(7, 7)
             w_prior = 1.0 / self.cfg.prior_sigma_az_m_s2**2
-            info[4, 4] += w_prior
             eta = s.E.take(_FLAT_ETA)
             eta[4] += -0.5 * g * w_prior
-            try:
-                P = np.linalg.inv(info)
-            except np.linalg.LinAlgError:
-                return
-            theta = P @ eta
+            if self._rls is None:
+                info = s.M.take(_FLAT_INFO).reshape(7, 7)
+                info[4, 4] += w_prior
+                try:
+                    P0 = np.linalg.inv(info)
+                except np.linalg.LinAlgError:
+                    return
+                theta = P0 @ eta
+                self._rls = (theta, P0)
+            else:
+                theta, P0 = self._rls
+            P = (P0 + P0.T) * 0.5
             # χ² of the fit (measurements + prior) for the residual inflation
             # (at the minimiser θ = P η, θᵀ Λ θ = θᵀ η)
             chi2 = s.pwp - float(theta @ eta)
             chi2 += w_prior * (0.5 * g) ** 2
             dof = 3 * s.n - 6
-            if s.n >= 6 and dof > 0:
-                P = P * max(1.0, chi2 / dof)
-            self._theta, self._P, self._chi2 = theta, P, chi2
+            scale = max(1.0, chi2 / dof) if (s.n >= 6 and dof > 0) else 1.0
+            P *= scale
+            self._theta, self._P, self._chi2, self._wscale = theta, P, chi2, scale
             self._ready = True
             return
         ax = (n * s.sxt - s.s1 * s.sx) / det_t
@@ -542,8 +584,8 @@ class BallisticPredictor:
         if self.cfg.kind == "weighted":
             assert self._P is not None
             H = _H(tau)
-            C = H @ self._P @ H.T
-            return (C[0, 0], C[0, 1], C[0, 2], C[1, 1], C[1, 2], C[2, 2])
+            (a, b, c), (_, d, e), (_, _, f) = (H @ self._P @ H.T).tolist()
+            return (a, b, c, d, e, f)
         l00, l01, l11 = self._lin
         lin = l00 * tau * tau + 2 * l01 * tau + l11
         i00, i01, i02, i11, i12, i22 = self._zinv
@@ -582,10 +624,19 @@ class BallisticPredictor:
         r0 = float(pt.p[0]) - (th[0] * tau + th[1])
         r1 = float(pt.p[1]) - (th[2] * tau + th[3])
         r2 = float(pt.p[2]) - ((th[4] * tau + th[5]) * tau + th[6])
-        xx, xy, xz, yy, yz, zz = self._cov6(pt.t_s)
-        if pt.cov is not None:
-            c = pt.cov
-            S = (xx + c[0, 0], xy + c[0, 1], xz + c[0, 2], yy + c[1, 1], yz + c[1, 2], zz + c[2, 2])
+        if self.cfg.kind == "weighted" and self._rls is not None:
+            assert self._P is not None
+            H = _H(tau)
+            PHt = self._P @ H.T
+            HPH = H @ PHt
+            (xx, xy, xz), (_, yy, yz), (_, _, zz) = HPH.tolist()
+            k = 1.0 / self._wscale
+            pt.gate_cache = (self._rls, H, PHt * k, HPH * k)
+        else:
+            xx, xy, xz, yy, yz, zz = self._cov6(pt.t_s)
+        if pt.c6 is not None:
+            c = pt.c6
+            S = (xx + c[0], xy + c[1], xz + c[2], yy + c[3], yz + c[4], zz + c[5])
         else:
             v = self.cfg.measurement_sigma_m**2
             S = (xx + v, xy, xz, yy + v, yz, zz + v)
@@ -636,6 +687,7 @@ class BallisticPredictor:
             self.rejections.append(Rejection(q.t_s, q.p, "replaced", None))
         self._t0 = keep[0].t_s
         self._s = _Sums()
+        self._rls = None
         self._points = []
         self._pending = []
         for q in keep:
