@@ -117,8 +117,16 @@ def test_weighted_equals_batch_weighted_least_squares():
         A = rng.normal(0, 0.01, (3, 3))
         covs.append(A @ A.T + 1e-5 * np.eye(3))
     pts = truth(TAUS) + rng.normal(0, 0.01, (len(TAUS), 3))
-    pred = make_predictor("weighted", gate=False)
-    feed(pred, TAUS, pts, covs)
+    # gate on: every update queries the fit, so the recursive (RLS) path carries it forward;
+    # gate off: the information matrix is inverted once at the query — both must agree
+    pred = make_predictor("weighted", gate=True)
+    assert all(feed(pred, TAUS, pts, covs))
+    batch = make_predictor("weighted", gate=False)
+    feed(batch, TAUS, pts, covs)
+    np.testing.assert_allclose(pred.theta(), batch.theta(), rtol=1e-9, atol=1e-10)
+    np.testing.assert_allclose(
+        pred.parameter_covariance(), batch.parameter_covariance(), rtol=1e-7, atol=1e-14
+    )
     H = []
     for tau in TAUS:
         h = np.zeros((3, 7))
