@@ -636,18 +636,26 @@ class HandArc:
         return self._at_arc(s, self.speed * (1.0 - tau / self.T_f))
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def _look_quat(z_axis: np.ndarray, x_hint: np.ndarray) -> np.ndarray:
     """Quaternion (w, x, y, z) of the frame whose z is ``z_axis`` and x is ``x_hint`` ⟂ z."""
-    z = z_axis / np.linalg.norm(z_axis)
+    z = z_axis / math.sqrt(float(z_axis @ z_axis))
     x = x_hint - float(x_hint @ z) * z
-    if np.linalg.norm(x) < 1e-9:
+    nx = math.sqrt(float(x @ x))
+    if nx < 1e-9:
         x = np.array([1.0, 0.0, 0.0]) - z[0] * z
-        if np.linalg.norm(x) < 1e-9:
+        if math.sqrt(float(x @ x)) < 1e-9:
             x = np.array([0.0, 1.0, 0.0]) - z[1] * z
-    x = x / np.linalg.norm(x)
-    y = np.cross(z, x)
+        nx = math.sqrt(float(x @ x))
+    x = x / nx
+    y = _cross(z, x)
     q = np.empty(4)
-    mujoco.mju_mat2Quat(q, np.column_stack([x, y, z]).ravel())
+    mujoco.mju_mat2Quat(q, np.array([x[0], y[0], z[0], x[1], y[1], z[1], x[2], y[2], z[2]]))
     return q
 
 
@@ -697,6 +705,8 @@ class Thrower:
         self.quat_W = np.empty(4)
         mujoco.mju_mulQuat(self.quat_W, q_WC, q_rel)
         self.released = False
+        self._t_rest = plan.release_t_s + cfg.follow_through_s
+        self._visual_regime = 2  # none yet
         self._t: list[float] = []
         self._p: list[np.ndarray] = []
 
@@ -710,9 +720,14 @@ class Thrower:
         return np.asarray(self.R_WC.T @ (p_W - self.p_WC))
 
     # --- the loop -----------------------------------------------------------------------------
-    def _place_visuals(self, data: mujoco.MjData, hp: HandPose) -> None:
+    def _place_visuals(self, data: mujoco.MjData, hp: HandPose, t_s: float | None = None) -> None:
         if not self._mocap:
             return
+        if t_s is not None:  # the hand rests before its phase and after the follow-through
+            regime = -1 if t_s <= self.arc.t_start else (1 if t_s >= self._t_rest else 0)
+            if regime != 0 and regime == self._visual_regime:
+                return
+            self._visual_regime = regime
         p_hand = self._to_W(hp.p_C)
         shoulder = self._to_W(hp.shoulder_C)
         arm_dir = p_hand - shoulder
@@ -727,14 +742,14 @@ class Thrower:
             data.mocap_quat[i] = _look_quat(arm_dir, tangent_W)
         if PERSON_BODY in self._mocap:
             i = self._mocap[PERSON_BODY]
-            start = self.arc.pose(self.arc.t_start)
-            data.mocap_pos[i] = self._to_W(start.shoulder_C)
+            data.mocap_pos[i] = shoulder
             back = self.R_WC @ np.array([1.0, 0.0, 0.0])
             data.mocap_quat[i] = _look_quat(np.array([0.0, 0.0, 1.0]), back)
 
     def reset(self, world: Any) -> None:
         """Put the object into the hand at the start of the arc (call after ``world.reset``)."""
         self.released = False
+        self._visual_regime = 2
         self._t.clear()
         self._p.clear()
         hp = self.arc.pose(self.arc.t_start)
@@ -755,7 +770,7 @@ class Thrower:
         t = float(world.t_s)
         d = world.data
         hp = self.arc.pose(t)
-        self._place_visuals(d, hp)
+        self._place_visuals(d, hp, t)
         if self.released:
             return
         if t >= self.plan.release_t_s - 0.5 * self.dt:
