@@ -171,3 +171,17 @@ def test_unknown_contact_is_named() -> None:
 def test_constants_hash_is_stable() -> None:
     assert constants_hash() == constants_hash()
     assert len(constants_hash()) == 16
+
+
+def test_joint_damping_matches_mujoco_passive_forces(planar_mj) -> None:
+    """The viscous part of S_f τ_f equals MuJoCo's joint damping (frictionloss is a MuJoCo
+    constraint, smoothed here as frictionloss · tanh(q̇/ε))."""
+    m, d = planar_mj
+    q, v = _random_state(np.random.default_rng(21))
+    d.qpos[:], d.qvel[:] = q, v
+    mujoco.mj_forward(m, d)
+    smooth = PlanarModel(friction_smoothing_rad_s=0.1)
+    fl = np.zeros(NQ)
+    fl[3:] = [MODEL.params.frictionloss_nm[i % 2] for i in range(4)]
+    viscous = np.asarray(smooth.tau_f(v)).ravel() + fl * np.tanh(v / 0.1)
+    np.testing.assert_allclose(viscous, d.qfrc_passive, rtol=1e-9, atol=1e-12)
