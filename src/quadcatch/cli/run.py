@@ -157,6 +157,8 @@ def _run_sim(args: argparse.Namespace) -> int:
                 for out in pipeline.outcomes[self.n :]:
                     sys.stdout.write(dumps(outcome_record(out)) + "\n")
                 self.n = len(pipeline.outcomes)
+                if self.n and sys.stdout.isatty():
+                    sys.stdout.flush()
 
         observer = Printer()
     r = run_episode(
