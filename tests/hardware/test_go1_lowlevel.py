@@ -28,8 +28,8 @@ from quadcatch.sim.world import World
 class FakeClock:
     """Episode clock that advances only when slept on."""
 
-    def __init__(self) -> None:
-        self.t = 0.0
+    def __init__(self, t: float = 0.0) -> None:
+        self.t = t
 
     def __call__(self) -> float:
         return self.t

@@ -13,10 +13,16 @@ import pytest
 from test_go1_lowlevel import FakeClock, SimPlant
 
 from quadcatch.conventions import GRAVITY_M_S2
-from quadcatch.errors import SafetyError
+from quadcatch.errors import HardwareError, SafetyError
 from quadcatch.hardware.clock import ClockMapperConfig
 from quadcatch.hardware.go1_lowlevel import SDK_MOTOR_INDEX, Go1LowLevelRobot
-from quadcatch.hardware.live import HardwareRig, arm_when_kneeling, run_live
+from quadcatch.hardware.live import (
+    HardwareRig,
+    PacedRobot,
+    arm_when_kneeling,
+    run_live,
+    run_perception,
+)
 from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig, SoftwareD455
 from quadcatch.perception.camera import CameraPose
 from quadcatch.perception.measurement import Measurement
@@ -187,3 +193,52 @@ def test_arming_is_refused_when_the_robot_is_not_kneeling():
     assert not robot.layer.armed
     assert fake.UDP.instances[0].record.sent == []  # nothing was ever sent
     fake.reset()
+
+
+def test_perception_only_emits_measurements_predictions_and_targets(throw_frames):
+    """``--robot none``: a rendered throw through the software D455, no robot: one record per
+    frame, in order, each used no earlier than delivery + processing, targets once predicting."""
+    ccfg, frames, _ = throw_frames
+    clock = FakeClock()
+    source = DeviceAtTheirTimes(SoftwareD455(ccfg.K), frames, clock)
+    poses = {round(f.t_capture_s, 6): f.T_C_cam for f in frames}
+    camera = RealSenseCamera(
+        RealSenseConfig(
+            width=ccfg.width, height=ccfg.height, clock=ClockMapperConfig(min_latency_s=LATENCY_S)
+        ),
+        CameraPose.from_tilt(np.radians(10.0)),
+        clock=clock,
+        source=source,
+        pose_at=lambda t: poses[round(t, 6)],
+    )
+    rig = HardwareRig()
+    pipeline = build_pipeline(EpisodeConfig(method="plane"), rig, camera, BlueBoxLocator())
+    recs: list[dict] = []
+    summary = run_perception(
+        pipeline, duration_s=0.7, clock=clock, emit=recs.append, sleep=clock.sleep
+    )
+    assert summary.frames == len(recs) == len(frames)
+    assert [r["measurement"]["t_capture_s"] for r in recs] == pytest.approx(
+        [f.t_capture_s for f in frames]
+    )
+    for r, f in zip(recs, frames, strict=True):
+        assert r["t_s"] >= f.t_available_s + BlueBoxLocator.processing_time_s - 1e-9
+    targets = [r["target"]["position_m"] for r in recs if r["target"]["position_m"] is not None]
+    assert summary.targets == len(targets) >= 3
+    assert all(t[0] == pytest.approx(0.25, abs=0.02) for t in targets)  # the plane method's plane
+
+
+def test_paced_robot_never_runs_ahead_of_the_clock():
+    w = World()
+    w.reset(0)
+    clock = FakeClock(t=5.0)
+    paced = PacedRobot(w.robot, clock, sleep=clock.sleep)
+    assert paced.state().t_s == pytest.approx(5.0)
+    for _ in range(10):
+        paced.command(w.kneel_hold_command())
+        st = paced.step()
+        assert st.t_s <= clock() + 1e-9
+    assert clock() == pytest.approx(5.010)
+    clock.t += 0.5  # the host fell far behind the simulated robot's real time
+    with pytest.raises(HardwareError, match="behind real time"):
+        paced.step()
