@@ -19,7 +19,7 @@ import numpy as np
 from quadcatch.cli._common import dumps
 from quadcatch.experiments.stats import wilson_interval
 from quadcatch.standup.artifact import interpolate, load_artifact
-from quadcatch.standup.simulate import Perturbation, StandupRunConfig, _world_for, run_standup
+from quadcatch.standup.simulate import Perturbation, StandupRunConfig, run_standup, world_for
 from quadcatch.standup.tracking import TrackingConfig
 
 
@@ -42,7 +42,7 @@ def main() -> None:
         rng = np.random.default_rng(ss)
         pert = Perturbation.sample(rng)
         world_seed = int(rng.integers(0, 2**31 - 1))
-        world = _world_for(cfgs["pd_ff"], pert)
+        world = world_for(cfgs["pd_ff"], pert)
         rec: dict[str, object] = {"trial": i, "perturbation": pert.to_dict(), "seed": world_seed}
         for name, cfg in cfgs.items():
             res = run_standup(cfg, dense, pert, seed=world_seed, world=world)

@@ -133,7 +133,9 @@ class StandupResult:
         return d
 
 
-def _world_for(cfg: StandupRunConfig, pert: Perturbation) -> World:
+def world_for(cfg: StandupRunConfig, pert: Perturbation) -> World:
+    """A world with ``pert``'s delay, friction and trunk mass applied (the joint noise is
+    applied at reset by :func:`run_standup`)."""
     wcfg = cfg.world
     if pert.delay_s is not None:
         wcfg = dataclasses.replace(
@@ -214,8 +216,9 @@ def run_standup(
         dense: the plan at 1 ms (default: the shipped artifact, interpolated).
         perturbation: robustness changes (default: none).
         seed: world seed.
-        world: an existing world to use (its model is used as is; ``perturbation`` must then
-            be None).
+        world: an existing world to use as is (build it with :func:`world_for` to carry the
+            perturbation's delay, friction and mass); only ``perturbation``'s joint noise is
+            then applied.
         record: keep a per-tick log (t, pitch, height, torques) in ``result.log``.
         on_tick: ``callable(world)`` after every tick (e.g. a video recorder).
     """
@@ -223,7 +226,7 @@ def run_standup(
     pert = perturbation if perturbation is not None else Perturbation()
     dense = dense if dense is not None else interpolate(load_artifact().trajectory)
     if world is None:
-        world = _world_for(cfg, pert)
+        world = world_for(cfg, pert)
     world.reset(seed, keyframe="home")
     d = world.data
     if pert.joint_noise_rad:
