@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from test_go1_lowlevel import FakeClock, SimPlant
 
+from quadcatch.catching.episode_log import EpisodeLog, read_log, replay
 from quadcatch.conventions import GRAVITY_M_S2
 from quadcatch.errors import HardwareError, SafetyError
 from quadcatch.hardware.clock import ClockMapperConfig
@@ -20,6 +21,7 @@ from quadcatch.hardware.live import (
     HardwareRig,
     PacedRobot,
     arm_when_kneeling,
+    log_header,
     run_live,
     run_perception,
 )
@@ -122,7 +124,7 @@ def test_the_colour_locator_finds_the_rendered_object(throw_frames):
     assert np.median(errs) < 0.08  # no face → centre correction: within the box (½ diagonal 8 cm)
 
 
-def test_live_loop_catches_with_the_stand_ins(throw_frames):
+def test_live_loop_catches_with_the_stand_ins(throw_frames, tmp_path):
     fake.reset()
     ccfg, frames, _ = throw_frames
     plant_world = World()
@@ -155,8 +157,16 @@ def test_live_loop_catches_with_the_stand_ins(throw_frames):
         pose_at=lambda t: poses[round(t, 6)],
     )
     rig = HardwareRig()
-    pipeline = build_pipeline(EpisodeConfig(method="plane"), rig, camera, BlueBoxLocator())
+    ecfg = EpisodeConfig(method="plane")
+    log_path = tmp_path / "live.jsonl"
+    elog = EpisodeLog(log_path, log_header(ecfg, rig, {"camera": "realsense", "robot": "go1"}))
+    pipeline = build_pipeline(ecfg, rig, camera, BlueBoxLocator(), log=elog)
     summary = run_live(pipeline, robot, duration_s=0.75, clock=clock, T_C_trunk0=rig.T_C_trunk0)
+    elog.result(summary.to_dict())
+    elog.close()
+    # The live run's log is one `quadcatch replay` reads, and replays to the same targets.
+    rep = replay(read_log(log_path))
+    assert rep.exact and rep.n_frames == len(frames) and rep.n_targets_logged == summary.targets
 
     assert summary.frames == len(frames)
     assert summary.targets >= 3

@@ -182,11 +182,15 @@ def _run_sim(args: argparse.Namespace) -> int:
 # ------------------------------------------------------------------------------------------
 def _run_hardware(args: argparse.Namespace) -> int:
     from quadcatch.catching.episode_log import EpisodeLog
-    from quadcatch.catching.pipeline import gmm_json
-    from quadcatch.config import to_dict
     from quadcatch.hardware.calibration import CameraMount
     from quadcatch.hardware.clock import EpisodeClock
-    from quadcatch.hardware.live import HardwareRig, arm_when_kneeling, run_live, run_perception
+    from quadcatch.hardware.live import (
+        HardwareRig,
+        arm_when_kneeling,
+        log_header,
+        run_live,
+        run_perception,
+    )
     from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
     from quadcatch.perception.sensor_model import SensorModel
     from quadcatch.robot.safety import EmergencyStop, SafeRobot, SafetyConfig, SafetyLayer
@@ -224,21 +228,16 @@ def _run_hardware(args: argparse.Namespace) -> int:
 
         locator = default_yolo_locator(SensorModel())
         if args.log is not None:
-            pcfg = cfg.pipeline_config()
-            header = {
-                "seed": None,
-                "episode": to_dict(cfg),
-                "pipeline": to_dict(pcfg),
-                "center_C_m": rig.workspace.nominal_center_C.tolist(),
-                "ground_z_C_m": -float(rig.T_world_C[2, 3]),
-                "gmm": gmm_json(cfg.gmm_path) if cfg.method == "gmm" else None,
-                "hardware": {
+            header = log_header(
+                cfg,
+                rig,
+                {
                     "camera": args.camera,
                     "robot": args.robot,
                     "dry_run": args.dry_run,
                     "mount": mount.to_toml(),
                 },
-            }
+            )
             elog = EpisodeLog(args.log, header, ticks=args.robot != "none")
         pipeline = build_pipeline(cfg, rig, camera, locator, log=elog)  # type: ignore[arg-type]
         estop.install_signal_handlers((signal.SIGINT, signal.SIGUSR1))

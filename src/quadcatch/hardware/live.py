@@ -63,6 +63,25 @@ class HardwareRig:
         return self._hold
 
 
+def log_header(cfg: Any, rig: HardwareRig, hardware: dict[str, Any]) -> dict[str, Any]:
+    """The episode-log header of a live run: what ``quadcatch replay`` needs (the pipeline
+    settings, the nominal centre, the floor's height in C, the GMM) plus ``hardware`` (camera,
+    robot, dry run, mount...). ``cfg`` is the run's :class:`~quadcatch.sim.episode.EpisodeConfig`.
+    """
+    from quadcatch.catching.pipeline import gmm_json
+    from quadcatch.config import to_dict
+
+    return {
+        "seed": None,
+        "episode": to_dict(cfg),
+        "pipeline": to_dict(cfg.pipeline_config()),
+        "center_C_m": rig.workspace.nominal_center_C.tolist(),
+        "ground_z_C_m": -float(rig.T_world_C[2, 3]),
+        "gmm": gmm_json(cfg.gmm_path) if cfg.method == "gmm" else None,
+        "hardware": hardware,
+    }
+
+
 def outcome_record(out: FrameOutcome) -> dict[str, Any]:
     """One processed measurement as a JSON-able record (``--robot none`` output, one per line)."""
     return {
