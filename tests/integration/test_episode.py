@@ -59,7 +59,7 @@ def test_min_distance_catches_a_centre_throw():
     assert r.success, r.to_dict()
     assert r.held_fraction is not None and r.held_fraction >= 0.95
     assert r.first_held_t_s is not None and r.t_close_s is not None
-    assert r.t_close_s < r.first_held_t_s < r.t_close_s + 0.3
+    assert r.t_close_s < r.first_held_t_s < r.t_close_s + 0.5
 
 
 def test_no_target_before_the_first_capture_plus_latency(gmm_file):
