@@ -119,3 +119,18 @@ def test_fit_and_constructor_validation():
         ReachGmm.fit(one_cluster(), k_max=0)
     with pytest.raises(ConfigError, match="positive definite"):
         ReachGmm(np.array([1.0]), np.array([CENTER]), np.zeros((1, 3, 3)))
+
+
+def test_quartics_along_a_parabola_are_exact():
+    rng = np.random.default_rng(7)
+    w = np.array([0.6, 0.4])
+    means = CENTER + rng.normal(0, 0.05, (2, 3))
+    covs = np.array([np.diag([0.03, 0.04, 0.05]) ** 2, np.diag([0.05, 0.02, 0.03]) ** 2])
+    gm = ReachGmm(w, means, covs)
+    P0, P1, P2 = np.array([2.0, 0.02, 0.5]), np.array([-4.0, -0.05, 1.0]), np.array([0, 0, -4.905])
+    Q, log_norm = gm.quartics_along(P0, P1, P2)
+    taus = np.linspace(0.0, 0.5, 11)
+    powers = np.stack([taus**j for j in range(5)], axis=1)
+    comp = log_norm - 0.5 * powers @ Q
+    ref = gm.logpdf(P0 + taus[:, None] * P1 + taus[:, None] ** 2 * P2)
+    np.testing.assert_allclose(np.log(np.exp(comp).sum(axis=1)), ref, rtol=1e-10)

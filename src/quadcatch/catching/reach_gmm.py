@@ -106,6 +106,32 @@ class ReachGmm:
             out = mx + np.log(np.exp(comp).sum(axis=1))
         return float(out[0]) if x.ndim == 1 else out
 
+    def quartics_along(self, P0: Any, P1: Any, P2: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Each component's Mahalanobis² along the parabola r(τ) = P2 τ² + P1 τ + P0.
+
+        With y_k(τ) = L_k (r(τ) − μ_k) = A τ² + B τ + C, |y_k|² is the quartic
+        (A·A) τ⁴ + 2(A·B) τ³ + (B·B + 2 A·C) τ² + 2(B·C) τ + C·C, so
+        ``logpdf(r(τ)) = logsumexp_k(log_norm_k − ½ q_k(τ))`` exactly.
+
+        Returns:
+            ``(Q, log_norm)``: Q (5, K) the coefficients of τ⁰..τ⁴ per component; log_norm (K,)
+            the log weight + Gaussian normaliser per component.
+        """
+        k = self._k
+        A = (np.asarray(P2, dtype=float) @ self._Lt).reshape(k, 3)
+        B = (np.asarray(P1, dtype=float) @ self._Lt).reshape(k, 3)
+        C = (np.asarray(P0, dtype=float) @ self._Lt - self._muL).reshape(k, 3)
+        Q = np.stack(
+            [
+                (C * C).sum(axis=1),
+                2.0 * (B * C).sum(axis=1),
+                (B * B).sum(axis=1) + 2.0 * (A * C).sum(axis=1),
+                2.0 * (A * B).sum(axis=1),
+                (A * A).sum(axis=1),
+            ]
+        )
+        return Q, self._log_norm
+
     def mahalanobis2(self, p: Any, component: int = 0) -> float:
         """Squared Mahalanobis distance of ``p`` to one component."""
         d = np.asarray(p, dtype=float) - self.means[component]

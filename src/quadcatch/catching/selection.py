@@ -350,9 +350,24 @@ class GmmMaxLikelihood:
         return CatchTarget(p, float(tr.t0 + tau), None, lp)
 
     def _search(self, tr: _Traj, lo: float, hi: float) -> np.ndarray:
-        """Candidate τ's: the best refined sample and the parabolic vertex beside it."""
+        """Candidate τ's: the best refined sample and the parabolic vertex beside it.
+
+        The mixture is evaluated along the parabola through each component's Mahalanobis
+        quartic (:meth:`ReachGmm.quartics_along`), exact and cheaper than forming points."""
+        Q, log_norm = self.gmm.quartics_along(tr.P0, tr.P1, tr.P2)
+        Qh = -0.5 * Q
+
+        def lp_at(taus: np.ndarray) -> np.ndarray:
+            t = taus.ravel()
+            powers = np.stack([np.ones_like(t), t, t * t, t * t * t, (t * t) * (t * t)], axis=1)
+            comp = powers @ Qh
+            comp += log_norm
+            mx = comp.max(axis=1)
+            comp -= mx[:, None]
+            return (mx + np.log(np.exp(comp).sum(axis=1))).reshape(taus.shape)
+
         taus = lo + (hi - lo) * self._u_dense
-        lp = self.gmm.logpdf(tr.at(taus))
+        lp = lp_at(taus)
         # the best two local maxima (ends included) are refined, bracketed by their neighbours
         is_max = np.ones(lp.shape, dtype=bool)
         is_max[1:] &= lp[1:] >= lp[:-1]
@@ -363,7 +378,7 @@ class GmmMaxLikelihood:
         a = np.maximum(taus[idx] - step, lo)
         b = np.minimum(taus[idx] + step, hi)
         grid = a[:, None] + (b - a)[:, None] * self._u_refine[None, :]
-        vals = self.gmm.logpdf(tr.at(grid.ravel())).reshape(grid.shape)
+        vals = lp_at(grid)
         k, j = np.unravel_index(int(np.argmax(vals)), vals.shape)
         best_t = float(grid[k, j])
         vertex = best_t
