@@ -59,10 +59,11 @@ def bench_frames(w: int, h: int, scene: SceneConfig, seg: bool, n: int) -> dict[
         sensor.append(t2 - t1)
         frame.append(t3 - t2)
     cam.close()
-    return {
-        k: 1000 * float(np.median(v))
-        for k, v in (("render_ms", render), ("sensor_ms", sensor), ("frame_ms", frame))
-    }
+    out = {}
+    for k, v in (("render_ms", render), ("sensor_ms", sensor), ("frame_ms", frame)):
+        out[k] = 1000 * float(np.median(v))
+        out[k + "_min"] = 1000 * float(np.min(v))  # the least contended frame
+    return out
 
 
 def main() -> None:
@@ -78,21 +79,24 @@ def main() -> None:
                 r = bench_frames(w, h, sc, seg, n)
                 print(
                     f"{w}x{h} {sname:10s} seg={'on ' if seg else 'off'}"
-                    f"  render {r['render_ms']:6.1f} ms"
-                    f"  sensor {r['sensor_ms']:6.1f} ms  capture {r['frame_ms']:6.1f} ms"
+                    f"  render {r['render_ms']:6.1f} ms (min {r['render_ms_min']:5.1f})"
+                    f"  sensor {r['sensor_ms']:5.1f} ms (min {r['sensor_ms_min']:5.1f})"
+                    f"  capture {r['frame_ms']:6.1f} ms (min {r['frame_ms_min']:5.1f})"
                 )
     for (w, h), sname in (((424, 240), "no_shadows"), ((640, 480), "no_shadows")):
         cc = CameraConfig(width=w, height=h, segmentation=False, tilt_deg=10.0 if h >= 480 else 0.0)
-        res = run_throw(
-            ThrowRunConfig(
-                seed=0, camera=cc, scene=scenes[sname], render_onboard=True, after_arrival_s=0.2
+        rtf = []
+        for _ in range(3):
+            res = run_throw(
+                ThrowRunConfig(
+                    seed=0, camera=cc, scene=scenes[sname], render_onboard=True, after_arrival_s=0.2
+                )
             )
-        )
-        d = res.to_dict()
+            rtf.append(res.to_dict()["realtime_factor"])
         print(
-            f"throw with onboard rendering {w}x{h} {sname}, seg off: {d['sim_s']:.2f} s simulated"
-            f" in {d['loop_s']:.2f} s wall (loop), real-time factor {d['realtime_factor']:.2f}"
-            f" ({d['frames']} frames)"
+            f"throw with onboard rendering {w}x{h} {sname}, seg off, {res.frames} frames in "
+            f"{res.sim_s:.2f} s: real-time factor median {np.median(rtf):.2f}, best {max(rtf):.2f}"
+            " (3 runs, loop only)"
         )
     plain = run_throw(ThrowRunConfig(seed=0, after_arrival_s=0.2))
     print(f"throw without rendering: real-time factor {plain.to_dict()['realtime_factor']:.2f}")

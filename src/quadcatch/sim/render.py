@@ -28,10 +28,10 @@ world, so that the pipeline reads it exactly as it would read the RealSense adap
   640×480 at 30 fps on a D415 *including the monitor's display lag* (issue #4955). Depth-to-colour
   alignment adds a few ms on the host. 80 ms is inside all of these.
 
-Render cost (``benchmarks/bench_render.py``): the shadow map is the dominant cost on Mesa; the
-scene uses a 1024 px shadow map (blockier, softer shadow edges than MuJoCo's 4096 default) and
-no MSAA (aliased object edges, which a real colour camera also shows after its own demosaicing
-only mildly).
+Render cost (``benchmarks/bench_render.py``, ``docs/world.md``): on Mesa's llvmpipe a
+shadow-casting light costs 3–6× an unshadowed frame at any shadow-map size, so the default scene
+(:class:`quadcatch.sim.scene.SceneConfig`) casts no shadows and uses no MSAA (aliased edges); the
+segmentation pass is a second render, so switch it off where no labels are needed.
 """
 
 from __future__ import annotations
@@ -379,7 +379,9 @@ class OnboardCamera:
         T = np.asarray(world.T_world_C, dtype=float)
         self._R_CW = T[:3, :3].T.copy()
         self._p_WC = T[:3, 3].copy()
-        self.clock = FrameClock(self.cfg.fps, self.cfg.phase_s, float(m.opt.timestep))
+        # captures happen between control ticks: the clock's grid is the control period
+        tick = float(getattr(getattr(world, "cfg", None), "control_dt_s", m.opt.timestep))
+        self.clock = FrameClock(self.cfg.fps, self.cfg.phase_s, tick)
         self._queue: deque[Frame] = deque()
         need_gl = self.cfg.rgb or self.cfg.depth or self.cfg.segmentation
         self._gl = _Gl(m, self._K.width, self._K.height) if need_gl else None
