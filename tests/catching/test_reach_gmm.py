@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+from scipy.special import logsumexp
 from scipy.stats import multivariate_normal
 
 from quadcatch.catching.reach_gmm import FORMAT, VERSION, ReachGmm
@@ -133,4 +134,4 @@ def test_quartics_along_a_parabola_are_exact():
     powers = np.stack([taus**j for j in range(5)], axis=1)
     comp = log_norm - 0.5 * powers @ Q
     ref = gm.logpdf(P0 + taus[:, None] * P1 + taus[:, None] ** 2 * P2)
-    np.testing.assert_allclose(np.log(np.exp(comp).sum(axis=1)), ref, rtol=1e-10)
+    np.testing.assert_allclose(logsumexp(comp, axis=1), ref, rtol=1e-10)
