@@ -103,7 +103,6 @@ def test_malformed_row_exits_2_with_its_row_number(capsys, tmp_path, text, row):
 @pytest.mark.parametrize(
     ("args", "what"),
     [
-        (["--method", "gmm"], "--gmm FILE"),
         (["--method", "min-distance", "--center", "1,2"], "--center"),
         (["--method", "plane", "--x-offset", "-1"], "body plane"),
         (["--method", "plane", "--start-speed", "0"], "--start-speed"),
@@ -114,11 +113,18 @@ def test_bad_arguments_exit_2(capsys, args, what):
     assert rc == 2 and what in capsys.readouterr().err
 
 
+def test_gmm_defaults_to_the_shipped_mixture(capsys):
+    d = run_json(capsys, "--method", "gmm")
+    assert d["catch"] is not None
+
+
 def test_bad_gmm_file_exits_2(capsys, tmp_path):
     p = tmp_path / "g.json"
     p.write_text("{}")
     rc = main(["predict", str(SAMPLE), "--method", "gmm", "--gmm", str(p)])
     assert rc == 2 and "reach GMM" in capsys.readouterr().err
+    rc = main(["predict", str(SAMPLE), "--method", "gmm", "--gmm", str(tmp_path / "no.json")])
+    assert rc == 2 and "does not exist" in capsys.readouterr().err
 
 
 def test_missing_track_exits_2(capsys, tmp_path):

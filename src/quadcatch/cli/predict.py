@@ -39,7 +39,12 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("track", metavar="TRACK.csv", help="rows t,x,y,z; '#' comments, optional header")
     p.add_argument("--method", choices=METHODS, required=True, help="catch-point method")
-    p.add_argument("--gmm", metavar="FILE", help="reach GMM JSON (required for --method gmm)")
+    p.add_argument(
+        "--gmm",
+        metavar="FILE",
+        help="reach GMM JSON for --method gmm (default: the shipped mixture, fitted by "
+        "`quadcatch demos fit` from 100 demonstrations)",
+    )
     p.add_argument(
         "--x-offset",
         type=float,
@@ -77,11 +82,9 @@ def nominal_center_C() -> tuple[float, float, float]:
 
 def _build_selector(args: argparse.Namespace) -> Any:
     if args.method == "gmm":
-        if not args.gmm:
-            raise InputError("--method gmm needs --gmm FILE (a reach GMM written by ReachGmm.save)")
-        from quadcatch.catching.reach_gmm import ReachGmm
+        from quadcatch.catching.pipeline import load_gmm
 
-        return make_selector("gmm", gmm=ReachGmm.load(args.gmm))
+        return make_selector("gmm", gmm=load_gmm(args.gmm))
     if args.method == "min-distance":
         center = parse_vector(args.center, what="--center") if args.center else nominal_center_C()
         return make_selector("min-distance", center_m=center)
