@@ -122,3 +122,14 @@ def test_bad_episode_configs_are_refused():
         EpisodeConfig(t_thresh_s=-1.0)
     with pytest.raises(ConfigError, match="seed"):
         run_episode(EpisodeConfig(method="plane"), seed=-1)
+
+
+def test_start_from_the_standup():
+    """start="standup": the shipped stand-up runs first on the same world, then the throw."""
+    r = run_episode(EpisodeConfig(method="min-distance", start="standup"), seed=5)
+    su = r.extra["standup"]
+    assert su["success"], su
+    assert r.reason != "standup_failed"
+    assert r.first_capture_t_s is not None and r.first_capture_t_s > 1.0
+    assert r.release_t_s > r.first_capture_t_s
+    assert r.t_close_s is not None and r.t_close_s > r.release_t_s

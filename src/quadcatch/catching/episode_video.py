@@ -73,7 +73,7 @@ class EpisodeVideo(TickObserver):
             )
         self._renderer = mujoco.Renderer(m, height=self.height, width=self.width)
         self._writer = Mp4Writer(self.path, self.fps)
-        self._next_t = 0.0
+        self._next_t = float(world.data.time)  # from now (after a stand-up: not from 0)
         self._T_WC = world.catch_frame.T_world_C
         K = pipeline.camera.intrinsics
         self._K = K if (K.width, K.height) == (self.width, self.height) else None

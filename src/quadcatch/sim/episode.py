@@ -94,6 +94,7 @@ from quadcatch.sim.thrower import FlightModel, ThrowConfig, Thrower, plan_throw,
 from quadcatch.sim.world import World, WorldConfig
 
 PERCEPTIONS: tuple[str, ...] = ("oracle", "yolo")
+STARTS: tuple[str, ...] = ("kneel", "standup")
 REASONS: tuple[str, ...] = (
     "never_closed",
     "out_of_reach",
@@ -101,6 +102,7 @@ REASONS: tuple[str, ...] = (
     "knocked_away",
     "closed_too_early",
     "closed_too_late",
+    "standup_failed",
 )
 TIMING_TOLERANCE_S = 0.015  # SIM-NOTES: the catch tolerates about ±15 ms
 OUT_OF_REACH_CLIP_M = 0.02
@@ -135,7 +137,10 @@ class EpisodeConfig:
         max_time_s: hard end of the episode [s].
         gmm_path: reach mixture for ``gmm``; ``None`` = the shipped default.
         safety: pass every command through the safety layer.
-        start: ``kneel`` (start in the kneeling pose).
+        start: ``kneel`` (start in the kneeling keyframe) or ``standup`` (stand up from four
+            legs first with the shipped stand-up trajectory, then throw; the episode clock then
+            starts at the stand-up and the throw is released ``release_time_s`` after it).
+        standup_hold_s: with ``start="standup"``, how long the kneel must hold before the throw.
     """
 
     method: str = "gmm"
@@ -159,6 +164,7 @@ class EpisodeConfig:
     gmm_path: str | None = None
     safety: bool = True
     start: str = "kneel"
+    standup_hold_s: float = 0.5
 
     def __post_init__(self) -> None:
         PipelineConfig(  # validates method, predictor, processing time
@@ -183,7 +189,10 @@ class EpisodeConfig:
         require_positive("flight_time_s", self.flight_time_s)
         require_positive("hold_s", self.hold_s)
         require(self.max_time_s > self.release_time_s, "max_time_s must exceed release_time_s")
-        require(self.start in ("kneel",), f"start must be 'kneel', got {self.start!r}")
+        require(
+            self.start in STARTS, f"start must be one of {', '.join(STARTS)}, got {self.start!r}"
+        )
+        require_positive("standup_hold_s", self.standup_hold_s)
 
     def pipeline_config(self) -> PipelineConfig:
         return PipelineConfig(
@@ -505,14 +514,19 @@ def build_pipeline(
 
 
 def make_perception(
-    cfg: EpisodeConfig, world: World, rng_sensor: np.random.Generator, rendered: bool
+    cfg: EpisodeConfig,
+    world: World,
+    rng_sensor: np.random.Generator,
+    rendered: bool,
+    t_start_s: float = 0.0,
 ) -> tuple[Any, Any]:
     """(camera, locator) for the episode's perception mode: the onboard camera (rendering only
     for ``yolo``) and the oracle or YOLO locator, both on the one sensor model."""
     from quadcatch.perception.sensor_model import SensorConfig, SensorModel
 
     sensor = SensorModel(SensorConfig(noise_scale=cfg.depth_noise_scale))
-    camera: Any = OnboardCamera(world, camera_config(cfg, rendered), sensor, seed=rng_sensor)
+    cam_cfg = dataclasses.replace(camera_config(cfg, rendered), phase_s=t_start_s)
+    camera: Any = OnboardCamera(world, cam_cfg, sensor, seed=rng_sensor)
     if cfg.camera_tilt_error_deg != 0.0:
         camera = MiscalibratedCamera(camera, math.radians(cfg.camera_tilt_error_deg))
     if cfg.perception == "oracle":
@@ -565,9 +579,18 @@ def run_episode(
     rng_throw, rng_sensor, world_seed = _seeds(seed)
     rendered = cfg.perception != "oracle"
     world = get_world(cfg, rendered or render_scene)
-    world.reset(world_seed, keyframe="kneel")
+    world.reset(world_seed, keyframe="kneel")  # sets C from the kneeling keyframe
+    t0 = 0.0
+    standup: dict[str, Any] | None = None
+    if cfg.start == "standup":
+        standup = _stand_up(world, world_seed, cfg, observer)
+        t0 = world.t_s
+        if not standup["success"]:
+            return _standup_failed(cfg, seed, standup, time.perf_counter() - wall0)
     flight = get_flight(world, cfg)
     tcfg = cfg.throw_config()
+    if t0 > 0:
+        tcfg = dataclasses.replace(tcfg, release_time_s=t0 + cfg.release_time_s)
     plan = plan_throw(tcfg, rng_throw, world.workspace, cfg.aim, flight=flight)
     thrower = Thrower(world, plan, tcfg)
     thrower.reset(world)
@@ -578,7 +601,7 @@ def run_episode(
     if operator is not None:
         operator.start(plan, (ts_true, ps_true), world.workspace)
 
-    camera, locator = make_perception(cfg, world, rng_sensor, rendered)
+    camera, locator = make_perception(cfg, world, rng_sensor, rendered, t0)
     log = None
     if log_path is not None:
         log = EpisodeLog(log_path, _log_header(cfg, seed, world, plan), ticks=log_ticks)
@@ -589,13 +612,17 @@ def run_episode(
 
         robot = SafeRobot(world.robot)
     state = robot.state()
-    pipeline.reset(state, world.catch_frame.T_C_trunk)
+    # the trunk's actual pose in C now (= the keyframe's pose after a reset; after the stand-up,
+    # wherever the stand-up ended); the controller's pose estimate starts from it
+    T_C_trunk0 = world.catch_frame.T_C_world @ world.truth(contacts=False).T_world_trunk
+    pipeline.reset(state, T_C_trunk0)
     contacts = ObjectContacts(world.model)
     if observer is not None:
         observer.on_start(world, pipeline, thrower)
 
     dt = world.cfg.control_dt_s
     n_max = math.ceil(cfg.max_time_s / dt) + 1
+    t_end_max = t0 + cfg.max_time_s
     t_log = np.empty(n_max)
     tau_log = np.empty((n_max, 12))
     dq_log = np.empty((n_max, 12))
@@ -610,7 +637,7 @@ def run_episode(
     max_run = 0
     first_held: float | None = None
     catch_pos: np.ndarray | None = None
-    t_end = cfg.max_time_s
+    t_end = t_end_max
     ctl = pipeline.controller
     ctl_s = cmd_s = step_s = 0.0
     while n < n_max:
@@ -675,11 +702,57 @@ def run_episode(
         t_floor, max_run, first_held, catch_pos, final_pos, n, sim_wall,
         (ctl_s, cmd_s, step_s),
     )  # fmt: skip
+    if standup is not None:
+        result.extra["standup"] = standup
     if log is not None:
         log.result(result.to_dict())
         log.close()
     camera.close()
     return result
+
+
+def _stand_up(world: World, seed: int, cfg: EpisodeConfig, observer: Any) -> dict[str, Any]:
+    """Run the shipped stand-up (``quadcatch.standup``) on this world, from the standing "home"
+    pose onto the rear legs, and hold ``standup_hold_s``; the catch continues from there."""
+    from quadcatch.sim.objects import OBJECT_JOINT, PARKING_POS_M
+    from quadcatch.standup.simulate import StandupRunConfig, run_standup
+
+    j = world.model.joint(OBJECT_JOINT)
+    qa, va = int(j.qposadr[0]), int(j.dofadr[0])
+
+    def tick(w: Any) -> None:
+        # the object waits, still, at its parking spot (off the floor) until the thrower takes it
+        w.data.qpos[qa : qa + 7] = (*PARKING_POS_M, 1.0, 0.0, 0.0, 0.0)
+        w.data.qvel[va : va + 6] = 0.0
+        if observer is not None and hasattr(observer, "standup_tick"):
+            observer.standup_tick(w)
+
+    res = run_standup(
+        StandupRunConfig(hold_s=cfg.standup_hold_s, world=world.cfg),
+        world=world,
+        seed=seed,
+        on_tick=tick,
+    )
+    d = res.to_dict()
+    return {k: d[k] for k in ("success", "reason", "final_pitch_deg", "final_height_m", "held_s")}
+
+
+def _standup_failed(
+    cfg: EpisodeConfig, seed: int, standup: dict[str, Any], wall_s: float
+) -> EpisodeResult:
+    return EpisodeResult(
+        seed=int(seed), success=False, reason="standup_failed", method=cfg.method,
+        predictor=cfg.predictor, object_name=cfg.object_name, aim=cfg.aim,
+        perception=cfg.perception, t_thresh_s=cfg.t_thresh_s, mean_power_w=None,
+        mean_power_mech_w=None, mean_power_elec_w=None, power_elec_range_w=None,
+        power_window_coverage=0.0, target_err_at_close_m=None, target_path_dist_m=None,
+        target_time_err_s=None, clip_distance_m=None, t_close_s=None, t_catch_s=None,
+        t_arrival_s=None, arrival_point_C_m=None, target_at_close_C_m=None,
+        first_capture_t_s=None, first_target_t_s=None, first_held_t_s=None,
+        catch_position_C_m=None, final_position_C_m=[math.nan] * 3, held_fraction=None,
+        n_frames=0, n_used=0, release_t_s=math.nan, throw={},
+        timings={"wall_s": wall_s}, extra={"standup": standup},
+    )  # fmt: skip
 
 
 def _log_header(cfg: EpisodeConfig, seed: int, world: World, plan: Any) -> dict[str, Any]:
