@@ -29,6 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gmm", default=None, help="reach GMM JSON (default: the shipped one)")
     p.add_argument("--latency", type=float, default=None, help="camera latency [s]")
     p.add_argument("--processing", type=float, default=None, help="perception time [s]")
+    p.add_argument("--start", default="kneel", choices=("kneel", "standup"),
+                   help="start kneeling, or stand up from four legs first")  # fmt: skip
     p.add_argument("--log", type=Path, default=None, help="write the episode log (JSON lines)")
     p.add_argument(
         "--video", type=Path, default=None, help="MP4: external + onboard view, prediction drawn"
@@ -56,6 +58,7 @@ def _catch(args: argparse.Namespace) -> int:
         gmm_path=args.gmm,
         camera_latency_s=args.latency,
         processing_time_s=args.processing,
+        start=args.start,
     )
     observer: Any = None
     if args.video is not None:
