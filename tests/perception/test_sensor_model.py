@@ -194,3 +194,15 @@ def test_config_is_frozen():
     cfg = SensorConfig()
     with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.noise_scale = 2.0  # type: ignore[misc]
+
+
+def test_no_surface_pixels_read_zero_without_warnings():
+    import warnings
+
+    d, mask = scene()
+    d[5, 5], d[6, 6], d[7, 7], d[8, 8] = np.nan, np.inf, -1.0, 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = SensorModel().corrupt_depth(d, K, np.random.default_rng(0), mask)
+    assert out[5, 5] == out[6, 6] == out[7, 7] == out[8, 8] == 0.0
+    assert np.all(np.isfinite(out))

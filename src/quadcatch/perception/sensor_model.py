@@ -355,41 +355,41 @@ class SensorModel:
         out = np.empty((h, w), dtype=np.float32)
         band = _BAND_ROWS
         buf = self._buffers(min(band, h), w)
-        for r0 in range(0, h, band):
-            r1 = min(h, r0 + band)
-            m = r1 - r0
-            z, drop, tmp = buf["clean"][:m], buf["drop"][:m], buf["tmp"][:m]
-            np.copyto(z, depth[r0:r1], casting="unsafe")
-            with np.errstate(invalid="ignore"):
+        # NaN/inf of "no surface" pixels may flow through the arithmetic: they are dropped
+        with np.errstate(invalid="ignore", over="ignore"):
+            for r0 in range(0, h, band):
+                r1 = min(h, r0 + band)
+                m = r1 - r0
+                z, drop, tmp = buf["clean"][:m], buf["drop"][:m], buf["tmp"][:m]
+                np.copyto(z, depth[r0:r1], casting="unsafe")
                 np.greater_equal(z, lo, out=drop)  # False for NaN
                 np.less_equal(z, hi, out=tmp)  # False for NaN and beyond the range
                 drop &= tmp
                 np.greater(z, np.float32(0), out=tmp)
                 drop &= tmp
-            np.logical_not(drop, out=drop)  # no surface, too close or too far
-            o = out[r0:r1]
-            if noisy:
-                np.matmul(AyG[r0:r1], AxT, out=o)
-                if c < 1:
-                    # per-pixel speckle, uniform on 256 levels (random bytes: cheap; its sum
-                    # with the Gaussian field is Gaussian to within a few per cent of the
-                    # variance)
-                    u8 = np.frombuffer(rng.bytes(m * w), dtype=np.uint8).reshape(m, w)
-                    sp = np.multiply(u8, s_sp, out=buf["speckle"][:m], dtype=np.float32)
-                    o += sp
-                    o -= np.float32(127.5) * s_sp
-                np.copyto(z, np.float32(0), where=drop)  # no inf/NaN into the arithmetic
-                o *= z
-                o *= z
-                o *= k
-                o += z
-            else:
-                np.copyto(o, z)
-            if cfg.quantise:
-                o *= inv_q
-                np.rint(o, out=o)
-                o *= q
-            np.copyto(o, np.float32(0), where=drop)
+                np.logical_not(drop, out=drop)  # no surface, too close or too far
+                o = out[r0:r1]
+                if noisy:
+                    np.matmul(AyG[r0:r1], AxT, out=o)
+                    if c < 1:
+                        # per-pixel speckle, uniform on 256 levels (random bytes: cheap; its sum
+                        # with the Gaussian field is Gaussian to within a few per cent of the
+                        # variance)
+                        u8 = np.frombuffer(rng.bytes(m * w), dtype=np.uint8).reshape(m, w)
+                        sp = np.multiply(u8, s_sp, out=buf["speckle"][:m], dtype=np.float32)
+                        o += sp
+                        o -= np.float32(127.5) * s_sp
+                    o *= z  # NaN/inf here only where drop is set: zeroed below
+                    o *= z
+                    o *= k
+                    o += z
+                else:
+                    np.copyto(o, z)
+                if cfg.quantise:
+                    o *= inv_q
+                    np.rint(o, out=o)
+                    o *= q
+                np.copyto(o, np.float32(0), where=drop)
         if lost.any():
             ys, xs = np.nonzero(lost)  # few: expand each lost 2×2 block by hand
             for dy in (0, 1):
