@@ -214,6 +214,22 @@ def test_capture_times_latency_and_delivery():
     cam.close()
 
 
+def test_reset_reuses_the_camera():
+    world, _ = world_with_camera(424, 240, scene=False)
+    world.reset(0)
+    cfg = CameraConfig(width=424, height=240)
+    cam = OnboardCamera(world, cfg, SensorModel(), seed=3)
+    try:
+        a = cam.capture()
+        cam.reset(seed=3)
+        assert cam.frames_until(10.0) == []
+        b = cam.capture()
+        assert b.index == 0 and a.index == 0
+        np.testing.assert_array_equal(a.depth_m, b.depth_m)  # same state, same seed
+    finally:
+        cam.close()
+
+
 def test_frame_clock():
     c = FrameClock(30.0, phase_s=0.01, step_s=0.001)
     assert not c.due(0.0) and c.due(0.0095)

@@ -402,6 +402,19 @@ class OnboardCamera:
             self._gl.close()
             self._gl = None
 
+    def reset(self, seed: int | np.random.Generator | None = None) -> None:
+        """Start a new episode on the same world without a new GL context (≈ 0.2 s saved):
+        frame counter and queue cleared, C re-read from the world, noise re-seeded if given."""
+        self.clock.reset()
+        self._queue.clear()
+        T = np.asarray(self.world.T_world_C, dtype=float)
+        self._R_CW = T[:3, :3].T.copy()
+        self._p_WC = T[:3, 3].copy()
+        if seed is not None:
+            self.rng = (
+                seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+            )
+
     # --- capturing ------------------------------------------------------------------------------
     def capture_due(self, t_s: float | None = None) -> bool:
         """Whether a frame should be captured at ``t_s`` (default: the world's time)."""
