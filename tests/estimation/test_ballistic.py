@@ -127,6 +127,7 @@ def test_weighted_equals_batch_weighted_least_squares():
     np.testing.assert_allclose(
         pred.parameter_covariance(), batch.parameter_covariance(), rtol=1e-7, atol=1e-14
     )
+    assert pred.chi2() == pytest.approx(batch.chi2(), rel=1e-7)
     H = []
     for tau in TAUS:
         h = np.zeros((3, 7))

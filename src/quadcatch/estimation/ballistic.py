@@ -247,7 +247,7 @@ class BallisticPredictor:
         self._dirty = True
         self._ready = False
         # weighted: (θ, Λ⁻¹) of the current sums, carried forward by recursive least squares
-        self._rls: tuple[np.ndarray, np.ndarray] | None = None
+        self._rls: tuple[np.ndarray, np.ndarray, float] | None = None  # (θ, Λ⁻¹, χ²)
         self.rejections: list[Rejection] = []
 
     @property
@@ -379,11 +379,12 @@ class BallisticPredictor:
         self._dirty = True
 
     def _rls_step(
-        self, state: tuple[np.ndarray, np.ndarray], tau: float, pt: _Point
-    ) -> tuple[np.ndarray, np.ndarray]:
+        self, state: tuple[np.ndarray, np.ndarray, float], tau: float, pt: _Point
+    ) -> tuple[np.ndarray, np.ndarray, float]:
         """One recursive-least-squares (information-filter) step: the exact weighted solution
-        with one more point, without inverting the 7×7 information matrix again."""
-        theta, P = state
+        with one more point, without inverting the 7×7 information matrix again. The fit's χ²
+        grows by the innovation's Mahalanobis² rᵀ S⁻¹ r (the RLS identity)."""
+        theta, P, chi2 = state
         cache = pt.gate_cache
         if cache is not None and cache[0] is state:
             _, H, PHt, HPH = cache
@@ -398,9 +399,15 @@ class BallisticPredictor:
             raise ValueError("singular innovation covariance")
         i00, i01, i02, i11, i12, i22 = inv
         K = PHt @ np.array([[i00, i01, i02], [i01, i11, i12], [i02, i12, i22]])
-        theta = theta + K @ (pt.p - H @ theta)
-        P = P - K @ PHt.T
-        return theta, P
+        r = pt.p - H @ theta
+        r0, r1, r2 = r.tolist()
+        chi2 += (
+            i00 * r0 * r0
+            + i11 * r1 * r1
+            + i22 * r2 * r2
+            + 2.0 * (i01 * r0 * r1 + i02 * r0 * r2 + i12 * r1 * r2)
+        )
+        return theta + K @ r, P - K @ PHt.T, chi2
 
     # --- the solve -----------------------------------------------------------------------------
     def _sigma2_model(self) -> tuple[float, float, float]:
@@ -428,28 +435,26 @@ class BallisticPredictor:
         kind = self.cfg.kind
         g = self.cfg.gravity_m_s2
         if kind == "weighted":
-            w_prior = 1.0 / self.cfg.prior_sigma_az_m_s2**2
-            eta = s.E.take(_FLAT_ETA)
-            eta[4] += -0.5 * g * w_prior
             if self._rls is None:
+                w_prior = 1.0 / self.cfg.prior_sigma_az_m_s2**2
+                eta = s.E.take(_FLAT_ETA)
+                eta[4] += -0.5 * g * w_prior
                 info = s.M.take(_FLAT_INFO).reshape(7, 7)
                 info[4, 4] += w_prior
                 try:
                     P0 = np.linalg.inv(info)
                 except np.linalg.LinAlgError:
                     return
+                P0 = (P0 + P0.T) * 0.5
                 theta = P0 @ eta
-                self._rls = (theta, P0)
+                # χ² of the fit (measurements + prior), at the minimiser θᵀ Λ θ = θᵀ η
+                chi2 = s.pwp - float(theta @ eta) + w_prior * (0.5 * g) ** 2
+                self._rls = (theta, P0, chi2)
             else:
-                theta, P0 = self._rls
-            P = (P0 + P0.T) * 0.5
-            # χ² of the fit (measurements + prior) for the residual inflation
-            # (at the minimiser θ = P η, θᵀ Λ θ = θᵀ η)
-            chi2 = s.pwp - float(theta @ eta)
-            chi2 += w_prior * (0.5 * g) ** 2
+                theta, P0, chi2 = self._rls
             dof = 3 * s.n - 6
             scale = max(1.0, chi2 / dof) if (s.n >= 6 and dof > 0) else 1.0
-            P *= scale
+            P = P0 * scale if scale != 1.0 else P0
             self._theta, self._P, self._chi2, self._wscale = theta, P, chi2, scale
             self._ready = True
             return
@@ -630,8 +635,10 @@ class BallisticPredictor:
             PHt = self._P @ H.T
             HPH = H @ PHt
             (xx, xy, xz), (_, yy, yz), (_, _, zz) = HPH.tolist()
-            k = 1.0 / self._wscale
-            pt.gate_cache = (self._rls, H, PHt * k, HPH * k)
+            if self._wscale != 1.0:
+                k = 1.0 / self._wscale
+                PHt, HPH = PHt * k, HPH * k
+            pt.gate_cache = (self._rls, H, PHt, HPH)
         else:
             xx, xy, xz, yy, yz, zz = self._cov6(pt.t_s)
         if pt.c6 is not None:
