@@ -18,8 +18,10 @@ Kinds (:attr:`PredictorConfig.kind`):
 * ``"known-g"`` — a_z = −g/2 exactly; z − a_z τ² is fitted by a line.
 * ``"weighted"`` — weighted least squares with each measurement's 3×3 covariance (the sensor
   model's, range dependent, correlated across axes in C) and a Gaussian prior
-  a_z ~ N(−g/2, σ_az²): the 7×7 information matrix and vector are updated in O(1) per point.
-  With range-dependent noise this is the efficient (Cramér–Rao) estimator of the linear model.
+  a_z ~ N(−g/2, σ_az²): the 7×7 information matrix and vector are updated in O(1) per point
+  (as moment sums), and once the fit exists it is carried forward by recursive least squares
+  (one 3×3 innovation per point, no 7×7 inverse; exactly the batch solution). With
+  range-dependent noise this is the efficient (Cramér–Rao) estimator of the linear model.
 
 Every update is O(1): running sums (information form), no refit. The solve is done lazily at
 the first query after an update.
