@@ -25,10 +25,10 @@ import numpy as np
 from quadcatch.conventions import AIR_DENSITY_KG_M3, AIR_VISCOSITY_PA_S, GRAVITY_M_S2, OBJECTS
 from quadcatch.perception.camera import CameraPose, project
 from quadcatch.perception.sensor_model import SensorConfig, SensorModel
-from quadcatch.sim.objects import OBJECT_JOINT, add_object, drag_force_n
+from quadcatch.sim.objects import OBJECT_JOINT, ObjectConfig, add_object, drag_force_n
 from quadcatch.sim.render import CameraConfig, OnboardCamera, camera_extra
 from quadcatch.sim.throw_run import ThrowRunConfig, run_throw
-from quadcatch.sim.thrower import ThrowConfig
+from quadcatch.sim.thrower import FlightModel, ThrowConfig, plan_throw
 from quadcatch.sim.world import World, WorldConfig
 
 
@@ -107,6 +107,44 @@ def projection() -> None:
         print(f"projection vs rendered centroid {w}x{h}: max {worst:.2f} px over 5 positions")
 
 
+def view_angles(n: int = 30) -> None:
+    """Elevation of the object seen from the onboard camera (kneeling keyframe) along its path,
+    while it is > 0.4 m from the camera: what the camera's vertical field of view must span."""
+    cc = CameraConfig(tilt_deg=0.0, rgb=False, depth=False, segmentation=False)
+    obj = ObjectConfig("B")
+    world = World(WorldConfig(), extras=[lambda s: add_object(s, obj), camera_extra(cc)])
+    cam = OnboardCamera(world, cc)
+    mujoco.mj_kinematics(world.model, world.data)
+    mujoco.mj_camlight(world.model, world.data)
+    p_cam = cam.T_C_cam_now()[:3, 3]
+    fm = FlightModel.from_world(world, obj)
+    print(
+        f"elevation of the object from the camera at {np.round(p_cam, 3).tolist()} in C, "
+        f"{n} seeds, while > 0.4 m away (deg): preset  max-up  p90-up  p10-down  min-down"
+    )
+    for aim in ("center", "low", "left", "right", "up"):
+        ups, downs = [], []
+        for s in range(n):
+            p = plan_throw(ThrowConfig(), np.random.default_rng(s), world.workspace, aim, flight=fm)
+            ps, _ = fm.simulate(
+                p.release_pos_C,
+                p.release_vel_C,
+                p.release_quat_C,
+                p.spin_C_rad_s,
+                int(p.flight_time_s / fm.timestep_s),
+            )
+            rel = ps - p_cam
+            far = np.linalg.norm(rel, axis=1) > 0.4
+            el = np.degrees(np.arctan2(rel[:, 2], np.hypot(rel[:, 0], rel[:, 1])))[far]
+            ups.append(el.max())
+            downs.append(el.min())
+        print(
+            f"  {aim:6s} {max(ups):6.1f} {np.percentile(ups, 90):6.1f} "
+            f"{np.percentile(downs, 10):6.1f} {min(downs):6.1f}"
+        )
+    cam.close()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=40, help="seeds for the arrival spread")
@@ -114,6 +152,7 @@ def main() -> None:
     drag()
     arrivals(args.n)
     projection()
+    view_angles()
 
 
 if __name__ == "__main__":
