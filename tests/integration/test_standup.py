@@ -55,3 +55,14 @@ def test_warm_start_converges_quickly() -> None:
     assert traj.report.success
     assert traj.report.iterations < prev.report.iterations
     assert traj.report.max_constraint_violation < 1e-5
+
+
+def test_unconverged_solve_is_reported_not_hidden() -> None:
+    import dataclasses
+
+    cfg = dataclasses.replace(load_artifact().trajectory.config, max_iter=3)
+    traj = solve_standup(cfg)
+    assert not traj.report.success
+    assert traj.report.status == "Maximum_Iterations_Exceeded"
+    assert traj.report.iterations == 3
+    assert traj.report.max_constraint_violation > 1e-6

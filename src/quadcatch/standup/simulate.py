@@ -229,6 +229,7 @@ def run_standup(
         world = world_for(cfg, pert)
     world.reset(seed, keyframe="home")
     d = world.data
+    iz = int(world.model.joint(g1.ROOT_JOINT).qposadr[0]) + 2  # trunk height in qpos
     if pert.joint_noise_rad:
         qadr = [world.model.joint(n).qposadr[0] for n in g1.JOINT_NAMES]
         d.qpos[qadr] += np.asarray(pert.joint_noise_rad)
@@ -274,11 +275,11 @@ def run_standup(
         if record:
             log_t.append(t)
             log_pitch.append(world.trunk_pitch_rad())
-            log_z.append(float(d.qpos[2]))
+            log_z.append(float(d.qpos[iz]))
             log_tau.append(state.tau_nm.copy())
         if k >= n_track and (k - n_track) % check_every == check_every - 1:
             pitch = math.degrees(world.trunk_pitch_rad())
-            height = float(d.qpos[2])
+            height = float(d.qpos[iz])
             contacts = _ground_contacts(world)
             ok_pose = (
                 abs(pitch - math.degrees(target_pitch)) <= cfg.pitch_tol_deg
@@ -290,11 +291,14 @@ def run_standup(
             else:
                 held_ticks = 0
                 if not ok_pose:
-                    reason = f"pose off at t={t:.2f}s: pitch {pitch:.1f}°, height {height:.3f} m"
+                    reason = (
+                        f"pose off {t:.2f} s after the plan started: pitch {pitch:.1f}°, "
+                        f"height {height:.3f} m"
+                    )
                 else:
-                    reason = f"ground contacts at t={t:.2f}s: {sorted(contacts)}"
+                    reason = f"ground contacts at {t:.2f} s: {sorted(contacts)}"
             if not np.isfinite(height) or height < 0.1:
-                reason = f"fell at t={t:.2f}s (trunk height {height:.3f} m)"
+                reason = f"fell at {t:.2f} s (trunk height {height:.3f} m)"
                 break
     held_s = held_ticks * robot.control_dt_s
     success = held_s >= cfg.hold_s - 1e-9 and held_s > 0
