@@ -118,18 +118,11 @@ class ReachGmm:
             the log weight + Gaussian normaliser per component.
         """
         k = self._k
-        A = (np.asarray(P2, dtype=float) @ self._Lt).reshape(k, 3)
-        B = (np.asarray(P1, dtype=float) @ self._Lt).reshape(k, 3)
-        C = (np.asarray(P0, dtype=float) @ self._Lt - self._muL).reshape(k, 3)
-        Q = np.stack(
-            [
-                (C * C).sum(axis=1),
-                2.0 * (B * C).sum(axis=1),
-                (B * B).sum(axis=1) + 2.0 * (A * C).sum(axis=1),
-                2.0 * (A * B).sum(axis=1),
-                (A * A).sum(axis=1),
-            ]
-        )
+        V = np.array((P2, P1, P0), dtype=float) @ self._Lt
+        V[2] -= self._muL  # rows: A, B, C stacked over the components, (3, 3K)
+        V = V.reshape(3, k, 3)
+        G = np.einsum("ikd,jkd->ijk", V, V)  # Gram matrix of A, B, C per component
+        Q = np.array([G[2, 2], 2.0 * G[1, 2], G[1, 1] + 2.0 * G[0, 2], 2.0 * G[0, 1], G[0, 0]])
         return Q, self._log_norm
 
     def mahalanobis2(self, p: Any, component: int = 0) -> float:

@@ -40,6 +40,7 @@ if TYPE_CHECKING:
 #: its own value through :class:`SearchHorizon`).
 DEFAULT_GROUND_Z_C_M = -0.588
 METHODS = ("plane", "min-distance", "gmm")
+_POWERS_0_4 = np.arange(5.0)
 
 
 @dataclass(frozen=True)
@@ -338,19 +339,18 @@ class GmmMaxLikelihood:
         lo, hi = w
         if self.gmm.n_components == 1:
             tau, _ = _min_quadratic_form(tr, self.gmm.means[0], self._precision, lo, hi)
-            cands = np.array([tau])
+            p = tr.at(tau)
+            lp = float(self.gmm.logpdf(p))
         else:
-            cands = self._search(tr, lo, hi)
-        pts = tr.at(cands)
-        lps = self.gmm.logpdf(pts)
-        i = int(np.argmax(lps))
-        tau, p, lp = float(cands[i]), pts[i], float(lps[i])
+            tau, lp = self._search(tr, lo, hi)
+            p = tr.at(tau)
         if self.min_logpdf is not None and lp < self.min_logpdf:
             return CatchTarget.none("never_in_reach")
         return CatchTarget(p, float(tr.t0 + tau), None, lp)
 
-    def _search(self, tr: _Traj, lo: float, hi: float) -> np.ndarray:
-        """Candidate τ's: the best refined sample and the parabolic vertex beside it.
+    def _search(self, tr: _Traj, lo: float, hi: float) -> tuple[float, float]:
+        """(τ*, log-likelihood there): the better of the best refined sample and the parabolic
+        vertex beside it.
 
         The mixture is evaluated along the parabola through each component's Mahalanobis
         quartic (:meth:`ReachGmm.quartics_along`), exact and cheaper than forming points."""
@@ -358,9 +358,7 @@ class GmmMaxLikelihood:
         Qh = -0.5 * Q
 
         def lp_at(taus: np.ndarray) -> np.ndarray:
-            t = taus.ravel()
-            powers = np.stack([np.ones_like(t), t, t * t, t * t * t, (t * t) * (t * t)], axis=1)
-            comp = powers @ Qh
+            comp = (taus.reshape(-1, 1) ** _POWERS_0_4) @ Qh
             comp += log_norm
             mx = comp.max(axis=1)
             comp -= mx[:, None]
@@ -380,16 +378,18 @@ class GmmMaxLikelihood:
         grid = a[:, None] + (b - a)[:, None] * self._u_refine[None, :]
         vals = lp_at(grid)
         k, j = np.unravel_index(int(np.argmax(vals)), vals.shape)
-        best_t = float(grid[k, j])
-        vertex = best_t
+        best_t, best_lp = float(grid[k, j]), float(vals[k, j])
         # parabolic vertex through the best refined sample and its neighbours (bounded to them)
         if 0 < j < self.n_refine - 1:
-            y0, y1, y2 = vals[k, j - 1], vals[k, j], vals[k, j + 1]
+            y0, y1, y2 = (float(v) for v in vals[k, j - 1 : j + 2])
             den = y0 - 2 * y1 + y2
             if den < 0:
                 h = float(grid[k, 1] - grid[k, 0])
-                vertex += float(np.clip(0.5 * h * (y0 - y2) / den, -h, h))
-        return np.array([best_t, vertex])
+                vertex = best_t + min(h, max(-h, 0.5 * h * (y0 - y2) / den))
+                v_lp = float(lp_at(np.array([vertex]))[0])
+                if v_lp > best_lp:
+                    return vertex, v_lp
+        return best_t, best_lp
 
 
 def make_selector(
