@@ -139,6 +139,15 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=20)
     args = ap.parse_args()
     print(f"load average: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    a, b = np.ones(3), np.ones(3)
+    ref = Timer()
+    for _ in range(20000):
+        with ref:
+            np.add(a, b)
+    w, c = ref.medians(1e3)
+    print(
+        f"reference: one tiny numpy call (np.add on two 3-vectors) {w:.2f} µs wall, {c:.2f} µs CPU"
+    )
     print("median per call                               wall        CPU   target")
     print("predictor update (sensor-model throws, gating on)")
     for k, (w, c) in bench_updates(args.repeats).items():
