@@ -5,8 +5,9 @@ method; mixtures of 1 and 3 components), and one rendered-frame depth corruption
     .venv/bin/python benchmarks/bench_estimation.py [--repeats 20]
 
 Prints medians per call, as wall-clock time and as the thread's CPU time (the two agree on an
-idle machine; on a shared, overloaded one the wall time includes waiting for a core). Targets
-(issue 2): ≤ 30 µs per update, ≤ 100 µs per selection, ≤ 3 ms per corrupt_depth.
+idle machine; on a shared, overloaded one the wall time includes waiting for a core), and the
+best of 5 rounds' CPU medians (the least-contended round: closest to an idle machine's figure).
+Targets (issue 2): ≤ 30 µs per update, ≤ 100 µs per selection, ≤ 3 ms per corrupt_depth.
 """
 
 from __future__ import annotations
@@ -34,12 +35,21 @@ G = 9.81
 CENTER = np.array([0.215, 0.0, -0.067])
 
 
+ROUNDS = 5
+
+
 class Timer:
-    """Collects wall-clock and thread-CPU durations of repeated calls [ns]."""
+    """Collects wall-clock and thread-CPU durations of repeated calls [ns], in rounds."""
 
     def __init__(self) -> None:
         self.wall: list[int] = []
         self.cpu: list[int] = []
+        self.round_medians: list[float] = []
+        self._start = 0
+
+    def end_round(self) -> None:
+        self.round_medians.append(float(np.median(self.cpu[self._start :])))
+        self._start = len(self.cpu)
 
     def __enter__(self) -> Timer:
         self._w = time.perf_counter_ns()
@@ -50,8 +60,15 @@ class Timer:
         self.cpu.append(time.thread_time_ns() - self._c)
         self.wall.append(time.perf_counter_ns() - self._w)
 
-    def medians(self, unit: float) -> tuple[float, float]:
-        return float(np.median(self.wall)) / unit, float(np.median(self.cpu)) / unit
+    def medians(self, unit: float) -> tuple[float, float, float]:
+        """(median wall, median CPU, best round's median CPU) in ``unit`` ns."""
+        if len(self.cpu) > self._start:
+            self.end_round()
+        return (
+            float(np.median(self.wall)) / unit,
+            float(np.median(self.cpu)) / unit,
+            min(self.round_medians) / unit,
+        )
 
 
 def throw(rng: np.random.Generator, n: int = 14) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
@@ -72,22 +89,24 @@ def throw(rng: np.random.Generator, n: int = 14) -> tuple[np.ndarray, np.ndarray
     return np.array(ts), np.array(ps), covs
 
 
-def bench_updates(repeats: int) -> dict[str, tuple[float, float]]:
+def bench_updates(repeats: int) -> dict[str, tuple[float, float, float]]:
     rng = np.random.default_rng(0)
     throws = [throw(rng) for _ in range(repeats)]
     out = {}
     for kind in PREDICTOR_KINDS:
         timer = Timer()
-        for ts, ps, covs in throws:
-            pred = make_predictor(kind)
-            for t, p, c in zip(ts, ps, covs, strict=True):
-                with timer:
-                    pred.update(t, p, c)
+        for _ in range(ROUNDS):
+            for ts, ps, covs in throws:
+                pred = make_predictor(kind)
+                for t, p, c in zip(ts, ps, covs, strict=True):
+                    with timer:
+                        pred.update(t, p, c)
+            timer.end_round()
         out[kind] = timer.medians(1e3)
     return out
 
 
-def bench_selection(repeats: int) -> dict[str, tuple[float, float]]:
+def bench_selection(repeats: int) -> dict[str, tuple[float, float, float]]:
     rng = np.random.default_rng(1)
     ts, ps, _ = throw(rng, 8)
     pred = make_predictor("paper")
@@ -110,14 +129,16 @@ def bench_selection(repeats: int) -> dict[str, tuple[float, float]]:
     for name, sel in sels.items():
         assert sel.select(pred, t_now), name
         timer = Timer()
-        for _ in range(200 * repeats):
-            with timer:
-                sel.select(pred, t_now)
+        for _ in range(ROUNDS):
+            for _ in range(40 * repeats):
+                with timer:
+                    sel.select(pred, t_now)
+            timer.end_round()
         out[name] = timer.medians(1e3)
     return out
 
 
-def bench_depth(repeats: int) -> tuple[float, float]:
+def bench_depth(repeats: int) -> tuple[float, float, float]:
     K = Intrinsics.from_hfov(640, 480, 90.0)
     sm = SensorModel()
     rng = np.random.default_rng(2)
@@ -128,9 +149,11 @@ def bench_depth(repeats: int) -> tuple[float, float]:
     mask[200:240, 300:340] = True
     sm.corrupt_depth(depth, K, rng, mask)
     timer = Timer()
-    for _ in range(10 * repeats):
-        with timer:
-            sm.corrupt_depth(depth, K, rng, mask)
+    for _ in range(ROUNDS):
+        for _ in range(2 * repeats):
+            with timer:
+                sm.corrupt_depth(depth, K, rng, mask)
+        timer.end_round()
     return timer.medians(1e6)
 
 
@@ -144,19 +167,19 @@ def main() -> None:
     for _ in range(20000):
         with ref:
             np.add(a, b)
-    w, c = ref.medians(1e3)
+    w, c, _ = ref.medians(1e3)
     print(
         f"reference: one tiny numpy call (np.add on two 3-vectors) {w:.2f} µs wall, {c:.2f} µs CPU"
     )
-    print("median per call                               wall        CPU   target")
+    print("median per call                               wall        CPU  best-round CPU  target")
     print("predictor update (sensor-model throws, gating on)")
-    for k, (w, c) in bench_updates(args.repeats).items():
-        print(f"  {k:<30} {w:8.1f} µs {c:7.1f} µs   ≤ 30 µs")
+    for k, (w, c, b) in bench_updates(args.repeats).items():
+        print(f"  {k:<30} {w:8.1f} µs {c:7.1f} µs {b:9.1f} µs   ≤ 30 µs")
     print("catch-point selection")
-    for k, (w, c) in bench_selection(args.repeats).items():
-        print(f"  {k:<30} {w:8.1f} µs {c:7.1f} µs   ≤ 100 µs")
-    w, c = bench_depth(args.repeats)
-    print(f"  {'corrupt_depth 640×480':<30} {w:8.2f} ms {c:7.2f} ms   ≤ 3 ms")
+    for k, (w, c, b) in bench_selection(args.repeats).items():
+        print(f"  {k:<30} {w:8.1f} µs {c:7.1f} µs {b:9.1f} µs   ≤ 100 µs")
+    w, c, b = bench_depth(args.repeats)
+    print(f"  {'corrupt_depth 640×480':<30} {w:8.2f} ms {c:7.2f} ms {b:9.2f} ms   ≤ 3 ms")
 
 
 if __name__ == "__main__":
