@@ -343,3 +343,38 @@ def test_chi2_quantile_approximation():
     # reference values of the χ² 0.999 quantile
     for dof, q in ((3, 16.266), (6, 22.458), (10, 29.588), (30, 59.703)):
         assert chi2_quantile_999(dof) == pytest.approx(q, rel=0.02)
+
+
+@pytest.mark.parametrize("kind", PREDICTOR_KINDS)
+def test_a_late_burst_of_outliers_is_rejected_and_the_fit_kept(kind):
+    # three consecutive outliers after the early window trigger a re-examination, which must
+    # keep the (better-supported) fit; the moments the weighted fit skipped are caught up
+    taus = np.arange(16) / 30
+    rng = np.random.default_rng(11)
+    pts = truth(taus) + rng.normal(0, 0.005, (16, 3))
+    pts[10:13] += [0.0, 0.3, 0.2]
+    pred = make_predictor(kind)
+    used = feed(pred, taus, pts)
+    assert used[10:13] == [False, False, False] and all(used[:10]) and all(used[13:])
+    assert pred.n_used == 13
+    np.testing.assert_allclose(pred.position(T0 + 0.6), truth(0.6), atol=0.03)
+    batch = make_predictor(kind, gate=False)
+    keep = [i for i in range(16) if used[i]]
+    feed(batch, taus[keep], pts[keep])
+    np.testing.assert_allclose(pred.theta(), batch.theta(), rtol=1e-7, atol=1e-9)
+
+
+def test_weighted_moment_sums_catch_up_exactly():
+    # past the early window the recursive state alone carries the weighted fit; inverting the
+    # information rebuilt from the moment sums (after catching up) must give the same answer
+    rng = np.random.default_rng(12)
+    taus = np.arange(14) / 30
+    pts = truth(taus) + rng.normal(0, 0.005, (14, 3))
+    pred = make_predictor("weighted")
+    feed(pred, taus, pts, [np.eye(3) * 2.5e-5] * 14)
+    recursive = pred.theta()
+    assert pred._unsummed  # the fast path was taken
+    pred._rls = None  # force the information-form solve
+    pred._dirty = True
+    np.testing.assert_allclose(pred.theta(), recursive, rtol=1e-9, atol=1e-10)
+    assert not pred._unsummed

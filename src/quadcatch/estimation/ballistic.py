@@ -250,6 +250,7 @@ class BallisticPredictor:
         self._ready = False
         # weighted: (θ, Λ⁻¹) of the current sums, carried forward by recursive least squares
         self._rls: tuple[np.ndarray, np.ndarray, float] | None = None  # (θ, Λ⁻¹, χ²)
+        self._unsummed: list[tuple[_Point, float]] = []  # in the RLS state, not yet in M, E
         self.rejections: list[Rejection] = []
 
     @property
@@ -358,27 +359,47 @@ class BallisticPredictor:
             s.vz += sign * c6[5]
             s.n_cov += sign
         if self.cfg.kind == "weighted":
-            if pt.W is None:
-                if pt.c6 is not None:
-                    inv = _inv3(*pt.c6)
-                    if inv is None:
-                        raise ValueError(f"measurement covariance is singular: {pt.cov!r}")
-                    i00, i01, i02, i11, i12, i22 = inv
-                    pt.W = np.array([[i00, i01, i02], [i01, i11, i12], [i02, i12, i22]])
-                else:
-                    pt.W = np.eye(3) / self.cfg.measurement_sigma_m**2
-            tp = np.array([1.0, tau, t2, t2 * tau, t2 * t2])
-            Wp = pt.W @ pt.p
-            if sign < 0:
-                tp = -tp
-            s.M += pt.W[:, :, None] * tp
-            s.E += Wp[:, None] * tp[:3]
-            s.pwp += sign * float(pt.p @ Wp)
-            if sign > 0 and self._rls is not None:
+            if sign > 0 and self._rls is not None and s.n > self.cfg.early_window:
+                # Past the early window nothing is removed again (a re-examination rebuilds
+                # from scratch), so the recursive state alone carries the fit; the moment sums
+                # catch up with these points only if they are ever needed (_catch_up).
                 self._rls = self._rls_step(self._rls, tau, pt)
+                self._unsummed.append((pt, tau))
             else:
-                self._rls = None  # a removal: the next solve inverts the information again
+                self._catch_up()
+                self._add_moments(pt, tau, sign)
+                if sign > 0 and self._rls is not None:
+                    self._rls = self._rls_step(self._rls, tau, pt)
+                else:
+                    self._rls = None  # a removal: the next solve inverts the information again
         self._dirty = True
+
+    def _add_moments(self, pt: _Point, tau: float, sign: int) -> None:
+        """The weighted fit's information in moment form: M[a, b, q] += W_ab τ^q, etc."""
+        s = self._s
+        if pt.W is None:
+            if pt.c6 is not None:
+                inv = _inv3(*pt.c6)
+                if inv is None:
+                    raise ValueError(f"measurement covariance is singular: {pt.cov!r}")
+                i00, i01, i02, i11, i12, i22 = inv
+                pt.W = np.array([[i00, i01, i02], [i01, i11, i12], [i02, i12, i22]])
+            else:
+                pt.W = np.eye(3) / self.cfg.measurement_sigma_m**2
+        t2 = tau * tau
+        tp = np.array([1.0, tau, t2, t2 * tau, t2 * t2])
+        Wp = pt.W @ pt.p
+        if sign < 0:
+            tp = -tp
+        s.M += pt.W[:, :, None] * tp
+        s.E += Wp[:, None] * tp[:3]
+        s.pwp += sign * float(pt.p @ Wp)
+
+    def _catch_up(self) -> None:
+        """Fold the points carried only by the recursive state into the moment sums."""
+        for q, tau in self._unsummed:
+            self._add_moments(q, tau, +1)
+        self._unsummed.clear()
 
     def _rls_step(
         self, state: tuple[np.ndarray, np.ndarray, float], tau: float, pt: _Point
@@ -438,6 +459,7 @@ class BallisticPredictor:
         g = self.cfg.gravity_m_s2
         if kind == "weighted":
             if self._rls is None:
+                self._catch_up()
                 w_prior = 1.0 / self.cfg.prior_sigma_az_m_s2**2
                 eta = s.E.take(_FLAT_ETA)
                 eta[4] += -0.5 * g * w_prior
@@ -697,6 +719,7 @@ class BallisticPredictor:
         self._t0 = keep[0].t_s
         self._s = _Sums()
         self._rls = None
+        self._unsummed = []
         self._points = []
         self._pending = []
         for q in keep:
