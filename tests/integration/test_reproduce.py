@@ -82,3 +82,18 @@ def test_reproduce_cli_on_the_simulator_with_the_paper_figures(tmp_path: Path) -
     ]
     assert sorted(r["method"] for r in recs) == ["gmm", "min-distance", "plane"]
     assert len({json.dumps(r["result"]["throw"], sort_keys=True) for r in recs}) == 1
+
+
+def test_reproduce_with_two_workers_shares_one_pool_and_equals_serial(
+    tmp_path: Path, double_on_path: None
+) -> None:
+    base = {
+        "quick": True,
+        "perception": "oracle",
+        "episode_fn": "fake_episode:fake_episode",
+        "extra_figures": False,
+        "studies": ("table1", "limits", "sweep-noise"),
+    }
+    serial = reproduce(tmp_path / "s", ReproduceConfig(**base), progress=False)
+    parallel = reproduce(tmp_path / "p", ReproduceConfig(**base, workers=2), progress=False)
+    assert parallel.summaries == serial.summaries

@@ -44,7 +44,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -75,6 +75,7 @@ __all__ = [
     "summary_markdown",
     "throw_seed",
     "throw_seeds",
+    "worker_pool",
 ]
 
 MANIFEST_SCHEMA = "quadcatch-campaign/1"
@@ -743,6 +744,7 @@ def run_campaign(
     workers: int = 1,
     on_record: Callable[[dict[str, Any]], None] | None = None,
     progress: bool = True,
+    executor: Executor | None = None,
 ) -> CampaignResult:
     """Run (or resume) a campaign into ``out``.
 
@@ -753,6 +755,8 @@ def run_campaign(
         workers: processes; 1 runs in this process.
         on_record: called with each new record as soon as it is on disk.
         progress: show a tqdm bar on stderr.
+        executor: an already running :func:`worker_pool` to use (with its own number of
+            workers) instead of starting one; ``workers`` is then ignored.
 
     Returns:
         The :class:`CampaignResult` with the summary (also written as summary.json/summary.md).
@@ -788,7 +792,7 @@ def run_campaign(
         resumed = len(done)
         writer = _ResultsWriter(results_path)
         try:
-            for rec in _execute(units, fn, config, workers, progress, resumed):
+            for rec in _execute(units, fn, config, workers, progress, resumed, executor):
                 writer.append(rec)
                 done[(rec["index"], rec["method"])] = rec
                 if on_record is not None:
@@ -803,6 +807,23 @@ def run_campaign(
     return CampaignResult(out=out, records=records, summary=summary, resumed=resumed)
 
 
+def worker_pool(workers: int, episode_fn: str = DEFAULT_EPISODE_FN) -> ProcessPoolExecutor:
+    """``workers`` spawned processes for :func:`run_campaign` (``executor=``), each with one
+    BLAS/OpenMP/Mesa thread (:data:`WORKER_ENV`) and ``episode_fn`` loaded. Several campaigns
+    can share it (``quadcatch reproduce`` does), so that the processes start — and compile
+    their worlds — once. Shut it down (``with`` or ``.shutdown()``) when done."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"workers must be an integer ≥ 1, got {workers!r}")
+    _episode_fn(episode_fn)
+    with _worker_environment():
+        return ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=mp.get_context("spawn"),
+            initializer=_worker_init,
+            initargs=(episode_fn,),
+        )
+
+
 def _execute(
     units: Sequence[_Unit],
     fn: EpisodeFn,
@@ -810,6 +831,7 @@ def _execute(
     workers: int,
     progress: bool,
     already: int,
+    executor: Executor | None = None,
 ) -> Iterator[dict[str, Any]]:
     from tqdm import tqdm
 
@@ -844,32 +866,31 @@ def _execute(
         }
 
     try:
-        if workers == 1 or len(units) <= 1:
+        if executor is None and (workers == 1 or len(units) <= 1):
             for unit in units:
                 status, payload = _run_unit(unit, fn)
                 yield record(unit, status, payload)
             return
-        ctx = mp.get_context("spawn")
-        with _worker_environment():
-            pool = ProcessPoolExecutor(
-                max_workers=min(workers, len(units)),
-                mp_context=ctx,
-                initializer=_worker_init,
-                initargs=(config.episode_fn,),
-            )
+        own = executor is None
+        pool = worker_pool(min(workers, len(units)), config.episode_fn) if own else executor
+        assert pool is not None
+        futures = {pool.submit(_run_unit, u): u for u in units}
         try:
-            futures = {pool.submit(_run_unit, u): u for u in units}
-            try:
-                for fut in as_completed(futures):
-                    status, payload = fut.result()
-                    yield record(futures[fut], status, payload)
-            except BrokenProcessPool:
-                raise EpisodeFailed(
-                    "a worker process died (killed, or crashed inside MuJoCo/ONNX Runtime); the "
-                    "throws finished so far are kept — run the same command again to resume"
-                ) from None
+            for fut in as_completed(futures):
+                status, payload = fut.result()
+                yield record(futures[fut], status, payload)
+        except BrokenProcessPool:
+            raise EpisodeFailed(
+                "a worker process died (killed, or crashed inside MuJoCo/ONNX Runtime); the "
+                "throws finished so far are kept — run the same command again to resume"
+            ) from None
         finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+            for f in futures:
+                f.cancel()
+            if own:
+                pool.shutdown(wait=True, cancel_futures=True)
+            else:
+                wait(list(futures))
     finally:
         bar.close()
 

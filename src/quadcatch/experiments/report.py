@@ -28,9 +28,11 @@ from quadcatch.config import require
 from quadcatch.experiments import figures
 from quadcatch.experiments.campaign import (
     BUILTIN_METHODS,
+    DEFAULT_EPISODE_FN,
     PERCEPTION_MODES,
     git_revision,
     run_campaign,
+    worker_pool,
 )
 from quadcatch.experiments.stats import compare_rates
 from quadcatch.experiments.studies import ALL_STUDIES, Study, make_study
@@ -176,6 +178,53 @@ def _study_figure(study: Study, summaries: Mapping[str, Mapping[str, Any]], fig_
     )
 
 
+def _run_studies(
+    studies: list[Study],
+    out: Path,
+    cfg: ReproduceConfig,
+    pool: Any,
+    progress: bool,
+    fig_dir: Path,
+    result: ReproduceResult,
+    sections: list[str],
+) -> None:
+    """Run every campaign of every study (sharing ``pool``), draw each study's figure and
+    append its report section."""
+    for study in studies:
+        sums: dict[str, dict[str, Any]] = {}
+        for c in study.campaigns:
+            if progress:
+                print(f"reproduce: {study.name} / {c.label}", file=sys.stderr)
+            res = run_campaign(
+                c.config,
+                campaign_dir(out, study.name, c.name),
+                workers=cfg.workers,
+                progress=progress,
+                executor=pool,
+            )
+            sums[c.name] = res.summary
+        result.summaries[study.name] = sums
+        fig = _study_figure(study, sums, fig_dir)
+        result.figures.append(fig)
+        n_throws = sorted({c.config.throws for c in study.campaigns})
+        part = [
+            f"## {study.title}",
+            "",
+            f"{'/'.join(map(str, n_throws))} throws per method and campaign, object "
+            f"{study.campaigns[0].config.object_name}, perception {cfg.perception}, seed "
+            f"{cfg.seed}; success % (Wilson 95 % CI) [caught/thrown].",
+            "",
+            study_markdown(study, sums),
+            "",
+        ]
+        if study.name in ("table1", "low"):
+            comp = comparison_markdown(next(iter(sums.values())))
+            if comp:
+                part += [comp, ""]
+        part += [f"![{study.title}](figures/{fig.name})", ""]
+        sections.append("\n".join(part))
+
+
 def reproduce(
     out: str | Path,
     cfg: ReproduceConfig,
@@ -215,38 +264,13 @@ def reproduce(
     ]
     result = ReproduceResult(out=out, report_md=out / "report.md")
     sections: list[str] = []
-    for study in studies:
-        sums: dict[str, dict[str, Any]] = {}
-        for c in study.campaigns:
-            if progress:
-                print(f"reproduce: {study.name} / {c.label}", file=sys.stderr)
-            res = run_campaign(
-                c.config,
-                campaign_dir(out, study.name, c.name),
-                workers=cfg.workers,
-                progress=progress,
-            )
-            sums[c.name] = res.summary
-        result.summaries[study.name] = sums
-        fig = _study_figure(study, sums, fig_dir)
-        result.figures.append(fig)
-        n_throws = sorted({c.config.throws for c in study.campaigns})
-        part = [
-            f"## {study.title}",
-            "",
-            f"{'/'.join(map(str, n_throws))} throws per method and campaign, object "
-            f"{study.campaigns[0].config.object_name}, perception {cfg.perception}, seed "
-            f"{cfg.seed}; success % (Wilson 95 % CI) [caught/thrown].",
-            "",
-            study_markdown(study, sums),
-            "",
-        ]
-        if study.name in ("table1", "low"):
-            comp = comparison_markdown(next(iter(sums.values())))
-            if comp:
-                part += [comp, ""]
-        part += [f"![{study.title}](figures/{fig.name})", ""]
-        sections.append("\n".join(part))
+    episode_fn = cfg.episode_fn or DEFAULT_EPISODE_FN
+    pool = worker_pool(cfg.workers, episode_fn) if cfg.workers > 1 else None
+    try:
+        _run_studies(studies, out, cfg, pool, progress, fig_dir, result, sections)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     if cfg.extra_figures:
         maker = extra_figures if extra_figures is not None else paper_figures
         for title, path, caption in maker(fig_dir, cfg):

@@ -190,6 +190,13 @@ class Study:
         return sum(c.config.throws * len(c.config.methods) for c in self.campaigns)
 
 
+def _value_label(axis_label: str, x: float) -> str:
+    """``"camera delivery latency [ms]", 80`` → ``"camera delivery latency 80 ms"``."""
+    name, _, unit = axis_label.partition(" [")
+    unit = unit.split("]")[0]
+    return f"{name} {x:g} {unit}".strip()
+
+
 def _nominal_center_C() -> tuple[float, float, float]:
     from quadcatch.robot.workspace import CatchFrame, Workspace
 
@@ -294,7 +301,7 @@ def make_study(
                 f"{sweep.setting}={v:g}",
                 camp(30, 2, aim="center", episode=settings),
                 x,
-                f"{sweep.label.split(' [')[0]} {x:g}",
+                _value_label(sweep.label, x),
             )
         )
     return Study(
