@@ -117,6 +117,8 @@ def test_dataset_config_errors():
         parse_objects("A,,X")
     assert parse_objects("a, b") == ("A", "B")
     assert DatasetConfig(n_images=100).split_counts() == {"train": 70, "val": 15, "test": 15}
+    only_test = DatasetConfig(n_images=50, split_fractions=(0.0, 0.0, 1.0)).split_counts()
+    assert only_test == {"train": 0, "val": 0, "test": 50}
 
 
 def _digest(root) -> str:

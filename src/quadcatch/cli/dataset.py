@@ -33,6 +33,11 @@ def register(sub: Any) -> None:
         default="640x480",
         help="rendered camera frame WxH [px] (default 640x480, the onboard camera's)",
     )
+    m.add_argument(
+        "--split-fractions",
+        default="0.7,0.15,0.15",
+        help="shares of train,val,test (default 0.7,0.15,0.15; 0,0,1 = a test-only set)",
+    )
     m.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     m.set_defaults(func=_make)
 
@@ -51,6 +56,15 @@ def _make(args: argparse.Namespace) -> int:
     from quadcatch.perception.dataset import DatasetConfig, make_dataset, parse_objects
 
     w, h = _parse_size(args.frame_size)
+    try:
+        fr = tuple(float(v) for v in args.split_fractions.split(","))
+    except ValueError:
+        raise InputError(
+            "--split-fractions must be three numbers like 0.7,0.15,0.15, "
+            f"got {args.split_fractions!r}"
+        ) from None
+    if len(fr) != 3:
+        raise InputError(f"--split-fractions needs three shares, got {args.split_fractions!r}")
     cfg = DatasetConfig(
         n_images=args.n,
         seed=args.seed,
@@ -59,6 +73,7 @@ def _make(args: argparse.Namespace) -> int:
         imgsz=args.imgsz,
         width=w,
         height=h,
+        split_fractions=(fr[0], fr[1], fr[2]),
     )
 
     def progress(split: str, done: int, total: int) -> None:
@@ -70,6 +85,8 @@ def _make(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         for split, s in summary["splits"].items():
+            if s["images"] == 0:
+                continue
             log(
                 f"{split}: {s['images']} images ({s['with_object']} with the object, "
                 f"{s['empty']} empty; {s['ambiguous_skipped']} ambiguous frames skipped), "

@@ -99,7 +99,7 @@ class DatasetConfig:
     height: int = 480
 
     def __post_init__(self) -> None:
-        require(self.n_images >= 3, f"n_images must be ≥ 3 (one per split), got {self.n_images}")
+        require(self.n_images >= 1, f"n_images must be ≥ 1, got {self.n_images}")
         for name in ("objects", "test_objects"):
             objs = getattr(self, name)
             require(len(objs) > 0, f"{name} must name at least one object")
@@ -129,9 +129,13 @@ class DatasetConfig:
         require(self.height > 0, "height must be > 0")
 
     def split_counts(self) -> dict[str, int]:
-        """Images per split (train gets the rounding remainder, every split at least 1)."""
-        n_val = max(1, round(self.n_images * self.split_fractions[1]))
-        n_test = max(1, round(self.n_images * self.split_fractions[2]))
+        """Images per split: val and test rounded (at least 1 where their share is not 0),
+        train the remainder (e.g. ``(0, 0, 1)`` makes a test-only evaluation set)."""
+        n_val = round(self.n_images * self.split_fractions[1])
+        n_test = round(self.n_images * self.split_fractions[2])
+        n_val = max(n_val, 1) if self.split_fractions[1] > 0 else 0
+        n_test = max(n_test, 1) if self.split_fractions[2] > 0 else 0
+        n_val = min(n_val, self.n_images - n_test)
         return {"train": self.n_images - n_val - n_test, "val": n_val, "test": n_test}
 
 
@@ -324,6 +328,10 @@ def make_dataset(
     for split, seq in zip(SPLITS, seqs, strict=True):
         rng = np.random.default_rng(seq)
         n_total = counts[split]
+        if n_total == 0:
+            (out / "meta" / f"{split}.jsonl").write_text("")
+            summary["splits"][split] = {"images": 0, "with_object": 0, "empty": 0}
+            continue
         n_empty_target = round(n_total * cfg.empty_fraction)
         n_box_target = n_total - n_empty_target
         objects = cfg.test_objects if split == "test" else cfg.objects
