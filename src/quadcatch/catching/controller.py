@@ -54,10 +54,11 @@ from quadcatch.robot.go1_constants import (
 )
 from quadcatch.robot.interface import JointCommand, RobotState
 
-#: The closing threshold found by ``quadcatch tune t-thresh`` on objects A–C in simulation
-#: (oracle perception, min-distance, 8 throws per object and value, seed 0: 0.12 and 0.14 s tied
-#: at 10/24, 0.10 s 9/24, 0.16 s 6/24, 0.06 s 3/24; docs/catching.md has the table and command).
-T_THRESH_TUNED_S: float = 0.12
+#: The closing threshold found by ``quadcatch tune t-thresh`` on objects A–C in simulation, the
+#: seed paper's procedure (Sec. III-D2/IV): GMM method, oracle perception, 12 throws per object
+#: and value, seed 1 — 0.11 s caught 21/36 (Wilson 95 % [0.42, 0.73]), 0.12 s 20/36, 0.10 and
+#: 0.13 s 18/36, the paper's 0.15 s 11/36 (docs/catching.md has the table and the command).
+T_THRESH_TUNED_S: float = 0.11
 
 T_THRESH_PRESETS: dict[str, float] = {"paper": T_THRESH_PAPER_S, "tuned": T_THRESH_TUNED_S}
 
@@ -223,6 +224,7 @@ class TrunkPoseEstimator:
         self._anchors = {
             leg: self._p0 + R0 @ self._kin.foot_position(leg, _leg_q(q, leg)) for leg in REAR_LEGS
         }
+        self._anchor_mean = sum(self._anchors.values()) / len(REAR_LEGS)
         self._ready = True
 
     def pose(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
@@ -232,11 +234,11 @@ class TrunkPoseEstimator:
         R = self._R_C_w @ quat_wxyz_to_matrix(state.imu_quat_wxyz)
         if not self._use_rear:
             return R, self._p0
+        # mean over the rear legs of (anchor − R·foot) = mean anchor − R·(mean foot)
         q = state.q_rad
-        p = np.zeros(3)
-        for leg in REAR_LEGS:
-            p += self._anchors[leg] - R @ self._kin.foot_position(leg, _leg_q(q, leg))
-        return R, p / len(REAR_LEGS)
+        fp = self._kin.foot_position
+        feet = fp("RR", q[6:9]) + fp("RL", q[9:12])
+        return R, self._anchor_mean - R @ (0.5 * feet)
 
 
 def _leg_q(q: np.ndarray, leg: str) -> np.ndarray:
@@ -251,6 +253,10 @@ for _leg in REAR_LEGS:
 _FRONT_MASK = ~_REAR_MASK
 _LATERAL_SIGN = {"FL": 1.0, "FR": -1.0}  # y is to the left in C and in the trunk frame
 _LATERAL_UNIT = {leg: np.array([0.0, sgn, 0.0]) for leg, sgn in _LATERAL_SIGN.items()}
+_LATERAL_ROWS = np.array([_LATERAL_UNIT[leg] for leg in FRONT_LEGS])  # rows in FRONT_LEGS order
+# joint layout the hot path relies on: front legs are joints 0–5, rear legs 6–11
+if FRONT_LEGS != LEGS[:2] or REAR_LEGS != LEGS[2:]:  # pragma: no cover - go1_constants changed
+    raise ImportError("the catch controller needs the joint order FR, FL, RR, RL")
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -417,22 +423,23 @@ class CatchController:
         q = np.asarray(state.q_rad, dtype=float)
         dq = np.asarray(state.dq_rad_s, dtype=float)
         gap = self.cfg.y_closed_m if self._closed else self.cfg.y_opened_m
+        # both desired feet (rows FR, FL) from C into the trunk frame: R_C_trunkᵀ (p_C − p)
+        P_des = (self._center_C + gap * _LATERAL_ROWS - p_C_trunk) @ R_C_trunk
         tau = np.empty(N_JOINTS)
         kp, kd, kdj = self._kp, self._kd, self._kdj
-        for leg in FRONT_LEGS:
-            sl = _FRONT_SLICES[leg]
-            ql = q[sl]
-            dql = dq[sl]
-            p_des_C = self._center_C + gap * _LATERAL_UNIT[leg]
-            p_des = (p_des_C - p_C_trunk) @ R_C_trunk  # = R_C_trunkᵀ (p_des_C − p): C → trunk
-            p, J = self._fpj(leg, ql)
-            force = kp * (p_des - p) - kd * (J @ dql)
-            tau[sl] = force @ J - kdj * dql  # Jᵀ F − K_d,joint q̇
+        fpj = self._fpj
+        for i, leg in enumerate(FRONT_LEGS):
+            a = 3 * i
+            ql = q[a : a + 3]
+            dql = dq[a : a + 3]
+            p, J = fpj(leg, ql)
+            force = kp * (P_des[i] - p) - kd * (J @ dql)
+            tau[a : a + 3] = force @ J - kdj * dql  # Jᵀ F − K_d,joint q̇
         self._rear_parts(self._hold(state))
-        tau[_REAR_MASK] = self._rear_tau
+        tau[6:] = self._rear_tau
         np.clip(tau, -self._tau_max, self._tau_max, out=tau)
         q_des = self._rear_q_des.copy()
-        q_des[_FRONT_MASK] = q[_FRONT_MASK]
+        q_des[:6] = q[:6]
         return _joint_command(q_des, self._rear_dq_des, self._rear_kp, self._rear_kd, tau)
 
     def _rear_parts(self, hold: JointCommand) -> None:
