@@ -175,6 +175,26 @@ def run(n_throws: int, seed: int) -> dict[str, Any]:
     }
 
 
+def box_median_sigma(frames: int = 600, seed: int = 2) -> dict[int, float]:
+    """σ of the median over a centred box / σ_z at 2 m, per box side [px]: how much of the
+    sensor's within-frame correlated error survives a median (CONTRACT: most of it)."""
+    from quadcatch.perception.sensor_model import SensorConfig
+
+    K = Intrinsics.from_hfov(640, 480, COLOR_HFOV_DEG)
+    sm = SensorModel(SensorConfig(holes=False, edges=False))
+    depth = np.full((480, 640), 3.0, dtype=np.float32)
+    depth[150:330, 200:440] = 2.0
+    rng = np.random.default_rng(seed)
+    meds: dict[int, list[float]] = {20: [], 50: [], 100: []}
+    for _ in range(frames):
+        out = sm.corrupt_depth(depth, K, rng)
+        for side in meds:
+            h = side // 2
+            meds[side].append(float(np.median(out[240 - h : 240 + h, 320 - h : 320 + h])))
+    sigma = float(sm.depth_sigma_m(2.0, K))
+    return {side: float(np.std(v)) / sigma for side, v in meds.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--throws", type=int, default=400)
@@ -192,6 +212,12 @@ def main() -> None:
             f"{r['method']:<13} {r['predictor']:<9} {r['rmse_mm']:6.1f}mm {r['median_mm']:6.1f}mm "
             f"{r['crb_rms_mm']:6.1f}mm {r['ratio_to_crb']:6.2f}"
         )
+    ratios = box_median_sigma()
+    res["box_median_sigma_over_sigma_z"] = {str(k): v for k, v in ratios.items()}
+    print(
+        "sensor model: σ of a box median / σ_z at 2 m (600 frames): "
+        + ", ".join(f"{k} px {v:.2f}" for k, v in ratios.items())
+    )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(res, fh, indent=2)

@@ -10,9 +10,10 @@ What it models, with defaults and sources:
   ≈ 10 mm at 640 px.
 * **Spatial correlation within a frame**: a fraction ``correlated_fraction`` (0.9) of the noise
   variance is a smooth per-frame field (unit-variance Gaussian nodes every
-  ``correlation_length_px`` pixels, bilinearly upsampled and renormalised to unit variance per
-  pixel), the rest is per-pixel speckle. A median over a detection box therefore keeps
-  ≈ √0.9 ≈ 95 % of σ_z; frames are independent of each other.
+  ``correlation_length_px`` = 128 pixels, bilinearly upsampled and renormalised to unit variance
+  per pixel), the rest is per-pixel speckle. A median over a detection box therefore keeps most
+  of σ_z (measured: ≈ 0.94 for a 20-px box, ≈ 0.92 for 50 px, ≈ 0.86 for 100 px — a thrown box
+  spans ≈ 16–50 px between 2 m and 1 m at 640 px); frames are independent of each other.
 * **Minimum range** 0.52 m at 1280 px wide, scaling linearly with the depth width (0.26 m at 640).
 * **Holes**: random ``hole_block_px``-square blocks with probability ``hole_prob``;
   **edge dropouts** at depth jumps > ``edge_jump_m`` (and at the border of ``mask``), each edge
@@ -86,7 +87,7 @@ class SensorConfig:
     max_range_m: float = DEPTH_MAX_RANGE_M
     quantum_m: float = DEPTH_QUANTUM_M
     correlated_fraction: float = 0.9
-    correlation_length_px: float = 48.0
+    correlation_length_px: float = 128.0
     hole_prob: float = 0.01
     hole_block_px: int = 4
     edge_jump_m: float = 0.05
@@ -195,8 +196,8 @@ class SensorModel:
 
         First-order propagation of the pixel jitter (σ_u = σ_v) and the depth noise (σ_z plus
         the quantisation variance q²/12) through ``p = d · [(u−ppx)/fx, (v−ppy)/fy, 1]`` (the
-        undistorted ray; the distortion's effect on the Jacobian is below 1 % for a D455). The
-        depth term lies along the ray. A floor of (0.1 mm)² keeps it invertible.
+        undistorted ray: lens distortion is left out of the Jacobian). The depth term lies
+        along the ray. A floor of (0.1 mm)² keeps it invertible.
         """
         x, y, z = (float(c) for c in np.asarray(p_cam, dtype=float))
         s_px = self._jitter_px()
