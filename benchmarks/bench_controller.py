@@ -42,5 +42,14 @@ def main(blocks: int = 30, per_block: int = 1000) -> None:
     print(f"ratio step / JointCommand: {med / ref:.2f}")
 
 
+def load_reference_us() -> float:
+    """Median cost of ``sum(range(1000))`` here: a CPU-load yardstick (on an idle core of this
+    machine class ≈ 9 µs; 2 shared cores under load give 2–4× that — scale the numbers above)."""
+    import timeit
+
+    return 1e6 * min(timeit.repeat("sum(range(1000))", number=5000, repeat=5)) / 5000
+
+
 if __name__ == "__main__":
     main()
+    print(f"load reference: sum(range(1000)) takes {load_reference_us():.1f} us here")

@@ -62,5 +62,14 @@ def main() -> None:
     print(f"oracle locator: median {oracle_cost_us():.0f} us per frame")
 
 
+def load_reference_us() -> float:
+    """Median cost of ``sum(range(1000))`` here: a CPU-load yardstick (on an idle core of this
+    machine class ≈ 9 µs; 2 shared cores under load give 2–4× that — scale the numbers above)."""
+    import timeit
+
+    return 1e6 * min(timeit.repeat("sum(range(1000))", number=5000, repeat=5)) / 5000
+
+
 if __name__ == "__main__":
     main()
+    print(f"load reference: sum(range(1000)) takes {load_reference_us():.1f} us here")

@@ -23,10 +23,11 @@ if TYPE_CHECKING:
     from quadcatch.perception.frame import Frame
     from quadcatch.perception.sensor_model import SensorModel
 
-#: Median cost of one :meth:`OracleLocator.locate` on this project's 2-core machines [s]
-#: (``benchmarks/bench_episode.py`` prints it). The pipeline's default processing time for the
-#: oracle: honest timing charges what the perception in use costs.
-ORACLE_PROCESSING_TIME_S: float = 5e-5
+#: Median cost of one :meth:`OracleLocator.locate` on this project's shared 2-core machines [s]
+#: (``benchmarks/bench_episode.py`` prints it: 98 µs under the usual load). The pipeline's
+#: default processing time for the oracle: honest timing charges what the perception in use
+#: costs.
+ORACLE_PROCESSING_TIME_S: float = 1e-4
 
 
 class OracleLocator:
