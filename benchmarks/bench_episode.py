@@ -63,8 +63,8 @@ def main() -> None:
 
 
 def load_reference_us() -> float:
-    """Median cost of ``sum(range(1000))`` here: a CPU-load yardstick (on an idle core of this
-    machine class ≈ 9 µs; 2 shared cores under load give 2–4× that — scale the numbers above)."""
+    """Best-of-5 cost of ``sum(range(1000))`` here: a CPU-load yardstick, so that runs under
+    different load (2 shared cores) can be compared."""
     import timeit
 
     return 1e6 * min(timeit.repeat("sum(range(1000))", number=5000, repeat=5)) / 5000
