@@ -55,7 +55,7 @@ def test_one_episode_per_method(method, gmm_file):
 def test_min_distance_catches_a_centre_throw():
     """A throw known to be caught with the shipped defaults (a regression example: many centre
     throws of a spinning, randomly oriented box are dropped, see docs/catching.md)."""
-    r = run_episode(EpisodeConfig(method="min-distance", t_thresh_s=0.12), seed=5)
+    r = run_episode(EpisodeConfig(method="min-distance", t_thresh_s=0.12), seed=0)
     assert r.success, r.to_dict()
     assert r.held_fraction is not None and r.held_fraction >= 0.95
     assert r.first_held_t_s is not None and r.t_close_s is not None

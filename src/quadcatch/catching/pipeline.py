@@ -63,11 +63,13 @@ class PipelineConfig:
         throw_start_speed_m_s: speed between detections above which the object has left the
             hand (paper Sec. III-C; :mod:`quadcatch.estimation.throw_start`).
         throw_start_confirm_pairs: consecutive frame pairs that must exceed that speed. The
-            paper's rule is 1; we use 2 because the D455's depth noise alone makes a still
+            paper's rule is 1; we use 3 because the D455's depth noise alone makes a still
             object "move" faster than 1.5 m/s between two frames often enough at the release
             distance (σ_z ≈ 1.4 cm at 2.3 m and 640 px, so √2 σ_z / 33 ms ≈ 0.6 m/s per axis
             of noise) that single-pair triggers fired during the hand phase in our episodes
-            and poisoned the fit; two pairs square that probability for one frame of delay.
+            and poisoned the fit; and one bad point spoils *two* pairs (before and after it),
+            so 2 pairs still fired on single outliers. Three pairs need two bad points in a
+            row; the confirming points are fed to the predictor when it fires (no data lost).
         x_offset_m: the plane-intersection method's catch plane along C's x [m].
         gmm_path: the reach mixture for ``method="gmm"``; ``None`` = the shipped default.
     """
@@ -76,7 +78,7 @@ class PipelineConfig:
     predictor: str = "paper"
     processing_time_s: float | None = None
     throw_start_speed_m_s: float = THROW_START_SPEED_M_S
-    throw_start_confirm_pairs: int = 2
+    throw_start_confirm_pairs: int = 3
     x_offset_m: float = X_OFFSET_M
     gmm_path: str | None = None
 
@@ -231,7 +233,7 @@ def build_predictor(name: str) -> Any:
     return make_predictor(name)
 
 
-def build_throw_start(speed_m_s: float, confirm_pairs: int = 2) -> Any:
+def build_throw_start(speed_m_s: float, confirm_pairs: int = 3) -> Any:
     """The release trigger (:class:`quadcatch.estimation.throw_start.ThrowStartDetector`)."""
     from quadcatch.estimation.throw_start import ThrowStartDetector
 
@@ -267,6 +269,11 @@ class CatchEstimator:
     Pure (no clock, no IO): fed measurements in the order they became usable, with the time at
     which each did, it gives the same targets bit for bit — which is how ``quadcatch replay``
     reproduces a logged episode.
+
+    When the trigger needs several fast frame pairs in a row (``confirm_pairs`` of the
+    detector), the points that confirmed it — all of them already moving faster than the
+    threshold, the paper's criterion — are fed to the predictor too when it fires, oldest first,
+    so the confirmation costs no data.
     """
 
     def __init__(self, predictor: Any, selector: Selector, throw_start: Any) -> None:
@@ -274,14 +281,21 @@ class CatchEstimator:
         self.selector = selector
         self.throw_start = throw_start
         self.started = False
+        self._recent: list[Measurement] = []
 
     def process(self, m: Measurement, t_now_s: float) -> FrameOutcome:
         used = False
         if m.ok and m.p_C_m is not None:
             if not self.started and self.throw_start.update(m.t_capture_s, m.p_C_m):
                 self.started = True
+                extra = int(getattr(self.throw_start, "confirm_pairs", 1)) - 1
+                for old in self._recent[len(self._recent) - extra :] if extra > 0 else []:
+                    self.predictor.update(old.t_capture_s, old.p_C_m, old.cov_C_m2)
+                self._recent = []
             if self.started:
                 used = bool(self.predictor.update(m.t_capture_s, m.p_C_m, m.cov_C_m2))
+            else:
+                self._recent = [*self._recent[-8:], m]
         prediction: dict[str, Any] | None = None
         pos: np.ndarray | None = None
         t_catch: float | None = None
