@@ -242,3 +242,30 @@ def test_missing_and_malformed_gmm_files(tmp_path):
     wrong.write_text(json.dumps({"format": "something else"}), encoding="utf-8")
     with pytest.raises(ArtifactError):
         load_gmm(wrong)
+
+
+def test_the_confirming_points_feed_the_predictor_when_the_trigger_fires():
+    """With 3 confirming pairs the trigger fires at the 3rd fast pair; the two points before
+    the firing one (already moving) are fed too, so the predictor is ready at once."""
+    pipe = _pipeline(latency=0.0, processing=0.0)
+    _run(pipe, 0.5)
+    first = next(o for o in pipe.outcomes if o.throw_started)
+    assert first.used and first.prediction is not None
+    assert first.prediction["n_used"] == 3
+    # and it fires only once three consecutive pairs were fast: no still point is in the fit
+    assert first.prediction["t0"] >= T_RELEASE - 1e-9
+
+
+def test_one_outlier_does_not_start_the_throw():
+    """A single bad point makes the two pairs around it fast; three pairs are needed."""
+
+    class OneOutlier(TruthLocator):
+        def locate(self, frame: Frame) -> Measurement:
+            m = super().locate(frame)
+            if frame.index == 2 and m.p_C_m is not None:
+                return Measurement(m.t_capture_s, m.t_available_s, p_C_m=m.p_C_m + [0.2, 0, 0])
+            return m
+
+    pipe = _pipeline(latency=0.0, processing=0.0, locator=OneOutlier())
+    _run(pipe, T_RELEASE - 0.01)
+    assert not any(o.throw_started for o in pipe.outcomes)
