@@ -263,7 +263,8 @@ def test_one_outlier_does_not_start_the_throw():
         def locate(self, frame: Frame) -> Measurement:
             m = super().locate(frame)
             if frame.index == 2 and m.p_C_m is not None:
-                return Measurement(m.t_capture_s, m.t_available_s, p_C_m=m.p_C_m + [0.2, 0, 0])
+                bad = m.p_C_m + np.array([0.2, 0.0, 0.0])
+                return Measurement(m.t_capture_s, m.t_available_s, p_C_m=bad)
             return m
 
     pipe = _pipeline(latency=0.0, processing=0.0, locator=OneOutlier())
