@@ -10,7 +10,7 @@ import pytest
 from quadcatch.cli.main import main
 from quadcatch.standup.artifact import load_artifact
 from quadcatch.standup.optimize import solve_standup
-from quadcatch.standup.simulate import StandupRunConfig, run_standup
+from quadcatch.standup.simulate import Perturbation, StandupRunConfig, run_standup
 
 pytestmark = pytest.mark.integration
 
@@ -25,6 +25,16 @@ def test_stand_up_and_hold_ten_seconds() -> None:
     assert {"RR_foot_geom", "RL_foot_geom", "RR_knee_geom", "RL_knee_geom"} <= set(
         res.ground_contacts
     )
+
+
+def test_worst_corner_of_the_robustness_box() -> None:
+    """Heavier trunk, the lowest friction, the longest delay, and joint noise at once."""
+    pert = Perturbation(
+        trunk_mass_scale=1.1, friction=0.6, delay_s=0.020, joint_noise_rad=(0.05, -0.05) * 6
+    )
+    res = run_standup(StandupRunConfig(hold_s=3.0), perturbation=pert)
+    assert res.success, res.reason
+    assert res.perturbation["delay_s"] == 0.020
 
 
 def test_same_seed_same_run() -> None:
