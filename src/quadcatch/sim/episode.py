@@ -10,9 +10,9 @@ the actuator model on its way to the joints.
 
 **Success** (seed paper Sec. IV: "the legs close and hold the object without it falling"), here:
 the feet closed, the object never touched the floor from release until ``t_close + hold_s``, and
-it was *held* — touching the left and the right front leg's calf/foot at the same time — at the
-last tick and in ≥ 95 % of the ticks from ``t_close + 0.5 s`` to ``t_close + hold_s`` (hold_s =
-1 s). Resting on the trunk alone or hanging on one foot is not held.
+it was *held* — touching the left and the right front leg's calf/foot at the same time — at
+``t_close + hold_s`` and in ≥ 95 % of the ticks from ``t_close + 0.5 s`` to ``t_close + hold_s``
+(hold_s = 1 s). Resting on the trunk alone or hanging on one foot is not held.
 
 **Failure reasons**, checked in this order:
 
@@ -807,11 +807,15 @@ def _result(
         held_fraction = float(np.mean(held[w])) if np.any(w) else 0.0
         long_enough = bool(t[-1] >= t_close + cfg.hold_s - 2e-3)
         floor_in_window = floor_contact and t_floor is not None and t_floor <= t_close + cfg.hold_s
+        # held at the end of the hold window (the episode may run on to arrival + 1 s for the
+        # power window; what happens after t_close + hold_s does not count)
+        in_win = np.nonzero(t <= t_close + cfg.hold_s + 1e-9)[0]
+        held_at_end = bool(held[in_win[-1]]) if in_win.size else False
         success = bool(
             long_enough
             and not floor_in_window
             and held_fraction >= HELD_FRACTION_MIN
-            and bool(held[-1])
+            and held_at_end
         )
         assert target is not None
         t_catch = ctl.t_catch_s
