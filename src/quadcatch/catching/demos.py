@@ -24,8 +24,8 @@ object's true trajectory (the world's own free-flight simulation of the throw) a
 Throws: objects A–C only (D is the test object), aims drawn uniformly over the closed-feet
 workspace's extent around the catch plane (``WorkspaceBounds.x/y/z_range_m``, points outside
 the reachable set redrawn), the CONTRACT's throw scatter on top. Only successful catches are kept,
-and as in the paper the *final* position is recorded: the object's centre at the end of the hold
-(``t_close + hold_s``), where it came to rest between the feet.
+and as in the paper the *final* position is recorded: the object's centre at the end of the run
+(the later of ``t_close + hold_s`` and arrival + 1 s), where it came to rest between the feet.
 """
 
 from __future__ import annotations
