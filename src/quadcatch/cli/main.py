@@ -10,8 +10,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
+
+# Headless offscreen rendering by default (EGL); must be set before any module imports MuJoCo.
+# The interactive viewer (`--viewer`) opens its own GLFW window and is unaffected.
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 from collections.abc import Sequence
 
 import quadcatch.cli as cli_pkg
