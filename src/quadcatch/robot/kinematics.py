@@ -183,6 +183,8 @@ def inverse_kinematics(
         elif q1 > hi1:
             q1 -= _TWO_PI
         viol = max(lo0 - q0, 0.0, q0 - hi0) + max(lo1 - q1, 0.0, q1 - hi1)
+        if viol <= LIMIT_TOL_RAD:  # on a limit up to rounding: as valid as inside it
+            viol = 0.0
         dist = 0.0 if qi is None else (q0 - qi[0]) ** 2 + (q1 - qi[1]) ** 2
         if best is None or (viol, dist) < (best[0], best[1]):
             best = (viol, dist, q0, q1)
