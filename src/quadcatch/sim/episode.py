@@ -79,7 +79,6 @@ from quadcatch.conventions import (
     FLIGHT_TIME_S,
     OBJECTS,
     RELEASE_DISTANCE_M,
-    TRAINING_OBJECTS,
     X_OFFSET_M,
 )
 from quadcatch.errors import ConfigError
@@ -802,7 +801,7 @@ def _result(
     success = False
     target = ctl.center_C_m if closed else None
     err = path_dist = time_err = None
-    if closed and t_close is not None:
+    if closed and t_close is not None and target is not None:
         w = (t >= t_close + 0.5 - 1e-9) & (t <= t_close + cfg.hold_s + 1e-9)
         held_fraction = float(np.mean(held[w])) if np.any(w) else 0.0
         long_enough = bool(t[-1] >= t_close + cfg.hold_s - 2e-3)
@@ -817,7 +816,6 @@ def _result(
             and held_fraction >= HELD_FRACTION_MIN
             and held_at_end
         )
-        assert target is not None
         t_catch = ctl.t_catch_s
         if t_catch is not None:
             p_true = np.array([np.interp(t_catch, ts_true, ps_true[:, i]) for i in range(3)])
@@ -916,8 +914,3 @@ def _reason(
     if first_front_contact is None or first_front_contact > t_near + TIMING_TOLERANCE_S:
         return "closed_too_late"
     return "knocked_away"
-
-
-def training_objects() -> tuple[str, ...]:
-    """Objects tuning and demonstrations may use (never the test object D)."""
-    return TRAINING_OBJECTS
