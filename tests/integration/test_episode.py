@@ -133,3 +133,20 @@ def test_start_from_the_standup():
     assert r.first_capture_t_s is not None and r.first_capture_t_s > 1.0
     assert r.release_t_s > r.first_capture_t_s
     assert r.t_close_s is not None and r.t_close_s > r.release_t_s
+
+
+def test_episode_video_has_both_views(tmp_path):
+    import imageio.v2 as imageio
+
+    from quadcatch.catching.episode_video import EpisodeVideo
+
+    path = tmp_path / "ep.mp4"
+    video = EpisodeVideo(path, width=320, height=240)
+    try:
+        run_episode(EpisodeConfig(method="plane", max_time_s=0.5), seed=1, observer=video,
+                    render_scene=True)  # fmt: skip
+    finally:
+        video.close()
+    frames = [f for f in imageio.get_reader(str(path))]  # list() fails: its len is inf
+    assert len(frames) == video.frames_written >= 14  # 30 fps of ≥ 0.5 s
+    assert frames[0].shape == (240, 640, 3)  # external | onboard, side by side
