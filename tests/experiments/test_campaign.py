@@ -152,6 +152,8 @@ def test_resume_after_a_truncated_last_line_runs_exactly_the_missing_throws(
     path.write_bytes(b"".join(raw[:10]) + raw[10][: len(raw[10]) // 2])
     res = run_campaign(cfg, out, progress=False)
     assert res.resumed == 10
+    (resume,) = json.loads((out / "manifest.json").read_text())["resumes"]
+    assert resume["records_before"] == 10 and "git_revision" in resume
     on_disk = lines(path)
     assert len(on_disk) == 18
     assert len({(r["index"], r["method"]) for r in on_disk}) == 18

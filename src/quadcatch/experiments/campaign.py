@@ -782,6 +782,17 @@ def run_campaign(
             _write_json_atomic(out / MANIFEST_NAME, build_manifest(config))
         results_path = out / RESULTS_NAME
         done = read_results(results_path, config, repair=True)
+        if manifest is not None and len(done) < config.throws * len(config.methods):
+            # a resume: note when, from which code, and how far the campaign had come
+            manifest.setdefault("resumes", []).append(
+                {
+                    "utc": datetime.now(UTC).isoformat(timespec="seconds"),
+                    "git_revision": git_revision(),
+                    "quadcatch_version": __version__,
+                    "records_before": len(done),
+                }
+            )
+            _write_json_atomic(out / MANIFEST_NAME, manifest)
         seeds = throw_seeds(config.seed, config.throws)
         units = [
             _Unit(i, m, seeds[i], config.episode_config(m))
