@@ -160,7 +160,7 @@ def _train_args(cfg: TrainConfig, data_yaml: Path, project: Path, name: str) -> 
         "device": "cpu",
         "amp": False,
         "plots": False,
-        "pretrained": False,
+        "pretrained": cfg.model.endswith(".pt"),  # a local checkpoint: start from its weights
         "project": str(project),
         "name": name,
         "exist_ok": True,
