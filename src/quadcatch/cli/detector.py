@@ -37,6 +37,9 @@ def register(sub: Any) -> None:
     t.add_argument("--epochs", type=int, default=100, help="epochs (paper: 100)")
     t.add_argument("--imgsz", type=int, default=320, help="training size [px] (default 320)")
     t.add_argument("--batch", type=int, default=16, help="batch size (default 16)")
+    t.add_argument(
+        "--nbs", type=int, default=16, help="images per optimizer step (default 16 = every batch)"
+    )
     t.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     t.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
     t.add_argument("--project", default="runs/detector", help="run folder (default runs/detector)")
@@ -79,6 +82,7 @@ def _train(args: argparse.Namespace) -> int:
         epochs=args.epochs,
         imgsz=args.imgsz,
         batch=args.batch,
+        nbs=args.nbs,
         seed=args.seed,
         threads=args.threads,
         export_hw=args.export_hw,

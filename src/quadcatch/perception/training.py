@@ -43,6 +43,10 @@ class TrainConfig:
         epochs: training epochs (paper: 100).
         imgsz: square training size [px] (ultralytics letterboxes and mosaics to it).
         batch: images per batch.
+        nbs: nominal batch size: ultralytics accumulates gradients over ``nbs / batch`` batches
+            per optimizer step (its default 64 gives only ≈ 6 steps per epoch on ≈ 400 images
+            with batch 16, far too few to train from scratch in ≈ 100 epochs); ``nbs = batch``
+            steps after every batch.
         optimizer: paper: AdamW.
         lr0: initial learning rate (paper: 0.002).
         momentum: AdamW β1 (paper: 0.9).
@@ -64,6 +68,7 @@ class TrainConfig:
     epochs: int = 100
     imgsz: int = 320
     batch: int = 16
+    nbs: int = 16
     optimizer: str = "AdamW"
     lr0: float = 0.002
     momentum: float = 0.9
@@ -87,6 +92,8 @@ class TrainConfig:
             raise ConfigError(f"imgsz must be a positive multiple of 32, got {self.imgsz}")
         if self.batch < 1:
             raise ConfigError(f"batch must be ≥ 1, got {self.batch}")
+        if self.nbs < self.batch:
+            raise ConfigError(f"nbs must be ≥ batch ({self.batch}), got {self.nbs}")
         if self.lr0 <= 0:
             raise ConfigError(f"lr0 must be > 0, got {self.lr0}")
         if not 0.0 <= self.fliplr <= 1.0:
@@ -145,6 +152,7 @@ def _train_args(cfg: TrainConfig, data_yaml: Path, project: Path, name: str) -> 
         "epochs": cfg.epochs,
         "imgsz": cfg.imgsz,
         "batch": cfg.batch,
+        "nbs": cfg.nbs,
         "optimizer": cfg.optimizer,
         "lr0": cfg.lr0,
         "momentum": cfg.momentum,
