@@ -43,6 +43,7 @@ def main() -> None:
     cfg = EpisodeConfig(method="min-distance", object_name="B", perception="oracle")
     run_episode(cfg, 10_000)  # warm-up: compiles and caches the world
     walls, ticks, pipe, cmd, phys, ok = [], [], [], [], [], 0
+    caught_walls: list[float] = []
     for seed in range(args.n):
         t0 = time.perf_counter()
         r = run_episode(cfg, seed)
@@ -52,10 +53,16 @@ def main() -> None:
         cmd.append(r.timings["command_us_per_tick"])
         phys.append(r.timings["physics_us_per_tick"])
         ok += int(r.success)
+        if r.success:
+            caught_walls.append(walls[-1])
     med = statistics.median(walls)
     print(f"oracle episodes: n={args.n}, median wall {med:.3f} s per episode, "
           f"median {statistics.median(ticks):.0f} ticks ({ok}/{args.n} caught)")  # fmt: skip
-    print(f"throughput: {60.0 / med:.0f} episodes/min/core (target >= 120)")
+    print(f"throughput: {60.0 / med:.0f} episodes/min/core (target >= 120); mean-based "
+          f"{60.0 / statistics.fmean(walls):.0f}")  # fmt: skip
+    if caught_walls:
+        mc = statistics.median(caught_walls)
+        print(f"caught episodes only (1 s hold): median {mc:.3f} s → {60.0 / mc:.0f} per min/core")
     pm, cm, ph = (statistics.median(v) for v in (pipe, cmd, phys))
     print(f"per tick (median): pipeline {pm:.0f} us, command (safety layer + actuator input) "
           f"{cm:.0f} us, physics {ph:.0f} us")  # fmt: skip
