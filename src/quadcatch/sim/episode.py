@@ -23,6 +23,8 @@ it was *held* — touching the left and the right front leg's calf/foot at the s
     the object's true path never entered that workspace.
 ``dropped``
     the object was held (≥ 20 consecutive ticks) but not at the end.
+``closed_too_late``
+    the feet were told to close only after the true path had reached the frozen catch point.
 ``knocked_away``
     the object hit the robot before the feet closed (and was not held afterwards).
 ``closed_too_early``
@@ -33,6 +35,8 @@ it was *held* — touching the left and the right front leg's calf/foot at the s
     arrival: the object went through the open feet.
 ``knocked_away`` (again)
     the object touched the feet on time but bounced off.
+``standup_failed``
+    only with ``start="standup"``: the stand-up did not end in a held kneel.
 
 The ±15 ms band is the catch's timing tolerance measured by the feasibility study
 (``shared/SIM-NOTES.md``).
