@@ -83,6 +83,7 @@ from quadcatch.conventions import (
     FLIGHT_TIME_S,
     OBJECTS,
     RELEASE_DISTANCE_M,
+    SPIN_SIGMA_REV_S,
     X_OFFSET_M,
 )
 from quadcatch.errors import ConfigError
@@ -136,6 +137,9 @@ class EpisodeConfig:
         release_distance_m: release point along C's x [m].
         flight_time_s: mean flight time to the aim point [s].
         release_time_s: nominal release time after the episode start [s].
+        spin_sigma_rev_s: σ of the object's spin at release [rev/s] (CONTRACT: 2).
+        random_orientation: the object leaves the hand in a uniformly random orientation
+            (False: aligned with C, its first size along C's x).
         hold_s: how long the object must stay held after closing [s].
         max_time_s: hard end of the episode [s].
         gmm_path: reach mixture for ``gmm``; ``None`` = the shipped default.
@@ -162,6 +166,8 @@ class EpisodeConfig:
     release_distance_m: float = RELEASE_DISTANCE_M
     flight_time_s: float = FLIGHT_TIME_S
     release_time_s: float = 0.4
+    spin_sigma_rev_s: float = SPIN_SIGMA_REV_S
+    random_orientation: bool = True
     hold_s: float = 1.0
     max_time_s: float = 4.0
     gmm_path: str | None = None
@@ -190,6 +196,7 @@ class EpisodeConfig:
         require_non_negative("actuator_lag_tau_s", self.actuator_lag_tau_s)
         require_positive("release_distance_m", self.release_distance_m)
         require_positive("flight_time_s", self.flight_time_s)
+        require_non_negative("spin_sigma_rev_s", self.spin_sigma_rev_s)
         require_positive("hold_s", self.hold_s)
         require(self.max_time_s > self.release_time_s, "max_time_s must exceed release_time_s")
         require(
@@ -212,6 +219,8 @@ class EpisodeConfig:
             release_distance_m=self.release_distance_m,
             flight_time_s=self.flight_time_s,
             release_time_s=self.release_time_s,
+            spin_sigma_rev_s=self.spin_sigma_rev_s,
+            random_orientation=self.random_orientation,
         )
 
     def world_config(self) -> WorldConfig:
