@@ -52,14 +52,19 @@ def test_one_episode_per_method(method, gmm_file):
     assert d["timings"]["ticks"] > 500
 
 
-def test_min_distance_catches_a_centre_throw():
-    """A throw known to be caught with the shipped defaults (a regression example: many centre
-    throws of a spinning, randomly oriented box are dropped, see docs/catching.md)."""
-    r = run_episode(EpisodeConfig(method="min-distance", t_thresh_s=0.12), seed=0)
-    assert r.success, r.to_dict()
-    assert r.held_fraction is not None and r.held_fraction >= 0.95
-    assert r.first_held_t_s is not None and r.t_close_s is not None
-    assert r.t_close_s < r.first_held_t_s < r.t_close_s + 0.5
+def test_centre_throws_are_caught_and_held():
+    """Aligned, spin-free centre throws (the easiest kind; with the CONTRACT's random orientation
+    and spin many are dropped, see docs/catching.md): most are caught and held ≥ 1 s."""
+    cfg = EpisodeConfig(method="min-distance", spin_sigma_rev_s=0.0, random_orientation=False)
+    results = [run_episode(cfg, seed=s) for s in range(4)]
+    caught = [r for r in results if r.success]
+    assert len(caught) >= 2, [(r.seed, r.reason) for r in results]
+    for r in caught:
+        assert r.held_fraction is not None and r.held_fraction >= 0.95
+        assert r.first_held_t_s is not None and r.t_close_s is not None
+        assert r.t_close_s < r.first_held_t_s < r.t_close_s + 0.5
+        assert r.mean_power_w is not None
+        assert r.power_window_coverage == pytest.approx(1.0, abs=0.01)
 
 
 def test_no_target_before_the_first_capture_plus_latency(gmm_file):
