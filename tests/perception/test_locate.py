@@ -221,6 +221,18 @@ def test_pixel_track_predicts_the_next_window():
     assert det.calls[-1] is None
 
 
+def test_close_objects_are_searched_in_the_whole_frame():
+    pose = CameraPose.from_tilt(0.0)
+    sensor = SensorModel(SensorConfig(enabled=False))
+    depth = np.full((480, 640), 0.8, np.float32)
+    det = FakeDetector([Detection((200, 100, 400, 300), 0.9)])  # 200 px: fills the window
+    det.crop_hw = (256, 320)
+    loc = YoloLocator(det, sensor)
+    loc.locate(frame_with(depth, pose, index=0))
+    loc.locate(frame_with(depth, pose, index=1))
+    assert det.calls == [None, None]
+
+
 def test_locator_config_validation():
     with pytest.raises(ConfigError, match="central_fraction"):
         LocatorConfig(central_fraction=0.0)

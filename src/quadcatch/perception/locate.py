@@ -78,6 +78,8 @@ class LocatorConfig:
         gate_px: gate radius around the predicted pixel [px] (plus ``gate_box_factor`` × size).
         gate_box_factor: gate growth with the detection's size [box sizes].
         use_crop: search a full-resolution window around the predicted pixel once there is one.
+        crop_max_fill: no crop once the last box's larger side exceeds this share of the
+            window's smaller side (a close object would be cut).
         track_max_gap_frames: the pixel track predicts from detections at most this many frames
             old.
         source: the measurements' ``source``.
@@ -91,6 +93,7 @@ class LocatorConfig:
     gate_px: float = 40.0
     gate_box_factor: float = 1.0
     use_crop: bool = True
+    crop_max_fill: float = 0.5
     track_max_gap_frames: int = 3
     source: str = "yolo"
 
@@ -106,6 +109,8 @@ class LocatorConfig:
         require_positive("gate_px", self.gate_px)
         require_non_negative("gate_box_factor", self.gate_box_factor)
         require(self.track_max_gap_frames >= 1, "track_max_gap_frames must be ≥ 1")
+        require(0.0 < self.crop_max_fill <= 1.0, "crop_max_fill must be in (0, 1]")
+        require(0.0 < self.crop_max_fill <= 1.0, "crop_max_fill must be in (0, 1]")
 
 
 def robust_depth(
@@ -206,10 +211,12 @@ class YoloLocator:
         self.predictor = predictor
         self.processing_time_s = float(processing_time_s)
         self._track: list[tuple[int, float, float]] = []  # (frame index, u, v) of accepted ones
+        self._last_size_px = 0.0  # larger side of the last accepted box
 
     def reset(self) -> None:
         """Forget the pixel track (a new throw)."""
         self._track.clear()
+        self._last_size_px = 0.0
 
     # --- prediction --------------------------------------------------------------------------
     def predicted_pixel(self, frame: Frame) -> tuple[float, float] | None:
@@ -244,11 +251,12 @@ class YoloLocator:
         if frame.rgb is None:
             raise InputError("the frame has no RGB image to detect in")
         pred_uv = self.predicted_pixel(frame)
-        if (
-            pred_uv is not None
-            and self.cfg.use_crop
-            and getattr(self.detector, "supports_crop", False)
-        ):
+        crop_hw = getattr(self.detector, "crop_hw", None)
+        # a box that fills much of the window (the object close to the camera) is searched in the
+        # whole frame: the crop would cut it
+        fits = crop_hw is None or self._last_size_px < self.cfg.crop_max_fill * min(crop_hw)
+        use_crop = self.cfg.use_crop and getattr(self.detector, "supports_crop", False) and fits
+        if pred_uv is not None and use_crop:
             dets = self.detector.detect(frame.rgb, roi_center_uv=pred_uv)
             if dets:
                 return dets, pred_uv, True
@@ -293,6 +301,7 @@ class YoloLocator:
         cov = cov + cfg.face_offset_sigma_m**2 * np.outer(ray, ray)
         self._track.append((frame.index, u, v))
         del self._track[:-2]
+        self._last_size_px = float(max(det.size_wh))
         return Measurement(
             tc,
             ta,
