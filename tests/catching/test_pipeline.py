@@ -8,6 +8,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from quadcatch.catching.controller import CatchController, CatchControllerConfig
 from quadcatch.catching.episode_log import EpisodeLog, read_log, replay
@@ -270,3 +272,16 @@ def test_one_outlier_does_not_start_the_throw():
     pipe = _pipeline(latency=0.0, processing=0.0, locator=OneOutlier())
     _run(pipe, T_RELEASE - 0.01)
     assert not any(o.throw_started for o in pipe.outcomes)
+
+
+@settings(max_examples=15, deadline=None)
+@given(latency=st.floats(0.0, 0.15), processing=st.floats(0.0, 0.05))
+def test_latency_rule_property(latency, processing):
+    """Whatever the latency and processing time, every measurement is acted on at the first
+    tick at or after capture + latency + processing, never before."""
+    pipe = _pipeline(latency=latency, processing=processing)
+    _run(pipe, 0.35)
+    assert pipe.outcomes
+    for o in pipe.outcomes:
+        usable = o.measurement.t_capture_s + latency + processing
+        assert usable - 1e-9 <= o.t_processed_s < usable + 1e-3 + 1e-9
