@@ -162,3 +162,20 @@ def test_tiny_rendered_dataset_splits_and_determinism(tmp_path):
     assert _digest(tmp_path / "a") == _digest(tmp_path / "b")
     with pytest.raises(InputError, match="not empty"):
         make_dataset(cfg, tmp_path / "a")
+
+
+def test_blur_and_exposure_post_processing():
+    from quadcatch.perception.dataset_render import gaussian_blur, post_process
+
+    flat = np.full((20, 30, 3), 90, np.uint8)
+    assert np.array_equal(gaussian_blur(flat, 1.2), flat)  # a blur keeps a constant image
+    edge = np.zeros((20, 30, 3), np.uint8)
+    edge[:, 15:] = 200
+    out = gaussian_blur(edge, 1.0).astype(float)
+    assert 0 < out[10, 14, 0] < 200 and 0 < out[10, 15, 0] < 200  # the step is smoothed
+    assert abs(out.mean() - edge.mean()) < 1.0  # and its mean kept (edge padding)
+    rng = np.random.default_rng(0)
+    a = post_process(edge, np.random.default_rng(1))
+    b = post_process(edge, np.random.default_rng(1))
+    assert np.array_equal(a, b) and a.dtype == np.uint8  # seeded
+    assert not np.array_equal(post_process(edge, rng), edge)
