@@ -19,6 +19,7 @@ Presets (full size; ``quick=True`` gives the small version ``quadcatch reproduce
 ``sweep-tilt``      camera tilt error: the camera is mounted off by this angle but the
                     pipeline believes the nominal tilt (1° ≈ 3.5 cm at 2 m)
 ``sweep-speed``     flight time of the throw (shorter = faster)
+``sweep-spin``      spin of the object at release (σ about a random axis)
 ``sweep-distance``  release distance in front of the robot
 ==================  =========================================================================
 
@@ -34,6 +35,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from quadcatch.config import require
+from quadcatch.conventions import SPIN_SIGMA_REV_S
 from quadcatch.errors import ConfigError
 from quadcatch.experiments.campaign import BUILTIN_METHODS, CampaignConfig
 from quadcatch.sim.actuator import DEFAULT_DELAY_S
@@ -112,6 +114,14 @@ SWEEPS: dict[str, Sweep] = {
         "flight time [s] (shorter = faster)",
         1.0,
         0.45,
+    ),
+    "sweep-spin": Sweep(
+        "spin_sigma_rev_s",
+        (0.0, 1.0, 2.0, 4.0),
+        (0.0, 2.0),
+        "spin σ at release [rev/s]",
+        1.0,
+        SPIN_SIGMA_REV_S,
     ),
     "sweep-distance": Sweep(
         "release_distance_m",
