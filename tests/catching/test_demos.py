@@ -98,18 +98,23 @@ def test_demo_seeds_are_deterministic_and_distinct():
 
 def test_csv_round_trip(tmp_path):
     demos = [Demo(i, 10 + i, "ABC"[i % 3], (0.25, 0.0, -0.05), (0.24, 0.01, -0.06),
-                  (0.2 + 0.01 * i, 0.001 * i, -0.07)) for i in range(5)]  # fmt: skip
+                  (0.2 + 0.01 * i, 0.001 * i, -0.07), (0.14, 0.0, -0.2 - 0.01 * i))
+             for i in range(5)]  # fmt: skip
     p = write_csv(demos, tmp_path / "d.csv")
     pts, names = read_csv(p)
     assert pts.shape == (5, 3) and names == ["A", "B", "C", "A", "B"]
     assert pts[3, 0] == 0.2 + 0.01 * 3
+    final, _ = read_csv(p, position="final")
+    assert final[3, 2] == -0.2 - 0.01 * 3
+    with pytest.raises(ConfigError, match="position"):
+        read_csv(p, position="middle")
 
 
 @pytest.mark.parametrize(
     "text, msg",
     [
         ("a,b,c\n", "header"),
-        (",".join(CSV_COLUMNS) + "\n1,2,A,0,0,0,0,0,0,x,0,0\n", "numbers"),
+        (",".join(CSV_COLUMNS) + "\n1,2,A,0,0,0,0,0,0,x,0,0,0,0,0\n", "numbers"),
         (",".join(CSV_COLUMNS) + "\n1,2,A,0,0\n", "columns"),
         (",".join(CSV_COLUMNS) + "\n", "no demonstrations"),
     ],

@@ -55,10 +55,12 @@ from quadcatch.robot.go1_constants import (
 from quadcatch.robot.interface import JointCommand, RobotState
 
 #: The closing threshold found by ``quadcatch tune t-thresh`` on objects A–C in simulation, the
-#: seed paper's procedure (Sec. III-D2/IV): GMM method, oracle perception, 12 throws per object
-#: and value, seed 1 — 0.11 s caught 19/36 (Wilson 95 % [0.37, 0.68]), 0.12 and 0.13 s 17/36,
-#: 0.09 s 16/36, the paper's 0.15 s 14/36 (docs/catching.md has the table and the command).
-T_THRESH_TUNED_S: float = 0.11
+#: seed paper's procedure (Sec. III-D2/IV): GMM method with the shipped reach GMM, oracle
+#: perception, 12 throws per object and value, seed 1 — 0.10 s caught 19/36 (Wilson 95 %
+#: [0.37, 0.68]), 0.11 s 18/36, 0.09 and 0.12 s 17/36, 0.13 s 12/36, the paper's 0.15 s 8/36
+#: (docs/catching.md has the table and the command; 0.09–0.12 s are within each other's
+#: intervals).
+T_THRESH_TUNED_S: float = 0.10
 
 T_THRESH_PRESETS: dict[str, float] = {"paper": T_THRESH_PAPER_S, "tuned": T_THRESH_TUNED_S}
 

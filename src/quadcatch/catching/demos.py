@@ -23,9 +23,25 @@ object's true trajectory (the world's own free-flight simulation of the throw) a
 
 Throws: objects A–C only (D is the test object), aims drawn uniformly over the closed-feet
 workspace's extent around the catch plane (``WorkspaceBounds.x/y/z_range_m``, points outside
-the reachable set redrawn), the CONTRACT's throw scatter on top. Only successful catches are kept,
-and as in the paper the *final* position is recorded: the object's centre at the end of the run
-(the later of ``t_close + hold_s`` and arrival + 1 s), where it came to rest between the feet.
+the reachable set redrawn), the CONTRACT's throw scatter on top. Only successful catches are kept.
+
+Which position is "the position where the object was caught"? Three are recorded per catch:
+
+* ``pick_x, pick_y, pick_z`` — the **operator's catch point**: where on the true trajectory it
+  directed the feet (and closed) for a throw that was then caught. It lies on the free-flight
+  path, which is what the GMM method scores (points of the *predicted trajectory*), and it is
+  the analogue of the human's choice in the paper. **Default for the fit.**
+* ``x, y, z`` — the **catch position**: the object's centre at the first tick it is held
+  between the feet after they closed (where the feet stopped it; 1–10 cm from the pick).
+* ``final_x, final_y, final_z`` — the **final position** at the end of the run: on the real
+  robot the feet hold the box where they caught it, so the paper's "final positions where the
+  object was caught" are all three at once; in simulation a caught box often slides down the
+  feet or comes to rest against the chest (x ≈ 0.14 m).
+
+Chosen on the tuning throws (A–C, the paper's rule; never D): GMM method at t_thresh 0.11 s on
+36 throws caught 18 with the pick fit (BIC: K = 1, as the paper), 16 with the final-position fit
+(K = 3) and 12 with the catch-position fit (K = 3, two lobes at y ≈ ±5 cm and one against the
+belly that pull the catch points off-centre); docs/catching.md has the commands.
 """
 
 from __future__ import annotations
@@ -60,7 +76,11 @@ CSV_COLUMNS: tuple[str, ...] = (
     "x",
     "y",
     "z",
+    "final_x",
+    "final_y",
+    "final_z",
 )
+POSITIONS: tuple[str, ...] = ("catch", "final", "pick")
 
 
 @dataclass(frozen=True)
@@ -141,6 +161,7 @@ class Demo:
     aim_C_m: tuple[float, float, float]
     pick_C_m: tuple[float, float, float]
     catch_C_m: tuple[float, float, float]
+    final_C_m: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -206,10 +227,11 @@ def collect_demos(
         cfg = dataclasses.replace(base, aim=",".join(repr(float(v)) for v in aim))
         op = DemoOperator(pol, rng)
         r = run_episode(cfg, ep_seed, operator=op)
-        if r.success and op.pick_C_m is not None:
+        if r.success and op.pick_C_m is not None and r.catch_position_C_m is not None:
             demos.append(
-                Demo(i, ep_seed, obj, _t3(aim), _t3(op.pick_C_m), _t3(r.final_position_C_m))
-            )
+                Demo(i, ep_seed, obj, _t3(aim), _t3(op.pick_C_m), _t3(r.catch_position_C_m),
+                     _t3(r.final_position_C_m))
+            )  # fmt: skip
         else:
             key = r.reason or "not_kept"
             reasons[key] = reasons.get(key, 0) + 1
@@ -240,17 +262,20 @@ def write_csv(demos: Sequence[Demo], path: str | Path) -> Path:
         w = csv.writer(fh)
         w.writerow(CSV_COLUMNS)
         for d in demos:
-            nums = [*d.aim_C_m, *d.pick_C_m, *d.catch_C_m]
+            nums = [*d.aim_C_m, *d.pick_C_m, *d.catch_C_m, *d.final_C_m]
             w.writerow([d.index, d.seed, d.object, *(repr(float(v)) for v in nums)])
     return p
 
 
-def read_csv(path: str | Path) -> tuple[np.ndarray, list[str]]:
-    """The catch positions (N, 3) and object names of a demonstrations CSV.
+def read_csv(path: str | Path, position: str = "catch") -> tuple[np.ndarray, list[str]]:
+    """The catch (or final) positions (N, 3) and object names of a demonstrations CSV.
 
     Raises:
         DataError: a missing file, a wrong header, or a malformed row (named by its line).
     """
+    if position not in POSITIONS:
+        raise ConfigError(f"position must be one of {', '.join(POSITIONS)}, got {position!r}")
+    col = {"pick": 6, "catch": 9, "final": 12}[position]
     p = Path(path)
     if not p.is_file():
         raise DataError(
@@ -271,11 +296,12 @@ def read_csv(path: str | Path) -> tuple[np.ndarray, list[str]]:
                 raise DataError(f"expected {len(CSV_COLUMNS)} columns, got {len(row)}",
                                 path=str(p), line=lineno)  # fmt: skip
             try:
-                xyz = [float(row[9]), float(row[10]), float(row[11])]
+                xyz = [float(row[col]), float(row[col + 1]), float(row[col + 2])]
             except ValueError:
-                raise DataError("x, y, z must be numbers", path=str(p), line=lineno) from None
+                raise DataError(f"{position} x, y, z must be numbers", path=str(p),
+                                line=lineno) from None  # fmt: skip
             if not all(math.isfinite(v) for v in xyz):
-                raise DataError("x, y, z must be finite", path=str(p), line=lineno)
+                raise DataError(f"{position} x, y, z must be finite", path=str(p), line=lineno)
             pts.append(xyz)
             names.append(row[2])
     if not pts:
@@ -294,7 +320,7 @@ class FitReport:
 
 def fit_demos(
     points: np.ndarray, *, k_max: int = GMM_COMPONENTS_MAX, seed: int = 0, workspace: Any = None,
-    source_sha256: str | None = None,
+    source_sha256: str | None = None, position: str = "pick",
 ) -> FitReport:  # fmt: skip
     """Fit the reach mixture by EM + BIC (:meth:`ReachGmm.fit`) and measure the coverage."""
     from quadcatch.catching.reach_gmm import ReachGmm
@@ -305,6 +331,7 @@ def fit_demos(
                  "source": "quadcatch demos fit"})  # fmt: skip
     if source_sha256 is not None:
         meta["demos_sha256"] = source_sha256
+    meta["demo_position"] = position
     gmm = dataclasses.replace(gmm, meta=meta)
     cov = coverage(points, workspace) if workspace is not None else {}
     return FitReport(gmm, list(gmm.bic), int(gmm.n_components), len(points), cov)

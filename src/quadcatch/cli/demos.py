@@ -44,6 +44,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="GMM JSON to write")  # fmt: skip
     f.add_argument("--k-max", type=int, default=None, help="largest K tried (default 6)")
     f.add_argument("--seed", type=int, default=0, help="EM initialisation seed")
+    f.add_argument("--position", default="pick", choices=("pick", "catch", "final"),
+                   help="which position of each catch to fit (default %(default)s)")  # fmt: skip
     f.add_argument("--plot", type=Path, default=None, help="Fig. 6-like plot (PNG)")
     f.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     f.set_defaults(func=_fit)
@@ -94,7 +96,7 @@ def _fit(args: argparse.Namespace) -> int:
     from quadcatch.conventions import GMM_COMPONENTS_MAX
     from quadcatch.sim.episode import EpisodeConfig, get_world
 
-    pts, _ = read_csv(args.csv)
+    pts, _ = read_csv(args.csv, position=args.position)
     ws = get_world(EpisodeConfig(method="plane")).workspace
     rep = fit_demos(
         pts,
@@ -102,6 +104,7 @@ def _fit(args: argparse.Namespace) -> int:
         seed=args.seed,
         workspace=ws,
         source_sha256=file_sha256(args.csv),
+        position=args.position,
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     rep.gmm.save(args.out)
@@ -111,6 +114,7 @@ def _fit(args: argparse.Namespace) -> int:
     out = {
         "gmm": str(args.out),
         "n_points": rep.n_points,
+        "position": args.position,
         "selected_k": rep.selected_k,
         "bic": rep.bic,
         "coverage": rep.coverage,
