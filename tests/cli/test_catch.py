@@ -59,7 +59,7 @@ def test_corrupt_log(capsys, tmp_path):
 def test_demos_fit_writes_the_gmm_and_prints_the_bic_table(capsys, tmp_path):
     rng = np.random.default_rng(0)
     pts = np.array([0.22, 0.0, -0.07]) + rng.normal(0, 0.03, (60, 3))
-    csv = write_csv([Demo(i, i, "A", (0.2, 0.0, 0.0), (0.2, 0.0, 0.0), tuple(p), tuple(p))
+    csv = write_csv([Demo(i, i, "A", (0.2, 0.0, 0.0), tuple(p), tuple(p), tuple(p))
                      for i, p in enumerate(pts)], tmp_path / "d.csv")  # fmt: skip
     out_json = tmp_path / "gmm.json"
     rc, out, _ = _run(capsys, "demos", "fit", "--csv", str(csv), "--out", str(out_json),
