@@ -15,6 +15,7 @@ from quadcatch.catching.controller import (
     CatchController,
     CatchControllerConfig,
     TrunkPoseEstimator,
+    controller_config,
     quat_wxyz_to_matrix,
     t_thresh_s,
 )
@@ -346,3 +347,129 @@ def test_feet_converge_on_a_kinematic_double_integrator():
     for k, leg in enumerate(("FR", "FL")):
         p = kinematics.foot_position(leg, q[3 * k : 3 * k + 3])
         assert np.allclose(R @ p + p_est, c.feet_desired_C()[leg], atol=2e-3)
+
+
+# ---------------------------------------------------------------- closing profile, squeeze, hold
+def test_paper_preset_is_the_default_config():
+    assert controller_config("paper") == CatchControllerConfig()
+    assert controller_config("Paper", t_thresh_s=0.12).t_thresh_s == 0.12
+    with pytest.raises(ConfigError, match="paper"):
+        controller_config("gentle-hands")
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"kp_closed_n_m": (400.0, 0.0, 400.0)},
+        {"kp_closed_n_m": (400.0, 400.0)},
+        {"kd_closed_n_s_m": (8.0, -1.0, 8.0)},
+        {"closed_offset_C_m": (0.0, 0.0, 0.5)},
+        {"hold_offset_C_m": (0.0, math.nan, 0.0)},
+        {"hold_move_s": 0.0},
+        {"close_duration_s": -0.01},
+        {"follow_s": -0.1},
+    ],
+)
+def test_bad_closing_settings_are_refused(kw):
+    with pytest.raises(ConfigError):
+        CatchControllerConfig(**kw)
+
+
+def _closed_controller(t_catch: float = 0.2, **kw) -> CatchController:
+    """A controller that closed at t = 0.101 s (t_thresh 0.1 s before t_catch = 0.2 s)."""
+    c = _controller(t_thresh_s=0.1, **kw)
+    c.set_target(np.array([0.25, 0.02, -0.05]), t_catch, np.array([-4.0, 0.0, -3.0]))
+    for t in np.round(np.arange(0.0, 0.102, 0.001), 6):
+        c.step(_state(float(t), kneel_q()))
+    assert c.closed and c.t_close_s == pytest.approx(0.101)
+    return c
+
+
+def test_step_close_is_the_papers_rule():
+    c = _closed_controller()
+    assert c.gap_m(0.101) == c.gap_m(0.5) == 0.01
+
+
+@given(st.floats(0.0, 0.3))
+@settings(max_examples=40, deadline=None)
+def test_closing_profile_is_a_monotone_smoothstep(dt):
+    c = _closed_controller(close_duration_s=0.04)
+    t0 = 0.101
+    g = c.gap_m(t0 + dt)
+    assert 0.01 - 1e-12 <= g <= 0.15 + 1e-12
+    assert c.gap_m(t0 + dt + 0.001) <= g + 1e-12  # never opens again
+    s = min(dt / 0.04, 1.0)
+    assert g == pytest.approx(0.15 - 0.14 * (3 * s * s - 2 * s**3), abs=1e-12)
+    assert c.gap_m(t0) == pytest.approx(0.15)
+    assert c.gap_m(t0 + 0.02) == pytest.approx(0.08)
+    assert c.gap_m(t0 + 0.04) == pytest.approx(0.01)
+
+
+def test_closed_gains_act_per_axis_after_closing_only():
+    """After closing the PD uses kp_closed/kd_closed per trunk axis: τ = Jᵀ[K_p,c ⊙ (p_d − p) −
+    K_d,c ⊙ J q̇] − K_d,joint q̇; before closing the paper's scalar gains."""
+    kp_c, kd_c = (150.0, 900.0, 250.0), (4.0, 12.0, 6.0)
+    c = _controller(kp_closed_n_m=kp_c, kd_closed_n_s_m=kd_c)
+    rng = np.random.default_rng(5)
+    q = kneel_q() + 0.05 * rng.standard_normal(12)
+    dq = 0.5 * rng.standard_normal(12)
+    open_tau = c.front_torques(_state(0.0, q, dq))
+    ref = _controller()
+    assert np.allclose(open_tau, ref.front_torques(_state(0.0, q, dq)), atol=1e-12)
+    c.set_target(np.array([0.25, 0.0, -0.05]), 0.05)
+    c.step(_state(0.0, kneel_q()))
+    assert c.closed
+    st_ = _state(0.0, q, dq)
+    tau = c.front_torques(st_)
+    R, p_est = c._pose.pose(st_)
+    for k, leg in enumerate(("FR", "FL")):
+        ql, dql = q[3 * k : 3 * k + 3], dq[3 * k : 3 * k + 3]
+        p_d = R.T @ (c.feet_desired_C(0.0)[leg] - p_est)
+        J = kinematics.foot_jacobian(leg, ql)
+        p = kinematics.foot_position(leg, ql)
+        F = np.array(kp_c) * (p_d - p) - np.array(kd_c) * (J @ dql)
+        assert np.allclose(tau[3 * k : 3 * k + 3], J.T @ F - dql, atol=1e-9)
+
+
+@given(st.floats(400.0, 20000.0), st.floats(-1.0, 1.0))
+@settings(max_examples=30, deadline=None)
+def test_squeeze_stays_within_the_torque_limits(kp_y, dq_scale):
+    """However stiff the squeeze, the commanded front torques stay within the Go1's limits."""
+    c = _controller(kp_closed_n_m=(400.0, kp_y, 400.0))
+    c.set_target(np.array([0.25, 0.0, -0.05]), 0.05)
+    q = kneel_q()
+    cmd = c.step(_state(0.0, q, dq=np.full(12, 10.0 * dq_scale)))
+    assert c.closed
+    assert np.all(np.abs(cmd.tau_ff_nm) <= TORQUE_LIMITS_NM + 1e-12)
+
+
+def test_closed_offset_moves_the_catch_point_once_closed():
+    c = _closed_controller(closed_offset_C_m=(0.0, 0.0, -0.02))
+    assert np.allclose(c.center_desired_C(0.15), [0.25, 0.02, -0.07])
+    assert np.allclose(c.center_C_m, [0.25, 0.02, -0.05])  # the frozen target itself is kept
+    feet = c.feet_desired_C(0.15)
+    assert np.allclose(0.5 * (feet["FL"] + feet["FR"]), [0.25, 0.02, -0.07])
+
+
+def test_follow_gives_way_along_the_velocity_and_stops():
+    """From the predicted arrival the centre moves by v (τ − τ²/2T): v T/2 at τ = T, then rests;
+    capped at follow_distance_max_m."""
+    c = _closed_controller(follow_s=0.02, follow_distance_max_m=0.5)
+    v = np.array([-4.0, 0.0, -3.0])
+    base = np.array([0.25, 0.02, -0.05])
+    assert np.allclose(c.center_desired_C(0.19), base)  # before the arrival
+    assert np.allclose(c.center_desired_C(0.21), base + v * (0.01 - 0.01**2 / 0.04))
+    assert np.allclose(c.center_desired_C(0.22), base + v * 0.01)
+    assert np.allclose(c.center_desired_C(0.5), base + v * 0.01)
+    capped = _closed_controller(follow_s=0.02, follow_distance_max_m=0.03)
+    d = capped.center_desired_C(0.5) - base
+    assert np.linalg.norm(d) == pytest.approx(0.03)
+    assert np.allclose(d / np.linalg.norm(d), v / np.linalg.norm(v))
+
+
+def test_hold_offset_ramps_in_after_the_arrival():
+    c = _closed_controller(hold_offset_C_m=(-0.04, 0.0, 0.02), hold_move_s=0.1)
+    base = np.array([0.25, 0.02, -0.05])
+    assert np.allclose(c.center_desired_C(0.2), base)
+    assert np.allclose(c.center_desired_C(0.25), base + 0.5 * np.array([-0.04, 0.0, 0.02]))
+    assert np.allclose(c.center_desired_C(0.4), base + np.array([-0.04, 0.0, 0.02]))

@@ -155,3 +155,22 @@ def test_episode_video_has_both_views(tmp_path):
     frames = [f for f in imageio.get_reader(str(path))]  # list() fails: its len is inf
     assert len(frames) == video.frames_written >= 14  # 30 fps of ≥ 0.5 s
     assert frames[0].shape == (240, 640, 3)  # external | onboard, side by side
+
+
+def test_controller_presets_carry_their_tuned_thresholds():
+    """The default controller is ``squeeze`` at its own tuned threshold; ``paper`` stays selectable
+    with the threshold tuned for it; an explicit t_thresh_s wins; unknown names are refused."""
+    from quadcatch.catching.controller import (
+        DEFAULT_CONTROLLER,
+        T_THRESH_PAPER_CONTROLLER_S,
+        T_THRESH_TUNED_S,
+    )
+
+    assert EpisodeConfig().controller == DEFAULT_CONTROLLER == "squeeze"
+    assert EpisodeConfig().t_thresh_value_s == T_THRESH_TUNED_S
+    assert EpisodeConfig(controller="paper").t_thresh_value_s == T_THRESH_PAPER_CONTROLLER_S
+    assert EpisodeConfig(controller="paper", t_thresh_s=0.15).t_thresh_value_s == 0.15
+    with pytest.raises(ConfigError, match="squeeze"):
+        EpisodeConfig(controller="velvet")
+    r = run_episode(EpisodeConfig(controller="paper", method="plane"), seed=1)
+    assert r.t_thresh_s == T_THRESH_PAPER_CONTROLLER_S

@@ -24,6 +24,13 @@ and is :data:`T_THRESH_TUNED_S`; the paper's value stays selectable (``t_thresh_
 
 Torques are clamped to the Go1's limits; the rear legs keep the kneeling hold given by a callable
 (the simulator's or the hardware's ``kneel_hold_command``).
+
+Beyond the paper (all off by default in :class:`CatchControllerConfig`, which is the paper's law):
+per-axis gains once closed (``kp_closed_n_m``, ``kd_closed_n_s_m``), a smoothstep closing
+profile (``close_duration_s``), an offset of the closed catch point (``closed_offset_C_m``), a
+give-way phase along the predicted velocity after the arrival (``follow_s``) and a move of the
+held object (``hold_offset_C_m``). :data:`CONTROLLER_PRESETS` names the configurations:
+``paper`` and the default ``squeeze`` (late, fast, stiff lateral close; docs/catching.md).
 """
 
 from __future__ import annotations
@@ -54,13 +61,21 @@ from quadcatch.robot.go1_constants import (
 )
 from quadcatch.robot.interface import JointCommand, RobotState
 
-#: The closing threshold found by ``quadcatch tune t-thresh`` on objects A–C in simulation, the
-#: seed paper's procedure (Sec. III-D2/IV): GMM method with the shipped reach GMM, oracle
-#: perception, 12 throws per object and value, seed 1 — 0.10 s caught 19/36 (Wilson 95 %
-#: [0.37, 0.68]), 0.11 s 18/36, 0.09 and 0.12 s 17/36, 0.13 s 12/36, the paper's 0.15 s 8/36
-#: (docs/catching.md has the table and the command; 0.09–0.12 s are within each other's
-#: intervals).
-T_THRESH_TUNED_S: float = 0.10
+#: The closing threshold of the paper's controller (step close, paper gains) found by
+#: ``quadcatch tune t-thresh`` on objects A–C in simulation, the seed paper's procedure (Sec.
+#: III-D2/IV): GMM method with the shipped reach GMM, oracle perception, 12 throws per object and
+#: value, seed 1 — 0.10 s caught 19/36 (Wilson 95 % [0.37, 0.68]), 0.11 s 18/36, 0.09 and 0.12 s
+#: 17/36, 0.13 s 12/36, the paper's 0.15 s 8/36 (docs/catching.md has the table and the command).
+T_THRESH_PAPER_CONTROLLER_S: float = 0.10
+
+#: The closing threshold of the default ``squeeze`` controller (late, fast, stiff lateral close),
+#: found the same way: ``quadcatch tune t-thresh --method gmm --values 0.02:0.04:0.005 --throws 12
+#: --seed 1`` — 0.020 s 16/36, 0.025 s 25/36, 0.030 s 26/36, 0.035 s 28/36 (Wilson 95 %
+#: [0.62, 0.88], the highest lower bound), 0.040 s 15/36 (docs/catching.md).
+T_THRESH_SQUEEZE_S: float = 0.035
+
+#: The closing threshold of the default controller (:data:`DEFAULT_CONTROLLER`).
+T_THRESH_TUNED_S: float = T_THRESH_SQUEEZE_S
 
 T_THRESH_PRESETS: dict[str, float] = {"paper": T_THRESH_PAPER_S, "tuned": T_THRESH_TUNED_S}
 
@@ -109,10 +124,18 @@ class CatchControllerConfig:
     kd_joint_nm_s_rad: float = KD_JOINT_N_M_S_RAD
     y_opened_m: float = Y_OPENED_M
     y_closed_m: float = Y_CLOSED_M
-    t_thresh_s: float = T_THRESH_TUNED_S
+    t_thresh_s: float = T_THRESH_PAPER_CONTROLLER_S
     clip_to_workspace: bool = True
     torque_scale: float = 1.0
     trunk_position_from_rear_feet: bool = True
+    kp_closed_n_m: tuple[float, float, float] | None = None
+    kd_closed_n_s_m: tuple[float, float, float] | None = None
+    closed_offset_C_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    close_duration_s: float = 0.0
+    follow_s: float = 0.0
+    follow_distance_max_m: float = 0.0
+    hold_offset_C_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    hold_move_s: float = 0.2
 
     def __post_init__(self) -> None:
         require_positive("kp_n_m", self.kp_n_m)
@@ -127,6 +150,76 @@ class CatchControllerConfig:
         require(
             0 < self.torque_scale <= 1.0, f"torque_scale must be in (0, 1], got {self.torque_scale}"
         )
+        for name, gains, low in (
+            ("kp_closed_n_m", self.kp_closed_n_m, 1e-9),
+            ("kd_closed_n_s_m", self.kd_closed_n_s_m, 0.0),
+        ):
+            if gains is None:
+                continue
+            g = tuple(gains)
+            require(
+                len(g) == 3 and all(math.isfinite(float(v)) and float(v) >= low for v in g),
+                f"{name} must be 3 finite {'positive' if low else 'non-negative'} gains "
+                f"(x, y, z of the trunk frame), got {gains!r}",
+            )
+        off = tuple(self.closed_offset_C_m)
+        require(
+            len(off) == 3 and all(math.isfinite(float(v)) and abs(float(v)) <= 0.1 for v in off),
+            "closed_offset_C_m must be 3 finite numbers within ±0.1 m, got "
+            f"{self.closed_offset_C_m!r}",
+        )
+        hold = tuple(self.hold_offset_C_m)
+        require(
+            len(hold) == 3 and all(math.isfinite(float(v)) and abs(float(v)) <= 0.15 for v in hold),
+            "hold_offset_C_m must be 3 finite numbers within ±0.15 m, got "
+            f"{self.hold_offset_C_m!r}",
+        )
+        require_positive("hold_move_s", self.hold_move_s)
+        require_non_negative("close_duration_s", self.close_duration_s)
+        require_non_negative("follow_s", self.follow_s)
+        require_non_negative("follow_distance_max_m", self.follow_distance_max_m)
+
+
+#: Named controller configurations (``EpisodeConfig.controller``, ``--controller``). ``paper``:
+#: the seed paper's law as written (Sec. III-D2) — one Cartesian PD, the gap stepped from
+#: ``y_opened`` to ``y_closed`` at ``t_thresh``, the same gains before and after closing.
+#: ``squeeze``: the same PD until closing; then the feet close late (``t_thresh`` 0.035 s) and fast
+#: with a lateral stiffness of 1500 N/m (x and z keep the paper's 400 N/m), towards the paper's
+#: ``y_closed = 0.01`` m — the feet meet the box's sides when its centre is between them and
+#: squeeze at once, instead of being in its way (early) or closing on it too softly to stop it
+#: (the paper's gains close in ≈ 100 ms and reach the box with a gap of ≈ 11 cm). Torques stay
+#: clamped to the Go1's limits. Each preset carries the threshold tuned for it on A–C.
+CONTROLLER_PRESETS: dict[str, dict[str, object]] = {
+    "paper": {"t_thresh_s": T_THRESH_PAPER_CONTROLLER_S},
+    "squeeze": {
+        "kp_closed_n_m": (KP_CARTESIAN_N_M, 1500.0, KP_CARTESIAN_N_M),
+        "t_thresh_s": T_THRESH_SQUEEZE_S,
+    },
+}
+
+#: The controller used when none is named (``EpisodeConfig.controller``, ``--controller``).
+DEFAULT_CONTROLLER: str = "squeeze"
+
+
+def tuned_t_thresh_s(name: str) -> float:
+    """The closing threshold tuned for the named controller preset [s]."""
+    return float(controller_config(name).t_thresh_s)
+
+
+def controller_config(name: str, **overrides: object) -> CatchControllerConfig:
+    """The :class:`CatchControllerConfig` of a named preset (:data:`CONTROLLER_PRESETS`), with
+    ``overrides`` (e.g. ``t_thresh_s``) on top.
+
+    Raises:
+        ConfigError: an unknown preset name.
+    """
+    key = str(name).strip().lower()
+    if key not in CONTROLLER_PRESETS:
+        raise ConfigError(
+            f"unknown controller {name!r}; choose one of {', '.join(sorted(CONTROLLER_PRESETS))}"
+        )
+    kwargs: dict[str, object] = {**CONTROLLER_PRESETS[key], **overrides}
+    return CatchControllerConfig(**kwargs)  # type: ignore[arg-type]
 
 
 class LegKinematics(Protocol):
@@ -327,6 +420,17 @@ class CatchController:
         self._kp = float(cfg.kp_n_m)
         self._kd = float(cfg.kd_n_s_m)
         self._kdj = float(cfg.kd_joint_nm_s_rad)
+        self._kp_closed: float | np.ndarray = (
+            self._kp if cfg.kp_closed_n_m is None else np.asarray(cfg.kp_closed_n_m, dtype=float)
+        )
+        self._kd_closed: float | np.ndarray = (
+            self._kd
+            if cfg.kd_closed_n_s_m is None
+            else np.asarray(cfg.kd_closed_n_s_m, dtype=float)
+        )
+        self._closed_offset = np.asarray(cfg.closed_offset_C_m, dtype=float)
+        self._hold_offset = np.asarray(cfg.hold_offset_C_m, dtype=float)
+        self._has_hold = bool(np.any(self._hold_offset != 0.0))
         self._hold_cached: JointCommand | None = None
         self._rear_tau = np.zeros(int(_REAR_MASK.sum()))
         self._rear_q_des = np.zeros(N_JOINTS)
@@ -342,6 +446,8 @@ class CatchController:
         self._center_C = np.asarray(self.workspace.nominal_center_C, dtype=float).copy()
         self._clip_dist = 0.0
         self._raw_target_C: np.ndarray | None = None
+        self._velocity_C: np.ndarray | None = None
+        self._center_closed_C: np.ndarray | None = None
 
     def reset(self, state: RobotState, T_C_trunk0: np.ndarray) -> None:
         """Start an episode: forget targets, anchor the trunk-pose estimate (see
@@ -379,8 +485,19 @@ class CatchController:
         return self._clip_dist
 
     # ------------------------------------------------------------------ inputs
-    def set_target(self, position_C_m: np.ndarray | None, t_catch_s: float | None) -> bool:
+    def set_target(
+        self,
+        position_C_m: np.ndarray | None,
+        t_catch_s: float | None,
+        velocity_C_m_s: np.ndarray | None = None,
+    ) -> bool:
         """A new catch target from the selector; ignored once closed (the target is frozen).
+
+        Args:
+            position_C_m: the catch point [m, C].
+            t_catch_s: when the object is predicted there [s].
+            velocity_C_m_s: the object's predicted velocity there [m/s, C]; only the
+                ``follow_s`` phase uses it (the feet give way along it after the arrival).
 
         Returns:
             True when the target was taken.
@@ -390,6 +507,9 @@ class CatchController:
         p = np.asarray(position_C_m, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)) or not math.isfinite(t_catch_s):
             return False
+        if velocity_C_m_s is not None:
+            v = np.asarray(velocity_C_m_s, dtype=float)
+            self._velocity_C = v.copy() if v.shape == (3,) and np.all(np.isfinite(v)) else None
         self._raw_target_C = p.copy()
         if self.cfg.clip_to_workspace:
             c = np.asarray(self.workspace.nearest_reachable(p, True), dtype=float)
@@ -402,10 +522,51 @@ class CatchController:
         return True
 
     # ------------------------------------------------------------------ the tick
-    def feet_desired_C(self) -> dict[str, np.ndarray]:
-        """Desired foot positions in C for the current mode [m]."""
-        gap = self.cfg.y_closed_m if self._closed else self.cfg.y_opened_m
-        c = self._center_C
+    def gap_m(self, t_s: float) -> float:
+        """The lateral half-gap of the desired feet at ``t_s`` [m]: ``y_opened`` while open; once
+        closed ``y_closed`` (a step, the paper's rule) or, with ``close_duration_s > 0``, a
+        smoothstep ``y_opened + (y_closed − y_opened)·(3s² − 2s³)``, ``s = (t − t_close)/T``."""
+        cfg = self.cfg
+        if not self._closed:
+            return cfg.y_opened_m
+        dur = cfg.close_duration_s
+        if dur <= 0.0 or self._t_close is None:
+            return cfg.y_closed_m
+        s = min(max((t_s - self._t_close) / dur, 0.0), 1.0)
+        return cfg.y_opened_m + (cfg.y_closed_m - cfg.y_opened_m) * s * s * (3.0 - 2.0 * s)
+
+    def center_desired_C(self, t_s: float) -> np.ndarray:
+        """The point the feet are placed around at ``t_s`` [m, C]: the catch point while open;
+        once closed the catch point plus ``closed_offset_C_m``, and, with ``follow_s > 0`` and a
+        predicted velocity, from the predicted arrival on a displacement along the object's
+        velocity ``v (τ − τ²/(2 T))`` (decelerating to rest at ``τ = T = follow_s``), at most
+        ``follow_distance_max_m`` long — the feet give way with the box instead of stopping it
+        dead."""
+        if not self._closed or self._center_closed_C is None:
+            return self._center_C
+        c = self._center_closed_C
+        T = self.cfg.follow_s
+        if T > 0.0 and self._velocity_C is not None and self._t_catch is not None:
+            tau = min(max(t_s - self._t_catch, 0.0), T)
+            if tau > 0.0:
+                d = self._velocity_C * (tau - tau * tau / (2.0 * T))
+                n = float(np.linalg.norm(d))
+                dmax = self.cfg.follow_distance_max_m
+                if n > dmax:
+                    d = d * (dmax / n) if n > 0 else d
+                c = c + d
+        if self._has_hold and self._t_catch is not None:
+            s = min(max((t_s - self._t_catch) / self.cfg.hold_move_s, 0.0), 1.0)
+            if s > 0.0:
+                c = c + self._hold_offset * (s * s * (3.0 - 2.0 * s))
+        return c
+
+    def feet_desired_C(self, t_s: float | None = None) -> dict[str, np.ndarray]:
+        """Desired foot positions in C for the current mode [m] (at ``t_s``; the closing time
+        when not given)."""
+        t = (self._t_close if self._t_close is not None else 0.0) if t_s is None else t_s
+        gap = self.gap_m(t)
+        c = self.center_desired_C(t)
         return {leg: c + np.array([0.0, _LATERAL_SIGN[leg] * gap, 0.0]) for leg in FRONT_LEGS}
 
     def t_remain_s(self, t_s: float) -> float | None:
@@ -421,14 +582,22 @@ class CatchController:
         ):
             self._closed = True
             self._t_close = t
+            self._center_closed_C = self._center_C + self._closed_offset
         R_C_trunk, p_C_trunk = self._pose.pose(state)
         q = np.asarray(state.q_rad, dtype=float)
         dq = np.asarray(state.dq_rad_s, dtype=float)
-        gap = self.cfg.y_closed_m if self._closed else self.cfg.y_opened_m
+        if self._closed:
+            gap = self.gap_m(t)
+            center = self.center_desired_C(t)
+            kp, kd = self._kp_closed, self._kd_closed
+        else:
+            gap = self.cfg.y_opened_m
+            center = self._center_C
+            kp, kd = self._kp, self._kd
         # both desired feet (rows FR, FL) from C into the trunk frame: R_C_trunkᵀ (p_C − p)
-        P_des = (self._center_C + gap * _LATERAL_ROWS - p_C_trunk) @ R_C_trunk
+        P_des = (center + gap * _LATERAL_ROWS - p_C_trunk) @ R_C_trunk
         tau = np.empty(N_JOINTS)
-        kp, kd, kdj = self._kp, self._kd, self._kdj
+        kdj = self._kdj
         fpj = self._fpj
         for i, leg in enumerate(FRONT_LEGS):
             a = 3 * i
@@ -459,7 +628,11 @@ class CatchController:
 
     def status(self, t_s: float) -> ControllerStatus:
         return ControllerStatus(
-            t_s, self._closed, self.t_remain_s(t_s), self._center_C.copy(), self.feet_desired_C()
+            t_s,
+            self._closed,
+            self.t_remain_s(t_s),
+            self.center_desired_C(t_s).copy(),
+            self.feet_desired_C(t_s),
         )
 
     def front_torques(self, state: RobotState) -> np.ndarray:
@@ -467,11 +640,12 @@ class CatchController:
         closing check (for tests and analysis)."""
         R_C_trunk, p_C_trunk = self._pose.pose(state)
         out = []
-        for leg, p_des_C in self.feet_desired_C().items():
+        kp, kd = (self._kp_closed, self._kd_closed) if self._closed else (self._kp, self._kd)
+        for leg, p_des_C in self.feet_desired_C(float(state.t_s)).items():
             sl = _FRONT_SLICES[leg]
             ql, dql = state.q_rad[sl], state.dq_rad_s[sl]
             J = self._kin.foot_jacobian(leg, ql)
             p = self._kin.foot_position(leg, ql)
             p_des = R_C_trunk.T @ (p_des_C - p_C_trunk)
-            out.append(J.T @ (self._kp * (p_des - p) - self._kd * (J @ dql)) - self._kdj * dql)
+            out.append(J.T @ (kp * (p_des - p) - kd * (J @ dql)) - self._kdj * dql)
         return np.concatenate(out)

@@ -219,7 +219,8 @@ def collect_demos(
     while len(demos) < n and i < limit:
         ep_seed, rng = demo_seed(seed, i)
         obj = objs[int(rng.integers(len(objs)))]
-        kw: dict[str, Any] = {"method": "plane", "object_name": obj, "perception": "oracle"}
+        kw: dict[str, Any] = {"method": "plane", "object_name": obj, "perception": "oracle",
+                              "controller": "paper"}  # fmt: skip  # the shipped demos' controller
         if t_thresh_s is not None:
             kw["t_thresh_s"] = t_thresh_s
         base = EpisodeConfig(**kw)

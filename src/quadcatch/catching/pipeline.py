@@ -398,6 +398,17 @@ class CatchPipeline:
         if len(self._pending) > 1:
             self._pending.sort(key=lambda mm: mm.t_available_s)
 
+    def _velocity_at(self, t_s: float) -> np.ndarray | None:
+        """The predicted object velocity at the catch time, for the controller's follow phase
+        (``None`` when the controller does not use it or the estimator has no predictor)."""
+        if self.controller.cfg.follow_s <= 0.0:
+            return None
+        pred = getattr(self.estimator, "predictor", None)
+        velocity = getattr(pred, "velocity", None)
+        if not callable(velocity) or not getattr(pred, "ready", False):
+            return None
+        return np.asarray(velocity(t_s), dtype=float)
+
     def tick(self, state: RobotState) -> JointCommand:
         """One control tick at ``state.t_s``: take in delivered frames, act on the measurements
         that have become usable, then run the controller."""
@@ -408,7 +419,9 @@ class CatchPipeline:
             out = self.estimator.process(m, t)
             self.outcomes.append(out)
             if out.target_position_C_m is not None and out.target_t_s is not None:
-                taken = self.controller.set_target(out.target_position_C_m, out.target_t_s)
+                taken = self.controller.set_target(
+                    out.target_position_C_m, out.target_t_s, self._velocity_at(out.target_t_s)
+                )
                 if taken and self.first_target_t_s is None:
                     self.first_target_t_s = t
             if self.log is not None:

@@ -25,7 +25,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="the throw's seed")
     p.add_argument("--object", dest="object_name", default="B", help="object A–D")
     p.add_argument("--perception", default="oracle", choices=("oracle", "yolo"))
-    p.add_argument("--t-thresh", default="tuned", help="closing threshold [s], tuned or paper")
+    p.add_argument("--controller", default=None,
+                   help="catching controller preset: squeeze (default) or paper")  # fmt: skip
+    p.add_argument("--t-thresh", default=None,
+                   help="threshold [s] or paper (default: the controller's own)")  # fmt: skip
     p.add_argument("--gmm", default=None, help="reach GMM JSON (default: the shipped one)")
     p.add_argument("--latency", type=float, default=None, help="camera latency [s]")
     p.add_argument("--processing", type=float, default=None, help="perception time [s]")
@@ -40,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _catch(args: argparse.Namespace) -> int:
-    from quadcatch.catching.controller import t_thresh_s
+    from quadcatch.catching.controller import DEFAULT_CONTROLLER, t_thresh_s
     from quadcatch.errors import InputError
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
@@ -54,7 +57,8 @@ def _catch(args: argparse.Namespace) -> int:
         aim=args.aim,
         object_name=args.object_name,
         perception=args.perception,
-        t_thresh_s=t_thresh_s(args.t_thresh),
+        t_thresh_s=None if args.t_thresh is None else t_thresh_s(args.t_thresh),
+        controller=DEFAULT_CONTROLLER if args.controller is None else args.controller,
         gmm_path=args.gmm,
         camera_latency_s=args.latency,
         processing_time_s=args.processing,

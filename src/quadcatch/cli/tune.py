@@ -34,6 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--aim", default="center", help="aim preset or x,y,z (default %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="sweep seed")
     p.add_argument("--gmm", default=None, help="reach GMM for --method gmm (default: shipped)")
+    p.add_argument("--controller", default=None,
+                   help="catching controller preset: squeeze (default) or paper")  # fmt: skip
     p.add_argument("--out", type=Path, help="write the sweep as JSON here")
     p.add_argument("--plot", type=Path, help="write the success-vs-t_thresh plot here (PNG)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -55,6 +57,8 @@ def _t_thresh(args: argparse.Namespace) -> int:
     }
     if args.gmm is not None:
         episode["gmm_path"] = args.gmm
+    if args.controller is not None:
+        episode["controller"] = args.controller
 
     def progress(done: int, total: int) -> None:
         if done % 10 == 0 or done == total:

@@ -63,9 +63,11 @@ import mujoco
 import numpy as np
 
 from quadcatch.catching.controller import (
-    T_THRESH_TUNED_S,
+    CONTROLLER_PRESETS,
+    DEFAULT_CONTROLLER,
     CatchController,
-    CatchControllerConfig,
+    controller_config,
+    tuned_t_thresh_s,
 )
 from quadcatch.catching.episode_log import EpisodeLog
 from quadcatch.catching.pipeline import (
@@ -116,7 +118,7 @@ DROPPED_MIN_HELD_TICKS = 20
 
 @dataclass(frozen=True)
 class EpisodeConfig:
-    """One episode's settings (defaults: CONTRACT throws, the paper's controller, oracle).
+    """One episode's settings (defaults: CONTRACT throws, the squeeze controller, oracle).
 
     Attributes:
         method: catch-point method (``plane``, ``min-distance``, ``gmm`` or ``pkg.mod:Class``).
@@ -125,7 +127,11 @@ class EpisodeConfig:
         aim: aim preset (``center``, ``low``, ``left``, ``right``, ``up``) or ``"x,y,z"`` in C.
         object_name: thrown object A–D.
         perception: ``oracle`` (truth through the sensor model) or ``yolo``.
-        t_thresh_s: closing threshold [s] (default: the tuned one; the paper's is 0.15).
+        t_thresh_s: closing threshold [s]; ``None`` = the one tuned for ``controller`` (paper
+            controller 0.10 s, squeeze 0.035 s; the paper's own value is 0.15 s).
+        controller: named catching-controller configuration (``CONTROLLER_PRESETS`` in
+            ``catching/controller.py``: ``paper`` = the seed paper's PD with a step close,
+            ``squeeze`` = the default: late, fast and stiff lateral close).
         processing_time_s: perception processing time [s]; ``None`` = the locator's median.
         camera_latency_s: camera delivery latency [s]; ``None`` = the camera model's default.
         depth_noise_scale: multiplies the sensor model's noise (0 = noise-free depth and pixels).
@@ -155,7 +161,8 @@ class EpisodeConfig:
     aim: str = "center"
     object_name: str = "B"
     perception: str = "oracle"
-    t_thresh_s: float = T_THRESH_TUNED_S
+    t_thresh_s: float | None = None
+    controller: str = DEFAULT_CONTROLLER
     processing_time_s: float | None = None
     camera_latency_s: float | None = None
     depth_noise_scale: float = 1.0
@@ -187,7 +194,13 @@ class EpisodeConfig:
             self.perception in PERCEPTIONS,
             f"unknown perception {self.perception!r}; choose one of {', '.join(PERCEPTIONS)}",
         )
-        require_positive("t_thresh_s", self.t_thresh_s)
+        if self.t_thresh_s is not None:
+            require_positive("t_thresh_s", self.t_thresh_s)
+        require(
+            self.controller in CONTROLLER_PRESETS,
+            f"unknown controller {self.controller!r}; choose one of "
+            f"{', '.join(sorted(CONTROLLER_PRESETS))}",
+        )
         if self.camera_latency_s is not None:
             require_non_negative("camera_latency_s", self.camera_latency_s)
         require_non_negative("depth_noise_scale", self.depth_noise_scale)
@@ -203,6 +216,11 @@ class EpisodeConfig:
             self.start in STARTS, f"start must be one of {', '.join(STARTS)}, got {self.start!r}"
         )
         require_positive("standup_hold_s", self.standup_hold_s)
+
+    @property
+    def t_thresh_value_s(self) -> float:
+        """The closing threshold in effect [s]: ``t_thresh_s``, or the controller's tuned one."""
+        return tuned_t_thresh_s(self.controller) if self.t_thresh_s is None else self.t_thresh_s
 
     def pipeline_config(self) -> PipelineConfig:
         return PipelineConfig(
@@ -513,7 +531,7 @@ def build_pipeline(
             build_throw_start(pcfg.throw_start_speed_m_s, pcfg.throw_start_confirm_pairs),
         )
     controller = CatchController(
-        CatchControllerConfig(t_thresh_s=cfg.t_thresh_s),
+        controller_config(cfg.controller, t_thresh_s=cfg.t_thresh_value_s),
         world.workspace,
         world.kneel_hold_command,
     )
@@ -755,7 +773,7 @@ def _standup_failed(
     return EpisodeResult(
         seed=int(seed), success=False, reason="standup_failed", method=cfg.method,
         predictor=cfg.predictor, object_name=cfg.object_name, aim=cfg.aim,
-        perception=cfg.perception, t_thresh_s=cfg.t_thresh_s, mean_power_w=None,
+        perception=cfg.perception, t_thresh_s=cfg.t_thresh_value_s, mean_power_w=None,
         mean_power_mech_w=None, mean_power_elec_w=None, power_elec_range_w=None,
         power_window_coverage=0.0, target_err_at_close_m=None, target_path_dist_m=None,
         target_time_err_s=None, clip_distance_m=None, t_close_s=None, t_catch_s=None,
@@ -773,6 +791,7 @@ def _log_header(cfg: EpisodeConfig, seed: int, world: World, plan: Any) -> dict[
         "seed": int(seed),
         "episode": to_dict(cfg),
         "pipeline": to_dict(pcfg),
+        "controller": to_dict(controller_config(cfg.controller, t_thresh_s=cfg.t_thresh_value_s)),
         "center_C_m": world.workspace.nominal_center_C.tolist(),
         "ground_z_C_m": ground_z_C(world),
         "gmm": gmm_json(cfg.gmm_path) if cfg.method == "gmm" else None,
@@ -856,7 +875,7 @@ def _result(
         object_name=cfg.object_name,
         aim=cfg.aim,
         perception=cfg.perception,
-        t_thresh_s=cfg.t_thresh_s,
+        t_thresh_s=cfg.t_thresh_value_s,
         mean_power_w=None if power is None else power.mean_power_elec_w,
         mean_power_mech_w=None if power is None else power.mean_power_mech_w,
         mean_power_elec_w=None if power is None else power.mean_power_elec_w,
