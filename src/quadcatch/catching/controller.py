@@ -70,9 +70,11 @@ T_THRESH_PAPER_CONTROLLER_S: float = 0.10
 
 #: The closing threshold of the default ``squeeze`` controller (late, fast, stiff lateral close),
 #: found the same way: ``quadcatch tune t-thresh --method gmm --values 0.02:0.04:0.005 --throws 12
-#: --seed 1`` — 0.020 s 16/36, 0.025 s 25/36, 0.030 s 26/36, 0.035 s 28/36 (Wilson 95 %
-#: [0.62, 0.88], the highest lower bound), 0.040 s 15/36 (docs/catching.md).
-T_THRESH_SQUEEZE_S: float = 0.035
+#: --seed 1`` — 0.020 s 16/36, 0.025 s 25/36, 0.030 s 26/36, 0.035 s 28/36, 0.040 s 15/36; the
+#: two best, on 30 throws per object (the same seed, a superset of those throws): 0.030 s 63/90
+#: (Wilson 95 % [0.60, 0.78]), 0.035 s 58/90 ([0.54, 0.74]) → 0.030 s, also further from the
+#: cliff at 0.040 s (docs/catching.md).
+T_THRESH_SQUEEZE_S: float = 0.03
 
 #: The closing threshold of the default controller (:data:`DEFAULT_CONTROLLER`).
 T_THRESH_TUNED_S: float = T_THRESH_SQUEEZE_S
@@ -183,7 +185,7 @@ class CatchControllerConfig:
 #: Named controller configurations (``EpisodeConfig.controller``, ``--controller``). ``paper``:
 #: the seed paper's law as written (Sec. III-D2) — one Cartesian PD, the gap stepped from
 #: ``y_opened`` to ``y_closed`` at ``t_thresh``, the same gains before and after closing.
-#: ``squeeze``: the same PD until closing; then the feet close late (``t_thresh`` 0.035 s) and fast
+#: ``squeeze``: the same PD until closing; then the feet close late (``t_thresh`` 0.03 s) and fast
 #: with a lateral stiffness of 1500 N/m (x and z keep the paper's 400 N/m), towards the paper's
 #: ``y_closed = 0.01`` m — the feet meet the box's sides when its centre is between them and
 #: squeeze at once, instead of being in its way (early) or closing on it too softly to stop it

@@ -128,7 +128,7 @@ class EpisodeConfig:
         object_name: thrown object A–D.
         perception: ``oracle`` (truth through the sensor model) or ``yolo``.
         t_thresh_s: closing threshold [s]; ``None`` = the one tuned for ``controller`` (paper
-            controller 0.10 s, squeeze 0.035 s; the paper's own value is 0.15 s).
+            controller 0.10 s, squeeze 0.03 s; the paper's own value is 0.15 s).
         controller: named catching-controller configuration (``CONTROLLER_PRESETS`` in
             ``catching/controller.py``: ``paper`` = the seed paper's PD with a step close,
             ``squeeze`` = the default: late, fast and stiff lateral close).
