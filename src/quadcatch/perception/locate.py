@@ -59,9 +59,11 @@ def _training_half_extent() -> tuple[float, float]:
 
 FACE_TO_CENTER_M: Final[float] = _training_half_extent()[0]  # ≈ 0.049 m for A–C
 FACE_OFFSET_SIGMA_M: Final[float] = _training_half_extent()[1]  # ≈ 0.014 m for A–C
-#: Median detect + locate time per frame of the shipped configuration on this project's 2-core
-#: machine [s] (``benchmarks/bench_detector.py``): the pipeline charges it to every measurement.
-YOLO_PROCESSING_TIME_S: Final[float] = 0.010
+#: Detect + locate time per frame of the shipped configuration on this project's 2-core machine
+#: [s], charged by the pipeline to every measurement. ``benchmarks/bench_detector.py`` measured a
+#: median of 17.4 ms (mean 19.3 ms) over two throws at load average 3.9 and 58.8 ms at 4.9 (the
+#: CPU shared with other jobs); 20 ms is the lower-load figure, rounded up.
+YOLO_PROCESSING_TIME_S: Final[float] = 0.020
 
 
 @dataclass(frozen=True)
