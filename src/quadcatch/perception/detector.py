@@ -23,7 +23,7 @@ down-scaling). The locator (:mod:`quadcatch.perception.locate`) uses it once it 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final, Protocol, runtime_checkable
 
@@ -74,6 +74,11 @@ class Detector(Protocol):
         ...
 
 
+def _default_intra_op_threads() -> int:
+    value = os.environ.get("ORT_NUM_THREADS", "")
+    return int(value) if value.isdigit() and int(value) >= 1 else 2
+
+
 @dataclass(frozen=True)
 class DetectorConfig:
     """Settings of :class:`OnnxYoloDetector`.
@@ -87,7 +92,8 @@ class DetectorConfig:
             dynamic one. Both sides multiples of 32.
         crop_hw: size ``(height, width)`` [px] of the full-resolution window of crop mode;
             ``None`` → the same as the input.
-        intra_op_threads: ONNX Runtime intra-op threads (this machine has 2 cores).
+        intra_op_threads: ONNX Runtime intra-op threads; default ``$ORT_NUM_THREADS`` if set
+            (campaign workers set it to 1: one ONNX Runtime thread per worker), else 2.
     """
 
     conf_threshold: float = 0.25
@@ -95,7 +101,7 @@ class DetectorConfig:
     max_detections: int = 10
     input_hw: tuple[int, int] | None = None
     crop_hw: tuple[int, int] | None = None
-    intra_op_threads: int = 2
+    intra_op_threads: int = field(default_factory=_default_intra_op_threads)
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.conf_threshold <= 1.0:
