@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from quadcatch.robot import go1_constants as c
@@ -97,6 +97,10 @@ def test_one_pass_equals_separate_calls() -> None:
     leg=st.sampled_from(c.LEGS),
     q=st.tuples(*(st.floats(float(lo), float(hi)) for lo, hi in zip(LO, HI, strict=True))),
 )
+# found by hypothesis: angles exactly on a limit once picked the other branch or wrapped by 2π
+@example(leg="FL", q=(0.863, 0.3385453890782243, -2.818))
+@example(leg="FR", q=(0.0, -0.686, -2.25))
+@example(leg="FR", q=(0.0, -0.686, -2.0))
 def test_ik_round_trip(leg: str, q: tuple[float, float, float]) -> None:
     """Any foot position produced inside the joint ranges is reachable and IK reproduces it;
     seeded with the true angles it returns them."""

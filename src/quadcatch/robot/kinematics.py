@@ -178,9 +178,9 @@ def inverse_kinematics(
         elif q0 < -math.pi:
             q0 += _TWO_PI
         q1 = math.atan2(-px, -zl) - beta
-        if q1 < lo1:
+        if q1 < lo1 - LIMIT_TOL_RAD:  # on a limit up to rounding: keep it, do not wrap
             q1 += _TWO_PI
-        elif q1 > hi1:
+        elif q1 > hi1 + LIMIT_TOL_RAD:
             q1 -= _TWO_PI
         viol = max(lo0 - q0, 0.0, q0 - hi0) + max(lo1 - q1, 0.0, q1 - hi1)
         if viol <= LIMIT_TOL_RAD:  # on a limit up to rounding: as valid as inside it
