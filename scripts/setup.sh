@@ -22,12 +22,14 @@ hash=$(cat pyproject.toml | sha1sum | cut -c1-12)
 stamp="$VENV/.stamp-$what-$hash"
 [ -f "$stamp" ] && exit 0
 [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
-"$VENV/bin/python" -m pip install -q --upgrade pip >&2
+# This machine kind's pip.conf names local indexes that may be absent: hide only that warning.
+quiet() { "$@" 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; } >&2; }
+quiet "$VENV/bin/python" -m pip install -q --upgrade pip
 case "$what" in
   runtime) extras="" ;;
   dev) extras="[dev,train]" ;;
   *) echo "setup: unknown target $what (runtime|dev)" >&2; exit 2 ;;
 esac
 echo "setup: installing quadcatch$extras into $VENV (first run only)" >&2
-"$VENV/bin/python" -m pip install -q -e ".$extras" >&2
+quiet "$VENV/bin/python" -m pip install -q -e ".$extras"
 touch "$stamp"
