@@ -131,12 +131,12 @@ def load_user_class(path: str, what: str) -> Any:
         obj: Any = importlib.import_module(module_name)
     except ImportError as exc:
         raise InputError(
-            f"{what} {path!r}: cannot import {module_name!r} ({exc}); install it or add its "
-            "folder to PYTHONPATH"
+            f"{what} {path!r}: cannot import module {module_name!r} ({exc}); install it or add "
+            "its folder to PYTHONPATH"
         ) from None
     for part in attr.split("."):
         if not hasattr(obj, part):
-            raise InputError(f"{what} {path!r}: {module_name!r} has no attribute {attr!r}")
+            raise InputError(f"{what} {path!r}: module {module_name!r} has no attribute {attr!r}")
         obj = getattr(obj, part)
     if not callable(obj):
         raise InputError(f"{what} {path!r} is not a class or factory")

@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from quadcatch import __version__
+from quadcatch.catching.pipeline import is_import_path, load_user_class
 from quadcatch.config import require
 from quadcatch.conventions import AIM_PRESETS, OBJECTS
 from quadcatch.errors import ArtifactError, ConfigError, DataError, InputError, QuadcatchError
@@ -101,37 +102,21 @@ WORKER_ENV: dict[str, str] = {
 }
 
 EpisodeFn = Callable[[Mapping[str, Any], int], Mapping[str, Any]]
-_IMPORT_PATH = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
+
+
 _VECTOR = re.compile(r"^\s*[-+0-9.eE]+\s*,\s*[-+0-9.eE]+\s*,\s*[-+0-9.eE]+\s*$")
 
 
 # --- configuration ----------------------------------------------------------------------------
-def is_import_path(name: str) -> bool:
-    """Whether ``name`` looks like ``package.module:Attribute``."""
-    return bool(_IMPORT_PATH.match(name))
-
-
 def load_object(path: str, *, what: str = "object") -> Any:
-    """Import ``package.module:Attribute`` (attribute may be dotted) and return it.
+    """Import ``package.module:Attribute`` (attribute may be dotted) and return it — the same
+    loader the pipeline uses for user methods and predictors
+    (:func:`quadcatch.catching.pipeline.load_user_class`).
 
     Raises:
         InputError: the path is malformed, the module cannot be imported or lacks the attribute.
     """
-    if not is_import_path(path):
-        raise InputError(f"{what} {path!r} is not an import path like mypkg.module:MyClass")
-    module_name, attr = path.split(":", 1)
-    try:
-        obj: Any = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise InputError(
-            f"{what} {path!r}: cannot import module {module_name!r} ({exc}); install it or add "
-            "its folder to PYTHONPATH"
-        ) from None
-    for part in attr.split("."):
-        if not hasattr(obj, part):
-            raise InputError(f"{what} {path!r}: module {module_name!r} has no attribute {attr!r}")
-        obj = getattr(obj, part)
-    return obj
+    return load_user_class(path, what)
 
 
 def _check_method(name: str) -> None:
