@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pyrealsense2 as rs  # the dev extra installs it: a missing one must fail, not skip
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -19,8 +20,6 @@ from quadcatch.perception.camera import (
     deproject_batch,
     project,
 )
-
-rs = pytest.importorskip("pyrealsense2")  # in the dev extra: always present in `make test`
 
 # D455-like colour coefficients (k1, k2, p1, p2, k3) of the magnitude real units report
 COEFFS = (-0.0553, 0.0652, -0.0009, 0.0007, -0.0208)
