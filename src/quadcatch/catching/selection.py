@@ -123,6 +123,20 @@ def _trajectory(pred: Any) -> _Traj | None:
     )
 
 
+def _search(
+    pred: Any, t_now_s: float, h: SearchHorizon
+) -> tuple[_Traj, float, float] | CatchTarget:
+    """The trajectory and its search window [τ_now, τ_end], or a falsy target with its reason
+    (every selector starts here)."""
+    tr = _trajectory(pred)
+    if tr is None:
+        return CatchTarget.none("not_ready")
+    w = _window(tr, t_now_s, h)
+    if isinstance(w, CatchTarget):
+        return w
+    return tr, w[0], w[1]
+
+
 def _window(tr: _Traj, t_now_s: float, h: SearchHorizon) -> tuple[float, float] | CatchTarget:
     """[τ_now, τ_end] of the search, or a falsy target with its reason."""
     tau_now = float(t_now_s) - tr.t0
@@ -239,13 +253,10 @@ class PlaneIntersection:
         )
 
     def select(self, pred: Any, t_now_s: float) -> CatchTarget:
-        tr = _trajectory(pred)
-        if tr is None:
-            return CatchTarget.none("not_ready")
-        w = _window(tr, t_now_s, self.horizon)
-        if isinstance(w, CatchTarget):
-            return w
-        lo, hi = w
+        found = _search(pred, t_now_s, self.horizon)
+        if isinstance(found, CatchTarget):
+            return found
+        tr, lo, hi = found
         tau = (self.x_offset_m - tr.P0[0]) / tr.P1[0]
         if tau < lo:
             return CatchTarget.none("already_past")
@@ -283,13 +294,11 @@ class MinDistanceToCenter:
         self.max_distance_m = max_distance_m
 
     def select(self, pred: Any, t_now_s: float) -> CatchTarget:
-        tr = _trajectory(pred)
-        if tr is None:
-            return CatchTarget.none("not_ready")
-        w = _window(tr, t_now_s, self.horizon)
-        if isinstance(w, CatchTarget):
-            return w
-        tau, q = _min_quadratic_form(tr, self.center_m, np.eye(3), *w)
+        found = _search(pred, t_now_s, self.horizon)
+        if isinstance(found, CatchTarget):
+            return found
+        tr, lo, hi = found
+        tau, q = _min_quadratic_form(tr, self.center_m, np.eye(3), lo, hi)
         d = math.sqrt(q)
         if self.max_distance_m is not None and d > self.max_distance_m:
             return CatchTarget.none("never_in_reach")
@@ -330,13 +339,10 @@ class GmmMaxLikelihood:
             self._precision = np.linalg.inv(gmm.covariances[0])
 
     def select(self, pred: Any, t_now_s: float) -> CatchTarget:
-        tr = _trajectory(pred)
-        if tr is None:
-            return CatchTarget.none("not_ready")
-        w = _window(tr, t_now_s, self.horizon)
-        if isinstance(w, CatchTarget):
-            return w
-        lo, hi = w
+        found = _search(pred, t_now_s, self.horizon)
+        if isinstance(found, CatchTarget):
+            return found
+        tr, lo, hi = found
         if self.gmm.n_components == 1:
             tau, _ = _min_quadratic_form(tr, self.gmm.means[0], self._precision, lo, hi)
             p = tr.at(tau)
