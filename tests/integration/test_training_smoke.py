@@ -50,11 +50,63 @@ def test_one_epoch_train_export_load_run(tmp_path):
     for d in out:
         x1, y1, x2, y2 = d.xyxy
         assert 0 <= x1 <= x2 <= 128 and 0 <= y1 <= y2 <= 96
+    # int8 quantisation of the exported model (in a child process: it imports onnx) loads and runs
+    q8 = tmp_path / "q8.onnx"
+    cmd = [sys.executable, "-m", "quadcatch.cli.main", "detector", "quantize", "--model"]
+    cmd += [result["onnx"], "--data", str(data), "--out", str(q8), "--calib", "3"]
+    cmd += ["--input-hw", "64x96"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240, check=False)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    import onnx
+
+    qm = onnx.load(str(q8))
+    ops = {n.op_type for n in qm.graph.node}
+    assert {"QuantizeLinear", "DequantizeLinear"} <= ops
+    # the detect head's decode stays float: nothing around its DFL softmax is quantised
+    softmax = [n for n in qm.graph.node if n.op_type == "Softmax"]
+    assert softmax
+    producers = {o: n for n in qm.graph.node for o in n.output}
+    for sm in softmax:
+        assert producers[sm.input[0]].op_type != "DequantizeLinear"
+        consumers = [n for n in qm.graph.node if sm.output[0] in n.input]
+        assert consumers and all(n.op_type != "QuantizeLinear" for n in consumers)
+    q_det = OnnxYoloDetector(q8, cfg)
+    assert q_det.dynamic
+    assert len(q_det.detect(rgb)) <= q_det.cfg.max_detections
     # resuming a run that does not exist is refused before ultralytics is imported
     with pytest.raises(InputError, match="nothing to resume"):
         train(TrainConfig(), data / "data.yaml", tmp_path / "runs", name="other", resume=True)
     meta = [json.loads(x) for x in (data / "meta" / "train.jsonl").read_text().splitlines()]
     assert len(meta) == n_train
+
+
+def test_combined_data_yaml_adds_train_splits_keeps_val_test(tmp_path):
+    import yaml
+
+    from quadcatch.perception.dataset import write_data_yaml
+    from quadcatch.perception.training import combined_data_yaml
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    for d in (a, b):
+        (d / "images" / "train").mkdir(parents=True)
+        (d / "images" / "train" / "x.png").write_bytes(b"")
+        write_data_yaml(d)
+    out = yaml.safe_load(combined_data_yaml(a / "data.yaml", [b], tmp_path / "c.yaml").read_text())
+    assert out["train"] == [str(a / "images/train"), str(b / "images/train")]
+    assert out["val"] == str(a / "images/val") and out["test"] == str(a / "images/test")
+    assert out["names"] == {0: "box"}
+    with pytest.raises(InputError, match="no training images"):
+        combined_data_yaml(a / "data.yaml", [tmp_path / "missing"], tmp_path / "d.yaml")
+
+
+def test_quantize_rejects_missing_inputs(tmp_path):
+    from quadcatch.perception.training import quantize_int8
+
+    with pytest.raises(InputError, match="not found"):
+        quantize_int8(tmp_path / "m.onnx", tmp_path, tmp_path / "q.onnx")
+    (tmp_path / "m.onnx").write_bytes(b"")
+    with pytest.raises(InputError, match="no training images"):
+        quantize_int8(tmp_path / "m.onnx", tmp_path, tmp_path / "q.onnx")
 
 
 def test_train_config_rejects_bad_values(tmp_path):
@@ -64,5 +116,9 @@ def test_train_config_rejects_bad_values(tmp_path):
         TrainConfig(model="yolov8n")
     with pytest.raises(ConfigError, match="multiple of 32"):
         TrainConfig(imgsz=100)
+    with pytest.raises(ConfigError, match="hours"):
+        TrainConfig(hours=0)
+    with pytest.raises(ConfigError, match="warmup_epochs"):
+        TrainConfig(warmup_epochs=-1)
     with pytest.raises(InputError, match="dataset yaml"):
         train(TrainConfig(epochs=1), tmp_path / "missing.yaml", tmp_path / "runs")

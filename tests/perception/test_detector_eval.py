@@ -14,6 +14,7 @@ from onnx_fixtures import constant_model, head
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.dataset import write_data_yaml, yolo_line
 from quadcatch.perception.detector_eval import EvalConfig, average_precision, evaluate
+from quadcatch.perception.locate import FACE_OFFSET_RATIO
 
 
 def img(dets, confs, gts, ignore=None):
@@ -68,7 +69,10 @@ def test_evaluate_on_a_hand_made_dataset(tmp_path):
     for sub in ("images/test", "labels/test", "depth/test"):
         (tmp_path / sub).mkdir(parents=True)
     recs = []
-    off = 0.049  # the face: FACE_TO_CENTER_M in front of the centre along the ray (on axis)
+    # the face lies the size model's κ·s in front of the centre along the (on-axis) ray, with
+    # s = sqrt(40·20 px)·z_face/f and z_face = 1.6 − off
+    a = FACE_OFFSET_RATIO * np.sqrt(40.0 * 20.0) / np.sqrt(K.fx * K.fy)
+    off = a * 1.6 / (1.0 + a)
     for i, (kind, label) in enumerate((("box", yolo_line(box, 640, 480)), ("empty", ""))):
         name = f"test_{i:05d}"
         grey = np.full((480, 640, 3), 0 if kind == "box" else 255, np.uint8)

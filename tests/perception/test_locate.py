@@ -14,10 +14,13 @@ from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.detector import Detection
 from quadcatch.perception.frame import Frame
 from quadcatch.perception.locate import (
+    FACE_OFFSET_RATIO,
+    FACE_OFFSET_RATIO_SIGMA,
     FACE_TO_CENTER_M,
     LocatorConfig,
     YoloLocator,
     choose_detection,
+    face_offset_model,
     robust_depth,
 )
 from quadcatch.perception.sensor_model import SensorConfig, SensorModel
@@ -123,15 +126,28 @@ def test_choose_detection_confidence_and_gate():
 
 
 # --- the 3-D answer -----------------------------------------------------------------------------
-def locate_known(pose: CameraPose, c_cam: np.ndarray, off: float = FACE_TO_CENTER_M):
-    """A frame whose detection is centred on the projection of ``c_cam`` and whose depth is that
-    of the point ``off`` in front of the centre along the ray."""
+BOX_PX = 16.0  # the known detection's side
+
+
+def size_model_offset(c_cam: np.ndarray, box_px: float = BOX_PX) -> float:
+    """The size model's offset for a ``box_px`` square around the projection of ``c_cam``:
+    off = κ·box·z_face/f with z_face = c_z·(1 − off/|c|), solved for off."""
+    a = FACE_OFFSET_RATIO * box_px * c_cam[2] / np.sqrt(K.fx * K.fy)
+    return float(a / (1.0 + a / np.linalg.norm(c_cam)))
+
+
+def locate_known(pose: CameraPose, c_cam: np.ndarray, off: float | None = None):
+    """A frame whose detection (a ``BOX_PX`` square) is centred on the projection of ``c_cam``
+    and whose depth is that of the point ``off`` (default: the size model's) in front of the
+    centre along the ray."""
+    if off is None:
+        off = size_model_offset(c_cam)
     u, v = project(K, c_cam)
     p_face = c_cam * (1.0 - off / np.linalg.norm(c_cam))
     depth = np.zeros((480, 640), np.float32)
     cu, cv = u + 0.5, v + 0.5  # continuous image coordinates of the detection centre
     depth[int(cv) - 6 : int(cv) + 7, int(cu) - 6 : int(cu) + 7] = p_face[2]
-    det = Detection((cu - 8, cv - 8, cu + 8, cv + 8), 0.9)
+    det = Detection(_square((cu, cv), BOX_PX), 0.9)
     return frame_with(depth, pose), FakeDetector([det])
 
 
@@ -156,18 +172,55 @@ def test_locate_recovers_the_centre_through_pose_and_face_offset(tilt_deg):
     assert abs(vecs[:, -1] @ ray) > 0.99
 
 
-def test_face_offset_default_is_the_training_objects_mean_half_extent():
+def test_face_offset_ratio_is_the_monte_carlo_of_the_training_objects():
+    kappa, sigma = face_offset_model()
+    assert kappa == pytest.approx(FACE_OFFSET_RATIO, abs=2e-3)
+    assert sigma == pytest.approx(FACE_OFFSET_RATIO_SIGMA, abs=2e-3)
+    # the ratio hardly depends on the proportions: the unseen D gets nearly A–C's κ
+    assert face_offset_model(("D",))[0] == pytest.approx(kappa, abs=0.01)
+
+
+def test_constant_face_offset_is_the_training_objects_mean_half_extent():
     halves = [s / 2 for n in ("A", "B", "C") for s in OBJECTS[n].size_m]
     assert pytest.approx(np.mean(halves)) == FACE_TO_CENTER_M
-    # without the correction the point sits on the face, that far in front of the centre
     pose = CameraPose.from_tilt(0.0)
     c_cam = np.array([0.0, 0.0, 2.0])
-    frame, det = locate_known(pose, c_cam)
+    frame, det = locate_known(pose, c_cam, off=FACE_TO_CENTER_M)
     sensor = SensorModel(SensorConfig(enabled=False))
-    m = YoloLocator(det, sensor, LocatorConfig(face_to_center_m=0)).locate(frame)
+    m = YoloLocator(det, sensor, LocatorConfig(face_offset="constant")).locate(frame)
+    assert m.p_C_m is not None
+    np.testing.assert_allclose(m.p_C_m, pose.to_C(c_cam), atol=2e-6)
+    # without the correction the point sits on the face, that far in front of the centre
+    cfg = LocatorConfig(face_offset="constant", face_to_center_m=0)
+    m = YoloLocator(det, sensor, cfg).locate(frame)
     assert m.p_C_m is not None
     err = np.linalg.norm(m.p_C_m - pose.to_C(c_cam))
     assert err == pytest.approx(FACE_TO_CENTER_M, abs=1e-6)
+
+
+@pytest.mark.parametrize("box_px", [8.0, 16.0, 40.0])
+def test_size_model_offset_scales_with_the_apparent_size(box_px):
+    pose = CameraPose.from_tilt(0.0)
+    c_cam = np.array([0.1, 0.05, 1.5])
+    frame, det = locate_known(pose, c_cam, off=0.0)  # depth on the centre itself
+    det.dets = [Detection(_square(d.center_uv, box_px), d.confidence) for d in det.dets]
+    sensor = SensorModel(SensorConfig(enabled=False))
+    m = YoloLocator(det, sensor).locate(frame)
+    assert m.ok and m.p_C_m is not None
+    expected = FACE_OFFSET_RATIO * box_px * c_cam[2] / np.sqrt(K.fx * K.fy)
+    assert m.extra["face_offset_m"] == pytest.approx(expected, rel=1e-6)
+    err = np.linalg.norm(m.p_C_m - pose.to_C(c_cam))
+    assert err == pytest.approx(expected, abs=1e-5)
+
+
+def _square(center_uv: tuple[float, float], side: float) -> tuple[float, float, float, float]:
+    cu, cv = center_uv
+    return (cu - side / 2, cv - side / 2, cu + side / 2, cv + side / 2)
+
+
+def test_face_offset_config_is_checked():
+    with pytest.raises(ConfigError, match="face_offset"):
+        LocatorConfig(face_offset="mean")
 
 
 def test_locate_rejections_carry_reasons():

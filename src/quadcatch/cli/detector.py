@@ -33,8 +33,29 @@ def register(sub: Any) -> None:
         "a local .pt.",
     )
     t.add_argument("--data", required=True, help="dataset folder or its data.yaml")
+    t.add_argument(
+        "--add-train",
+        nargs="+",
+        default=[],
+        metavar="DIR",
+        help="more dataset folders whose train splits are added (val/test stay --data's)",
+    )
     t.add_argument("--model", default="yolov8n.yaml", help="yolov8n.yaml, yolov8s.yaml or a .pt")
     t.add_argument("--epochs", type=int, default=100, help="epochs (paper: 100)")
+    t.add_argument(
+        "--hours",
+        type=float,
+        default=None,
+        help="wall-clock budget [h]: ultralytics re-plans the epochs after the first to fit it",
+    )
+    t.add_argument("--lr0", type=float, default=0.002, help="initial learning rate (paper 0.002)")
+    t.add_argument(
+        "--warmup-epochs", type=float, default=3.0, help="learning-rate warm-up (default 3)"
+    )
+    t.add_argument(
+        "--close-mosaic", type=int, default=10, help="last epochs without mosaic (default 10)"
+    )
+    t.add_argument("--cache", action="store_true", help="keep decoded training images in RAM")
     t.add_argument("--imgsz", type=int, default=320, help="training size [px] (default 320)")
     t.add_argument("--batch", type=int, default=16, help="batch size (default 16)")
     t.add_argument(
@@ -51,6 +72,22 @@ def register(sub: Any) -> None:
     t.add_argument("--resume", action="store_true", help="continue an interrupted run")
     t.add_argument("--json", action="store_true", help="print the result as one JSON object")
     t.set_defaults(func=_train)
+
+    q = dsub.add_parser(
+        "quantize",
+        help="static int8 quantisation of an exported detector ([train] extra)",
+        description="Quantise an exported ONNX detector to int8 (ONNX Runtime, QDQ, per-channel "
+        "weights), calibrated on a dataset's training images; the detect head's decode stays "
+        "float. About 1.9x faster on a CPU with AVX-512 VNNI.",
+    )
+    q.add_argument("--model", required=True, help="float ONNX model (from `detector train`)")
+    q.add_argument("--data", required=True, help="dataset folder whose train images calibrate")
+    q.add_argument("--out", required=True, help="where to write the int8 model")
+    q.add_argument("--calib", type=int, default=100, help="calibration images (default 100)")
+    q.add_argument(
+        "--input-hw", type=_hw, default=(256, 320), help="calibration input HxW (default 256x320)"
+    )
+    q.set_defaults(func=_quantize)
 
     e = dsub.add_parser(
         "eval",
@@ -86,9 +123,20 @@ def _train(args: argparse.Namespace) -> int:
         seed=args.seed,
         threads=args.threads,
         export_hw=args.export_hw,
+        hours=args.hours,
+        lr0=args.lr0,
+        warmup_epochs=args.warmup_epochs,
+        close_mosaic=args.close_mosaic,
+        cache=args.cache,
     )
     res = train(
-        cfg, data_yaml, args.project, name=args.name, resume=args.resume, onnx_out=args.onnx_out
+        cfg,
+        data_yaml,
+        args.project,
+        name=args.name,
+        resume=args.resume,
+        onnx_out=args.onnx_out,
+        extra_train=args.add_train,
     )
     out = {
         "run_dir": str(res.run_dir),
@@ -103,6 +151,14 @@ def _train(args: argparse.Namespace) -> int:
     else:
         for k, v in out.items():
             log(f"{k}: {v}")
+    return 0
+
+
+def _quantize(args: argparse.Namespace) -> int:
+    from quadcatch.perception.training import quantize_int8
+
+    out = quantize_int8(args.model, args.data, args.out, n_calib=args.calib, input_hw=args.input_hw)
+    log(f"int8 model written: {out} ({out.stat().st_size / 1e6:.1f} MB)")
     return 0
 
 

@@ -20,10 +20,17 @@ Per frame (:meth:`YoloLocator.locate`):
    convention, −0.5 px) and the depth are deprojected (librealsense-exact, the paper's Sec. III-B2
    equations for a tilted camera) and moved to C with the frame's camera pose at capture.
 5. **Front face → centre.** Depth sees the object's front face; the centre lies farther along the
-   viewing ray by ``face_to_center_m`` — by default the mean half-extent of the training objects
-   A–C (CONTRACT sizes; nothing is tuned on D).
+   viewing ray. By default (``face_offset="size"``) the offset scales with the object's apparent
+   size ``s = sqrt(w·h)·z/f`` measured from the box: ``κ·s`` with κ = :data:`FACE_OFFSET_RATIO`,
+   the ratio of the median central-region depth's distance to the centre over ``s`` for
+   uniformly random orientations of the *training* objects A–C (:func:`face_offset_model`,
+   CONTRACT sizes). The ratio barely depends on the box's proportions (A–C and D: 0.32–0.33), so
+   an unseen object of another size gets its own offset — nothing is tuned on D. A fixed offset
+   (``face_offset="constant"``, ``face_to_center_m``, A–C's mean half-extent 0.049 m) would put
+   D's centre ≈ 1.3 cm too far.
 6. **Covariance** from the one sensor model (:meth:`SensorModel.covariance_C`: depth noise along
-   the ray, pixel jitter) plus the face-offset uncertainty ``face_offset_sigma_m`` along the ray.
+   the ray, pixel jitter) plus the face-offset uncertainty along the ray (``κ_σ·s``, the spread
+   of the Monte Carlo's ratio, or ``face_offset_sigma_m``).
 
 The measurement becomes usable at the frame's delivery time plus the locator's processing time;
 the pipeline adds :attr:`YoloLocator.processing_time_s` (the benchmark's median) to
@@ -59,6 +66,62 @@ def _training_half_extent() -> tuple[float, float]:
 
 FACE_TO_CENTER_M: Final[float] = _training_half_extent()[0]  # ≈ 0.049 m for A–C
 FACE_OFFSET_SIGMA_M: Final[float] = _training_half_extent()[1]  # ≈ 0.014 m for A–C
+
+
+def face_offset_model(
+    objects: tuple[str, ...] = TRAINING_OBJECTS,
+    n_orientations: int = 2000,
+    grid: int = 9,
+    central_fraction: float = 0.5,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """κ and κ_σ of the size-scaled face → centre offset, by Monte Carlo over orientations.
+
+    For each object and uniformly random orientation (scipy's ``Rotation.random``), the box is
+    seen along the optical axis (orthographic: the object is small against its distance): the
+    apparent size is ``s = sqrt(w·h)`` of its projected extent, and the measured face depth is
+    the median over a ``grid × grid`` raster of rays in the central ``central_fraction`` of that
+    extent (what :func:`robust_depth` takes) of the ray–box entry depths (slab test). κ is the
+    least-squares ratio offset ≈ κ·s through the origin over all samples, κ_σ the spread of
+    offset/s around it.
+
+    Returns:
+        ``(kappa, kappa_sigma)``; for A–C ≈ (0.321, 0.107) (:data:`FACE_OFFSET_RATIO`).
+    """
+    from scipy.spatial.transform import Rotation
+
+    rots = Rotation.random(n_orientations, random_state=seed).as_matrix()  # box → camera
+    g = (np.arange(grid) + 0.5) / grid - 0.5
+    gx, gy = (a.ravel() for a in np.meshgrid(g, g))
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    offs, sizes = [], []
+    for name in objects:
+        half = 0.5 * np.asarray(OBJECTS[name].size_m)
+        corners = np.einsum("nij,kj->nki", rots, signs * half)
+        lo, hi = corners[:, :, :2].min(axis=1), corners[:, :, :2].max(axis=1)
+        ext, mid = hi - lo, 0.5 * (lo + hi)
+        start = -10.0  # ray origins this far in front of the centre [m]
+        ox = mid[:, 0, None] + central_fraction * ext[:, 0, None] * gx[None]
+        oy = mid[:, 1, None] + central_fraction * ext[:, 1, None] * gy[None]
+        origin = np.stack([ox, oy, np.full_like(ox, start)], axis=-1)
+        to_box = rots.transpose(0, 2, 1)
+        o_b = np.einsum("nij,nmj->nmi", to_box, origin)
+        d_b = to_box[:, :, 2][:, None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = (-half - o_b) / d_b, (half - o_b) / d_b
+        t_in = np.fmin(t1, t2).max(axis=-1)
+        t_out = np.fmax(t1, t2).min(axis=-1)
+        z_face = np.where(t_out >= t_in, t_in + start, np.nan)  # entry depth, centre at z = 0
+        offs.append(-np.nanmedian(z_face, axis=1))
+        sizes.append(np.sqrt(ext[:, 0] * ext[:, 1]))
+    off, size = np.concatenate(offs), np.concatenate(sizes)
+    kappa = float(off @ size / (size @ size))
+    return kappa, float(np.std(off / size - kappa))
+
+
+#: κ, κ_σ of :func:`face_offset_model` for A–C (tests/perception/test_locate.py recomputes them)
+FACE_OFFSET_RATIO: Final[float] = 0.321
+FACE_OFFSET_RATIO_SIGMA: Final[float] = 0.107
 #: Detect + locate time per frame of the shipped configuration on this project's 2-core machine
 #: [s], charged by the pipeline to every measurement. ``benchmarks/bench_detector.py`` measured a
 #: median of 17.4 ms (mean 19.3 ms) over two throws at load average 3.9 and 58.8 ms at 4.9 (the
@@ -75,7 +138,10 @@ class LocatorConfig:
             quarter of its area).
         min_depth_px: fewest valid depth pixels for a measurement.
         depth_band_m: after the first median, pixels farther than this from it are dropped [m].
-        face_to_center_m: front face → centre offset along the ray [m].
+        face_offset: ``"size"`` (offset κ·s from the box's apparent size s) or ``"constant"``.
+        face_offset_ratio: κ of the size model.
+        face_offset_ratio_sigma: κ_σ: the size model's offset uncertainty is κ_σ·s.
+        face_to_center_m: the constant model's front face → centre offset along the ray [m].
         face_offset_sigma_m: its uncertainty [m] (added to the covariance along the ray).
         gate_px: gate radius around the predicted pixel [px] (plus ``gate_box_factor`` × size).
         gate_box_factor: gate growth with the detection's size [box sizes].
@@ -90,6 +156,9 @@ class LocatorConfig:
     central_fraction: float = 0.5
     min_depth_px: int = 3
     depth_band_m: float = 0.15
+    face_offset: str = "size"
+    face_offset_ratio: float = FACE_OFFSET_RATIO
+    face_offset_ratio_sigma: float = FACE_OFFSET_RATIO_SIGMA
     face_to_center_m: float = FACE_TO_CENTER_M
     face_offset_sigma_m: float = FACE_OFFSET_SIGMA_M
     gate_px: float = 40.0
@@ -106,12 +175,17 @@ class LocatorConfig:
         )
         require(self.min_depth_px >= 1, f"min_depth_px must be ≥ 1, got {self.min_depth_px}")
         require_positive("depth_band_m", self.depth_band_m)
+        require(
+            self.face_offset in ("size", "constant"),
+            f"face_offset must be 'size' or 'constant', got {self.face_offset!r}",
+        )
+        require_non_negative("face_offset_ratio", self.face_offset_ratio)
+        require_non_negative("face_offset_ratio_sigma", self.face_offset_ratio_sigma)
         require_non_negative("face_to_center_m", self.face_to_center_m)
         require_non_negative("face_offset_sigma_m", self.face_offset_sigma_m)
         require_positive("gate_px", self.gate_px)
         require_non_negative("gate_box_factor", self.gate_box_factor)
         require(self.track_max_gap_frames >= 1, "track_max_gap_frames must be ≥ 1")
-        require(0.0 < self.crop_max_fill <= 1.0, "crop_max_fill must be in (0, 1]")
         require(0.0 < self.crop_max_fill <= 1.0, "crop_max_fill must be in (0, 1]")
 
 
@@ -264,6 +338,15 @@ class YoloLocator:
                 return dets, pred_uv, True
         return self.detector.detect(frame.rgb), pred_uv, False
 
+    def face_offset(self, det: Detection, depth_m: float, K: Intrinsics) -> tuple[float, float]:
+        """Front face → centre offset along the ray and its σ [m] (module docstring, step 5)."""
+        cfg = self.cfg
+        if cfg.face_offset == "constant":
+            return cfg.face_to_center_m, cfg.face_offset_sigma_m
+        w_px, h_px = det.size_wh
+        size_m = math.sqrt(max(w_px, 0.0) * max(h_px, 0.0)) * depth_m / math.sqrt(K.fx * K.fy)
+        return cfg.face_offset_ratio * size_m, cfg.face_offset_ratio_sigma * size_m
+
     def locate(self, frame: Frame) -> Measurement:
         """Locate the object in one frame; rejects (never raises) with a reason."""
         t_start = time.perf_counter()
@@ -298,9 +381,10 @@ class YoloLocator:
             return reject(exc.reason)
         ray = p_face - pose.p_C_cam
         ray /= np.linalg.norm(ray)
-        p_C = p_face + cfg.face_to_center_m * ray
+        offset_m, offset_sigma_m = self.face_offset(det, depth, K)
+        p_C = p_face + offset_m * ray
         cov = self.sensor.covariance_C(p_C, pose, K)
-        cov = cov + cfg.face_offset_sigma_m**2 * np.outer(ray, ray)
+        cov = cov + offset_sigma_m**2 * np.outer(ray, ray)
         self._track.append((frame.index, u, v))
         del self._track[:-2]
         self._last_size_px = float(max(det.size_wh))
@@ -315,6 +399,7 @@ class YoloLocator:
             confidence=det.confidence,
             extra={
                 "depth_m": float(depth),
+                "face_offset_m": float(offset_m),
                 "n_depth_px": float(n_px),
                 "n_detections": float(len(dets)),
                 "crop": float(cropped),

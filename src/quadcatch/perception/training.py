@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 import shutil
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,6 +56,11 @@ class TrainConfig:
         mosaic: probability of ultralytics' mosaic augmentation.
         scale: random scale gain ± (covers the full-frame and full-resolution-crop scales).
         close_mosaic: last epochs trained without mosaic.
+        warmup_epochs: ultralytics' learning-rate warm-up [epochs] (fewer when continuing from a
+            trained checkpoint, whose features a long warm-up at a high rate would first undo).
+        hours: wall-clock budget [h]; when set, ultralytics re-plans the epochs (and the
+            learning-rate schedule) after the first one so that the run fits it.
+        cache: keep the decoded training images in RAM (saves the PNG decode every epoch).
         patience: early-stop patience [epochs].
         seed: training seed (ultralytics ``deterministic`` mode).
         workers: data-loader workers (0: in the main process; 2-core machine).
@@ -77,6 +83,9 @@ class TrainConfig:
     mosaic: float = 1.0
     scale: float = 0.5
     close_mosaic: int = 10
+    warmup_epochs: float = 3.0
+    hours: float | None = None
+    cache: bool = False
     patience: int = 100
     seed: int = 0
     workers: int = 0
@@ -96,6 +105,10 @@ class TrainConfig:
             raise ConfigError(f"nbs must be ≥ batch ({self.batch}), got {self.nbs}")
         if self.lr0 <= 0:
             raise ConfigError(f"lr0 must be > 0, got {self.lr0}")
+        if self.hours is not None and self.hours <= 0:
+            raise ConfigError(f"hours must be > 0 when given, got {self.hours}")
+        if self.warmup_epochs < 0:
+            raise ConfigError(f"warmup_epochs must be ≥ 0, got {self.warmup_epochs}")
         if not 0.0 <= self.fliplr <= 1.0:
             raise ConfigError(f"fliplr must be a probability, got {self.fliplr}")
         if self.threads < 1:
@@ -146,6 +159,17 @@ def import_ultralytics() -> Any:
     return ultralytics
 
 
+def _use_threads(n: int) -> None:
+    """Make torch train on ``n`` threads. ultralytics' device selection resets torch to its
+    ``NUM_THREADS`` = min(8, cpu_count − 1) — one thread on a 2-core machine, half of it idle —
+    so that value is set as well."""
+    import torch
+    import ultralytics.utils.torch_utils as torch_utils
+
+    torch_utils.NUM_THREADS = n  # read by select_device() at train time
+    torch.set_num_threads(n)
+
+
 def _train_args(cfg: TrainConfig, data_yaml: Path, project: Path, name: str) -> dict[str, Any]:
     args: dict[str, Any] = {
         "data": str(data_yaml),
@@ -161,6 +185,8 @@ def _train_args(cfg: TrainConfig, data_yaml: Path, project: Path, name: str) -> 
         "mosaic": cfg.mosaic,
         "scale": cfg.scale,
         "close_mosaic": cfg.close_mosaic,
+        "warmup_epochs": cfg.warmup_epochs,
+        "cache": "ram" if cfg.cache else False,
         "patience": cfg.patience,
         "seed": cfg.seed,
         "deterministic": True,
@@ -175,8 +201,57 @@ def _train_args(cfg: TrainConfig, data_yaml: Path, project: Path, name: str) -> 
         "save_period": -1,  # last.pt is still written after every epoch (that is what resumes)
         "verbose": True,
     }
+    if cfg.hours is not None:
+        args["time"] = cfg.hours
     args.update(cfg.extra)
     return args
+
+
+def combined_data_yaml(
+    data_yaml: str | os.PathLike[str],
+    extra_train: Sequence[str | os.PathLike[str]],
+    out_path: str | os.PathLike[str],
+) -> Path:
+    """A dataset yaml whose training images are those of ``data_yaml`` plus the ``train`` splits
+    of further datasets (e.g. rendered in parallel with other seeds); val and test stay those of
+    ``data_yaml``, so that metrics remain comparable between runs.
+
+    Raises:
+        InputError: a dataset folder or its training images are missing.
+    """
+    import yaml
+
+    base = Path(data_yaml)
+    spec = yaml.safe_load(base.read_text())
+    if not isinstance(spec, dict) or "train" not in spec:
+        raise InputError(f"{base} is not a YOLO dataset yaml (no 'train' entry)")
+    root = Path(spec.get("path") or base.parent)
+    if not root.is_absolute():
+        root = (base.parent / root).resolve()
+
+    def absolute(v: str) -> str:
+        return str(Path(v) if Path(v).is_absolute() else root / v)
+
+    trains = spec["train"] if isinstance(spec["train"], list) else [spec["train"]]
+    train_dirs = [absolute(v) for v in trains]
+    for d in extra_train:
+        img = Path(d).resolve() / "images" / "train"
+        if not img.is_dir() or not any(img.iterdir()):
+            raise InputError(
+                f"{d} has no training images ({img}); make it with "
+                "`quadcatch dataset make --out DIR --split-fractions 1,0,0`"
+            )
+        train_dirs.append(str(img))
+    out = dict(spec)
+    out["path"] = str(root)
+    out["train"] = train_dirs
+    for split in ("val", "test"):
+        if spec.get(split):
+            out[split] = absolute(spec[split])
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    out_path.write_text(yaml.safe_dump(out, sort_keys=False))
+    return out_path
 
 
 def export_onnx(pt_path: Path, out_path: Path, export_hw: tuple[int, int], dynamic: bool) -> Path:
@@ -196,6 +271,111 @@ def export_onnx(pt_path: Path, out_path: Path, export_hw: tuple[int, int], dynam
     out_path.parent.mkdir(parents=True, exist_ok=True)
     if Path(exported).resolve() != out_path.resolve():
         shutil.copyfile(exported, out_path)
+    return out_path
+
+
+def _detect_head_prefix(model: Any) -> str | None:
+    """The node-name prefix of the detect head (the last ``/model.N/`` module), e.g.
+    ``/model.22/`` for YOLOv8n/s."""
+    import re
+
+    idx = [int(m.group(1)) for n in model.graph.node if (m := re.match(r"/model\.(\d+)/", n.name))]
+    return f"/model.{max(idx)}/" if idx else None
+
+
+def quantize_int8(
+    model_path: str | os.PathLike[str],
+    data_dir: str | os.PathLike[str],
+    out_path: str | os.PathLike[str],
+    *,
+    n_calib: int = 100,
+    input_hw: tuple[int, int] = (256, 320),
+) -> Path:
+    """Static int8 quantisation of an exported detector with ONNX Runtime's quantizer.
+
+    QDQ format, per-channel int8 weights and uint8 activations, MinMax calibration on
+    ``n_calib`` evenly spaced *training* images of ``data_dir`` (objects A–C; nothing of D),
+    letterboxed to ``input_hw`` as the detector feeds them. The detect head's decode — every
+    non-Conv node of the last module (the distribution-focal-loss softmax, anchor arithmetic,
+    concatenations) and its ``dfl`` expectation conv — stays in float: box coordinates in
+    pixels do not survive an 8-bit scale.
+    The result keeps the dynamic input axes. On this project's AVX-512-VNNI CPU the int8 model
+    runs ≈ 1.9× faster than the float one (``benchmarks/bench_detector.py``).
+
+    Raises:
+        InputError: the model or the dataset's training images are missing.
+        ModelError: the ``onnx`` package (the [train] extra) is not installed.
+    """
+    import tempfile
+
+    import imageio.v3 as iio
+    import numpy as np
+
+    from quadcatch.perception.detector import letterbox
+
+    model_path, out_path = Path(model_path), Path(out_path)
+    if not model_path.is_file():
+        raise InputError(
+            f"model {model_path} not found; export one with `quadcatch detector train`"
+        )
+    if n_calib < 1:
+        raise ConfigError(f"n_calib must be ≥ 1, got {n_calib}")
+    files = sorted((Path(data_dir) / "images" / "train").glob("*.png"))
+    if not files:
+        raise InputError(
+            f"{data_dir} has no training images to calibrate on (images/train/*.png); "
+            "make a dataset with `quadcatch dataset make`"
+        )
+    picks = [files[i] for i in np.linspace(0, len(files) - 1, min(n_calib, len(files))).astype(int)]
+    try:
+        import onnx
+        from onnxruntime.quantization import (
+            CalibrationDataReader,
+            QuantFormat,
+            QuantType,
+            quantize_static,
+        )
+        from onnxruntime.quantization.shape_inference import quant_pre_process
+    except ImportError as exc:
+        raise ModelError(f"{TRAIN_EXTRA_HINT} ({exc})") from exc
+
+    model = onnx.load(str(model_path))
+    input_name = model.graph.input[0].name
+    head = _detect_head_prefix(model)
+    exclude = [
+        n.name
+        for n in model.graph.node
+        if head
+        and n.name.startswith(head)
+        and (n.op_type != "Conv" or n.name.startswith(f"{head}dfl/"))
+    ]
+
+    class _Images(CalibrationDataReader):
+        def __init__(self) -> None:
+            self._it = iter(picks)
+
+        def get_next(self) -> dict[str, np.ndarray] | None:
+            f = next(self._it, None)
+            if f is None:
+                return None
+            img, _ = letterbox(np.asarray(iio.imread(f))[..., :3], input_hw)
+            x = img.astype(np.float32).transpose(2, 0, 1)[None] / 255.0
+            return {input_name: np.ascontiguousarray(x)}
+
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        pre = Path(tmp) / "pre.onnx"
+        quant_pre_process(str(model_path), str(pre), skip_symbolic_shape=True)
+        quantize_static(
+            str(pre),
+            str(out_path),
+            _Images(),
+            quant_format=QuantFormat.QDQ,
+            activation_type=QuantType.QUInt8,
+            weight_type=QuantType.QInt8,
+            per_channel=True,
+            nodes_to_exclude=exclude,
+        )
     return out_path
 
 
@@ -230,6 +410,7 @@ def train(
     name: str = "train",
     resume: bool = False,
     onnx_out: str | os.PathLike[str] | None = None,
+    extra_train: Sequence[str | os.PathLike[str]] = (),
 ) -> TrainResult:
     """Fine-tune on a YOLO-format dataset and export the best checkpoint to ONNX.
 
@@ -240,6 +421,8 @@ def train(
         name: run name.
         resume: continue ``out_dir/name/weights/last.pt`` (an interrupted run).
         onnx_out: where to copy the exported model (default ``out_dir/name/weights/best.onnx``).
+        extra_train: further dataset folders whose ``train`` splits are added
+            (:func:`combined_data_yaml`, written to ``out_dir/name/data.yaml``).
 
     Raises:
         InputError: the dataset yaml or the checkpoint to resume is missing.
@@ -256,14 +439,14 @@ def train(
     if resume and not last.is_file():
         raise InputError(f"nothing to resume: {last} does not exist; start without --resume")
     ul = import_ultralytics()
-    import torch
-
-    torch.set_num_threads(cfg.threads)
+    _use_threads(cfg.threads)
     t0 = time.perf_counter()
     if resume:
         model = ul.YOLO(str(last))
         model.train(resume=True, workers=cfg.workers, device="cpu", plots=False)
     else:
+        if extra_train:
+            data_yaml = combined_data_yaml(data_yaml, extra_train, run_dir / "data.yaml")
         model = ul.YOLO(cfg.model)
         model.train(**_train_args(cfg, data_yaml.resolve(), project, name))
     seconds = time.perf_counter() - t0
