@@ -13,7 +13,12 @@ from onnx_fixtures import constant_model, head
 
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.dataset import write_data_yaml, yolo_line
-from quadcatch.perception.detector_eval import EvalConfig, average_precision, evaluate
+from quadcatch.perception.detector_eval import (
+    EvalConfig,
+    average_precision,
+    evaluate,
+    format_report,
+)
 from quadcatch.perception.locate import FACE_OFFSET_RATIO
 
 
@@ -99,6 +104,11 @@ def test_evaluate_on_a_hand_made_dataset(tmp_path):
     res = evaluate(tmp_path, model, EvalConfig(threads=1))
     assert res["n_images"] == 2 and res["n_objects"] == 1 and res["n_empty"] == 1
     assert res["map50"] == pytest.approx(0.5)  # one TP after a more confident FP
+    # the box is 20×10 px in the input (≥ 12 px): its top box is the label itself
+    assert res["top_iou70_large"] == 1.0 and res["n_top_iou_large"] == 1
+    report = format_report(res)
+    assert "mAP@50 0.500" in report
+    assert "IoU ≥ 0.7 (objects ≥ 12 px, whole frame) 1.000 of 1" in report
     assert res["recall_by_range"] == {"1.5-2.0": 1.0}
     assert res["false_positive_rate_empty"] == 1.0
     assert res["loc_err_median_m"] == pytest.approx(0.0, abs=2e-3)  # 1 mm depth quantisation

@@ -8,6 +8,9 @@ Metrics (``quadcatch detector eval``):
 * ``map50_large`` — AP@50 counting only objects at least ``large_px`` (12 px) in the model's
   input (size = √(w·h) of the labelled box times the letterbox scale). Smaller objects are
   *ignored* as COCO's area ranges do: a detection matching one is neither true nor false.
+* ``top_iou70_large`` — share of the objects at least ``large_px`` in the model input whose most
+  confident box at the operating threshold (what the locator takes without a prediction) has
+  IoU ≥ 0.7 with the label (issue 6's per-frame criterion, over a whole split);
 * ``recall_by_range`` — share of labelled objects detected (IoU ≥ 0.5) at the operating
   confidence threshold, per camera-to-object distance bin; ``recall_by_range_crop`` the same with
   the detector's full-resolution crop mode centred on the object's projected true centre (what
@@ -197,6 +200,7 @@ def evaluate(
     reasons: dict[str, int] = {}
     latencies: list[float] = []
     locate_ms: list[float] = []
+    top_iou: list[float] = []
     n_empty = n_empty_fp = 0
     for rec in records:
         rgb, depth = _load_frame(data, rec)
@@ -221,6 +225,8 @@ def evaluate(
         key = _range_bin(float(dist)) if dist is not None else None
         oxy = np.array([d.xyxy for d in ops]).reshape(-1, 4)
         hit = bool(len(ops) and box_iou(gt[:1], oxy).max() >= 0.5)
+        if sizes[0] >= cfg.large_px:  # what the locator takes without a prediction: the top box
+            top_iou.append(float(box_iou(gt[:1], oxy[:1])[0, 0]) if len(ops) else 0.0)
         if key is not None:
             hits.setdefault(key, []).append(hit)
         K = Intrinsics(**rec["intrinsics"])
@@ -281,6 +287,8 @@ def evaluate(
         "map50": _num(map50),
         "map50_95": _num(map50_95),
         "map50_large": _num(map50_large),
+        "top_iou70_large": (float(np.mean(np.asarray(top_iou) >= 0.7)) if top_iou else None),
+        "n_top_iou_large": len(top_iou),
         "recall_by_range": _rates(hits),
         "recall_by_range_crop": _rates(hits_crop),
         "n_by_range": {k: len(v) for k, v in sorted(hits.items())},
@@ -312,20 +320,29 @@ def _replace(cfg: DetectorConfig, **kw: Any) -> DetectorConfig:
 
 def format_report(res: dict[str, Any]) -> str:
     """Human-readable summary of :func:`evaluate`'s result."""
+
+    def f(x: Any, nd: int = 3) -> str:
+        return "—" if x is None else f"{x:.{nd}f}"
+
+    def d(m: dict[str, float], nd: int = 2) -> str:
+        return ", ".join(f"{k} m {v:.{nd}f}" for k, v in m.items()) or "—"
+
     lines = [
         f"{res['model']} on {res['data']} [{res['split']}], input {res['input_hw']}, "
         f"conf ≥ {res['conf_threshold']}",
         f"  images {res['n_images']} (objects {res['n_objects']}, ≥ 12 px "
         f"{res['n_objects_large']}, empty {res['n_empty']})",
-        f"  mAP@50 {res['map50']}  mAP@50-95 {res['map50_95']}  mAP@50 (≥ 12 px) "
-        f"{res['map50_large']}",
-        f"  recall by range   {res['recall_by_range']}",
-        f"  recall, crop mode {res['recall_by_range_crop']}",
-        f"  location error median {res['loc_err_median_m']} m (1–2.5 m: "
-        f"{res['loc_err_median_1_2p5_m']} m), by range {res['loc_err_by_range_m']}",
+        f"  mAP@50 {f(res['map50'])}  mAP@50-95 {f(res['map50_95'])}  mAP@50 (≥ 12 px) "
+        f"{f(res['map50_large'])}",
+        f"  top box IoU ≥ 0.7 (objects ≥ 12 px, whole frame) {f(res['top_iou70_large'])} of "
+        f"{res['n_top_iou_large']}",
+        f"  recall by range   {d(res['recall_by_range'])}",
+        f"  recall, crop mode {d(res['recall_by_range_crop'])}",
+        f"  location error median {f(res['loc_err_median_m'])} m (1–2.5 m: "
+        f"{f(res['loc_err_median_1_2p5_m'])} m), by range {d(res['loc_err_by_range_m'], 3)}",
         f"  rejections {res['locate_rejections']}, false positives on empty frames "
-        f"{res['false_positive_rate_empty']}",
-        f"  latency: detect {res['latency_ms_median']:.1f} ms, locate "
-        f"{res['locate_ms_median']} ms (medians)",
+        f"{f(res['false_positive_rate_empty'], 2)}",
+        f"  latency: detect {f(res['latency_ms_median'], 1)} ms, locate "
+        f"{f(res['locate_ms_median'], 1)} ms (medians)",
     ]
     return "\n".join(lines)
