@@ -8,7 +8,11 @@ search a full-resolution window around the predicted pixel once the object has b
 prints per configuration: the median and mean detect + locate time per frame [ms], the share of
 frames with the object visible that gave a measurement, and the median 3-D error [m].
 
-    .venv/bin/python benchmarks/bench_detector.py [--model FILE] [--throws 4] [--json]
+    .venv/bin/python benchmarks/bench_detector.py [--model FILE] [--float-model FILE]
+                                                 [--throws 4] [--json]
+
+``--model`` is the shipped int8 model, ``--float-model`` the float model it was quantised from
+(``quadcatch detector quantize``); configurations name which one they run.
 """
 
 from __future__ import annotations
@@ -25,19 +29,31 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 
 from quadcatch.perception.dataset_render import TEST_BACKGROUNDS, RenderConfig, ThrowScene
-from quadcatch.perception.detector import DetectorConfig, OnnxYoloDetector, shipped_model_path
+from quadcatch.perception.detector import (
+    DetectorConfig,
+    OnnxYoloDetector,
+    float_model_path,
+    shipped_model_path,
+)
 from quadcatch.perception.frame import Frame
 from quadcatch.perception.locate import LocatorConfig, YoloLocator
 from quadcatch.perception.sensor_model import SensorConfig, SensorModel
 
-# name → (whole-frame input HxW, crop window HxW or None = never crop, ONNX Runtime threads)
-CONFIGS: dict[str, tuple[tuple[int, int], tuple[int, int] | None, int]] = {
-    "full 256x320 (no crop)": ((256, 320), None, 2),
-    "full 480x640 (no crop)": ((480, 640), None, 2),
-    "full 192x256 (no crop)": ((192, 256), None, 2),
-    "full 256x320 + crop 256x320 [shipped]": ((256, 320), (256, 320), 2),
-    "full 256x320 + crop 160x160": ((256, 320), (160, 160), 2),
-    "shipped, 1 thread": ((256, 320), (256, 320), 1),
+# name → (model "int8"/"float", whole-frame input HxW, crop window HxW or None = never crop,
+# ONNX Runtime threads)
+Config = tuple[str, tuple[int, int], tuple[int, int] | None, int]
+SHIPPED = "int8 full 256x320 + crop 192x256 [shipped]"
+CONFIGS: dict[str, Config] = {
+    SHIPPED: ("int8", (256, 320), (192, 256), 2),
+    "int8 full 256x320 + crop 256x320": ("int8", (256, 320), (256, 320), 2),
+    "int8 full 256x320 (no crop)": ("int8", (256, 320), None, 2),
+    "int8 full 480x640 (no crop)": ("int8", (480, 640), None, 2),
+    "int8 full 256x320 + crop 256x320, 1 thread": ("int8", (256, 320), (256, 320), 1),
+    "int8 full 256x320 + crop 192x256, 1 thread": ("int8", (256, 320), (192, 256), 1),
+    "float full 256x320 + crop 256x320": ("float", (256, 320), (256, 320), 2),
+    "float full 256x320 (no crop)": ("float", (256, 320), None, 2),
+    "float full 192x256 (no crop)": ("float", (192, 256), None, 2),
+    "float full 480x640 (no crop)": ("float", (480, 640), None, 2),
 }
 
 
@@ -72,12 +88,14 @@ def render_throws(n: int, seed: int) -> list[list[tuple[Frame, bool]]]:
     return throws
 
 
-def run(model: Path, throws: list[list[tuple[Frame, bool]]]) -> dict[str, dict[str, float]]:
+def run(
+    models: dict[str, Path], throws: list[list[tuple[Frame, bool]]]
+) -> dict[str, dict[str, float]]:
     sensor = SensorModel(SensorConfig(enabled=False))
     out: dict[str, dict[str, float]] = {}
-    for name, (input_hw, crop_hw, threads) in CONFIGS.items():
+    for name, (kind, input_hw, crop_hw, threads) in CONFIGS.items():
         det = OnnxYoloDetector(
-            model,
+            models[kind],
             DetectorConfig(input_hw=input_hw, crop_hw=crop_hw, intra_op_threads=threads),
         )
         loc = YoloLocator(det, sensor, LocatorConfig(use_crop=crop_hw is not None))
@@ -108,7 +126,8 @@ def run(model: Path, throws: list[list[tuple[Frame, bool]]]) -> dict[str, dict[s
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--model", default=str(shipped_model_path()))
+    ap.add_argument("--model", default=str(shipped_model_path()), help="int8 model")
+    ap.add_argument("--float-model", default=str(float_model_path()), help="float model")
     ap.add_argument("--throws", type=int, default=4)
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--json", action="store_true")
@@ -117,15 +136,16 @@ def main() -> int:
     throws = render_throws(args.throws, args.seed)
     print(f"rendered {sum(len(t) for t in throws)} frames in {time.perf_counter() - t0:.0f} s "
           f"(load average {os.getloadavg()[0]:.1f})", file=sys.stderr)  # fmt: skip
-    res = run(Path(args.model), throws)
+    res = run({"int8": Path(args.model), "float": Path(args.float_model)}, throws)
     if args.json:
-        print(json.dumps(res))
+        meta = {"load_average_1min": os.getloadavg()[0], "throws": args.throws, "seed": args.seed}
+        print(json.dumps({**meta, "shipped": SHIPPED, "configs": res}))
         return 0
-    print(f"{'configuration':42s} {'median ms':>9s} {'mean ms':>8s} {'located':>8s} {'err m':>7s}")
-    base = res["full 256x320 + crop 256x320 [shipped]"]["mean_ms"]
+    print(f"{'configuration':44s} {'median ms':>9s} {'mean ms':>8s} {'located':>8s} {'err m':>7s}")
+    base = res[SHIPPED]["mean_ms"]
     for name, r in res.items():
         print(
-            f"{name:42s} {r['median_ms']:9.1f} {r['mean_ms']:8.1f} {r['located_share']:8.2f} "
+            f"{name:44s} {r['median_ms']:9.1f} {r['mean_ms']:8.1f} {r['located_share']:8.2f} "
             f"{r['loc_err_median_m']:7.3f}   ×{r['mean_ms'] / base:.2f} of shipped"
         )
     return 0

@@ -46,17 +46,21 @@ class FrameRecorder:
 def episodes():
     rec = FrameRecorder()
     results = []
-    for seed, obj in ((9101, "D"), (9102, "B")):
+    for seed, obj in ((9101, "D"), (9102, "B"), (9103, "D"), (9104, "C")):
         cfg = EpisodeConfig(perception="yolo", object_name=obj, method="plane", max_time_s=1.4)
         results.append(run_episode(cfg, seed, observer=rec))
     return rec.frames, results
 
 
-# Issue 6's target is IoU >= 0.7 on >= 95 % of such frames. The shipped model does not reach it
-# yet (66.7 % of 21 frames, see perception/models/TRAINING.md): the issue stays open. This test
-# guards the level the shipped model does reach, so that a worse model cannot replace it.
-IOU_TARGET_FRACTION_ISSUE = 0.95
-IOU_FLOOR_FRACTION_SHIPPED = 0.60
+# Issue 6's criterion: IoU >= 0.7 on >= 95 % of the frames where the object is >= 12 px in the
+# model input, for the most confident box of the whole frame (what the locator takes before it
+# has a prediction). These are the simulator's own episodes (its default scene); on the
+# dataset's held-out backgrounds the same share is lower (quadcatch detector eval's
+# top_iou70_large, perception/models/TRAINING.md). The shipped model reaches 94.2 % of these
+# 52 frames (49/52), short of the issue's 95 %; this test guards that level (floor 90 %), so
+# that a worse model cannot replace it, and does not claim the target.
+IOU_TARGET_FRACTION = 0.95
+IOU_FLOOR_FRACTION_SHIPPED = 0.90
 
 
 def test_shipped_detector_boxes_on_fresh_frames(episodes):
@@ -75,12 +79,9 @@ def test_shipped_detector_boxes_on_fresh_frames(episodes):
         dets = det.detect(rgb)
         # the locator takes the most confident detection (no prediction yet): judge that one
         ious.append(float(box_iou(truth, np.array([dets[0].xyxy]))[0, 0]) if dets else 0.0)
-    assert len(ious) >= 15, f"only {len(ious)} frames with the object ≥ {LARGE_PX} px"
+    assert len(ious) >= 30, f"only {len(ious)} frames with the object ≥ {LARGE_PX} px"
     good = np.mean(np.asarray(ious) >= 0.7)
-    print(
-        f"IoU >= 0.7 on {good:.1%} of {len(ious)} frames "
-        f"(issue target {IOU_TARGET_FRACTION_ISSUE:.0%})"
-    )
+    print(f"IoU >= 0.7 on {good:.1%} of {len(ious)} frames (target {IOU_TARGET_FRACTION:.0%})")
     assert good >= IOU_FLOOR_FRACTION_SHIPPED, (
         f"IoU ≥ 0.7 on {good:.1%} of {len(ious)} frames: {np.round(ious, 2)}"
     )

@@ -16,6 +16,7 @@ from quadcatch.perception.detector import (
     Detection,
     DetectorConfig,
     OnnxYoloDetector,
+    _resize_bilinear_general,
     box_iou,
     decode_yolov8,
     letterbox,
@@ -103,6 +104,20 @@ def test_resize_bilinear_constant_and_identity():
     down = resize_bilinear(img, (3, 4)).astype(float)
     blocks = img.astype(float).reshape(3, 2, 4, 2, 3).mean(axis=(1, 3))
     assert np.abs(down - blocks).max() <= 0.5 + 1e-9
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(1, 24),
+    st.integers(1, 24),
+    st.sampled_from([1, 3]),
+    st.integers(0, 2**32 - 1),
+)
+def test_resize_fast_2x_path_is_bit_identical_to_bilinear(h2, w2, channels, seed):
+    img = np.random.default_rng(seed).integers(0, 256, (2 * h2, 2 * w2, channels), np.uint8)
+    fast = resize_bilinear(img, (h2, w2))
+    assert fast.dtype == np.uint8 and fast.shape == (h2, w2, channels)
+    np.testing.assert_array_equal(fast, _resize_bilinear_general(img, (h2, w2)))
 
 
 # --- the ONNX Runtime path ----------------------------------------------------------------------

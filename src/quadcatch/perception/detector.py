@@ -34,9 +34,11 @@ from quadcatch.errors import ArtifactError, ConfigError, InputError
 LETTERBOX_PAD_VALUE: Final[int] = 114  # ultralytics' grey padding
 STRIDE_PX: Final[int] = 32  # YOLOv8's largest stride: input sides must be multiples of it
 #: The shipped model's input (height, width): a 640×480 frame letterboxed to 320×240, padded to
-#: 256 (multiples of 32); the crop window keeps the same size (docs/detector.md has the numbers).
+#: 256 (multiples of 32); once the object is found, a 192×256 full-resolution window around it
+#: (the object twice as large as in the whole frame, 0.6× the pixels: benchmarks/bench_detector.py
+#: measured the same located share and error as a 256×320 window at 0.78× the mean time).
 SHIPPED_INPUT_HW: Final[tuple[int, int]] = (256, 320)
-SHIPPED_CROP_HW: Final[tuple[int, int]] = (256, 320)
+SHIPPED_CROP_HW: Final[tuple[int, int]] = (192, 256)
 
 
 @dataclass(frozen=True)
@@ -158,11 +160,30 @@ def check_rgb(rgb: Any) -> np.ndarray:
 
 def resize_bilinear(img: np.ndarray, out_hw: tuple[int, int]) -> np.ndarray:
     """Bilinear resize of an ``(H, W, C)`` uint8 image (pixel centres aligned, like OpenCV's
-    ``INTER_LINEAR``), in numpy so that the runtime needs no OpenCV."""
+    ``INTER_LINEAR``), in numpy so that the runtime needs no OpenCV.
+
+    An exact 2× reduction (640×480 → 320×240, the shipped whole-frame input) samples every
+    output pixel half-way between two input pixels on both axes, so bilinear interpolation *is*
+    the mean of each 2×2 block; that case is computed as an integer block sum, bit-identical to
+    the general path (tested) and ≈ 6× faster (8 ms → 1.3 ms per 640×480 frame here).
+    """
     h, w = img.shape[:2]
     oh, ow = out_hw
     if (oh, ow) == (h, w):
         return img
+    if h == 2 * oh and w == 2 * ow:
+        rows = img[0::2].astype(np.uint16)
+        rows += img[1::2]
+        s = rows[:, 0::2] + rows[:, 1::2]
+        s += 2
+        s >>= 2
+        return s.astype(np.uint8)
+    return _resize_bilinear_general(img, out_hw)
+
+
+def _resize_bilinear_general(img: np.ndarray, out_hw: tuple[int, int]) -> np.ndarray:
+    h, w = img.shape[:2]
+    oh, ow = out_hw
     ys = (np.arange(oh) + 0.5) * (h / oh) - 0.5
     xs = (np.arange(ow) + 0.5) * (w / ow) - 0.5
     ys = np.clip(ys, 0, h - 1)
@@ -393,7 +414,12 @@ class OnnxYoloDetector:
 
 
 def shipped_model_path() -> Path:
-    """The ONNX model shipped in :mod:`quadcatch.perception.models`."""
+    """The shipped ONNX model (int8, ``models/TRAINING.md``), in ``quadcatch/perception/models``."""
+    return Path(__file__).resolve().parent / "models" / "quadcatch_yolov8n_int8.onnx"
+
+
+def float_model_path() -> Path:
+    """The float model the shipped one was quantised from (``quadcatch detector quantize``)."""
     return Path(__file__).resolve().parent / "models" / "quadcatch_yolov8n.onnx"
 
 

@@ -40,6 +40,7 @@ from quadcatch.errors import InputError
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.dataset import DEPTH_SCALE_M, parse_yolo_labels, read_meta
 from quadcatch.perception.detector import (
+    SHIPPED_CROP_HW,
     DetectorConfig,
     OnnxYoloDetector,
     box_iou,
@@ -59,6 +60,8 @@ class EvalConfig:
     Attributes:
         split: dataset split evaluated.
         input_hw: model input (height, width) for a dynamic model; ``None`` → the shipped one.
+        crop_hw: crop window of ``recall_by_range_crop`` for a dynamic model (default the
+            shipped one); a model with a fixed input crops at that input.
         conf_threshold: operating threshold (recall, false positives, location); ``None`` →
             :class:`DetectorConfig`'s default.
         sensor_noise: corrupt the stored true depth with the sensor model before locating.
@@ -69,6 +72,7 @@ class EvalConfig:
 
     split: str = "test"
     input_hw: tuple[int, int] | None = None
+    crop_hw: tuple[int, int] | None = SHIPPED_CROP_HW
     conf_threshold: float | None = None
     sensor_noise: bool = False
     seed: int = 0
@@ -187,6 +191,8 @@ def evaluate(
     op_conf = cfg.conf_threshold if cfg.conf_threshold is not None else base.conf_threshold
     det_all = OnnxYoloDetector(model, _replace(base, conf_threshold=0.001, max_detections=100))
     det_op = OnnxYoloDetector(model, _replace(base, conf_threshold=op_conf))
+    if det_op.dynamic and cfg.crop_hw is not None:
+        det_op = OnnxYoloDetector(model, _replace(det_op.cfg, crop_hw=cfg.crop_hw))
     sensor = SensorModel(SensorConfig(enabled=cfg.sensor_noise))
     locator = YoloLocator(det_op, sensor)
     rng = np.random.default_rng(cfg.seed)

@@ -123,10 +123,10 @@ def face_offset_model(
 FACE_OFFSET_RATIO: Final[float] = 0.321
 FACE_OFFSET_RATIO_SIGMA: Final[float] = 0.107
 #: Detect + locate time per frame of the shipped configuration on this project's 2-core machine
-#: [s], charged by the pipeline to every measurement. ``benchmarks/bench_detector.py`` measured a
-#: median of 17.4 ms (mean 19.3 ms) over two throws at load average 3.9 and 58.8 ms at 4.9 (the
-#: CPU shared with other jobs); 20 ms is the lower-load figure, rounded up.
-YOLO_PROCESSING_TIME_S: Final[float] = 0.020
+#: [s], charged by the pipeline to every measurement. ``benchmarks/bench_detector.py`` measured
+#: the int8 model with the 192×256 crop at a median of 8.0 ms, mean 8.6 ms over four throws
+#: (perception/models/TRAINING.md); 10 ms leaves a margin for a loaded CPU.
+YOLO_PROCESSING_TIME_S: Final[float] = 0.010
 
 
 @dataclass(frozen=True)
