@@ -220,6 +220,14 @@ def letterbox(rgb: np.ndarray, input_hw: tuple[int, int]) -> tuple[np.ndarray, L
     return out, Letterbox(scale=nw / w, pad_x=float(left), pad_y=float(top))
 
 
+def to_input_tensor(img: np.ndarray) -> np.ndarray:
+    """An ``(H, W, 3)`` uint8 network input → the ``(1, 3, H, W)`` float32 tensor in [0, 1] that
+    YOLOv8's ONNX export takes (inference and int8 calibration feed it alike)."""
+    x = np.ascontiguousarray(img.transpose(2, 0, 1)[None], dtype=np.float32)
+    x *= 1.0 / 255.0
+    return x
+
+
 def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """IoU of every box in ``a (N, 4)`` with every box in ``b (M, 4)``, xyxy → ``(N, M)``."""
     a = np.asarray(a, dtype=np.float64).reshape(-1, 4)
@@ -357,9 +365,7 @@ class OnnxYoloDetector:
 
     # --- inference --------------------------------------------------------------------------
     def _run(self, img: np.ndarray) -> np.ndarray:
-        x = np.ascontiguousarray(img.transpose(2, 0, 1)[None], dtype=np.float32)
-        x *= 1.0 / 255.0
-        out = self.session.run(None, {self._input_name: x})[0]
+        out = self.session.run(None, {self._input_name: to_input_tensor(img)})[0]
         return np.asarray(out)
 
     def _boxes(self, img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

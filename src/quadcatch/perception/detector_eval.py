@@ -190,9 +190,9 @@ def evaluate(
     base = DetectorConfig(intra_op_threads=cfg.threads, input_hw=cfg.input_hw)
     op_conf = cfg.conf_threshold if cfg.conf_threshold is not None else base.conf_threshold
     det_all = OnnxYoloDetector(model, _replace(base, conf_threshold=0.001, max_detections=100))
-    det_op = OnnxYoloDetector(model, _replace(base, conf_threshold=op_conf))
-    if det_op.dynamic and cfg.crop_hw is not None:
-        det_op = OnnxYoloDetector(model, _replace(det_op.cfg, crop_hw=cfg.crop_hw))
+    # a fixed-input model crops at its input; a dynamic one at the configured window
+    crop_hw = cfg.crop_hw if det_all.dynamic else None
+    det_op = OnnxYoloDetector(model, _replace(base, conf_threshold=op_conf, crop_hw=crop_hw))
     sensor = SensorModel(SensorConfig(enabled=cfg.sensor_noise))
     locator = YoloLocator(det_op, sensor)
     rng = np.random.default_rng(cfg.seed)

@@ -94,6 +94,8 @@ def face_offset_model(
     g = (np.arange(grid) + 0.5) / grid - 0.5
     gx, gy = (a.ravel() for a in np.meshgrid(g, g))
     signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    to_box = rots.transpose(0, 2, 1)
+    d_b = to_box[:, :, 2][:, None, :]  # the optical axis in each box frame
     offs, sizes = [], []
     for name in objects:
         half = 0.5 * np.asarray(OBJECTS[name].size_m)
@@ -104,9 +106,7 @@ def face_offset_model(
         ox = mid[:, 0, None] + central_fraction * ext[:, 0, None] * gx[None]
         oy = mid[:, 1, None] + central_fraction * ext[:, 1, None] * gy[None]
         origin = np.stack([ox, oy, np.full_like(ox, start)], axis=-1)
-        to_box = rots.transpose(0, 2, 1)
         o_b = np.einsum("nij,nmj->nmi", to_box, origin)
-        d_b = to_box[:, :, 2][:, None, :]
         with np.errstate(divide="ignore", invalid="ignore"):
             t1, t2 = (-half - o_b) / d_b, (half - o_b) / d_b
         t_in = np.fmin(t1, t2).max(axis=-1)

@@ -311,7 +311,7 @@ def quantize_int8(
     import imageio.v3 as iio
     import numpy as np
 
-    from quadcatch.perception.detector import letterbox
+    from quadcatch.perception.detector import letterbox, to_input_tensor
 
     model_path, out_path = Path(model_path), Path(out_path)
     if not model_path.is_file():
@@ -359,8 +359,7 @@ def quantize_int8(
             if f is None:
                 return None
             img, _ = letterbox(np.asarray(iio.imread(f))[..., :3], input_hw)
-            x = img.astype(np.float32).transpose(2, 0, 1)[None] / 255.0
-            return {input_name: np.ascontiguousarray(x)}
+            return {input_name: to_input_tensor(img)}
 
     out_path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
