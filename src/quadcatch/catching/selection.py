@@ -314,7 +314,7 @@ class GmmMaxLikelihood:
         min_logpdf: a best log-likelihood below this is ``"never_in_reach"`` (``None``: no
             limit).
         n_dense: samples of the dense search (several components).
-        n_refine: samples per refinement pass around each of the best local maxima.
+        n_refine: samples per refinement pass around each candidate peak.
     """
 
     name = "gmm"
@@ -325,7 +325,7 @@ class GmmMaxLikelihood:
         horizon: SearchHorizon | None = None,
         min_logpdf: float | None = None,
         n_dense: int = 48,
-        n_refine: int = 24,
+        n_refine: int = 12,
     ):
         require(n_dense >= 8 and n_refine >= 4, "n_dense must be ≥ 8 and n_refine ≥ 4")
         self.gmm = gmm
@@ -355,11 +355,16 @@ class GmmMaxLikelihood:
         return CatchTarget(p, float(tr.t0 + tau), None, lp)
 
     def _search(self, tr: _Traj, lo: float, hi: float) -> tuple[float, float]:
-        """(τ*, log-likelihood there): the better of the best refined sample and the parabolic
-        vertex beside it.
+        """(τ*, log-likelihood there) for several components.
 
         The mixture is evaluated along the parabola through each component's Mahalanobis
-        quartic (:meth:`ReachGmm.quartics_along`), exact and cheaper than forming points."""
+        quartic (:meth:`ReachGmm.quartics_along`), exact and cheaper than forming points:
+        ``lp(τ) = logsumexp_k(c_k − ½ q_k(τ))``. The candidates are the dense samples' local
+        maxima (ends included) and each component's own peak along the path (:meth:`_peak`,
+        exact), so that a peak narrower than the dense step is not missed. *Every* candidate is
+        refined on a grid a dense step either side (vectorised; keeping only the best two could
+        leave both on one peak and miss a neighbouring, slightly higher one), and the best
+        refined sample is polished by :meth:`_newton`."""
         Q, log_norm = self.gmm.quartics_along(tr.P0, tr.P1, tr.P2)
         Qh = -0.5 * Q
 
@@ -372,30 +377,73 @@ class GmmMaxLikelihood:
 
         taus = lo + (hi - lo) * self._u_dense
         lp = lp_at(taus)
-        # the best two local maxima (ends included) are refined, bracketed by their neighbours
         is_max = np.ones(lp.shape, dtype=bool)
         is_max[1:] &= lp[1:] >= lp[:-1]
         is_max[:-1] &= lp[:-1] >= lp[1:]
-        idx = np.flatnonzero(is_max)
-        idx = idx[np.argsort(lp[idx])[::-1][:2]]
+        qh = Qh.T.tolist()
+        top = np.concatenate([taus[is_max], [self._peak(c, lo, hi) for c in qh]])
         step = (hi - lo) / (self.n_dense - 1)
-        a = np.maximum(taus[idx] - step, lo)
-        b = np.minimum(taus[idx] + step, hi)
+        a = np.maximum(top - step, lo)
+        b = np.minimum(top + step, hi)
         grid = a[:, None] + (b - a)[:, None] * self._u_refine[None, :]
         vals = lp_at(grid)
-        k, j = np.unravel_index(int(np.argmax(vals)), vals.shape)
-        best_t, best_lp = float(grid[k, j]), float(vals[k, j])
-        # parabolic vertex through the best refined sample and its neighbours (bounded to them)
-        if 0 < j < self.n_refine - 1:
-            y0, y1, y2 = (float(v) for v in vals[k, j - 1 : j + 2])
-            den = y0 - 2 * y1 + y2
-            if den < 0:
-                h = float(grid[k, 1] - grid[k, 0])
-                vertex = best_t + min(h, max(-h, 0.5 * h * (y0 - y2) / den))
-                v_lp = float(lp_at(np.array([vertex]))[0])
-                if v_lp > best_lp:
-                    return vertex, v_lp
-        return best_t, best_lp
+        k, j = (int(v) for v in np.unravel_index(int(np.argmax(vals)), vals.shape))
+        # Newton may leave the refined window: its best sample can sit on the window's edge
+        t = float(grid[k, j])
+        h = float(grid[k, 1] - grid[k, 0])
+        return self._newton(qh, log_norm.tolist(), t, max(lo, t - 2 * h), min(hi, t + 2 * h))
+
+    @staticmethod
+    def _peak(c: list[float], lo: float, hi: float) -> float:
+        """argmax over [lo, hi] of one component's −½ q(τ) = Σ c_p τ^p, exactly: a real root of
+        its cubic derivative or an end."""
+        ts = [lo, hi]
+        ts += [r for r in _real_roots_cubic(4 * c[4], 3 * c[3], 2 * c[2], c[1]) if lo < r < hi]
+        vals = [c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * c[4]))) for t in ts]
+        return ts[vals.index(max(vals))]
+
+    @staticmethod
+    def _newton(
+        qh: list[list[float]], log_norm: list[float], t: float, t_lo: float, t_hi: float
+    ) -> tuple[float, float]:
+        """Safeguarded Newton on lp'(τ) = 0 inside [t_lo, t_hi] from the best refined sample.
+
+        With a_k = −½ q_k'(τ), b_k = −½ q_k''(τ) and responsibilities r_k:
+        lp' = Σ r_k a_k and lp'' = Σ r_k (a_k² + b_k) − lp'². A step is kept only if it raises
+        lp, so the result is never worse than the sample; plain floats, since K is small and
+        numpy's per-call overhead would dominate."""
+
+        def lp_g_h(t: float) -> tuple[float, float, float]:
+            comps, a_s, b_s = [], [], []
+            for (c0, c1, c2, c3, c4), ln in zip(qh, log_norm, strict=True):
+                comps.append(ln + c0 + t * (c1 + t * (c2 + t * (c3 + t * c4))))
+                a_s.append(c1 + t * (2 * c2 + t * (3 * c3 + t * 4 * c4)))
+                b_s.append(2 * c2 + t * (6 * c3 + t * 12 * c4))
+            mx = max(comps)
+            es = [math.exp(c - mx) for c in comps]
+            tot = sum(es)
+            g = sum(e * a for e, a in zip(es, a_s, strict=True)) / tot
+            h = sum(e * (a * a + b) for e, a, b in zip(es, a_s, b_s, strict=True)) / tot - g * g
+            return mx + math.log(tot), g, h
+
+        best_lp, g, h = lp_g_h(t)
+        for _ in range(6):
+            # Newton where concave, else half-way towards the bracket's end uphill
+            t_new = t - g / h if h < 0 else 0.5 * (t + (t_hi if g > 0 else t_lo))
+            t_new = min(t_hi, max(t_lo, t_new))
+            lp_new, g_new, h_new = lp_g_h(t_new)
+            for _ in range(4):  # backtrack an overshooting step
+                if lp_new > best_lp:
+                    break
+                t_new = 0.5 * (t + t_new)
+                lp_new, g_new, h_new = lp_g_h(t_new)
+            if lp_new <= best_lp:
+                break
+            if abs(t_new - t) < 1e-12:
+                t, best_lp = t_new, lp_new
+                break
+            t, best_lp, g, h = t_new, lp_new, g_new, h_new
+        return t, best_lp
 
 
 def make_selector(
