@@ -12,9 +12,12 @@ VENV="${VENV:-.venv}"
 
 # System library: pyrealsense2 needs libusb-1.0 (Debian: libusb-1.0-0).
 if [ "$what" = dev ] && ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then
-  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  # `env` makes the variable an argument: after "$SUDO" expands to nothing (as root), a bare
+  # VAR=value word would be taken as the command's name.
+  SUDO=(); [ "$(id -u)" -ne 0 ] && SUDO=(sudo)
   echo "setup: installing libusb-1.0-0 (needed by pyrealsense2)" >&2
-  $SUDO apt-get update -qq >&2 && $SUDO DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0 >&2 \
+  "${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq >&2 \
+    && "${SUDO[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libusb-1.0-0 >&2 \
     || { echo "setup: could not install libusb-1.0-0; install it with: sudo apt-get install libusb-1.0-0" >&2; exit 2; }
 fi
 
