@@ -73,6 +73,28 @@ def test_one_epoch_train_export_load_run(tmp_path):
     q_det = OnnxYoloDetector(q8, cfg)
     assert q_det.dynamic
     assert len(q_det.detect(rgb)) <= q_det.cfg.max_detections
+    # the float export turns back into a trainable checkpoint computing what the ONNX model does
+    ck = tmp_path / "ck.pt"
+    cmd = [sys.executable, "-m", "quadcatch.cli.main", "detector", "checkpoint", "--model"]
+    cmd += [result["onnx"], "--data", str(data), "--out", str(ck), "--calib", "4", "--json"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240, check=False)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    check = json.loads(proc.stdout)
+    assert check["tensors"] > 100  # every convolution's weight and bias of yolov8n
+    assert check["max_abs_diff"] <= 1e-4 * max(1.0, check["max_abs"])
+    # ... which `detector train --model` fine-tunes
+    cmd = [sys.executable, "-m", "quadcatch.cli.main", "detector", "train", "--data", str(data)]
+    cmd += ["--model", str(ck), "--epochs", "1", "--imgsz", "64", "--batch", "4", "--threads"]
+    cmd += ["1", "--export-hw", "64x96", "--project", str(tmp_path / "runs"), "--name", "ft"]
+    cmd += ["--json"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240, check=False)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert json.loads(proc.stdout)["epochs_done"] == 1
+    # the int8 model cannot be turned back: its weights are rounded
+    cmd = [sys.executable, "-m", "quadcatch.cli.main", "detector", "checkpoint", "--model"]
+    cmd += [str(q8), "--data", str(data), "--out", str(tmp_path / "q.pt")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=240, check=False)
+    assert proc.returncode != 0 and "quantised" in proc.stderr
     # resuming a run that does not exist is refused before ultralytics is imported
     with pytest.raises(InputError, match="nothing to resume"):
         train(TrainConfig(), data / "data.yaml", tmp_path / "runs", name="other", resume=True)

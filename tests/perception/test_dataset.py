@@ -12,6 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from quadcatch.conventions import OBJECTS
 from quadcatch.errors import ConfigError, DataError, InputError
 from quadcatch.perception.camera import Intrinsics
 from quadcatch.perception.dataset import (
@@ -102,6 +103,25 @@ def test_background_families_are_disjoint_and_render():
         assert img.shape == (32, 32, 3) and img.dtype == np.uint8
     with pytest.raises(ValueError, match="unknown background family"):
         procedural_texture("marble", rng)
+
+
+def test_camouflage_dresses_the_thrower_in_the_object_colour_in_training_scenes_only(monkeypatch):
+    import quadcatch.perception.dataset_render as dr
+
+    cfg = dr.RenderConfig(width=64, height=48)
+
+    def scene(fam: str, fraction: float) -> dr.SceneConfig:
+        monkeypatch.setattr(dr, "CAMOUFLAGE_FRACTION", fraction)
+        s = dr.ThrowScene(cfg, np.random.default_rng(11), "B", fam)
+        s.close()
+        return s.scene_cfg
+
+    camo = scene("clouds", 1.0)
+    rgba = camo.object_rgba if camo.object_rgba is not None else OBJECTS["B"].rgba
+    obj = np.asarray(rgba[:3])
+    assert np.abs(np.asarray(camo.shirt_rgb) - obj).max() < 0.25
+    # held-out test scenes never draw it, so the test split is what it was before it existed
+    assert scene("rings", 1.0) == scene("rings", 0.0)
 
 
 def test_dataset_config_errors():

@@ -89,6 +89,24 @@ def register(sub: Any) -> None:
     )
     q.set_defaults(func=_quantize)
 
+    k = dsub.add_parser(
+        "checkpoint",
+        help="turn an exported float ONNX detector back into a trainable .pt ([train] extra)",
+        description="Rebuild an ultralytics checkpoint from a float ONNX export (e.g. the shipped "
+        "quadcatch_yolov8n.onnx) so that `detector train --model OUT.pt` fine-tunes it: the "
+        "fused Conv-BatchNorm pairs get their BatchNorm back from channel statistics over a "
+        "dataset's training images. The checkpoint's eval output equals the ONNX model's.",
+    )
+    k.add_argument("--model", required=True, help="float ONNX model (not the int8 one)")
+    k.add_argument("--data", required=True, help="dataset folder whose train images calibrate")
+    k.add_argument("--out", required=True, help="where to write the .pt checkpoint")
+    k.add_argument(
+        "--model-yaml", default="yolov8n.yaml", help="the architecture (default yolov8n.yaml)"
+    )
+    k.add_argument("--calib", type=int, default=64, help="calibration images (default 64)")
+    k.add_argument("--json", action="store_true", help="print the check as one JSON object")
+    k.set_defaults(func=_checkpoint)
+
     e = dsub.add_parser(
         "eval",
         help="mAP, recall by range, localisation error and latency on a dataset's test split",
@@ -159,6 +177,21 @@ def _quantize(args: argparse.Namespace) -> int:
 
     out = quantize_int8(args.model, args.data, args.out, n_calib=args.calib, input_hw=args.input_hw)
     log(f"int8 model written: {out} ({out.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
+
+def _checkpoint(args: argparse.Namespace) -> int:
+    from quadcatch.perception.training import checkpoint_from_onnx
+
+    r = checkpoint_from_onnx(
+        args.model, args.data, args.out, model_yaml=args.model_yaml, n_calib=args.calib
+    )
+    log(
+        f"checkpoint written: {args.out} ({int(r['tensors'])} tensors; eval output vs ONNX: "
+        f"max |diff| {r['max_abs_diff']:.2e} of max |output| {r['max_abs']:.1f})"
+    )
+    if args.json:
+        print_json(r)
     return 0
 
 

@@ -350,7 +350,7 @@ def make_dataset(
             if split == "test":
                 fam = str(rng.choice(families))
             else:
-                fam = SCENE_BACKGROUND if rng.random() < 0.5 else str(rng.choice(families[1:]))
+                fam = SCENE_BACKGROUND if rng.random() < 0.35 else str(rng.choice(families[1:]))
             scene = ThrowScene(rcfg, np.random.default_rng(rng.integers(2**63)), obj, fam)
             try:
                 times = _frame_times(cfg, rng, scene.flight_s, scene.hand_phase_s)

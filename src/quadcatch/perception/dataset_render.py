@@ -24,6 +24,7 @@ training" asks.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -57,9 +58,23 @@ from quadcatch.sim.thrower import (
 #: stripes, tiles, checker, flat) or one of this module's families; the test split's families are
 #: held out (never in training)
 SCENE_BACKGROUND: Final[str] = "scene"  # the scene's own randomised draw (SceneConfig.randomized)
-TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (SCENE_BACKGROUND, "gradient", "stripes", "checker")
+TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (
+    SCENE_BACKGROUND,
+    "gradient",
+    "stripes",
+    "checker",
+    "clouds",
+    "cells",
+    "dots",
+    "rectangles",
+    "lines",
+    "waves",
+)
 TEST_BACKGROUNDS: Final[tuple[str, ...]] = ("rings", "plaid", "blobs", "bricks")
 _LABEL_FAMILIES: Final[tuple[str, ...]] = ("checker", "stripes", "gradient")
+#: share of training scenes (train/val backgrounds only) whose thrower wears the object's colour:
+#: the camouflaged-in-the-hand frames that the held-out test split showed to be the hardest
+CAMOUFLAGE_FRACTION: Final[float] = 0.15
 TEXTURE_PX: Final[int] = 128
 CAMERA_NAME: Final[str] = "dataset_cam"
 
@@ -166,6 +181,56 @@ def procedural_texture(family: str, rng: np.random.Generator, px: int = TEXTURE_
             cx, cy, r = rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0.05, 0.3)
             w = np.exp(-((xx - cx) ** 2 + (yy - cy) ** 2) / (2 * r**2))[..., None]
             img = img * (1 - w) + w * _colour(rng)
+    elif family == "clouds":  # fractal value noise: 3 octaves of bilinearly upsampled grids
+        acc = np.zeros((px, px))
+        for octave in range(3):
+            n = 2 ** (octave + int(rng.integers(1, 3)))
+            grid = rng.uniform(0, 1, (n + 1, n + 1))
+            gx, gy = xx * n, yy * n
+            i, j = np.floor(gx).astype(int), np.floor(gy).astype(int)
+            fx, fy = gx - i, gy - j
+            v = (
+                grid[j, i] * (1 - fx) * (1 - fy)
+                + grid[j, i + 1] * fx * (1 - fy)
+                + grid[j + 1, i] * (1 - fx) * fy
+                + grid[j + 1, i + 1] * fx * fy
+            )
+            acc += v / 2**octave
+        k = ((acc - acc.min()) / max(np.ptp(acc), 1e-9))[..., None]
+        img = k * c1 + (1 - k) * c2
+    elif family == "cells":  # Voronoi cells, each a mix of the two colours
+        seeds = rng.uniform(0, 1, (int(rng.integers(6, 40)), 2))
+        d2 = (xx[..., None] - seeds[:, 0]) ** 2 + (yy[..., None] - seeds[:, 1]) ** 2
+        w = rng.uniform(0, 1, len(seeds))[np.argmin(d2, axis=-1)][..., None]
+        img = w * c1 + (1 - w) * c2
+    elif family == "dots":  # hard-edged dots on a jittered lattice
+        n = int(rng.integers(3, 12))
+        r = rng.uniform(0.15, 0.45) / n
+        cx = (np.floor(xx * n) + 0.5) / n
+        cy = (np.floor(yy * n) + 0.5) / n
+        k = (np.hypot(xx - cx, yy - cy) < r)[..., None]
+        img = k * c1 + (1 - k) * c2
+    elif family == "rectangles":  # overlapping axis-aligned rectangles
+        img = np.broadcast_to(c1, (px, px, 3)).copy()
+        for _ in range(int(rng.integers(4, 16))):
+            x0, y0 = rng.uniform(0, 1, 2)
+            w_, h_ = rng.uniform(0.05, 0.5, 2)
+            m = ((xx >= x0) & (xx < x0 + w_) & (yy >= y0) & (yy < y0 + h_))[..., None]
+            img = np.where(m, _colour(rng), img)
+    elif family == "lines":  # random straight strokes
+        img = np.broadcast_to(c1, (px, px, 3)).copy()
+        for _ in range(int(rng.integers(5, 25))):
+            p0, p1 = rng.uniform(0, 1, 2), rng.uniform(0, 1, 2)
+            d = p1 - p0
+            t = np.clip(((xx - p0[0]) * d[0] + (yy - p0[1]) * d[1]) / max(d @ d, 1e-9), 0, 1)
+            dist = np.hypot(xx - p0[0] - t * d[0], yy - p0[1] - t * d[1])
+            img = np.where((dist < rng.uniform(0.005, 0.03))[..., None], _colour(rng), img)
+    elif family == "waves":  # wavy bands, continuous shading
+        f1, f2, amp = rng.uniform(1, 6), rng.uniform(1, 6), rng.uniform(0.05, 0.3)
+        k = (0.5 + 0.5 * np.sin(2 * np.pi * (f1 * xx + amp * np.sin(2 * np.pi * f2 * yy))))[
+            ..., None
+        ]
+        img = k * c1 + (1 - k) * c2
     elif family == "rings":  # held out
         freq = rng.uniform(3, 12)
         cx, cy = rng.uniform(0, 1, 2)
@@ -336,6 +401,18 @@ class ThrowScene:
         scene = SceneConfig(shadowsize=self.cfg.shadowsize).randomized(
             rng, object_colour=rng.random() < 0.8
         )
+        # training scenes only (the held-out test scenes keep their draws): sometimes the
+        # thrower's shirt takes the object's colour, so that the network learns the box's edges
+        # rather than its contrast against the hand and arm
+        if fam not in TEST_BACKGROUNDS and rng.random() < CAMOUFLAGE_FRACTION:
+            obj_rgb = (
+                np.asarray(scene.object_rgba[:3])
+                if scene.object_rgba is not None
+                else np.asarray(OBJECTS[self.object_name].rgba[:3])
+            )
+            r, g, b = np.clip(obj_rgb + rng.normal(0, 0.05, 3), 0, 1)
+            scene = dataclasses.replace(scene, shirt_rgb=(float(r), float(g), float(b)))
+        self.scene_cfg = scene
         add_scene(spec, scene)
         spec.visual.map.znear = 0.01
         # the scene draws from its own texture kinds; any other family replaces floor and walls

@@ -274,6 +274,180 @@ def export_onnx(pt_path: Path, out_path: Path, export_hw: tuple[int, int], dynam
     return out_path
 
 
+def _calibration_images(data_dir: str | os.PathLike[str], n: int) -> list[Path]:
+    """``n`` evenly spaced training images of a dataset (A–C only: nothing of D calibrates)."""
+    import numpy as np
+
+    if n < 1:
+        raise ConfigError(f"n_calib must be ≥ 1, got {n}")
+    files = sorted((Path(data_dir) / "images" / "train").glob("*.png"))
+    if not files:
+        raise InputError(
+            f"{data_dir} has no training images to calibrate on (images/train/*.png); "
+            "make a dataset with `quadcatch dataset make`"
+        )
+    return [files[i] for i in np.linspace(0, len(files) - 1, min(n, len(files))).astype(int)]
+
+
+def checkpoint_from_onnx(
+    onnx_path: str | os.PathLike[str],
+    data_dir: str | os.PathLike[str],
+    out_path: str | os.PathLike[str],
+    *,
+    model_yaml: str = "yolov8n.yaml",
+    n_calib: int = 64,
+    input_hw: tuple[int, int] = (256, 320),
+) -> dict[str, float]:
+    """Turn an exported float detector back into a trainable ultralytics checkpoint.
+
+    ultralytics fuses every Conv–BatchNorm pair before export, so the ONNX file holds each
+    convolution's fused weight ``W'`` and bias ``b`` and no normalisation. Training needs the
+    BatchNorm back: with ``y = W' * x`` a convolution's output, this sets the BatchNorm's running
+    mean and variance to the channel statistics ``μ, σ²`` of ``y`` over ``n_calib`` training
+    images (letterboxed to ``input_hw``), its scale to ``sqrt(σ² + eps)`` and its shift to
+    ``μ + b``. In eval mode the module then computes exactly ``y + b`` (the exported network); in
+    train mode, where BatchNorm uses the batch's own statistics, it computes ``y + b`` up to the
+    batch's deviation from ``μ, σ²``, so fine-tuning starts from the exported weights instead of
+    from scratch. This is how the shipped model is fine-tuned without shipping a ``.pt``.
+
+    Args:
+        onnx_path: a float ONNX model exported by :func:`export_onnx` (not the int8 one).
+        data_dir: a dataset folder whose ``images/train`` calibrate the statistics.
+        out_path: where to write the ``.pt`` checkpoint (``--model`` of ``detector train``).
+        model_yaml: the architecture the model was trained from.
+        n_calib: calibration images.
+        input_hw: calibration input size (H, W).
+
+    Returns:
+        ``max_abs_diff`` between the checkpoint's eval-mode output and ONNX Runtime's on a
+        calibration image, the output's ``max_abs`` and the number of ``tensors`` loaded.
+
+    Raises:
+        InputError: the model or the training images are missing.
+        ModelError: the ONNX file does not match ``model_yaml`` (a tensor missing or of another
+            shape), is quantised, or the [train] extra is not installed.
+    """
+    import imageio.v3 as iio
+    import numpy as np
+    import onnxruntime as ort
+
+    from quadcatch.perception.detector import letterbox, to_input_tensor
+
+    onnx_path, out_path = Path(onnx_path), Path(out_path)
+    if not onnx_path.is_file():
+        raise InputError(f"model {onnx_path} not found")
+    picks = _calibration_images(data_dir, n_calib)
+    ul = import_ultralytics()
+    try:
+        import onnx
+        import torch
+        from onnx import numpy_helper
+        from ultralytics.nn.modules.conv import Conv
+        from ultralytics.nn.tasks import DetectionModel
+    except ImportError as exc:
+        raise ModelError(f"{TRAIN_EXTRA_HINT} ({exc})") from exc
+
+    graph = onnx.load(str(onnx_path)).graph
+    if any(n.op_type in ("QuantizeLinear", "DequantizeLinear") for n in graph.node):
+        raise ModelError(f"{onnx_path} is quantised; convert the float model it was made from")
+    inits = {i.name: numpy_helper.to_array(i) for i in graph.initializer}
+    model = DetectionModel(cfg=model_yaml, nc=1, verbose=False)
+    model.names = {0: "box"}
+
+    used: set[str] = set()
+
+    def take(name: str, like: Any) -> Any:
+        used.add(name)
+        if name not in inits:
+            raise ModelError(f"{onnx_path} has no tensor {name}: not a {model_yaml} export")
+        arr = inits[name]
+        if tuple(arr.shape) != tuple(like.shape):
+            raise ModelError(
+                f"{onnx_path}: {name} has shape {arr.shape}, {model_yaml} needs "
+                f"{tuple(like.shape)}; pass the model's own --model-yaml"
+            )
+        return torch.from_numpy(arr.copy()).to(like.dtype)
+
+    convs: dict[str, Any] = {}  # Conv-BN blocks: name -> (module, fused bias)
+    done: set[str] = set()
+    with torch.no_grad():
+        for name, mod in model.named_modules():
+            if isinstance(mod, Conv) and isinstance(mod.bn, torch.nn.BatchNorm2d):
+                mod.conv.weight.copy_(take(f"{name}.conv.weight", mod.conv.weight))
+                bias = take(f"{name}.conv.bias", mod.bn.bias)
+                bn = mod.bn
+                bn.weight.fill_(1.0)
+                bn.bias.copy_(bias)
+                assert bn.running_mean is not None and bn.running_var is not None
+                bn.running_mean.zero_()
+                bn.running_var.fill_(1.0 - bn.eps)  # eval: (y - 0) / sqrt(1) + b
+                convs[name] = (mod, bias)
+                done.add(f"{name}.conv")
+        for name, mod in model.named_modules():
+            if isinstance(mod, torch.nn.Conv2d) and name not in done:
+                mod.weight.copy_(take(f"{name}.weight", mod.weight))
+                if mod.bias is not None:
+                    mod.bias.copy_(take(f"{name}.bias", mod.bias))
+    model.eval()
+
+    # channel statistics of every convolution's raw output y = W' * x, the exported network's
+    sums: dict[str, list[Any]] = {n: [0.0, 0.0, 0] for n in convs}
+
+    def hook(name: str) -> Any:
+        def record(_m: Any, _inp: Any, y: Any) -> None:
+            s = sums[name]
+            s[0] = s[0] + y.sum(dim=(0, 2, 3)).double()
+            s[1] = s[1] + (y.double() ** 2).sum(dim=(0, 2, 3))
+            s[2] += y.shape[0] * y.shape[2] * y.shape[3]
+
+        return record
+
+    handles = [mod.conv.register_forward_hook(hook(n)) for n, (mod, _) in convs.items()]
+    batch = [
+        to_input_tensor(letterbox(np.asarray(iio.imread(f))[..., :3], input_hw)[0]) for f in picks
+    ]
+    x = torch.from_numpy(np.concatenate(batch))
+    with torch.no_grad():
+        for i in range(0, len(x), 16):
+            model(x[i : i + 16])
+    for h in handles:
+        h.remove()
+    with torch.no_grad():
+        for name, (mod, bias) in convs.items():
+            s0, s1, n = sums[name]
+            mean = s0 / n
+            var = (s1 / n - mean**2).clamp(min=0.0)
+            bn = mod.bn
+            bn.running_mean.copy_(mean.float())
+            bn.running_var.copy_(var.float())
+            bn.weight.copy_(torch.sqrt(var + bn.eps).float())
+            bn.bias.copy_((mean + bias.double()).float())
+
+    # the checkpoint must compute what the ONNX model computes
+    sess = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+    ref = sess.run(None, {sess.get_inputs()[0].name: batch[0]})[0]
+    with torch.no_grad():
+        got = model(torch.from_numpy(batch[0]))
+    got = (got[0] if isinstance(got, (list, tuple)) else got).numpy()
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save(
+        {
+            "model": model,
+            "ema": None,
+            "train_args": {"model": model_yaml, "task": "detect"},
+            "date": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            "version": ul.__version__,
+            "source": f"checkpoint_from_onnx({onnx_path.name})",
+        },
+        out_path,
+    )
+    return {
+        "max_abs_diff": float(np.abs(got - ref).max()),
+        "max_abs": float(np.abs(ref).max()),
+        "tensors": float(len(used)),
+    }
+
+
 def _detect_head_prefix(model: Any) -> str | None:
     """The node-name prefix of the detect head (the last ``/model.N/`` module), e.g.
     ``/model.22/`` for YOLOv8n/s."""
@@ -318,15 +492,7 @@ def quantize_int8(
         raise InputError(
             f"model {model_path} not found; export one with `quadcatch detector train`"
         )
-    if n_calib < 1:
-        raise ConfigError(f"n_calib must be ≥ 1, got {n_calib}")
-    files = sorted((Path(data_dir) / "images" / "train").glob("*.png"))
-    if not files:
-        raise InputError(
-            f"{data_dir} has no training images to calibrate on (images/train/*.png); "
-            "make a dataset with `quadcatch dataset make`"
-        )
-    picks = [files[i] for i in np.linspace(0, len(files) - 1, min(n_calib, len(files))).astype(int)]
+    picks = _calibration_images(data_dir, n_calib)
     try:
         import onnx
         from onnxruntime.quantization import (
