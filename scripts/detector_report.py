@@ -19,12 +19,10 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "src" / "quadcatch" / "perception" / "models"
-# (label, results.csv, the command that ran it)
-STAGES = (
-    ("1", "runs/detector/v2_stage1_results.csv"),
-    ("2", "runs/detector/v3/results.csv"),
-    ("3", "runs/detector/v5/results.csv"),
-)
+# the shipped stage's curve (a copy of its run's results.csv) and the earlier stages' record
+STAGE4_CSV = MODELS / "training_stage4_results.csv"
+EARLIER = MODELS / "training_stages_1-3.json"
+STAGE4_DATA = ("data_v2", "data_tr4", "data_tr5")
 
 
 def rows(path: Path) -> list[dict[str, float]]:
@@ -54,26 +52,27 @@ def main() -> int:
     args = ap.parse_args()
     ev = {p.stem[5:]: load(p) for p in sorted(args.eval_dir.glob("eval_*.json"))}
     bench = load(args.eval_dir / "bench.json")
-    st = {label: rows(ROOT / p) for label, p in STAGES}
-    ds = {d: load(ROOT / "runs" / d / "dataset.json") for d in ("data_v2", "data_tr2", "data_tr3")}
+    s4 = rows(STAGE4_CSV)
+    earlier = load(EARLIER)
+    ds = {d: load(ROOT / "runs" / d / "dataset.json") for d in STAGE4_DATA}
     int8, flt = MODELS / "quadcatch_yolov8n_int8.onnx", MODELS / "quadcatch_yolov8n.onnx"
-    minutes = {k: v[-1]["time"] / 60 for k, v in st.items()}
-    epochs = {k: len(v) for k, v in st.items()}
-    s3 = st["3"]
-    per_epoch = [s3[0]["time"]] + [b["time"] - a["time"] for a, b in itertools.pairwise(s3)]
-    best3 = max(
-        range(len(s3)),
-        key=lambda i: 0.1 * s3[i]["metrics/mAP50(B)"] + 0.9 * s3[i]["metrics/mAP50-95(B)"],
+    per_epoch = [s4[0]["time"]] + [b["time"] - a["time"] for a, b in itertools.pairwise(s4)]
+    best4 = max(
+        range(len(s4)),
+        key=lambda i: 0.1 * s4[i]["metrics/mAP50(B)"] + 0.9 * s4[i]["metrics/mAP50-95(B)"],
     )
     n_train = sum(d["splits"]["train"]["images"] for d in ds.values())
     v2 = ds["data_v2"]["splits"]
     t, tn, x = ev["test_int8"], ev["test_noise_int8"], ev["extra_int8"]
+    prev = earlier["stages"]
+    total_epochs = sum(p["epochs"] for p in prev) + len(s4)
+    total_min = sum(p["minutes"] for p in prev) + s4[-1]["time"] / 60
     out: list[str] = []
     w = out.append
     w("# The shipped detector: `quadcatch_yolov8n_int8.onnx`\n")
     w(
         "YOLOv8n (3.0 M parameters), trained from scratch (no pretrained weights can be "
-        "downloaded here) on synthetic onboard frames in three stages, exported to ONNX with "
+        "downloaded here) on synthetic onboard frames in four stages, exported to ONNX with "
         "dynamic spatial axes (opset 17, simplified: `quadcatch_yolov8n.onnx`, "
         f"{flt.stat().st_size / 1e6:.1f} MB, sha256 `{sha(flt)}…`) and quantised to int8 with "
         "ONNX Runtime's static quantiser (`quadcatch detector quantize`: QDQ, per-channel int8 "
@@ -84,7 +83,7 @@ def main() -> int:
         "crop around the predicted pixel; confidence ≥ 0.25, NMS IoU 0.45, 2 ONNX Runtime "
         "threads.\n"
     )
-    w("## Exact commands\n")
+    w("## Exact commands of the shipped stage (4)\n")
     w("```")
     w(
         f"# data (seed 0): {v2['train']['images']} train / {v2['val']['images']} val (A, B, C) / "
@@ -93,29 +92,29 @@ def main() -> int:
     w("quadcatch dataset make --out runs/data_v2 --n 560 --seed 0")
     w("# an extra evaluation set: 200 more test frames of D (seed 1)")
     w("quadcatch dataset make --out runs/eval_d_seed1 --n 200 --seed 1 --split-fractions 0,0,1")
-    w("# stage 3's extra training frames (A, B, C), rendered in parallel")
-    w("quadcatch dataset make --out runs/data_tr2 --n 1000 --seed 2 --split-fractions 1,0,0")
-    w("quadcatch dataset make --out runs/data_tr3 --n 1000 --seed 3 --split-fractions 1,0,0")
+    w("# stage 4's extra training frames (A, B, C, all nine training background families)")
+    w("quadcatch dataset make --out runs/data_tr4 --n 1500 --seed 4 --split-fractions 1,0,0")
+    w("quadcatch dataset make --out runs/data_tr5 --n 1500 --seed 5 --split-fractions 1,0,0")
+    w("# stage 3's network, back from the float model it shipped as (see training.py)")
+    w("git show 4f523b8:src/quadcatch/perception/models/quadcatch_yolov8n.onnx > runs/v5.onnx")
     w(
-        f"# stage 1: from yolov8n.yaml, nominal batch 64; stopped after {epochs['1']} of 38 "
-        f"epochs ({minutes['1']:.0f} min, one thread: see below)"
-    )
-    w("quadcatch detector train --data runs/data_v2 --epochs 38 --nbs 64 --name v2")
-    w(f"# stage 2: from stage 1's last.pt: {epochs['2']} epochs ({minutes['2']:.0f} min)")
-    w(
-        "quadcatch detector train --data runs/data_v2 --model runs/detector/v2_stage1_last.pt "
-        "--epochs 70 --nbs 16 --name v3"
+        "quadcatch detector checkpoint --model runs/v5.onnx --data runs/data_v2 "
+        "--out runs/shipped_v5.pt"
     )
     w(
-        f"# stage 3: from stage 2's last.pt on {n_train} training images, a 1.5 h budget "
-        f"({epochs['3']} epochs, {minutes['3']:.0f} min, two threads)"
+        f"# stage 4: {n_train} training images, a 1.5 h budget ({len(s4)} epochs, "
+        f"{s4[-1]['time'] / 60:.0f} min, two threads)"
     )
     w(
-        "quadcatch detector train --data runs/data_v2 --add-train runs/data_tr2 runs/data_tr3 "
-        "--model runs/detector/v3/weights/last.pt --hours 1.5 --warmup-epochs 1 "
-        "--close-mosaic 3 --cache --name v5"
+        "quadcatch detector train --data runs/data_v2 --add-train runs/data_tr4 runs/data_tr5 "
+        "--model runs/shipped_v5.pt --hours 1.5 --warmup-epochs 1 --close-mosaic 3 --cache "
+        "--name v6"
     )
-    w("cp runs/detector/v5/weights/best.onnx src/quadcatch/perception/models/")
+    w(
+        "cp runs/detector/v6/weights/best.onnx "
+        "src/quadcatch/perception/models/quadcatch_yolov8n.onnx"
+    )
+    w("cp runs/detector/v6/results.csv src/quadcatch/perception/models/training_stage4_results.csv")
     w(
         "quadcatch detector quantize --model src/quadcatch/perception/models/"
         "quadcatch_yolov8n.onnx --data runs/data_v2 --out "
@@ -123,23 +122,36 @@ def main() -> int:
     )
     w("# every figure below")
     w(
-        "scripts/evaluate_detector.sh runs/final_v5\n"
-        ".venv/bin/python scripts/detector_report.py runs/final_v5"
+        "scripts/evaluate_detector.sh runs/final_v6\n"
+        ".venv/bin/python scripts/detector_report.py runs/final_v6"
     )
     w("```")
     w(
-        "All stages: AdamW, lr0 0.002 decaying linearly to 1 % of it, momentum 0.9, weight decay "
-        "5e-4, batch 16, imgsz 320, fliplr 0.5, degrees 15, mosaic 1.0 (off for the last epochs: "
-        "10 in stages 1–2, 3 in stage 3), scale 0.5, seed 0, deterministic, CPU. Warm-up 3 epochs "
-        "in stages 1–2, 1 in stage 3 (it starts from trained weights). Gaussian blur is in the "
-        "data (30 % of training images, σ 0.5–1.5 px). Stages 1–2 ran "
-        "on one thread: ultralytics resets torch to `min(8, cpu_count − 1)` threads, one on "
-        "this 2-core machine; `quadcatch detector train` now sets that value to `--threads`. "
-        f"Stage 3 took {min(per_epoch):.0f}–{max(per_epoch):.0f} s per epoch over "
-        f"{n_train} images. Total: {sum(epochs.values())} epochs in "
-        f"{sum(minutes.values()):.0f} min. The exported checkpoint is stage 3's best "
-        "(ultralytics' fitness 0.1·mAP50 + 0.9·mAP50-95 on val): epoch "
-        f"{best3 + 1}.\n"
+        "Stage 4: AdamW, lr0 0.002 decaying linearly to 1 % of it, momentum 0.9, weight decay "
+        "5e-4, batch 16, imgsz 320, fliplr 0.5, degrees 15, mosaic 1.0 (off for the last 3 "
+        "epochs), scale 0.5, seed 0, deterministic, CPU, warm-up 1 epoch. Gaussian blur is in the "
+        "data (30 % of training images, σ 0.5–1.5 px). "
+        f"It took {min(per_epoch):.0f}–{max(per_epoch):.0f} s per epoch over {n_train} images. "
+        "The exported checkpoint is its best (ultralytics' fitness 0.1·mAP50 + 0.9·mAP50-95 on "
+        f"val): epoch {best4 + 1}.\n"
+    )
+    w("### The stages before\n")
+    w(f"{earlier['note']}\n")
+    w("| stage | started from | command | training images | epochs | min | threads |")
+    w("|---|---|---|---|---|---|---|")
+    for p in prev:
+        w(
+            f"| {p['stage']} | {p['start']} | `{p['command']}` | {p['train_images']} | "
+            f"{p['epochs']} | {p['minutes']} | {p['threads']} |"
+        )
+    w(
+        f"| 4 | stage 3 (its float ONNX, `detector checkpoint`) | above | {n_train} | {len(s4)} | "
+        f"{s4[-1]['time'] / 60:.0f} | 2 |"
+    )
+    w(
+        f"\nTotal: {total_epochs} epochs in {total_min:.0f} min. Stages 1–2 ran on one thread: "
+        "ultralytics resets torch to `min(8, cpu_count − 1)` threads, one on this 2-core "
+        "machine; `quadcatch detector train` now sets that value to `--threads`.\n"
     )
     w("## Metrics (`quadcatch detector eval`, sensor noise off unless said)\n")
     w(
@@ -221,15 +233,16 @@ def main() -> int:
     )
     w("")
     w("## Training curves (validation, every 5th epoch)\n")
+    w("Stages 1–3 on their own validation splits (A–C, three training background families), ")
+    w("stage 4 on the nine-family validation split of `runs/data_v2` at this commit.\n")
     w("| stage | epoch | mAP@50 | mAP@50-95 |")
     w("|---|---|---|---|")
-    for label, rs in st.items():
-        for i, r in enumerate(rs):
-            if i % 5 == 0 or i == len(rs) - 1:
-                w(
-                    f"| {label} | {i + 1} | {r['metrics/mAP50(B)']:.3f} | "
-                    f"{r['metrics/mAP50-95(B)']:.3f} |"
-                )
+    for p in prev:
+        for r in p["curve_every_5th_epoch"]:
+            w(f"| {p['stage']} | {r['epoch']} | {r['map50']:.3f} | {r['map50_95']:.3f} |")
+    for i, r in enumerate(s4):
+        if i % 5 == 0 or i == len(s4) - 1:
+            w(f"| 4 | {i + 1} | {r['metrics/mAP50(B)']:.3f} | {r['metrics/mAP50-95(B)']:.3f} |")
     sys.stdout.write("\n".join(out) + "\n")
     return 0
 

@@ -176,7 +176,10 @@ def test_tiny_rendered_dataset_splits_and_determinism(tmp_path):
     assert all("depth" in r for r in test)  # test frames carry depth for the locator
     yaml = (tmp_path / "a" / "data.yaml").read_text()
     assert "names:\n  0: box" in yaml and "test: images/test" in yaml
-    json.loads((tmp_path / "a" / "dataset.json").read_text())
+    record = json.loads((tmp_path / "a" / "dataset.json").read_text())
+    import mujoco
+
+    assert record["versions"]["mujoco"] == mujoco.__version__  # what the bytes depend on
     # same seed, same bytes
     make_dataset(cfg, tmp_path / "b")
     assert _digest(tmp_path / "a") == _digest(tmp_path / "b")

@@ -323,7 +323,7 @@ def make_dataset(
     rcfg = RenderConfig(width=cfg.width, height=cfg.height)
     t0 = time.perf_counter()
     counts = cfg.split_counts()
-    summary: dict[str, Any] = {"splits": {}, "config": _cfg_dict(cfg)}
+    summary: dict[str, Any] = {"splits": {}, "config": _cfg_dict(cfg), "versions": _versions()}
     seqs = np.random.SeedSequence(cfg.seed).spawn(len(SPLITS))
     for split, seq in zip(SPLITS, seqs, strict=True):
         rng = np.random.default_rng(seq)
@@ -474,6 +474,23 @@ def make_dataset(
     summary["data_yaml"] = str((out / "data.yaml").resolve())
     (out / "dataset.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+def _versions() -> dict[str, str]:
+    """What the rendered bytes depend on besides the seed: the same seed renders other images
+    under another MuJoCo, NumPy or OpenGL back-end (the shipped model's first datasets did)."""
+    import os
+    from importlib.metadata import PackageNotFoundError, version
+
+    import mujoco
+
+    out = {"mujoco": mujoco.__version__, "numpy": np.__version__}
+    try:
+        out["quadcatch"] = version("quadcatch")
+    except PackageNotFoundError:  # a source tree on sys.path, not installed
+        out["quadcatch"] = "unknown"
+    out["MUJOCO_GL"] = os.environ.get("MUJOCO_GL", "")
+    return out
 
 
 def _cfg_dict(cfg: DatasetConfig) -> dict[str, Any]:
