@@ -124,6 +124,25 @@ def run(
     return out
 
 
+def cpu_model() -> str:
+    """The CPU's model name and whether it has AVX-512 VNNI (int8 dot products): the latency
+    of the int8 model depends on it (≈ 1.9× the float speed with VNNI, ≈ 1.07× without)."""
+    import platform
+
+    name, flags = platform.processor() or "unknown", ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name") and name in ("unknown", "", "x86_64"):
+                    name = line.split(":", 1)[1].strip()
+                elif line.startswith("flags"):
+                    flags = line
+                    break
+    except OSError:
+        pass
+    return f"{name}, {'with' if 'avx512_vnni' in flags else 'without'} AVX-512 VNNI"
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--model", default=str(shipped_model_path()), help="int8 model")
@@ -138,7 +157,12 @@ def main() -> int:
           f"(load average {os.getloadavg()[0]:.1f})", file=sys.stderr)  # fmt: skip
     res = run({"int8": Path(args.model), "float": Path(args.float_model)}, throws)
     if args.json:
-        meta = {"load_average_1min": os.getloadavg()[0], "throws": args.throws, "seed": args.seed}
+        meta = {
+            "load_average_1min": os.getloadavg()[0],
+            "throws": args.throws,
+            "seed": args.seed,
+            "cpu": cpu_model(),
+        }
         print(json.dumps({**meta, "shipped": SHIPPED, "configs": res}))
         return 0
     print(f"{'configuration':44s} {'median ms':>9s} {'mean ms':>8s} {'located':>8s} {'err m':>7s}")

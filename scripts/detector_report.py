@@ -46,11 +46,41 @@ def sha(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
 
+def metrics_table(ev: dict[str, Any]) -> list[str]:
+    lines = [
+        "| model | data | mAP@50 | mAP@50-95 | mAP@50 (≥ 12 px) | top box IoU ≥ 0.7 (≥ 12 px) "
+        "| objects (≥ 12 px) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    names = {
+        "val": "val (A–C, training backgrounds)",
+        "test": "test (D, held-out backgrounds)",
+        "extra": "extra test set, seed 1 (D, held out)",
+    }
+    for kind in ("int8", "float"):
+        for split in ("val", "test", "extra"):
+            e = ev[f"{split}_{kind}"]
+            lines.append(
+                f"| {kind} | {names[split]} | {f3(e['map50'])} | {f3(e['map50_95'])} | "
+                f"{f3(e['map50_large'])} | {f3(e.get('top_iou70_large'))} | "
+                f"{e['n_objects']} ({e['n_objects_large']}) |"
+            )
+    return lines
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("eval_dir", type=Path)
+    ap.add_argument("eval_dir", type=Path, help="scripts/evaluate_detector.sh's output (shipped)")
+    ap.add_argument(
+        "--candidate", type=Path, default=None, help="the same for stage 4's models (not shipped)"
+    )
     args = ap.parse_args()
     ev = {p.stem[5:]: load(p) for p in sorted(args.eval_dir.glob("eval_*.json"))}
+    cand = (
+        {p.stem[5:]: load(p) for p in sorted(args.candidate.glob("eval_*.json"))}
+        if args.candidate
+        else None
+    )
     bench = load(args.eval_dir / "bench.json")
     s4 = rows(STAGE4_CSV)
     earlier = load(EARLIER)
@@ -61,18 +91,17 @@ def main() -> int:
         range(len(s4)),
         key=lambda i: 0.1 * s4[i]["metrics/mAP50(B)"] + 0.9 * s4[i]["metrics/mAP50-95(B)"],
     )
-    n_train = sum(d["splits"]["train"]["images"] for d in ds.values())
+    n_train4 = sum(d["splits"]["train"]["images"] for d in ds.values())
     v2 = ds["data_v2"]["splits"]
     t, tn, x = ev["test_int8"], ev["test_noise_int8"], ev["extra_int8"]
     prev = earlier["stages"]
-    total_epochs = sum(p["epochs"] for p in prev) + len(s4)
-    total_min = sum(p["minutes"] for p in prev) + s4[-1]["time"] / 60
+    s3 = prev[-1]
     out: list[str] = []
     w = out.append
     w("# The shipped detector: `quadcatch_yolov8n_int8.onnx`\n")
     w(
         "YOLOv8n (3.0 M parameters), trained from scratch (no pretrained weights can be "
-        "downloaded here) on synthetic onboard frames in four stages, exported to ONNX with "
+        "downloaded here) on synthetic onboard frames in three stages, exported to ONNX with "
         "dynamic spatial axes (opset 17, simplified: `quadcatch_yolov8n.onnx`, "
         f"{flt.stat().st_size / 1e6:.1f} MB, sha256 `{sha(flt)}…`) and quantised to int8 with "
         "ONNX Runtime's static quantiser (`quadcatch detector quantize`: QDQ, per-channel int8 "
@@ -81,61 +110,9 @@ def main() -> int:
         f"sha256 `{sha(int8)}…`). Shipped configuration: the int8 model; the whole frame "
         "letterboxed to 256×320 (H×W) until the object is found, then a 192×256 full-resolution "
         "crop around the predicted pixel; confidence ≥ 0.25, NMS IoU 0.45, 2 ONNX Runtime "
-        "threads.\n"
+        "threads. A fourth stage was trained and evaluated but not shipped (last section).\n"
     )
-    w("## Exact commands of the shipped stage (4)\n")
-    w("```")
-    w(
-        f"# data (seed 0): {v2['train']['images']} train / {v2['val']['images']} val (A, B, C) / "
-        f"{v2['test']['images']} test (D, held-out backgrounds)"
-    )
-    w("quadcatch dataset make --out runs/data_v2 --n 560 --seed 0")
-    w("# an extra evaluation set: 200 more test frames of D (seed 1)")
-    w("quadcatch dataset make --out runs/eval_d_seed1 --n 200 --seed 1 --split-fractions 0,0,1")
-    w("# stage 4's extra training frames (A, B, C, all nine training background families)")
-    w("quadcatch dataset make --out runs/data_tr4 --n 1500 --seed 4 --split-fractions 1,0,0")
-    w("quadcatch dataset make --out runs/data_tr5 --n 1500 --seed 5 --split-fractions 1,0,0")
-    w("# stage 3's network, back from the float model it shipped as (see training.py)")
-    w("git show 4f523b8:src/quadcatch/perception/models/quadcatch_yolov8n.onnx > runs/v5.onnx")
-    w(
-        "quadcatch detector checkpoint --model runs/v5.onnx --data runs/data_v2 "
-        "--out runs/shipped_v5.pt"
-    )
-    w(
-        f"# stage 4: {n_train} training images, a 1.5 h budget ({len(s4)} epochs, "
-        f"{s4[-1]['time'] / 60:.0f} min, two threads)"
-    )
-    w(
-        "quadcatch detector train --data runs/data_v2 --add-train runs/data_tr4 runs/data_tr5 "
-        "--model runs/shipped_v5.pt --hours 1.5 --warmup-epochs 1 --close-mosaic 3 --cache "
-        "--name v6"
-    )
-    w(
-        "cp runs/detector/v6/weights/best.onnx "
-        "src/quadcatch/perception/models/quadcatch_yolov8n.onnx"
-    )
-    w("cp runs/detector/v6/results.csv src/quadcatch/perception/models/training_stage4_results.csv")
-    w(
-        "quadcatch detector quantize --model src/quadcatch/perception/models/"
-        "quadcatch_yolov8n.onnx --data runs/data_v2 --out "
-        "src/quadcatch/perception/models/quadcatch_yolov8n_int8.onnx"
-    )
-    w("# every figure below")
-    w(
-        "scripts/evaluate_detector.sh runs/final_v6\n"
-        ".venv/bin/python scripts/detector_report.py runs/final_v6"
-    )
-    w("```")
-    w(
-        "Stage 4: AdamW, lr0 0.002 decaying linearly to 1 % of it, momentum 0.9, weight decay "
-        "5e-4, batch 16, imgsz 320, fliplr 0.5, degrees 15, mosaic 1.0 (off for the last 3 "
-        "epochs), scale 0.5, seed 0, deterministic, CPU, warm-up 1 epoch. Gaussian blur is in the "
-        "data (30 % of training images, σ 0.5–1.5 px). "
-        f"It took {min(per_epoch):.0f}–{max(per_epoch):.0f} s per epoch over {n_train} images. "
-        "The exported checkpoint is its best (ultralytics' fitness 0.1·mAP50 + 0.9·mAP50-95 on "
-        f"val): epoch {best4 + 1}.\n"
-    )
-    w("### The stages before\n")
+    w("## How it was trained\n")
     w(f"{earlier['note']}\n")
     w("| stage | started from | command | training images | epochs | min | threads |")
     w("|---|---|---|---|---|---|---|")
@@ -145,33 +122,38 @@ def main() -> int:
             f"{p['epochs']} | {p['minutes']} | {p['threads']} |"
         )
     w(
-        f"| 4 | stage 3 (its float ONNX, `detector checkpoint`) | above | {n_train} | {len(s4)} | "
-        f"{s4[-1]['time'] / 60:.0f} | 2 |"
+        f"\nStage 3's extra data: `{'`, `'.join(s3['data'])}`. Total: "
+        f"{sum(p['epochs'] for p in prev)} epochs in {sum(p['minutes'] for p in prev)} min. "
+        f"The exported checkpoint is stage 3's best (ultralytics' fitness 0.1·mAP50 + "
+        f"0.9·mAP50-95 on val): epoch {s3['best_epoch']}. All stages: AdamW, lr0 0.002 decaying "
+        "linearly to 1 % of it, momentum 0.9, weight decay 5e-4, batch 16, imgsz 320, fliplr "
+        "0.5, degrees 15, mosaic 1.0 (off for the last epochs: 10 in stages 1–2, 3 in stage 3), "
+        "scale 0.5, seed 0, deterministic, CPU; Gaussian blur in the data (30 % of training "
+        "images, σ 0.5–1.5 px). Stages 1–2 ran on one thread: ultralytics resets torch to "
+        "`min(8, cpu_count − 1)` threads, one on this 2-core machine; `quadcatch detector "
+        "train` now sets that value to `--threads`.\n"
     )
+    w("## Every figure below\n")
+    w("```")
     w(
-        f"\nTotal: {total_epochs} epochs in {total_min:.0f} min. Stages 1–2 ran on one thread: "
-        "ultralytics resets torch to `min(8, cpu_count − 1)` threads, one on this 2-core "
-        "machine; `quadcatch detector train` now sets that value to `--threads`.\n"
+        f"# evaluation data at this commit (seed 0): {v2['train']['images']} train / "
+        f"{v2['val']['images']} val (A, B, C) / {v2['test']['images']} test (D, held-out "
+        "backgrounds)"
+    )
+    w("quadcatch dataset make --out runs/data_v2 --n 560 --seed 0")
+    w("# an extra evaluation set: 200 more test frames of D (seed 1)")
+    w("quadcatch dataset make --out runs/eval_d_seed1 --n 200 --seed 1 --split-fractions 0,0,1")
+    w("scripts/evaluate_detector.sh runs/final_v5")
+    w(".venv/bin/python scripts/detector_report.py runs/final_v5 --candidate runs/final_v6")
+    w("```")
+    w(
+        "The test split this renders is byte-identical at 4f523b8 and at this commit (checked); "
+        "it is not the one the report at 4f523b8 was measured on, which older dataset code "
+        "rendered: on that one the same int8 model scored mAP@50 (≥ 12 px) "
+        f"{s3['shipped_at_4f523b8']['test_map50_large']:.3f}.\n"
     )
     w("## Metrics (`quadcatch detector eval`, sensor noise off unless said)\n")
-    w(
-        "| model | data | mAP@50 | mAP@50-95 | mAP@50 (≥ 12 px) | top box IoU ≥ 0.7 (≥ 12 px) "
-        "| objects (≥ 12 px) |"
-    )
-    w("|---|---|---|---|---|---|---|")
-    names = {
-        "val": "val (A–C, training backgrounds)",
-        "test": "test (D, held-out backgrounds)",
-        "extra": "extra test set, seed 1 (D, held out)",
-    }
-    for kind in ("int8", "float"):
-        for split in ("val", "test", "extra"):
-            e = ev[f"{split}_{kind}"]
-            w(
-                f"| {kind} | {names[split]} | {f3(e['map50'])} | {f3(e['map50_95'])} | "
-                f"{f3(e['map50_large'])} | {f3(e.get('top_iou70_large'))} | "
-                f"{e['n_objects']} ({e['n_objects_large']}) |"
-            )
+    out.extend(metrics_table(ev))
     w("")
     w("Shipped (int8) model, test split:\n")
     w(f"- recall at confidence 0.25 by distance, whole frame: {by_range(t['recall_by_range'])}")
@@ -195,8 +177,10 @@ def main() -> int:
     w("")
     w("## Latency (`benchmarks/bench_detector.py`, rendered throws of D at 30 fps)\n")
     w(
-        f"{bench['throws']} throws, seed {bench['seed']}, load average "
-        f"{bench['load_average_1min']:.1f} at the end; detect + locate per frame:\n"
+        f"{bench['throws']} throws, seed {bench['seed']}, on "
+        f"{bench.get('cpu', 'an unrecorded CPU')}"
+        f" (2 cores), load average {bench['load_average_1min']:.1f} at the end; detect + locate "
+        "per frame:\n"
     )
     w("| configuration | median ms | mean ms | located | median error m |")
     w("|---|---|---|---|---|")
@@ -232,6 +216,54 @@ def main() -> int:
         f"{shipped['mean_ms']:.1f} ms — {verdict(shipped['mean_ms'] <= 15.0)}"
     )
     w("")
+    if cand is not None:
+        ct, cx = cand["test_int8"], cand["extra_int8"]
+        w("## Stage 4: trained, evaluated, not shipped\n")
+        w(
+            "Nine training background families instead of three, camouflaged throwers "
+            "(`docs/detector.md`), started from stage 3's network rebuilt from its float ONNX "
+            "(`quadcatch detector checkpoint`):\n"
+        )
+        w("```")
+        w("quadcatch dataset make --out runs/data_tr4 --n 1500 --seed 4 --split-fractions 1,0,0")
+        w("quadcatch dataset make --out runs/data_tr5 --n 1500 --seed 5 --split-fractions 1,0,0")
+        w(
+            "quadcatch detector checkpoint --model src/quadcatch/perception/models/"
+            "quadcatch_yolov8n.onnx --data runs/data_v2 --out runs/shipped_v5.pt"
+        )
+        w(
+            "quadcatch detector train --data runs/data_v2 --add-train runs/data_tr4 "
+            "runs/data_tr5 --model runs/shipped_v5.pt --hours 1.5 --warmup-epochs 1 "
+            "--close-mosaic 3 --cache --name v6"
+        )
+        w(
+            "quadcatch detector quantize --model runs/detector/v6/weights/best.onnx --data "
+            "runs/data_v2 --out runs/v6_int8.onnx"
+        )
+        w(
+            "scripts/evaluate_detector.sh runs/final_v6 runs/v6_int8.onnx "
+            "runs/detector/v6/weights/best.onnx"
+        )
+        w("```")
+        w(
+            f"{n_train4} training images, {len(s4)} epochs in {s4[-1]['time'] / 60:.0f} min on "
+            f"two threads ({min(per_epoch):.0f}–{max(per_epoch):.0f} s per epoch), best epoch "
+            f"{best4 + 1}; its curve is `training_stage4_results.csv`.\n"
+        )
+        out.extend(metrics_table(cand))
+        w(
+            f"\nAgainst the shipped model (int8): better on the larger held-out set (mAP@50 "
+            f"(≥ 12 px) {cx['map50_large']:.3f} vs {x['map50_large']:.3f}, top-box IoU ≥ 0.7 "
+            f"{cx['top_iou70_large']:.3f} vs {x['top_iou70_large']:.3f} of "
+            f"{cx['n_top_iou_large']}), worse on the test split's 36 large objects "
+            f"({ct['map50_large']:.3f} vs {t['map50_large']:.3f}), location at 1–2.5 m "
+            f"{100 * ct['loc_err_median_1_2p5_m']:.1f} vs {100 * t['loc_err_median_1_2p5_m']:.1f}"
+            " cm. In the simulator's own scene (the 50 frames of "
+            "`tests/integration/test_shipped_detector.py`, recorded with stage 4 in place) it "
+            "missed three frames that stage 3 finds: top-box IoU ≥ 0.7 on 92 % against 98 %. "
+            "The issue's target metric on its split and the scene the robot works in favour "
+            "stage 3, so stage 3 stays shipped.\n"
+        )
     w("## Training curves (validation, every 5th epoch)\n")
     w("Stages 1–3 on their own validation splits (A–C, three training background families), ")
     w("stage 4 on the nine-family validation split of `runs/data_v2` at this commit.\n")
