@@ -350,7 +350,24 @@ def checkpoint_from_onnx(
     graph = onnx.load(str(onnx_path)).graph
     if any(n.op_type in ("QuantizeLinear", "DequantizeLinear") for n in graph.node):
         raise ModelError(f"{onnx_path} is quantised; convert the float model it was made from")
-    inits = {i.name: numpy_helper.to_array(i) for i in graph.initializer}
+    arrays = {i.name: numpy_helper.to_array(i) for i in graph.initializer}
+    # each convolution's weight and bias by its module's name, read from the Conv node's scope
+    # ("/model.22/cv2.2/cv2.2.2/Conv" -> model.22.cv2.2.2): the simplifier may rename or merge
+    # identical initializers (an untrained head's equal biases), so their names are not kept
+    inits: dict[str, Any] = {}
+    for node in graph.node:
+        if node.op_type != "Conv" or not node.name.endswith("/Conv"):
+            continue
+        parts: list[str] = []
+        for seg in node.name.strip("/").split("/")[:-1]:
+            if parts and seg.startswith(parts[-1] + "."):
+                parts[-1] = seg  # a container's child, named relative to the same parent
+            else:
+                parts.append(seg)
+        module = ".".join(parts)
+        for suffix, inp in zip(("weight", "bias"), node.input[1:3], strict=False):
+            if inp in arrays:
+                inits[f"{module}.{suffix}"] = arrays[inp]
     model = DetectionModel(cfg=model_yaml, nc=1, verbose=False)
     model.names = {0: "box"}
 
