@@ -289,6 +289,16 @@ def _calibration_images(data_dir: str | os.PathLike[str], n: int) -> list[Path]:
     return [files[i] for i in np.linspace(0, len(files) - 1, min(n, len(files))).astype(int)]
 
 
+def _calibration_tensor(path: Path, input_hw: tuple[int, int]) -> Any:
+    """One calibration image as the detector feeds it: letterboxed to ``input_hw``, NCHW float."""
+    import imageio.v3 as iio
+    import numpy as np
+
+    from quadcatch.perception.detector import letterbox, to_input_tensor
+
+    return to_input_tensor(letterbox(np.asarray(iio.imread(path))[..., :3], input_hw)[0])
+
+
 def checkpoint_from_onnx(
     onnx_path: str | os.PathLike[str],
     data_dir: str | os.PathLike[str],
@@ -327,11 +337,8 @@ def checkpoint_from_onnx(
         ModelError: the ONNX file does not match ``model_yaml`` (a tensor missing or of another
             shape), is quantised, or the [train] extra is not installed.
     """
-    import imageio.v3 as iio
     import numpy as np
     import onnxruntime as ort
-
-    from quadcatch.perception.detector import letterbox, to_input_tensor
 
     onnx_path, out_path = Path(onnx_path), Path(out_path)
     if not onnx_path.is_file():
@@ -420,9 +427,7 @@ def checkpoint_from_onnx(
         return record
 
     handles = [mod.conv.register_forward_hook(hook(n)) for n, (mod, _) in convs.items()]
-    batch = [
-        to_input_tensor(letterbox(np.asarray(iio.imread(f))[..., :3], input_hw)[0]) for f in picks
-    ]
+    batch = [_calibration_tensor(f, input_hw) for f in picks]
     x = torch.from_numpy(np.concatenate(batch))
     with torch.no_grad():
         for i in range(0, len(x), 16):
@@ -499,10 +504,7 @@ def quantize_int8(
     """
     import tempfile
 
-    import imageio.v3 as iio
     import numpy as np
-
-    from quadcatch.perception.detector import letterbox, to_input_tensor
 
     model_path, out_path = Path(model_path), Path(out_path)
     if not model_path.is_file():
@@ -541,8 +543,7 @@ def quantize_int8(
             f = next(self._it, None)
             if f is None:
                 return None
-            img, _ = letterbox(np.asarray(iio.imread(f))[..., :3], input_hw)
-            return {input_name: to_input_tensor(img)}
+            return {input_name: _calibration_tensor(f, input_hw)}
 
     out_path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
