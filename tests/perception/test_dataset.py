@@ -25,6 +25,7 @@ from quadcatch.perception.dataset import (
     yolo_line,
 )
 from quadcatch.perception.dataset_render import (
+    SCENE_BACKGROUND,
     TEST_BACKGROUNDS,
     TRAIN_BACKGROUNDS,
     procedural_texture,
@@ -133,6 +134,8 @@ def test_dataset_config_errors():
         DatasetConfig(imgsz=300)
     with pytest.raises(ConfigError, match="sum"):
         DatasetConfig(split_fractions=(0.5, 0.2, 0.2))
+    with pytest.raises(ConfigError, match="scene_fraction"):
+        DatasetConfig(scene_fraction=1.5)
     with pytest.raises(ConfigError, match="comma-separated"):
         parse_objects("A,,X")
     assert parse_objects("a, b") == ("A", "B")
@@ -185,6 +188,17 @@ def test_tiny_rendered_dataset_splits_and_determinism(tmp_path):
     assert _digest(tmp_path / "a") == _digest(tmp_path / "b")
     with pytest.raises(InputError, match="not empty"):
         make_dataset(cfg, tmp_path / "a")
+
+
+def test_scene_fraction_sets_the_share_of_scenes_keeping_their_own_textures(tmp_path):
+    base = dict(n_images=8, seed=5, imgsz=64, width=128, height=96, frames_per_throw=2)
+    base["split_fractions"] = (0.5, 0.0, 0.5)
+    make_dataset(DatasetConfig(**base, scene_fraction=1.0), tmp_path / "all")
+    make_dataset(DatasetConfig(**base, scene_fraction=0.0), tmp_path / "none")
+    assert {r["background"] for r in read_meta(tmp_path / "all", "train")} == {SCENE_BACKGROUND}
+    assert SCENE_BACKGROUND not in {r["background"] for r in read_meta(tmp_path / "none", "train")}
+    # the test split's held-out scenes do not depend on it
+    assert read_meta(tmp_path / "all", "test") == read_meta(tmp_path / "none", "test")
 
 
 def test_blur_and_exposure_post_processing():

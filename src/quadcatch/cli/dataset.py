@@ -38,6 +38,12 @@ def register(sub: Any) -> None:
         default="0.7,0.15,0.15",
         help="shares of train,val,test (default 0.7,0.15,0.15; 0,0,1 = a test-only set)",
     )
+    m.add_argument(
+        "--scene-fraction",
+        type=float,
+        default=0.35,
+        help="share of train/val scenes keeping the simulator's own textures (default 0.35)",
+    )
     m.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     m.set_defaults(func=_make)
 
@@ -74,6 +80,7 @@ def _make(args: argparse.Namespace) -> int:
         width=w,
         height=h,
         split_fractions=(fr[0], fr[1], fr[2]),
+        scene_fraction=args.scene_fraction,
     )
 
     def progress(split: str, done: int, total: int) -> None:

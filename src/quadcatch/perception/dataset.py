@@ -71,6 +71,9 @@ class DatasetConfig:
         split_fractions: shares of train, val and test.
         empty_fraction: share of frames without the object.
         crop_fraction: share of labelled train/val images that are full-resolution windows.
+        scene_fraction: share of train/val scenes that keep the simulator's own textures (the
+            rest are re-textured with a training background family); test scenes always draw a
+            held-out family.
         frames_per_throw: frames rendered per randomised scene and throw.
         hand_phase_fraction: share of frames drawn from the hand phase.
         blur_fraction: share of training images blurred (the paper's Gaussian blur).
@@ -89,6 +92,7 @@ class DatasetConfig:
     split_fractions: tuple[float, float, float] = (0.7, 0.15, 0.15)
     empty_fraction: float = 0.10
     crop_fraction: float = 0.4
+    scene_fraction: float = 0.35
     frames_per_throw: int = 4
     hand_phase_fraction: float = 0.25
     blur_fraction: float = 0.3
@@ -119,7 +123,13 @@ class DatasetConfig:
             len(fr) == 3 and all(f >= 0 for f in fr) and abs(sum(fr) - 1.0) < 1e-9,
             f"split_fractions must be three shares summing to 1, got {fr}",
         )
-        for name in ("empty_fraction", "crop_fraction", "hand_phase_fraction", "blur_fraction"):
+        for name in (
+            "empty_fraction",
+            "crop_fraction",
+            "scene_fraction",
+            "hand_phase_fraction",
+            "blur_fraction",
+        ):
             v = getattr(self, name)
             require(0.0 <= v <= 1.0, f"{name} must be in [0, 1], got {v}")
         require(self.empty_fraction < 1.0, "empty_fraction must leave room for the object")
@@ -350,7 +360,8 @@ def make_dataset(
             if split == "test":
                 fam = str(rng.choice(families))
             else:
-                fam = SCENE_BACKGROUND if rng.random() < 0.35 else str(rng.choice(families[1:]))
+                keep_scene = rng.random() < cfg.scene_fraction
+                fam = SCENE_BACKGROUND if keep_scene else str(rng.choice(families[1:]))
             scene = ThrowScene(rcfg, np.random.default_rng(rng.integers(2**63)), obj, fam)
             try:
                 times = _frame_times(cfg, rng, scene.flight_s, scene.hand_phase_s)
