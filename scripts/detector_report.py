@@ -1,9 +1,14 @@
 """Write the shipped detector's training report (``perception/models/TRAINING.md``) from the
-training runs' ``results.csv``, the datasets' ``dataset.json`` and the evaluation folder that
+committed record of the training stages (``models/training_stages.json`` and the stages'
+``results.csv`` copies), the datasets' ``dataset.json`` and the evaluation folders that
 ``scripts/evaluate_detector.sh`` fills. Every figure in the report comes from those files.
 
-    .venv/bin/python scripts/detector_report.py EVAL_DIR \
+    .venv/bin/python scripts/detector_report.py EVAL_DIR [--stage-eval STAGE=DIR ...] \
         > src/quadcatch/perception/models/TRAINING.md
+
+``EVAL_DIR`` evaluates the shipped models (the record's stage with ``"shipped": true``);
+``--stage-eval`` adds the evaluation of a stage that is not shipped, measured on the same data
+and machine. A stage without one is reported with the metrics its record transcribes.
 """
 
 from __future__ import annotations
@@ -19,10 +24,13 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "src" / "quadcatch" / "perception" / "models"
-# the shipped stage's curve (a copy of its run's results.csv) and the earlier stages' record
-STAGE4_CSV = MODELS / "training_stage4_results.csv"
-EARLIER = MODELS / "training_stages_1-3.json"
-STAGE4_DATA = ("data_v2", "data_tr4", "data_tr5")
+RECORD = MODELS / "training_stages.json"
+SPLITS = {
+    "val": "val (A–C, training backgrounds)",
+    "test": "test (D, held-out backgrounds)",
+    "extra": "extra test set, seed 1 (D, held out)",
+    "scene": "D in the simulator's own scene (seed 8)",
+}
 
 
 def rows(path: Path) -> list[dict[str, float]]:
@@ -32,6 +40,10 @@ def rows(path: Path) -> list[dict[str, float]]:
 
 def load(path: Path) -> Any:
     return json.loads(path.read_text())
+
+
+def load_eval(folder: Path) -> dict[str, Any]:
+    return {p.stem[5:]: load(p) for p in sorted(folder.glob("eval_*.json"))}
 
 
 def f3(x: float | None) -> str:
@@ -52,56 +64,84 @@ def metrics_table(ev: dict[str, Any]) -> list[str]:
         "| objects (≥ 12 px) |",
         "|---|---|---|---|---|---|---|",
     ]
-    names = {
-        "val": "val (A–C, training backgrounds)",
-        "test": "test (D, held-out backgrounds)",
-        "extra": "extra test set, seed 1 (D, held out)",
-    }
     for kind in ("int8", "float"):
-        for split in ("val", "test", "extra"):
-            e = ev[f"{split}_{kind}"]
+        for split, name in SPLITS.items():
+            e = ev.get(f"{split}_{kind}")
+            if e is None:
+                continue
             lines.append(
-                f"| {kind} | {names[split]} | {f3(e['map50'])} | {f3(e['map50_95'])} | "
+                f"| {kind} | {name} | {f3(e['map50'])} | {f3(e['map50_95'])} | "
                 f"{f3(e['map50_large'])} | {f3(e.get('top_iou70_large'))} | "
                 f"{e['n_objects']} ({e['n_objects_large']}) |"
             )
     return lines
 
 
+def curve_stats(stage: dict[str, Any]) -> dict[str, Any]:
+    """Epochs, minutes, best epoch and per-epoch seconds of a stage: from its results.csv when
+    the record keeps one, else as transcribed."""
+    if "results_csv" not in stage:
+        return {
+            "epochs": stage["epochs"],
+            "minutes": stage["minutes"],
+            "best_epoch": stage.get("best_epoch"),
+            "curve": [
+                (r["epoch"], r["map50"], r["map50_95"]) for r in stage["curve_every_5th_epoch"]
+            ],
+        }
+    r = rows(MODELS / stage["results_csv"])
+    per_epoch = [r[0]["time"]] + [b["time"] - a["time"] for a, b in itertools.pairwise(r)]
+    best = max(
+        range(len(r)),
+        key=lambda i: 0.1 * r[i]["metrics/mAP50(B)"] + 0.9 * r[i]["metrics/mAP50-95(B)"],
+    )
+    curve = [
+        (i + 1, x["metrics/mAP50(B)"], x["metrics/mAP50-95(B)"])
+        for i, x in enumerate(r)
+        if i % 5 == 0 or i == len(r) - 1
+    ]
+    return {
+        "epochs": len(r),
+        "minutes": round(r[-1]["time"] / 60),
+        "best_epoch": best + 1,
+        "per_epoch_s": (min(per_epoch), max(per_epoch)),
+        "curve": curve,
+    }
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("eval_dir", type=Path, help="scripts/evaluate_detector.sh's output (shipped)")
     ap.add_argument(
-        "--candidate", type=Path, default=None, help="the same for stage 4's models (not shipped)"
+        "--stage-eval",
+        action="append",
+        default=[],
+        metavar="STAGE=DIR",
+        help="the same for a stage that is not shipped (repeatable)",
     )
     args = ap.parse_args()
-    ev = {p.stem[5:]: load(p) for p in sorted(args.eval_dir.glob("eval_*.json"))}
-    cand = (
-        {p.stem[5:]: load(p) for p in sorted(args.candidate.glob("eval_*.json"))}
-        if args.candidate
-        else None
-    )
+    record = load(RECORD)
+    stages = record["stages"]
+    shipped = next(s for s in stages if s.get("shipped"))
+    evals: dict[str, dict[str, Any]] = {shipped["stage"]: load_eval(args.eval_dir)}
+    for item in args.stage_eval:
+        name, _, folder = item.partition("=")
+        if not folder or name not in {s["stage"] for s in stages}:
+            ap.error(f"--stage-eval wants STAGE=DIR with a stage of {RECORD.name}, got {item!r}")
+        evals[name] = load_eval(Path(folder))
+    ev = evals[shipped["stage"]]
+    stats = {s["stage"]: curve_stats(s) for s in stages}
     bench = load(args.eval_dir / "bench.json")
-    s4 = rows(STAGE4_CSV)
-    earlier = load(EARLIER)
-    ds = {d: load(ROOT / "runs" / d / "dataset.json") for d in STAGE4_DATA}
+    v2 = load(ROOT / "runs" / "data_v2" / "dataset.json")["splits"]
     int8, flt = MODELS / "quadcatch_yolov8n_int8.onnx", MODELS / "quadcatch_yolov8n.onnx"
-    per_epoch = [s4[0]["time"]] + [b["time"] - a["time"] for a, b in itertools.pairwise(s4)]
-    best4 = max(
-        range(len(s4)),
-        key=lambda i: 0.1 * s4[i]["metrics/mAP50(B)"] + 0.9 * s4[i]["metrics/mAP50-95(B)"],
-    )
-    n_train4 = sum(d["splits"]["train"]["images"] for d in ds.values())
-    v2 = ds["data_v2"]["splits"]
     t, tn, x = ev["test_int8"], ev["test_noise_int8"], ev["extra_int8"]
-    prev = earlier["stages"]
-    s3 = prev[-1]
+    k = shipped["stage"]
     out: list[str] = []
     w = out.append
     w("# The shipped detector: `quadcatch_yolov8n_int8.onnx`\n")
     w(
         "YOLOv8n (3.0 M parameters), trained from scratch (no pretrained weights can be "
-        "downloaded here) on synthetic onboard frames in three stages, exported to ONNX with "
+        f"downloaded here) on synthetic onboard frames in {k} stages, exported to ONNX with "
         "dynamic spatial axes (opset 17, simplified: `quadcatch_yolov8n.onnx`, "
         f"{flt.stat().st_size / 1e6:.1f} MB, sha256 `{sha(flt)}…`) and quantised to int8 with "
         "ONNX Runtime's static quantiser (`quadcatch detector quantize`: QDQ, per-channel int8 "
@@ -110,29 +150,39 @@ def main() -> int:
         f"sha256 `{sha(int8)}…`). Shipped configuration: the int8 model; the whole frame "
         "letterboxed to 256×320 (H×W) until the object is found, then a 192×256 full-resolution "
         "crop around the predicted pixel; confidence ≥ 0.25, NMS IoU 0.45, 2 ONNX Runtime "
-        "threads. A fourth stage was trained and evaluated but not shipped (last section).\n"
+        f"threads. The shipped network is stage {k}'s; the stages that were trained and "
+        "evaluated but not shipped have their own section below.\n"
     )
     w("## How it was trained\n")
-    w(f"{earlier['note']}\n")
-    w("| stage | started from | command | training images | epochs | min | threads |")
-    w("|---|---|---|---|---|---|---|")
-    for p in prev:
+    w(f"{record['note']}\n")
+    w("| stage | started from | command | training images | epochs | min | threads | shipped |")
+    w("|---|---|---|---|---|---|---|---|")
+    for s in stages:
+        st = stats[s["stage"]]
         w(
-            f"| {p['stage']} | {p['start']} | `{p['command']}` | {p['train_images']} | "
-            f"{p['epochs']} | {p['minutes']} | {p['threads']} |"
+            f"| {s['stage']} | {s['start']} | `{s['command']}` | {s['train_images']} | "
+            f"{st['epochs']} | {st['minutes']} | {s['threads']} | "
+            f"{'**yes**' if s is shipped else s.get('shipped_note', 'no')} |"
         )
+    w("")
+    for s in stages:
+        if s.get("data"):
+            w(f"- stage {s['stage']}'s extra training data: `{'`, `'.join(s['data'])}`")
     w(
-        f"\nStage 3's extra data: `{'`, `'.join(s3['data'])}`. Total: "
-        f"{sum(p['epochs'] for p in prev)} epochs in {sum(p['minutes'] for p in prev)} min. "
-        f"The exported checkpoint is stage 3's best (ultralytics' fitness 0.1·mAP50 + "
-        f"0.9·mAP50-95 on val): epoch {s3['best_epoch']}. All stages: AdamW, lr0 0.002 decaying "
-        "linearly to 1 % of it, momentum 0.9, weight decay 5e-4, batch 16, imgsz 320, fliplr "
-        "0.5, degrees 15, mosaic 1.0 (off for the last epochs: 10 in stages 1–2, 3 in stage 3), "
+        f"\nThe exported checkpoint is stage {k}'s best (ultralytics' fitness 0.1·mAP50 + "
+        f"0.9·mAP50-95 on val): epoch {stats[k]['best_epoch']} of {stats[k]['epochs']}. All "
+        "stages: AdamW, learning rate decaying linearly to 1 % of lr0 (lr0 0.002 unless the "
+        "command says otherwise), momentum 0.9, weight decay 5e-4, batch 16, imgsz 320, fliplr "
+        "0.5, degrees 15, mosaic 1.0 (off for the last epochs: 10 in stages 1–2, 3 later), "
         "scale 0.5, seed 0, deterministic, CPU; Gaussian blur in the data (30 % of training "
         "images, σ 0.5–1.5 px). Stages 1–2 ran on one thread: ultralytics resets torch to "
         "`min(8, cpu_count − 1)` threads, one on this 2-core machine; `quadcatch detector "
         "train` now sets that value to `--threads`.\n"
     )
+    for s in stages:
+        if s.get("why"):
+            w(f"- {s['why']}")
+    w("")
     w("## Every figure below\n")
     w("```")
     w(
@@ -143,14 +193,32 @@ def main() -> int:
     w("quadcatch dataset make --out runs/data_v2 --n 560 --seed 0")
     w("# an extra evaluation set: 200 more test frames of D (seed 1)")
     w("quadcatch dataset make --out runs/eval_d_seed1 --n 200 --seed 1 --split-fractions 0,0,1")
-    w("scripts/evaluate_detector.sh runs/final_v5")
-    w(".venv/bin/python scripts/detector_report.py runs/final_v5 --candidate runs/final_v6")
+    w(
+        "# D in the simulator's own scene (its val split: 200 frames with the scene's textures, "
+        "15 % with the thrower camouflaged as in training scenes)"
+    )
+    w(
+        "quadcatch dataset make --out runs/eval_scene_d --n 200 --seed 8 --objects D "
+        "--test-objects A --split-fractions 0,1,0 --scene-fraction 1"
+    )
+    for s in stages:
+        for cmd in s.get("eval_commands", []):
+            w(cmd)
+    stage_args = " ".join(
+        f"--stage-eval {s['stage']}={s['eval_dir']}"
+        for s in stages
+        if s["stage"] in evals and s is not shipped
+    )
+    w(
+        f".venv/bin/python scripts/detector_report.py {shipped['eval_dir']}"
+        + (f" {stage_args}" if stage_args else "")
+    )
     w("```")
     w(
-        "The test split this renders is byte-identical at 4f523b8 and at this commit (checked); "
-        "it is not the one the report at 4f523b8 was measured on, which older dataset code "
-        "rendered: on that one the same int8 model scored mAP@50 (≥ 12 px) "
-        f"{s3['shipped_at_4f523b8']['test_map50_large']:.3f}.\n"
+        "The test split this renders is byte-identical at 4f523b8 and at 91157c2 (checked); it "
+        "is not the one the report at 4f523b8 was measured on, which older dataset code "
+        "rendered: on that one stage 3's int8 model scored mAP@50 (≥ 12 px) "
+        f"{stages[2]['shipped_at_4f523b8']['test_map50_large']:.3f}.\n"
     )
     w("## Metrics (`quadcatch detector eval`, sensor noise off unless said)\n")
     out.extend(metrics_table(ev))
@@ -190,7 +258,7 @@ def main() -> int:
             f"{r['loc_err_median_m']:.3f} |"
         )
     w("")
-    shipped = bench["configs"][bench["shipped"]]
+    shipped_cfg = bench["configs"][bench["shipped"]]
 
     def verdict(ok: bool) -> str:
         return "met" if ok else "**not met**"
@@ -213,68 +281,49 @@ def main() -> int:
     )
     w(
         f"- detect + locate ≤ 15 ms per frame on average over a throw (shipped configuration): "
-        f"{shipped['mean_ms']:.1f} ms — {verdict(shipped['mean_ms'] <= 15.0)}"
+        f"{shipped_cfg['mean_ms']:.1f} ms — {verdict(shipped_cfg['mean_ms'] <= 15.0)}"
     )
     w("")
-    if cand is not None:
-        ct, cx = cand["test_int8"], cand["extra_int8"]
-        w("## Stage 4: trained, evaluated, not shipped\n")
-        w(
-            "Nine training background families instead of three, camouflaged throwers "
-            "(`docs/detector.md`), started from stage 3's network rebuilt from its float ONNX "
-            "(`quadcatch detector checkpoint`):\n"
-        )
-        w("```")
-        w("quadcatch dataset make --out runs/data_tr4 --n 1500 --seed 4 --split-fractions 1,0,0")
-        w("quadcatch dataset make --out runs/data_tr5 --n 1500 --seed 5 --split-fractions 1,0,0")
-        w(
-            "quadcatch detector checkpoint --model src/quadcatch/perception/models/"
-            "quadcatch_yolov8n.onnx --data runs/data_v2 --out runs/shipped_v5.pt"
-        )
-        w(
-            "quadcatch detector train --data runs/data_v2 --add-train runs/data_tr4 "
-            "runs/data_tr5 --model runs/shipped_v5.pt --hours 1.5 --warmup-epochs 1 "
-            "--close-mosaic 3 --cache --name v6"
-        )
-        w(
-            "quadcatch detector quantize --model runs/detector/v6/weights/best.onnx --data "
-            "runs/data_v2 --out runs/v6_int8.onnx"
-        )
-        w(
-            "scripts/evaluate_detector.sh runs/final_v6 runs/v6_int8.onnx "
-            "runs/detector/v6/weights/best.onnx"
-        )
-        w("```")
-        w(
-            f"{n_train4} training images, {len(s4)} epochs in {s4[-1]['time'] / 60:.0f} min on "
-            f"two threads ({min(per_epoch):.0f}–{max(per_epoch):.0f} s per epoch), best epoch "
-            f"{best4 + 1}; its curve is `training_stage4_results.csv`.\n"
-        )
-        out.extend(metrics_table(cand))
-        w(
-            f"\nAgainst the shipped model (int8): better on the larger held-out set (mAP@50 "
-            f"(≥ 12 px) {cx['map50_large']:.3f} vs {x['map50_large']:.3f}, top-box IoU ≥ 0.7 "
-            f"{cx['top_iou70_large']:.3f} vs {x['top_iou70_large']:.3f} of "
-            f"{cx['n_top_iou_large']}), worse on the test split's 36 large objects "
-            f"({ct['map50_large']:.3f} vs {t['map50_large']:.3f}), location at 1–2.5 m "
-            f"{100 * ct['loc_err_median_1_2p5_m']:.1f} vs {100 * t['loc_err_median_1_2p5_m']:.1f}"
-            " cm. In the simulator's own scene (the 50 frames of "
-            "`tests/integration/test_shipped_detector.py`, recorded with stage 4 in place) it "
-            "missed three frames that stage 3 finds: top-box IoU ≥ 0.7 on 92 % against 98 %. "
-            "The issue's target metric on its split and the scene the robot works in favour "
-            "stage 3, so stage 3 stays shipped.\n"
-        )
+    for s in stages:
+        if s is shipped or (s["stage"] not in evals and "metrics" not in s):
+            continue
+        name = s["stage"]
+        other = evals.get(name, s.get("metrics", {}))
+        w(f"## Stage {name}: trained and evaluated, not shipped now\n")
+        if name in evals:
+            w(f"Evaluated here on the same data and machine: `{s['eval_dir']}`.\n")
+        else:
+            w(f"Metrics {s['note']}.\n")
+        out.extend(metrics_table(other))
+        w("")
+        rows_cmp = []
+        for split in SPLITS:
+            a, b = ev.get(f"{split}_int8"), other.get(f"{split}_int8")
+            if a is None or b is None:
+                continue
+            rows_cmp.append(
+                f"| {SPLITS[split]} | {f3(b['map50_large'])} vs {f3(a['map50_large'])} | "
+                f"{f3(b.get('top_iou70_large'))} vs {f3(a.get('top_iou70_large'))} |"
+            )
+        if rows_cmp:
+            w(f"Int8, stage {name} vs the shipped stage {k}:\n")
+            w("| data | mAP@50 (≥ 12 px) | top box IoU ≥ 0.7 |")
+            w("|---|---|---|")
+            out.extend(rows_cmp)
+            w("")
+        if s.get("verdict"):
+            w(f"{s['verdict']}\n")
     w("## Training curves (validation, every 5th epoch)\n")
-    w("Stages 1–3 on their own validation splits (A–C, three training background families), ")
-    w("stage 4 on the nine-family validation split of `runs/data_v2` at this commit.\n")
+    w(
+        "Stages 1–3 on their own validation splits (A–C, three training background families), "
+        "later stages on the nine-family validation split of `runs/data_v2` as the committed "
+        "code renders it.\n"
+    )
     w("| stage | epoch | mAP@50 | mAP@50-95 |")
     w("|---|---|---|---|")
-    for p in prev:
-        for r in p["curve_every_5th_epoch"]:
-            w(f"| {p['stage']} | {r['epoch']} | {r['map50']:.3f} | {r['map50_95']:.3f} |")
-    for i, r in enumerate(s4):
-        if i % 5 == 0 or i == len(s4) - 1:
-            w(f"| 4 | {i + 1} | {r['metrics/mAP50(B)']:.3f} | {r['metrics/mAP50-95(B)']:.3f} |")
+    for s in stages:
+        for ep, m50, m5095 in stats[s["stage"]]["curve"]:
+            w(f"| {s['stage']} | {ep} | {m50:.3f} | {m5095:.3f} |")
     sys.stdout.write("\n".join(out) + "\n")
     return 0
 

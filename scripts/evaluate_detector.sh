@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every figure of src/quadcatch/perception/models/TRAINING.md, from the datasets and models:
 #   scripts/evaluate_detector.sh OUT_DIR [INT8_MODEL [FLOAT_MODEL]]
-# Needs the datasets of TRAINING.md's "Exact commands" (runs/data_v2, runs/eval_d_seed1).
+# Needs the datasets of TRAINING.md's "Every figure below" (runs/data_v2, runs/eval_d_seed1,
+# runs/eval_scene_d).
 # Writes OUT_DIR/{eval_*.json, bench.json, bench.log}; run it on an otherwise idle machine, the
 # latency figures are wall-clock. Then: .venv/bin/python scripts/detector_report.py OUT_DIR.
 set -euo pipefail
@@ -18,6 +19,8 @@ for kind in int8 float; do
     $q detector eval --data runs/data_v2 --model "$m" --json > "$out/eval_test_$kind.json"
     $q detector eval --data runs/eval_d_seed1 --model "$m" --json > "$out/eval_extra_$kind.json"
     $q detector eval --data runs/data_v2 --split val --model "$m" --json > "$out/eval_val_$kind.json"
+    $q detector eval --data runs/eval_scene_d --split val --model "$m" --json \
+        > "$out/eval_scene_$kind.json"
 done
 $q detector eval --data runs/data_v2 --model "$int8" --noise --json > "$out/eval_test_noise_int8.json"
 .venv/bin/python benchmarks/bench_detector.py --model "$int8" --float-model "$float" --throws 4 \

@@ -57,9 +57,10 @@ def episodes():
 # has a prediction). These are the simulator's own episodes (its default scene); on the
 # dataset's held-out backgrounds the same share is lower (quadcatch detector eval's
 # top_iou70_large, perception/models/TRAINING.md). The shipped model reached 94.2 % of these
-# frames (49/52) on an Intel machine with AVX-512 VNNI and 96.0 % (48/50) on an AMD EPYC without
-# (the renders, and so the episodes, differ slightly between machines); this test guards that
-# level (floor 90 %), so that a worse model cannot replace it, and does not claim the target.
+# frames (49/52) on an Intel machine with AVX-512 VNNI and 96.0 % (48/50) on an AMD EPYC and on an
+# Intel Xeon without (the renders, and so the episodes, differ slightly between machines); this
+# test guards that level (floor 90 %), so that a worse model cannot replace it (training stage 5
+# reached 80.7 % of 57 here), and does not claim the target.
 IOU_TARGET_FRACTION = 0.95
 IOU_FLOOR_FRACTION_SHIPPED = 0.90
 
