@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import csv
 import hashlib
-import itertools
 import json
 import sys
 from pathlib import Path
@@ -90,7 +89,6 @@ def curve_stats(stage: dict[str, Any]) -> dict[str, Any]:
             ],
         }
     r = rows(MODELS / stage["results_csv"])
-    per_epoch = [r[0]["time"]] + [b["time"] - a["time"] for a, b in itertools.pairwise(r)]
     best = max(
         range(len(r)),
         key=lambda i: 0.1 * r[i]["metrics/mAP50(B)"] + 0.9 * r[i]["metrics/mAP50-95(B)"],
@@ -104,7 +102,6 @@ def curve_stats(stage: dict[str, Any]) -> dict[str, Any]:
         "epochs": len(r),
         "minutes": round(r[-1]["time"] / 60),
         "best_epoch": best + 1,
-        "per_epoch_s": (min(per_epoch), max(per_epoch)),
         "curve": curve,
     }
 
