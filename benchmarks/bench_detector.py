@@ -126,7 +126,7 @@ def run(
 
 def cpu_model() -> str:
     """The CPU's model name and whether it has AVX-512 VNNI (int8 dot products): the latency
-    of the int8 model depends on it (≈ 1.9× the float speed with VNNI, ≈ 1.07× without)."""
+    of the int8 model depends on it (≈ 1.9× the float speed with VNNI, ≈ 1.1–1.2× without)."""
     import platform
 
     name, flags = platform.processor() or "unknown", ""

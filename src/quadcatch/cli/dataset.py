@@ -10,6 +10,9 @@ from quadcatch.errors import InputError
 
 
 def register(sub: Any) -> None:
+    from quadcatch.perception.dataset import DatasetConfig as D  # one source of the defaults
+
+    fr = ",".join(f"{v:g}" for v in D.split_fractions)
     p = sub.add_parser("dataset", help="synthetic detector datasets (YOLO format)")
     dsub = p.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND")
     dsub.required = True
@@ -21,28 +24,39 @@ def register(sub: Any) -> None:
         "test only the held-out objects against held-out backgrounds.",
     )
     m.add_argument("--out", required=True, help="dataset folder (new or empty)")
-    m.add_argument("--n", type=int, default=500, help="images over all splits (default 500)")
-    m.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
-    m.add_argument("--objects", default="A,B,C", help="train/val objects (default A,B,C)")
-    m.add_argument("--test-objects", default="D", help="test objects (default D)")
     m.add_argument(
-        "--imgsz", type=int, default=320, help="long side of train/val images [px] (default 320)"
+        "--n", type=int, default=D.n_images, help="images over all splits (default %(default)s)"
+    )
+    m.add_argument("--seed", type=int, default=D.seed, help="dataset seed (default %(default)s)")
+    m.add_argument(
+        "--objects", default=",".join(D.objects), help="train/val objects (default %(default)s)"
+    )
+    m.add_argument(
+        "--test-objects",
+        default=",".join(D.test_objects),
+        help="test objects (default %(default)s)",
+    )
+    m.add_argument(
+        "--imgsz",
+        type=int,
+        default=D.imgsz,
+        help="long side of train/val images [px] (default %(default)s)",
     )
     m.add_argument(
         "--frame-size",
-        default="640x480",
-        help="rendered camera frame WxH [px] (default 640x480, the onboard camera's)",
+        default=f"{D.width}x{D.height}",
+        help="rendered camera frame WxH [px] (default %(default)s, the onboard camera's)",
     )
     m.add_argument(
         "--split-fractions",
-        default="0.7,0.15,0.15",
-        help="shares of train,val,test (default 0.7,0.15,0.15; 0,0,1 = a test-only set)",
+        default=fr,
+        help="shares of train,val,test (default %(default)s; 0,0,1 = a test-only set)",
     )
     m.add_argument(
         "--scene-fraction",
         type=float,
-        default=0.35,
-        help="share of train/val scenes keeping the simulator's own textures (default 0.35)",
+        default=D.scene_fraction,
+        help="share of train/val scenes keeping the simulator's own textures (default %(default)s)",
     )
     m.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     m.set_defaults(func=_make)
