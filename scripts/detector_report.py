@@ -41,6 +41,15 @@ def load(path: Path) -> Any:
     return json.loads(path.read_text())
 
 
+def closed_loop(folder: Path) -> list[dict[str, Any]]:
+    """``closed_loop.json`` of an evaluation folder (one JSON object per model, int8 first), or
+    ``[]`` for a folder evaluated before ``scripts/closed_loop_boxes.py`` existed."""
+    path = folder / "closed_loop.json"
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
 def load_eval(folder: Path) -> dict[str, Any]:
     return {p.stem[5:]: load(p) for p in sorted(folder.glob("eval_*.json"))}
 
@@ -265,11 +274,23 @@ def main() -> int:
         f"- mAP@50 for objects ≥ 12 px on the held-out test split ≥ 0.99: "
         f"{t['map50_large']:.3f} — {verdict(t['map50_large'] >= 0.99)}"
     )
-    w(
-        f"- the top box has IoU ≥ 0.7 on ≥ 95 % of the frames with the object ≥ 12 px: "
-        f"{100 * t['top_iou70_large']:.0f} % of {t['n_top_iou_large']} (test), "
-        f"{100 * x['top_iou70_large']:.0f} % of {x['n_top_iou_large']} (extra) — "
+    held_out = (
+        f"on the held-out backgrounds {100 * t['top_iou70_large']:.0f} % of "
+        f"{t['n_top_iou_large']} (test), {100 * x['top_iou70_large']:.0f} % of "
+        f"{x['n_top_iou_large']} (extra) — "
         f"{verdict(min(t['top_iou70_large'], x['top_iou70_large']) >= 0.95)}"
+    )
+    loop = closed_loop(args.eval_dir)
+    own = (
+        f"in the simulator's own scene (the closed-loop episodes of "
+        f"`scripts/closed_loop_boxes.py`) {100 * loop[0]['top_iou70']:.0f} % of "
+        f"{loop[0]['n_frames']} — {verdict(loop[0]['top_iou70'] >= 0.95)}; "
+        if loop
+        else ""
+    )
+    w(
+        "- the top box has IoU ≥ 0.7 on ≥ 95 % of the frames with the object ≥ 12 px: "
+        f"{own}{held_out}"
     )
     w(
         f"- located points at 1–2.5 m, sensor noise off, median ≤ 2 cm: "

@@ -3,7 +3,7 @@
 #   scripts/evaluate_detector.sh OUT_DIR [INT8_MODEL [FLOAT_MODEL]]
 # Needs the datasets of TRAINING.md's "Every figure below" (runs/data_v2, runs/eval_d_seed1,
 # runs/eval_scene_d).
-# Writes OUT_DIR/{eval_*.json, bench.json, bench.log}; run it on an otherwise idle machine, the
+# Writes OUT_DIR/{eval_*.json, closed_loop.json, bench.json, bench.log}; run it on an otherwise idle machine, the
 # latency figures are wall-clock. Then: .venv/bin/python scripts/detector_report.py OUT_DIR.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,6 +23,8 @@ for kind in int8 float; do
         > "$out/eval_scene_$kind.json"
 done
 $q detector eval --data runs/data_v2 --model "$int8" --noise --json > "$out/eval_test_noise_int8.json"
+# the closed-loop episodes (the shipped detector drives the robot), both files scored on them
+.venv/bin/python scripts/closed_loop_boxes.py "$int8" "$float" --json > "$out/closed_loop.json"
 .venv/bin/python benchmarks/bench_detector.py --model "$int8" --float-model "$float" --throws 4 \
     --json > "$out/bench.json" 2> "$out/bench.log"
 echo "evaluation written to $out"

@@ -4,6 +4,8 @@ and latency, and bad configurations."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import mujoco
 import numpy as np
 import pytest
@@ -37,6 +39,23 @@ def _place_object(world, p_C: np.ndarray, R_C_obj: np.ndarray | None = None) -> 
     mujoco.mju_mat2Quat(q, R.ravel())
     d.qpos[a + 3 : a + 7] = q
     d.qvel[int(j.dofadr[0]) : int(j.dofadr[0]) + 6] = 0.0
+
+
+def _exact_camera(width: int, height: int, scene: bool) -> tuple[Any, OnboardCamera]:
+    """A reset world with its noise-free onboard camera, kinematics and lights up to date."""
+    world, cc = world_with_camera(width, height, scene=scene)
+    world.reset(0)
+    cam = OnboardCamera(world, cc, EXACT)
+    mujoco.mj_kinematics(world.model, world.data)
+    mujoco.mj_camlight(world.model, world.data)
+    return world, cam
+
+
+def _head_on(pose: CameraPose) -> np.ndarray:
+    """R_C_obj that turns B's 0.09×0.06 face towards the camera (its x axis along the optical
+    axis)."""
+    Rc = pose.R_C_cam
+    return np.column_stack([Rc[:, 2], Rc[:, 0], Rc[:, 1]])
 
 
 def _in_view_points(cam: OnboardCamera, K: Intrinsics) -> list[np.ndarray]:
@@ -110,18 +129,12 @@ def test_explicit_off_centre_intrinsics_are_rendered_exactly():
 
 
 def test_exact_depth_and_segmentation():
-    world, cc = world_with_camera(424, 240, scene=True)
-    world.reset(0)
-    cam = OnboardCamera(world, cc, EXACT)
+    world, cam = _exact_camera(424, 240, scene=True)
     try:
-        mujoco.mj_kinematics(world.model, world.data)
-        mujoco.mj_camlight(world.model, world.data)
         pose = CameraPose.from_T(cam.T_C_cam_now())
         # object B straight ahead on the optical axis, its 0.09×0.06 face towards the camera
-        # (its x axis along the optical axis)
         p_C = pose.to_C(np.array([0.0, 0.0, 1.5]))
-        Rc = pose.R_C_cam
-        _place_object(world, p_C, np.column_stack([Rc[:, 2], Rc[:, 0], Rc[:, 1]]))
+        _place_object(world, p_C, _head_on(pose))
         f = cam.capture()
         K = cam.intrinsics
         u, v = (round(x) for x in project(K, pose.to_cam(p_C)))
@@ -139,6 +152,34 @@ def test_exact_depth_and_segmentation():
         _, d_lit = cam._gl.rgb_depth(True)
         _, d_flat = cam._gl.seg_depth(True)
         np.testing.assert_allclose(d_lit, d_flat, atol=1e-5)
+    finally:
+        cam.close()
+
+
+def test_object_silhouette_is_the_unoccluded_area():
+    """Closed form head-on (B's 0.09 × 0.06 face towards the camera: the hull is that face's
+    projection), and the visible fraction of an unoccluded, tilted box in view is ≈ 1."""
+    world, cam = _exact_camera(640, 480, scene=False)
+    try:
+        pose = CameraPose.from_T(cam.T_C_cam_now())
+        K = cam.intrinsics
+        z = 0.8  # near: rasterising the border adds ≈ 2 % here (5 % at 1.5 m)
+        _place_object(world, pose.to_C(np.array([0.0, 0.0, z])), _head_on(pose))
+        area = cam.object_silhouette_px_now()
+        zf = z - 0.06  # the front face
+        assert area == pytest.approx(K.fx * 0.09 / zf * K.fy * 0.06 / zf, rel=1e-9)
+        f = cam.capture()
+        assert cam.object_mask(f).sum() / area == pytest.approx(1.0, abs=0.05)
+        R_tilt = np.array([[0.8, -0.6, 0.0], [0.6, 0.8, 0.0], [0.0, 0.0, 1.0]]) @ np.array(
+            [[1.0, 0.0, 0.0], [0.0, 0.6, -0.8], [0.0, 0.8, 0.6]]
+        )
+        for p_C in _in_view_points(cam, K):
+            _place_object(world, p_C, R_tilt)
+            area = cam.object_silhouette_px_now()
+            f = cam.capture()
+            assert cam.object_mask(f).sum() / area == pytest.approx(1.0, abs=0.1), p_C
+        _place_object(world, pose.to_C(np.array([0.0, 0.0, -1.0])))  # behind the camera
+        assert cam.object_silhouette_px_now() == 0.0
     finally:
         cam.close()
 

@@ -435,6 +435,31 @@ class OnboardCamera:
         p_W = np.asarray(self.world.data.xpos[self.object_body])
         return np.asarray(self._R_CW @ (p_W - self._p_WC))
 
+    def object_silhouette_px_now(self) -> float:
+        """Area [px²] of the object's whole silhouette in the image for the world's current state:
+        unoccluded and not clipped by the border (0 without an object or when it is not fully in
+        front of the camera).
+
+        With :meth:`object_mask` of the frame captured in this state it gives the dataset's
+        visible fraction, so that :func:`quadcatch.perception.dataset.label_from_mask` labels an
+        episode's frames exactly as ``quadcatch dataset make`` labels its own (a sliver of the
+        object behind the robot's leg is *ambiguous*, not a box).
+        """
+        from quadcatch.perception.dataset_render import silhouette_area_px
+
+        g = self.object_geom_id
+        if g < 0:
+            return 0.0
+        m, d = self.world.model, self.world.data
+        _refresh_kinematics(m, d)
+        T = self.T_C_cam_now()
+        R_cam_C = T[:3, :3].T
+        p_C = self._R_CW @ (np.asarray(d.geom_xpos[g]) - self._p_WC)
+        p_cam = R_cam_C @ (p_C - T[:3, 3])
+        R_cam_obj = R_cam_C @ self._R_CW @ np.asarray(d.geom_xmat[g]).reshape(3, 3)
+        sx, sy, sz = (2.0 * float(v) for v in m.geom_size[g])  # a box's half sizes
+        return silhouette_area_px((sx, sy, sz), p_cam, R_cam_obj, self._K)
+
     def capture(self) -> Frame:
         """Render the world's current state as the next frame, queue it and return it."""
         m, d = self.world.model, self.world.data
