@@ -3,8 +3,8 @@
 #   scripts/evaluate_detector.sh OUT_DIR [INT8_MODEL [FLOAT_MODEL]]
 # Needs the datasets of TRAINING.md's "Every figure below" (runs/data_v2, runs/eval_d_seed1,
 # runs/eval_scene_d).
-# Writes OUT_DIR/{eval_*.json, closed_loop.json, bench.json, bench.log}; run it on an otherwise idle machine, the
-# latency figures are wall-clock. Then: .venv/bin/python scripts/detector_report.py OUT_DIR.
+# Writes OUT_DIR/{eval_*.json, closed_loop.json, bench.json, bench.log}; run it on an otherwise
+# idle machine, the latency figures are wall-clock. Then: .venv/bin/python scripts/detector_report.py OUT_DIR.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?usage: scripts/evaluate_detector.sh OUT_DIR [INT8_MODEL [FLOAT_MODEL]]}
