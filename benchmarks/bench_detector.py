@@ -40,20 +40,29 @@ from quadcatch.perception.locate import LocatorConfig, YoloLocator
 from quadcatch.perception.sensor_model import SensorConfig, SensorModel
 
 # name → (model "int8"/"float", whole-frame input HxW, crop window HxW or None = never crop,
-# ONNX Runtime threads)
-Config = tuple[str, tuple[int, int], tuple[int, int] | None, int]
-SHIPPED = "int8 full 256x320 + crop 192x256 [shipped]"
+# ONNX Runtime threads, motion search)
+Config = tuple[str, tuple[int, int], tuple[int, int] | None, int, bool]
+SHIPPED = "int8 full 256x320 + crop 128x160 + motion [shipped]"
 CONFIGS: dict[str, Config] = {
-    SHIPPED: ("int8", (256, 320), (192, 256), 2),
-    "int8 full 256x320 + crop 256x320": ("int8", (256, 320), (256, 320), 2),
-    "int8 full 256x320 (no crop)": ("int8", (256, 320), None, 2),
-    "int8 full 480x640 (no crop)": ("int8", (480, 640), None, 2),
-    "int8 full 256x320 + crop 256x320, 1 thread": ("int8", (256, 320), (256, 320), 1),
-    "int8 full 256x320 + crop 192x256, 1 thread": ("int8", (256, 320), (192, 256), 1),
-    "float full 256x320 + crop 256x320": ("float", (256, 320), (256, 320), 2),
-    "float full 256x320 (no crop)": ("float", (256, 320), None, 2),
-    "float full 192x256 (no crop)": ("float", (192, 256), None, 2),
-    "float full 480x640 (no crop)": ("float", (480, 640), None, 2),
+    SHIPPED: ("int8", (256, 320), (128, 160), 2, True),
+    "int8 full 256x320 + crop 128x160": ("int8", (256, 320), (128, 160), 2, False),
+    "int8 full 256x320 + crop 96x128 + motion": ("int8", (256, 320), (96, 128), 2, True),
+    "int8 full 256x320 + crop 160x224 + motion": ("int8", (256, 320), (160, 224), 2, True),
+    "int8 full 256x320 + crop 192x256 + motion": ("int8", (256, 320), (192, 256), 2, True),
+    "int8 full 256x320 + crop 192x256": ("int8", (256, 320), (192, 256), 2, False),
+    "int8 full 256x320 + crop 256x320": ("int8", (256, 320), (256, 320), 2, False),
+    "int8 full 256x320 (no crop)": ("int8", (256, 320), None, 2, False),
+    "int8 full 480x640 (no crop)": ("int8", (480, 640), None, 2, False),
+    "int8 full 256x320 + crop 128x160 + motion, 1 thread": (
+        "int8",
+        (256, 320),
+        (128, 160),
+        1,
+        True,
+    ),
+    "float full 256x320 + crop 128x160 + motion": ("float", (256, 320), (128, 160), 2, True),
+    "float full 256x320 (no crop)": ("float", (256, 320), None, 2, False),
+    "float full 192x256 (no crop)": ("float", (192, 256), None, 2, False),
 }
 
 
@@ -93,17 +102,18 @@ def run(
 ) -> dict[str, dict[str, float]]:
     sensor = SensorModel(SensorConfig(enabled=False))
     out: dict[str, dict[str, float]] = {}
-    for name, (kind, input_hw, crop_hw, threads) in CONFIGS.items():
+    for name, (kind, input_hw, crop_hw, threads, motion) in CONFIGS.items():
         det = OnnxYoloDetector(
             models[kind],
             DetectorConfig(input_hw=input_hw, crop_hw=crop_hw, intra_op_threads=threads),
         )
-        loc = YoloLocator(det, sensor, LocatorConfig(use_crop=crop_hw is not None))
+        lcfg = LocatorConfig(use_crop=crop_hw is not None, motion_search=motion)
+        loc = YoloLocator(det, sensor, lcfg)
         f0 = throws[0][0][0]
         for _ in range(3):  # warm-up
             loc.locate(f0)
         times, errs = [], []
-        n_vis = n_ok = 0
+        n_vis = n_ok = n_crop = 0
         for frames in throws:
             loc.reset()
             for frame, visible in frames:
@@ -111,12 +121,15 @@ def run(
                 m = loc.locate(frame)
                 times.append(1000.0 * (time.perf_counter() - t0))
                 n_vis += visible
+                n_crop += bool(m.ok and m.extra.get("crop", 0.0))
                 if m.ok and visible and m.p_C_m is not None and frame.truth_p_C_m is not None:
                     n_ok += 1
                     errs.append(float(np.linalg.norm(m.p_C_m - frame.truth_p_C_m)))
         out[name] = {
             "median_ms": float(np.median(times)),
             "mean_ms": float(np.mean(times)),
+            "p90_ms": float(np.percentile(times, 90)),
+            "crop_share": n_crop / len(times),
             "located_share": n_ok / max(n_vis, 1),
             "loc_err_median_m": float(np.median(errs)) if errs else float("nan"),
             "frames": float(len(times)),
@@ -165,11 +178,13 @@ def main() -> int:
         }
         print(json.dumps({**meta, "shipped": SHIPPED, "configs": res}))
         return 0
-    print(f"{'configuration':44s} {'median ms':>9s} {'mean ms':>8s} {'located':>8s} {'err m':>7s}")
+    print(f"{'configuration':52s} {'median ms':>9s} {'mean ms':>8s} {'p90 ms':>7s} {'crop':>5s} "
+          f"{'located':>8s} {'err m':>7s}")  # fmt: skip
     base = res[SHIPPED]["mean_ms"]
     for name, r in res.items():
         print(
-            f"{name:44s} {r['median_ms']:9.1f} {r['mean_ms']:8.1f} {r['located_share']:8.2f} "
+            f"{name:52s} {r['median_ms']:9.1f} {r['mean_ms']:8.1f} {r['p90_ms']:7.1f} "
+            f"{r['crop_share']:5.2f} {r['located_share']:8.2f} "
             f"{r['loc_err_median_m']:7.3f}   ×{r['mean_ms'] / base:.2f} of shipped"
         )
     return 0

@@ -106,15 +106,16 @@ def test_resize_bilinear_constant_and_identity():
     assert np.abs(down - blocks).max() <= 0.5 + 1e-9
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(
     st.integers(1, 24),
     st.integers(1, 24),
+    st.integers(2, 5),
     st.sampled_from([1, 3]),
     st.integers(0, 2**32 - 1),
 )
-def test_resize_fast_2x_path_is_bit_identical_to_bilinear(h2, w2, channels, seed):
-    img = np.random.default_rng(seed).integers(0, 256, (2 * h2, 2 * w2, channels), np.uint8)
+def test_resize_fast_integer_path_is_bit_identical_to_bilinear(h2, w2, k, channels, seed):
+    img = np.random.default_rng(seed).integers(0, 256, (k * h2, k * w2, channels), np.uint8)
     fast = resize_bilinear(img, (h2, w2))
     assert fast.dtype == np.uint8 and fast.shape == (h2, w2, channels)
     np.testing.assert_array_equal(fast, _resize_bilinear_general(img, (h2, w2)))
@@ -146,6 +147,28 @@ def test_detector_crop_mode_runs_at_full_resolution(tmp_path):
     # near the border the window is clamped inside the frame: starts at (480, 200)
     out = det.detect(rgb, roi_center_uv=(639.0, 359.0))
     np.testing.assert_allclose(out[0].center_uv, (560, 280), atol=1e-4)
+
+
+def test_detector_crop_mode_grows_and_downscales_the_window(tmp_path):
+    # the constant head says: a 12×8 box centred at (80, 80) of the 160×160 input
+    path = constant_model(tmp_path / "g.onnx", head([(80, 80, 12, 8)], [0.9]), None)
+    cfg = DetectorConfig(input_hw=(192, 320), crop_hw=(160, 160), intra_op_threads=1)
+    det = OnnxYoloDetector(path, cfg)
+    rgb = np.zeros((360, 640, 3), np.uint8)
+    # roi_scale 2: a 320×320 window starting at (240, 20), down-scaled by 2 into the input
+    out = det.detect(rgb, roi_center_uv=(400.0, 180.0), roi_scale=2.0)
+    np.testing.assert_allclose(out[0].center_uv, (240 + 160, 20 + 160), atol=1e-4)
+    np.testing.assert_allclose(out[0].size_wh, (24, 16), atol=1e-4)
+    # 1.3 is rounded up to 2
+    out = det.detect(rgb, roi_center_uv=(400.0, 180.0), roi_scale=1.3)
+    np.testing.assert_allclose(out[0].size_wh, (24, 16), atol=1e-4)
+    # larger than the frame allows: clamped to the largest integer window, 2× (320×320)
+    out = det.detect(rgb, roi_center_uv=(0.0, 0.0), roi_scale=10.0)
+    np.testing.assert_allclose(out[0].center_uv, (160, 160), atol=1e-4)
+    np.testing.assert_allclose(out[0].size_wh, (24, 16), atol=1e-4)
+    for bad in (0.5, float("nan")):
+        with pytest.raises(InputError, match="roi_scale"):
+            det.detect(rgb, roi_center_uv=(400.0, 180.0), roi_scale=bad)
 
 
 def test_detector_clips_boxes_to_the_frame(tmp_path):

@@ -36,9 +36,11 @@ class FakeDetector:
     def __init__(self, dets: list[Detection]):
         self.dets = dets
         self.calls: list[tuple[float, float] | None] = []
+        self.scales: list[float] = []
 
-    def detect(self, rgb, roi_center_uv=None):
+    def detect(self, rgb, roi_center_uv=None, roi_scale=1.0):
         self.calls.append(roi_center_uv)
+        self.scales.append(roi_scale)
         return list(self.dets)
 
 
@@ -274,16 +276,82 @@ def test_pixel_track_predicts_the_next_window():
     assert det.calls[-1] is None
 
 
-def test_close_objects_are_searched_in_the_whole_frame():
+def test_close_objects_grow_the_crop_window():
     pose = CameraPose.from_tilt(0.0)
     sensor = SensorModel(SensorConfig(enabled=False))
     depth = np.full((480, 640), 0.8, np.float32)
     det = FakeDetector([Detection((200, 100, 400, 300), 0.9)])  # 200 px: fills the window
     det.crop_hw = (256, 320)
     loc = YoloLocator(det, sensor)
+    assert loc.crop_scale() == 1.0  # nothing seen yet
+    for i in range(3):
+        loc.locate(frame_with(depth, pose, index=i))
+    # first frame: no prediction → whole frame; then the one-box track predicts its pixel and
+    # the window grows so that the 200-px box is crop_max_fill (0.5) of its smaller side
+    assert det.calls[0] is None
+    assert det.calls[1:] == [pytest.approx((300.0, 200.0))] * 2
+    assert det.scales[1:] == [pytest.approx(200 / (0.5 * 256))] * 2
+    small = FakeDetector([Detection((300, 190, 320, 210), 0.9)])  # 20 px
+    small.crop_hw = (256, 320)
+    loc = YoloLocator(small, sensor)
     loc.locate(frame_with(depth, pose, index=0))
     loc.locate(frame_with(depth, pose, index=1))
-    assert det.calls == [None, None]
+    assert small.scales[1] == 1.0 and loc.crop_scale() == 1.0  # full resolution
+
+
+def frame_rgb(rgb: np.ndarray, depth: np.ndarray, pose: CameraPose, index: int) -> Frame:
+    f = frame_with(depth, pose, index=index)
+    return Frame(
+        index=f.index,
+        t_capture_s=f.t_capture_s,
+        t_available_s=f.t_available_s,
+        rgb=rgb,
+        depth_m=f.depth_m,
+        intrinsics=f.intrinsics,
+        T_C_cam=f.T_C_cam,
+    )
+
+
+def test_a_still_scene_is_searched_whole_only_every_nth_frame():
+    pose = CameraPose.from_tilt(0.0)
+    sensor = SensorModel(SensorConfig(enabled=False))
+    depth = np.full((480, 640), 2.0, np.float32)
+    det = FakeDetector([])
+    loc = YoloLocator(det, sensor, LocatorConfig(whole_frame_every_n=3))
+    reasons = [loc.locate(frame_with(depth, pose, index=i)).reason for i in range(7)]
+    # frame 0: no previous frame → whole; then nothing moves: two frames without a detector
+    # run, the third searches the whole frame again
+    assert det.calls == [None, None, None]
+    assert reasons == 2 * ["no_detection", "no_motion", "no_motion"] + ["no_detection"]
+    off = FakeDetector([])
+    loc = YoloLocator(off, sensor, LocatorConfig(motion_search=False))
+    for i in range(4):
+        loc.locate(frame_with(depth, pose, index=i))
+    assert off.calls == [None] * 4  # without motion search: the whole frame every frame
+
+
+def test_a_moving_object_is_searched_in_crop_mode_where_it_moved():
+    pose = CameraPose.from_tilt(0.0)
+    sensor = SensorModel(SensorConfig(enabled=False))
+    depth = np.full((480, 640), 2.0, np.float32)
+    det = FakeDetector([])
+    det.crop_hw = (128, 160)
+    loc = YoloLocator(det, sensor)
+    a = np.zeros((480, 640, 3), np.uint8)
+    b = a.copy()
+    a[200:212, 300:312] = 255
+    b[200:212, 320:332] = 255
+    loc.locate(frame_rgb(a, depth, pose, 0))
+    m = loc.locate(frame_rgb(b, depth, pose, 1))
+    assert det.calls[0] is None and m.reason == "no_detection"
+    u, v = det.calls[1]
+    assert 300 <= u <= 332 and 200 <= v <= 212 and det.scales[1] == 1.0
+    # found there: the measurement says so, and the next frame crops around the track
+    det.dets = [Detection((320, 200, 332, 212), 0.9)]
+    m = loc.locate(frame_rgb(a, depth, pose, 2))
+    assert m.ok and m.extra["motion"] == 1.0 and m.extra["crop"] == 0.0
+    m = loc.locate(frame_rgb(b, depth, pose, 3))
+    assert m.ok and m.extra["crop"] == 1.0 and det.calls[-1] == pytest.approx((326.0, 206.0))
 
 
 def test_locator_config_validation():
@@ -291,3 +359,5 @@ def test_locator_config_validation():
         LocatorConfig(central_fraction=0.0)
     with pytest.raises(ConfigError, match="min_depth_px"):
         LocatorConfig(min_depth_px=0)
+    with pytest.raises(ConfigError, match="whole_frame_every_n"):
+        LocatorConfig(whole_frame_every_n=0)

@@ -22,6 +22,7 @@ down-scaling). The locator (:mod:`quadcatch.perception.locate`) uses it once it 
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,11 +35,11 @@ from quadcatch.errors import ArtifactError, ConfigError, InputError
 LETTERBOX_PAD_VALUE: Final[int] = 114  # ultralytics' grey padding
 STRIDE_PX: Final[int] = 32  # YOLOv8's largest stride: input sides must be multiples of it
 #: The shipped model's input (height, width): a 640×480 frame letterboxed to 320×240, padded to
-#: 256 (multiples of 32); once the object is found, a 192×256 full-resolution window around it
-#: (the object twice as large as in the whole frame, 0.6× the pixels: benchmarks/bench_detector.py
-#: measured the same located share and error as a 256×320 window at 0.78× the mean time).
+#: 256 (multiples of 32); once the object is found (or where the image moved), a 128×160
+#: full-resolution window around it (the object twice as large as in the whole frame, a quarter
+#: of the pixels; benchmarks/bench_detector.py compares the windows weighed).
 SHIPPED_INPUT_HW: Final[tuple[int, int]] = (256, 320)
-SHIPPED_CROP_HW: Final[tuple[int, int]] = (192, 256)
+SHIPPED_CROP_HW: Final[tuple[int, int]] = (128, 160)
 
 
 @dataclass(frozen=True)
@@ -162,19 +163,25 @@ def resize_bilinear(img: np.ndarray, out_hw: tuple[int, int]) -> np.ndarray:
     """Bilinear resize of an ``(H, W, C)`` uint8 image (pixel centres aligned, like OpenCV's
     ``INTER_LINEAR``), in numpy so that the runtime needs no OpenCV.
 
-    An exact 2× reduction (640×480 → 320×240, the shipped whole-frame input) samples every
-    output pixel half-way between two input pixels on both axes, so bilinear interpolation *is*
-    the mean of each 2×2 block; that case is computed as an integer block sum, bit-identical to
-    the general path (tested) and ≈ 6× faster (8 ms → 1.3 ms per 640×480 frame here).
+    An exact reduction by an integer factor k on both axes (640×480 → 320×240, the shipped
+    whole-frame input; the locator's down-scaled crop windows) maps output pixel i to input
+    coordinate k·i + (k − 1)/2: for odd k that is a pixel, for even k the point half-way between
+    two, so bilinear interpolation *is* a strided sample or the mean of a 2×2 block. Those cases
+    are computed as such, bit-identical to the general path (tested) and ≈ 6× faster (8 ms →
+    1.3 ms per 640×480 frame here for k = 2).
     """
     h, w = img.shape[:2]
     oh, ow = out_hw
     if (oh, ow) == (h, w):
         return img
-    if h == 2 * oh and w == 2 * ow:
-        rows = img[0::2].astype(np.uint16)
-        rows += img[1::2]
-        s = rows[:, 0::2] + rows[:, 1::2]
+    k = h // oh
+    if k >= 2 and h == k * oh and w == k * ow:
+        if k % 2:
+            return np.ascontiguousarray(img[k // 2 :: k, k // 2 :: k])
+        o = k // 2 - 1
+        rows = img[o::k].astype(np.uint16)
+        rows += img[o + 1 :: k]
+        s = rows[:, o::k] + rows[:, o + 1 :: k]
         s += 2
         s >>= 2
         return s.astype(np.uint8)
@@ -377,32 +384,45 @@ class OnnxYoloDetector:
         )
 
     def detect(
-        self, rgb: np.ndarray, roi_center_uv: tuple[float, float] | None = None
+        self,
+        rgb: np.ndarray,
+        roi_center_uv: tuple[float, float] | None = None,
+        roi_scale: float = 1.0,
     ) -> list[Detection]:
         """Detect boxes in one frame.
 
         Args:
             rgb: ``(H, W, 3)`` uint8 RGB frame.
-            roi_center_uv: when given, crop mode: run the network on the ``crop_hw``
-                full-resolution window centred (as far as the frame allows) on this pixel
-                instead of on the whole down-scaled frame.
+            roi_center_uv: when given, crop mode: run the network on a window of ``crop_hw`` ×
+                ``roi_scale`` frame pixels centred (as far as the frame allows) on this pixel,
+                resized to the ``crop_hw`` input, instead of on the whole down-scaled frame.
+            roi_scale: the window's size in units of ``crop_hw`` (≥ 1: 1 is the full-resolution
+                window; a close, large object needs a larger, down-scaled one). Rounded up to
+                an integer k (the window is then down-scaled by a strided sample or a 2×2 mean,
+                :func:`resize_bilinear`'s exact fast path) and clamped to the largest k whose
+                window fits in the frame.
 
         Returns:
             detections in frame pixels, best first.
 
         Raises:
-            InputError: ``rgb`` is not an ``(H, W, 3)`` uint8 array.
+            InputError: ``rgb`` is not an ``(H, W, 3)`` uint8 array, or ``roi_scale`` < 1.
         """
         rgb = check_rgb(rgb)
         h, w = rgb.shape[:2]
         if roi_center_uv is not None:
+            if not roi_scale >= 1.0:  # also rejects NaN
+                raise InputError(f"roi_scale must be ≥ 1 (units of crop_hw), got {roi_scale}")
             ch, cw = self.crop_hw
             if h >= ch and w >= cw:
+                k = max(1, min(math.ceil(roi_scale - 1e-9), h // ch, w // cw))
+                wh_, ww_ = k * ch, k * cw
                 u, v = roi_center_uv
-                x0 = int(np.clip(round(u - cw / 2), 0, w - cw))
-                y0 = int(np.clip(round(v - ch / 2), 0, h - ch))
-                boxes, scores = self._boxes(rgb[y0 : y0 + ch, x0 : x0 + cw])
-                boxes = boxes + np.array([x0, y0, x0, y0], dtype=np.float64)
+                x0 = int(np.clip(round(u - ww_ / 2), 0, w - ww_))
+                y0 = int(np.clip(round(v - wh_ / 2), 0, h - wh_))
+                window = rgb[y0 : y0 + wh_, x0 : x0 + ww_]
+                boxes, scores = self._boxes(resize_bilinear(window, self.crop_hw))
+                boxes = boxes * k + np.array([x0, y0, x0, y0], dtype=np.float64)
                 return self._to_detections(boxes, scores, w, h)
         img, lb = letterbox(rgb, self.input_hw)
         boxes, scores = self._boxes(img)

@@ -6,9 +6,16 @@ Per frame (:meth:`YoloLocator.locate`):
    when one is attached and ready (its position at the frame's capture time projected with the
    frame's camera pose), else from the last two accepted detections at constant pixel velocity —
    the detector runs in crop mode on a full-resolution window around that pixel
-   (:meth:`~quadcatch.perception.detector.OnnxYoloDetector.detect` with ``roi_center_uv``); if the
-   crop finds nothing, the whole frame is searched as well. Without a prediction the whole frame
-   is searched.
+   (:meth:`~quadcatch.perception.detector.OnnxYoloDetector.detect` with ``roi_center_uv``), grown
+   and down-scaled to the same input once the object is close and large (``roi_scale``,
+   :meth:`YoloLocator.crop_scale`). Without a prediction, or when the crop finds nothing, the
+   frame is *searched*: in the regions that moved since the last frame
+   (:class:`~quadcatch.perception.motion.MotionProposer`), each in crop mode — a thrown object
+   moves, the waiting robot's camera does not, and a full-resolution window sees a far object
+   twice as large as the down-scaled whole frame, at a third of its cost — and in the whole
+   frame when no proposal can be made (first frame, the camera moved, the whole image changed)
+   or at least every ``whole_frame_every_n``-th search frame. Nothing moved → no detector run
+   (``"no_motion"``).
 2. **Which detection.** With a predicted pixel, detections whose centre lies farther than the gate
    (``gate_px`` plus ``gate_box_factor`` box sizes) are discarded; the most confident remaining
    one is the object. No detection → ``"no_detection"``; none inside the gate → ``"gated_out"``.
@@ -33,7 +40,7 @@ Per frame (:meth:`YoloLocator.locate`):
    of the Monte Carlo's ratio, or ``face_offset_sigma_m``).
 
 The measurement becomes usable at the frame's delivery time plus the locator's processing time;
-the pipeline adds :attr:`YoloLocator.processing_time_s` (the benchmark's median) to
+the pipeline adds :attr:`YoloLocator.processing_time_s` (the benchmark's mean, rounded up) to
 ``t_available_s``.
 """
 
@@ -41,7 +48,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
@@ -52,6 +59,7 @@ from quadcatch.errors import InputError, InvalidMeasurement
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.detector import Detection
 from quadcatch.perception.measurement import Measurement
+from quadcatch.perception.motion import MotionConfig, MotionProposer
 
 if TYPE_CHECKING:
     from quadcatch.perception.frame import Frame
@@ -123,10 +131,11 @@ def face_offset_model(
 FACE_OFFSET_RATIO: Final[float] = 0.321
 FACE_OFFSET_RATIO_SIGMA: Final[float] = 0.107
 #: Detect + locate time per frame of the shipped configuration on this project's 2-core machine
-#: [s], charged by the pipeline to every measurement. ``benchmarks/bench_detector.py`` measured
-#: the int8 model with the 192×256 crop at a median of 8.0 ms, mean 8.6 ms over four throws
-#: (perception/models/TRAINING.md); 10 ms leaves a margin for a loaded CPU.
-YOLO_PROCESSING_TIME_S: Final[float] = 0.010
+#: [s], charged by the pipeline to every measurement: ``benchmarks/bench_detector.py``'s mean over
+#: four throws, rounded up. On the slowest machine measured (an Intel Xeon @ 2.0 GHz without
+#: AVX-512 VNNI) the int8 model with the 128×160 crop and motion search took a mean of 14.6 ms,
+#: median 13.3 ms (perception/models/TRAINING.md); with VNNI, int8 runs ≈ 1.9× faster.
+YOLO_PROCESSING_TIME_S: Final[float] = 0.015
 
 
 @dataclass(frozen=True)
@@ -146,8 +155,16 @@ class LocatorConfig:
         gate_px: gate radius around the predicted pixel [px] (plus ``gate_box_factor`` × size).
         gate_box_factor: gate growth with the detection's size [box sizes].
         use_crop: search a full-resolution window around the predicted pixel once there is one.
-        crop_max_fill: no crop once the last box's larger side exceeds this share of the
-            window's smaller side (a close object would be cut).
+        crop_max_fill: the crop window grows (down-scaled to the same input) once the last
+            box's larger side exceeds this share of the window's smaller side (a close object
+            would be cut), :meth:`YoloLocator.crop_scale`.
+        motion_search: without a predicted pixel (or when its crop finds nothing), search
+            the regions that moved since the last frame (:mod:`quadcatch.perception.motion`) in
+            crop mode instead of the whole frame; nothing moved → no search.
+        whole_frame_every_n: a motion search replaces at most ``n − 1`` whole-frame searches
+            in a row: the whole frame is searched at least every ``n``-th search frame, so that
+            an object the motion proposals miss is still found.
+        motion: the proposals' :class:`~quadcatch.perception.motion.MotionConfig`.
         track_max_gap_frames: the pixel track predicts from detections at most this many frames
             old.
         source: the measurements' ``source``.
@@ -165,6 +182,9 @@ class LocatorConfig:
     gate_box_factor: float = 1.0
     use_crop: bool = True
     crop_max_fill: float = 0.5
+    motion_search: bool = True
+    whole_frame_every_n: int = 5
+    motion: MotionConfig = field(default_factory=MotionConfig)
     track_max_gap_frames: int = 3
     source: str = "yolo"
 
@@ -187,6 +207,10 @@ class LocatorConfig:
         require_non_negative("gate_box_factor", self.gate_box_factor)
         require(self.track_max_gap_frames >= 1, "track_max_gap_frames must be ≥ 1")
         require(0.0 < self.crop_max_fill <= 1.0, "crop_max_fill must be in (0, 1]")
+        require(
+            self.whole_frame_every_n >= 1,
+            f"whole_frame_every_n must be ≥ 1, got {self.whole_frame_every_n}",
+        )
 
 
 def robust_depth(
@@ -263,12 +287,14 @@ class YoloLocator:
 
     Args:
         detector: a :class:`~quadcatch.perception.detector.Detector` (crop mode is used when it
-            has ``supports_crop``).
+            has ``supports_crop``; its ``detect`` then takes ``roi_center_uv`` and ``roi_scale``
+            as :meth:`~quadcatch.perception.detector.OnnxYoloDetector.detect` does).
         sensor: the sensor model whose covariance the measurements carry.
         cfg: :class:`LocatorConfig`.
         predictor: optional trajectory predictor (``.ready``, ``.position(t_s)``) used for the
             crop window and the gate; settable later as the attribute ``predictor``.
-        processing_time_s: what the pipeline charges per frame (the benchmark's median).
+        processing_time_s: what the pipeline charges per frame (the benchmark's mean, rounded
+            up: :data:`YOLO_PROCESSING_TIME_S`).
     """
 
     name = "yolo"
@@ -288,11 +314,15 @@ class YoloLocator:
         self.processing_time_s = float(processing_time_s)
         self._track: list[tuple[int, float, float]] = []  # (frame index, u, v) of accepted ones
         self._last_size_px = 0.0  # larger side of the last accepted box
+        self.motion = MotionProposer(self.cfg.motion)
+        self._searches_since_whole = 0
 
     def reset(self) -> None:
-        """Forget the pixel track (a new throw)."""
+        """Forget the pixel track and the last frame (a new throw)."""
         self._track.clear()
         self._last_size_px = 0.0
+        self.motion.reset()
+        self._searches_since_whole = 0
 
     # --- prediction --------------------------------------------------------------------------
     def predicted_pixel(self, frame: Frame) -> tuple[float, float] | None:
@@ -321,22 +351,49 @@ class YoloLocator:
         return (u, v)
 
     # --- the locator -------------------------------------------------------------------------
-    def detect(self, frame: Frame) -> tuple[list[Detection], tuple[float, float] | None, bool]:
-        """Run the detector on ``frame`` (crop first when predicted); returns the detections,
-        the predicted pixel and whether the crop produced them."""
+    def detect(self, frame: Frame) -> tuple[list[Detection], tuple[float, float] | None, str]:
+        """Run the detector on ``frame``: the crop around the predicted pixel first, else a
+        search (module docstring, step 1). Returns the detections, the predicted pixel and how
+        they were found: ``"crop"``, ``"motion"`` (a moved region), ``"whole"`` (the whole
+        frame) or ``"still"`` (nothing moved and no whole-frame search was due: no detector
+        run)."""
         if frame.rgb is None:
             raise InputError("the frame has no RGB image to detect in")
+        cfg = self.cfg
         pred_uv = self.predicted_pixel(frame)
         crop_hw = getattr(self.detector, "crop_hw", None)
-        # a box that fills much of the window (the object close to the camera) is searched in the
-        # whole frame: the crop would cut it
-        fits = crop_hw is None or self._last_size_px < self.cfg.crop_max_fill * min(crop_hw)
-        use_crop = self.cfg.use_crop and getattr(self.detector, "supports_crop", False) and fits
-        if pred_uv is not None and use_crop:
-            dets = self.detector.detect(frame.rgb, roi_center_uv=pred_uv)
+        can_crop = cfg.use_crop and getattr(self.detector, "supports_crop", False)
+        proposals = (
+            self.motion.update(frame.rgb, frame.T_C_cam) if cfg.motion_search and can_crop else None
+        )
+        if pred_uv is not None and can_crop:
+            dets = self.detector.detect(
+                frame.rgb, roi_center_uv=pred_uv, roi_scale=self.crop_scale()
+            )
             if dets:
-                return dets, pred_uv, True
-        return self.detector.detect(frame.rgb), pred_uv, False
+                return dets, pred_uv, "crop"
+        self._searches_since_whole += 1
+        if proposals is not None and self._searches_since_whole < cfg.whole_frame_every_n:
+            for p in proposals:
+                scale = 1.0
+                if crop_hw is not None:  # the window covers the whole moved region
+                    scale = max(1.0, p.size_wh[1] / crop_hw[0], p.size_wh[0] / crop_hw[1])
+                dets = self.detector.detect(frame.rgb, roi_center_uv=p.center_uv, roi_scale=scale)
+                if dets:
+                    return dets, pred_uv, "motion"
+            return [], pred_uv, "motion" if proposals else "still"
+        self._searches_since_whole = 0
+        return self.detector.detect(frame.rgb), pred_uv, "whole"
+
+    def crop_scale(self) -> float:
+        """The crop window's size in units of the detector's ``crop_hw``: 1 (full resolution)
+        while the last box's larger side is at most ``crop_max_fill`` of the window's smaller
+        side, else grown (and down-scaled to the same input) so that it is — a close object is
+        neither cut by the window nor searched at the whole frame's larger input."""
+        crop_hw = getattr(self.detector, "crop_hw", None)
+        if crop_hw is None:
+            return 1.0
+        return max(1.0, self._last_size_px / (self.cfg.crop_max_fill * min(crop_hw)))
 
     def face_offset(self, det: Detection, depth_m: float, K: Intrinsics) -> tuple[float, float]:
         """Front face → centre offset along the ray and its σ [m] (module docstring, step 5)."""
@@ -361,9 +418,11 @@ class YoloLocator:
         if frame.depth_m is None:
             return reject("no_depth_image")
         try:
-            dets, pred_uv, cropped = self.detect(frame)
+            dets, pred_uv, how = self.detect(frame)
         except InputError:
             return reject("bad_frame")
+        if how == "still":
+            return reject("no_motion")
         det, why = choose_detection(dets, pred_uv, cfg.gate_px, cfg.gate_box_factor)
         if det is None:
             return reject(why or "no_detection")
@@ -402,7 +461,8 @@ class YoloLocator:
                 "face_offset_m": float(offset_m),
                 "n_depth_px": float(n_px),
                 "n_detections": float(len(dets)),
-                "crop": float(cropped),
+                "crop": float(how == "crop"),
+                "motion": float(how == "motion"),
                 "locate_ms": 1000.0 * (time.perf_counter() - t_start),
             },
         )
