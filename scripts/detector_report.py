@@ -153,10 +153,12 @@ def main() -> int:
         "ONNX Runtime's static quantiser (`quadcatch detector quantize`: QDQ, per-channel int8 "
         "weights, uint8 activations, calibrated on 100 training images of A–C; the detect head's "
         f"decode stays float: `quadcatch_yolov8n_int8.onnx`, {int8.stat().st_size / 1e6:.1f} MB, "
-        f"sha256 `{sha(int8)}…`). Shipped configuration: the int8 model; the whole frame "
-        "letterboxed to 256×320 (H×W) until the object is found, then a 192×256 full-resolution "
-        "crop around the predicted pixel; confidence ≥ 0.25, NMS IoU 0.45, 2 ONNX Runtime "
-        f"threads. The shipped network is stage {k}'s; the stages that were trained and "
+        f"sha256 `{sha(int8)}…`). Shipped configuration: the int8 model; until the object is "
+        "found, a 128×160 full-resolution crop on each region that moved since the last frame "
+        "and the whole frame letterboxed to 256×320 (H×W) when no region can be proposed or at "
+        "least every 5th search frame; once found, the 128×160 crop around the predicted pixel, "
+        "grown in integer steps for a close object; confidence ≥ 0.25, NMS IoU 0.45, 2 ONNX "
+        f"Runtime threads. The shipped network is stage {k}'s; the stages that were trained and "
         "evaluated but not shipped have their own section below.\n"
     )
     w("## How it was trained\n")
@@ -256,12 +258,17 @@ def main() -> int:
         f" (2 cores), load average {bench['load_average_1min']:.1f} at the end; detect + locate "
         "per frame:\n"
     )
-    w("| configuration | median ms | mean ms | located | median error m |")
-    w("|---|---|---|---|---|")
+    w(
+        "| configuration | median ms | mean ms | p90 ms | frames from a crop | located "
+        "| median error m |"
+    )
+    w("|---|---|---|---|---|---|---|")
     for name, r in bench["configs"].items():
+        p90 = f"{r['p90_ms']:.1f}" if "p90_ms" in r else "—"
+        crop = f"{r['crop_share']:.2f}" if "crop_share" in r else "—"
         w(
-            f"| {name} | {r['median_ms']:.1f} | {r['mean_ms']:.1f} | {r['located_share']:.2f} | "
-            f"{r['loc_err_median_m']:.3f} |"
+            f"| {name} | {r['median_ms']:.1f} | {r['mean_ms']:.1f} | {p90} | {crop} | "
+            f"{r['located_share']:.2f} | {r['loc_err_median_m']:.3f} |"
         )
     w("")
     shipped_cfg = bench["configs"][bench["shipped"]]
