@@ -17,6 +17,7 @@ from quadcatch.perception.detector import (
     DetectorConfig,
     OnnxYoloDetector,
     _resize_bilinear_general,
+    block_mean,
     box_iou,
     decode_yolov8,
     letterbox,
@@ -147,6 +148,23 @@ def test_detector_crop_mode_runs_at_full_resolution(tmp_path):
     # near the border the window is clamped inside the frame: starts at (480, 200)
     out = det.detect(rgb, roi_center_uv=(639.0, 359.0))
     np.testing.assert_allclose(out[0].center_uv, (560, 280), atol=1e-4)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 12), st.integers(1, 12), st.integers(1, 5), st.integers(0, 2**32 - 1))
+def test_block_mean_is_the_rounded_mean_of_each_block(h, w, k, seed):
+    img = np.random.default_rng(seed).integers(0, 256, (k * h, k * w, 3), np.uint8)
+    out = block_mean(img, k)
+    ref = img.astype(float).reshape(h, k, w, k, 3).mean(axis=(1, 3))
+    assert out.dtype == np.uint8 and out.shape == (h, w, 3)
+    assert np.abs(out - ref).max() <= 0.5 + 1e-9
+    if k == 2:  # the 2× reduction is also bilinear, as the whole frame is reduced
+        np.testing.assert_array_equal(out, resize_bilinear(img, (h, w)))
+
+
+def test_block_mean_rejects_sides_that_are_not_multiples():
+    with pytest.raises(InputError, match="multiples of k=3"):
+        block_mean(np.zeros((10, 9, 3), np.uint8), 3)
 
 
 def test_detector_crop_mode_grows_and_downscales_the_window(tmp_path):

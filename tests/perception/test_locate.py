@@ -280,17 +280,21 @@ def test_close_objects_grow_the_crop_window():
     pose = CameraPose.from_tilt(0.0)
     sensor = SensorModel(SensorConfig(enabled=False))
     depth = np.full((480, 640), 0.8, np.float32)
-    det = FakeDetector([Detection((200, 100, 400, 300), 0.9)])  # 200 px: fills the window
+    det = FakeDetector([Detection((150, 50, 450, 350), 0.9)])  # 300 px: more than the window
     det.crop_hw = (256, 320)
-    loc = YoloLocator(det, sensor)
+    loc = YoloLocator(det, sensor, LocatorConfig(crop_max_fill=0.5))
     assert loc.crop_scale() == 1.0  # nothing seen yet
     for i in range(3):
         loc.locate(frame_with(depth, pose, index=i))
     # first frame: no prediction → whole frame; then the one-box track predicts its pixel and
-    # the window grows so that the 200-px box is crop_max_fill (0.5) of its smaller side
+    # the window grows so that the 300-px box is crop_max_fill (0.5) of its smaller side
     assert det.calls[0] is None
     assert det.calls[1:] == [pytest.approx((300.0, 200.0))] * 2
-    assert det.scales[1:] == [pytest.approx(200 / (0.5 * 256))] * 2
+    assert det.scales[1:] == [pytest.approx(300 / (0.5 * 256))] * 2
+    loc = YoloLocator(det, sensor)  # the default: grow once the box exceeds the window
+    for i in range(2):
+        loc.locate(frame_with(depth, pose, index=i))
+    assert loc.crop_scale() == pytest.approx(300 / 256)
     small = FakeDetector([Detection((300, 190, 320, 210), 0.9)])  # 20 px
     small.crop_hw = (256, 320)
     loc = YoloLocator(small, sensor)

@@ -188,6 +188,21 @@ def resize_bilinear(img: np.ndarray, out_hw: tuple[int, int]) -> np.ndarray:
     return _resize_bilinear_general(img, out_hw)
 
 
+def block_mean(img: np.ndarray, k: int) -> np.ndarray:
+    """Down-scale an ``(H, W, C)`` uint8 image whose sides are multiples of ``k`` by the rounded
+    mean of each ``k × k`` block (area averaging). For k = 2 this is bilinear interpolation, as
+    the whole frame is reduced for the model; for k ≥ 3 bilinear interpolation would sample one
+    pixel in k and alias fine textures, which costs detections of close objects (measured with
+    ``quadcatch detector eval``'s crop-mode recall)."""
+    if k == 1:
+        return img
+    h, w, c = img.shape
+    if h % k or w % k:
+        raise InputError(f"block_mean needs sides that are multiples of k={k}, got {h}×{w}")
+    sums = img.reshape(h // k, k, w // k, k, c).sum(axis=(1, 3), dtype=np.uint32)
+    return ((sums + (k * k) // 2) // (k * k)).astype(np.uint8)
+
+
 def _resize_bilinear_general(img: np.ndarray, out_hw: tuple[int, int]) -> np.ndarray:
     h, w = img.shape[:2]
     oh, ow = out_hw
@@ -398,9 +413,8 @@ class OnnxYoloDetector:
                 resized to the ``crop_hw`` input, instead of on the whole down-scaled frame.
             roi_scale: the window's size in units of ``crop_hw`` (≥ 1: 1 is the full-resolution
                 window; a close, large object needs a larger, down-scaled one). Rounded up to
-                an integer k (the window is then down-scaled by a strided sample or a 2×2 mean,
-                :func:`resize_bilinear`'s exact fast path) and clamped to the largest k whose
-                window fits in the frame.
+                an integer k (the window is then down-scaled by its k×k block means,
+                :func:`block_mean`) and clamped to the largest k whose window fits in the frame.
 
         Returns:
             detections in frame pixels, best first.
@@ -421,7 +435,7 @@ class OnnxYoloDetector:
                 x0 = int(np.clip(round(u - ww_ / 2), 0, w - ww_))
                 y0 = int(np.clip(round(v - wh_ / 2), 0, h - wh_))
                 window = rgb[y0 : y0 + wh_, x0 : x0 + ww_]
-                boxes, scores = self._boxes(resize_bilinear(window, self.crop_hw))
+                boxes, scores = self._boxes(block_mean(window, k))
                 boxes = boxes * k + np.array([x0, y0, x0, y0], dtype=np.float64)
                 return self._to_detections(boxes, scores, w, h)
         img, lb = letterbox(rgb, self.input_hw)

@@ -13,8 +13,8 @@ Metrics (``quadcatch detector eval``):
   IoU ≥ 0.7 with the label (issue 6's per-frame criterion, over a whole split);
 * ``recall_by_range`` — share of labelled objects detected (IoU ≥ 0.5) at the operating
   confidence threshold, per camera-to-object distance bin; ``recall_by_range_crop`` the same with
-  the detector's full-resolution crop mode centred on the object's projected true centre (what
-  the locator does once it predicts the object).
+  the detector's crop mode centred on the object's projected true centre, the window grown for a
+  large box as the locator grows it (what the locator does once it predicts the object).
 * ``loc_err_median_m`` — median |p_located − p_true| of the YOLO locator on the labelled frames
   (depth from the stored true depth, through the sensor model only with ``sensor_noise``);
   ``loc_err_median_1_2p5_m`` restricted to objects 1–2.5 m away, ``loc_err_by_range_m`` per bin.
@@ -241,7 +241,9 @@ def evaluate(
         p_cam = CameraPose.from_T(T).to_cam(p_true)
         if p_cam[2] > 0 and key is not None:
             u, v = project(K, p_cam)
-            crop = det_op.detect(rgb, roi_center_uv=(u + 0.5, v + 0.5))
+            gt_side = float(max(gt[0, 2] - gt[0, 0], gt[0, 3] - gt[0, 1]))
+            scale = max(1.0, gt_side / (locator.cfg.crop_max_fill * min(det_op.crop_hw)))
+            crop = det_op.detect(rgb, roi_center_uv=(u + 0.5, v + 0.5), roi_scale=scale)
             cxy = np.array([d.xyxy for d in crop]).reshape(-1, 4)
             hits_crop.setdefault(key, []).append(
                 bool(len(crop) and box_iou(gt[:1], cxy).max() >= 0.5)
