@@ -163,25 +163,19 @@ def resize_bilinear(img: np.ndarray, out_hw: tuple[int, int]) -> np.ndarray:
     """Bilinear resize of an ``(H, W, C)`` uint8 image (pixel centres aligned, like OpenCV's
     ``INTER_LINEAR``), in numpy so that the runtime needs no OpenCV.
 
-    An exact reduction by an integer factor k on both axes (640×480 → 320×240, the shipped
-    whole-frame input; the locator's down-scaled crop windows) maps output pixel i to input
-    coordinate k·i + (k − 1)/2: for odd k that is a pixel, for even k the point half-way between
-    two, so bilinear interpolation *is* a strided sample or the mean of a 2×2 block. Those cases
-    are computed as such, bit-identical to the general path (tested) and ≈ 6× faster (8 ms →
-    1.3 ms per 640×480 frame here for k = 2).
+    An exact 2× reduction (640×480 → 320×240, the shipped whole-frame input) samples every
+    output pixel half-way between two input pixels on both axes, so bilinear interpolation *is*
+    the mean of each 2×2 block; that case is computed as an integer block sum, bit-identical to
+    the general path (tested) and ≈ 6× faster (8 ms → 1.3 ms per 640×480 frame here).
     """
     h, w = img.shape[:2]
     oh, ow = out_hw
     if (oh, ow) == (h, w):
         return img
-    k = h // oh
-    if k >= 2 and h == k * oh and w == k * ow:
-        if k % 2:
-            return np.ascontiguousarray(img[k // 2 :: k, k // 2 :: k])
-        o = k // 2 - 1
-        rows = img[o::k].astype(np.uint16)
-        rows += img[o + 1 :: k]
-        s = rows[:, o::k] + rows[:, o + 1 :: k]
+    if h == 2 * oh and w == 2 * ow:
+        rows = img[0::2].astype(np.uint16)
+        rows += img[1::2]
+        s = rows[:, 0::2] + rows[:, 1::2]
         s += 2
         s >>= 2
         return s.astype(np.uint8)
@@ -194,11 +188,11 @@ def block_mean(img: np.ndarray, k: int) -> np.ndarray:
     the whole frame is reduced for the model; for k ≥ 3 bilinear interpolation would sample one
     pixel in k and alias fine textures, which costs detections of close objects (measured with
     ``quadcatch detector eval``'s crop-mode recall)."""
-    if k == 1:
-        return img
     h, w, c = img.shape
     if h % k or w % k:
         raise InputError(f"block_mean needs sides that are multiples of k={k}, got {h}×{w}")
+    if k <= 2:  # the identity, or resize_bilinear's fast 2× path
+        return resize_bilinear(img, (h // k, w // k))
     sums = img.reshape(h // k, k, w // k, k, c).sum(axis=(1, 3), dtype=np.uint32)
     return ((sums + (k * k) // 2) // (k * k)).astype(np.uint8)
 

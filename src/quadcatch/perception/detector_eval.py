@@ -178,7 +178,7 @@ def evaluate(
         InputError: the dataset or model is missing, or the split has no images.
     """
     from quadcatch.perception.frame import Frame
-    from quadcatch.perception.locate import YoloLocator
+    from quadcatch.perception.locate import YoloLocator, crop_scale_for
     from quadcatch.perception.sensor_model import SensorConfig, SensorModel
 
     cfg = cfg if cfg is not None else EvalConfig()
@@ -242,7 +242,7 @@ def evaluate(
         if p_cam[2] > 0 and key is not None:
             u, v = project(K, p_cam)
             gt_side = float(max(gt[0, 2] - gt[0, 0], gt[0, 3] - gt[0, 1]))
-            scale = max(1.0, gt_side / (locator.cfg.crop_max_fill * min(det_op.crop_hw)))
+            scale = crop_scale_for(gt_side, det_op.crop_hw, locator.cfg.crop_max_fill)
             crop = det_op.detect(rgb, roi_center_uv=(u + 0.5, v + 0.5), roi_scale=scale)
             cxy = np.array([d.xyxy for d in crop]).reshape(-1, 4)
             hits_crop.setdefault(key, []).append(

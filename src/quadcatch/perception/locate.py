@@ -285,6 +285,14 @@ def choose_detection(
     return max(candidates, key=lambda d: d.confidence), None
 
 
+def crop_scale_for(box_side_px: float, crop_hw: tuple[int, int], max_fill: float) -> float:
+    """The crop window's size in units of ``crop_hw`` for a box whose larger side is
+    ``box_side_px``: 1 while the box is at most ``max_fill`` of the window's smaller side, else
+    just large enough that it is (:meth:`YoloLocator.crop_scale`; ``detector eval`` grows its
+    crop-mode window by the same rule)."""
+    return max(1.0, box_side_px / (max_fill * min(crop_hw)))
+
+
 class YoloLocator:
     """Frame → :class:`Measurement` with a YOLO detector, the frame's depth and its camera pose.
 
@@ -366,9 +374,9 @@ class YoloLocator:
         pred_uv = self.predicted_pixel(frame)
         crop_hw = getattr(self.detector, "crop_hw", None)
         can_crop = cfg.use_crop and getattr(self.detector, "supports_crop", False)
-        proposals = (
-            self.motion.update(frame.rgb, frame.T_C_cam) if cfg.motion_search and can_crop else None
-        )
+        use_motion = cfg.motion_search and can_crop
+        if use_motion:  # every frame, so that a search can compare it with the one before
+            self.motion.observe(frame.rgb, frame.T_C_cam)
         if pred_uv is not None and can_crop:
             dets = self.detector.detect(
                 frame.rgb, roi_center_uv=pred_uv, roi_scale=self.crop_scale()
@@ -376,6 +384,7 @@ class YoloLocator:
             if dets:
                 return dets, pred_uv, "crop"
         self._searches_since_whole += 1
+        proposals = self.motion.proposals() if use_motion else None
         if proposals is not None and self._searches_since_whole < cfg.whole_frame_every_n:
             for p in proposals:
                 scale = 1.0
@@ -396,7 +405,7 @@ class YoloLocator:
         crop_hw = getattr(self.detector, "crop_hw", None)
         if crop_hw is None:
             return 1.0
-        return max(1.0, self._last_size_px / (self.cfg.crop_max_fill * min(crop_hw)))
+        return crop_scale_for(self._last_size_px, crop_hw, self.cfg.crop_max_fill)
 
     def face_offset(self, det: Detection, depth_m: float, K: Intrinsics) -> tuple[float, float]:
         """Front face → centre offset along the ray and its σ [m] (module docstring, step 5)."""

@@ -88,11 +88,31 @@ class MotionProposer:
         self.cfg = cfg if cfg is not None else MotionConfig()
         self._prev: np.ndarray | None = None
         self._prev_T: np.ndarray | None = None
+        self._grey: np.ndarray | None = None  # the frame last observed, and whether it can be
+        self._comparable = False  # compared with the one before (same size, camera still)
 
     def reset(self) -> None:
         """Forget the last frame (the next :meth:`update` proposes nothing)."""
-        self._prev = None
-        self._prev_T = None
+        self._prev = self._prev_T = self._grey = None
+        self._comparable = False
+
+    def observe(self, rgb: np.ndarray, T_C_cam: np.ndarray | None = None) -> None:
+        """Take the next frame without comparing it yet (microseconds: a strided copy); the
+        locator observes every frame and asks for :meth:`proposals` only when it searches.
+
+        Raises:
+            InputError: ``rgb`` is not an ``(H, W, 3)`` array.
+        """
+        if rgb.ndim != 3 or rgb.shape[2] != 3:
+            raise InputError(f"motion proposals need an (H, W, 3) RGB frame, got {rgb.shape}")
+        s = self.cfg.stride_px
+        grey = rgb[s // 2 :: s, s // 2 :: s, 1].astype(np.int16)
+        T = None if T_C_cam is None else np.asarray(T_C_cam, dtype=float)
+        prev = self._grey
+        self._comparable = (
+            prev is not None and prev.shape == grey.shape and not self._camera_moved(T)
+        )
+        self._prev, self._grey, self._prev_T = prev, grey, T
 
     def _camera_moved(self, T: np.ndarray | None) -> bool:
         prev = self._prev_T
@@ -106,7 +126,8 @@ class MotionProposer:
     def update(
         self, rgb: np.ndarray, T_C_cam: np.ndarray | None = None
     ) -> list[MotionProposal] | None:
-        """Take the next frame; return the regions that changed since the last one.
+        """Take the next frame; return the regions that changed since the last one
+        (:meth:`observe`, then :meth:`proposals`).
 
         Args:
             rgb: ``(H, W, 3)`` uint8 frame.
@@ -120,15 +141,16 @@ class MotionProposer:
         Raises:
             InputError: ``rgb`` is not an ``(H, W, 3)`` array.
         """
-        if rgb.ndim != 3 or rgb.shape[2] != 3:
-            raise InputError(f"motion proposals need an (H, W, 3) RGB frame, got {rgb.shape}")
-        s = self.cfg.stride_px
-        grey = rgb[s // 2 :: s, s // 2 :: s, 1].astype(np.int16)
-        T = None if T_C_cam is None else np.asarray(T_C_cam, dtype=float)
-        prev, moved = self._prev, self._camera_moved(T)
-        self._prev, self._prev_T = grey, T
-        if prev is None or prev.shape != grey.shape or moved:
+        self.observe(rgb, T_C_cam)
+        return self.proposals()
+
+    def proposals(self) -> list[MotionProposal] | None:
+        """The regions that changed between the last two observed frames (:meth:`update`'s
+        return value for the last frame)."""
+        grey, prev = self._grey, self._prev
+        if not self._comparable or grey is None or prev is None:
             return None
+        s = self.cfg.stride_px
         changed = np.abs(grey - prev) > self.cfg.threshold
         n_changed = int(np.count_nonzero(changed))
         if n_changed == 0:
