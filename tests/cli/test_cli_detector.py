@@ -30,6 +30,7 @@ def test_help(argv, capsys):
         (["dataset", "make", "--out", "{tmp}/d", "--frame-size", "640by480"], "frame-size"),
         (["dataset", "make", "--out", "{tmp}/d", "--objects", "A,X"], "--objects"),
         (["dataset", "make", "--out", "{tmp}/d", "--objects", "A,D"], "both training and test"),
+        (["dataset", "make", "--out", "{tmp}/d", "--backgrounds", "grid,rings"], "held out"),
         (["detector", "train", "--data", "{tmp}/missing"], "dataset yaml"),
         (["detector", "train", "--data", "{tmp}", "--model", "yolov8n.pt"], "cannot be downloaded"),
         (["detector", "eval", "--data", "{tmp}/missing"], "not a dataset"),

@@ -25,6 +25,8 @@ from quadcatch.perception.dataset import (
     yolo_line,
 )
 from quadcatch.perception.dataset_render import (
+    ALL_TRAIN_BACKGROUNDS,
+    EXTRA_TRAIN_BACKGROUNDS,
     SCENE_BACKGROUND,
     TEST_BACKGROUNDS,
     TRAIN_BACKGROUNDS,
@@ -104,6 +106,34 @@ def test_background_families_are_disjoint_and_render():
         assert img.shape == (32, 32, 3) and img.dtype == np.uint8
     with pytest.raises(ValueError, match="unknown background family"):
         procedural_texture("marble", rng)
+
+
+def test_extra_training_families_render_varied_textures_and_never_a_held_out_one():
+    assert not set(ALL_TRAIN_BACKGROUNDS) & set(TEST_BACKGROUNDS)
+    assert set(TRAIN_BACKGROUNDS) < set(ALL_TRAIN_BACKGROUNDS)
+    for fam in EXTRA_TRAIN_BACKGROUNDS:
+        a = procedural_texture(fam, np.random.default_rng(1), 64)
+        b = procedural_texture(fam, np.random.default_rng(1), 64)
+        c = procedural_texture(fam, np.random.default_rng(2), 64)
+        assert a.shape == (64, 64, 3) and a.dtype == np.uint8
+        assert (a == b).all() and not (a == c).all(), fam  # seeded, and varies with the seed
+        assert a.reshape(-1, 3).std(axis=0).max() > 5.0, fam  # a pattern, not a flat colour
+
+
+def test_backgrounds_option_picks_the_training_families(tmp_path):
+    with pytest.raises(ConfigError, match="held out"):
+        DatasetConfig(backgrounds=("grid", "plaid"))
+    with pytest.raises(ConfigError, match="unknown background"):
+        DatasetConfig(backgrounds=("marble",))
+    with pytest.raises(ConfigError, match="none given"):
+        DatasetConfig(backgrounds=())
+    cfg = DatasetConfig(
+        n_images=6, seed=4, imgsz=64, width=128, height=96, frames_per_throw=2,
+        split_fractions=(0.5, 0.0, 0.5), scene_fraction=0.0, backgrounds=("hexagons", "mixture"),
+    )  # fmt: skip
+    make_dataset(cfg, tmp_path / "d")
+    assert {r["background"] for r in read_meta(tmp_path / "d", "train")} <= {"hexagons", "mixture"}
+    assert {r["background"] for r in read_meta(tmp_path / "d", "test")} <= set(TEST_BACKGROUNDS)
 
 
 def test_camouflage_dresses_the_thrower_in_the_object_colour_in_training_scenes_only(monkeypatch):

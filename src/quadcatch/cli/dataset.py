@@ -58,6 +58,13 @@ def register(sub: Any) -> None:
         default=D.scene_fraction,
         help="share of train/val scenes keeping the simulator's own textures (default %(default)s)",
     )
+    m.add_argument(
+        "--backgrounds",
+        default=None,
+        help="comma-separated training families for the re-textured train/val scenes, or 'all' "
+        "(default: the nine of dataset_render.TRAIN_BACKGROUNDS; 'all' adds grid, sectors, "
+        "zigzag, hexagons, mixture); the test split always draws the held-out families",
+    )
     m.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     m.set_defaults(func=_make)
 
@@ -70,6 +77,16 @@ def _parse_size(text: str) -> tuple[int, int]:
     if w <= 0 or h <= 0:
         raise InputError(f"--frame-size must be positive, got {text!r}")
     return w, h
+
+
+def _parse_backgrounds(text: str | None) -> tuple[str, ...] | None:
+    if text is None:
+        return None
+    if text.strip().lower() == "all":
+        from quadcatch.perception.dataset_render import ALL_TRAIN_BACKGROUNDS, SCENE_BACKGROUND
+
+        return tuple(f for f in ALL_TRAIN_BACKGROUNDS if f != SCENE_BACKGROUND)
+    return tuple(p.strip().lower() for p in text.split(",") if p.strip())
 
 
 def _make(args: argparse.Namespace) -> int:
@@ -95,6 +112,7 @@ def _make(args: argparse.Namespace) -> int:
         height=h,
         split_fractions=(fr[0], fr[1], fr[2]),
         scene_fraction=args.scene_fraction,
+        backgrounds=_parse_backgrounds(args.backgrounds),
     )
 
     def progress(split: str, done: int, total: int) -> None:

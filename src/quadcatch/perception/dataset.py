@@ -74,6 +74,9 @@ class DatasetConfig:
         scene_fraction: share of train/val scenes that keep the simulator's own textures (the
             rest are re-textured with a training background family); test scenes always draw a
             held-out family.
+        backgrounds: the training families that re-texture the other train/val scenes; ``None``
+            → ``dataset_render.TRAIN_BACKGROUNDS`` (the default draw); any of
+            ``dataset_render.ALL_TRAIN_BACKGROUNDS`` but never a held-out test family.
         frames_per_throw: frames rendered per randomised scene and throw.
         hand_phase_fraction: share of frames drawn from the hand phase.
         blur_fraction: share of training images blurred (the paper's Gaussian blur).
@@ -93,6 +96,7 @@ class DatasetConfig:
     empty_fraction: float = 0.10
     crop_fraction: float = 0.4
     scene_fraction: float = 0.35
+    backgrounds: tuple[str, ...] | None = None
     frames_per_throw: int = 4
     hand_phase_fraction: float = 0.25
     blur_fraction: float = 0.3
@@ -133,6 +137,26 @@ class DatasetConfig:
             v = getattr(self, name)
             require(0.0 <= v <= 1.0, f"{name} must be in [0, 1], got {v}")
         require(self.empty_fraction < 1.0, "empty_fraction must leave room for the object")
+        if self.backgrounds is not None:
+            from quadcatch.perception.dataset_render import (
+                ALL_TRAIN_BACKGROUNDS,
+                SCENE_BACKGROUND,
+                TEST_BACKGROUNDS,
+            )
+
+            allowed = [f for f in ALL_TRAIN_BACKGROUNDS if f != SCENE_BACKGROUND]
+            held = sorted(set(self.backgrounds) & set(TEST_BACKGROUNDS))
+            require(
+                not held,
+                f"backgrounds {held} are held out for the test split; choose from "
+                f"{', '.join(allowed)}",
+            )
+            bad = [f for f in self.backgrounds if f not in allowed]
+            require(
+                len(self.backgrounds) > 0 and not bad,
+                f"unknown background famil(ies) {bad or '(none given)'}; choose from "
+                f"{', '.join(allowed)} (the scene's own textures: --scene-fraction)",
+            )
         require(self.frames_per_throw >= 1, "frames_per_throw must be ≥ 1")
         require(0.0 < self.min_visible_fraction <= 1.0, "min_visible_fraction must be in (0, 1]")
         require(self.width >= self.imgsz, f"width {self.width} must be ≥ imgsz {self.imgsz}")
@@ -345,7 +369,12 @@ def make_dataset(
         n_empty_target = round(n_total * cfg.empty_fraction)
         n_box_target = n_total - n_empty_target
         objects = cfg.test_objects if split == "test" else cfg.objects
-        families = TEST_BACKGROUNDS if split == "test" else TRAIN_BACKGROUNDS
+        if split == "test":
+            families = TEST_BACKGROUNDS
+        elif cfg.backgrounds is None:
+            families = TRAIN_BACKGROUNDS
+        else:
+            families = (SCENE_BACKGROUND, *cfg.backgrounds)
         stored_w = cfg.width if split == "test" else cfg.imgsz
         scale = stored_w / cfg.width
         stored_h = round(cfg.height * scale)

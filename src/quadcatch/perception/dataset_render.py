@@ -71,6 +71,21 @@ TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (
     "waves",
 )
 TEST_BACKGROUNDS: Final[tuple[str, ...]] = ("rings", "plaid", "blobs", "bricks")
+#: further training families, off by default so that the default draw (and with it every
+#: recorded ``dataset make`` command) stays as it was; ``--backgrounds`` turns them on. Tilings,
+#: polar and folded patterns, and ``mixture``: two of the training families composited through a
+#: random noise mask, with floor and walls each drawing their own pair.
+EXTRA_TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (
+    "grid",
+    "sectors",
+    "zigzag",
+    "hexagons",
+    "mixture",
+)
+#: every family ``--backgrounds`` may name (never a held-out one)
+ALL_TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (*TRAIN_BACKGROUNDS, *EXTRA_TRAIN_BACKGROUNDS)
+#: what a ``mixture`` composites
+_MIX_FAMILIES: Final[tuple[str, ...]] = (*TRAIN_BACKGROUNDS[1:], *EXTRA_TRAIN_BACKGROUNDS[:-1])
 _LABEL_FAMILIES: Final[tuple[str, ...]] = ("checker", "stripes", "gradient")
 #: share of training scenes (train/val backgrounds only) whose thrower wears the object's colour:
 #: the camouflaged-in-the-hand frames that the held-out test split showed to be the hardest
@@ -155,6 +170,25 @@ def _colour(rng: np.random.Generator) -> np.ndarray:
     return rng.uniform(0.0, 1.0, 3)
 
 
+def _value_noise(rng: np.random.Generator, xx: np.ndarray, yy: np.ndarray) -> np.ndarray:
+    """Fractal value noise in [0, 1]: 3 octaves of bilinearly upsampled random grids."""
+    acc = np.zeros(xx.shape)
+    for octave in range(3):
+        n = 2 ** (octave + int(rng.integers(1, 3)))
+        grid = rng.uniform(0, 1, (n + 1, n + 1))
+        gx, gy = xx * n, yy * n
+        i, j = np.floor(gx).astype(int), np.floor(gy).astype(int)
+        fx, fy = gx - i, gy - j
+        v = (
+            grid[j, i] * (1 - fx) * (1 - fy)
+            + grid[j, i + 1] * fx * (1 - fy)
+            + grid[j + 1, i] * (1 - fx) * fy
+            + grid[j + 1, i + 1] * fx * fy
+        )
+        acc += v / 2**octave
+    return np.asarray((acc - acc.min()) / max(np.ptp(acc), 1e-9))
+
+
 def procedural_texture(family: str, rng: np.random.Generator, px: int = TEXTURE_PX) -> np.ndarray:
     """A ``(px, px, 3)`` uint8 texture of the given family, with random colours and scales."""
     yy, xx = np.mgrid[0:px, 0:px].astype(np.float64) / px
@@ -182,21 +216,7 @@ def procedural_texture(family: str, rng: np.random.Generator, px: int = TEXTURE_
             w = np.exp(-((xx - cx) ** 2 + (yy - cy) ** 2) / (2 * r**2))[..., None]
             img = img * (1 - w) + w * _colour(rng)
     elif family == "clouds":  # fractal value noise: 3 octaves of bilinearly upsampled grids
-        acc = np.zeros((px, px))
-        for octave in range(3):
-            n = 2 ** (octave + int(rng.integers(1, 3)))
-            grid = rng.uniform(0, 1, (n + 1, n + 1))
-            gx, gy = xx * n, yy * n
-            i, j = np.floor(gx).astype(int), np.floor(gy).astype(int)
-            fx, fy = gx - i, gy - j
-            v = (
-                grid[j, i] * (1 - fx) * (1 - fy)
-                + grid[j, i + 1] * fx * (1 - fy)
-                + grid[j + 1, i] * (1 - fx) * fy
-                + grid[j + 1, i + 1] * fx * fy
-            )
-            acc += v / 2**octave
-        k = ((acc - acc.min()) / max(np.ptp(acc), 1e-9))[..., None]
+        k = _value_noise(rng, xx, yy)[..., None]
         img = k * c1 + (1 - k) * c2
     elif family == "cells":  # Voronoi cells, each a mix of the two colours
         seeds = rng.uniform(0, 1, (int(rng.integers(6, 40)), 2))
@@ -231,6 +251,38 @@ def procedural_texture(family: str, rng: np.random.Generator, px: int = TEXTURE_
             ..., None
         ]
         img = k * c1 + (1 - k) * c2
+    elif family == "grid":  # thin lines along both axes, each with its own period and colour
+        fx, fy = int(rng.integers(2, 12)), int(rng.integers(2, 12))
+        wx, wy = rng.uniform(0.05, 0.3, 2)
+        img = np.broadcast_to(c1, (px, px, 3)).copy()
+        img = np.where((((xx * fx) % 1) < wx)[..., None], c2, img)
+        img = np.where((((yy * fy) % 1) < wy)[..., None], c3, img)
+    elif family == "sectors":  # angular wedges about a random centre
+        n = int(rng.integers(3, 13))
+        cx, cy = rng.uniform(0, 1, 2)
+        ang = np.arctan2(yy - cy, xx - cx) + rng.uniform(0, 2 * np.pi)
+        k = (np.floor(ang / (2 * np.pi) * 2 * n) % 2)[..., None]
+        img = k * c1 + (1 - k) * c2
+    elif family == "zigzag":  # bands folded by a triangle wave
+        f, period, amp = rng.uniform(2, 10), rng.uniform(2, 10), rng.uniform(0.05, 0.25)
+        tri = np.abs((xx * f) % 1 - 0.5)
+        k = (((yy + amp * tri) * period) % 1 < 0.5)[..., None]
+        img = k * c1 + (1 - k) * c2
+    elif family == "hexagons":  # a hexagonal tiling with grout, each tile its own shade
+        n = int(rng.integers(3, 10))
+        sx, sy = np.meshgrid(np.arange(-1, n + 2), np.arange(-1, n + 2))
+        seeds = np.stack([(sx + 0.5 * (sy % 2)) / n, sy * (np.sqrt(3) / 2) / n], -1).reshape(-1, 2)
+        d = np.sqrt((xx[..., None] - seeds[:, 0]) ** 2 + (yy[..., None] - seeds[:, 1]) ** 2)
+        two = np.partition(d, 1, axis=-1)[..., :2]
+        grout = (two[..., 1] - two[..., 0]) < rng.uniform(0.02, 0.1) / n
+        shade = rng.uniform(0.6, 1.0, len(seeds))[np.argmin(d, axis=-1)][..., None]
+        img = np.where(grout[..., None], c2, shade * c1)
+    elif family == "mixture":  # two training families composited through a noise mask
+        fam_a, fam_b = (str(f) for f in rng.choice(_MIX_FAMILIES, 2, replace=False))
+        tex_a = procedural_texture(fam_a, rng, px).astype(np.float64) / 255.0
+        tex_b = procedural_texture(fam_b, rng, px).astype(np.float64) / 255.0
+        mask = (_value_noise(rng, xx, yy) > rng.uniform(0.3, 0.7))[..., None]
+        img = np.where(mask, tex_a, tex_b)
     elif family == "rings":  # held out
         freq = rng.uniform(3, 12)
         cx, cy = rng.uniform(0, 1, 2)
