@@ -142,12 +142,18 @@ def main() -> int:
     int8, flt = MODELS / "quadcatch_yolov8n_int8.onnx", MODELS / "quadcatch_yolov8n.onnx"
     t, tn, x = ev["test_int8"], ev["test_noise_int8"], ev["extra_int8"]
     k = shipped["stage"]
+    by_name = {s["stage"]: s for s in stages}
+    lineage = [k]
+    while by_name[lineage[-1]].get("parent"):
+        lineage.append(by_name[lineage[-1]]["parent"])
+    lineage.reverse()
     out: list[str] = []
     w = out.append
     w("# The shipped detector: `quadcatch_yolov8n_int8.onnx`\n")
     w(
         "YOLOv8n (3.0 M parameters), trained from scratch (no pretrained weights can be "
-        f"downloaded here) on synthetic onboard frames in {k} stages, exported to ONNX with "
+        f"downloaded here) on synthetic onboard frames in {len(lineage)} stages, each "
+        f"fine-tuning the last (stages {', '.join(lineage)}), exported to ONNX with "
         "dynamic spatial axes (opset 17, simplified: `quadcatch_yolov8n.onnx`, "
         f"{flt.stat().st_size / 1e6:.1f} MB, sha256 `{sha(flt)}…`) and quantised to int8 with "
         "ONNX Runtime's static quantiser (`quadcatch detector quantize`: QDQ, per-channel int8 "
