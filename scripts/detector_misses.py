@@ -22,25 +22,18 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from quadcatch.perception.dataset import parse_yolo_labels, read_meta
-from quadcatch.perception.detector import DetectorConfig, OnnxYoloDetector, box_iou, letterbox
-from quadcatch.perception.detector_eval import LARGE_PX, _load_frame, average_precision
+from quadcatch.perception.dataset import read_meta
+from quadcatch.perception.detector import DetectorConfig, OnnxYoloDetector, box_iou
+from quadcatch.perception.detector_eval import LARGE_PX, average_precision, detect_labelled
 
 
 def misses(data: Path, split: str, model: str, n: int) -> dict[str, object]:
     det = OnnxYoloDetector(model, DetectorConfig(conf_threshold=0.001, max_detections=100))
     per_image, positives, false_pos = [], [], []
     for rec in read_meta(data, split):
-        rgb, _ = _load_frame(data, rec)
-        h, w = rgb.shape[:2]
-        label = data / rec["image"].replace("images/", "labels/", 1)
-        gt = parse_yolo_labels(label.with_suffix(".txt").read_text(), w, h, str(label))
-        _, lb = letterbox(rgb, det.input_hw)
-        sizes = np.sqrt(np.prod(gt[:, 2:] - gt[:, :2], axis=1)) * lb.scale
-        dets = det.detect(rgb)
-        dxy = np.array([d.xyxy for d in dets]).reshape(-1, 4)
-        dcf = np.array([d.confidence for d in dets])
-        per_image.append((dxy * lb.scale, dcf, gt * lb.scale, sizes < LARGE_PX))
+        fr = detect_labelled(det, data, rec)
+        gt, sizes, dxy, dcf = fr.gt_xyxy, fr.sizes_px, fr.xyxy, fr.conf
+        per_image.append((dxy * fr.scale, dcf, gt * fr.scale, sizes < LARGE_PX))
         iou = box_iou(gt, dxy) if len(gt) and len(dxy) else np.zeros((len(gt), len(dxy)))
         for g, size in enumerate(sizes):
             if size >= LARGE_PX:
@@ -52,7 +45,7 @@ def misses(data: Path, split: str, model: str, n: int) -> dict[str, object]:
                      "confidence": round(best, 3),
                      "distance_m": None if dist is None else round(float(dist), 2)}
                 )  # fmt: skip
-        dsz = np.sqrt(np.prod(dxy[:, 2:] - dxy[:, :2], axis=1)) * lb.scale
+        dsz = np.sqrt(np.prod(dxy[:, 2:] - dxy[:, :2], axis=1)) * fr.scale
         for j in range(len(dxy)):
             if dsz[j] >= LARGE_PX and not (iou[:, j] >= 0.5).any():
                 false_pos.append(

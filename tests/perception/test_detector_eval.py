@@ -16,6 +16,7 @@ from quadcatch.perception.dataset import write_data_yaml, yolo_line
 from quadcatch.perception.detector_eval import (
     EvalConfig,
     average_precision,
+    detect_labelled,
     evaluate,
     format_report,
 )
@@ -113,3 +114,14 @@ def test_evaluate_on_a_hand_made_dataset(tmp_path):
     assert res["false_positive_rate_empty"] == 1.0
     assert res["loc_err_median_m"] == pytest.approx(0.0, abs=2e-3)  # 1 mm depth quantisation
     assert res["latency_ms_median"] > 0
+    # one frame's labels and whole-frame boxes, as the evaluation (and the misses script) see it
+    from quadcatch.perception.detector import DetectorConfig, OnnxYoloDetector
+
+    det = OnnxYoloDetector(model, DetectorConfig(conf_threshold=0.001, intra_op_threads=1))
+    fr = detect_labelled(det, tmp_path, recs[0])
+    assert fr.rgb.shape == (480, 640, 3) and fr.depth is not None and fr.scale == 0.5
+    np.testing.assert_allclose(fr.gt_xyxy, [box], atol=1e-3)
+    np.testing.assert_allclose(fr.sizes_px, [0.5 * math.sqrt(40 * 20)], rtol=1e-4)
+    np.testing.assert_allclose(fr.xyxy[0], box, atol=1e-3)
+    # 0.5 + 0.4 × the input's mean: the black frame's grey letterbox bands (16 of 256 rows)
+    assert fr.conf[0] == pytest.approx(0.5 + 0.4 * (16 / 256) * (114 / 255), abs=1e-3)

@@ -166,6 +166,50 @@ def _load_frame(data_dir: Path, rec: dict[str, Any]) -> tuple[np.ndarray, np.nda
     return rgb, depth
 
 
+@dataclass(frozen=True)
+class LabelledDetections:
+    """One stored frame, its labels and a detector's whole-frame boxes (frame pixels).
+
+    Attributes:
+        rgb: (H, W, 3) uint8 frame.
+        depth: (H, W) depth [m] where the split stores it (test), else ``None``.
+        gt_xyxy: (M, 4) labelled boxes.
+        scale: the letterbox scale from the frame to the model input.
+        sizes_px: (M,) √(w·h) of each label in the model input [px].
+        xyxy: (N, 4) detected boxes, most confident first.
+        conf: (N,) their confidences.
+    """
+
+    rgb: np.ndarray
+    depth: np.ndarray | None
+    gt_xyxy: np.ndarray
+    scale: float
+    sizes_px: np.ndarray
+    xyxy: np.ndarray
+    conf: np.ndarray
+
+
+def detect_labelled(
+    det: OnnxYoloDetector, data_dir: Path, rec: dict[str, Any]
+) -> LabelledDetections:
+    """Load the frame of a meta record with its labels and run ``det`` on the whole frame."""
+    rgb, depth = _load_frame(data_dir, rec)
+    h, w = rgb.shape[:2]
+    label_path = data_dir / rec["image"].replace("images/", "labels/", 1)
+    gt = parse_yolo_labels(label_path.with_suffix(".txt").read_text(), w, h, str(label_path))
+    _, lb = letterbox(rgb, det.input_hw)
+    dets = det.detect(rgb)
+    return LabelledDetections(
+        rgb=rgb,
+        depth=depth,
+        gt_xyxy=gt,
+        scale=lb.scale,
+        sizes_px=np.sqrt(np.prod(gt[:, 2:] - gt[:, :2], axis=1)) * lb.scale,
+        xyxy=np.array([d.xyxy for d in dets], dtype=float).reshape(-1, 4),
+        conf=np.array([d.confidence for d in dets], dtype=float),
+    )
+
+
 def evaluate(
     data_dir: str | Path, model_path: str | Path | None = None, cfg: EvalConfig | None = None
 ) -> dict[str, Any]:
@@ -209,17 +253,11 @@ def evaluate(
     top_iou: list[float] = []
     n_empty = n_empty_fp = 0
     for rec in records:
-        rgb, depth = _load_frame(data, rec)
-        h, w = rgb.shape[:2]
-        label_path = data / rec["image"].replace("images/", "labels/", 1)
-        gt = parse_yolo_labels(label_path.with_suffix(".txt").read_text(), w, h, str(label_path))
-        _, lb = letterbox(rgb, det_all.input_hw)
-        sizes = np.sqrt(np.prod(gt[:, 2:] - gt[:, :2], axis=1)) * lb.scale
-        dets = det_all.detect(rgb)
-        dxy = np.array([d.xyxy for d in dets]).reshape(-1, 4)
-        dcf = np.array([d.confidence for d in dets])
+        fr = detect_labelled(det_all, data, rec)
+        rgb, depth, gt, sizes = fr.rgb, fr.depth, fr.gt_xyxy, fr.sizes_px
+        dxy, dcf = fr.xyxy, fr.conf
         per_image.append((dxy, dcf, gt, np.zeros(len(gt), dtype=bool)))
-        per_image_large.append((dxy * lb.scale, dcf, gt * lb.scale, sizes < cfg.large_px))
+        per_image_large.append((dxy * fr.scale, dcf, gt * fr.scale, sizes < cfg.large_px))
         t0 = time.perf_counter()
         ops = det_op.detect(rgb)
         latencies.append(1000.0 * (time.perf_counter() - t0))
