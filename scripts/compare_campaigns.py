@@ -17,11 +17,12 @@ from pathlib import Path
 from typing import Any
 
 from quadcatch.errors import InputError
+from quadcatch.experiments.campaign import SUMMARY_JSON_NAME
 from quadcatch.experiments.stats import compare_rates
 
 
 def load_summary(folder: Path) -> dict[str, Any]:
-    path = folder / "summary.json"
+    path = folder / SUMMARY_JSON_NAME
     if not path.is_file():
         raise InputError(f"{path} not found; pass a folder written by `quadcatch campaign --out`")
     summary: dict[str, Any] = json.loads(path.read_text())

@@ -85,7 +85,9 @@ EXTRA_TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (
 #: every family ``--backgrounds`` may name (never a held-out one)
 ALL_TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (*TRAIN_BACKGROUNDS, *EXTRA_TRAIN_BACKGROUNDS)
 #: what a ``mixture`` composites
-_MIX_FAMILIES: Final[tuple[str, ...]] = (*TRAIN_BACKGROUNDS[1:], *EXTRA_TRAIN_BACKGROUNDS[:-1])
+_MIX_FAMILIES: Final[tuple[str, ...]] = tuple(
+    f for f in ALL_TRAIN_BACKGROUNDS if f not in (SCENE_BACKGROUND, "mixture")
+)
 _LABEL_FAMILIES: Final[tuple[str, ...]] = ("checker", "stripes", "gradient")
 #: share of training scenes (train/val backgrounds only) whose thrower wears the object's colour:
 #: the camouflaged-in-the-hand frames that the held-out test split showed to be the hardest
