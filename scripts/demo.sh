@@ -7,4 +7,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MUJOCO_GL="${MUJOCO_GL:-egl}" OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
-.venv/bin/quadcatch demo --out out/demo
+"${VENV:-.venv}/bin/quadcatch" demo --out out/demo

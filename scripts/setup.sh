@@ -24,6 +24,20 @@ fi
 hash=$(cat pyproject.toml | sha1sum | cut -c1-12)
 stamp="$VENV/.stamp-$what-$hash"
 [ -f "$stamp" ] && exit 0
+
+# Disk: the training extra brings torch's CUDA build (the only torchvision-compatible torch on
+# this machine kind's disk), about 7 GB in the venv; the runtime about 1.5 GB. Say so up front
+# rather than fail half-way with pip's "No space left on device".
+case "$what" in dev) need_mb=7500 ;; *) need_mb=1500 ;; esac
+mkdir -p "$VENV"
+have_mb=$(df -Pm "$VENV" | awk 'NR==2 {print $4}')
+used_mb=$(du -sm "$VENV" 2>/dev/null | cut -f1)
+if [ -n "$have_mb" ] && [ $((have_mb + ${used_mb:-0})) -lt "$need_mb" ]; then
+  echo "setup: $VENV needs about $need_mb MB for quadcatch's '$what' install, but its disk has" \
+       "only $have_mb MB free (and $VENV holds ${used_mb:-0} MB); free some space, or point" \
+       "VENV= at a larger disk, e.g. VENV=/mnt/big/qc-venv make test" >&2
+  exit 2
+fi
 [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
 # This machine kind's pip.conf names local indexes that may be absent: hide only that warning.
 quiet() { "$@" 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; } >&2; }

@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 export MUJOCO_GL="${MUJOCO_GL:-egl}" PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-egl}"
 export OMP_NUM_THREADS="${OMP_NUM_THREADS:-1}"
 bash scripts/setup.sh dev || exit $?
-V=.venv/bin
+V="${VENV:-.venv}/bin"
 $V/ruff check src tests benchmarks || exit 1
 $V/mypy || exit 1
 $V/python -m pytest -p no:cacheprovider -n "${TEST_WORKERS:-2}" "$@"
