@@ -30,6 +30,7 @@ from quadcatch.perception.dataset_render import (
     SCENE_BACKGROUND,
     TEST_BACKGROUNDS,
     TRAIN_BACKGROUNDS,
+    camouflage_patch,
     procedural_texture,
     silhouette_area_px,
 )
@@ -153,6 +154,94 @@ def test_camouflage_dresses_the_thrower_in_the_object_colour_in_training_scenes_
     assert np.abs(np.asarray(camo.shirt_rgb) - obj).max() < 0.25
     # held-out test scenes never draw it, so the test split is what it was before it existed
     assert scene("rings", 1.0) == scene("rings", 0.0)
+
+
+def test_camouflage_patch_is_a_resampled_window_of_the_texture():
+    tex = procedural_texture("hexagons", np.random.default_rng(3), 128)
+    a = camouflage_patch(tex, np.random.default_rng(5), 32)
+    assert a.shape == (32, 32, 3) and a.dtype == np.uint8 and a.flags.c_contiguous
+    assert (a == camouflage_patch(tex, np.random.default_rng(5), 32)).all()  # seeded
+    colours = {tuple(c) for c in tex.reshape(-1, 3)}
+    assert {tuple(c) for c in a.reshape(-1, 3)} <= colours  # nearest neighbour: no new colours
+    # a window, not the whole texture: its pixels are one block of the source, in order
+    hit = [
+        (y, x)
+        for y in range(128)
+        for x in range(128)
+        if (tex[y, x] == a[0, 0]).all() and (tex[y, x + 1 : x + 2] == a[0, 1:2]).all()
+    ]
+    assert hit
+
+
+def test_object_camouflage_prints_the_object_with_its_own_surfaces_in_training_scenes_only():
+    import mujoco
+
+    import quadcatch.perception.dataset_render as dr
+
+    cfg = dr.RenderConfig(width=64, height=48)
+
+    def scene(fam: str, p: float) -> dr.ThrowScene:
+        return dr.ThrowScene(cfg, np.random.default_rng(11), "B", fam, object_camouflage=p)
+
+    s = scene("grid", 1.0)
+    gid = s.gid
+    mat = mujoco.mj_id2name(s.model, mujoco.mjtObj.mjOBJ_MATERIAL, s.model.geom_matid[gid])
+    assert s.object_camouflaged and mat == "camouflage_mat"
+    tex_id = s.model.mat_texid[s.model.geom_matid[gid], mujoco.mjtTextureRole.mjTEXROLE_RGB]
+    adr, n = s.model.tex_adr[tex_id], 32 * 32 * 3
+    patch = s.model.tex_data[adr : adr + n].reshape(-1, 3)
+    surfaces = set()
+    for name in ("dr_floor_tex", "dr_wall_tex"):
+        t = s.model.texture(name)
+        lo = int(t.adr[0])
+        pix = s.model.tex_data[lo : lo + int(t.nchannel[0] * t.width[0] * t.height[0])]
+        surfaces |= {tuple(c) for c in pix.reshape(-1, 3)}
+    assert {tuple(c) for c in patch} <= surfaces
+    s.close()
+    # held-out test scenes and the simulator's own textures never draw it; 0 draws nothing,
+    # so the default scene is the one rendered before the option existed
+    for fam in ("rings", dr.SCENE_BACKGROUND):
+        t = scene(fam, 1.0)
+        assert not t.object_camouflaged
+        t.close()
+    a, b = scene("clouds", 0.0), dr.ThrowScene(cfg, np.random.default_rng(11), "B", "clouds")
+    assert not a.object_camouflaged
+    assert (a.render(0.1).rgb == b.render(0.1).rgb).all()
+    a.close()
+    b.close()
+    with pytest.raises(ValueError, match="object_camouflage"):
+        scene("grid", 1.5)
+
+
+def test_empty_frames_can_show_the_empty_hand_mid_throw():
+    import quadcatch.perception.dataset_render as dr
+
+    s = dr.ThrowScene(dr.RenderConfig(width=128, height=96), np.random.default_rng(2), "A", "dots")
+    rest, moving = s.render(None), s.render(None, arm_t_s=-0.1)
+    s.close()
+    assert not rest.mask.any() and not moving.mask.any()  # no object in either
+    assert (rest.rgb != moving.rgb).any()  # the arm moved
+
+
+def test_dataset_camouflage_and_moving_empty_options(tmp_path):
+    for name in ("object_camouflage_fraction", "moving_empty_fraction"):
+        with pytest.raises(ConfigError, match=name):
+            DatasetConfig(**{name: 1.5})
+    base = dict(n_images=8, seed=6, imgsz=64, width=128, height=96, frames_per_throw=2)
+    base.update(split_fractions=(0.5, 0.0, 0.5), scene_fraction=0.0, empty_fraction=0.25)
+    make_dataset(DatasetConfig(**base), tmp_path / "off")
+    cfg = DatasetConfig(**base, object_camouflage_fraction=1.0, moving_empty_fraction=1.0)
+    make_dataset(cfg, tmp_path / "on")
+    off, on = read_meta(tmp_path / "off", "train"), read_meta(tmp_path / "on", "train")
+    assert not any("object_camouflaged" in r or "arm_t_s" in r for r in off)
+    assert all(r["object_camouflaged"] for r in on)  # every scene is re-textured here
+    empties = [r for r in on if r["kind"] == "empty"]
+    assert empties and all(r["arm_t_s"] is not None for r in empties)
+    assert all(r["arm_t_s"] is None for r in on if r["kind"] == "box")
+    # the held-out test split is the same with or without them (less the two new keys)
+    test_on = read_meta(tmp_path / "on", "test")
+    assert not any(r.pop("object_camouflaged") or r.pop("arm_t_s") for r in test_on)
+    assert read_meta(tmp_path / "off", "test") == test_on
 
 
 def test_dataset_config_errors():

@@ -65,6 +65,26 @@ def register(sub: Any) -> None:
         "(default: the nine of dataset_render.TRAIN_BACKGROUNDS; 'all' adds grid, sectors, "
         "zigzag, hexagons, mixture); the test split always draws the held-out families",
     )
+    m.add_argument(
+        "--empty-fraction",
+        type=float,
+        default=D.empty_fraction,
+        help="share of frames without the object (default %(default)s)",
+    )
+    m.add_argument(
+        "--object-camouflage",
+        type=float,
+        default=D.object_camouflage_fraction,
+        help="share of re-textured train/val scenes printing the object with a patch of its own "
+        "floor or wall texture (default %(default)s)",
+    )
+    m.add_argument(
+        "--moving-empty",
+        type=float,
+        default=D.moving_empty_fraction,
+        help="share of train/val empty frames with the thrower's empty hand mid-throw instead "
+        "of at rest (default %(default)s)",
+    )
     m.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     m.set_defaults(func=_make)
 
@@ -113,6 +133,9 @@ def _make(args: argparse.Namespace) -> int:
         split_fractions=(fr[0], fr[1], fr[2]),
         scene_fraction=args.scene_fraction,
         backgrounds=_parse_backgrounds(args.backgrounds),
+        empty_fraction=args.empty_fraction,
+        object_camouflage_fraction=args.object_camouflage,
+        moving_empty_fraction=args.moving_empty,
     )
 
     def progress(split: str, done: int, total: int) -> None:

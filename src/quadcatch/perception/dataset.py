@@ -77,6 +77,12 @@ class DatasetConfig:
         backgrounds: the training families that re-texture the other train/val scenes; ``None``
             → ``dataset_render.TRAIN_BACKGROUNDS`` (the default draw); any of
             ``dataset_render.ALL_TRAIN_BACKGROUNDS`` but never a held-out test family.
+        object_camouflage_fraction: share of re-textured train/val scenes whose object is
+            printed with a patch of its own floor or wall texture
+            (``dataset_render.camouflage_patch``); 0 by default, so that recorded commands
+            render what they rendered.
+        moving_empty_fraction: share of the empty frames (train/val) whose thrower's arm is
+            posed mid-throw, hand empty, instead of at rest; 0 by default, likewise.
         frames_per_throw: frames rendered per randomised scene and throw.
         hand_phase_fraction: share of frames drawn from the hand phase.
         blur_fraction: share of training images blurred (the paper's Gaussian blur).
@@ -97,6 +103,8 @@ class DatasetConfig:
     crop_fraction: float = 0.4
     scene_fraction: float = 0.35
     backgrounds: tuple[str, ...] | None = None
+    object_camouflage_fraction: float = 0.0
+    moving_empty_fraction: float = 0.0
     frames_per_throw: int = 4
     hand_phase_fraction: float = 0.25
     blur_fraction: float = 0.3
@@ -131,6 +139,8 @@ class DatasetConfig:
             "empty_fraction",
             "crop_fraction",
             "scene_fraction",
+            "object_camouflage_fraction",
+            "moving_empty_fraction",
             "hand_phase_fraction",
             "blur_fraction",
         ):
@@ -391,13 +401,28 @@ def make_dataset(
             else:
                 keep_scene = rng.random() < cfg.scene_fraction
                 fam = SCENE_BACKGROUND if keep_scene else str(rng.choice(families[1:]))
-            scene = ThrowScene(rcfg, np.random.default_rng(rng.integers(2**63)), obj, fam)
+            scene = ThrowScene(
+                rcfg,
+                np.random.default_rng(rng.integers(2**63)),
+                obj,
+                fam,
+                object_camouflage=0.0 if split == "test" else cfg.object_camouflage_fraction,
+            )
             try:
                 times = _frame_times(cfg, rng, scene.flight_s, scene.hand_phase_s)
                 if n_box >= n_box_target:
                     times = [None]
                 for t in times:
-                    frame = scene.render(t)
+                    # (drawn only when asked for: the default datasets stay as they were)
+                    arm_t = None
+                    if (
+                        t is None
+                        and split != "test"
+                        and cfg.moving_empty_fraction > 0.0
+                        and rng.random() < cfg.moving_empty_fraction
+                    ):
+                        arm_t = float(rng.uniform(-scene.hand_phase_s, scene.flight_s))
+                    frame = scene.render(t, arm_t_s=arm_t)
                     n_rendered += 1
                     lab = label_from_mask(
                         frame.mask,
@@ -483,6 +508,10 @@ def make_dataset(
                         "blur_sigma_px": blur,
                         "tilt_deg": frame.extra["tilt_deg"],
                     }
+                    if cfg.object_camouflage_fraction > 0.0:
+                        record["object_camouflaged"] = scene.object_camouflaged
+                    if cfg.moving_empty_fraction > 0.0:
+                        record["arm_t_s"] = arm_t
                     if split == "test":
                         depth_mm = np.clip(np.round(frame.depth_m / DEPTH_SCALE_M), 0, 65535)
                         iio.imwrite(

@@ -308,6 +308,26 @@ def procedural_texture(family: str, rng: np.random.Generator, px: int = TEXTURE_
     return np.clip(np.asarray(img) * 255.0, 0, 255).astype(np.uint8)
 
 
+def camouflage_patch(
+    texture: np.ndarray,
+    rng: np.random.Generator,
+    px: int = 32,
+    share_range: tuple[float, float] = (0.25, 0.6),
+) -> np.ndarray:
+    """A ``(px, px, 3)`` patch of ``texture`` for printing on the object (camouflage).
+
+    A random square window covering ``share_range`` of the texture's side, resampled to
+    ``px`` (nearest neighbour: the pattern's edges stay hard, as on the wall), so that the box
+    wears the colours and pattern of the surface behind it.
+    """
+    h, w = texture.shape[:2]
+    side = max(2, round(float(min(h, w) * rng.uniform(*share_range))))
+    y0 = int(rng.integers(0, h - side + 1))
+    x0 = int(rng.integers(0, w - side + 1))
+    idx = (np.arange(px) * side) // px
+    return np.ascontiguousarray(texture[y0 + idx][:, x0 + idx])
+
+
 def _add_textured_material(
     spec: mujoco.MjSpec, name: str, img: np.ndarray, repeat: tuple[float, float]
 ) -> str:
@@ -408,15 +428,29 @@ class ThrowScene:
         rng: the scene's generator (every draw comes from it).
         object_name: ``"A"``–``"D"``.
         background: a family of :data:`TRAIN_BACKGROUNDS` or :data:`TEST_BACKGROUNDS`.
+        object_camouflage: probability that a re-textured training scene prints the object
+            with a patch of its own wall or floor texture (see :func:`camouflage_patch`), so
+            that the network must find the box by its edges and shading rather than by its
+            contrast with the background; 0 (the default) draws nothing, and the scene is the
+            one earlier releases rendered from the same generator.
     """
 
     def __init__(
-        self, cfg: RenderConfig, rng: np.random.Generator, object_name: str, background: str
+        self,
+        cfg: RenderConfig,
+        rng: np.random.Generator,
+        object_name: str,
+        background: str,
+        object_camouflage: float = 0.0,
     ):
+        if not 0.0 <= object_camouflage <= 1.0:
+            raise ValueError(f"object_camouflage must be in [0, 1], got {object_camouflage}")
         self.cfg = cfg
         self.rng = rng
         self.object_name = object_name
         self.background = background
+        self.object_camouflage = object_camouflage
+        self.object_camouflaged = False
         self.obj = OBJECTS[object_name]
         self.K = cfg.intrinsics()
         self._draw_throw()
@@ -470,13 +504,16 @@ class ThrowScene:
         add_scene(spec, scene)
         spec.visual.map.znear = 0.01
         # the scene draws from its own texture kinds; any other family replaces floor and walls
+        surfaces: list[np.ndarray] = []  # the floor's and walls' textures, for camouflage
         if fam != SCENE_BACKGROUND:
+            surfaces.append(procedural_texture(fam, rng))
             floor_mat = _add_textured_material(
-                spec, "dr_floor", procedural_texture(fam, rng), (rng.uniform(1, 8),) * 2
+                spec, "dr_floor", surfaces[-1], (rng.uniform(1, 8),) * 2
             )
             spec.geom(FLOOR_GEOM).material = floor_mat
+            surfaces.append(procedural_texture(fam, rng))
             wall_mat = _add_textured_material(
-                spec, "dr_wall", procedural_texture(fam, rng), (rng.uniform(1, 3),) * 2
+                spec, "dr_wall", surfaces[-1], (rng.uniform(1, 3),) * 2
             )
             for name in ("backdrop_back", "backdrop_left", "backdrop_right", "backdrop_rear"):
                 g = spec.geom(name)
@@ -507,7 +544,20 @@ class ThrowScene:
             )
         # the object: sometimes a printed label, a random finish
         geom = spec.geom(OBJECT_GEOM)
-        if rng.random() < 0.3:
+        # (the draw only when asked for: the default scenes stay those of earlier releases)
+        self.object_camouflaged = bool(
+            self.object_camouflage > 0.0
+            and surfaces
+            and fam not in TEST_BACKGROUNDS
+            and rng.random() < self.object_camouflage
+        )
+        if self.object_camouflaged:
+            src = surfaces[int(rng.integers(len(surfaces)))]
+            geom.material = _add_textured_material(
+                spec, "camouflage", camouflage_patch(src, rng), (1, 1)
+            )
+            geom.rgba = [1, 1, 1, 1]
+        elif rng.random() < 0.3:
             geom.material = _add_textured_material(
                 spec, "label", procedural_texture(str(rng.choice(_LABEL_FAMILIES)), rng, 32), (1, 1)
             )
@@ -598,14 +648,16 @@ class ThrowScene:
             _look_quat(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])),
         )
 
-    def render(self, t_s: float | None) -> RenderedFrame:
+    def render(self, t_s: float | None, arm_t_s: float | None = None) -> RenderedFrame:
         """Render the frame at ``t_s`` after release; ``None`` → the object parked out of view
-        (an empty frame with the thrower's arm at rest)."""
+        (an empty frame with the thrower's arm at rest, or, given ``arm_t_s``, posed as at that
+        time of the throw: an empty hand in motion, the detector's likeliest false positive)."""
         m, d = self.model, self.data
         jadr = m.joint(OBJECT_JOINT).qposadr[0]
         if t_s is None:
             p_C, q, in_hand = np.array([0.0, 8.0, 1.0]) - self.origin_C_world, self.q0, False
-            self._pose_thrower(self.arc.pose(self.arc.t_start))
+            arm_t = self.arc.t_start if arm_t_s is None else arm_t_s
+            self._pose_thrower(self.arc.pose(arm_t))
         else:
             p_C, q, in_hand = self.object_pose_C(t_s)
             self._pose_thrower(self.arc.pose(t_s))
