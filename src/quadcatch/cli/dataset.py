@@ -53,40 +53,39 @@ def register(sub: Any) -> None:
         help="shares of train,val,test (default %(default)s; 0,0,1 = a test-only set)",
     )
     m.add_argument(
-        "--scene-fraction",
-        type=float,
-        default=D.scene_fraction,
-        help="share of train/val scenes keeping the simulator's own textures (default %(default)s)",
-    )
-    m.add_argument(
         "--backgrounds",
         default=None,
         help="comma-separated training families for the re-textured train/val scenes, or 'all' "
         "(default: the nine of dataset_render.TRAIN_BACKGROUNDS; 'all' adds grid, sectors, "
         "zigzag, hexagons, mixture); the test split always draws the held-out families",
     )
-    m.add_argument(
-        "--empty-fraction",
-        type=float,
-        default=D.empty_fraction,
-        help="share of frames without the object (default %(default)s)",
-    )
-    m.add_argument(
-        "--object-camouflage",
-        type=float,
-        default=D.object_camouflage_fraction,
-        help="share of re-textured train/val scenes printing the object with a patch of its own "
-        "floor or wall texture (default %(default)s)",
-    )
-    m.add_argument(
-        "--moving-empty",
-        type=float,
-        default=D.moving_empty_fraction,
-        help="share of train/val empty frames with the thrower's empty hand mid-throw instead "
-        "of at rest (default %(default)s)",
-    )
+    for flag, field, what in _SHARES:
+        m.add_argument(
+            flag,
+            type=float,
+            default=getattr(D, field),
+            help=f"share of {what} (default %(default)s)",
+        )
     m.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     m.set_defaults(func=_make)
+
+
+#: the dataset's share options: flag, DatasetConfig field, what the share is of
+_SHARES: tuple[tuple[str, str, str], ...] = (
+    ("--scene-fraction", "scene_fraction", "train/val scenes keeping the simulator's own textures"),
+    ("--empty-fraction", "empty_fraction", "frames without the object"),
+    (
+        "--object-camouflage",
+        "object_camouflage_fraction",
+        "re-textured train/val scenes printing the object with a patch of its own floor or wall "
+        "texture",
+    ),
+    (
+        "--moving-empty",
+        "moving_empty_fraction",
+        "train/val empty frames with the thrower's empty hand mid-throw instead of at rest",
+    ),
+)
 
 
 def _parse_size(text: str) -> tuple[int, int]:
@@ -131,11 +130,8 @@ def _make(args: argparse.Namespace) -> int:
         width=w,
         height=h,
         split_fractions=(fr[0], fr[1], fr[2]),
-        scene_fraction=args.scene_fraction,
         backgrounds=_parse_backgrounds(args.backgrounds),
-        empty_fraction=args.empty_fraction,
-        object_camouflage_fraction=args.object_camouflage,
-        moving_empty_fraction=args.moving_empty,
+        **{field: getattr(args, flag[2:].replace("-", "_")) for flag, field, _ in _SHARES},
     )
 
     def progress(split: str, done: int, total: int) -> None:

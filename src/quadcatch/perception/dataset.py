@@ -406,7 +406,7 @@ def make_dataset(
                 np.random.default_rng(rng.integers(2**63)),
                 obj,
                 fam,
-                object_camouflage=0.0 if split == "test" else cfg.object_camouflage_fraction,
+                object_camouflage=cfg.object_camouflage_fraction,  # (never on held-out scenes)
             )
             try:
                 times = _frame_times(cfg, rng, scene.flight_s, scene.hand_phase_s)
