@@ -42,9 +42,13 @@ from quadcatch.perception.sensor_model import SensorConfig, SensorModel
 # name → (model "int8"/"float", whole-frame input HxW, crop window HxW or None = never crop,
 # ONNX Runtime threads, motion search)
 Config = tuple[str, tuple[int, int], tuple[int, int] | None, int, bool]
-SHIPPED = "int8 full 256x320 + crop 128x160 + motion [shipped]"
+SHIPPED = "int8 full 352x448 + crop 128x160 + motion [shipped]"
 CONFIGS: dict[str, Config] = {
-    SHIPPED: ("int8", (256, 320), (128, 160), 2, True),
+    SHIPPED: ("int8", (352, 448), (128, 160), 2, True),
+    "int8 full 256x320 + crop 128x160 + motion": ("int8", (256, 320), (128, 160), 2, True),
+    "int8 full 320x416 + crop 128x160 + motion": ("int8", (320, 416), (128, 160), 2, True),
+    "int8 full 384x512 + crop 128x160 + motion": ("int8", (384, 512), (128, 160), 2, True),
+    "int8 full 352x448 + crop 128x160": ("int8", (352, 448), (128, 160), 2, False),
     "int8 full 256x320 + crop 128x160": ("int8", (256, 320), (128, 160), 2, False),
     "int8 full 256x320 + crop 96x128 + motion": ("int8", (256, 320), (96, 128), 2, True),
     "int8 full 256x320 + crop 160x224 + motion": ("int8", (256, 320), (160, 224), 2, True),
@@ -53,13 +57,14 @@ CONFIGS: dict[str, Config] = {
     "int8 full 256x320 + crop 256x320": ("int8", (256, 320), (256, 320), 2, False),
     "int8 full 256x320 (no crop)": ("int8", (256, 320), None, 2, False),
     "int8 full 480x640 (no crop)": ("int8", (480, 640), None, 2, False),
-    "int8 full 256x320 + crop 128x160 + motion, 1 thread": (
+    "int8 full 352x448 + crop 128x160 + motion, 1 thread": (
         "int8",
-        (256, 320),
+        (352, 448),
         (128, 160),
         1,
         True,
     ),
+    "float full 352x448 + crop 128x160 + motion": ("float", (352, 448), (128, 160), 2, True),
     "float full 256x320 + crop 128x160 + motion": ("float", (256, 320), (128, 160), 2, True),
     "float full 256x320 (no crop)": ("float", (256, 320), None, 2, False),
     "float full 192x256 (no crop)": ("float", (192, 256), None, 2, False),

@@ -2,7 +2,7 @@
 # Every figure of src/quadcatch/perception/models/TRAINING.md, from the datasets and models:
 #   scripts/evaluate_detector.sh OUT_DIR [INT8_MODEL [FLOAT_MODEL]]
 # Needs the datasets of TRAINING.md's "Every figure below" (runs/data_v2, runs/eval_d_seed1,
-# runs/eval_scene_d).
+# runs/eval_d_seed101, runs/eval_scene_d).
 # Writes OUT_DIR/{eval_*.json, closed_loop.json, bench.json, bench.log}; run it on an otherwise
 # idle machine, the latency figures are wall-clock. Then: .venv/bin/python scripts/detector_report.py OUT_DIR.
 set -euo pipefail
@@ -18,6 +18,7 @@ for kind in int8 float; do
     m=$int8; [ "$kind" = float ] && m=$float
     $q detector eval --data runs/data_v2 --model "$m" --json > "$out/eval_test_$kind.json"
     $q detector eval --data runs/eval_d_seed1 --model "$m" --json > "$out/eval_extra_$kind.json"
+    $q detector eval --data runs/eval_d_seed101 --model "$m" --json > "$out/eval_large_$kind.json"
     $q detector eval --data runs/data_v2 --split val --model "$m" --json > "$out/eval_val_$kind.json"
     $q detector eval --data runs/eval_scene_d --split val --model "$m" --json \
         > "$out/eval_scene_$kind.json"

@@ -16,6 +16,7 @@ from quadcatch.perception.dataset import write_data_yaml, yolo_line
 from quadcatch.perception.detector_eval import (
     EvalConfig,
     average_precision,
+    average_precision_ci,
     detect_labelled,
     evaluate,
     format_report,
@@ -59,6 +60,32 @@ def test_ap_ignored_ground_truth_and_small_detections():
     assert average_precision(data, 0.5, min_det_size_px=12) == pytest.approx(1.0)
     assert math.isnan(average_precision([img([GT], [0.9], [GT], [True])], 0.5))
     assert average_precision([img([], [], [GT])], 0.5) == 0.0
+
+
+def test_ap_ci_of_a_perfect_detector_is_a_point():
+    data = [img([GT], [0.9], [GT])] * 5 + [img([], [], [])]
+    assert average_precision_ci(data, 0.5) == pytest.approx((1.0, 1.0))
+
+
+def test_ap_ci_brackets_the_estimate_and_narrows_with_more_images():
+    # 3 of 4 objects found, one false positive above them all: AP 0.75 · 0.75 … a mixed case
+    one = [img([GT], [0.9], [GT]), img([GT], [0.8], [GT]), img([], [], [GT]),
+           img([GT], [0.95], [])]  # fmt: skip
+    ap = average_precision(one, 0.5)
+    lo, hi = average_precision_ci(one * 5, 0.5, seed=1)
+    assert lo <= ap <= hi and hi - lo > 0.05
+    lo4, hi4 = average_precision_ci(one * 80, 0.5, seed=1)
+    assert lo4 <= average_precision(one * 80, 0.5) <= hi4
+    assert hi4 - lo4 < (hi - lo) / 2  # √16 = 4 times as many images: about a quarter as wide
+    assert average_precision_ci(one * 5, 0.5, seed=1) == (lo, hi)  # seeded
+
+
+def test_ap_ci_without_ground_truth_and_bad_arguments():
+    assert all(math.isnan(v) for v in average_precision_ci([img([GT], [0.9], [])], 0.5))
+    with pytest.raises(ValueError, match="level"):
+        average_precision_ci([img([GT], [0.9], [GT])], 0.5, level=1.0)
+    with pytest.raises(ValueError, match="n_boot"):
+        average_precision_ci([img([GT], [0.9], [GT])], 0.5, n_boot=0)
 
 
 def test_evaluate_on_a_hand_made_dataset(tmp_path):

@@ -8,6 +8,9 @@ Metrics (``quadcatch detector eval``):
 * ``map50_large`` — AP@50 counting only objects at least ``large_px`` (12 px) in the model's
   input (size = √(w·h) of the labelled box times the letterbox scale). Smaller objects are
   *ignored* as COCO's area ranges do: a detection matching one is neither true nor false.
+* ``map50_large_ci95`` — its 95 % percentile-bootstrap interval (1000 resamples of the split's
+  images, :func:`average_precision_ci`): with a few dozen objects one miss moves the figure by
+  ≈ 0.02–0.03.
 * ``top_iou70_large`` — share of the objects at least ``large_px`` in the model input whose most
   confident box at the operating threshold (what the locator takes without a prediction) has
   IoU ≥ 0.7 with the label (issue 6's per-frame criterion, over a whole split);
@@ -84,6 +87,69 @@ class EvalConfig:
         require(self.large_px > 0, f"large_px must be > 0, got {self.large_px}")
 
 
+def match_detections(
+    per_image: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+    iou_threshold: float,
+    min_det_size_px: float = 0.0,
+) -> list[tuple[np.ndarray, np.ndarray, int]]:
+    """Each image's detections scored as true or false positives (the matching of
+    :func:`average_precision`, which is per image).
+
+    Returns:
+        per image ``(scores (K,), true_positive (K,) bool, n_gt)``: the confidences of the
+        detections that count, whether each matched a non-ignored object, and the number of
+        non-ignored objects.
+    """
+    out: list[tuple[np.ndarray, np.ndarray, int]] = []
+    for det, conf, gt, ignore in per_image:
+        ignore = np.asarray(ignore, dtype=bool)
+        matched = np.zeros(len(gt), dtype=bool)
+        ious = box_iou(det, gt) if len(gt) else np.zeros((len(det), 0))
+        scores: list[float] = []
+        tps: list[bool] = []
+        for i in np.argsort(-conf, kind="stable"):
+            j_best = -1
+            for want_ignored in (False, True):
+                cand = np.flatnonzero((~matched) & (ignore == want_ignored))
+                cand = cand[ious[i, cand] >= iou_threshold]
+                if cand.size:
+                    j_best = int(cand[np.argmax(ious[i, cand])])
+                    break
+            if j_best >= 0:
+                matched[j_best] = True
+                if not ignore[j_best]:
+                    scores.append(float(conf[i]))
+                    tps.append(True)
+                continue
+            w, h = det[i, 2] - det[i, 0], det[i, 3] - det[i, 1]
+            if math.sqrt(max(w, 0.0) * max(h, 0.0)) < min_det_size_px:
+                continue
+            scores.append(float(conf[i]))
+            tps.append(False)
+        out.append((np.asarray(scores, dtype=float), np.asarray(tps, dtype=bool),
+                    int((~ignore).sum())))  # fmt: skip
+    return out
+
+
+def _ap_from_matches(scores: np.ndarray, tps: np.ndarray, n_gt: int) -> float:
+    """101-point interpolated area under the precision–recall curve of scored detections."""
+    if n_gt == 0:
+        return float("nan")
+    if not scores.size:
+        return 0.0
+    order = np.argsort(-scores, kind="stable")
+    tp = tps[order].astype(float)
+    ctp, cfp = np.cumsum(tp), np.cumsum(1.0 - tp)
+    recall = ctp / n_gt
+    precision = ctp / np.maximum(ctp + cfp, 1e-12)
+    # precision envelope (non-increasing from the right), sampled at 101 recall levels
+    envelope = np.maximum.accumulate(precision[::-1])[::-1]
+    grid = np.linspace(0.0, 1.0, 101)
+    idx = np.searchsorted(recall, grid, side="left")
+    sampled = np.where(idx < len(envelope), envelope[np.minimum(idx, len(envelope) - 1)], 0.0)
+    return float(sampled.mean())
+
+
 def average_precision(
     per_image: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
     iou_threshold: float,
@@ -105,48 +171,55 @@ def average_precision(
         the 101-point interpolated area under the precision–recall curve; ``nan`` without any
         non-ignored ground truth.
     """
-    scores: list[float] = []
-    tps: list[bool] = []
-    n_gt = 0
-    for det, conf, gt, ignore in per_image:
-        ignore = np.asarray(ignore, dtype=bool)
-        n_gt += int((~ignore).sum())
-        matched = np.zeros(len(gt), dtype=bool)
-        ious = box_iou(det, gt) if len(gt) else np.zeros((len(det), 0))
-        for i in np.argsort(-conf, kind="stable"):
-            j_best = -1
-            for want_ignored in (False, True):
-                cand = np.flatnonzero((~matched) & (ignore == want_ignored))
-                cand = cand[ious[i, cand] >= iou_threshold]
-                if cand.size:
-                    j_best = int(cand[np.argmax(ious[i, cand])])
-                    break
-            if j_best >= 0:
-                matched[j_best] = True
-                if not ignore[j_best]:
-                    scores.append(float(conf[i]))
-                    tps.append(True)
-                continue
-            w, h = det[i, 2] - det[i, 0], det[i, 3] - det[i, 1]
-            if math.sqrt(max(w, 0.0) * max(h, 0.0)) < min_det_size_px:
-                continue
-            scores.append(float(conf[i]))
-            tps.append(False)
-    if n_gt == 0:
+    m = match_detections(per_image, iou_threshold, min_det_size_px)
+    if not m:
         return float("nan")
-    if not scores:
-        return 0.0
-    order = np.argsort(-np.asarray(scores), kind="stable")
-    tp = np.asarray(tps)[order].astype(float)
-    ctp, cfp = np.cumsum(tp), np.cumsum(1.0 - tp)
-    recall = ctp / n_gt
-    precision = ctp / np.maximum(ctp + cfp, 1e-12)
-    # precision envelope (non-increasing from the right), sampled at 101 recall levels
-    envelope = np.maximum.accumulate(precision[::-1])[::-1]
-    grid = np.linspace(0.0, 1.0, 101)
-    idx = np.searchsorted(recall, grid, side="left")
-    sampled = np.where(idx < len(envelope), envelope[np.minimum(idx, len(envelope) - 1)], 0.0)
-    return float(sampled.mean())
+    return _ap_from_matches(
+        np.concatenate([s for s, _, _ in m]), np.concatenate([t for _, t, _ in m]),
+        sum(n for _, _, n in m),
+    )  # fmt: skip
+
+
+def average_precision_ci(
+    per_image: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+    iou_threshold: float,
+    min_det_size_px: float = 0.0,
+    *,
+    n_boot: int = 1000,
+    level: float = 0.95,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """Percentile-bootstrap confidence interval of :func:`average_precision`, resampling images.
+
+    A split's objects are few (36 at least 12 px in the test split of ``runs/data_v2``), so
+    one object found or missed moves AP by ≈ 0.02–0.03; the interval says how far a figure can
+    be trusted. Images are drawn with replacement (``n_boot`` resamples, ``seed``), each
+    keeping its own matching, so the objects and false positives of a frame stay together.
+
+    Returns:
+        ``(low, high)``; ``(nan, nan)`` without any non-ignored ground truth.
+    """
+    require(0.0 < level < 1.0, f"level must be in (0, 1), got {level}")
+    require(n_boot >= 1, f"n_boot must be ≥ 1, got {n_boot}")
+    m = match_detections(per_image, iou_threshold, min_det_size_px)
+    if not m or sum(n for _, _, n in m) == 0:
+        return float("nan"), float("nan")
+    sizes = np.array([len(s) for s, _, _ in m])
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    scores = np.concatenate([s for s, _, _ in m])
+    tps = np.concatenate([t for _, t, _ in m])
+    n_gt = np.array([n for _, _, n in m])
+    rng = np.random.default_rng(seed)
+    aps = np.empty(n_boot)
+    for b in range(n_boot):
+        pick = rng.integers(len(m), size=len(m))
+        idx = np.concatenate([np.arange(starts[i], starts[i] + sizes[i]) for i in pick])
+        aps[b] = _ap_from_matches(scores[idx], tps[idx], int(n_gt[pick].sum()))
+    aps = aps[np.isfinite(aps)]
+    if not aps.size:
+        return float("nan"), float("nan")
+    lo, hi = np.percentile(aps, [50 * (1 - level), 50 * (1 + level)])
+    return float(lo), float(hi)
 
 
 def _range_bin(d: float) -> str | None:
@@ -315,6 +388,9 @@ def evaluate(
     map50 = average_precision(per_image, 0.5)
     map50_95 = float(np.mean([average_precision(per_image, t) for t in IOU_THRESHOLDS]))
     map50_large = average_precision(per_image_large, 0.5, min_det_size_px=cfg.large_px)
+    large_ci = average_precision_ci(
+        per_image_large, 0.5, min_det_size_px=cfg.large_px, seed=cfg.seed
+    )
     errs = np.array([e for _, e in loc_all])
     mid = np.array([e for d, e in loc_all if 1.0 <= d <= 2.5])
     n_labelled = sum(len(p[2]) for p in per_image)
@@ -333,6 +409,7 @@ def evaluate(
         "map50": _num(map50),
         "map50_95": _num(map50_95),
         "map50_large": _num(map50_large),
+        "map50_large_ci95": [_num(large_ci[0]), _num(large_ci[1])],
         "top_iou70_large": (float(np.mean(np.asarray(top_iou) >= 0.7)) if top_iou else None),
         "n_top_iou_large": len(top_iou),
         "recall_by_range": _rates(hits),
@@ -373,13 +450,14 @@ def format_report(res: dict[str, Any]) -> str:
     def d(m: dict[str, float], nd: int = 2) -> str:
         return ", ".join(f"{k} m {v:.{nd}f}" for k, v in m.items()) or "—"
 
+    ci = res.get("map50_large_ci95") or [None, None]
     lines = [
         f"{res['model']} on {res['data']} [{res['split']}], input {res['input_hw']}, "
         f"conf ≥ {res['conf_threshold']}",
         f"  images {res['n_images']} (objects {res['n_objects']}, ≥ 12 px "
         f"{res['n_objects_large']}, empty {res['n_empty']})",
         f"  mAP@50 {f(res['map50'])}  mAP@50-95 {f(res['map50_95'])}  mAP@50 (≥ 12 px) "
-        f"{f(res['map50_large'])}",
+        f"{f(res['map50_large'])} (95 % CI {f(ci[0])}–{f(ci[1])})",
         f"  top box IoU ≥ 0.7 (objects ≥ 12 px, whole frame) {f(res['top_iou70_large'])} of "
         f"{res['n_top_iou_large']}",
         f"  recall by range   {d(res['recall_by_range'])}",
