@@ -2,6 +2,7 @@
 
     .venv/bin/python scripts/closed_loop_boxes.py MODEL.onnx [MODEL.onnx ...] [--save F.npz]
     .venv/bin/python scripts/closed_loop_boxes.py MODEL.onnx ... --load F.npz
+    [--input-hw 256x320]
 
 Records the episodes of ``tests/integration/test_shipped_detector.py`` (the shipped detector
 drives the robot; :mod:`quadcatch.perception.episode_boxes`), or loads a saved recording, and
@@ -31,6 +32,11 @@ from quadcatch.perception.episode_boxes import (
 )
 
 
+def _hw(text: str) -> tuple[int, int]:
+    h, _, w = text.lower().partition("x")
+    return int(h), int(w)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("models", nargs="+", help="ONNX detector files to score")
@@ -38,6 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--save", help="write the recorded frames to this .npz")
     g.add_argument("--load", help="score the frames of this .npz instead of recording")
     ap.add_argument("--json", action="store_true", help="one JSON object per model")
+    ap.add_argument(
+        "--input-hw", type=_hw, default=None, help="whole-frame input HxW (default: shipped)"
+    )
     args = ap.parse_args(argv)
     if args.load:
         z = np.load(args.load)
@@ -57,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     kinds = {k: sum(f.kind == k for f in frames) for k in ("box", "ambiguous", "empty")}
     print(f"{len(frames)} frames: {kinds}", file=sys.stderr)
     for path in args.models:
-        ious = top_box_ious(frames, OnnxYoloDetector(path, DetectorConfig()))
+        ious = top_box_ious(frames, OnnxYoloDetector(path, DetectorConfig(input_hw=args.input_hw)))
         good = float(np.mean(ious >= 0.7)) if ious.size else float("nan")
         res = {
             "model": path,

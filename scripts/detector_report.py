@@ -9,6 +9,8 @@ committed record of the training stages (``models/training_stages.json`` and the
 ``EVAL_DIR`` evaluates the shipped models (the record's stage with ``"shipped": true``);
 ``--stage-eval`` adds the evaluation of a stage that is not shipped, measured on the same data
 and machine. A stage without one is reported with the metrics its record transcribes.
+``--compare LABEL=DIR`` adds the shipped network evaluated in another configuration (such as
+another whole-frame input, ``evaluate_detector.sh`` run with it) for a side-by-side table.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ SPLITS = {
     "val": "val (A–C, training backgrounds)",
     "test": "test (D, held-out backgrounds)",
     "extra": "extra test set, seed 1 (D, held out)",
+    "large": "large test set, seed 101 (D, held out, 400 frames)",
     "scene": "D in the simulator's own scene (seed 8)",
 }
 
@@ -58,6 +61,13 @@ def f3(x: float | None) -> str:
     return "—" if x is None else f"{x:.3f}"
 
 
+def ci(e: dict[str, Any]) -> str:
+    """`` [lo–hi]`` of an evaluation's map50_large bootstrap interval; empty for one made before
+    ``quadcatch detector eval`` reported it."""
+    lo, hi = e.get("map50_large_ci95") or (None, None)
+    return "" if lo is None or hi is None else f" [{lo:.3f}–{hi:.3f}]"
+
+
 def by_range(d: dict[str, float], nd: int = 2) -> str:
     return ", ".join(f"{k} m: {v:.{nd}f}" for k, v in d.items())
 
@@ -68,8 +78,8 @@ def sha(path: Path) -> str:
 
 def metrics_table(ev: dict[str, Any]) -> list[str]:
     lines = [
-        "| model | data | mAP@50 | mAP@50-95 | mAP@50 (≥ 12 px) | top box IoU ≥ 0.7 (≥ 12 px) "
-        "| objects (≥ 12 px) |",
+        "| model | data | mAP@50 | mAP@50-95 | mAP@50 (≥ 12 px) [95 % CI] "
+        "| top box IoU ≥ 0.7 (≥ 12 px) | objects (≥ 12 px) |",
         "|---|---|---|---|---|---|---|",
     ]
     for kind in ("int8", "float"):
@@ -79,7 +89,7 @@ def metrics_table(ev: dict[str, Any]) -> list[str]:
                 continue
             lines.append(
                 f"| {kind} | {name} | {f3(e['map50'])} | {f3(e['map50_95'])} | "
-                f"{f3(e['map50_large'])} | {f3(e.get('top_iou70_large'))} | "
+                f"{f3(e['map50_large'])}{ci(e)} | {f3(e.get('top_iou70_large'))} | "
                 f"{e['n_objects']} ({e['n_objects_large']}) |"
             )
     return lines
@@ -125,6 +135,13 @@ def main() -> int:
         metavar="STAGE=DIR",
         help="the same for a stage that is not shipped (repeatable)",
     )
+    ap.add_argument(
+        "--compare",
+        action="append",
+        default=[],
+        metavar="LABEL=DIR",
+        help="the shipped network in another configuration, e.g. 256x320=DIR (repeatable)",
+    )
     args = ap.parse_args()
     record = load(RECORD)
     stages = record["stages"]
@@ -141,6 +158,14 @@ def main() -> int:
     v2 = load(ROOT / "runs" / "data_v2" / "dataset.json")["splits"]
     int8, flt = MODELS / "quadcatch_yolov8n_int8.onnx", MODELS / "quadcatch_yolov8n.onnx"
     t, tn, x = ev["test_int8"], ev["test_noise_int8"], ev["extra_int8"]
+    big = ev.get("large_int8")
+    hw = "×".join(str(v) for v in t["input_hw"])
+    compares = []
+    for item in args.compare:
+        label, _, folder = item.partition("=")
+        if not label or not folder:
+            ap.error(f"--compare wants LABEL=DIR, got {item!r}")
+        compares.append((label, folder, load_eval(Path(folder))))
     k = shipped["stage"]
     by_name = {s["stage"]: s for s in stages}
     lineage = [k]
@@ -161,7 +186,7 @@ def main() -> int:
         f"decode stays float: `quadcatch_yolov8n_int8.onnx`, {int8.stat().st_size / 1e6:.1f} MB, "
         f"sha256 `{sha(int8)}…`). Shipped configuration: the int8 model; until the object is "
         "found, a 128×160 full-resolution crop on each region that moved since the last frame "
-        "and the whole frame letterboxed to 256×320 (H×W) when no region can be proposed or at "
+        f"and the whole frame letterboxed to {hw} (H×W) when no region can be proposed or at "
         "least every 5th search frame; once found, the 128×160 crop around the predicted pixel, "
         "grown in integer steps for a close object; confidence ≥ 0.25, NMS IoU 0.45, 2 ONNX "
         f"Runtime threads. The shipped network is stage {k}'s; the stages that were trained and "
@@ -207,6 +232,8 @@ def main() -> int:
     w("quadcatch dataset make --out runs/data_v2 --n 560 --seed 0")
     w("# an extra evaluation set: 200 more test frames of D (seed 1)")
     w("quadcatch dataset make --out runs/eval_d_seed1 --n 200 --seed 1 --split-fractions 0,0,1")
+    w("# a larger one, rendered to check choices made on the two above: 400 frames of D (seed 101)")
+    w("quadcatch dataset make --out runs/eval_d_seed101 --n 400 --seed 101 --split-fractions 0,0,1")
     w(
         "# D in the simulator's own scene (its val split: 200 frames with the scene's textures, "
         "15 % with the thrower camouflaged as in training scenes)"
@@ -223,9 +250,11 @@ def main() -> int:
         for s in stages
         if s["stage"] in evals and s is not shipped
     )
+    compare_args = "".join(f" --compare {label}={folder}" for label, folder, _ in compares)
     w(
         f".venv/bin/python scripts/detector_report.py {shipped['eval_dir']}"
         + (f" {stage_args}" if stage_args else "")
+        + compare_args
     )
     w("```")
     w(
@@ -237,6 +266,35 @@ def main() -> int:
     w("## Metrics (`quadcatch detector eval`, sensor noise off unless said)\n")
     out.extend(metrics_table(ev))
     w("")
+    w(
+        f"The whole frame is letterboxed to {hw} (H×W), so an object counts for mAP@50 (≥ 12 px) "
+        "from 12 px at that scale. The val and scene sets store 320×240 images (the training "
+        "scale), which the detector scales up to that input; the test, extra and large sets "
+        "store the full 640×480 frames. The bracket is a 95 % percentile-bootstrap interval "
+        "over each set's images (1000 resamples): with a few dozen objects one miss moves the "
+        "figure by 0.02–0.03.\n"
+    )
+    for label, folder, other in compares:
+        w(f"The shipped network with the whole frame at {label} instead (int8):\n")
+        w(f"| data | mAP@50 (≥ 12 px), {hw} | {label} | top box IoU ≥ 0.7, {hw} | {label} |")
+        w("|---|---|---|---|---|")
+        for split, name in SPLITS.items():
+            a, b = ev.get(f"{split}_int8"), other.get(f"{split}_int8")
+            if a is None or b is None:
+                continue
+            w(
+                f"| {name} | {f3(a['map50_large'])}{ci(a)} ({a['n_objects_large']}) | "
+                f"{f3(b['map50_large'])}{ci(b)} ({b['n_objects_large']}) | "
+                f"{f3(a.get('top_iou70_large'))} | {f3(b.get('top_iou70_large'))} |"
+            )
+        la, lb = closed_loop(args.eval_dir), closed_loop(Path(folder))
+        if la and lb:
+            w(
+                f"| closed-loop episodes, top box IoU ≥ 0.7 | | | {100 * la[0]['top_iou70']:.1f} % "
+                f"of {la[0]['n_frames']} | {100 * lb[0]['top_iou70']:.1f} % of "
+                f"{lb[0]['n_frames']} |"
+            )
+        w("")
     w("Shipped (int8) model, test split:\n")
     w(f"- recall at confidence 0.25 by distance, whole frame: {by_range(t['recall_by_range'])}")
     w(f"- the same with the crop centred on the object: {by_range(t['recall_by_range_crop'])}")
@@ -285,13 +343,24 @@ def main() -> int:
     w("## Against the issue's targets\n")
     w(
         f"- mAP@50 for objects ≥ 12 px on the held-out test split ≥ 0.99: "
-        f"{t['map50_large']:.3f} — {verdict(t['map50_large'] >= 0.99)}"
+        f"{t['map50_large']:.3f}{ci(t)} — {verdict(t['map50_large'] >= 0.99)}"
+        + (
+            f"; on the large held-out set {big['map50_large']:.3f}{ci(big)} of "
+            f"{big['n_objects_large']} objects"
+            if big
+            else ""
+        )
     )
     held_out = (
         f"on the held-out backgrounds {100 * t['top_iou70_large']:.0f} % of "
         f"{t['n_top_iou_large']} (test), {100 * x['top_iou70_large']:.0f} % of "
-        f"{x['n_top_iou_large']} (extra) — "
-        f"{verdict(min(t['top_iou70_large'], x['top_iou70_large']) >= 0.95)}"
+        f"{x['n_top_iou_large']} (extra)"
+        + (
+            f", {100 * big['top_iou70_large']:.0f} % of {big['n_top_iou_large']} (large)"
+            if big
+            else ""
+        )
+        + f" — {verdict(min(e['top_iou70_large'] for e in (t, x, big) if e) >= 0.95)}"
     )
     loop = closed_loop(args.eval_dir)
     own = (

@@ -22,7 +22,10 @@ Metrics (``quadcatch detector eval``):
   (depth from the stored true depth, through the sensor model only with ``sensor_noise``);
   ``loc_err_median_1_2p5_m`` restricted to objects 1–2.5 m away, ``loc_err_by_range_m`` per bin.
 * ``latency_ms_median`` — median wall time of one whole-frame detection (letterbox + ONNX
-  Runtime + decode + NMS); ``locate_ms_median`` of one whole locate (detection + depth + pose).
+  Runtime + decode + NMS); ``locate_ms_median`` of one whole locate (detection + depth + pose),
+  without a prediction (a whole-frame search). Both timed in a pass of their own, one frame
+  after another from disk: the per-frame cost of the shipped configuration over a throw, where
+  most frames are crops, is ``benchmarks/bench_detector.py``'s.
 * ``false_positive_rate_empty`` — share of empty frames with any detection at the operating
   threshold.
 """
@@ -324,6 +327,7 @@ def evaluate(
     latencies: list[float] = []
     locate_ms: list[float] = []
     top_iou: list[float] = []
+    located: list[Frame] = []
     n_empty = n_empty_fp = 0
     for rec in records:
         fr = detect_labelled(det_all, data, rec)
@@ -331,9 +335,7 @@ def evaluate(
         dxy, dcf = fr.xyxy, fr.conf
         per_image.append((dxy, dcf, gt, np.zeros(len(gt), dtype=bool)))
         per_image_large.append((dxy * fr.scale, dcf, gt * fr.scale, sizes < cfg.large_px))
-        t0 = time.perf_counter()
         ops = det_op.detect(rgb)
-        latencies.append(1000.0 * (time.perf_counter() - t0))
         if len(gt) == 0:
             n_empty += 1
             n_empty_fp += int(bool(ops))
@@ -373,10 +375,9 @@ def evaluate(
             T_C_cam=T,
             truth_p_C_m=p_true,
         )
+        located.append(frame)
         locator.reset()
-        t0 = time.perf_counter()
         m = locator.locate(frame)
-        locate_ms.append(1000.0 * (time.perf_counter() - t0))
         if not m.ok or m.p_C_m is None:
             reasons[m.reason or "?"] = reasons.get(m.reason or "?", 0) + 1
             continue
@@ -385,6 +386,18 @@ def evaluate(
         if key is not None:
             loc_err.setdefault(key, []).append(err)
 
+    # Timed apart, the operating detector alone: two ONNX Runtime sessions whose runs alternate
+    # slow each other down (a 352×448 whole frame: 42 ms against 28 ms alone, here).
+    for rec in records:
+        rgb = _load_frame(data, rec)[0]
+        t0 = time.perf_counter()
+        det_op.detect(rgb)
+        latencies.append(1000.0 * (time.perf_counter() - t0))
+    for frame in located:
+        locator.reset()
+        t0 = time.perf_counter()
+        locator.locate(frame)
+        locate_ms.append(1000.0 * (time.perf_counter() - t0))
     map50 = average_precision(per_image, 0.5)
     map50_95 = float(np.mean([average_precision(per_image, t) for t in IOU_THRESHOLDS]))
     map50_large = average_precision(per_image_large, 0.5, min_det_size_px=cfg.large_px)
