@@ -35,10 +35,10 @@ from quadcatch.errors import ArtifactError, ConfigError, InputError
 LETTERBOX_PAD_VALUE: Final[int] = 114  # ultralytics' grey padding
 STRIDE_PX: Final[int] = 32  # YOLOv8's largest stride: input sides must be multiples of it
 #: The shipped model's input (height, width): a 640×480 frame letterboxed to 448×336 (scale 0.7),
-#: padded to 352 (multiples of 32) — at 256×320 (scale 0.5) every network trained here lost
-#: ≈ 0.01 mAP@50 on the held-out sets (docs/detector.md); once the object is found (or where the
-#: image moved), a 128×160 full-resolution window around it (the object 1.4× as large as in the
-#: whole frame at a sixth of its pixels; benchmarks/bench_detector.py compares the windows).
+#: padded to 352 (multiples of 32) — at 256×320 (scale 0.5) the shipped network scores ≈ 0.01
+#: less mAP@50 on the larger held-out sets (docs/detector.md); once the object is found (or where
+#: the image moved), a 128×160 full-resolution window around it (the object 1.4× as large as in
+#: the whole frame at an eighth of its pixels; benchmarks/bench_detector.py compares the windows).
 SHIPPED_INPUT_HW: Final[tuple[int, int]] = (352, 448)
 SHIPPED_CROP_HW: Final[tuple[int, int]] = (128, 160)
 
