@@ -33,6 +33,7 @@ from quadcatch.perception.detector import (
     DetectorConfig,
     OnnxYoloDetector,
     float_model_path,
+    letterbox,
     shipped_model_path,
 )
 from quadcatch.perception.frame import Frame
@@ -142,6 +143,22 @@ def run(
     return out
 
 
+def letterbox_ms(frame: Frame, reps: int = 30) -> dict[str, float]:
+    """Median time [ms] of the whole frame's letterbox alone, per whole-frame input of
+    :data:`CONFIGS` (the 2× reduction has a block-mean shortcut, other scales take the general
+    bilinear path)."""
+    out = {}
+    for hw in sorted({c[1] for c in CONFIGS.values()}):
+        letterbox(frame.rgb, hw)
+        ts = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            letterbox(frame.rgb, hw)
+            ts.append(1000.0 * (time.perf_counter() - t0))
+        out[f"{hw[0]}x{hw[1]}"] = float(np.median(ts))
+    return out
+
+
 def cpu_model() -> str:
     """The CPU's model name and whether it has AVX-512 VNNI (int8 dot products): the latency
     of the int8 model depends on it (≈ 1.9× the float speed with VNNI, ≈ 1.1–1.2× without)."""
@@ -174,6 +191,7 @@ def main() -> int:
     print(f"rendered {sum(len(t) for t in throws)} frames in {time.perf_counter() - t0:.0f} s "
           f"(load average {os.getloadavg()[0]:.1f})", file=sys.stderr)  # fmt: skip
     res = run({"int8": Path(args.model), "float": Path(args.float_model)}, throws)
+    lb = letterbox_ms(throws[0][0][0])
     if args.json:
         meta = {
             "load_average_1min": os.getloadavg()[0],
@@ -181,7 +199,7 @@ def main() -> int:
             "seed": args.seed,
             "cpu": cpu_model(),
         }
-        print(json.dumps({**meta, "shipped": SHIPPED, "configs": res}))
+        print(json.dumps({**meta, "shipped": SHIPPED, "configs": res, "letterbox_ms": lb}))
         return 0
     print(f"{'configuration':52s} {'median ms':>9s} {'mean ms':>8s} {'p90 ms':>7s} {'crop':>5s} "
           f"{'located':>8s} {'err m':>7s}")  # fmt: skip
@@ -192,6 +210,8 @@ def main() -> int:
             f"{r['crop_share']:5.2f} {r['located_share']:8.2f} "
             f"{r['loc_err_median_m']:7.3f}   ×{r['mean_ms'] / base:.2f} of shipped"
         )
+    print("letterbox of the whole frame alone [ms]: "
+          + ", ".join(f"{k} {v:.1f}" for k, v in lb.items()))  # fmt: skip
     return 0
 
 
