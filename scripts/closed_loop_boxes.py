@@ -23,6 +23,7 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from quadcatch.cli.detector import _hw as parse_hw
 from quadcatch.perception.detector import DetectorConfig, OnnxYoloDetector
 from quadcatch.perception.episode_boxes import (
     CLOSED_LOOP_EPISODES,
@@ -30,11 +31,6 @@ from quadcatch.perception.episode_boxes import (
     record_episode_frames,
     top_box_ious,
 )
-
-
-def _hw(text: str) -> tuple[int, int]:
-    h, _, w = text.lower().partition("x")
-    return int(h), int(w)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--load", help="score the frames of this .npz instead of recording")
     ap.add_argument("--json", action="store_true", help="one JSON object per model")
     ap.add_argument(
-        "--input-hw", type=_hw, default=None, help="whole-frame input HxW (default: shipped)"
+        "--input-hw", type=parse_hw, default=None, help="whole-frame input HxW (default: shipped)"
     )
     args = ap.parse_args(argv)
     if args.load:

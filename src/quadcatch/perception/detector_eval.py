@@ -216,7 +216,10 @@ def average_precision_ci(
     aps = np.empty(n_boot)
     for b in range(n_boot):
         pick = rng.integers(len(m), size=len(m))
-        idx = np.concatenate([np.arange(starts[i], starts[i] + sizes[i]) for i in pick])
+        lens = sizes[pick]
+        # the picked images' detections, in order: each image's start, then 0, 1, … within it
+        offsets = np.repeat(starts[pick] - (np.cumsum(lens) - lens), lens)
+        idx = offsets + np.arange(int(lens.sum()))
         aps[b] = _ap_from_matches(scores[idx], tps[idx], int(n_gt[pick].sum()))
     aps = aps[np.isfinite(aps)]
     if not aps.size:
