@@ -170,19 +170,40 @@ def test_fewer_than_three_points_is_not_ready_not_an_error():
 
 
 def test_ols_degree_drop_stays_not_ready():
-    # three points at two distinct times cannot determine a parabola without the prior
+    # three points at two (numerically) distinct times cannot determine a parabola without the
+    # prior; times must increase, so the pair is 1e-12 s apart
+    pts = ((0.0, [2, 0, 0.5]), (1e-12, [2.01, 0, 0.5]), (0.033, [1.85, 0, 0.55]))
     ols = make_predictor("ols", gate=False)
-    for t, p in ((0.0, [2, 0, 0.5]), (0.0, [2.01, 0, 0.5]), (0.033, [1.85, 0, 0.55])):
+    for t, p in pts:
         ols.update(t, p)
     assert not ols.ready
     paper = make_predictor("paper", gate=False)  # λ regularises z, but x/y need 2 times: fine
-    for t, p in ((0.0, [2, 0, 0.5]), (0.0, [2.01, 0, 0.5]), (0.033, [1.85, 0, 0.55])):
+    for t, p in pts:
         paper.update(t, p)
     assert paper.ready
     one_time = make_predictor("paper")
     for _ in range(4):
         one_time.update(0.5, [2, 0, 0.5])
     assert not one_time.ready
+    assert [r.reason for r in one_time.rejections] == ["time_order"] * 3
+
+
+@pytest.mark.parametrize("kind", ["paper", "ols", "known-g", "weighted"])
+def test_impossible_points_are_refused_with_a_reason(kind):
+    p = make_predictor(kind)
+    for i in range(5):
+        assert p.update(0.03 * i, [2 - 0.1 * i, 0, 0.5])
+    before = p.coefficients()
+    assert p.update(0.05, [1.5, 0, 0.5]) is False  # earlier than the last point offered
+    assert p.update(0.2, [1e200, 0, 0.5]) is False  # beyond any camera's range
+    assert p.update(0.21, [float("nan"), 0, 0.5]) is False
+    assert [r.reason for r in p.rejections[-3:]] == ["time_order", "out_of_range", "nan"]
+    assert p.coefficients() == before
+    first = make_predictor(kind)
+    assert first.update(0.0, [1e308, 0, 0.5]) is False
+    for i in range(1, 5):
+        first.update(0.03 * i, [2 - 0.1 * i, 0, 0.5])
+    assert all(math.isfinite(v) for c in first.coefficients().values() for v in c)
 
 
 def test_covariance_from_noise_model_then_residuals():

@@ -129,7 +129,10 @@ def _search(
     pred: Predictor, t_now_s: float, h: SearchHorizon
 ) -> tuple[_Traj, float, float] | CatchTarget:
     """The trajectory and its search window [τ_now, τ_end], or a falsy target with its reason
-    (every selector starts here)."""
+    (every selector starts here). A time that is not finite (NaN, ±inf) is refused:
+    ``"bad_time"``."""
+    if not math.isfinite(t_now_s):
+        return CatchTarget.none("bad_time")
     tr = _trajectory(pred)
     if tr is None:
         return CatchTarget.none("not_ready")

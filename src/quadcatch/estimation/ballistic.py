@@ -80,6 +80,11 @@ class PredictorConfig:
         gate_reset_after: consecutive rejections that trigger a re-examination.
         early_window: points during which an implausible fit χ² drops its worst point.
         max_stored_points: points kept for re-examination (the running sums keep all).
+        max_range_m: a point further than this from C's origin is physically impossible for
+            this camera (the D455 ranges ≈ 6 m) and refused (``"out_of_range"``) [m].
+        adaptive_sigma: gate points without a covariance on the larger of
+            ``measurement_sigma_m`` and the residual scale the fit measures (so a configured σ
+            that is too small does not reject good points).
     """
 
     kind: str = "paper"
@@ -92,6 +97,8 @@ class PredictorConfig:
     gate_reset_after: int = 3
     early_window: int = 8
     max_stored_points: int = 256
+    max_range_m: float = 20.0
+    adaptive_sigma: bool = True
 
     def __post_init__(self) -> None:
         require(
@@ -106,6 +113,17 @@ class PredictorConfig:
         require(self.gate_reset_after >= 2, "gate_reset_after must be ≥ 2")
         require(self.early_window >= 3, "early_window must be ≥ 3")
         require(self.max_stored_points >= 8, "max_stored_points must be ≥ 8")
+        require_positive("max_range_m", self.max_range_m)
+
+
+@functools.lru_cache(maxsize=256)
+def _f_over_chi2(dof: int) -> float:
+    """3·F(3, dof)'s 0.999 quantile over χ²₃'s (the gate's widening with an estimated σ)."""
+    from scipy.stats import chi2, f
+
+    if dof < 1:
+        return 1.0
+    return float(3.0 * f.ppf(0.999, 3, dof) / chi2.ppf(0.999, 3))
 
 
 def _builtin_predictor(kind: str, **overrides: Any) -> BallisticPredictor:
@@ -148,7 +166,8 @@ class Rejection:
         p_C_m: the point [m].
         reason: ``"gate"`` (outside the predicted uncertainty), ``"early_outlier"`` (dropped
             from an implausible early fit), ``"replaced"`` (dropped when a re-examination
-            switched fits), ``"nan"`` (not finite).
+            switched fits), ``"nan"`` (not finite), ``"out_of_range"`` (beyond
+            ``max_range_m``), ``"time_order"`` (not later than the previous point offered).
         mahalanobis2: its squared Mahalanobis distance to the prediction, when computed.
     """
 
@@ -264,6 +283,8 @@ class BallisticPredictor:
     def reset(self) -> None:
         """Forget every point (a new throw)."""
         self._t0: float | None = None
+        self._t_last: float | None = None  # the latest time offered (times must increase)
+        self._s2_pooled = 0.0  # residual variance over all axes (the adaptive gate's σ²)
         self._s = _Sums()
         self._points: list[_Point] = []
         self._pending: list[_Point] = []
@@ -321,6 +342,14 @@ class BallisticPredictor:
         if not (math.isfinite(t_s) and math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             self.rejections.append(Rejection(t_s, p, "nan"))
             return False
+        r = self.cfg.max_range_m
+        if x * x + y * y + z * z > r * r:
+            self.rejections.append(Rejection(t_s, p, "out_of_range"))
+            return False
+        if self._t_last is not None and t_s <= self._t_last:
+            self.rejections.append(Rejection(t_s, p, "time_order"))
+            return False
+        self._t_last = t_s
         c = None
         if cov is not None:
             c = np.asarray(cov, dtype=float)
@@ -330,7 +359,7 @@ class BallisticPredictor:
         if self.cfg.gate and self.ready:
             d2 = self._mahalanobis2(pt)
             pt.d2 = d2
-            if d2 > self.cfg.gate_chi2:
+            if d2 > self._gate_threshold():
                 self._pending.append(pt)
                 self.rejections.append(Rejection(t_s, p, "gate", d2))
                 if len(self._pending) >= self.cfg.gate_reset_after:
@@ -561,6 +590,10 @@ class BallisticPredictor:
         for i in range(3):
             if s.n >= p_axis[i] + 3:
                 sig2[i] = max(sig2[i], rss[i] / (s.n - p_axis[i]))
+        dof_pool = 3 * s.n - 4 - self.n_params_z
+        self._s2_pooled = (rss[0] + rss[1] + rss[2]) / dof_pool if dof_pool > 0 else 0.0
+        if self.cfg.adaptive_sigma and s.n_cov == 0:  # σ unknown: the data's scale, pooled
+            sig2 = [max(v, self._s2_pooled) for v in sig2]
         if lam > 0:
             rss[2] += lam * (az + 0.5 * g) ** 2
         self._theta = theta
@@ -670,6 +703,31 @@ class BallisticPredictor:
             return pt.cov
         return np.eye(3) * self.cfg.measurement_sigma_m**2
 
+    def _gate_threshold(self) -> float:
+        """``gate_chi2``, widened while the gate's σ is the fit's own estimate from few degrees
+        of freedom: a residual judged against an estimated scale follows F(3, dof), not χ²₃
+        (the ratio of their 0.999 quantiles: 2.9 at dof 8, 1.5 at 20, → 1 for large dof)."""
+        if not self.cfg.adaptive_sigma or self._s.n_cov > 0 or self.cfg.kind == "weighted":
+            return self.cfg.gate_chi2
+        v = self.cfg.measurement_sigma_m**2
+        if self._s2_pooled <= v:
+            return self.cfg.gate_chi2
+        dof = 3 * self._s.n - 4 - self.n_params_z
+        return self.cfg.gate_chi2 * _f_over_chi2(dof)
+
+    def _sigma2_gate(self) -> tuple[float, float, float]:
+        """Per-axis variance of a point without a covariance, for the gate: the configured σ²,
+        or — with ``adaptive_sigma`` — the fit's residual variance where that is larger."""
+        v = self.cfg.measurement_sigma_m**2
+        if not self.cfg.adaptive_sigma or self._s.n_cov > 0:
+            return (v, v, v)
+        if self.cfg.kind == "weighted":
+            k = max(1.0, self._wscale)
+            return (v * k, v * k, v * k)
+        sig2 = self._sig2
+        pooled = self._s2_pooled  # all axes together: usable from the 3rd point
+        return (max(v, sig2[0], pooled), max(v, sig2[1], pooled), max(v, sig2[2], pooled))
+
     def _mahalanobis2(self, pt: _Point) -> float:
         th = self._require()
         tau = pt.t_s - self.t0
@@ -692,8 +750,8 @@ class BallisticPredictor:
             c = pt.c6
             S = (xx + c[0], xy + c[1], xz + c[2], yy + c[3], yz + c[4], zz + c[5])
         else:
-            v = self.cfg.measurement_sigma_m**2
-            S = (xx + v, xy, xz, yy + v, yz, zz + v)
+            vx, vy, vz = self._sigma2_gate()
+            S = (xx + vx, xy, xz, yy + vy, yz, zz + vz)
         return _mahalanobis2_3(S, r0, r1, r2)
 
     def _remove(self, pt: _Point, reason: str) -> None:
@@ -717,6 +775,14 @@ class BallisticPredictor:
             self._add(q, +1)
             if c < best_chi2:
                 best, best_chi2 = q, c
+        if best is not None and self.cfg.adaptive_sigma and self._s.n_cov == 0:
+            # σ unknown (no covariances): judge the fit against the scale of the other points,
+            # so that a configured σ that is too small does not make every fit "implausible"
+            self._solve()
+            dof_rest = dof - 3
+            scale = max(1.0, best_chi2 / dof_rest) if dof_rest > 0 else 1.0
+            if self._chi2 / scale <= chi2_quantile_999(dof):
+                return
         if best is not None:
             self._remove(best, "early_outlier")
         self._solve()
