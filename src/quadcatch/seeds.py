@@ -66,3 +66,12 @@ def episode_streams(
         int(s_world.generate_state(1)[0]),
         np.random.default_rng(s_contact),
     )
+
+
+def fault_stream(seed: int) -> np.random.Generator:
+    """The episode's fault stream (:mod:`quadcatch.sim.faults`): SeedSequence child 4, so it
+    is independent of the four streams of :func:`episode_streams` and leaves them unchanged."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError(f"seed must be an integer ≥ 0, got {seed!r}")
+    child = np.random.SeedSequence(int(seed), spawn_key=(4,))
+    return np.random.default_rng(child)

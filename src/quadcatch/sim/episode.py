@@ -88,7 +88,8 @@ from quadcatch.registry import Registry
 from quadcatch.robot.go1_constants import LEGS, TRUNK_BODY, body_name, foot_geom
 from quadcatch.robot.go1_model import FLOOR_GEOM
 from quadcatch.robot.interface import Robot, RobotState
-from quadcatch.seeds import episode_streams
+from quadcatch.robot.safety import SafeRobot as SafeRobotType
+from quadcatch.seeds import episode_streams, fault_stream
 from quadcatch.sim.contact import (
     CONDIM,
     DEFAULT_RANGES,
@@ -118,6 +119,7 @@ from quadcatch.sim.episode_result import (  # noqa: F401 - re-exported
     build_result,
     hold_verdict,
 )
+from quadcatch.sim.faults import FaultyCamera, FaultyLocator, MissedCycles
 from quadcatch.sim.objects import OBJECT_GEOM, ObjectConfig, add_object
 from quadcatch.sim.render import CameraConfig, OnboardCamera, camera_extra
 from quadcatch.sim.thrower import FlightModel, Thrower, plan_throw, plane_crossing
@@ -456,6 +458,8 @@ def run_episode(
         operator.start(plan, (ts_true, ps_true), world.workspace)
 
     camera, locator = make_perception(cfg, world, rng_sensor, rendered, t0)
+    faults = _inject_faults(cfg, seed, camera, locator, plan)
+    camera, locator = faults.camera, faults.locator
     log = None
     if log_path is not None:
         log = EpisodeLog(log_path, _log_header(cfg, seed, world, plan), ticks=log_ticks)
@@ -473,7 +477,9 @@ def run_episode(
     if observer is not None:
         observer.on_start(world, pipeline, thrower)
 
-    trace = _tick_loop(world, robot, state, pipeline, camera, thrower, cfg, t0, t_arrival, observer)
+    trace = _tick_loop(
+        world, robot, state, pipeline, camera, thrower, cfg, t0, t_arrival, observer, faults.missed
+    )
     final_pos = thrower.object_C(world.data).copy()
     sim_wall = time.perf_counter() - wall0
     result = build_result(cfg, seed, plan, pipeline, world, path, trace, final_pos, sim_wall)
@@ -483,6 +489,13 @@ def run_episode(
         None if trace.first_front_contact is None else trace.first_front_contact - t_arrival
     )
     result.extra["max_penetration_m"] = trace.max_penetration
+    if cfg.faults.any:
+        result.extra["faults"] = faults.counts()
+    if isinstance(robot, SafeRobotType):
+        result.extra["safety"] = {
+            "counts": dict(robot.layer.counts),
+            "stop_reason": robot.stop_reason,
+        }
     if standup is not None:
         result.extra["standup"] = standup
     if log is not None:
@@ -490,6 +503,37 @@ def run_episode(
         log.close()
     camera.close()
     return result
+
+
+@dataclasses.dataclass
+class _Faults:
+    camera: Any
+    locator: Any
+    missed: MissedCycles | None
+
+    def counts(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for part in (self.camera, self.locator):
+            if isinstance(part, (FaultyCamera, FaultyLocator)):
+                out.update(part.counts)
+        out["missed_cycles"] = self.missed.count if self.missed is not None else 0
+        return out
+
+
+def _inject_faults(cfg: EpisodeConfig, seed: int, camera: Any, locator: Any, plan: Any) -> _Faults:
+    """Wrap the camera and the locator in the episode's faults (:mod:`quadcatch.sim.faults`)."""
+    fc = cfg.faults
+    if not fc.any:
+        return _Faults(camera, locator, None)
+    rng = fault_stream(seed)
+    if fc.camera_faults:
+        camera = FaultyCamera(camera, fc, rng, plan.release_t_s)
+    if fc.locator_faults:
+        sensor = getattr(locator, "sensor", None) or SensorModel()
+        hand = np.asarray(plan.release_pos_C, dtype=float)
+        locator = FaultyLocator(locator, sensor, fc, rng, hand)
+    missed = MissedCycles(fc, rng) if fc.missed_cycle_prob else None
+    return _Faults(camera, locator, missed)
 
 
 def _plan_throw(
@@ -522,6 +566,7 @@ def _tick_loop(
     t0: float,
     t_arrival: float,
     observer: TickObserver | None,
+    missed: MissedCycles | None = None,
 ) -> EpisodeTrace:
     """The 1 kHz loop: capture → pipeline tick → command → physics, recorded in a trace, until
     the hold is judged (``t_arrival + hold_s``), the object is lost, or ``max_time_s``."""
@@ -541,10 +586,13 @@ def _tick_loop(
             if trace.first_capture is None:
                 trace.first_capture = t
         c0 = time.perf_counter()
-        cmd = pipeline.tick(state)
-        c1 = time.perf_counter()
-        robot.command(cmd)
-        c2 = time.perf_counter()
+        if missed is not None and missed.miss():  # a missed cycle: the last command holds
+            c1 = c2 = c0
+        else:
+            cmd = pipeline.tick(state)
+            c1 = time.perf_counter()
+            robot.command(cmd)
+            c2 = time.perf_counter()
         state = robot.step()
         c3 = time.perf_counter()
         trace.ctl_s += c1 - c0

@@ -4,6 +4,7 @@ loop is :mod:`quadcatch.sim.episode`, the result :mod:`quadcatch.sim.episode_res
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -16,8 +17,15 @@ from quadcatch.catching.presets import (
     is_controller,
     tuned_t_thresh_s,
 )
-from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.config import (
+    from_mapping,
+    require,
+    require_at_most,
+    require_non_negative,
+    require_positive,
+)
 from quadcatch.conventions import (
+    CAMERA_LATENCY_S,
     CATCH_NOSLIP_ITERATIONS,
     CATCH_SIM_DT_S,
     EPISODE_STARTS,
@@ -35,6 +43,7 @@ from quadcatch.sim.contact import (
     DEFAULT_RANGES,
     check_resolvable,
 )
+from quadcatch.sim.faults import FaultConfig
 from quadcatch.sim.thrower import ThrowConfig
 from quadcatch.sim.world import WorldConfig
 
@@ -53,6 +62,14 @@ TIMING_TOLERANCE_S = 0.015  # SIM-NOTES: the catch tolerates about ±15 ms
 OUT_OF_REACH_CLIP_M = 0.02
 HELD_FRACTION_MIN = 0.95
 DROPPED_MIN_HELD_TICKS = 20
+
+
+#: upper bounds of the delays an episode accepts: beyond them the object has landed before the
+#: robot could see or act (a throw's flight is ≈ 0.5 s)
+MAX_LATENCY_S = 0.5
+MAX_ACTUATOR_S = 0.2
+MAX_FLIGHT_S = 3.0
+_FLIGHT = "longer than a useful part of the ≈ 0.5 s flight"
 
 
 @dataclass(frozen=True)
@@ -102,6 +119,8 @@ class EpisodeConfig:
         controller_overrides: fields of :class:`~quadcatch.catching.controller.
             CatchControllerConfig` set on top of the ``controller`` preset (strategy searches,
             ablations; a campaign's ``[episode.controller_overrides]`` table).
+        faults: camera, perception and command-loop faults (:class:`~quadcatch.sim.faults.
+            FaultConfig`, all off by default; a campaign's ``[episode.faults]`` table).
     """
 
     method: str = "gmm"
@@ -132,6 +151,7 @@ class EpisodeConfig:
     contact: str = "ensemble"
     sim_dt_s: float = CATCH_SIM_DT_S
     controller_overrides: dict[str, Any] = field(default_factory=dict)
+    faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
         PipelineConfig(  # validates method, predictor, processing time
@@ -155,19 +175,26 @@ class EpisodeConfig:
         )
         if self.camera_latency_s is not None:
             require_non_negative("camera_latency_s", self.camera_latency_s)
+            require_at_most("camera_latency_s", self.camera_latency_s, MAX_LATENCY_S, _FLIGHT)
         require_non_negative("depth_noise_scale", self.depth_noise_scale)
         require(math.isfinite(self.camera_tilt_error_deg), "camera_tilt_error_deg must be finite")
         require_non_negative("actuator_delay_s", self.actuator_delay_s)
+        require_at_most("actuator_delay_s", self.actuator_delay_s, MAX_ACTUATOR_S, _FLIGHT)
         require_non_negative("actuator_lag_tau_s", self.actuator_lag_tau_s)
+        require_at_most("actuator_lag_tau_s", self.actuator_lag_tau_s, MAX_ACTUATOR_S, _FLIGHT)
         require_positive("release_distance_m", self.release_distance_m)
+        require_at_most("release_distance_m", self.release_distance_m, 10.0, "a throw, not a shot")
         require_positive("flight_time_s", self.flight_time_s)
+        require_at_most("flight_time_s", self.flight_time_s, MAX_FLIGHT_S, "a throw at the robot")
         require_non_negative("spin_sigma_rev_s", self.spin_sigma_rev_s)
         require_positive("hold_s", self.hold_s)
+        require_at_most("hold_s", self.hold_s, 60.0, "a hold check, not a long run")
         require(self.max_time_s > self.release_time_s, "max_time_s must exceed release_time_s")
         require(
             self.start in STARTS, f"start must be one of {', '.join(STARTS)}, got {self.start!r}"
         )
         require_positive("standup_hold_s", self.standup_hold_s)
+        require_at_most("standup_hold_s", self.standup_hold_s, 60.0, "a pause, not a long run")
         require(
             self.contact in CONTACT_MODELS,
             f"unknown contact model {self.contact!r}; choose one of {', '.join(CONTACT_MODELS)}",
@@ -181,6 +208,20 @@ class EpisodeConfig:
             f"{self.controller_overrides!r}",
         )
         self.controller_cfg()  # validates the overrides
+        if isinstance(self.faults, Mapping):
+            faults = from_mapping(FaultConfig, self.faults, prefix="faults.")
+            object.__setattr__(self, "faults", faults)
+        require(
+            isinstance(self.faults, FaultConfig),
+            f"faults must be a table of fault settings, got {self.faults!r}",
+        )
+        if self.faults.jitter_s:
+            latency = CAMERA_LATENCY_S if self.camera_latency_s is None else self.camera_latency_s
+            require(
+                self.faults.jitter_s <= latency,
+                f"faults.jitter_s ({self.faults.jitter_s}) must not exceed the camera latency "
+                f"({latency} s): a frame cannot arrive before it is captured",
+            )
 
     def controller_cfg(self) -> CatchControllerConfig:
         """The controller's configuration: the preset, the threshold in effect, the overrides."""
