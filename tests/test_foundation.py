@@ -79,7 +79,7 @@ def test_from_mapping_validates_and_names_keys() -> None:
         from_mapping(_Cfg, {"gian": 2})
     with pytest.raises(ConfigError, match="n: expected an integer"):
         from_mapping(_Cfg, {"n": 2.5})
-    with pytest.raises(ConfigError, match="gain must be > 0"):
+    with pytest.raises(ConfigError, match="gain must be a finite number > 0"):
         from_mapping(_Cfg, {"gain": -1})
     with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.gain = 3.0  # type: ignore[misc]

@@ -9,6 +9,7 @@ sections with :func:`load_toml`.
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 import types
 import typing
@@ -29,11 +30,25 @@ def require(condition: bool, message: str) -> None:
 
 
 def require_positive(name: str, value: float) -> None:
-    require(value > 0, f"{name} must be > 0, got {value!r}")
+    """``value`` is a finite number > 0."""
+    require(_finite(value) and value > 0, f"{name} must be a finite number > 0, got {value!r}")
 
 
 def require_non_negative(name: str, value: float) -> None:
-    require(value >= 0, f"{name} must be ≥ 0, got {value!r}")
+    """``value`` is a finite number ≥ 0."""
+    require(_finite(value) and value >= 0, f"{name} must be a finite number ≥ 0, got {value!r}")
+
+
+def require_at_most(name: str, value: float, hi: float, why: str) -> None:
+    """``value`` ≤ ``hi``, a physical or practical bound (``why`` says which)."""
+    require(value <= hi, f"{name} must be ≤ {hi:g} ({why}), got {value!r}")
+
+
+def _finite(value: Any) -> bool:
+    try:
+        return math.isfinite(value)
+    except TypeError:
+        return False
 
 
 def _coerce(name: str, tp: Any, value: Any) -> Any:
@@ -107,6 +122,14 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"config file {p} does not exist") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {p} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(
+            f"config file {p} is not text (TOML is UTF-8); give a .toml file"
+        ) from None
+    except IsADirectoryError:
+        raise ConfigError(f"config file {p} is a folder; give a .toml file") from None
+    except OSError as exc:
+        raise ConfigError(f"config file {p} cannot be read ({exc.strerror})") from None
 
 
 def to_dict(cfg: Any) -> dict[str, Any]:

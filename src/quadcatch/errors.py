@@ -1,8 +1,10 @@
 """quadcatch's exception hierarchy: one base, a few kinds, each saying what was expected, what
 was found and how to fix it.
 
-Command-line tools map :class:`InputError` (and its subclasses) to exit status 2 and anything
-else to exit status 1 (see :mod:`quadcatch.conventions`).
+Command-line tools map what the user can fix — :class:`InputError` (and its subclasses), a
+missing or unreachable device (:class:`HardwareError`) and a full or read-only disk
+(:class:`StorageError`) — to exit status 2, and anything else to exit status 1, a bug (see
+:mod:`quadcatch.conventions`).
 """
 
 from __future__ import annotations
@@ -71,3 +73,8 @@ class HardwareError(QuadcatchError):
 
 class SafetyError(QuadcatchError):
     """The safety layer refused a command or stopped the robot (limits, watchdog, e-stop)."""
+
+
+class StorageError(QuadcatchError):
+    """Writing a file failed in the storage (disk full, quota, read-only): what was written
+    before is kept, and the run can be resumed once there is space. CLI exit status 2."""

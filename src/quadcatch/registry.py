@@ -10,6 +10,7 @@ without touching the package.
 from __future__ import annotations
 
 import importlib
+import inspect
 import re
 from collections.abc import Callable, Iterator, Mapping
 from typing import Any, Generic, TypeVar
@@ -49,6 +50,33 @@ def load_user_class(path: str, what: str) -> Any:
     if not callable(obj):
         raise InputError(f"{what} {path!r} is not a class or factory")
     return obj
+
+
+def instantiate(path: str, what: str) -> Any:
+    """Import ``package.module:Attribute`` and call it without arguments (a class or factory).
+
+    Raises:
+        InputError: as :func:`load_user_class`, or an attribute that cannot be called without
+            arguments (``os:system`` is a function that needs one — not a plugin).
+    """
+    obj = load_user_class(path, what)
+    try:
+        sig = inspect.signature(obj)
+    except (TypeError, ValueError):  # some builtins have no signature: let the call decide
+        sig = None
+    if sig is not None:
+        needed = [
+            p.name
+            for p in sig.parameters.values()
+            if p.default is p.empty and p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD,
+                                                   p.KEYWORD_ONLY)
+        ]  # fmt: skip
+        if needed:
+            raise InputError(
+                f"{what} {path!r} needs arguments ({', '.join(needed)}); give a class or factory "
+                "that takes none"
+            )
+    return obj()
 
 
 class Registry(Generic[T]):
@@ -109,7 +137,7 @@ class Registry(Generic[T]):
         if factory is not None:
             return factory(**kwargs)
         self.check(name)
-        obj = load_user_class(name, self.kind)()
+        obj = instantiate(name, self.kind)
         missing = [a for a in self.required if not callable(getattr(obj, a, None))]
         if missing:
             raise InputError(

@@ -18,9 +18,7 @@ from quadcatch.cli.main import main
     ],
 )
 def test_help(argv, capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    assert exc.value.code == 0
+    assert main(argv) == 0
     assert "usage" in capsys.readouterr().out
 
 
@@ -32,7 +30,7 @@ def test_help(argv, capsys):
         (["dataset", "make", "--out", "{tmp}/d", "--objects", "A,D"], "both training and test"),
         (["dataset", "make", "--out", "{tmp}/d", "--backgrounds", "grid,rings"], "held out"),
         (["dataset", "make", "--out", "{tmp}/d", "--object-camouflage", "2"], "camouflage"),
-        (["dataset", "make", "--out", "{tmp}/d", "--moving-empty", "-1"], "moving_empty"),
+        (["dataset", "make", "--out", "{tmp}/d", "--moving-empty", "-1"], "--moving-empty"),
         (["dataset", "make", "--out", "{tmp}/d", "--empty-fraction", "1"], "room for the object"),
         (["detector", "train", "--data", "{tmp}/missing"], "dataset yaml"),
         (["detector", "train", "--data", "{tmp}", "--model", "yolov8n.pt"], "cannot be downloaded"),

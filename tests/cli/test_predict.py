@@ -129,7 +129,7 @@ def test_bad_gmm_file_exits_2(capsys, tmp_path):
 
 def test_missing_track_exits_2(capsys, tmp_path):
     assert main(["predict", str(tmp_path / "none.csv"), "--method", "plane"]) == 2
-    assert "does not exist" in capsys.readouterr().err
+    assert "no such file" in capsys.readouterr().err
 
 
 def test_sample_track_is_reproducible(tmp_path):

@@ -60,5 +60,5 @@ def test_no_camera_connected_is_a_clear_hardware_error(capsys, tmp_path):
     cal.write_text("[mount]\ntilt_deg = 10.0\nposition_C_m = [0.05, 0.0, 0.3]\n")
     rc = main(["run", "--camera", "realsense", "--robot", "none", "--calibration", str(cal)])
     err = capsys.readouterr().err
-    assert rc == 1
+    assert rc == 2  # a missing device is the user's to fix, not a bug
     assert "RealSense" in err and "rs-enumerate-devices" in err

@@ -32,7 +32,7 @@ def test_hold_human_output(capsys: pytest.CaptureFixture[str]) -> None:
         (["--seconds", "0"], "--seconds"),
         (["--video", "x.mp4", "--viewer"], "one of --video and --viewer"),
         (["--delay-ms", "0.5"], "whole number of physics steps"),
-        (["--lag-ms", "-2"], "lag_tau_s"),
+        (["--lag-ms", "-2"], "--lag-ms"),
     ],
 )
 def test_bad_input_exits_2(
@@ -47,7 +47,7 @@ def test_viewer_without_display_is_refused(
 ) -> None:
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    assert main(["sim", "hold", "--seconds", "0.1", "--viewer"]) == 1
+    assert main(["sim", "hold", "--seconds", "0.1", "--viewer"]) == 2
     assert "needs a display" in capsys.readouterr().err
 
 

@@ -189,24 +189,76 @@ def test_resume_with_changed_model_files_is_refused(tmp_path: Path) -> None:
         run_campaign(cfg, tmp_path / "out", progress=False)
 
 
-def test_a_corrupt_line_is_reported_with_its_number_and_not_overwritten(tmp_path: Path) -> None:
+def test_a_corrupt_line_is_named_and_quarantined_and_the_good_records_kept(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     cfg = config()
-    run_campaign(cfg, tmp_path, progress=False)
+    first = run_campaign(cfg, tmp_path, progress=False).records
     path = tmp_path / "results.jsonl"
     raw = path.read_bytes().splitlines(keepends=True)
+    lost = json.loads(raw[3])
     raw[3] = b'{"campaign_id": oops\n'
+    recs = [json.loads(r) for r in raw[5:7]]
+    recs[0].pop("seed")  # a line that parses but is no record
+    raw[5] = (json.dumps(recs[0]) + "\n").encode()
     path.write_bytes(b"".join(raw))
+    # reading alone (no repair) names the line and changes nothing
     before = path.read_bytes()
     with pytest.raises(DataError, match=r"results.jsonl:4: corrupt results line"):
-        run_campaign(cfg, tmp_path, progress=False)
+        read_results(path, cfg)
     assert path.read_bytes() == before
+    # a run quarantines both lines, keeps the rest and runs their throws again: same records
+    again = run_campaign(cfg, tmp_path, progress=False)
+    assert "2 corrupt line(s) (4, 6)" in capsys.readouterr().err
+    assert again.resumed == len(first) - 2
+    assert untimed(again.records) == untimed(first)
+    quarantine = [json.loads(q) for q in (tmp_path / "results.quarantine.jsonl").open()]
+    assert [q["line"] for q in quarantine] == [4, 6]
+    assert quarantine[0]["raw"] == '{"campaign_id": oops'
+    assert "not a campaign record" in quarantine[1]["why"]
+    assert untimed([lost])[0] in untimed(again.records)
+
+
+def untimed(records: list[dict]) -> list[dict]:
+    """Records without their wall-clock time (the one field a rerun changes)."""
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in records]
+
+
+def test_a_full_disk_stops_the_run_with_a_clear_message_and_it_resumes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import errno
+
+    from quadcatch.errors import StorageError
+    from quadcatch.experiments.campaign import results as results_mod
+
+    cfg = config()
+    clean = run_campaign(cfg, tmp_path / "clean", progress=False).records
+    real_write = os.write
+    calls = {"n": 0}
+
+    def write(fd: int, data: bytes) -> int:
+        calls["n"] += 1
+        if calls["n"] == 5:  # half of the 5th line reaches the disk, then it is full
+            real_write(fd, data[: len(data) // 2])
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_write(fd, data)
+
+    monkeypatch.setattr(results_mod.os, "write", write)
+    with pytest.raises(StorageError, match="No space left on device.*run the same command again"):
+        run_campaign(cfg, tmp_path / "out", progress=False)
+    monkeypatch.setattr(results_mod.os, "write", real_write)
+    kept = read_results(tmp_path / "out" / "results.jsonl", cfg)
+    assert len(kept) == 4
+    resumed = run_campaign(cfg, tmp_path / "out", progress=False)
+    assert resumed.resumed == 4
+    assert untimed(resumed.records) == untimed(clean)
 
 
 @pytest.mark.parametrize(
     ("mutate", "message"),
     [
         (lambda r: r.update(campaign_id="0123456789abcdef"), "another campaign"),
-        (lambda r: r.pop("seed"), "not a quadcatch campaign record"),
         (lambda r: r.update(index=99), "outside this campaign"),
         (lambda r: r.update(seed=1), "expected"),
     ],
@@ -230,6 +282,8 @@ def test_a_repeated_throw_is_corruption(tmp_path: Path) -> None:
         fh.write(path.read_text().splitlines()[0] + "\n")
     with pytest.raises(DataError, match="appears twice"):
         read_results(path, cfg)
+    n = len(path.read_text().splitlines())
+    assert len(read_results(path, cfg, repair=True)) == n - 1  # the copy is quarantined
 
 
 def test_results_without_a_manifest_or_a_foreign_manifest_are_refused(tmp_path: Path) -> None:

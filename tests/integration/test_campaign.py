@@ -165,8 +165,8 @@ def test_a_configuration_mismatch_on_resume_is_refused(tmp_path: Path) -> None:
         (["--aim", "behind"], "unknown aim 'behind'"),
         (["--object", "Q"], "unknown object 'Q'"),
         (["--methods", "nowhere.mod:Cls"], "cannot import module 'nowhere.mod'"),
-        (["--throws", "0"], "throws must be an integer ≥ 1"),
-        (["--config", "/nonexistent.toml"], "does not exist"),
+        (["--throws", "0"], "argument --throws: must be ≥ 1"),
+        (["--config", "/nonexistent.toml"], "--config /nonexistent.toml: no such file"),
     ],
 )
 def test_bad_input_exits_2_with_a_clear_message(tmp_path: Path, args, message) -> None:
@@ -176,18 +176,19 @@ def test_bad_input_exits_2_with_a_clear_message(tmp_path: Path, args, message) -
     assert res.stdout == ""
 
 
-def test_a_corrupt_results_file_is_reported_and_kept(tmp_path: Path) -> None:
+def test_a_corrupt_results_line_is_quarantined_and_the_run_completes(tmp_path: Path) -> None:
     out = tmp_path / "o"
     assert cli(*base(out)).returncode == 0
     path = out / "results.jsonl"
     lines = path.read_text().splitlines(keepends=True)
+    n = len(lines)
     lines[2] = "garbage\n"
     path.write_text("".join(lines))
-    before = path.read_bytes()
     res = cli(*base(out))
-    assert res.returncode == 2
-    assert "results.jsonl:3: corrupt results line" in res.stderr
-    assert path.read_bytes() == before
+    assert res.returncode == 0, res.stderr
+    assert "1 corrupt line(s) (3) moved to" in res.stderr
+    assert "garbage" in (out / "results.quarantine.jsonl").read_text()
+    assert len(path.read_text().splitlines()) == n  # the lost throw ran again
 
 
 def test_a_toml_config_file_sets_the_campaign(tmp_path: Path) -> None:

@@ -105,9 +105,19 @@ def read_csv(path: str | Path, position: str = "catch") -> tuple[np.ndarray, lis
             "demonstrations file does not exist; make one with `quadcatch demos collect`",
             path=str(p),
         )
+    try:
+        return _read_csv(p, position, col)
+    except UnicodeDecodeError:
+        raise DataError(
+            "not a text file (a demonstrations file is a CSV written by `quadcatch demos collect`)",
+            path=str(p),
+        ) from None
+
+
+def _read_csv(p: Path, position: str, col: int) -> tuple[np.ndarray, list[str]]:
     pts: list[list[float]] = []
     names: list[str] = []
-    with p.open(newline="", encoding="utf-8") as fh:
+    with p.open(newline="", encoding="utf-8-sig") as fh:  # a byte-order mark is not data
         rows = csv.reader(fh)
         header = next(rows, None)
         if header is None or tuple(h.strip() for h in header) != CSV_COLUMNS:
@@ -129,7 +139,22 @@ def read_csv(path: str | Path, position: str = "catch") -> tuple[np.ndarray, lis
             names.append(row[2])
     if not pts:
         raise DataError("no demonstrations in the file", path=str(p))
-    return np.asarray(pts), names
+    arr = np.asarray(pts)
+    far = np.linalg.norm(arr, axis=1)
+    if float(far.max()) > MAX_DEMO_DISTANCE_M:
+        at = int(np.argmax(far)) + 2
+        raise DataError(
+            f"{position} position {arr[at - 2].tolist()} lies {far.max():.3g} m from the catch "
+            f"frame's origin (the feet reach ≈ 0.2 m): positions must be metres in C — "
+            "millimetres?",
+            path=str(p),
+            line=at,
+        )
+    return arr, names
+
+
+#: demonstrations are positions of the front feet in C [m]: none is further than this
+MAX_DEMO_DISTANCE_M = 1.0
 
 
 @dataclass(frozen=True)

@@ -138,6 +138,17 @@ def read_log(path: str | Path) -> LoadedLog:
         raise DataError(
             "episode log does not exist; write one with `quadcatch catch --log FILE`", path=str(p)
         )
+    try:
+        return _read_log(p)
+    except UnicodeDecodeError:
+        raise DataError(
+            "not a text file (an episode log is JSON lines); give a file written by "
+            "`quadcatch catch --log`",
+            path=str(p),
+        ) from None
+
+
+def _read_log(p: Path) -> LoadedLog:
     header: dict[str, Any] | None = None
     frames: list[dict[str, Any]] = []
     ticks: list[dict[str, Any]] = []
@@ -300,11 +311,20 @@ def replay(
     With the logged settings (the defaults) the targets are reproduced exactly.
 
     Raises:
-        DataError: the header lacks what a replay needs.
+        DataError: the header lacks what a replay needs, or the log has no result line (an
+            interrupted episode: the close time, and so the target "when the feet closed",
+            is unknown).
         ConfigError / ArtifactError: an unknown method or predictor, a bad GMM file.
     """
     from quadcatch.catching.pipeline import measurement_from_dict
 
+    if log.result is None:
+        raise DataError(
+            "the log has no result line, so the episode did not finish writing it (interrupted "
+            "or cut short); replay needs a complete log — record the throw again with "
+            "`quadcatch catch --log`",
+            path=str(log.path),
+        )
     est, names = _replay_estimator(log, method, predictor, gmm_path)
     t_close = None if log.result is None else log.result.get("t_close_s")
     per: list[list[float | None]] = []

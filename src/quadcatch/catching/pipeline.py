@@ -92,6 +92,11 @@ class PipelineConfig:
                 f"processing_time_s must be finite, got {self.processing_time_s}",
             )
             require_non_negative("processing_time_s", self.processing_time_s)
+            require(
+                self.processing_time_s <= 0.5,
+                f"processing_time_s must be ≤ 0.5 s (longer than a useful part of the ≈ 0.5 s "
+                f"flight), got {self.processing_time_s}",
+            )
         require(self.throw_start_speed_m_s > 0, "throw_start_speed_m_s must be > 0")
         require(
             self.throw_start_confirm_pairs >= 1,

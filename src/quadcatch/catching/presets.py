@@ -15,7 +15,7 @@ from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S, CatchCont
 from quadcatch.config import from_mapping, require
 from quadcatch.conventions import KP_CARTESIAN_N_M, T_THRESH_PAPER_S
 from quadcatch.errors import ArtifactError, ConfigError
-from quadcatch.registry import is_import_path, load_user_class
+from quadcatch.registry import instantiate, is_import_path
 
 #: The closing threshold of the ``squeeze`` controller (late, fast, stiff lateral close), found
 #: the same way on the earlier soft contact (the sweep and its commands: docs/catching.md).
@@ -128,7 +128,7 @@ def controller_config(name: str, **overrides: object) -> CatchControllerConfig:
     """
     key = str(name).strip().lower()
     if is_import_path(str(name)):
-        obj = load_user_class(str(name), "controller preset")()
+        obj = instantiate(str(name), "controller preset")
         if isinstance(obj, CatchControllerConfig):
             base: dict[str, object] = dataclasses.asdict(obj)
         elif isinstance(obj, Mapping):

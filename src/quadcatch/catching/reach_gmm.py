@@ -279,4 +279,18 @@ def _check_arrays(w: np.ndarray, m: np.ndarray, c: np.ndarray) -> str | None:
             return f"covariance {i} is not symmetric"
         if np.any(np.linalg.eigvalsh(c[i]) <= 0):
             return f"covariance {i} is not positive definite"
+    far = float(np.max(np.linalg.norm(m, axis=1)))
+    wide = float(np.sqrt(np.max(np.diagonal(c, 0, 1, 2))))
+    if far > MAX_REACH_M or wide > MAX_REACH_M:
+        return (
+            f"a reach mixture in C is in metres, within {MAX_REACH_M:g} m of the catch frame's "
+            f"origin, but a mean lies {far:.3g} and a standard deviation reaches {wide:.3g} from "
+            "it — was it fitted to positions in millimetres? Refit from metres with "
+            "`quadcatch demos fit`"
+        )
     return None
+
+
+#: the front feet reach ≈ 0.2 m around C's origin and the camera sees a few metres; a mixture
+#: mean or spread beyond this is in the wrong units (millimetres) or the wrong frame
+MAX_REACH_M = 5.0

@@ -87,7 +87,7 @@ def read_track(path: str | Path) -> Track:
     """Read a track CSV; missing or malformed files raise :class:`DataError`."""
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8-sig")  # a spreadsheet's byte-order mark is not data
     except FileNotFoundError:
         raise DataError("track file does not exist", path=str(p)) from None
     except (OSError, UnicodeDecodeError) as exc:

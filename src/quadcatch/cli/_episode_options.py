@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from quadcatch.catching.presets import CONTROLLER_PRESETS, DEFAULT_CONTROLLER, parse_t_thresh
+from quadcatch.cli import _args
 from quadcatch.conventions import EPISODE_STARTS, PERCEPTION_MODES
 
 
@@ -57,8 +58,10 @@ OPTIONS: dict[str, Option] = {
                "closing threshold [s], published (the paper's 0.15 s) or tuned (default: the "
                "controller's own)", convert=parse_t_thresh),
         Option("--gmm", "gmm_path", None, "reach GMM JSON (default: the shipped one)"),
-        Option("--latency", "camera_latency_s", None, "camera latency [s]", type=float),
-        Option("--processing", "processing_time_s", None, "perception time [s]", type=float),
+        Option("--latency", "camera_latency_s", None, "camera latency [s] (0 … 0.5)",
+               type=_args.real(0.0, 0.5, unit="s")),
+        Option("--processing", "processing_time_s", None, "perception time [s] (0 … 0.5)",
+               type=_args.real(0.0, 0.5, unit="s")),
         Option("--contact", "contact", "ensemble",
                "robot–object contact: this seed's draw from the calibrated ranges (ensemble, "
                "the default), their middle (nominal), or the earlier non-physical soft contact "

@@ -11,14 +11,18 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import dumps, log
 from quadcatch.config import load_toml
 from quadcatch.errors import ConfigError
 from quadcatch.experiments.campaign import (
     BUILTIN_METHODS,
     DEFAULT_EPISODE_FN,
+    MANIFEST_NAME,
+    MAX_THROWS,
     PERCEPTION_MODES,
     CampaignConfig,
     run_campaign,
@@ -48,8 +52,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     add_campaign_arguments(p)
-    p.add_argument("--workers", type=int, default=1, help="parallel processes (default 1)")
+    p.add_argument(
+        "--workers", type=_args.workers, default=1, help="parallel processes (default 1)"
+    )
     p.add_argument("--out", required=True, help="output folder (manifest, results.jsonl, summary)")
+    _args.add_force(p)
     p.add_argument(
         "--json", action="store_true", help="JSON lines on stdout: one per throw, then a summary"
     )
@@ -67,8 +74,14 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--aim", help="center (default), low, left, right, up, or x,y,z in the catch frame [m]"
     )
-    p.add_argument("--throws", type=int, help="throws per method (default 50)")
-    p.add_argument("--seed", type=int, help="campaign seed S; throw i uses SeedSequence(S) child i")
+    p.add_argument(
+        "--throws",
+        type=_args.integer(1, MAX_THROWS),
+        help=f"throws per method (default 50; at most {MAX_THROWS})",
+    )
+    p.add_argument(
+        "--seed", type=_args.seed, help="campaign seed S; throw i uses SeedSequence(S) child i"
+    )
     p.add_argument("--object", help="thrown object A–D (default D, the test object)")
     p.add_argument(
         "--perception", choices=PERCEPTION_MODES, help="yolo (default) or oracle (no rendering)"
@@ -96,6 +109,7 @@ def config_from_args(args: argparse.Namespace) -> CampaignConfig:
     """Merge the TOML file (if any) and the explicit options into a :class:`CampaignConfig`."""
     data: dict[str, Any] = {}
     if args.config:
+        _args.input_file(args.config, option="--config", what="TOML")
         doc = load_toml(args.config)
         unknown = sorted(set(doc) - {"campaign", "episode"})
         if unknown:
@@ -120,7 +134,17 @@ def config_from_args(args: argparse.Namespace) -> CampaignConfig:
     return CampaignConfig.from_dict(data)
 
 
+def check_campaign_out(out: str | Path, force: bool) -> Path:
+    """A campaign's ``--out``: new, empty, a campaign folder to resume (its manifest decides),
+    or any folder with ``--force``."""
+    from quadcatch.fileio import check_output_dir
+
+    p = Path(out)
+    return check_output_dir(p, option="--out", force=force, reusable=(p / MANIFEST_NAME).is_file())
+
+
 def handle(args: argparse.Namespace) -> int:
+    check_campaign_out(args.out, args.force)
     cfg = config_from_args(args)
 
     def on_record(rec: dict[str, Any]) -> None:

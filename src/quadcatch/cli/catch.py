@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.cli._episode_options import add_episode_options, episode_settings
 
@@ -25,41 +26,45 @@ def register(sub: argparse._SubParsersAction) -> None:
         "catch is a result (exit 0), with its reason.",
     )
     add_episode_options(p, *EPISODE_FLAGS[:3])
-    p.add_argument("--seed", type=int, default=0, help="the throw's seed")
+    p.add_argument("--seed", type=_args.seed, default=0, help="the throw's seed")
     add_episode_options(p, *EPISODE_FLAGS[3:])
     p.add_argument("--log", type=Path, default=None, help="write the episode log (JSON lines)")
     p.add_argument(
         "--video", type=Path, default=None, help="MP4: external + onboard view, prediction drawn"
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _args.add_force(p)
     p.set_defaults(func=_catch)
 
 
 def _catch(args: argparse.Namespace) -> int:
-    from quadcatch.errors import InputError
+    from quadcatch.fileio import finish_partial, partial_name
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
-    if args.seed < 0:
-        raise InputError(f"--seed must be ≥ 0, got {args.seed}")
-    if args.video is not None and args.video.suffix.lower() != ".mp4":
-        raise InputError(f"--video must name an .mp4 file, got {args.video}")
+    log_path = _args.output_file(args, "log", _args.LOG)
+    video = _args.output_file(args, "video", _args.VIDEO)
     cfg = EpisodeConfig(**episode_settings(args, *EPISODE_FLAGS))
     observer: Any = None
-    if args.video is not None:
+    if video is not None:
         from quadcatch.sim.episode_video import EpisodeVideo
 
-        observer = EpisodeVideo(args.video)
+        observer = EpisodeVideo(partial_name(video))
+    ok = False
     try:
         r = run_episode(
             cfg,
             args.seed,
-            log_path=None if args.log is None else str(args.log),
+            log_path=None if log_path is None else str(partial_name(log_path)),
             observer=observer,
-            render_scene=args.video is not None,
+            render_scene=video is not None,
         )
+        ok = True
     finally:
         if observer is not None:
             observer.close()
+        for final in (log_path, video):
+            if final is not None:
+                finish_partial(partial_name(final), final, ok)
     d = r.to_dict()
     if args.video is not None:
         d["video"] = str(args.video)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.errors import InputError
 
@@ -25,9 +26,14 @@ def register(sub: Any) -> None:
     )
     m.add_argument("--out", required=True, help="dataset folder (new or empty)")
     m.add_argument(
-        "--n", type=int, default=D.n_images, help="images over all splits (default %(default)s)"
+        "--n",
+        type=_args.integer(1, 1_000_000),
+        default=D.n_images,
+        help="images over all splits (default %(default)s)",
     )
-    m.add_argument("--seed", type=int, default=D.seed, help="dataset seed (default %(default)s)")
+    m.add_argument(
+        "--seed", type=_args.seed, default=D.seed, help="dataset seed (default %(default)s)"
+    )
     m.add_argument(
         "--objects", default=",".join(D.objects), help="train/val objects (default %(default)s)"
     )
@@ -38,14 +44,15 @@ def register(sub: Any) -> None:
     )
     m.add_argument(
         "--imgsz",
-        type=int,
+        type=_args.integer(32, 1920),
         default=D.imgsz,
         help="long side of train/val images [px] (default %(default)s)",
     )
     m.add_argument(
         "--frame-size",
-        default=f"{D.width}x{D.height}",
-        help="rendered camera frame WxH [px] (default %(default)s, the onboard camera's)",
+        type=_args.size_wh(max_px=1920, min_px=32),
+        default=(D.width, D.height),
+        help=f"rendered camera frame WxH [px] (default {D.width}x{D.height}, the onboard camera's)",
     )
     m.add_argument(
         "--split-fractions",
@@ -62,7 +69,7 @@ def register(sub: Any) -> None:
     for flag, field, what in _SHARES:
         m.add_argument(
             flag,
-            type=float,
+            type=_args.real(0.0, 1.0),
             default=getattr(D, field),
             help=f"share of {what} (default %(default)s)",
         )
@@ -88,16 +95,6 @@ _SHARES: tuple[tuple[str, str, str], ...] = (
 )
 
 
-def _parse_size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise InputError(f"--frame-size must look like 640x480, got {text!r}") from None
-    if w <= 0 or h <= 0:
-        raise InputError(f"--frame-size must be positive, got {text!r}")
-    return w, h
-
-
 def _parse_backgrounds(text: str | None) -> tuple[str, ...] | None:
     if text is None:
         return None
@@ -111,7 +108,10 @@ def _parse_backgrounds(text: str | None) -> tuple[str, ...] | None:
 def _make(args: argparse.Namespace) -> int:
     from quadcatch.detector_tools.dataset import DatasetConfig, make_dataset, parse_objects
 
-    w, h = _parse_size(args.frame_size)
+    w, h = args.frame_size
+    from quadcatch.fileio import check_output_dir
+
+    check_output_dir(args.out, option="--out")
     try:
         fr = tuple(float(v) for v in args.split_fractions.split(","))
     except ValueError:

@@ -5,10 +5,11 @@ GMM method and the YOLO detector), its outcome printed, a video and a prediction
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.cli._episode_options import add_episode_options
-from quadcatch.errors import InputError
 from quadcatch.experiments.demo import DemoConfig, run_demo
 
 
@@ -25,23 +26,38 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
-    p.add_argument("--seed", type=int, default=0, help="the throw's seed (default 0)")
+    p.add_argument("--seed", type=_args.seed, default=0, help="the throw's seed (default 0)")
     add_episode_options(
         p, "--method", "--perception", "--object", "--aim", perception="yolo", object_name="D"
     )
     p.add_argument("--no-standup", action="store_true", help="start kneeling (skip the stand-up)")
     p.add_argument(
-        "--view-size", default="640x480", help="size of each view, WxH (default 640x480)"
+        "--view-size",
+        type=_args.size_wh(max_px=1920, min_px=64),
+        default=(640, 480),
+        help="size of each view, WxH (default 640x480; 64 … 1920 px a side)",
     )
+    _args.add_force(p)
     p.add_argument("--json", action="store_true", help="print the outcome as one JSON object")
     p.set_defaults(func=handle)
 
 
+#: what a demo writes into its folder: a folder holding only these is the demo's own to replace
+DEMO_FILES = frozenset({"demo.mp4", "prediction.png", "episode.jsonl", "result.json", ".lock"})
+
+
+def _check_out(out: str, force: bool) -> None:
+    """--out: new, empty, an earlier demo's folder (replaced), or anything with --force."""
+    from quadcatch.fileio import check_output_dir
+
+    p = Path(out)
+    own = p.is_dir() and all(f.name in DEMO_FILES or f.name.startswith(".") for f in p.iterdir())
+    check_output_dir(p, option="--out", force=force, reusable=own)
+
+
 def handle(args: argparse.Namespace) -> int:
-    try:
-        width, height = (int(v) for v in args.view_size.lower().split("x"))
-    except ValueError:
-        raise InputError(f"--view-size must be WxH like 640x480, got {args.view_size!r}") from None
+    width, height = args.view_size
+    _check_out(args.out, args.force)
     cfg = DemoConfig(
         seed=args.seed,
         method=args.method,

@@ -8,7 +8,9 @@ import json
 from pathlib import Path
 
 from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S
+from quadcatch.cli import _args
 from quadcatch.cli._common import dumps, log, print_json
+from quadcatch.fileio import atomic_path, folder_lock
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,17 +26,20 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(Gaussian preference, σ = --preference m), and closes with the catching controller. "
         "The catch positions of successful catches are written as CSV (frame C, metres).",
     )
-    c.add_argument("--n", type=int, default=100, help="successful demonstrations to keep")
-    c.add_argument("--seed", type=int, default=0, help="collection seed")
+    c.add_argument("--n", type=_args.integer(1, 100_000), default=100,
+                   help="successful demonstrations to keep")  # fmt: skip
+    c.add_argument("--seed", type=_args.seed, default=0, help="collection seed")
     c.add_argument("--out", type=Path, default=Path("out/demos/demos.csv"), help="CSV to write")
     c.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
-    c.add_argument("--preference", type=float, default=0.05,
+    c.add_argument("--preference", type=_args.real(0.0, 0.5, lo_open=True, unit="m"), default=0.05,
                    help="σ of the operator's preference for the nominal centre [m]")  # fmt: skip
     c.add_argument("--t-thresh", default=None,
                    help="closing threshold [s], published or tuned (default: the paper "
                    f"controller's own, {T_THRESH_PAPER_CONTROLLER_S} s)")  # fmt: skip
-    c.add_argument("--max-attempts", type=int, default=None, help="stop after this many throws")
+    c.add_argument("--max-attempts", type=_args.integer(1, 1_000_000), default=None,
+                   help="stop after this many throws")  # fmt: skip
     c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _args.add_force(c)
     c.set_defaults(func=_collect)
 
     f = dsub.add_parser(
@@ -44,40 +49,44 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--csv", type=Path, default=Path("out/demos/demos.csv"), help="demos CSV")
     f.add_argument("--out", type=Path, default=Path("out/demos/reach_gmm.json"),
                    help="GMM JSON to write")  # fmt: skip
-    f.add_argument("--k-max", type=int, default=None, help="largest K tried (default 6)")
-    f.add_argument("--seed", type=int, default=0, help="EM initialisation seed")
+    f.add_argument("--k-max", type=_args.integer(1, 20), default=None,
+                   help="largest K tried (default 6)")  # fmt: skip
+    f.add_argument("--seed", type=_args.seed, default=0, help="EM initialisation seed")
     f.add_argument("--position", default="pick", choices=("pick", "catch", "final"),
                    help="which position of each catch to fit (default %(default)s)")  # fmt: skip
     f.add_argument("--plot", type=Path, default=None, help="Fig. 6-like plot (PNG)")
     f.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _args.add_force(f)
     f.set_defaults(func=_fit)
 
 
 def _collect(args: argparse.Namespace) -> int:
     from quadcatch.catching.demonstrations import write_csv
     from quadcatch.catching.presets import parse_t_thresh
-    from quadcatch.errors import InputError
     from quadcatch.experiments.demonstrations import OperatorPolicy, collect_demos
 
-    if args.n < 1:
-        raise InputError(f"--n must be ≥ 1, got {args.n}")
     objects = [o.strip() for o in args.objects.split(",") if o.strip()]
     tt = None if args.t_thresh is None else parse_t_thresh(args.t_thresh)
+    csv_out = _args.output_file(args, "out", _args.CSV)
+    assert csv_out is not None
 
     def progress(kept: int, tried: int, n: int) -> None:
         if tried % 10 == 0 or kept == n:
             log(f"demos collect: {kept}/{n} kept after {tried} throws")
 
-    rep = collect_demos(
-        args.n,
-        args.seed,
-        policy=OperatorPolicy(preference_m=args.preference),
-        objects=objects,
-        t_thresh_s=tt,
-        max_attempts=args.max_attempts,
-        progress=progress,
-    )
-    path = write_csv(rep.demos, args.out)
+    with folder_lock(csv_out.parent, what="demos collect"):
+        rep = collect_demos(
+            args.n,
+            args.seed,
+            policy=OperatorPolicy(preference_m=args.preference),
+            objects=objects,
+            t_thresh_s=tt,
+            max_attempts=args.max_attempts,
+            progress=progress,
+        )
+        with atomic_path(csv_out) as tmp:
+            write_csv(rep.demos, tmp)
+    path = csv_out
     out = {
         "csv": str(path),
         "kept": len(rep.demos),
@@ -99,6 +108,9 @@ def _fit(args: argparse.Namespace) -> int:
     from quadcatch.conventions import GMM_COMPONENTS_MAX
     from quadcatch.sim.episode import EpisodeConfig, get_world
 
+    gmm_out = _args.output_file(args, "out", _args.JSON)
+    plot = _args.output_file(args, "plot", _args.PNG)
+    assert gmm_out is not None
     pts, _ = read_csv(args.csv, position=args.position)
     ws = get_world(EpisodeConfig(method="plane")).workspace
     rep = fit_demos(
@@ -109,11 +121,11 @@ def _fit(args: argparse.Namespace) -> int:
         source_sha256=file_sha256(args.csv),
         position=args.position,
     )
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    rep.gmm.save(args.out)
-    if args.plot is not None:
-        args.plot.parent.mkdir(parents=True, exist_ok=True)
-        plot_fig6(rep.gmm, pts, args.plot, ws)
+    with atomic_path(gmm_out) as tmp:
+        rep.gmm.save(tmp)
+    if plot is not None:
+        with atomic_path(plot) as tmp:
+            plot_fig6(rep.gmm, pts, tmp, ws)
     out = {
         "gmm": str(args.out),
         "n_points": rep.n_points,

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.errors import InputError
 
@@ -22,8 +23,18 @@ def register(sub: Any) -> None:
     )
     p.add_argument("image", help="RGB image file")
     p.add_argument("--model", default=None, help="ONNX model (default: the shipped one)")
-    p.add_argument("--conf", type=float, default=0.25, help="confidence threshold (default 0.25)")
-    p.add_argument("--threads", type=int, default=2, help="ONNX Runtime threads (default 2)")
+    p.add_argument(
+        "--conf",
+        type=_args.real(0.0, 1.0),
+        default=0.25,
+        help="confidence threshold in 0 … 1 (default 0.25)",
+    )
+    p.add_argument(
+        "--threads",
+        type=_args.workers,
+        default=2,
+        help=f"ONNX Runtime threads (default 2; at most {_args.MAX_THREADS})",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_detect)
 
@@ -47,6 +58,7 @@ def _detect(args: argparse.Namespace) -> int:
     if img.dtype != np.uint8:
         raise InputError(f"{path}: expected an 8-bit image, got {img.dtype}")
     model = Path(args.model) if args.model else shipped_model_path()
+    _args.input_file(model, option="--model", what="ONNX model")
     det = OnnxYoloDetector(
         model, DetectorConfig(conf_threshold=args.conf, intra_op_threads=args.threads)
     )

@@ -7,15 +7,20 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
-from quadcatch.errors import InputError
 
 
 def _hw(text: str) -> tuple[int, int]:
+    """A model input ``HxW``: multiples of 32 in 32 … 1920 (YOLOv8's stride)."""
     try:
         h, w = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise InputError(f"expected HxW like 256x320, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected HxW like 256x320, got {text!r}") from None
+    if not all(32 <= v <= 1920 and v % 32 == 0 for v in (h, w)):
+        raise argparse.ArgumentTypeError(
+            f"H and W must be multiples of 32 in 32 … 1920, got {text!r}"
+        )
     return h, w
 
 
@@ -48,28 +53,51 @@ def _register_train(dsub: Any) -> None:
         help="more dataset folders whose train splits are added (val/test stay --data's)",
     )
     t.add_argument("--model", default="yolov8n.yaml", help="yolov8n.yaml, yolov8s.yaml or a .pt")
-    t.add_argument("--epochs", type=int, default=100, help="epochs (paper: 100)")
+    t.add_argument(
+        "--epochs", type=_args.integer(1, 10_000), default=100, help="epochs (paper: 100)"
+    )
     t.add_argument(
         "--hours",
-        type=float,
+        type=_args.real(0.0, 1000.0, lo_open=True, unit="h"),
         default=None,
         help="wall-clock budget [h]: ultralytics re-plans the epochs after the first to fit it",
     )
-    t.add_argument("--lr0", type=float, default=0.002, help="initial learning rate (paper 0.002)")
     t.add_argument(
-        "--warmup-epochs", type=float, default=3.0, help="learning-rate warm-up (default 3)"
+        "--lr0",
+        type=_args.real(0.0, 1.0, lo_open=True),
+        default=0.002,
+        help="initial learning rate (paper 0.002)",
     )
     t.add_argument(
-        "--close-mosaic", type=int, default=10, help="last epochs without mosaic (default 10)"
+        "--warmup-epochs",
+        type=_args.real(0.0, 100.0),
+        default=3.0,
+        help="learning-rate warm-up (default 3)",
+    )
+    t.add_argument(
+        "--close-mosaic",
+        type=_args.integer(0, 10_000),
+        default=10,
+        help="last epochs without mosaic (default 10)",
     )
     t.add_argument("--cache", action="store_true", help="keep decoded training images in RAM")
-    t.add_argument("--imgsz", type=int, default=320, help="training size [px] (default 320)")
-    t.add_argument("--batch", type=int, default=16, help="batch size (default 16)")
     t.add_argument(
-        "--nbs", type=int, default=16, help="images per optimizer step (default 16 = every batch)"
+        "--imgsz",
+        type=_args.integer(32, 1920),
+        default=320,
+        help="training size [px] (default 320)",
     )
-    t.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
-    t.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    t.add_argument(
+        "--batch", type=_args.integer(1, 1024), default=16, help="batch size (default 16)"
+    )
+    t.add_argument(
+        "--nbs",
+        type=_args.integer(1, 4096),
+        default=16,
+        help="images per optimizer step (default 16 = every batch)",
+    )
+    t.add_argument("--seed", type=_args.seed, default=0, help="training seed (default 0)")
+    t.add_argument("--threads", type=_args.workers, default=2, help="torch threads (default 2)")
     t.add_argument("--project", default="runs/detector", help="run folder (default runs/detector)")
     t.add_argument("--name", default="train", help="run name (default train)")
     t.add_argument(
@@ -92,7 +120,12 @@ def _register_quantize(dsub: Any) -> None:
     q.add_argument("--model", required=True, help="float ONNX model (from `detector train`)")
     q.add_argument("--data", required=True, help="dataset folder whose train images calibrate")
     q.add_argument("--out", required=True, help="where to write the int8 model")
-    q.add_argument("--calib", type=int, default=100, help="calibration images (default 100)")
+    q.add_argument(
+        "--calib",
+        type=_args.integer(1, 100_000),
+        default=100,
+        help="calibration images (default 100)",
+    )
     q.add_argument(
         "--input-hw", type=_hw, default=(256, 320), help="calibration input HxW (default 256x320)"
     )
@@ -114,7 +147,12 @@ def _register_checkpoint(dsub: Any) -> None:
     k.add_argument(
         "--model-yaml", default="yolov8n.yaml", help="the architecture (default yolov8n.yaml)"
     )
-    k.add_argument("--calib", type=int, default=64, help="calibration images (default 64)")
+    k.add_argument(
+        "--calib",
+        type=_args.integer(1, 100_000),
+        default=64,
+        help="calibration images (default 64)",
+    )
     k.add_argument("--json", action="store_true", help="print the check as one JSON object")
     k.set_defaults(func=_checkpoint)
 
@@ -128,14 +166,23 @@ def _register_eval(dsub: Any) -> None:
         "--data", required=True, help="dataset folder (made by `quadcatch dataset make`)"
     )
     e.add_argument("--model", default=None, help="ONNX model (default: the shipped one)")
-    e.add_argument("--split", default="test", help="split to evaluate (default test)")
+    e.add_argument(
+        "--split",
+        default="test",
+        choices=("train", "val", "test"),
+        help="split to evaluate (default test)",
+    )
     e.add_argument("--input-hw", type=_hw, default=None, help="model input HxW (default shipped)")
-    e.add_argument("--conf", type=float, default=None, help="confidence threshold override")
+    e.add_argument(
+        "--conf", type=_args.real(0.0, 1.0), default=None, help="confidence threshold override"
+    )
     e.add_argument(
         "--noise", action="store_true", help="pass depth through the sensor model (default: off)"
     )
-    e.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
-    e.add_argument("--threads", type=int, default=2, help="ONNX Runtime threads (default 2)")
+    e.add_argument("--seed", type=_args.seed, default=0, help="sensor-noise seed (default 0)")
+    e.add_argument(
+        "--threads", type=_args.workers, default=2, help="ONNX Runtime threads (default 2)"
+    )
     e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     e.set_defaults(func=_eval)
 

@@ -2,8 +2,12 @@
 
 Each module in :mod:`quadcatch.cli` that defines ``register(subparsers)`` adds its command
 group; the module's handlers are thin shells over library functions. Errors map to the exit
-statuses of :mod:`quadcatch.conventions`: an :class:`~quadcatch.errors.InputError` prints its
-message and exits 2, any other failure exits 1.
+statuses of :mod:`quadcatch.conventions`: what the user can fix — an
+:class:`~quadcatch.errors.InputError`, a missing device (:class:`~quadcatch.errors.HardwareError`),
+a full or read-only disk (:class:`~quadcatch.errors.StorageError`) — prints one line and exits 2;
+any other :class:`~quadcatch.errors.QuadcatchError` exits 1, and anything else is a bug and keeps
+its traceback. Inputs are checked where they enter (the argument types of
+:mod:`quadcatch.cli._args`, the output checks of :mod:`quadcatch.fileio`), not by a catch-all.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from collections.abc import Sequence
 import quadcatch.cli as cli_pkg
 from quadcatch import __version__
 from quadcatch.conventions import EXIT_BAD_INPUT, EXIT_INTERNAL
-from quadcatch.errors import InputError, QuadcatchError
+from quadcatch.errors import HardwareError, InputError, QuadcatchError, StorageError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,15 +50,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: a bad argument (its message printed, status 2) or --help
+        return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         return int(args.func(args) or 0)
-    except InputError as exc:
+    except (InputError, HardwareError, StorageError) as exc:
         print(f"quadcatch {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except QuadcatchError as exc:
         print(f"quadcatch {args.command}: internal error: {exc}", file=sys.stderr)
         return EXIT_INTERNAL
+    except KeyboardInterrupt:
+        print(f"quadcatch {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,7 +11,6 @@ a trajectory predictor and a catch-point method, row by row (the seed paper's Fi
 from __future__ import annotations
 
 import argparse
-import math
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -20,10 +19,11 @@ import numpy as np
 
 from quadcatch.catching.selection import METHODS, CatchTarget, make_selector
 from quadcatch.catching.track import TrackReplay, read_track, replay_track
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, parse_vector, print_json
 from quadcatch.conventions import THROW_START_SPEED_M_S, X_OFFSET_M
-from quadcatch.errors import InputError
 from quadcatch.estimation.ballistic import PREDICTOR_KINDS
+from quadcatch.fileio import atomic_path
 
 
 def register(subparsers: Any) -> None:
@@ -47,10 +47,10 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--x-offset",
-        type=float,
+        type=_args.real(-1.0, 1.0, unit="m"),
         default=X_OFFSET_M,
         metavar="M",
-        help=f"catch plane x for --method plane [m] (default {X_OFFSET_M})",
+        help=f"catch plane x for --method plane [m] (default {X_OFFSET_M}; −1 … 1)",
     )
     p.add_argument(
         "--center",
@@ -61,13 +61,14 @@ def register(subparsers: Any) -> None:
     p.add_argument("--predictor", choices=PREDICTOR_KINDS, default="paper", help="trajectory fit")
     p.add_argument(
         "--start-speed",
-        type=float,
+        type=_args.real(0.0, 30.0, lo_open=True, unit="m/s"),
         default=THROW_START_SPEED_M_S,
         metavar="M_S",
         help=f"throw-start speed threshold [m/s] (default {THROW_START_SPEED_M_S})",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plot", metavar="FILE", help="write a Fig. 5-style plot (PNG/PDF/SVG)")
+    _args.add_force(p)
     p.set_defaults(func=run)
 
 
@@ -88,8 +89,6 @@ def _build_selector(args: argparse.Namespace) -> Any:
     if args.method == "min-distance":
         center = parse_vector(args.center, what="--center") if args.center else nominal_center_C()
         return make_selector("min-distance", center_m=center)
-    if not math.isfinite(args.x_offset):
-        raise InputError(f"--x-offset must be finite, got {args.x_offset}")
     return make_selector("plane", x_offset_m=args.x_offset)
 
 
@@ -170,7 +169,6 @@ def plot(rep: TrackReplay, path: str, method: str) -> Path:
     import matplotlib.pyplot as plt
 
     out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
     tr = rep.track
     used = np.array(rep.used, dtype=bool)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
@@ -214,14 +212,15 @@ def plot(rep: TrackReplay, path: str, method: str) -> Path:
     axes[0].legend(fontsize=7, loc="best")
     fig.suptitle(f"{tr.path or 'track'} — catch frame C")
     fig.tight_layout()
-    fig.savefig(out, dpi=120)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return out
 
 
 def run(args: argparse.Namespace) -> int:
-    if not (math.isfinite(args.start_speed) and args.start_speed > 0):
-        raise InputError(f"--start-speed must be a positive number, got {args.start_speed}")
+    _args.output_file(args, "plot", _args.PLOT)
+    _args.input_file(args.track, option="TRACK.csv", what="track CSV")
     selector = _build_selector(args)
     track = read_track(args.track)
     rep = replay_track(track, selector, args.predictor, args.start_speed)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import print_json
 
 
@@ -29,6 +30,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _replay(args: argparse.Namespace) -> int:
     from quadcatch.catching.episode_log import read_log, replay
 
+    _args.input_file(args.log, option="log", what="episode log")
+    _args.input_file(args.gmm, option="--gmm", what="reach GMM JSON")
     log = read_log(args.log)
     rep = replay(log, method=args.method, predictor=args.predictor, gmm_path=args.gmm)
     d = rep.to_dict()

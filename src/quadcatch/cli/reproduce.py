@@ -5,10 +5,17 @@ from __future__ import annotations
 
 import argparse
 import shlex
+from pathlib import Path
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.errors import ConfigError
-from quadcatch.experiments.campaign import BUILTIN_METHODS, PERCEPTION_MODES
+from quadcatch.experiments.campaign import (
+    BUILTIN_METHODS,
+    MANIFEST_NAME,
+    MAX_THROWS,
+    PERCEPTION_MODES,
+)
 from quadcatch.experiments.report import ReproduceConfig, reproduce
 from quadcatch.experiments.studies import ALL_STUDIES
 
@@ -25,14 +32,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true", help="small version of every study (CI)")
-    p.add_argument("--seed", type=int, default=0, help="seed shared by every campaign")
+    p.add_argument("--seed", type=_args.seed, default=0, help="seed shared by every campaign")
     p.add_argument(
         "--perception",
         choices=PERCEPTION_MODES,
         default="yolo",
         help="yolo (default: the shipped detector on rendered frames) or oracle",
     )
-    p.add_argument("--workers", type=int, default=1, help="processes per campaign")
+    p.add_argument("--workers", type=_args.workers, default=1, help="processes per campaign")
     p.add_argument(
         "--studies",
         default=",".join(ALL_STUDIES),
@@ -43,7 +50,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=",".join(BUILTIN_METHODS),
         help="methods compared (built-ins or mypkg.module:MyMethod)",
     )
-    p.add_argument("--throws", type=int, help="throws per method and campaign (overrides presets)")
+    p.add_argument(
+        "--throws",
+        type=_args.integer(1, MAX_THROWS),
+        help="throws per method and campaign (overrides presets)",
+    )
+    _args.add_force(p)
     p.add_argument("--no-paper-figures", action="store_true", help="skip Fig. 5 and Fig. 6")
     p.add_argument("--json", action="store_true", help="print the summaries as one JSON object")
     p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
@@ -57,7 +69,21 @@ def _names(text: str, what: str) -> tuple[str, ...]:
     return names
 
 
+def _check_out(out: str, force: bool) -> None:
+    """--out: new, empty, an earlier reproduce run to resume, or anything with --force."""
+    from quadcatch.fileio import check_output_dir
+
+    p = Path(out)
+    earlier = p.is_dir() and (
+        (p / "figures").is_dir()
+        or (p / "report.md").is_file()
+        or any((d / MANIFEST_NAME).is_file() for d in p.iterdir() if d.is_dir())
+    )
+    check_output_dir(p, option="--out", force=force, reusable=earlier)
+
+
 def handle(args: argparse.Namespace) -> int:
+    _check_out(args.out, args.force)
     cfg = ReproduceConfig(
         quick=args.quick,
         seed=args.seed,

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import dumps, log, print_json
 from quadcatch.cli._episode_options import add_episode_options, episode_settings
 from quadcatch.conventions import PERCEPTION_MODES
@@ -63,7 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--log", type=Path, default=None, help="write the episode log (JSON lines)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     sim = p.add_argument_group("simulation (--camera sim)")
-    sim.add_argument("--seed", type=int, default=0, help="the throw's seed")
+    sim.add_argument("--seed", type=_args.seed, default=0, help="the throw's seed")
     add_episode_options(sim, *SIM_FLAGS)
     hw = p.add_argument_group("hardware")
     hw.add_argument(
@@ -72,18 +73,35 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="camera mount TOML: [mount] tilt_deg (or R_C_cam) and position_C_m",
     )
-    hw.add_argument("--width", type=int, default=848, help="RealSense colour width [px]")
-    hw.add_argument("--height", type=int, default=480, help="RealSense colour height [px]")
+    hw.add_argument(
+        "--width", type=_args.integer(320, 1280), default=848, help="RealSense colour width [px]"
+    )
+    hw.add_argument(
+        "--height", type=_args.integer(180, 800), default=480, help="RealSense colour height [px]"
+    )
     hw.add_argument("--serial", default=None, help="RealSense serial number")
-    hw.add_argument("--duration", type=float, default=10.0, help="how long to run [s]")
-    hw.add_argument("--go1-ip", default="192.168.123.10", help="the Go1's low-level address")
-    hw.add_argument("--power-protect", type=int, default=1, help="SDK PowerProtect level 1 … 10")
+    hw.add_argument(
+        "--duration",
+        type=_args.real(0.0, 3600.0, lo_open=True, unit="s"),
+        default=10.0,
+        help="how long to run [s] (10; at most 3600)",
+    )
+    hw.add_argument(
+        "--go1-ip", type=_ipv4, default="192.168.123.10", help="the Go1's low-level address"
+    )
+    hw.add_argument(
+        "--power-protect",
+        type=_args.integer(1, 10),
+        default=1,
+        help="SDK PowerProtect level 1 … 10",
+    )
     hw.add_argument(
         "--torque-fraction",
-        type=float,
+        type=_args.real(0.0, 1.0, lo_open=True),
         default=0.5,
-        help="fraction of the Go1 torque limits the safety layer allows (live robot)",
+        help="fraction (0 … 1] of the Go1 torque limits the safety layer allows (live robot)",
     )
+    _args.add_force(p)
     hw.add_argument(
         "--command-log",
         type=Path,
@@ -91,6 +109,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="JSON lines of every command filtered by the safety layer",
     )
     p.set_defaults(func=_run)
+
+
+def _ipv4(text: str) -> str:
+    import ipaddress
+
+    try:
+        return str(ipaddress.IPv4Address(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"must be an IPv4 address like 192.168.123.10, got {text!r}"
+        ) from None
 
 
 def _episode_config(args: argparse.Namespace) -> Any:
@@ -148,10 +177,9 @@ def _check_combination(args: argparse.Namespace) -> None:
         raise InputError(
             "--perception oracle needs the simulator's ground truth; with a RealSense use yolo"
         )
-    if args.duration <= 0:
-        raise InputError(f"--duration must be > 0 s, got {args.duration}")
-    if args.seed < 0:
-        raise InputError(f"--seed must be ≥ 0, got {args.seed}")
+    _args.output_file(args, "log", _args.LOG)
+    _args.output_file(args, "command_log", _args.LOG)
+    _args.input_file(args.calibration, option="--calibration", what="camera mount TOML")
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -18,8 +18,11 @@ if "mujoco" not in sys.modules and not (
 ):
     os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering unless the user chose
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
-from quadcatch.errors import HardwareError, InputError
+from quadcatch.cli._viewer import require_display
+from quadcatch.errors import InputError
+from quadcatch.fileio import finish_partial, partial_name
 
 
 def add_parser(simsub: argparse._SubParsersAction) -> None:
@@ -31,12 +34,19 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
             "feed-forward at 1 kHz. Prints trunk_pitch_drift_deg, max_slip_m, max_torque_ratio."
         ),
     )
-    p.add_argument("--seconds", type=float, default=10.0, help="simulated duration [s] (10)")
+    p.add_argument(
+        "--seconds",
+        type=_args.real(0.0, 600.0, lo_open=True, unit="s"),
+        default=10.0,
+        help="simulated duration [s] (10; at most 600)",
+    )
     p.add_argument("--video", metavar="FILE", help="write an external-view MP4 (headless)")
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer")
-    p.add_argument("--seed", type=int, default=0, help="reset seed (0)")
-    p.add_argument("--delay-ms", type=float, default=None, help="actuator command delay [ms]")
-    p.add_argument("--lag-ms", type=float, default=None, help="actuator torque lag τ [ms]")
+    p.add_argument("--seed", type=_args.seed, default=0, help="reset seed (0)")
+    ms = _args.real(0.0, 200.0, unit="ms")
+    p.add_argument("--delay-ms", type=ms, default=None, help="actuator command delay [ms] (≤ 200)")
+    p.add_argument("--lag-ms", type=ms, default=None, help="actuator torque lag τ [ms] (≤ 200)")
+    _args.add_force(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run)
 
@@ -48,10 +58,11 @@ def run(args: argparse.Namespace) -> int:
     from quadcatch.sim.kneel import run_kneel_hold
     from quadcatch.sim.world import World, WorldConfig
 
-    if not (args.seconds > 0) or args.seconds > 3600:
-        raise InputError(f"--seconds must be in (0, 3600], got {args.seconds}")
     if args.video and args.viewer:
         raise InputError("choose one of --video and --viewer")
+    video = _args.output_file(args, "video", _args.VIDEO)
+    if args.viewer:
+        require_display("--viewer")
     act = ActuatorConfig()
     if args.delay_ms is not None:
         act = dataclasses.replace(act, delay_s=args.delay_ms / 1000.0)
@@ -62,14 +73,14 @@ def run(args: argparse.Namespace) -> int:
     on_tick: Callable[[World], None] | None = None
     recorder = None
     viewer = None
-    if args.video:
+    tmp_video = None
+    if video is not None:
         from quadcatch.sim.video import VideoRecorder
 
-        recorder = VideoRecorder(world.model, args.video)
+        tmp_video = partial_name(video)
+        recorder = VideoRecorder(world.model, str(tmp_video))
         on_tick = recorder
     elif args.viewer:
-        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            raise HardwareError("--viewer needs a display (DISPLAY is not set); use --video FILE")
         import mujoco.viewer
 
         viewer = mujoco.viewer.launch_passive(world.model, world.data)
@@ -84,13 +95,17 @@ def run(args: argparse.Namespace) -> int:
 
         on_tick = sync
     t0 = time.perf_counter()
+    ok = False
     try:
         report = run_kneel_hold(world, args.seconds, on_tick=on_tick)
+        ok = True
     finally:
         if recorder is not None:
             recorder.close()
         if viewer is not None:
             viewer.close()
+        if tmp_video is not None and video is not None:
+            finish_partial(tmp_video, video, ok)
     wall = time.perf_counter() - t0
     out = report.to_dict()
     out.update(

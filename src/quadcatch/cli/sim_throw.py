@@ -20,9 +20,13 @@ if "mujoco" not in sys.modules and not (
 ):
     os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering unless the user chose
 
+import contextlib
+
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.conventions import AIM_PRESETS, OBJECTS
 from quadcatch.errors import InputError
+from quadcatch.fileio import atomic_path
 
 
 def add_parser(simsub: argparse._SubParsersAction) -> None:
@@ -40,34 +44,45 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
         default="center",
         help=f"aim preset ({', '.join(AIM_PRESETS)}) or 'x,y,z' in C [m] (default center)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the throw and the sensor noise (0)")
+    p.add_argument(
+        "--seed", type=_args.seed, default=0, help="seed of the throw and the sensor noise (0)"
+    )
     p.add_argument("--object", default="B", help=f"object {', '.join(sorted(OBJECTS))} (default B)")
     p.add_argument("--no-drag", action="store_true", help="switch air drag off")
     p.add_argument("--exact", action="store_true", help="no scatter, jitter or spin (on the aim)")
-    p.add_argument("--flight-time", type=float, default=None, help="mean flight time [s] (0.45)")
+    p.add_argument(
+        "--flight-time",
+        type=_args.real(0.0, 3.0, lo_open=True, unit="s"),
+        default=None,
+        help="mean flight time [s] (0.45; at most 3)",
+    )
     p.add_argument("--video", metavar="FILE", help="external-view MP4")
     p.add_argument("--onboard-video", metavar="FILE", help="onboard RGB | depth MP4")
-    p.add_argument("--resolution", default="640x480", help="onboard camera WxH (640x480)")
+    p.add_argument(
+        "--resolution",
+        type=_args.size_wh(max_px=1280),
+        default=(640, 480),
+        help="onboard camera WxH (640x480; at most 1280 px a side)",
+    )
     p.add_argument(
         "--shadows", action="store_true", help="render cast shadows (nicer videos, ≈ 4× slower)"
     )
     p.add_argument(
-        "--tilt", type=float, default=None, help="camera tilt θ below horizontal [deg] (10)"
+        "--tilt",
+        type=_args.real(-45.0, 60.0, unit="°"),
+        default=None,
+        help="camera tilt θ below horizontal [deg] (10; −45 … 60)",
     )
     p.add_argument("--csv", metavar="FILE", help="write the true track t,x,y,z in C")
-    p.add_argument("--after", type=float, default=0.5, help="simulate this long after arrival [s]")
+    p.add_argument(
+        "--after",
+        type=_args.real(0.0, 10.0, unit="s"),
+        default=0.5,
+        help="simulate this long after arrival [s] (0.5; at most 10)",
+    )
+    _args.add_force(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run)
-
-
-def _resolution(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise InputError(f"--resolution must look like 640x480, got {text!r}") from None
-    if w <= 0 or h <= 0 or w > 1280 or h > 720:
-        raise InputError(f"--resolution must be within 1x1 … 1280x720, got {text!r}")
-    return w, h
 
 
 def run(args: argparse.Namespace) -> int:
@@ -82,27 +97,34 @@ def run(args: argparse.Namespace) -> int:
         )
     tc = ThrowConfig(object=args.object, drag=not args.no_drag)
     if args.flight_time is not None:
-        if not args.flight_time > 0:
-            raise InputError(f"--flight-time must be > 0 s, got {args.flight_time}")
         half = min(tc.flight_time_half_width_s, 0.5 * args.flight_time)
         tc = dataclasses.replace(tc, flight_time_s=args.flight_time, flight_time_half_width_s=half)
     if args.exact:
         tc = tc.exact()
-    w, h = _resolution(args.resolution)
+    csv = _args.output_file(args, "csv", _args.CSV)
+    _args.output_file(args, "video", _args.VIDEO)
+    _args.output_file(args, "onboard_video", _args.VIDEO)
+    w, h = args.resolution
     tilt = {} if args.tilt is None else {"tilt_deg": args.tilt}
-    cfg = ThrowRunConfig(
-        throw=tc,
-        aim=args.aim,
-        seed=args.seed,
-        camera=CameraConfig(width=w, height=h, **tilt),
-        after_arrival_s=args.after,
-        scene=SceneConfig(shadows=args.shadows),
-        external_video=args.video,
-        onboard_video=args.onboard_video,
-    )
-    result = run_throw(cfg)
-    if args.csv:
-        write_track_csv(args.csv, result.track)
+    with contextlib.ExitStack() as stack:
+        video, onboard = (
+            None if v is None else str(stack.enter_context(atomic_path(v)))
+            for v in (args.video, args.onboard_video)
+        )
+        cfg = ThrowRunConfig(
+            throw=tc,
+            aim=args.aim,
+            seed=args.seed,
+            camera=CameraConfig(width=w, height=h, **tilt),
+            after_arrival_s=args.after,
+            scene=SceneConfig(shadows=args.shadows),
+            external_video=video,
+            onboard_video=onboard,
+        )
+        result = run_throw(cfg)
+        if csv is not None:
+            with atomic_path(csv) as tmp:
+                write_track_csv(tmp, result.track)
     out = result.to_dict()
     out["seed"] = args.seed
     out["csv"] = args.csv

@@ -19,8 +19,10 @@ if "mujoco" not in sys.modules and not (
 ):
     os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering unless the user chose
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.errors import InputError
+from quadcatch.fileio import finish_partial, partial_name
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -35,13 +37,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--optimize", action="store_true", help="solve the trajectory first (IPOPT)")
     p.add_argument("--save", metavar="PATH", help="with --optimize: write the artifact here")
     p.add_argument("--artifact", metavar="PATH", help="track this artifact (.npz) instead")
-    p.add_argument("--mu", type=float, default=None, help="with --optimize: friction-cone μ")
+    p.add_argument(
+        "--mu",
+        type=_args.real(0.05, 2.0),
+        default=None,
+        help="with --optimize: friction-cone μ (0.05 … 2)",
+    )
     p.add_argument("--pd-only", action="store_true", help="track without feed-forward torques")
-    p.add_argument("--hold-s", type=float, default=10.0, help="how long to hold [s] (10)")
-    p.add_argument("--seed", type=int, default=0, help="world seed (0)")
+    p.add_argument(
+        "--hold-s",
+        type=_args.real(0.0, 600.0, unit="s"),
+        default=10.0,
+        help="how long to hold [s] (10; at most 600)",
+    )
+    p.add_argument("--seed", type=_args.seed, default=0, help="world seed (0)")
     p.add_argument("--video", metavar="FILE", help="write an external-view MP4 (headless)")
     p.add_argument("--plot", metavar="FILE", help="plot the planned trajectory (PNG/PDF/SVG)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _args.add_force(p)
     p.set_defaults(func=run)
 
 
@@ -51,14 +64,16 @@ def run(args: argparse.Namespace) -> int:
     from quadcatch.standup.optimize import StandupOptConfig
     from quadcatch.standup.tracking import TrackingConfig
 
-    if not (0 <= args.hold_s <= 3600):
-        raise InputError(f"--hold-s must be in [0, 3600], got {args.hold_s}")
     if args.save and not args.optimize:
         raise InputError("--save needs --optimize (it writes the newly solved trajectory)")
     if args.optimize and args.artifact:
         raise InputError("choose one of --optimize and --artifact")
-    if args.video and not args.video.lower().endswith(".mp4"):
-        raise InputError(f"--video must name an .mp4 file, got {args.video}")
+    video = _args.output_file(args, "video", _args.VIDEO)
+    _args.output_file(args, "plot", _args.PLOT)
+    _args.output_file(args, "save", _args.NPZ)
+    _args.input_file(args.artifact, option="--artifact", what="stand-up artifact (.npz)")
+    if args.artifact is not None and Path(args.artifact).suffix.lower() != ".npz":
+        raise InputError(f"--artifact {args.artifact}: a stand-up artifact is an .npz file")
     out: dict[str, object] = {}
     if args.optimize:
         cfg = StandupOptConfig()
@@ -103,12 +118,16 @@ def run(args: argparse.Namespace) -> int:
             azimuth_deg=100.0,
             elevation_deg=-10.0,
         )
-        recorder = VideoRecorder(world.model, args.video, view)
+        recorder = VideoRecorder(world.model, str(partial_name(args.video)), view)
+    ok = False
     try:
         res = run_standup(run_cfg, interpolate(traj), seed=args.seed, world=world, on_tick=recorder)
+        ok = True
     finally:
         if recorder is not None:
             recorder.close()
+        if video is not None:
+            finish_partial(partial_name(video), video, ok)
     if recorder is not None:
         log(f"video written: {args.video}")
         out["video"] = args.video

@@ -4,12 +4,15 @@ success against it (the seed paper's way of finding t_thresh, Sec. III-D2 / IV).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 from pathlib import Path
 from typing import Any
 
+from quadcatch.cli import _args
 from quadcatch.cli._common import dumps, log, print_json
 from quadcatch.cli._episode_options import add_episode_options, episode_settings
+from quadcatch.fileio import atomic_path, atomic_write_text, folder_lock
 
 #: the shared episode options of ``tune t-thresh`` (cli/_episode_options.py)
 SWEEP_FLAGS = ("--method", "--perception", "--aim", "--gmm", "--controller")
@@ -31,13 +34,19 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="0.05:0.15:0.01",
         help="thresholds [s]: start:stop:step or a comma list (default %(default)s)",
     )
-    p.add_argument("--throws", type=int, default=10, help="throws per object and threshold")
+    p.add_argument(
+        "--throws",
+        type=_args.integer(1, 10_000),
+        default=10,
+        help="throws per object and threshold",
+    )
     p.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
     add_episode_options(p, *SWEEP_FLAGS, method="min-distance")
-    p.add_argument("--seed", type=int, default=0, help="sweep seed")
+    p.add_argument("--seed", type=_args.seed, default=0, help="sweep seed")
     p.add_argument("--out", type=Path, help="write the sweep as JSON here")
     p.add_argument("--plot", type=Path, help="write the success-vs-t_thresh plot here (PNG)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _args.add_force(p)
     p.set_defaults(func=_t_thresh)
     s = tsub.add_parser(
         "strategy",
@@ -47,47 +56,50 @@ def register(sub: argparse._SubParsersAction) -> None:
         "throws of A, B, C on the contact ensemble, in two stages with pruning. Resumable "
         "(an SQLite study in --out); writes summary.json there. Needs the [tune] extra.",
     )
-    s.add_argument("--trials", type=int, default=60, help="trials in all (default %(default)s)")
-    s.add_argument("--throws", type=int, default=20,
+    s.add_argument("--trials", type=_args.integer(1, 10_000), default=60,
+                   help="trials in all (default %(default)s)")  # fmt: skip
+    s.add_argument("--throws", type=_args.integer(2, 10_000), default=20,
                    help="throws per object and trial, even (default %(default)s)")  # fmt: skip
-    s.add_argument("--seed", type=int, default=1900, help="search seed (default %(default)s)")
+    s.add_argument("--seed", type=_args.seed, default=1900,
+                   help="search seed (default %(default)s)")  # fmt: skip
     s.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
     add_episode_options(s, "--method", "--perception")
-    s.add_argument("--workers", type=int, default=2, help="processes (default %(default)s)")
+    s.add_argument("--workers", type=_args.workers, default=2,
+                   help="processes (default %(default)s)")  # fmt: skip
     s.add_argument("--out", type=Path, required=True, help="folder for study.db, summary.json")
     s.add_argument("--json", action="store_true", help="print the summary as JSON")
     s.set_defaults(func=_strategy)
 
 
 def _t_thresh(args: argparse.Namespace) -> int:
-    from quadcatch.errors import InputError
     from quadcatch.experiments.tuning import parse_values, plot_sweep, sweep_t_thresh
 
-    if args.throws < 1:
-        raise InputError(f"--throws must be ≥ 1, got {args.throws}")
     values = parse_values(args.values)
     objects = [o.strip() for o in args.objects.split(",") if o.strip()]
+    out_json = _args.output_file(args, "out", _args.JSON)
+    plot = _args.output_file(args, "plot", _args.PNG)
     episode: dict[str, Any] = episode_settings(args, *SWEEP_FLAGS)
 
     def progress(done: int, total: int) -> None:
         if done % 10 == 0 or done == total:
             log(f"tune t-thresh: {done}/{total} episodes")
 
-    res = sweep_t_thresh(
-        values,
-        throws_per_object=args.throws,
-        seed=args.seed,
-        objects=objects,
-        episode=episode,
-        progress=progress,
-    )
-    out = res.to_dict()
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(json.loads(dumps(out)), indent=1) + "\n", encoding="utf-8")
-    if args.plot is not None:
-        args.plot.parent.mkdir(parents=True, exist_ok=True)
-        plot_sweep(res, str(args.plot))
+    lock = folder_lock(out_json.parent, what="tune") if out_json else contextlib.nullcontext()
+    with lock:
+        res = sweep_t_thresh(
+            values,
+            throws_per_object=args.throws,
+            seed=args.seed,
+            objects=objects,
+            episode=episode,
+            progress=progress,
+        )
+        out = res.to_dict()
+        if out_json is not None:
+            atomic_write_text(out_json, json.dumps(json.loads(dumps(out)), indent=1) + "\n")
+        if plot is not None:
+            with atomic_path(plot) as tmp:
+                plot_sweep(res, str(tmp))
     if args.json:
         print_json(out)
     else:
@@ -112,11 +124,14 @@ def _strategy(args: argparse.Namespace) -> int:
         trials=args.trials, throws_per_object=args.throws, seed=args.seed, objects=objects,
         episode={"method": args.method, "perception": args.perception}, workers=args.workers,
     )  # fmt: skip
-    if args.out.exists() and not args.out.is_dir():
-        raise InputError(f"--out {args.out} exists and is not a folder")
-    study = ss.search(cfg, args.out / "study.db", progress=log)
-    summary = ss.summarize(study, cfg)
-    ss.write_summary(summary, args.out / "summary.json")
+    from quadcatch.fileio import check_output_dir
+
+    resumable = (args.out / "study.db").is_file()
+    check_output_dir(args.out, option="--out", force=False, reusable=resumable)
+    with folder_lock(args.out, what="strategy search"):
+        study = ss.search(cfg, args.out / "study.db", progress=log)
+        summary = ss.summarize(study, cfg)
+        ss.write_summary(summary, args.out / "summary.json")
     if args.json:
         print_json(summary)
     else:

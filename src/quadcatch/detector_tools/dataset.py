@@ -40,6 +40,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import shutil
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -51,6 +53,7 @@ import numpy as np
 from quadcatch.config import require
 from quadcatch.conventions import OBJECTS, TEST_OBJECT, TRAINING_OBJECTS
 from quadcatch.errors import ConfigError, DataError, InputError
+from quadcatch.fileio import LOCK_NAME, folder_lock
 from quadcatch.perception.detector import resize_bilinear
 
 SPLITS: Final[tuple[str, ...]] = ("train", "val", "test")
@@ -115,7 +118,14 @@ class DatasetConfig:
     height: int = 480
 
     def __post_init__(self) -> None:
-        require(self.n_images >= 1, f"n_images must be ≥ 1, got {self.n_images}")
+        require(
+            1 <= self.n_images <= 1_000_000, f"n_images must be 1 … 1 000 000, got {self.n_images}"
+        )
+        require(isinstance(self.seed, int) and self.seed >= 0, f"seed must be ≥ 0, got {self.seed}")
+        require(
+            32 <= self.width <= 1920 and 32 <= self.height <= 1080,
+            f"the frame size must be within 32x32 … 1920x1080, got {self.width}x{self.height}",
+        )
         for name in ("objects", "test_objects"):
             objs = getattr(self, name)
             require(len(objs) > 0, f"{name} must name at least one object")
@@ -127,8 +137,8 @@ class DatasetConfig:
         leak = set(self.objects) & set(self.test_objects)
         require(not leak, f"objects {sorted(leak)} are in both training and test; keep D for test")
         require(
-            self.imgsz >= 32 and self.imgsz % 32 == 0,
-            f"imgsz must be a multiple of 32, got {self.imgsz}",
+            32 <= self.imgsz <= 1920 and self.imgsz % 32 == 0,
+            f"imgsz must be a multiple of 32 in 32 … 1920, got {self.imgsz}",
         )
         fr = self.split_fractions
         require(
@@ -145,7 +155,7 @@ class DatasetConfig:
             "blur_fraction",
         ):
             v = getattr(self, name)
-            require(0.0 <= v <= 1.0, f"{name} must be in [0, 1], got {v}")
+            require(0.0 <= v <= 1.0, f"{name} must be in [0, 1], got {v}")  # (NaN fails too)
         require(self.empty_fraction < 1.0, "empty_fraction must leave room for the object")
         if self.backgrounds is not None:
             from quadcatch.detector_tools.render import (
@@ -453,9 +463,36 @@ def make_dataset(
     Returns:
         the summary written to ``dataset.json`` (counts per split and kind, seconds).
 
+    The images are rendered into a temporary sibling folder (``.NAME.partial``, under the
+    folder's lock) that becomes ``out_dir`` only when the dataset is complete: an interrupted
+    run leaves no half-written dataset behind, and its re-run starts over.
+
     Raises:
-        InputError: ``out_dir`` exists and is not empty.
+        InputError: ``out_dir`` exists and is not empty, or another run is writing it.
     """
+    final = Path(out_dir)
+    if final.exists() and (not final.is_dir() or any(final.iterdir())):
+        raise InputError(f"{final} exists and is not empty (or not a folder); choose a new --out")
+    tmp = final.with_name(f".{final.name}.partial")
+    with folder_lock(tmp, what="dataset make"):
+        for child in tmp.iterdir():  # an interrupted run's images: start over
+            if child.name != LOCK_NAME:
+                shutil.rmtree(child) if child.is_dir() else child.unlink()
+        _render_dataset(cfg, tmp, progress)
+        (tmp / LOCK_NAME).unlink()
+        if final.exists():
+            final.rmdir()
+        os.replace(tmp, final)
+    write_data_yaml(final)  # its `path:` is absolute
+    summary = json.loads((final / "dataset.json").read_text())
+    summary["data_yaml"] = str((final / "data.yaml").resolve())
+    (final / "dataset.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary
+
+
+def _render_dataset(
+    cfg: DatasetConfig, out: Path, progress: Callable[[str, int, int], None] | None
+) -> dict[str, Any]:
     from quadcatch.detector_tools.render import (
         SCENE_BACKGROUND,
         RenderConfig,
@@ -464,9 +501,6 @@ def make_dataset(
         post_process,
     )
 
-    out = Path(out_dir)
-    if out.exists() and any(out.iterdir()):
-        raise InputError(f"{out} exists and is not empty; choose a new --out folder")
     for sub in ("images", "labels"):
         for split in SPLITS:
             (out / sub / split).mkdir(parents=True, exist_ok=True)

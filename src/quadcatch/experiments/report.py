@@ -36,6 +36,7 @@ from quadcatch.experiments.campaign import (
 )
 from quadcatch.experiments.stats import compare_rates
 from quadcatch.experiments.studies import ALL_STUDIES, Study, make_study
+from quadcatch.fileio import atomic_write_text, folder_lock
 
 #: the shipped demonstrations, beside the shipped reach GMM
 DEMOS_CSV_NAME = "demos.csv"
@@ -246,8 +247,18 @@ def reproduce(
     Returns:
         The :class:`ReproduceResult`.
     """
+    with folder_lock(out, what="reproduce run"):
+        return _reproduce(Path(out), cfg, progress, command, extra_figures)
+
+
+def _reproduce(
+    out: Path,
+    cfg: ReproduceConfig,
+    progress: bool,
+    command: str | None,
+    extra_figures: Callable[[Path, ReproduceConfig], list[tuple[str, Path, str]]] | None,
+) -> ReproduceResult:
     t0 = time.perf_counter()
-    out = Path(out)
     fig_dir = out / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
     studies = [
@@ -290,7 +301,7 @@ def reproduce(
         "manifest (configuration, seeds, model hashes) and per-throw JSON lines",
         "",
     ]
-    result.report_md.write_text("\n".join(header + sections))
+    atomic_write_text(result.report_md, "\n".join(header + sections))
     (out / "report.json").write_text(
         json.dumps(
             {

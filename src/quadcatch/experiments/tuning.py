@@ -139,19 +139,45 @@ def best_t_thresh(rows: Sequence[SweepRow]) -> float:
     return tied[(len(tied) - 1) // 2].t_thresh_s
 
 
+#: the most thresholds one sweep tries, and the range a closing threshold lives in [s]
+MAX_SWEEP_VALUES = 200
+T_THRESH_RANGE_S = (0.0, 1.0)
+
+
 def parse_values(text: str) -> list[float]:
-    """``"0.05:0.16:0.01"`` (start:stop:step, stop included) or ``"0.08,0.1,0.12"`` [s]."""
+    """``"0.05:0.16:0.01"`` (start:stop:step, stop included) or ``"0.08,0.1,0.12"`` [s]: finite,
+    in (0, 1] s (a throw's flight is ≈ 0.5 s), at most :data:`MAX_SWEEP_VALUES` of them.
+
+    Raises:
+        ConfigError: a malformed list or range, a value outside (0, 1] s, an empty sweep or one
+            of more than :data:`MAX_SWEEP_VALUES` values.
+    """
+    form = "t_thresh values must look like 0.05:0.16:0.01 or 0.08,0.1,0.12"
     try:
         if ":" in text:
             a, b, c = (float(x) for x in text.split(":"))
-            require(c > 0 and b >= a, "start:stop:step needs step > 0 and stop ≥ start")
+            require(
+                all(math.isfinite(v) for v in (a, b, c)) and c > 0 and b >= a,
+                f"{form}: start:stop:step needs finite numbers, step > 0 and stop ≥ start, got "
+                f"{text!r}",
+            )
             n = math.floor((b - a) / c + 1e-9) + 1
-            return [round(a + i * c, 6) for i in range(n)]
-        return [float(x) for x in text.split(",") if x.strip()]
+            require(
+                n <= MAX_SWEEP_VALUES,
+                f"{text!r} is {n} thresholds; a sweep tries at most {MAX_SWEEP_VALUES} — use a "
+                "larger step",
+            )
+            values = [round(a + i * c, 6) for i in range(n)]
+        else:
+            values = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise ConfigError(
-            f"t_thresh values must look like 0.05:0.16:0.01 or 0.08,0.1,0.12, got {text!r}"
-        ) from None
+        raise ConfigError(f"{form}, got {text!r}") from None
+    require(len(values) > 0, f"{form}; got no value in {text!r}")
+    require(len(values) <= MAX_SWEEP_VALUES, f"at most {MAX_SWEEP_VALUES} thresholds per sweep")
+    lo, hi = T_THRESH_RANGE_S
+    bad = [v for v in values if not (math.isfinite(v) and lo < v <= hi)]
+    require(not bad, f"t_thresh values must be in ({lo:g}, {hi:g}] s, got {bad[:3]}")
+    return values
 
 
 def plot_sweep(result: SweepResult, path: str, *, paper_s: float = 0.15) -> None:

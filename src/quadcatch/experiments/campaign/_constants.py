@@ -33,3 +33,6 @@ EpisodeFn = Callable[[Mapping[str, Any], int], Mapping[str, Any]]
 
 
 _VECTOR = re.compile(r"^\s*[-+0-9.eE]+\s*,\s*[-+0-9.eE]+\s*,\s*[-+0-9.eE]+\s*$")
+
+#: the most throws per method one campaign runs (≈ 2 core-days of oracle episodes here)
+MAX_THROWS = 100_000

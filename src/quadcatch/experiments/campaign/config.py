@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import inspect
 import json
 import math
 from collections.abc import Mapping
@@ -16,7 +17,12 @@ from quadcatch import jsonio
 from quadcatch.config import require
 from quadcatch.conventions import AIM_PRESETS, OBJECTS, PERCEPTION_MODES
 from quadcatch.errors import ConfigError
-from quadcatch.experiments.campaign._constants import _VECTOR, BUILTIN_METHODS, DEFAULT_EPISODE_FN
+from quadcatch.experiments.campaign._constants import (
+    _VECTOR,
+    BUILTIN_METHODS,
+    DEFAULT_EPISODE_FN,
+    MAX_THROWS,
+)
 from quadcatch.registry import is_import_path, load_user_class
 from quadcatch.seeds import campaign_throw_seed
 
@@ -33,21 +39,38 @@ def load_object(path: str, *, what: str = "object") -> Any:
     return load_user_class(path, what)
 
 
-def _check_method(name: str) -> None:
+def _check_method(name: str, simulated: bool) -> None:
+    """A built-in method or a user class by import path; for the simulated episode (the default
+    episode function) the class is built once and must have ``.select(prediction, t_now_s)``."""
     if name in BUILTIN_METHODS:
         return
     if is_import_path(name):
-        obj = load_object(name, what="method")
-        require(
-            callable(obj),
-            f"method {name!r} is not a class or callable; it must build an object with "
-            ".select(prediction, t_now_s) -> CatchTarget",
-        )
+        if simulated:
+            from quadcatch.catching.selection import SELECTORS
+
+            SELECTORS.create(name)
+        else:
+            require(
+                callable(load_object(name, what="method")),
+                f"method {name!r} is not a class or callable",
+            )
         return
     raise ConfigError(
         f"unknown method {name!r}; choose from {', '.join(BUILTIN_METHODS)} or give a user "
         "class by import path like mypkg.module:MyMethod"
     )
+
+
+def _check_episode_fn(path: str) -> None:
+    fn = load_object(path, what="episode_fn")
+    try:
+        inspect.signature(fn).bind(None, 0)
+    except TypeError:
+        raise ConfigError(
+            f"episode_fn {path!r} must take (config, seed) and return the throw's record dict"
+        ) from None
+    except ValueError:  # no signature to inspect (a builtin): the first call decides
+        pass
 
 
 def _check_aim(aim: str) -> None:
@@ -102,11 +125,16 @@ class CampaignConfig:
             f"methods must not repeat, got {', '.join(self.methods)}",
         )
         for m in self.methods:
-            _check_method(m)
+            _check_method(m, simulated=self.episode_fn == DEFAULT_EPISODE_FN)
         _check_aim(self.aim)
         require(
             isinstance(self.throws, int) and not isinstance(self.throws, bool) and self.throws >= 1,
             f"throws must be an integer ≥ 1, got {self.throws!r}",
+        )
+        require(
+            self.throws <= MAX_THROWS,
+            f"throws must be ≤ {MAX_THROWS} per method (split a bigger study into campaigns), "
+            f"got {self.throws}",
         )
         require(
             isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0,
@@ -132,6 +160,8 @@ class CampaignConfig:
             is_import_path(self.episode_fn),
             f"episode_fn {self.episode_fn!r} is not an import path like mypkg.module:function",
         )
+        if self.episode_fn != DEFAULT_EPISODE_FN:
+            _check_episode_fn(self.episode_fn)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form written to the manifest (and hashed into the campaign id), with the

@@ -4,14 +4,13 @@ of every model file) and the folder lock: what makes a resume safe."""
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import hashlib
 import importlib
 import json
 import os
 import platform
 import subprocess
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -19,14 +18,14 @@ from typing import Any
 import numpy as np
 
 from quadcatch import __version__, jsonio
-from quadcatch.errors import ConfigError, DataError, InputError
+from quadcatch.errors import ConfigError, DataError
 from quadcatch.experiments.campaign._constants import (
-    LOCK_NAME,
     MANIFEST_NAME,
     MANIFEST_SCHEMA,
     RESULTS_NAME,
 )
 from quadcatch.experiments.campaign.config import CampaignConfig, _canonical_json, throw_seeds
+from quadcatch.fileio import folder_lock
 
 # --- model files ------------------------------------------------------------------------------
 _MODEL_DIRS = ("perception/models", "catching/assets", "standup/assets")
@@ -172,16 +171,5 @@ def _check_manifest(out: Path, config: CampaignConfig) -> dict[str, Any] | None:
     return manifest
 
 
-@contextlib.contextmanager
-def _locked(out: Path) -> Iterator[None]:
-    fd = os.open(out / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise InputError(
-                f"another campaign is writing to {out}; wait for it or choose another --out"
-            ) from None
-        yield
-    finally:
-        os.close(fd)
+def _locked(out: Path) -> contextlib.AbstractContextManager[None]:
+    return folder_lock(out, what="campaign")

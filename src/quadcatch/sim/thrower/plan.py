@@ -178,6 +178,21 @@ class ThrowPlan:
         return out
 
 
+#: an explicit aim further than this from C's origin (the catch frame, between the front feet)
+#: is no throw at the robot: its front feet reach ≈ 0.2 m
+MAX_AIM_DISTANCE_M = 1.0
+
+
+def _near_robot(p: np.ndarray, aim: object) -> np.ndarray:
+    d = float(np.linalg.norm(p))
+    if d > MAX_AIM_DISTANCE_M:
+        raise ConfigError(
+            f"an explicit aim must lie within {MAX_AIM_DISTANCE_M:g} m of the catch frame's "
+            f"origin (the feet reach ≈ 0.2 m), got {aim!r} ({d:.2f} m away)"
+        )
+    return p
+
+
 def aim_point(
     workspace: WorkspaceLike, aim: str | Sequence[float] | np.ndarray
 ) -> tuple[str, np.ndarray]:
@@ -194,7 +209,7 @@ def aim_point(
         p = np.asarray(aim, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ConfigError(f"an explicit aim must be 3 finite numbers in C, got {aim!r}")
-        return "explicit", p
+        return "explicit", _near_robot(p, aim)
     if "," in aim:
         parts = aim.split(",")
         try:
@@ -203,7 +218,7 @@ def aim_point(
             p = np.zeros(0)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ConfigError(f"an explicit aim must be 'x,y,z' (metres in C), got {aim!r}")
-        return "explicit", p
+        return "explicit", _near_robot(p, aim)
     if aim not in AIM_PRESETS:
         raise ConfigError(
             f"unknown aim preset {aim!r}; choose one of {', '.join(AIM_PRESETS)} "

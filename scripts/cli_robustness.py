@@ -1,0 +1,733 @@
+"""Try quadcatch the way a new user would — malformed command lines and bad API calls — and
+count how each ends: clean, traceback, or silent/wrong/runaway.
+
+    python scripts/cli_robustness.py                 # this tree
+    python scripts/cli_robustness.py --src OTHER/src # another checkout (the tree before a change)
+    python scripts/cli_robustness.py --json --only catch,predict
+
+A case is *clean* when it ends as it should: a user mistake exits 2 with a short message on
+stderr that names the offending option or file and no traceback; a valid input exits 0. It is a
+*traceback* when a Python traceback reaches stderr or a user mistake exits 1 ("internal error").
+It is *silent/wrong* when a mistake is accepted (exit 0), an existing file is overwritten without
+``--force``, a file outside the case's folder is touched, or the command runs away (more than
+the time limit or the memory cap). API cases call a public function with a bad value and expect a
+:class:`quadcatch.errors.QuadcatchError` naming it; any other exception is a traceback, none is
+silent/wrong.
+
+Each case runs in its own temporary folder (``$T``), in a fresh interpreter, with a memory cap.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import resource
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+TIME_LIMIT_S = 40.0
+MEMORY_CAP_B = 4 * 1024**3
+
+
+@dataclass(frozen=True)
+class Case:
+    id: str
+    argv: tuple[str, ...]  # a command line (after ``quadcatch``), or ("@api", python code)
+    expect: str = "error"  # "error" (exit 2 naming `names`) or "ok" (exit 0)
+    names: str = ""  # a word the error message must contain (option or file), "" = the last --flag
+    keep: str = ""  # a file in $T that must not change (an existing user file)
+
+
+def _c(id: str, cmd: str, expect: str = "error", names: str = "", keep: str = "") -> Case:
+    return Case(id, tuple(cmd.split()), expect, names, keep)
+
+
+def _api(id: str, code: str, names: str = "") -> Case:
+    return Case(id, ("@api", code), "error", names)
+
+
+# $T: the case's folder; $RO: a folder nobody may write to; files made in every $T:
+#   track.csv (a good track), bom.csv, binary.bin, empty.txt, exists.txt ("keep me"), dir/,
+#   nolabel/ (a dataset whose label is missing), mm_demos.csv (positions in mm), log_noresult.jsonl
+CASES: list[Case] = [
+    # --- catch -------------------------------------------------------------------------------
+    _c("catch-latency-inf", "catch --latency inf"),
+    _c("catch-latency-nan", "catch --latency nan"),
+    _c("catch-latency-neg", "catch --latency -0.1"),
+    _c("catch-latency-huge", "catch --latency 10"),
+    _c("catch-processing-neg", "catch --processing -1"),
+    _c("catch-processing-inf", "catch --processing inf"),
+    _c("catch-seed-neg", "catch --seed=-3"),
+    _c("catch-seed-text", "catch --seed abc"),
+    _c("catch-method-os-system", "catch --method os:system", names="os:system"),
+    _c("catch-method-unknown", "catch --method nosuch", names="nosuch"),
+    _c("catch-method-nomodule", "catch --method nosuch.mod:Foo", names="nosuch.mod"),
+    _c("catch-predictor-os", "catch --predictor os:getcwd", names="os:getcwd"),
+    _c("catch-controller-os", "catch --controller os:system", names="os:system"),
+    _c("catch-controller-unknown", "catch --controller nosuch", names="nosuch"),
+    _c("catch-tthresh-neg", "catch --t-thresh -1"),
+    _c("catch-tthresh-nan", "catch --t-thresh nan"),
+    _c("catch-tthresh-text", "catch --t-thresh abc"),
+    _c("catch-aim-short", "catch --aim 1,2"),
+    _c("catch-aim-nan", "catch --aim 1,2,nan"),
+    _c("catch-aim-far", "catch --aim 100,0,0"),
+    _c("catch-object-E", "catch --object E"),
+    _c("catch-gmm-missing", "catch --gmm $T/missing.json", names="missing.json"),
+    _c("catch-gmm-binary", "catch --gmm $T/binary.bin", names="binary.bin"),
+    _c("catch-gmm-dir", "catch --gmm $T/dir", names="dir"),
+    _c("catch-log-ro", "catch --log $RO/x.jsonl", names="x.jsonl"),
+    _c("catch-log-exists", "catch --log $T/exists.txt", names="exists.txt", keep="exists.txt"),
+    _c("catch-log-dir", "catch --log $T/dir", names="dir"),
+    _c("catch-log-under-file", "catch --log $T/exists.txt/x.jsonl", names="exists.txt"),
+    _c("catch-video-avi", "catch --video $T/x.avi", names="x.avi"),
+    _c("catch-video-ro", "catch --video $RO/x.mp4", names="x.mp4"),
+    _c("catch-video-exists", "catch --video $T/exists.mp4", names="exists.mp4", keep="exists.mp4"),
+    _c("catch-log-new-parent", "catch --log $T/new/sub/x.jsonl --object A", expect="ok"),
+    _c("catch-ok", "catch --object A --json", expect="ok"),
+    # --- predict -----------------------------------------------------------------------------
+    _c("predict-missing", "predict --method plane $T/missing.csv", names="missing.csv"),
+    _c("predict-binary", "predict --method plane $T/binary.bin", names="binary.bin"),
+    _c("predict-empty", "predict --method plane $T/empty.txt", names="empty.txt"),
+    _c("predict-dir", "predict --method plane $T/dir", names="dir"),
+    _c("predict-bom", "predict --method plane $T/bom.csv", expect="ok"),
+    _c("predict-1e200-json", "predict --method plane --json $T/big.csv", expect="ok"),
+    _c("predict-1e308-first", "predict --method plane $T/first_huge.csv", names="first_huge.csv"),
+    _c("predict-plot-xyz", "predict --method plane --plot $T/p.xyz $T/track.csv", names="p.xyz"),
+    _c("predict-plot-ro", "predict --method plane --plot $RO/p.png $T/track.csv", names="p.png"),
+    _c("predict-plot-exists", "predict --method plane --plot $T/exists.png $T/track.csv",
+       names="exists.png", keep="exists.png"),
+    _c("predict-plot-dir", "predict --method plane --plot $T/dir $T/track.csv", names="dir"),
+    _c("predict-xoffset-nan", "predict --method plane --x-offset nan $T/track.csv"),
+    _c("predict-xoffset-far", "predict --method plane --x-offset 50 $T/track.csv"),
+    _c("predict-center-short", "predict --method min-distance --center 1,2 $T/track.csv"),
+    _c("predict-startspeed-neg", "predict --method plane --start-speed -1 $T/track.csv"),
+    _c("predict-gmm-mm", "predict --method gmm --gmm $T/mm_gmm.json $T/track.csv", names="mm_gmm"),
+    _c("predict-gmm-missing", "predict --method gmm --gmm $T/missing.json $T/track.csv",
+       names="missing.json"),
+    _c("predict-gmm-binary", "predict --method gmm --gmm $T/binary.bin $T/track.csv",
+       names="binary.bin"),
+    _c("predict-ok", "predict --method gmm --json $T/track.csv", expect="ok"),
+    # --- replay ------------------------------------------------------------------------------
+    _c("replay-missing", "replay $T/missing.jsonl", names="missing.jsonl"),
+    _c("replay-binary", "replay $T/binary.bin", names="binary.bin"),
+    _c("replay-empty", "replay $T/empty.txt", names="empty.txt"),
+    _c("replay-dir", "replay $T/dir", names="dir"),
+    _c("replay-noresult", "replay $T/log_noresult.jsonl", names="log_noresult"),
+    _c("replay-method-os", "replay --method os:system $T/log.jsonl", names="os:system"),
+    _c("replay-gmm-missing", "replay --gmm $T/missing.json $T/log.jsonl", names="missing.json"),
+    _c("replay-ok", "replay --json $T/log.jsonl", expect="ok"),
+    # --- detect ------------------------------------------------------------------------------
+    _c("detect-missing", "detect $T/missing.png", names="missing.png"),
+    _c("detect-binary", "detect $T/binary.bin", names="binary.bin"),
+    _c("detect-threads-huge", "detect --threads 100000 $T/img.png"),
+    _c("detect-threads-zero", "detect --threads 0 $T/img.png"),
+    _c("detect-threads-neg", "detect --threads -1 $T/img.png"),
+    _c("detect-conf-2", "detect --conf 2 $T/img.png"),
+    _c("detect-conf-nan", "detect --conf nan $T/img.png"),
+    _c("detect-model-missing", "detect --model $T/missing.onnx $T/img.png", names="missing.onnx"),
+    _c("detect-model-binary", "detect --model $T/binary.bin $T/img.png", names="binary.bin"),
+    _c("detect-ok", "detect --json $T/img.png", expect="ok"),
+    # --- campaign ----------------------------------------------------------------------------
+    _c("campaign-throws-zero", "campaign --throws 0 --out $T/c"),
+    _c("campaign-throws-neg", "campaign --throws -1 --out $T/c"),
+    _c("campaign-throws-huge", "campaign --throws 1000000000 --out $T/c"),
+    _c("campaign-workers-zero", "campaign --workers 0 --out $T/c"),
+    _c("campaign-workers-huge", "campaign --workers 1000 --out $T/c"),
+    _c("campaign-methods-empty", "campaign --methods , --out $T/c"),
+    _c("campaign-methods-os", "campaign --methods os:system --out $T/c", names="os:system"),
+    _c("campaign-object-E", "campaign --object E --out $T/c"),
+    _c("campaign-seed-neg", "campaign --seed=-1 --out $T/c"),
+    _c("campaign-aim-bad", "campaign --aim 1,x,3 --out $T/c"),
+    _c("campaign-config-binary", "campaign --config $T/binary.bin --out $T/c", names="binary.bin"),
+    _c("campaign-config-missing", "campaign --config $T/missing.toml --out $T/c",
+       names="missing.toml"),
+    _c("campaign-config-badtoml", "campaign --config $T/bad.toml --out $T/c", names="bad.toml"),
+    _c("campaign-out-file", "campaign --out $T/exists.txt", names="exists.txt", keep="exists.txt"),
+    _c("campaign-out-ro", "campaign --out $RO/c", names="$RO"),
+    _c("campaign-episodefn-os", "campaign --episode-fn os:system --out $T/c", names="os:system"),
+    _c("campaign-ok", "campaign --throws 1 --object A --methods plane --out $T/c --no-progress",
+       expect="ok"),
+    # --- reproduce ---------------------------------------------------------------------------
+    _c("reproduce-out-file", "reproduce --out $T/exists.txt", names="exists.txt",
+       keep="exists.txt"),
+    _c("reproduce-out-ro", "reproduce --out $RO/r", names="$RO"),
+    _c("reproduce-studies-bogus", "reproduce --studies bogus --out $T/r", names="bogus"),
+    _c("reproduce-throws-zero", "reproduce --throws 0 --out $T/r"),
+    _c("reproduce-workers-zero", "reproduce --workers 0 --out $T/r"),
+    _c("reproduce-methods-os", "reproduce --methods os:system --out $T/r", names="os:system"),
+    _c("reproduce-seed-neg", "reproduce --seed=-1 --out $T/r"),
+    # --- demo --------------------------------------------------------------------------------
+    _c("demo-out-file", "demo --out $T/exists.txt", names="exists.txt", keep="exists.txt"),
+    _c("demo-out-ro", "demo --out $RO/d", names="$RO"),
+    _c("demo-viewsize-huge", "demo --view-size 99999x99999 --out $T/d"),
+    _c("demo-viewsize-text", "demo --view-size abc --out $T/d"),
+    _c("demo-viewsize-zero", "demo --view-size 0x0 --out $T/d"),
+    _c("demo-seed-neg", "demo --seed=-3 --out $T/d"),
+    _c("demo-object-E", "demo --object E --out $T/d"),
+    _c("demo-aim-bad", "demo --aim a,b,c --out $T/d"),
+    # --- standup -----------------------------------------------------------------------------
+    _c("standup-video-ro", "standup --video $RO/s.mp4", names="s.mp4"),
+    _c("standup-video-avi", "standup --video $T/s.avi", names="s.avi"),
+    _c("standup-video-exists", "standup --video $T/exists.mp4", names="exists.mp4",
+       keep="exists.mp4"),
+    _c("standup-plot-xyz", "standup --plot $T/p.xyz", names="p.xyz"),
+    _c("standup-artifact-missing", "standup --artifact $T/missing.npz", names="missing.npz"),
+    _c("standup-artifact-binary", "standup --artifact $T/binary.bin", names="binary.bin"),
+    _c("standup-mu-neg", "standup --optimize --mu -1"),
+    _c("standup-mu-nan", "standup --optimize --mu nan"),
+    _c("standup-hold-neg", "standup --hold-s -1"),
+    _c("standup-hold-inf", "standup --hold-s inf"),
+    _c("standup-hold-huge", "standup --hold-s 1e9"),
+    _c("standup-seed-neg", "standup --seed=-1"),
+    _c("standup-save-ro", "standup --optimize --save $RO/s.npz", names="s.npz"),
+    # --- run ---------------------------------------------------------------------------------
+    _c("run-torque-nan", "run --camera sim --robot none --torque-fraction nan"),
+    _c("run-torque-2", "run --camera sim --robot none --torque-fraction 2"),
+    _c("run-torque-zero", "run --camera sim --robot none --torque-fraction 0"),
+    _c("run-power-11", "run --camera sim --robot none --power-protect 11"),
+    _c("run-power-neg", "run --camera sim --robot none --power-protect -1"),
+    _c("run-duration-neg", "run --camera sim --robot none --duration -1"),
+    _c("run-duration-inf", "run --camera sim --robot none --duration inf"),
+    _c("run-width-zero", "run --camera sim --robot none --width 0"),
+    _c("run-width-text", "run --camera sim --robot none --width abc"),
+    _c("run-realsense-missing", "run --camera realsense --robot none --duration 1",
+       names="realsense"),
+    _c("run-go1-norisk", "run --camera realsense --robot go1", names="--i-understand-the-risks"),
+    _c("run-calibration-missing", "run --camera sim --robot none --calibration $T/missing.json", names="missing.json"),
+    _c("run-calibration-binary", "run --camera sim --robot none --calibration $T/binary.bin", names="binary.bin"),
+    _c("run-commandlog-ro", "run --camera sim --robot none --command-log $RO/c.jsonl", names="c.jsonl"),
+    _c("run-log-exists", "run --camera sim --robot none --log $T/exists.txt", names="exists.txt", keep="exists.txt"),
+    _c("run-go1ip-bad", "run --camera realsense --robot go1 --dry-run --go1-ip 999.1.1.1", names="999.1.1.1"),
+    _c("run-seed-neg", "run --camera sim --robot none --seed=-2"),
+    _c("run-processing-nan", "run --camera sim --robot none --processing nan"),
+    # --- tune --------------------------------------------------------------------------------
+    _c("tune-values-huge", "tune t-thresh --values 0.01:1000:0.0001"),
+    _c("tune-values-text", "tune t-thresh --values abc"),
+    _c("tune-values-empty", "tune t-thresh --values ,"),
+    _c("tune-values-neg", "tune t-thresh --values -1,0.1"),
+    _c("tune-throws-zero", "tune t-thresh --values 0.05 --throws 0"),
+    _c("tune-objects-D", "tune t-thresh --values 0.05 --objects D", names="D"),
+    _c("tune-objects-Z", "tune t-thresh --values 0.05 --objects Z", names="Z"),
+    _c("tune-out-ro", "tune t-thresh --values 0.05 --throws 1 --out $RO/t.json", names="t.json"),
+    _c("tune-out-exists", "tune t-thresh --values 0.05 --throws 1 --out $T/exists.txt",
+       names="exists.txt", keep="exists.txt"),
+    _c("tune-plot-xyz", "tune t-thresh --values 0.05 --throws 1 --plot $T/p.xyz", names="p.xyz"),
+    _c("tune-seed-neg", "tune t-thresh --values 0.05 --seed=-1"),
+    _c("tune-strategy-trials-zero", "tune strategy --trials 0 --out $T/s"),
+    _c("tune-strategy-throws-odd", "tune strategy --throws 3 --out $T/s"),
+    _c("tune-strategy-workers-huge", "tune strategy --workers 1000 --out $T/s"),
+    _c("tune-strategy-objects-D", "tune strategy --objects D --out $T/s", names="D"),
+    _c("tune-strategy-out-file", "tune strategy --out $T/exists.txt", names="exists.txt",
+       keep="exists.txt"),
+    _c("tune-strategy-out-ro", "tune strategy --out $RO/s", names="$RO"),
+    # --- dataset -----------------------------------------------------------------------------
+    _c("dataset-out-file", "dataset make --out $T/exists.txt", names="exists.txt",
+       keep="exists.txt"),
+    _c("dataset-out-nonempty", "dataset make --out $T/dir --n 10", names="dir"),
+    _c("dataset-out-ro", "dataset make --out $RO/ds --n 10", names="$RO"),
+    _c("dataset-n-zero", "dataset make --out $T/ds --n 0"),
+    _c("dataset-n-neg", "dataset make --out $T/ds --n -5"),
+    _c("dataset-n-huge", "dataset make --out $T/ds --n 1000000000"),
+    _c("dataset-seed-neg", "dataset make --out $T/ds --n 10 --seed=-3"),
+    _c("dataset-imgsz-zero", "dataset make --out $T/ds --n 10 --imgsz 0"),
+    _c("dataset-imgsz-huge", "dataset make --out $T/ds --n 10 --imgsz 100000"),
+    _c("dataset-framesize-text", "dataset make --out $T/ds --n 10 --frame-size abc"),
+    _c("dataset-split-bad", "dataset make --out $T/ds --n 10 --split-fractions 0.5,0.7,0.1"),
+    _c("dataset-bg-bogus", "dataset make --out $T/ds --n 10 --backgrounds bogus"),
+    _c("dataset-scene-2", "dataset make --out $T/ds --n 10 --scene-fraction 2"),
+    _c("dataset-empty-nan", "dataset make --out $T/ds --n 10 --empty-fraction nan"),
+    _c("dataset-camo-2", "dataset make --out $T/ds --n 10 --object-camouflage 2"),
+    _c("dataset-movingempty-neg", "dataset make --out $T/ds --n 10 --moving-empty -1"),
+    # --- demos -------------------------------------------------------------------------------
+    _c("demos-n-zero", "demos collect --n 0 --out $T/d.csv"),
+    _c("demos-maxattempts-zero", "demos collect --n 2 --max-attempts 0 --out $T/d.csv"),
+    _c("demos-seed-neg", "demos collect --n 2 --seed=-3 --out $T/d.csv"),
+    _c("demos-out-exists", "demos collect --n 1 --max-attempts 1 --out $T/exists.txt",
+       names="exists.txt", keep="exists.txt"),
+    _c("demos-out-ro", "demos collect --n 1 --out $RO/d.csv", names="d.csv"),
+    _c("demos-objects-D", "demos collect --n 1 --objects D --out $T/d.csv", names="D"),
+    _c("demos-tthresh-text", "demos collect --n 1 --t-thresh abc --out $T/d.csv"),
+    _c("demos-preference-bogus", "demos collect --n 1 --preference bogus --out $T/d.csv"),
+    _c("demos-fit-missing", "demos fit --csv $T/missing.csv --out $T/g.json", names="missing.csv"),
+    _c("demos-fit-binary", "demos fit --csv $T/binary.bin --out $T/g.json", names="binary.bin"),
+    _c("demos-fit-badrow", "demos fit --csv $T/bad_demos.csv --out $T/g.json",
+       names="bad_demos.csv"),
+    _c("demos-fit-mm", "demos fit --csv $T/mm_demos.csv --out $T/g.json", names="mm_demos.csv"),
+    _c("demos-fit-kmax-zero", "demos fit --csv $T/demos.csv --k-max 0 --out $T/g.json"),
+    _c("demos-fit-out-ro", "demos fit --csv $T/demos.csv --out $RO/g.json", names="g.json"),
+    _c("demos-fit-out-exists", "demos fit --csv $T/demos.csv --out $T/exists.txt",
+       names="exists.txt", keep="exists.txt"),
+    _c("demos-fit-plot-xyz", "demos fit --csv $T/demos.csv --out $T/g.json --plot $T/p.xyz",
+       names="p.xyz"),
+    _c("demos-fit-seed-neg", "demos fit --csv $T/demos.csv --out $T/g.json --seed=-1"),
+    _c("demos-fit-ok", "demos fit --csv $T/demos.csv --out $T/g.json --json", expect="ok"),
+    # --- detector ----------------------------------------------------------------------------
+    _c("deteval-data-missing", "detector eval --data $T/missing", names="missing"),
+    _c("deteval-nolabel", "detector eval --data $T/nolabel", names="nolabel"),
+    _c("deteval-inputhw-text", "detector eval --data $T/nolabel --input-hw abc"),
+    _c("deteval-inputhw-zero", "detector eval --data $T/nolabel --input-hw 0x0"),
+    _c("deteval-threads-huge", "detector eval --data $T/nolabel --threads 100000"),
+    _c("deteval-conf-2", "detector eval --data $T/nolabel --conf 2"),
+    _c("deteval-split-bogus", "detector eval --data $T/nolabel --split bogus"),
+    _c("deteval-seed-neg", "detector eval --data $T/nolabel --seed=-1"),
+    _c("dettrain-epochs-zero", "detector train --data $T/nolabel --epochs 0"),
+    _c("dettrain-batch-zero", "detector train --data $T/nolabel --batch 0"),
+    _c("dettrain-lr-nan", "detector train --data $T/nolabel --lr0 nan"),
+    _c("dettrain-threads-huge", "detector train --data $T/nolabel --threads 100000"),
+    _c("dettrain-data-missing", "detector train --data $T/missing", names="missing"),
+    # --- sim ---------------------------------------------------------------------------------
+    _c("throw-flight-huge", "sim throw --flight-time 100"),
+    _c("throw-flight-zero", "sim throw --flight-time 0"),
+    _c("throw-flight-nan", "sim throw --flight-time nan"),
+    _c("throw-after-neg", "sim throw --after -1"),
+    _c("throw-after-huge", "sim throw --after 1e9"),
+    _c("throw-resolution-text", "sim throw --resolution abc --video $T/v.mp4"),
+    _c("throw-resolution-huge", "sim throw --resolution 99999x99999 --video $T/v.mp4"),
+    _c("throw-tilt-100", "sim throw --tilt 100"),
+    _c("throw-csv-ro", "sim throw --csv $RO/t.csv", names="t.csv"),
+    _c("throw-csv-exists", "sim throw --csv $T/exists.txt", names="exists.txt", keep="exists.txt"),
+    _c("throw-video-avi", "sim throw --video $T/v.avi", names="v.avi"),
+    _c("throw-seed-neg", "sim throw --seed=-3"),
+    _c("throw-object-E", "sim throw --object E"),
+    _c("throw-aim-bad", "sim throw --aim 1,2"),
+    _c("throw-ok", "sim throw --json --csv $T/new.csv", expect="ok"),
+    _c("hold-seconds-neg", "sim hold --seconds -1"),
+    _c("hold-seconds-inf", "sim hold --seconds inf"),
+    _c("hold-seconds-huge", "sim hold --seconds 1e9"),
+    _c("hold-delay-huge", "sim hold --delay-ms 1e9"),
+    _c("hold-delay-neg", "sim hold --delay-ms -1"),
+    _c("hold-lag-neg", "sim hold --lag-ms -1"),
+    _c("hold-seed-neg", "sim hold --seed=-3"),
+    _c("hold-video-ro", "sim hold --video $RO/h.mp4", names="h.mp4"),
+    _c("hold-viewer-nodisplay", "sim hold --viewer", names="display"),
+    _c("hold-ok", "sim hold --seconds 0.2 --json", expect="ok"),
+    # --- the API -----------------------------------------------------------------------------
+    _api("api-pred-nan-time",
+         "from quadcatch.estimation.ballistic import make_predictor\n"
+         "p = make_predictor('paper')\n"
+         "for i in range(5): p.update(0.03 * i, [2 - 0.1 * i, 0, 0.5])\n"
+         "r = p.update(float('nan'), [1.0, 0, 0.5])\n"
+         "assert r is False and p.rejections[-1].reason\n"
+         "raise SystemExit(0)", names="ok"),
+    _api("api-pred-nonincreasing",
+         "from quadcatch.estimation.ballistic import make_predictor\n"
+         "p = make_predictor('paper')\n"
+         "for i in range(5): p.update(0.03 * i, [2 - 0.1 * i, 0, 0.5])\n"
+         "r = p.update(0.01, [1.5, 0, 0.5])\n"
+         "assert r is False and 'time' in p.rejections[-1].reason, p.rejections[-1:]\n"
+         "raise SystemExit(0)", names="ok"),
+    _api("api-pred-huge",
+         "from quadcatch.estimation.ballistic import make_predictor\n"
+         "p = make_predictor('paper')\n"
+         "p.update(0.0, [1e308, 0, 0.5])\n"
+         "for i in range(1, 5): p.update(0.03 * i, [2 - 0.1 * i, 0, 0.5])\n"
+         "import math\n"
+         "c = p.coefficients()\n"
+         "assert all(math.isfinite(v) for k in c for v in c[k]), c\n"
+         "raise SystemExit(0)", names="ok"),
+    _api("api-pred-shape",
+         "from quadcatch.estimation.ballistic import make_predictor\n"
+         "make_predictor('paper').update(0.0, [1, 2])", names="p_C_m"),
+    _api("api-pred-cov-bad",
+         "from quadcatch.estimation.ballistic import make_predictor\n"
+         "make_predictor('paper').update(0.0, [1, 2, 3], cov=[[1, 2], [3, 4]])", names="cov"),
+    _api("api-pred-kind",
+         "from quadcatch.estimation.ballistic import make_predictor\nmake_predictor('nosuch')",
+         names="nosuch"),
+    _api("api-pred-sigma-neg",
+         "from quadcatch.estimation.ballistic import PredictorConfig\n"
+         "PredictorConfig(measurement_sigma_m=-1)", names="measurement_sigma_m"),
+    _api("api-select-nan-t",
+         "from quadcatch.estimation.ballistic import make_predictor\n"
+         "from quadcatch.catching.selection import make_selector\n"
+         "p = make_predictor('paper')\n"
+         "for i in range(8): p.update(0.03 * i, [2 - 0.12 * i, 0, 0.5 - 0.01 * i])\n"
+         "s = make_selector('min-distance')\n"
+         "t = s.select(p, float('nan'))\n"
+         "assert not t, t\nraise SystemExit(0)", names="ok"),
+    _api("api-select-inf-t",
+         "from quadcatch.estimation.ballistic import make_predictor\n"
+         "from quadcatch.catching.selection import make_selector\n"
+         "p = make_predictor('paper')\n"
+         "for i in range(8): p.update(0.03 * i, [2 - 0.12 * i, 0, 0.5 - 0.01 * i])\n"
+         "t = make_selector('gmm').select(p, float('inf'))\n"
+         "assert not t, t\nraise SystemExit(0)", names="ok"),
+    _api("api-selector-unknown",
+         "from quadcatch.catching.selection import make_selector\nmake_selector('nosuch')",
+         names="nosuch"),
+    _api("api-selector-os",
+         "from quadcatch.catching.selection import make_selector\nmake_selector('os:system')",
+         names="os:system"),
+    _api("api-episode-latency-inf",
+         "from quadcatch.sim.episode import EpisodeConfig\n"
+         "EpisodeConfig(camera_latency_s=float('inf'))", names="camera_latency_s"),
+    _api("api-episode-object",
+         "from quadcatch.sim.episode import EpisodeConfig\nEpisodeConfig(object_name='E')",
+         names="E"),
+    _api("api-episode-seed-neg",
+         "from quadcatch.sim.episode import EpisodeConfig, run_episode\n"
+         "run_episode(EpisodeConfig(object_name='A'), -1)", names="seed"),
+    _api("api-gmm-mm",
+         "import sys\nfrom quadcatch.catching.reach_gmm import ReachGmm\n"
+         "ReachGmm.load(sys.argv[1] + '/mm_gmm.json')", names="mm_gmm"),
+    _api("api-demos-csv-bom",
+         "import sys\nfrom quadcatch.catching.demonstrations import read_csv\n"
+         "read_csv(sys.argv[1] + '/bom_demos.csv')\nraise SystemExit(0)", names="ok"),
+    _api("api-wilson-bad",
+         "from quadcatch.experiments.stats import wilson_interval\nwilson_interval(5, 3)",
+         names="3"),
+    _api("api-track-csv-bom",
+         "import sys\nfrom quadcatch.catching.track import read_track\n"
+         "read_track(sys.argv[1] + '/bom.csv')\nraise SystemExit(0)", names="ok"),
+]  # fmt: skip
+
+
+def _readonly_dir(tmp: Path) -> str:
+    """A folder this process cannot write to (root ignores file modes, so use sysfs there)."""
+    if os.geteuid() == 0:
+        return "/sys/kernel"
+    ro = tmp / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    return str(ro)
+
+
+def _fixtures(t: Path, shared: Path) -> None:
+    for name in os.listdir(shared):
+        src = shared / name
+        if src.is_dir():
+            shutil.copytree(src, t / name)
+        else:
+            shutil.copy2(src, t / name)
+
+
+def _make_shared(d: Path, py: str, env: dict[str, str]) -> None:
+    track = (REPO / "data" / "sample_track.csv").read_text()
+    (d / "track.csv").write_text(track)
+    (d / "bom.csv").write_text("\ufeff" + track, encoding="utf-8")
+    rows = [ln for ln in track.splitlines() if ln and not ln.startswith("#")]
+    header, body = rows[0], rows[1:]
+    k = len(body) // 2
+    t_mid = 0.5 * (float(body[k].split(",")[0]) + float(body[k + 1].split(",")[0]))
+    big = [header, *body[: k + 1], f"{t_mid:.6f},1e200,0,0.5", *body[k + 1 :]]
+    (d / "big.csv").write_text("\n".join(big) + "\n")
+    t0 = body[0].split(",")[0]
+    (d / "first_huge.csv").write_text("\n".join([header, f"{t0},1e308,0,0.5", *body[1:]]) + "\n")
+    (d / "binary.bin").write_bytes(bytes(range(256)) * 8)
+    (d / "empty.txt").write_text("")
+    (d / "exists.txt").write_text("keep me\n")
+    (d / "exists.png").write_text("keep me\n")
+    (d / "exists.mp4").write_text("keep me\n")
+    (d / "dir").mkdir()
+    (d / "dir" / "somefile").write_text("x")
+    (d / "bad.toml").write_text("[campaign\nthrows = = 3\n")
+    # a dataset folder with an image and no label
+    (d / "nolabel" / "images" / "test").mkdir(parents=True)
+    (d / "nolabel" / "labels" / "test").mkdir(parents=True)
+    (d / "nolabel" / "data.yaml").write_text(
+        "path: .\ntrain: images/train\nval: images/val\ntest: images/test\nnames: {0: box}\n"
+    )
+    code = (
+        "import sys, numpy as np\n"
+        "from pathlib import Path\n"
+        "from PIL import Image\n"
+        "d = Path(sys.argv[1])\n"
+        "Image.fromarray(np.zeros((120, 160, 3), np.uint8)).save(d / 'img.png')\n"
+        "Image.fromarray(np.zeros((120, 160, 3), np.uint8)).save(d / 'nolabel/images/test/a.png')\n"
+    )
+    subprocess.run([py, "-c", code, str(d)], env=env, check=False, capture_output=True)
+    _write_mm_gmm(d / "mm_gmm.json")
+    _write_demos(d)
+    # an episode log, and the same log without its result line
+    r = subprocess.run(
+        [py, "-m", "quadcatch.cli.main", "catch", "--object", "A", "--log", str(d / "log.jsonl")],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    if r.returncode != 0:
+        raise SystemExit(f"could not make the fixture log: {r.stderr[-2000:]}")
+    lines = (d / "log.jsonl").read_text().splitlines()
+    kept = [ln for ln in lines if '"result"' not in ln.split(",")[0]]
+    (d / "log_noresult.jsonl").write_text("\n".join(kept) + "\n")
+
+
+def _write_mm_gmm(path: Path) -> None:
+    """The shipped reach GMM with positions (means, covariances) in millimetres."""
+    import json as _json
+
+    g = _json.loads(
+        (REPO / "src" / "quadcatch" / "catching" / "assets" / "reach_gmm.json").read_text()
+    )
+
+    def mm(key: str, v: object, depth: int) -> object:
+        if isinstance(v, dict):
+            return {k: mm(k, x, depth + 1) for k, x in v.items()}
+        if isinstance(v, list) and key in ("means", "means_m"):
+            return [[x * 1000 for x in row] if isinstance(row, list) else row * 1000 for row in v]
+        if isinstance(v, list) and key in ("covariances", "covariances_m2"):
+            return [[[x * 1e6 for x in r] for r in m] for m in v]
+        return v
+
+    path.write_text(_json.dumps(mm("", g, 0)))
+
+
+def _write_demos(d: Path) -> None:
+    """The shipped demonstrations, and copies: with a byte-order mark, in millimetres, with a
+    malformed row."""
+    text = (REPO / "src" / "quadcatch" / "catching" / "assets" / "demos.csv").read_text()
+    lines = text.strip().splitlines()
+    header, rows = lines[0], lines[1:]
+    (d / "demos.csv").write_text(text)
+    (d / "bom_demos.csv").write_text("\ufeff" + text, encoding="utf-8")
+    mm = []
+    for r in rows:
+        f = r.split(",")
+        mm.append(",".join(f[:3] + [f"{float(x) * 1000:.3f}" for x in f[3:]]))
+    (d / "mm_demos.csv").write_text("\n".join([header, *mm]) + "\n")
+    f = rows[0].split(",")
+    f[10] = "abc"
+    (d / "bad_demos.csv").write_text("\n".join([header, *rows[:5], ",".join(f), *rows[5:]]) + "\n")
+
+
+def _limit_memory() -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_CAP_B, MEMORY_CAP_B))
+
+
+def _run(cmd: list[str], env: dict[str, str], cwd: Path) -> tuple[int | None, str, str]:
+    """Run ``cmd`` in its own session; on the time limit (or after it ends) kill the whole
+    session, so a runaway's worker processes die with it."""
+    proc = subprocess.Popen(
+        cmd,
+        env=env,
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=_limit_memory,
+    )
+    try:
+        out, err = proc.communicate(timeout=TIME_LIMIT_S)
+        rc: int | None = proc.returncode
+    except subprocess.TimeoutExpired:
+        rc = None
+        _kill_session(proc.pid)
+        out, err = proc.communicate()
+    _kill_session(proc.pid)
+    return rc, out or "", err or ""
+
+
+def _kill_session(pgid: int) -> None:
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(pgid, signal.SIGKILL)
+
+
+def _case_env(env: dict[str, str], t: Path) -> dict[str, str]:
+    """Caches (matplotlib, fontconfig, XDG) inside the case's folder: they are no user file."""
+    cache = t / ".cache"
+    return {**env, "XDG_CACHE_HOME": str(cache), "MPLCONFIGDIR": str(cache / "mpl"),
+            "XDG_CONFIG_HOME": str(cache / "config")}  # fmt: skip
+
+
+def _snapshot(root: Path) -> dict[str, float]:
+    return {str(p): p.stat().st_mtime for p in root.rglob("*") if p.is_file()}
+
+
+def run_case(case: Case, py: str, env: dict[str, str], shared: Path, ro: str) -> dict:
+    with tempfile.TemporaryDirectory(prefix="qc-rob-") as td:
+        t = Path(td)
+        _fixtures(t, shared)
+        argv = [a.replace("$T", str(t)).replace("$RO", ro) for a in case.argv]
+        cmd = [py, "-m", "quadcatch.cli.main", *argv]
+        env = _case_env(env, t)
+        keep_before = (t / case.keep).read_bytes() if case.keep else None
+        outside = Path(env["HOME"])
+        before_out = _snapshot(outside)
+        t0 = time.perf_counter()
+        rc, out, err = _run(cmd, env, t)
+        wall = time.perf_counter() - t0
+        touched_outside = _snapshot(outside) != before_out
+        changed_keep = (
+            case.keep != ""
+            and (t / case.keep).exists()
+            and (t / case.keep).read_bytes() != keep_before
+        ) or (case.keep != "" and not (t / case.keep).exists())
+    verdict, why = _judge(case, rc, err, changed_keep, touched_outside, ro)
+    return {
+        "id": case.id,
+        "argv": " ".join(case.argv) if case.argv[0] != "@api" else "@api",
+        "rc": rc,
+        "verdict": verdict,
+        "why": why,
+        "wall_s": round(wall, 2),
+        "stderr_tail": err.strip().splitlines()[-1][:300] if err.strip() else "",
+        "stdout_head": out[:200],
+    }
+
+
+def _judge(
+    case: Case, rc: int | None, err: str, changed_keep: bool, outside: bool, ro: str
+) -> tuple[str, str]:
+    if rc is None:
+        return "silent-wrong", f"ran away (> {TIME_LIMIT_S:.0f} s)"
+    if "Traceback (most recent call last)" in err:
+        return "traceback", "a traceback on stderr"
+    if rc < 0 or rc in (137, -9):
+        return "silent-wrong", "killed (memory cap?)"
+    if changed_keep:
+        return "silent-wrong", f"overwrote {case.keep}"
+    if outside:
+        return "silent-wrong", "touched a file outside its folder"
+    if case.argv[0] == "@api":
+        if rc == 0:
+            if case.names == "ok":
+                return "clean", ""
+            return "silent-wrong", "accepted"
+        if rc == 3:
+            return "clean", ""
+        if rc in (4, 5):
+            return "silent-wrong", "a wrong result" if rc == 5 else "the error does not name it"
+        return "traceback", f"exit {rc}"
+    if case.expect == "ok":
+        return ("clean", "") if rc == 0 else ("traceback" if rc == 1 else "silent-wrong",
+                                              f"exit {rc} on a valid input")  # fmt: skip
+    if rc == 0:
+        return "silent-wrong", "accepted"
+    if rc == 1:
+        return "traceback", "exit 1 (internal error) on a user mistake"
+    if rc != 2:
+        return "traceback", f"exit {rc}"
+    token = case.names or next((a for a in reversed(case.argv) if a.startswith("--")), "")
+    token = token.replace("$RO", ro).replace("$T/", "")
+    word = token.split("=")[0]
+    spellings = (word, word.lstrip("-"), word.lstrip("-").replace("-", "_"))
+    if word and not any(w in err for w in spellings):
+        return "silent-wrong", f"the message does not name {word!r}"
+    return "clean", ""
+
+
+# API cases: exit 3 when the expected QuadcatchError was raised and named the value; a different
+# exception escapes as a traceback; exit 0 is "accepted" (unless the case expects exactly that).
+API_WRAPPER = """
+import sys, runpy
+from quadcatch.errors import QuadcatchError
+code = sys.argv[1]
+names = sys.argv[2]
+sys.argv = [sys.argv[0], sys.argv[3]]
+try:
+    exec(compile(code, "<case>", "exec"), {"__name__": "__case__"})
+except AssertionError as e:
+    print(f"wrong result: {e}", file=sys.stderr)
+    sys.exit(5)
+except QuadcatchError as e:
+    if names not in ("", "ok") and names not in str(e):
+        print(f"QuadcatchError without {names!r}: {e}", file=sys.stderr)
+        sys.exit(4)
+    print(f"refused: {e}", file=sys.stderr)
+    sys.exit(3)
+"""
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--src", type=Path, default=REPO / "src", help="the source tree to try")
+    ap.add_argument("--only", default="", help="comma-separated case-id prefixes")
+    ap.add_argument("--json", action="store_true", help="one JSON object with every case")
+    ap.add_argument("--out", type=Path, default=None, help="also write the JSON here")
+    args = ap.parse_args()
+    py = sys.executable
+    home = Path(tempfile.mkdtemp(prefix="qc-rob-home-"))
+    env = dict(os.environ)
+    env.update(
+        PYTHONPATH=str(args.src.resolve()),
+        HOME=str(home),
+        MUJOCO_GL="egl",
+        PYOPENGL_PLATFORM="egl",
+        OMP_NUM_THREADS="1",
+        MPLBACKEND="Agg",
+    )
+    env.pop("DISPLAY", None)
+    env.pop("WAYLAND_DISPLAY", None)
+    shared = Path(tempfile.mkdtemp(prefix="qc-rob-shared-"))
+    _make_shared(shared, py, env)
+    ro = _readonly_dir(shared.parent / f"{shared.name}-ro") if os.geteuid() == 0 else ""
+    if not ro:
+        rod = Path(tempfile.mkdtemp(prefix="qc-rob-ro-"))
+        rod.chmod(0o555)
+        ro = str(rod)
+    prefixes = [p for p in args.only.split(",") if p]
+    results = []
+    for case in CASES:
+        if prefixes and not any(case.id.startswith(p) for p in prefixes):
+            continue
+        c = case
+        if case.argv[0] == "@api":
+            c = Case(case.id, ("@api-wrapped",), case.expect, case.names)
+            res = _run_api(case, py, env, shared, ro)
+        else:
+            res = run_case(c, py, env, shared, ro)
+        results.append(res)
+        mark = {"clean": ".", "traceback": "T", "silent-wrong": "S"}[res["verdict"]]
+        print(f"{mark} {res['id']:<32} rc={res['rc']} {res['why']}  {res['stderr_tail'][:120]}",
+              file=sys.stderr, flush=True)  # fmt: skip
+    counts = {
+        k: sum(r["verdict"] == k for r in results) for k in ("clean", "traceback", "silent-wrong")
+    }
+    n_api = sum(r["argv"] == "@api" for r in results)
+    summary = {
+        "tried": len(results),
+        "cli": len(results) - n_api,
+        "api": n_api,
+        **counts,
+        "src": str(args.src),
+        "cases": results,
+    }
+    if args.out is not None:
+        args.out.write_text(json.dumps(summary, indent=1) + "\n")
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(
+            f"tried {summary['tried']} ({summary['cli']} command lines, {n_api} API calls): "
+            f"clean {counts['clean']}, traceback {counts['traceback']}, "
+            f"silent/wrong {counts['silent-wrong']}"
+        )
+    shutil.rmtree(home, ignore_errors=True)
+    shutil.rmtree(shared, ignore_errors=True)
+    return 0
+
+
+def _run_api(case: Case, py: str, env: dict[str, str], shared: Path, ro: str) -> dict:
+    wrapped = Case(case.id, ("@api",), case.expect, case.names)
+    code = case.argv[1]
+    with tempfile.TemporaryDirectory(prefix="qc-rob-") as td:
+        t = Path(td)
+        _fixtures(t, shared)
+        t0 = time.perf_counter()
+        rc, _, err = _run([py, "-c", API_WRAPPER, code, case.names, str(t)], _case_env(env, t), t)
+        wall = time.perf_counter() - t0
+    verdict, why = _judge(wrapped, rc, err, False, False, ro)
+    return {
+        "id": case.id,
+        "argv": "@api",
+        "rc": rc,
+        "verdict": verdict,
+        "why": why,
+        "wall_s": round(wall, 2),
+        "stderr_tail": err.strip().splitlines()[-1][:300] if err.strip() else "",
+        "stdout_head": "",
+    }
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,142 @@
+"""Argument types that check numbers where they are parsed, and the shared ``--force`` option.
+
+Each factory returns an ``argparse`` ``type=`` callable; a bad value raises
+:class:`argparse.ArgumentTypeError`, which argparse reports as ``argument --flag: …`` with exit
+status 2 before any work starts. Bounds are physical or practical limits, stated in the message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from quadcatch.errors import InputError
+from quadcatch.fileio import check_output_file
+
+#: the most worker processes or threads a command accepts: a sane multiple of this machine's cores
+MAX_THREADS = 4 * (os.cpu_count() or 1)
+#: the largest seed (numpy's SeedSequence takes any non-negative int; we keep them in 64 bits)
+MAX_SEED = 2**63 - 1
+
+
+def _fmt(v: float) -> str:
+    return f"{v:g}"
+
+
+def real(
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    unit: str = "",
+) -> Callable[[str], float]:
+    """A finite float in [lo, hi] (``lo_open``: (lo, hi])."""
+    u = f" {unit}" if unit else ""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+        if lo is not None and (v <= lo if lo_open else v < lo):
+            rel = ">" if lo_open else "≥"
+            raise argparse.ArgumentTypeError(f"must be {rel} {_fmt(lo)}{u}, got {text}")
+        if hi is not None and v > hi:
+            raise argparse.ArgumentTypeError(f"must be ≤ {_fmt(hi)}{u}, got {text}")
+        return v
+
+    parse.__name__ = "number"
+    return parse
+
+
+def integer(lo: int = 0, hi: int | None = None, *, what: str = "") -> Callable[[str], int]:
+    """An integer in [lo, hi]."""
+    extra = f" ({what})" if what else ""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if v < lo:
+            raise argparse.ArgumentTypeError(f"must be ≥ {lo}{extra}, got {v}")
+        if hi is not None and v > hi:
+            raise argparse.ArgumentTypeError(f"must be ≤ {hi}{extra}, got {v}")
+        return v
+
+    parse.__name__ = "integer"
+    return parse
+
+
+#: a seed: 0 ≤ seed < 2⁶³
+seed = integer(0, MAX_SEED)
+#: worker processes or threads: 1 … 4 × the cores
+workers = integer(1, MAX_THREADS, what=f"4 × this machine's {os.cpu_count() or 1} cores")
+
+
+def size_wh(max_px: int = 4096, min_px: int = 16) -> Callable[[str], tuple[int, int]]:
+    """``WxH`` in pixels, each in [min_px, max_px]."""
+
+    def parse(text: str) -> tuple[int, int]:
+        parts = text.lower().replace("×", "x").split("x")
+        try:
+            w, h = (int(p) for p in parts)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"must be WIDTHxHEIGHT like 640x480, got {text!r}"
+            ) from None
+        for name, v in (("width", w), ("height", h)):
+            if not min_px <= v <= max_px:
+                raise argparse.ArgumentTypeError(
+                    f"{name} must be in {min_px}…{max_px} px, got {text!r}"
+                )
+        return w, h
+
+    parse.__name__ = "size"
+    return parse
+
+
+def add_force(parser: argparse.ArgumentParser) -> None:
+    """``--force``: replace existing output files (never done without it)."""
+    parser.add_argument(
+        "--force", action="store_true", help="replace existing output files or folders"
+    )
+
+
+#: formats by kind of output file
+VIDEO = (".mp4",)
+PLOT = (".png", ".pdf", ".svg")
+PNG = (".png",)
+CSV = (".csv",)
+JSON = (".json",)
+LOG = (".jsonl",)
+NPZ = (".npz",)
+
+
+def output_file(args: argparse.Namespace, dest: str, suffixes: tuple[str, ...]) -> Path | None:
+    """Check the output file of option ``--dest`` (``args.<dest>``; None = not asked for)
+    before any work; ``args.force`` (if the command has ``--force``) allows replacing it."""
+    value = getattr(args, dest)
+    if value is None:
+        return None
+    option = "--" + dest.replace("_", "-")
+    return check_output_file(
+        value, option=option, suffixes=suffixes, force=bool(getattr(args, "force", False))
+    )
+
+
+def input_file(value: str | os.PathLike[str] | None, *, option: str, what: str) -> Path | None:
+    """An existing, readable file given to ``option`` (None passes)."""
+    if value is None:
+        return None
+    p = Path(value)
+    if p.is_dir():
+        raise InputError(f"{option} {p}: is a folder; give the {what} file")
+    if not p.is_file():
+        raise InputError(f"{option} {p}: no such file; give an existing {what} file")
+    return p
