@@ -80,6 +80,8 @@ def check_output_file(
         InputError: an unsupported format, a folder where a file is wanted, a parent that is a
             file, an unwritable folder, or an existing file without ``force``.
     """
+    if str(path) == "":
+        raise InputError(f"{option}: an empty path; give a file name")
     p = Path(path)
     if suffixes and p.suffix.lower() not in suffixes:
         raise InputError(
@@ -116,6 +118,8 @@ def check_output_dir(
     Raises:
         InputError: a file in the way, an unwritable place, or a non-empty folder.
     """
+    if str(path) == "":
+        raise InputError(f"{option}: an empty path; give a folder")
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise InputError(f"{_where(option, p)}: is a file; give a folder path")

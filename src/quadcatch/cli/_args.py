@@ -125,6 +125,8 @@ def output_file(args: argparse.Namespace, dest: str, suffixes: tuple[str, ...]) 
     if value is None:
         return None
     option = "--" + dest.replace("_", "-")
+    if str(value) == "":
+        raise InputError(f"{option}: an empty path; give a file name")
     return check_output_file(
         value, option=option, suffixes=suffixes, force=bool(getattr(args, "force", False))
     )
@@ -134,9 +136,18 @@ def input_file(value: str | os.PathLike[str] | None, *, option: str, what: str) 
     """An existing, readable file given to ``option`` (None passes)."""
     if value is None:
         return None
+    if str(value) == "":
+        raise InputError(f"{option}: an empty path; give the {what} file")
     p = Path(value)
     if p.is_dir():
         raise InputError(f"{option} {p}: is a folder; give the {what} file")
     if not p.is_file():
         raise InputError(f"{option} {p}: no such file; give an existing {what} file")
     return p
+
+
+def path(text: str) -> Path:
+    """A path argument (``type=``): an empty string is refused, not read as ``.``."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path; give a file or folder name")
+    return Path(text)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from quadcatch.cli import _args
@@ -28,9 +27,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_episode_options(p, *EPISODE_FLAGS[:3])
     p.add_argument("--seed", type=_args.seed, default=0, help="the throw's seed")
     add_episode_options(p, *EPISODE_FLAGS[3:])
-    p.add_argument("--log", type=Path, default=None, help="write the episode log (JSON lines)")
     p.add_argument(
-        "--video", type=Path, default=None, help="MP4: external + onboard view, prediction drawn"
+        "--log", type=_args.path, default=None, help="write the episode log (JSON lines)"
+    )
+    p.add_argument(
+        "--video",
+        type=_args.path,
+        default=None,
+        help="MP4: external + onboard view, prediction drawn",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     _args.add_force(p)

@@ -29,7 +29,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--n", type=_args.integer(1, 100_000), default=100,
                    help="successful demonstrations to keep")  # fmt: skip
     c.add_argument("--seed", type=_args.seed, default=0, help="collection seed")
-    c.add_argument("--out", type=Path, default=Path("out/demos/demos.csv"), help="CSV to write")
+    c.add_argument(
+        "--out", type=_args.path, default=Path("out/demos/demos.csv"), help="CSV to write"
+    )
     c.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
     c.add_argument("--preference", type=_args.real(0.0, 0.5, lo_open=True, unit="m"), default=0.05,
                    help="σ of the operator's preference for the nominal centre [m]")  # fmt: skip
@@ -46,15 +48,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "fit",
         help="fit the reach GMM (EM, K by BIC) to demonstrations and write its JSON",
     )
-    f.add_argument("--csv", type=Path, default=Path("out/demos/demos.csv"), help="demos CSV")
-    f.add_argument("--out", type=Path, default=Path("out/demos/reach_gmm.json"),
+    f.add_argument("--csv", type=_args.path, default=Path("out/demos/demos.csv"), help="demos CSV")
+    f.add_argument("--out", type=_args.path, default=Path("out/demos/reach_gmm.json"),
                    help="GMM JSON to write")  # fmt: skip
     f.add_argument("--k-max", type=_args.integer(1, 20), default=None,
                    help="largest K tried (default 6)")  # fmt: skip
     f.add_argument("--seed", type=_args.seed, default=0, help="EM initialisation seed")
     f.add_argument("--position", default="pick", choices=("pick", "catch", "final"),
                    help="which position of each catch to fit (default %(default)s)")  # fmt: skip
-    f.add_argument("--plot", type=Path, default=None, help="Fig. 6-like plot (PNG)")
+    f.add_argument("--plot", type=_args.path, default=None, help="Fig. 6-like plot (PNG)")
     f.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     _args.add_force(f)
     f.set_defaults(func=_fit)

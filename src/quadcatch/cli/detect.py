@@ -44,9 +44,8 @@ def _detect(args: argparse.Namespace) -> int:
 
     from quadcatch.perception.detector import DetectorConfig, OnnxYoloDetector, shipped_model_path
 
-    path = Path(args.image)
-    if not path.is_file():
-        raise InputError(f"image {path} not found")
+    path = _args.input_file(args.image, option="image", what="image")
+    assert path is not None
     try:
         img = np.asarray(iio.imread(path))
     except Exception as exc:  # imageio raises format-specific errors

@@ -4,7 +4,6 @@ the targets differ (how to try another predictor or catch method on recorded thr
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import print_json
@@ -18,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "the throw-start trigger, a predictor and a catch method, and compares the targets "
         "with the logged ones. With the logged settings the targets are reproduced exactly.",
     )
-    p.add_argument("log", type=Path, help="episode log written by `quadcatch catch --log`")
+    p.add_argument("log", type=_args.path, help="episode log written by `quadcatch catch --log`")
     p.add_argument("--method", default=None, help="catch method (default: the logged one)")
     p.add_argument("--predictor", default=None, help="predictor (default: the logged one)")
     p.add_argument("--gmm", default=None, help="reach GMM for --method gmm (default: logged)")

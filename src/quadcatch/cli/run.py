@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-from pathlib import Path
 from typing import Any
 
 from quadcatch.cli import _args
@@ -61,7 +60,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=PERCEPTION_MODES,
         help="oracle (simulation only) or yolo; default: oracle in simulation, yolo live",
     )
-    p.add_argument("--log", type=Path, default=None, help="write the episode log (JSON lines)")
+    p.add_argument(
+        "--log", type=_args.path, default=None, help="write the episode log (JSON lines)"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     sim = p.add_argument_group("simulation (--camera sim)")
     sim.add_argument("--seed", type=_args.seed, default=0, help="the throw's seed")
@@ -69,7 +70,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     hw = p.add_argument_group("hardware")
     hw.add_argument(
         "--calibration",
-        type=Path,
+        type=_args.path,
         default=None,
         help="camera mount TOML: [mount] tilt_deg (or R_C_cam) and position_C_m",
     )
@@ -104,7 +105,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     _args.add_force(p)
     hw.add_argument(
         "--command-log",
-        type=Path,
+        type=_args.path,
         default=None,
         help="JSON lines of every command filtered by the safety layer",
     )

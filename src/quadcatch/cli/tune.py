@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-from pathlib import Path
 from typing import Any
 
 from quadcatch.cli import _args
@@ -43,8 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
     add_episode_options(p, *SWEEP_FLAGS, method="min-distance")
     p.add_argument("--seed", type=_args.seed, default=0, help="sweep seed")
-    p.add_argument("--out", type=Path, help="write the sweep as JSON here")
-    p.add_argument("--plot", type=Path, help="write the success-vs-t_thresh plot here (PNG)")
+    p.add_argument("--out", type=_args.path, help="write the sweep as JSON here")
+    p.add_argument("--plot", type=_args.path, help="write the success-vs-t_thresh plot here (PNG)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     _args.add_force(p)
     p.set_defaults(func=_t_thresh)
@@ -66,7 +65,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_episode_options(s, "--method", "--perception")
     s.add_argument("--workers", type=_args.workers, default=2,
                    help="processes (default %(default)s)")  # fmt: skip
-    s.add_argument("--out", type=Path, required=True, help="folder for study.db, summary.json")
+    s.add_argument(
+        "--out", type=_args.path, required=True, help="folder for study.db, summary.json"
+    )
     s.add_argument("--json", action="store_true", help="print the summary as JSON")
     s.set_defaults(func=_strategy)
 

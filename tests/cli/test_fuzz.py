@@ -1,0 +1,190 @@
+"""Fuzz every command with generated argument lists (hypothesis).
+
+Each case calls ``quadcatch``'s ``main`` in this process with one command and a few of its
+options set to values drawn from a pool of the mistakes users make (NaN, inf, negatives, huge
+numbers, text for numbers, unsupported formats, existing files, folders, unwritable places,
+plugins that are no plugins). The expensive work behind each command (an episode, a campaign,
+rendering, training…) is stubbed at its entry point, *after* the command's own validation: a
+stub raises :class:`Reached`, which counts as "validated, work would start".
+
+Asserted for every case: the exit status is 0 or 2 (or the work was reached); no exception
+escapes (no traceback); an exit 2 prints one ``error:`` message that names one of the options
+or values given; no file outside the case's folder is touched and no existing file changes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from quadcatch.cli.main import build_parser, main
+
+#: (module, attribute) of every entry point where the real work starts
+ENTRY_POINTS = (
+    ("quadcatch.sim.episode", "run_episode"),
+    ("quadcatch.sim.episode", "get_world"),
+    ("quadcatch.cli.campaign", "run_campaign"),
+    ("quadcatch.cli.reproduce", "reproduce"),
+    ("quadcatch.cli.demo", "run_demo"),
+    ("quadcatch.cli.run", "_run_hardware"),
+    ("quadcatch.sim.standup_run", "run_standup"),
+    ("quadcatch.sim.standup_run", "solve_standup_measured"),
+    ("quadcatch.experiments.tuning", "sweep_t_thresh"),
+    ("quadcatch.experiments.strategy_search", "search"),
+    ("quadcatch.detector_tools.dataset", "make_dataset"),
+    ("quadcatch.experiments.demonstrations", "collect_demos"),
+    ("quadcatch.detector_tools.training", "train"),
+    ("quadcatch.detector_tools.training", "quantize_int8"),
+    ("quadcatch.detector_tools.training", "checkpoint_from_onnx"),
+    ("quadcatch.detector_tools.evaluate", "evaluate"),
+    ("quadcatch.sim.throw_run", "run_throw"),
+    ("quadcatch.sim.world", "World"),
+    ("quadcatch.cli.predict", "plot"),
+    ("quadcatch.perception.detector", "OnnxYoloDetector"),
+)
+
+#: the values users get wrong ($T: the case's folder, $RO: a folder nobody may write to)
+NASTY = (
+    "", "nan", "inf", "-inf", "-1", "0", "1e9", "1e308", "abc", "1,2", "1,2,3", "0.5,nan,0",
+    "100,0,0", "0x0", "99999x99999", "640x480", "0.05", "3", "D", "E", "os:system",
+    "nosuch.mod:Foo", "$T/x.xyz", "$T/exists.txt", "$T/dir", "$T/new/out.json", "$T/x.mp4",
+    "$T/x.png", "$T/x.csv", "$T/x.jsonl", "$T/binary.bin", "$T/missing.json", "$RO/x.json",
+    "$RO/sub",
+)  # fmt: skip
+
+
+def _commands() -> list[tuple[tuple[str, ...], argparse.ArgumentParser]]:
+    """Every leaf command (``("sim", "throw")``, …) with its parser."""
+    out: list[tuple[tuple[str, ...], argparse.ArgumentParser]] = []
+
+    def visit(prefix: tuple[str, ...], parser: argparse.ArgumentParser) -> None:
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            out.append((prefix, parser))
+            return
+        for name, sub in subs[0].choices.items():
+            visit((*prefix, name), sub)
+
+    visit((), build_parser())
+    return [(p, parser) for p, parser in out if p]
+
+
+COMMANDS = _commands()
+
+
+def _options(parser: argparse.ArgumentParser) -> list[argparse.Action]:
+    return [
+        a for a in parser._actions
+        if a.option_strings and not isinstance(a, argparse._HelpAction)
+        and "--viewer" not in a.option_strings
+        and "--i-understand-the-risks" not in a.option_strings
+    ]  # fmt: skip
+
+
+def _positionals(parser: argparse.ArgumentParser) -> list[argparse.Action]:
+    return [a for a in parser._actions if not a.option_strings]
+
+
+@st.composite
+def command_lines(draw: Any) -> list[str]:
+    prefix, parser = draw(st.sampled_from(COMMANDS))
+    argv = list(prefix)
+    opts = _options(parser)
+    required = [a for a in opts if a.required]
+    chosen = required + draw(
+        st.lists(st.sampled_from(opts), max_size=3, unique_by=id) if opts else st.just([])
+    )
+    for a in chosen:
+        flag = a.option_strings[-1]
+        if a.nargs == 0:
+            argv.append(flag)
+        else:
+            argv += [flag, draw(st.sampled_from(NASTY))]
+    for _ in _positionals(parser):
+        argv.append(draw(st.sampled_from(NASTY)))
+    return argv
+
+
+class Reached(Exception):
+    """Raised by a stubbed entry point: the command validated its inputs and would now work."""
+
+
+def _stub(*_a: Any, **_k: Any) -> Any:
+    raise Reached
+
+
+@pytest.fixture(scope="module")
+def stubs() -> Any:
+    import importlib
+
+    mp = pytest.MonkeyPatch()
+    for module, attr in ENTRY_POINTS:
+        mp.setattr(importlib.import_module(module), attr, _stub)
+    yield
+    mp.undo()
+
+
+def _snapshot(root: Path) -> dict[str, tuple[float, int]]:
+    return {str(p): (p.stat().st_mtime, p.stat().st_size) for p in root.rglob("*") if p.is_file()}
+
+
+@settings(
+    max_examples=400,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(argv=command_lines())
+def test_no_command_line_crashes(
+    argv: list[str], stubs: Any, tmp_path_factory: pytest.TempPathFactory, capsys: Any
+) -> None:
+    t = tmp_path_factory.mktemp("fuzz")
+    (t / "exists.txt").write_text("keep me\n")
+    (t / "dir").mkdir()
+    (t / "dir" / "f").write_text("x")
+    (t / "binary.bin").write_bytes(bytes(range(256)))
+    ro = "/sys/kernel" if os.geteuid() == 0 else str(_readonly(t))
+    argv = [a.replace("$T", str(t)).replace("$RO", ro) for a in argv]
+    repo = Path(__file__).resolve().parents[2]
+    before_repo = sorted(os.listdir(repo))
+    before = _snapshot(t)
+    cwd = os.getcwd()
+    os.chdir(t)
+    try:
+        rc = main(argv)
+    except Reached:
+        rc = None
+    finally:
+        os.chdir(cwd)
+    _, err = capsys.readouterr()
+    assert "Traceback" not in err
+    assert rc in (None, 0, 2), f"exit {rc} for {argv}: {err[-500:]}"
+    if rc == 2:
+        assert "error" in err, f"exit 2 without a message for {argv}"
+        tokens = {a for a in argv[1:] if a} | {a.lstrip("-") for a in argv if a.startswith("--")}
+        tokens |= {a.lstrip("-").replace("-", "_") for a in argv if a.startswith("--")}
+        # one of the inputs given, or (for a default) an option or a file by name
+        named = (
+            any(tok in err for tok in tokens)
+            or ("" in argv and "empty" in err)
+            or re.search(r"--[a-z]|\S/\S|\.\w{2,5}\b", err)
+        )
+        assert named or "required" in err, f"the message names none of {argv}: {err[-300:]}"
+    after = _snapshot(t)
+    for path, stamp in before.items():  # existing files unchanged (nothing given --force here)
+        if "--force" not in argv:
+            assert after.get(path) == stamp, f"{path} changed by {argv}"
+    assert sorted(os.listdir(repo)) == before_repo, f"{argv} wrote into the repository"
+
+
+def _readonly(t: Path) -> Path:
+    ro = t / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    return ro
