@@ -29,24 +29,24 @@ from quadcatch.experiments.stats import mcnemar_exact, wilson_interval
 #: study → (x label, [(level label, x value, faults)])
 STUDIES: dict[str, tuple[str, list[tuple[str, float, dict[str, Any]]]]] = {
     "drops": ("independent frame drops [%]",
-              [(f"{p:g}", 100 * p, {"drop_prob": p}) for p in (0.1, 0.2, 0.4)]),
+              [(f"{p:g}", 100 * p, {"drop_prob": p}) for p in (0.2, 0.4)]),
     "bursts": ("burst starts per frame [%] (mean 5 frames)",
                [(f"{p:g}", 100 * p, {"burst_prob": p, "burst_mean_frames": 5.0})
-                for p in (0.02, 0.05)]),
+                for p in (0.05,)]),
     "jitter": ("delivery jitter ± [ms]",
-               [(f"{j * 1e3:g}ms", 1e3 * j, {"jitter_s": j}) for j in (0.005, 0.01, 0.02)]),
+               [(f"{j * 1e3:g}ms", 1e3 * j, {"jitter_s": j}) for j in (0.01, 0.02)]),
     "clock": ("timestamp error [ms]",
-              [(f"{o * 1e3:g}ms", 1e3 * o, {"clock_offset_s": o}) for o in (0.005, 0.01, 0.02)]),
+              [(f"{o * 1e3:g}ms", 1e3 * o, {"clock_offset_s": o}) for o in (0.01,)]),
     "false-positives": ("false positives per frame [%]",
                         [(f"{p:g}", 100 * p, {"false_positive_prob": p})
-                         for p in (0.05, 0.1, 0.2)]),
+                         for p in (0.05, 0.2)]),
     "depth-holes": ("depth holes on the object per frame [%]",
-                    [(f"{p:g}", 100 * p, {"depth_hole_prob": p}) for p in (0.1, 0.3)]),
+                    [(f"{p:g}", 100 * p, {"depth_hole_prob": p}) for p in (0.3,)]),
     "stall": ("camera stall 0.1 s after release [ms]",
               [(f"{s * 1e3:g}ms", 1e3 * s, {"stall_at_s": 0.1, "stall_s": s})
-               for s in (0.05, 0.1)]),
+               for s in (0.1,)]),
     "missed-cycles": ("missed command cycles [%]",
-                      [(f"{p:g}", 100 * p, {"missed_cycle_prob": p}) for p in (0.01, 0.05)]),
+                      [(f"{p:g}", 100 * p, {"missed_cycle_prob": p}) for p in (0.05,)]),
     "combined": ("20 % drops + ±10 ms jitter + 5 % false positives",
                  [("target", 1.0, {"drop_prob": 0.2, "jitter_s": 0.01,
                                    "false_positive_prob": 0.05})]),

@@ -778,10 +778,13 @@ class BallisticPredictor:
         if best is not None and self.cfg.adaptive_sigma and self._s.n_cov == 0:
             # σ unknown (no covariances): judge the fit against the scale of the other points,
             # so that a configured σ that is too small does not make every fit "implausible"
+            # an F test: the worst point's share of χ² against the others' scale
             self._solve()
             dof_rest = dof - 3
-            scale = max(1.0, best_chi2 / dof_rest) if dof_rest > 0 else 1.0
-            if self._chi2 / scale <= chi2_quantile_999(dof):
+            if dof_rest <= 0:
+                return
+            scale = max(best_chi2 / dof_rest, 1e-300)
+            if (self._chi2 - best_chi2) / scale <= chi2_quantile_999(3) * _f_over_chi2(dof_rest):
                 return
         if best is not None:
             self._remove(best, "early_outlier")
