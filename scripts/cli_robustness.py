@@ -43,12 +43,15 @@ class Case:
     id: str
     argv: tuple[str, ...]  # a command line (after ``quadcatch``), or ("@api", python code)
     expect: str = "error"  # "error" (exit 2 naming `names`) or "ok" (exit 0)
-    names: str = ""  # a word the error message must contain (option or file), "" = the last --flag
+    names: str = ""  # a word the message must contain (option or file); "" = the last --flag
+    # other than --out
     keep: str = ""  # a file in $T that must not change (an existing user file)
+    forbid: str = ""  # text a valid run's stdout must not contain (e.g. "inf": a propagated ±inf)
 
 
-def _c(id: str, cmd: str, expect: str = "error", names: str = "", keep: str = "") -> Case:
-    return Case(id, tuple(cmd.split()), expect, names, keep)
+def _c(id: str, cmd: str, expect: str = "error", names: str = "", keep: str = "",
+       forbid: str = "") -> Case:  # fmt: skip
+    return Case(id, tuple(cmd.split()), expect, names, keep, forbid)
 
 
 def _api(id: str, code: str, names: str = "") -> Case:
@@ -100,7 +103,7 @@ CASES: list[Case] = [
     _c("predict-dir", "predict --method plane $T/dir", names="dir"),
     _c("predict-bom", "predict --method plane $T/bom.csv", expect="ok"),
     _c("predict-1e200-json", "predict --method plane --json $T/big.csv", expect="ok"),
-    _c("predict-1e308-first", "predict --method plane $T/first_huge.csv", names="first_huge.csv"),
+    _c("predict-1e308-first", "predict --method plane $T/first_huge.csv", expect="ok", forbid="inf"),
     _c("predict-plot-xyz", "predict --method plane --plot $T/p.xyz $T/track.csv", names="p.xyz"),
     _c("predict-plot-ro", "predict --method plane --plot $RO/p.png $T/track.csv", names="p.png"),
     _c("predict-plot-exists", "predict --method plane --plot $T/exists.png $T/track.csv",
@@ -200,7 +203,7 @@ CASES: list[Case] = [
     _c("run-width-zero", "run --camera sim --robot none --width 0"),
     _c("run-width-text", "run --camera sim --robot none --width abc"),
     _c("run-realsense-missing", "run --camera realsense --robot none --duration 1",
-       names="realsense"),
+       names="RealSense"),
     _c("run-go1-norisk", "run --camera realsense --robot go1", names="--i-understand-the-risks"),
     _c("run-calibration-missing", "run --camera sim --robot none --calibration $T/missing.json", names="missing.json"),
     _c("run-calibration-binary", "run --camera sim --robot none --calibration $T/binary.bin", names="binary.bin"),
@@ -563,6 +566,8 @@ def run_case(case: Case, py: str, env: dict[str, str], shared: Path, ro: str) ->
             and (t / case.keep).read_bytes() != keep_before
         ) or (case.keep != "" and not (t / case.keep).exists())
     verdict, why = _judge(case, rc, err, changed_keep, touched_outside, ro)
+    if verdict == "clean" and case.forbid and case.forbid in out:
+        verdict, why = "silent-wrong", f"{case.forbid!r} in the output"
     return {
         "id": case.id,
         "argv": " ".join(case.argv) if case.argv[0] != "@api" else "@api",
@@ -571,6 +576,7 @@ def run_case(case: Case, py: str, env: dict[str, str], shared: Path, ro: str) ->
         "why": why,
         "wall_s": round(wall, 2),
         "stderr_tail": err.strip().splitlines()[-1][:300] if err.strip() else "",
+        "stderr": err[-2000:],
         "stdout_head": out[:200],
     }
 
@@ -607,7 +613,9 @@ def _judge(
         return "traceback", "exit 1 (internal error) on a user mistake"
     if rc != 2:
         return "traceback", f"exit {rc}"
-    token = case.names or next((a for a in reversed(case.argv) if a.startswith("--")), "")
+    flags = [a for a in case.argv if a.startswith("--")]
+    offending = [a for a in flags if a != "--out"] or flags  # --out is where, rarely what
+    token = case.names or (offending[-1] if offending else "")
     token = token.replace("$RO", ro).replace("$T/", "")
     word = token.split("=")[0]
     spellings = (word, word.lstrip("-"), word.lstrip("-").replace("-", "_"))

@@ -67,8 +67,13 @@ def _campaign(args: argparse.Namespace, faults: dict[str, Any], throws: int) -> 
     )
 
 
+def _safety(rec: dict[str, Any]) -> Counter[str]:
+    safety = (rec["result"].get("extra") or {}).get("safety") or {}
+    return Counter({k: v for k, v in (safety.get("counts") or {}).items() if v})
+
+
 def _row(name: str, level: str, x: float, recs: list[dict[str, Any]], clean: dict[int, bool],
-         clean_counts: Counter[str]) -> dict[str, Any]:  # fmt: skip
+         clean_counts: dict[int, Counter[str]]) -> dict[str, Any]:  # fmt: skip
     n = len(recs)
     ok = {r["index"]: bool(r["result"]["success"]) for r in recs}
     k = sum(ok.values())
@@ -77,14 +82,15 @@ def _row(name: str, level: str, x: float, recs: list[dict[str, Any]], clean: dic
     c = sum(1 for i, s in ok.items() if s and i in clean and not clean[i])  # gained
     reasons = Counter(r["result"]["reason"] for r in recs if not r["result"]["success"])
     counts: Counter[str] = Counter()
+    base: Counter[str] = Counter()  # the same throws' counts without faults
     trips = 0
     for r in recs:
-        safety = (r["result"].get("extra") or {}).get("safety") or {}
-        counts.update({k2: v for k2, v in (safety.get("counts") or {}).items() if v})
-        reason = safety.get("stop_reason")
+        counts.update(_safety(r))
+        base.update(clean_counts.get(r["index"], Counter()))
+        reason = ((r["result"].get("extra") or {}).get("safety") or {}).get("stop_reason")
         trips += bool(reason and "watchdog" in str(reason))
-    beyond = {k2: v - clean_counts.get(k2, 0) for k2, v in counts.items()
-              if v != clean_counts.get(k2, 0) and k2 != "torque"}  # fmt: skip
+    beyond = {k2: counts.get(k2, 0) - base.get(k2, 0) for k2 in set(counts) | set(base)
+              if counts.get(k2, 0) != base.get(k2, 0) and k2 != "torque"}  # fmt: skip
     return {
         "study": name, "level": level, "x": x, "n": n, "k": k, "rate": k / n if n else 0.0,
         "ci": [lo, hi], "lost": b, "gained": c,
@@ -104,7 +110,8 @@ def _markdown(rows: list[dict[str, Any]], args: argparse.Namespace) -> str:
         "",
         "| fault | level | success [Wilson 95 %] | lost / gained vs clean | McNemar p "
         "| failure mix "
-        "| safety counts beyond clean (torque clamps aside) | watchdog trips |",
+        "| safety-limit ticks beyond the same throws clean (torque clamps aside) "
+        "| watchdog trips |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -173,7 +180,7 @@ def main() -> int:
     ]
     rows: list[dict[str, Any]] = []
     clean: dict[int, bool] = {}
-    clean_counts: Counter[str] = Counter()
+    clean_counts: dict[int, Counter[str]] = {}
     with worker_pool(args.workers) as pool:
         for name, level, x, faults in plan:
             folder = args.out / ("clean" if name == "clean" else f"{name}-{level}")
@@ -181,9 +188,7 @@ def main() -> int:
             res = run_campaign(_campaign(args, faults, n), folder, executor=pool, progress=False)
             if name == "clean":
                 clean = {r["index"]: bool(r["result"]["success"]) for r in res.records}
-                for r in res.records:
-                    safety = (r["result"].get("extra") or {}).get("safety") or {}
-                    clean_counts.update({k: v for k, v in (safety.get("counts") or {}).items()})
+                clean_counts = {r["index"]: _safety(r) for r in res.records}
             row = _row(name, level, x, res.records, clean, clean_counts)
             rows.append(row)
             lo, hi = row["ci"]

@@ -37,19 +37,23 @@ def _where(option: str, path: Path) -> str:
     return f"{option} {path}" if option else str(path)
 
 
-def ensure_writable_dir(folder: Path, *, option: str = "", create: bool = True) -> None:
+def ensure_writable_dir(
+    folder: Path, *, option: str = "", create: bool = True, shown: Path | None = None
+) -> None:
     """Prove a file can be created in ``folder``: made first (with its parents) when
-    ``create``, else its nearest existing ancestor is probed and nothing is made."""
+    ``create``, else its nearest existing ancestor is probed and nothing is made. Messages name
+    ``shown`` (the file the user gave) where given."""
     if folder.exists() and not folder.is_dir():
         raise InputError(f"{_where(option, folder)}: is a file, not a folder; give a folder path")
+    name = _where(option, shown if shown is not None else folder)
     probe = folder
     if create:
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise InputError(
-                f"{_where(option, folder)}: cannot create the folder ({exc.strerror}); choose a "
-                "folder you can write to"
+                f"{name}: cannot create the folder {folder} ({exc.strerror}); choose a folder "
+                "you can write to"
             ) from None
     else:
         while not probe.exists():
@@ -61,8 +65,7 @@ def ensure_writable_dir(folder: Path, *, option: str = "", create: bool = True) 
             pass
     except OSError as exc:
         raise InputError(
-            f"{_where(option, folder)}: cannot write there ({exc.strerror}); choose a folder you "
-            "can write to"
+            f"{name}: cannot write in {probe} ({exc.strerror}); choose a folder you can write to"
         ) from None
 
 
@@ -100,7 +103,7 @@ def check_output_file(
             f"{_where(option, p)}: the file exists; pass --force to replace it, or choose a new "
             "name"
         )
-    ensure_writable_dir(p.parent if str(p.parent) else Path("."), option=option)
+    ensure_writable_dir(p.parent if str(p.parent) else Path("."), option=option, shown=p)
     return p
 
 

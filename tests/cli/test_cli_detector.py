@@ -35,7 +35,7 @@ def test_help(argv, capsys):
         (["detector", "train", "--data", "{tmp}/missing"], "dataset yaml"),
         (["detector", "train", "--data", "{tmp}", "--model", "yolov8n.pt"], "cannot be downloaded"),
         (["detector", "eval", "--data", "{tmp}/missing"], "not a dataset"),
-        (["detect", "{tmp}/missing.png"], "not found"),
+        (["detect", "{tmp}/missing.png"], "no such file"),
         (["detect", "{tmp}/junk.png"], "not a readable image"),
     ],
 )

@@ -78,7 +78,7 @@ def test_detect_and_eval_commands(episodes, tmp_path):
         timeout=120,
         check=False,
     )
-    assert bad.returncode == 2 and "not found" in bad.stderr
+    assert bad.returncode == 2 and "no such file" in bad.stderr
     data = tmp_path / "data"
     make = [sys.executable, "-m", "quadcatch.cli.main", "dataset", "make", "--out", str(data)]
     subprocess.run(

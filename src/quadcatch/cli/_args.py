@@ -141,8 +141,10 @@ def input_file(value: str | os.PathLike[str] | None, *, option: str, what: str) 
     p = Path(value)
     if p.is_dir():
         raise InputError(f"{option} {p}: is a folder; give the {what} file")
-    if not p.is_file():
+    if not p.exists():
         raise InputError(f"{option} {p}: no such file; give an existing {what} file")
+    if not p.is_file():
+        raise InputError(f"{option} {p}: not a regular file; give the {what} file")
     return p
 
 

@@ -33,6 +33,9 @@ import numpy as np
 from quadcatch.config import require, require_positive
 from quadcatch.conventions import THROW_START_SPEED_M_S
 
+#: a detection further than this from C's origin is corrupt (the predictor's ``max_range_m``)
+MAX_RANGE_M = 20.0
+
 
 class ThrowStartDetector:
     """One-time trigger: True on the detection at which the object is first seen flying.
@@ -68,13 +71,16 @@ class ThrowStartDetector:
     def update(self, t_s: float, p_C_m: Any) -> bool:
         """Feed one detection; True exactly once, at the detection where the trigger fires.
 
-        Non-finite points are ignored (they neither fire nor reset the reference).
+        Non-finite points, and points beyond :data:`MAX_RANGE_M` (no camera sees them: a
+        corrupt value), are ignored (they neither fire nor reset the reference).
         """
         p = np.asarray(p_C_m, dtype=float)
         if p.shape != (3,):
             raise ValueError(f"p_C_m must be a 3-vector, got shape {p.shape}")
         t_s = float(t_s)
         if self.fired or not (math.isfinite(t_s) and np.all(np.isfinite(p))):
+            return False
+        if float(np.abs(p).max()) > MAX_RANGE_M:
             return False
         prev = self._prev
         self._prev = (t_s, p)
