@@ -203,7 +203,7 @@ CASES: list[Case] = [
     _c("run-width-zero", "run --camera sim --robot none --width 0"),
     _c("run-width-text", "run --camera sim --robot none --width abc"),
     _c("run-realsense-missing", "run --camera realsense --robot none --duration 1",
-       names="RealSense"),
+       names="realsense"),
     _c("run-go1-norisk", "run --camera realsense --robot go1", names="--i-understand-the-risks"),
     _c("run-calibration-missing", "run --camera sim --robot none --calibration $T/missing.json", names="missing.json"),
     _c("run-calibration-binary", "run --camera sim --robot none --calibration $T/binary.bin", names="binary.bin"),
@@ -245,7 +245,7 @@ CASES: list[Case] = [
     _c("dataset-imgsz-huge", "dataset make --out $T/ds --n 10 --imgsz 100000"),
     _c("dataset-framesize-text", "dataset make --out $T/ds --n 10 --frame-size abc"),
     _c("dataset-split-bad", "dataset make --out $T/ds --n 10 --split-fractions 0.5,0.7,0.1"),
-    _c("dataset-bg-bogus", "dataset make --out $T/ds --n 10 --backgrounds bogus"),
+    _c("dataset-bg-bogus", "dataset make --out $T/ds --n 10 --backgrounds bogus", names="bogus"),
     _c("dataset-scene-2", "dataset make --out $T/ds --n 10 --scene-fraction 2"),
     _c("dataset-empty-nan", "dataset make --out $T/ds --n 10 --empty-fraction nan"),
     _c("dataset-camo-2", "dataset make --out $T/ds --n 10 --object-camouflage 2"),
@@ -498,7 +498,7 @@ def _write_demos(d: Path) -> None:
         mm.append(",".join(f[:3] + [f"{float(x) * 1000:.3f}" for x in f[3:]]))
     (d / "mm_demos.csv").write_text("\n".join([header, *mm]) + "\n")
     f = rows[0].split(",")
-    f[10] = "abc"
+    f[7] = f[10] = "abc"  # the pick and the catch position's y
     (d / "bad_demos.csv").write_text("\n".join([header, *rows[:5], ",".join(f), *rows[5:]]) + "\n")
 
 

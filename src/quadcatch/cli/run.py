@@ -174,6 +174,11 @@ def _check_combination(args: argparse.Namespace) -> None:
             f"refusing to drive the real Go1 without --dry-run or {RISK_FLAG}. Go through the "
             "safety checklist in docs/hardware.md first, then try --dry-run"
         )
+    if args.camera == "sim" and args.calibration is not None:
+        raise InputError(
+            f"--calibration {args.calibration} applies to --camera realsense; the simulated "
+            "camera's mount is the robot model's"
+        )
     if args.camera == "realsense" and args.perception == "oracle":
         raise InputError(
             "--perception oracle needs the simulator's ground truth; with a RealSense use yolo"

@@ -50,7 +50,7 @@ import numpy as np
 
 from quadcatch.config import require, require_non_negative, require_positive
 from quadcatch.conventions import GRAVITY_M_S2, RIDGE_LAMBDA
-from quadcatch.errors import ConfigError, NotReadyError
+from quadcatch.errors import ConfigError, InvalidMeasurement, NotReadyError
 from quadcatch.registry import Registry
 
 PREDICTOR_KINDS: Final[tuple[str, ...]] = ("paper", "ols", "known-g", "weighted")
@@ -336,7 +336,7 @@ class BallisticPredictor:
         """
         p = np.asarray(p_C_m, dtype=float)
         if p.shape != (3,):
-            raise ValueError(f"p_C_m must be a 3-vector, got shape {p.shape}")
+            raise InvalidMeasurement("shape", f"p_C_m must be a 3-vector, got shape {p.shape}")
         t_s = float(t_s)
         x, y, z = p.tolist()
         if not (math.isfinite(t_s) and math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
@@ -354,7 +354,7 @@ class BallisticPredictor:
         if cov is not None:
             c = np.asarray(cov, dtype=float)
             if c.shape != (3, 3) or not math.isfinite(float(c.sum())):
-                raise ValueError("cov must be a finite 3×3 matrix")
+                raise InvalidMeasurement("cov", "cov must be a finite 3×3 matrix")
         pt = _Point(t_s, p, c)
         if self.cfg.gate and self.ready:
             d2 = self._mahalanobis2(pt)
