@@ -129,6 +129,7 @@ def _register_quantize(dsub: Any) -> None:
     q.add_argument(
         "--input-hw", type=_hw, default=(256, 320), help="calibration input HxW (default 256x320)"
     )
+    _args.add_force(q)
     q.set_defaults(func=_quantize)
 
 
@@ -154,6 +155,7 @@ def _register_checkpoint(dsub: Any) -> None:
         help="calibration images (default 64)",
     )
     k.add_argument("--json", action="store_true", help="print the check as one JSON object")
+    _args.add_force(k)
     k.set_defaults(func=_checkpoint)
 
 
@@ -235,6 +237,8 @@ def _train(args: argparse.Namespace) -> int:
 def _quantize(args: argparse.Namespace) -> int:
     from quadcatch.detector_tools.training import quantize_int8
 
+    _args.input_file(args.model, option="--model", what="float ONNX model")
+    _args.output_file(args, "out", (".onnx",))
     out = quantize_int8(args.model, args.data, args.out, n_calib=args.calib, input_hw=args.input_hw)
     log(f"int8 model written: {out} ({out.stat().st_size / 1e6:.1f} MB)")
     return 0
@@ -243,6 +247,8 @@ def _quantize(args: argparse.Namespace) -> int:
 def _checkpoint(args: argparse.Namespace) -> int:
     from quadcatch.detector_tools.training import checkpoint_from_onnx
 
+    _args.input_file(args.model, option="--model", what="float ONNX model")
+    _args.output_file(args, "out", (".pt",))
     r = checkpoint_from_onnx(
         args.model, args.data, args.out, model_yaml=args.model_yaml, n_calib=args.calib
     )
