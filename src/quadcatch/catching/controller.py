@@ -45,6 +45,7 @@ import numpy as np
 
 from quadcatch.config import require, require_non_negative, require_positive
 from quadcatch.conventions import (
+    CONTROL_DT_S,
     GRAVITY_M_S2,
     KD_CARTESIAN_N_S_M,
     KD_JOINT_N_M_S_RAD,
@@ -63,6 +64,7 @@ from quadcatch.robot.go1_constants import (
 )
 from quadcatch.robot.interface import JointCommand, RobotState
 from quadcatch.robot.kinematics import gravity_torque
+from quadcatch.robot.safety import SafetyConfig, torque_bounds
 from quadcatch.robot.workspace import WorkspaceLike
 
 #: The closing threshold of the paper's controller (step close, paper gains), found by
@@ -308,6 +310,15 @@ class CatchController:
         self._rear_tau = np.zeros(int(_REAR_MASK.sum()))
         self._rear_q_des = np.zeros(N_JOINTS)
         self._rear_dq_des = self._rear_kp = self._rear_kd = _frozen(np.zeros(N_JOINTS))
+        # the joint limits the controller keeps to itself (the safety layer's defaults: it is
+        # the last line, not the mechanism): soft position bounds on the torque-controlled front
+        # legs, the target-rate limit on the position-controlled rear legs
+        self._limits = SafetyConfig()
+        self._q_lo = self._limits.soft_lower_rad
+        self._q_hi = self._limits.soft_upper_rad
+        self._rate_step = self._limits.target_rate_max_rad_s * CONTROL_DT_S
+        self._prev_q_des: np.ndarray | None = None
+        self._prev_active = np.zeros(N_JOINTS, dtype=bool)
         self.reset_targets()
 
     # ------------------------------------------------------------------ state
@@ -330,6 +341,7 @@ class CatchController:
         """Start an episode: forget targets, anchor the trunk-pose estimate (see
         :class:`TrunkPoseEstimator`)."""
         self.reset_targets()
+        self._prev_q_des = None
         self._pose.reset(state, T_C_trunk0)
 
     @property
@@ -564,7 +576,30 @@ class CatchController:
         np.clip(tau, -self._tau_max, self._tau_max, out=tau)
         q_des = self._rear_q_des.copy()
         q_des[:6] = q[:6]
+        self._respect_limits(q, dq, q_des, tau)
         return _joint_command(q_des, self._rear_dq_des, self._rear_kp, self._rear_kd, tau)
+
+    def _respect_limits(
+        self, q: np.ndarray, dq: np.ndarray, q_des: np.ndarray, tau: np.ndarray
+    ) -> None:
+        """Keep the command inside the joint limits the safety layer enforces, in place, so that
+        it never has to intervene: a front joint past its soft limit gets no torque pushing it
+        further (the restoring bound of :func:`~quadcatch.robot.safety.torque_bounds`), and the
+        rear targets move at most the target-rate limit per tick from the previous target (from
+        the measured pose on the first tick). Inside the limits nothing changes."""
+        if np.any((q[:6] > self._q_hi[:6]) | (q[:6] < self._q_lo[:6])) or np.any(
+            np.abs(dq[:6]) > self._limits.velocity_max_rad_s[:6]
+        ):
+            lo, hi = torque_bounds(self._limits, q, dq)
+            np.clip(tau[:6], lo[:6], hi[:6], out=tau[:6])
+        active = self._rear_kp > 0
+        ref = np.clip(q, self._q_lo, self._q_hi)
+        if self._prev_q_des is not None:
+            ref = np.where(self._prev_active, self._prev_q_des, ref)
+        rated = np.clip(q_des, ref - self._rate_step, ref + self._rate_step)
+        q_des[:] = np.where(active, rated, q_des)
+        self._prev_q_des = np.where(active, q_des, q)
+        self._prev_active = active
 
     def _rear_parts(self, hold: JointCommand) -> None:
         """Cache the rear legs' part of the hold command (the same object every tick in the
