@@ -319,6 +319,10 @@ class CatchController:
         self._rate_step = self._limits.target_rate_max_rad_s * CONTROL_DT_S
         self._prev_q_des: np.ndarray | None = None
         self._prev_active = np.zeros(N_JOINTS, dtype=bool)
+        self._rate_settled: np.ndarray | None = None  # the rear target the rate limit let through
+        self._q_mid6 = 0.5 * (self._q_hi[:6] + self._q_lo[:6])
+        self._q_half6 = 0.5 * (self._q_hi[:6] - self._q_lo[:6])
+        self._v_max6 = self._limits.velocity_max_rad_s[:6]
         self.reset_targets()
 
     # ------------------------------------------------------------------ state
@@ -342,6 +346,7 @@ class CatchController:
         :class:`TrunkPoseEstimator`)."""
         self.reset_targets()
         self._prev_q_des = None
+        self._rate_settled = None
         self._pose.reset(state, T_C_trunk0)
 
     @property
@@ -587,16 +592,20 @@ class CatchController:
         further (the restoring bound of :func:`~quadcatch.robot.safety.torque_bounds`), and the
         rear targets move at most the target-rate limit per tick from the previous target (from
         the measured pose on the first tick). Inside the limits nothing changes."""
-        if np.any((q[:6] > self._q_hi[:6]) | (q[:6] < self._q_lo[:6])) or np.any(
-            np.abs(dq[:6]) > self._limits.velocity_max_rad_s[:6]
-        ):
+        if (np.abs(q[:6] - self._q_mid6) > self._q_half6).any() or (
+            np.abs(dq[:6]) > self._v_max6
+        ).any():
             lo, hi = torque_bounds(self._limits, q, dq)
             np.clip(tau[:6], lo[:6], hi[:6], out=tau[:6])
+        if self._rate_settled is self._rear_q_des:
+            return  # the rear targets reached their (unchanged) hold target: nothing to rate
         active = self._rear_kp > 0
         ref = np.clip(q, self._q_lo, self._q_hi)
         if self._prev_q_des is not None:
             ref = np.where(self._prev_active, self._prev_q_des, ref)
         rated = np.clip(q_des, ref - self._rate_step, ref + self._rate_step)
+        if np.array_equal(rated[active], q_des[active]):
+            self._rate_settled = self._rear_q_des
         q_des[:] = np.where(active, rated, q_des)
         self._prev_q_des = np.where(active, q_des, q)
         self._prev_active = active
