@@ -169,16 +169,6 @@ def partial_name(path: str | os.PathLike[str]) -> Path:
     return final.with_name(f".{final.stem}.partial-{os.getpid()}{final.suffix}")
 
 
-def finish_partial(tmp: Path, final: Path, ok: bool) -> None:
-    """For writers that cannot sit inside :func:`atomic_path` (a recorder closed in a
-    ``finally``): rename ``tmp`` onto ``final`` if the work succeeded, else remove it."""
-    if ok and tmp.exists():
-        os.replace(tmp, final)
-    else:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-
-
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     """Write ``text`` to ``path`` through :func:`atomic_path`, fsync'ed."""
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 from typing import Any
 
 from quadcatch.cli import _args
@@ -42,33 +43,28 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _catch(args: argparse.Namespace) -> int:
-    from quadcatch.fileio import finish_partial, partial_name
+    from quadcatch.fileio import atomic_path
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
     log_path = _args.output_file(args, "log", _args.LOG)
     video = _args.output_file(args, "video", _args.VIDEO)
     cfg = EpisodeConfig(**episode_settings(args, *EPISODE_FLAGS))
-    observer: Any = None
-    if video is not None:
-        from quadcatch.sim.episode_video import EpisodeVideo
+    with contextlib.ExitStack() as outputs:  # each file appears under its name once complete
+        tmp_log, tmp_video = (
+            None if f is None else outputs.enter_context(atomic_path(f)) for f in (log_path, video)
+        )
+        observer: Any = None
+        if tmp_video is not None:
+            from quadcatch.sim.episode_video import EpisodeVideo
 
-        observer = EpisodeVideo(partial_name(video))
-    ok = False
-    try:
+            observer = outputs.enter_context(contextlib.closing(EpisodeVideo(tmp_video)))
         r = run_episode(
             cfg,
             args.seed,
-            log_path=None if log_path is None else str(partial_name(log_path)),
+            log_path=None if tmp_log is None else str(tmp_log),
             observer=observer,
             render_scene=video is not None,
         )
-        ok = True
-    finally:
-        if observer is not None:
-            observer.close()
-        for final in (log_path, video):
-            if final is not None:
-                finish_partial(partial_name(final), final, ok)
     d = r.to_dict()
     if args.video is not None:
         d["video"] = str(args.video)

@@ -8,6 +8,7 @@ ground contact, largest torque / limit ratio; optionally an external-view MP4 (h
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import time
@@ -22,7 +23,7 @@ from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.cli._viewer import require_display
 from quadcatch.errors import InputError
-from quadcatch.fileio import finish_partial, partial_name
+from quadcatch.fileio import atomic_path
 
 
 def add_parser(simsub: argparse._SubParsersAction) -> None:
@@ -72,18 +73,21 @@ def run(args: argparse.Namespace) -> int:
     world = World(cfg)
     on_tick: Callable[[World], None] | None = None
     recorder = None
-    viewer = None
-    tmp_video = None
+    outputs = contextlib.ExitStack()  # the video appears under its name once complete
     if video is not None:
         from quadcatch.sim.video import VideoRecorder
 
-        tmp_video = partial_name(video)
-        recorder = VideoRecorder(world.model, str(tmp_video))
+        tmp_video = outputs.enter_context(atomic_path(video))
+        recorder = outputs.enter_context(
+            contextlib.closing(VideoRecorder(world.model, str(tmp_video)))
+        )
         on_tick = recorder
     elif args.viewer:
         import mujoco.viewer
 
-        viewer = mujoco.viewer.launch_passive(world.model, world.data)
+        viewer = outputs.enter_context(
+            contextlib.closing(mujoco.viewer.launch_passive(world.model, world.data))
+        )
         t_wall0 = time.perf_counter()
 
         def sync(w: World) -> None:
@@ -95,17 +99,8 @@ def run(args: argparse.Namespace) -> int:
 
         on_tick = sync
     t0 = time.perf_counter()
-    ok = False
-    try:
+    with outputs:
         report = run_kneel_hold(world, args.seconds, on_tick=on_tick)
-        ok = True
-    finally:
-        if recorder is not None:
-            recorder.close()
-        if viewer is not None:
-            viewer.close()
-        if tmp_video is not None and video is not None:
-            finish_partial(tmp_video, video, ok)
     wall = time.perf_counter() - t0
     out = report.to_dict()
     out.update(

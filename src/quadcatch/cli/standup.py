@@ -9,6 +9,7 @@ the kneeling pose, and print the outcome (``--json``: one object with ``success`
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import os
 import sys
@@ -22,7 +23,7 @@ if "mujoco" not in sys.modules and not (
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.errors import InputError
-from quadcatch.fileio import finish_partial, partial_name
+from quadcatch.fileio import atomic_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -107,7 +108,8 @@ def run(args: argparse.Namespace) -> int:
     )
     recorder = None
     world = None
-    if args.video:
+    outputs = contextlib.ExitStack()  # the video appears under its name once complete
+    if video is not None:
         from quadcatch.sim.video import ExternalViewConfig, VideoRecorder
         from quadcatch.sim.world import World
 
@@ -118,16 +120,12 @@ def run(args: argparse.Namespace) -> int:
             azimuth_deg=100.0,
             elevation_deg=-10.0,
         )
-        recorder = VideoRecorder(world.model, str(partial_name(args.video)), view)
-    ok = False
-    try:
+        tmp = outputs.enter_context(atomic_path(video))
+        recorder = outputs.enter_context(
+            contextlib.closing(VideoRecorder(world.model, str(tmp), view))
+        )
+    with outputs:
         res = run_standup(run_cfg, interpolate(traj), seed=args.seed, world=world, on_tick=recorder)
-        ok = True
-    finally:
-        if recorder is not None:
-            recorder.close()
-        if video is not None:
-            finish_partial(partial_name(video), video, ok)
     if recorder is not None:
         log(f"video written: {args.video}")
         out["video"] = args.video

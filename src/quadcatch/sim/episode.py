@@ -88,7 +88,7 @@ from quadcatch.registry import Registry
 from quadcatch.robot.go1_constants import LEGS, TRUNK_BODY, body_name, foot_geom
 from quadcatch.robot.go1_model import FLOOR_GEOM
 from quadcatch.robot.interface import Robot, RobotState
-from quadcatch.robot.safety import SafeRobot as SafeRobotType
+from quadcatch.robot.safety import SafeRobot
 from quadcatch.seeds import episode_streams, fault_stream
 from quadcatch.sim.contact import (
     CONDIM,
@@ -119,7 +119,7 @@ from quadcatch.sim.episode_result import (  # noqa: F401 - re-exported
     build_result,
     hold_verdict,
 )
-from quadcatch.sim.faults import FaultyCamera, FaultyLocator, MissedCycles
+from quadcatch.sim.faults import CameraWrapper, FaultyCamera, FaultyLocator, MissedCycles
 from quadcatch.sim.objects import OBJECT_GEOM, ObjectConfig, add_object
 from quadcatch.sim.render import CameraConfig, OnboardCamera, camera_extra
 from quadcatch.sim.thrower import FlightModel, Thrower, plan_throw, plane_crossing
@@ -283,7 +283,7 @@ class ObjectContacts:
 # --------------------------------------------------------------------------------------------
 # A camera whose calibrated tilt is wrong (sensitivity studies)
 # --------------------------------------------------------------------------------------------
-class MiscalibratedCamera:
+class MiscalibratedCamera(CameraWrapper):
     """Wraps a camera so that the pipeline believes a tilt ``error_rad`` off the true one.
 
     Each frame's ``T_C_cam`` becomes the believed pose ``T_b = T_true · R_x(error)`` (a rotation
@@ -294,20 +294,10 @@ class MiscalibratedCamera:
     """
 
     def __init__(self, camera: Any, error_rad: float) -> None:
-        self.camera = camera
+        super().__init__(camera)
         c, s_ = math.cos(error_rad), math.sin(error_rad)
         self._E = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, c, -s_, 0.0], [0.0, s_, c, 0.0],
                             [0.0, 0.0, 0.0, 1.0]])  # fmt: skip
-
-    @property
-    def intrinsics(self) -> Any:
-        return self.camera.intrinsics
-
-    def capture_due(self, t_s: float | None = None) -> bool:
-        return bool(self.camera.capture_due(t_s))
-
-    def capture(self) -> Frame:
-        return self.camera.capture()
 
     def frames_until(self, t_s: float) -> list[Frame]:
         out = []
@@ -320,9 +310,6 @@ class MiscalibratedCamera:
                 truth = (T_b @ np.linalg.solve(T_true, p))[:3]
             out.append(dataclasses.replace(f, T_C_cam=T_b, truth_p_C_m=truth))
         return out
-
-    def close(self) -> None:
-        self.camera.close()
 
 
 # --------------------------------------------------------------------------------------------
@@ -466,8 +453,6 @@ def run_episode(
     pipeline = build_pipeline(cfg, world, camera, locator, log=log, estimator=operator)
     robot: Robot = world.robot
     if cfg.safety:
-        from quadcatch.robot.safety import SafeRobot
-
         robot = SafeRobot(world.robot)
     state = robot.state()
     # the trunk's actual pose in C now (= the keyframe's pose after a reset; after the stand-up,
@@ -491,7 +476,7 @@ def run_episode(
     result.extra["max_penetration_m"] = trace.max_penetration
     if cfg.faults.any:
         result.extra["faults"] = faults.counts()
-    if isinstance(robot, SafeRobotType):
+    if isinstance(robot, SafeRobot):
         result.extra["safety"] = {
             "counts": dict(robot.layer.counts),
             "stop_reason": robot.stop_reason,

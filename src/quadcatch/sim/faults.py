@@ -101,7 +101,31 @@ class FaultConfig:
         return self.camera_faults or self.locator_faults or bool(self.missed_cycle_prob)
 
 
-class FaultyCamera:
+class CameraWrapper:
+    """A camera in front of another: everything passes through except what a subclass
+    changes (usually :meth:`frames_until`)."""
+
+    def __init__(self, camera: Any) -> None:
+        self.camera = camera
+
+    @property
+    def intrinsics(self) -> Any:
+        return self.camera.intrinsics
+
+    def capture_due(self, t_s: float | None = None) -> bool:
+        return bool(self.camera.capture_due(t_s))
+
+    def capture(self) -> Frame:
+        return self.camera.capture()
+
+    def frames_until(self, t_s: float) -> list[Frame]:
+        return list(self.camera.frames_until(t_s))
+
+    def close(self) -> None:
+        self.camera.close()
+
+
+class FaultyCamera(CameraWrapper):
     """A camera whose frames are dropped, jittered, mis-stamped or stalled (:class:`FaultConfig`).
 
     Args:
@@ -114,23 +138,13 @@ class FaultyCamera:
 
     def __init__(self, camera: Any, cfg: FaultConfig, rng: np.random.Generator,
                  release_t_s: float) -> None:  # fmt: skip
-        self.camera = camera
+        super().__init__(camera)
         self.cfg = cfg
         self.rng = rng
         self._stall = (release_t_s + cfg.stall_at_s, release_t_s + cfg.stall_at_s + cfg.stall_s)
         self._heap: list[tuple[float, int, Frame]] = []
         self._burst_left = 0
         self.counts = {"dropped": 0, "jittered": 0, "stalled": 0}
-
-    @property
-    def intrinsics(self) -> Any:
-        return self.camera.intrinsics
-
-    def capture_due(self, t_s: float | None = None) -> bool:
-        return bool(self.camera.capture_due(t_s))
-
-    def capture(self) -> Frame:
-        return self.camera.capture()
 
     def _lost(self) -> bool:
         c = self.cfg
@@ -164,9 +178,6 @@ class FaultyCamera:
         while self._heap and self._heap[0][0] <= t_s + 1e-12:
             out.append(heapq.heappop(self._heap)[2])
         return out
-
-    def close(self) -> None:
-        self.camera.close()
 
 
 class FaultyLocator:
