@@ -168,6 +168,7 @@ def test_no_command_line_crashes(
     if rc == 2:
         assert "error" in err, f"exit 2 without a message for {argv}"
         tokens = {a for a in argv[1:] if a} | {a.lstrip("-") for a in argv if a.startswith("--")}
+        tokens |= {part for a in argv[1:] for part in a.split(",") if part}  # one item of a list
         tokens |= {a.lstrip("-").replace("-", "_") for a in argv if a.startswith("--")}
         # one of the inputs given, or (for a default) an option or a file by name
         named = (

@@ -323,7 +323,7 @@ def test_a_failing_episode_stops_the_campaign_keeps_what_ran_and_names_the_repla
 @pytest.mark.parametrize(
     ("kw", "message"),
     [
-        ({"methods": ("plane", "magic")}, "unknown method 'magic'; choose from plane"),
+        ({"methods": ("plane", "magic")}, "unknown method 'magic' in methods; choose from plane"),
         ({"methods": ("plane", "plane")}, "must not repeat"),
         ({"methods": ()}, "at least one"),
         ({"aim": "sideways"}, "unknown aim 'sideways'; choose from center"),

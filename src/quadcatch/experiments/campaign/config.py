@@ -56,7 +56,7 @@ def _check_method(name: str, simulated: bool) -> None:
             )
         return
     raise ConfigError(
-        f"unknown method {name!r}; choose from {', '.join(BUILTIN_METHODS)} or give a user "
+        f"unknown method {name!r} in methods; choose from {', '.join(BUILTIN_METHODS)} or give a user "
         "class by import path like mypkg.module:MyMethod"
     )
 
