@@ -2,7 +2,8 @@
 on the same throws (paired seeds), plus the combination the reliability target names.
 
     .venv/bin/python scripts/fault_sweep.py --out out/faults [--throws 200] [--seed 2100]
-        [--workers 2] [--object D] [--only drops,jitter]
+        [--workers 2] [--backend local|ray [--ray-address ADDR]] [--object D]
+        [--only drops,jitter]
 
 Every level is one resumable campaign (oracle, GMM, the default controller, the contact
 ensemble) in ``OUT/<study>-<level>``; the clean campaign is ``OUT/clean``. Writes
@@ -23,7 +24,8 @@ from typing import Any
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from quadcatch.experiments.campaign import CampaignConfig, run_campaign, worker_pool
+from quadcatch.experiments.backends import BACKENDS, BackendConfig
+from quadcatch.experiments.campaign import CampaignConfig, campaign_executor, run_campaign
 from quadcatch.experiments.stats import mcnemar_exact, wilson_interval
 
 #: study → (x label, [(level label, x value, faults)])
@@ -166,6 +168,8 @@ def main() -> int:
                     "seeds, so still paired with clean")  # fmt: skip
     ap.add_argument("--seed", type=int, default=2100)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--backend", choices=BACKENDS, default="local", help="local or ray")
+    ap.add_argument("--ray-address", default=None, help="an existing Ray cluster (with ray)")
     ap.add_argument("--object", default="D")
     ap.add_argument("--only", default="", help="comma-separated studies (default: all)")
     args = ap.parse_args()
@@ -181,7 +185,8 @@ def main() -> int:
     rows: list[dict[str, Any]] = []
     clean: dict[int, bool] = {}
     clean_counts: dict[int, Counter[str]] = {}
-    with worker_pool(args.workers) as pool:
+    pool = campaign_executor(BackendConfig(args.backend, args.workers, args.ray_address))
+    try:
         for name, level, x, faults in plan:
             folder = args.out / ("clean" if name == "clean" else f"{name}-{level}")
             n = args.throws if name in ("clean", "combined") else (args.throws_study or args.throws)
@@ -194,6 +199,9 @@ def main() -> int:
             lo, hi = row["ci"]
             print(f"{name:>16} {level:>8}: {row['k']}/{row['n']} "
                   f"[{100 * lo:.0f}, {100 * hi:.0f}] %", flush=True)  # fmt: skip
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     (args.out / "fault_sweep.json").write_text(json.dumps(rows, indent=1) + "\n")
     md = _markdown(rows, args)
     (args.out / "fault_sweep.md").write_text(md)

@@ -11,7 +11,7 @@ os.environ.setdefault("YOLO_OFFLINE", "1")
 
 # Property tests draw the same examples on every run of the test command, so CI's verdict
 # depends on the tree, not on the draw; `HYPOTHESIS_PROFILE=explore` draws fresh ones (and more).
-from hypothesis import settings  # noqa: E402
+from hypothesis import settings
 
 settings.register_profile("repeatable", derandomize=True)
 settings.register_profile("explore", max_examples=2000)

@@ -34,3 +34,31 @@ def test_an_unknown_controller_is_refused_before_any_throw() -> None:
     cfg = config_from_args(_parse("--controller", "grab"))
     with pytest.raises(ConfigError, match="unknown controller 'grab'"):
         validate_sim_config(cfg.episode_config("gmm"))
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["campaign", "--ray-address", "auto"],
+        ["reproduce", "--ray-address", "auto"],
+        ["tune", "strategy", "--ray-address", "auto"],
+    ],
+)
+def test_ray_address_needs_the_ray_backend_and_nothing_is_written(
+    argv: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from quadcatch.cli.main import main
+
+    out = tmp_path / "out"
+    assert main([*argv, "--out", str(out)]) == 2
+    assert "--ray-address needs --backend ray" in capsys.readouterr().err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_backend_option_reaches_the_reproduce_config(tmp_path: Path) -> None:
+    from quadcatch.experiments.report import ReproduceConfig
+
+    cfg = ReproduceConfig(backend="ray", workers=2)
+    assert cfg.backend_config().describe() == "ray (2 CPUs here)"
+    with pytest.raises(ConfigError, match="backend must be one of"):
+        ReproduceConfig(backend="dask")

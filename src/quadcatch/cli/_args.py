@@ -12,6 +12,7 @@ import math
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from quadcatch.errors import InputError
 from quadcatch.fileio import check_output_file
@@ -99,6 +100,40 @@ def size_wh(max_px: int = 4096, min_px: int = 16) -> Callable[[str], tuple[int, 
 
     parse.__name__ = "size"
     return parse
+
+
+def add_backend(parser: argparse.ArgumentParser) -> None:
+    """``--backend local|ray`` and ``--ray-address``: where the throws run
+    (:mod:`quadcatch.experiments.backends`); ``--workers`` stays the local default."""
+    from quadcatch.experiments.backends import BACKENDS
+
+    parser.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="local",
+        help="local: --workers processes here (default); ray: each throw a Ray task",
+    )
+    parser.add_argument(
+        "--ray-address",
+        type=nonempty,
+        help="with --backend ray: an existing cluster (auto, HOST:PORT or ray://HOST:PORT); "
+        "default: a private Ray instance with --workers CPUs on this machine",
+    )
+
+
+def backend(args: argparse.Namespace) -> Any:
+    """The :class:`~quadcatch.experiments.backends.BackendConfig` of ``--backend``,
+    ``--workers`` and ``--ray-address``."""
+    from quadcatch.experiments.backends import BackendConfig
+
+    return BackendConfig(args.backend, args.workers, args.ray_address)
+
+
+def nonempty(text: str) -> str:
+    """A text argument (``type=``) that must not be empty or blank."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty")
+    return text.strip()
 
 
 def add_force(parser: argparse.ArgumentParser) -> None:

@@ -55,6 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--workers", type=_args.workers, default=1, help="parallel processes (default 1)"
     )
+    _args.add_backend(p)
     p.add_argument("--out", required=True, help="output folder (manifest, results.jsonl, summary)")
     _args.add_force(p)
     p.add_argument(
@@ -144,6 +145,7 @@ def check_campaign_out(out: str | Path, force: bool) -> Path:
 
 
 def handle(args: argparse.Namespace) -> int:
+    backend = _args.backend(args)
     check_campaign_out(args.out, args.force)
     cfg = config_from_args(args)
 
@@ -152,7 +154,12 @@ def handle(args: argparse.Namespace) -> int:
             print(dumps({"type": "throw", **rec}), flush=True)
 
     res = run_campaign(
-        cfg, args.out, workers=args.workers, on_record=on_record, progress=not args.no_progress
+        cfg,
+        args.out,
+        workers=args.workers,
+        backend=backend,
+        on_record=on_record,
+        progress=not args.no_progress,
     )
     if res.resumed:
         log(f"campaign: resumed {res.resumed} throws already in {args.out}")

@@ -40,6 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="yolo (default: the shipped detector on rendered frames) or oracle",
     )
     p.add_argument("--workers", type=_args.workers, default=1, help="processes per campaign")
+    _args.add_backend(p)
     p.add_argument(
         "--studies",
         default=",".join(ALL_STUDIES),
@@ -89,6 +90,8 @@ def handle(args: argparse.Namespace) -> int:
         seed=args.seed,
         perception=args.perception,
         workers=args.workers,
+        backend=args.backend,
+        ray_address=args.ray_address,
         studies=_names(args.studies, "studies"),
         methods=_names(args.methods, "methods"),
         throws=args.throws,
@@ -106,6 +109,9 @@ def handle(args: argparse.Namespace) -> int:
         "--workers",
         str(args.workers),
     ]
+    if args.backend != "local":
+        parts += ["--backend", args.backend]
+    parts += ["--ray-address", args.ray_address] if args.ray_address else []
     parts += ["--quick"] if args.quick else []
     if cfg.studies != ALL_STUDIES:
         parts += ["--studies", ",".join(cfg.studies)]

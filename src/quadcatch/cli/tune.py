@@ -65,6 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_episode_options(s, "--method", "--perception")
     s.add_argument("--workers", type=_args.workers, default=2,
                    help="processes (default %(default)s)")  # fmt: skip
+    _args.add_backend(s)
     s.add_argument(
         "--out", type=_args.path, required=True, help="folder for study.db, summary.json"
     )
@@ -121,6 +122,7 @@ def _strategy(args: argparse.Namespace) -> int:
     except ImportError:  # pragma: no cover - optuna missing
         raise InputError("tune strategy needs optuna: pip install 'quadcatch[tune]'") from None
     objects = tuple(o.strip() for o in args.objects.split(",") if o.strip())
+    backend = _args.backend(args)
     cfg = ss.SearchConfig(
         trials=args.trials, throws_per_object=args.throws, seed=args.seed, objects=objects,
         episode={"method": args.method, "perception": args.perception}, workers=args.workers,
@@ -130,7 +132,7 @@ def _strategy(args: argparse.Namespace) -> int:
     resumable = (args.out / "study.db").is_file()
     check_output_dir(args.out, option="--out", force=False, reusable=resumable)
     with folder_lock(args.out, what="strategy search"):
-        study = ss.search(cfg, args.out / "study.db", progress=log)
+        study = ss.search(cfg, args.out / "study.db", progress=log, backend=backend)
         summary = ss.summarize(study, cfg)
         ss.write_summary(summary, args.out / "summary.json")
     if args.json:

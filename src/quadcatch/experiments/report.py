@@ -26,13 +26,14 @@ from typing import Any
 from quadcatch import __version__
 from quadcatch.config import require
 from quadcatch.experiments import figures
+from quadcatch.experiments.backends import BackendConfig
 from quadcatch.experiments.campaign import (
     BUILTIN_METHODS,
     DEFAULT_EPISODE_FN,
     PERCEPTION_MODES,
+    campaign_executor,
     git_revision,
     run_campaign,
-    worker_pool,
 )
 from quadcatch.experiments.stats import compare_rates
 from quadcatch.experiments.studies import ALL_STUDIES, Study, make_study
@@ -60,7 +61,9 @@ class ReproduceConfig:
         quick: the small version of every study (CI).
         seed: the seed every campaign shares.
         perception: ``yolo`` or ``oracle``.
-        workers: processes per campaign.
+        workers: processes per campaign (or the CPUs of a private Ray instance).
+        backend: ``local`` or ``ray`` (:mod:`quadcatch.experiments.backends`).
+        ray_address: with ``ray``, an existing cluster (None: a private instance).
         studies: which presets (default: all).
         methods: methods compared.
         throws: throws per method and campaign, overriding every preset's.
@@ -72,6 +75,8 @@ class ReproduceConfig:
     seed: int = 0
     perception: str = "yolo"
     workers: int = 1
+    backend: str = "local"
+    ray_address: str | None = None
     studies: tuple[str, ...] = ALL_STUDIES
     methods: tuple[str, ...] = BUILTIN_METHODS
     throws: int | None = None
@@ -90,6 +95,11 @@ class ReproduceConfig:
         )
         require(len(self.studies) > 0, "studies must name at least one study")
         require(self.workers >= 1, f"workers must be ≥ 1, got {self.workers}")
+        self.backend_config()  # checks backend and ray_address
+
+    def backend_config(self) -> BackendConfig:
+        """Where the throws run."""
+        return BackendConfig(self.backend, self.workers, self.ray_address)
 
 
 @dataclass
@@ -276,7 +286,7 @@ def _reproduce(
     result = ReproduceResult(out=out, report_md=out / "report.md")
     sections: list[str] = []
     episode_fn = cfg.episode_fn or DEFAULT_EPISODE_FN
-    pool = worker_pool(cfg.workers, episode_fn) if cfg.workers > 1 else None
+    pool = campaign_executor(cfg.backend_config(), episode_fn)
     try:
         _run_studies(studies, out, cfg, pool, progress, fig_dir, result, sections)
     finally:
@@ -295,7 +305,7 @@ def _reproduce(
         f"- quadcatch {__version__}, git {git_revision() or 'unknown'}, "
         f"{datetime.now(UTC).isoformat(timespec='seconds')}",
         f"- perception {cfg.perception}, seed {cfg.seed}, {'quick' if cfg.quick else 'full'} "
-        f"studies, {cfg.workers} worker(s), {result.wall_s:.0f} s wall time",
+        f"studies, {cfg.backend_config().describe()}, {result.wall_s:.0f} s wall time",
         "- every rate is a fraction of throws with its Wilson 95 % interval; power is averaged "
         "over successful catches only (paper Table I); each campaign folder holds its "
         "manifest (configuration, seeds, model hashes) and per-throw JSON lines",

@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing as mp
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,7 +44,8 @@ from typing import Any
 from quadcatch.config import require
 from quadcatch.conventions import TRAINING_OBJECTS
 from quadcatch.errors import ConfigError, InputError
-from quadcatch.experiments.campaign import throw_seeds
+from quadcatch.experiments.backends import BackendConfig, open_executor
+from quadcatch.experiments.campaign import WORKER_ENV, throw_seeds
 from quadcatch.experiments.stats import wilson_interval
 
 #: The effective mass a damping ratio refers to [kg] (a Go1 front foot, laterally 0.42 kg,
@@ -150,9 +150,15 @@ class SearchConfig:
 
 
 def search(
-    cfg: SearchConfig, storage_path: Path, progress: Callable[[str], None] | None = None
+    cfg: SearchConfig,
+    storage_path: Path,
+    progress: Callable[[str], None] | None = None,
+    backend: BackendConfig | None = None,
 ) -> Any:
-    """Run (or resume) the study in ``storage_path`` (SQLite); returns the Optuna study."""
+    """Run (or resume) the study in ``storage_path`` (SQLite); returns the Optuna study.
+
+    ``backend`` runs the episodes (default ``cfg.workers`` local processes; ``ray`` for a
+    cluster); only this process talks to the study's database."""
     import optuna
 
     seeds = throw_seeds(cfg.seed, cfg.throws_per_object)
@@ -167,8 +173,10 @@ def search(
         sampler=optuna.samplers.TPESampler(seed=cfg.seed, n_startup_trials=12),
         load_if_exists=True,
     )
-    ctx = mp.get_context("fork")
-    with ctx.Pool(cfg.workers) as pool:
+    backend = backend if backend is not None else BackendConfig("local", cfg.workers)
+    pool = open_executor(backend, env=WORKER_ENV, start_method="fork")
+    run_all: Callable[[Any, Any], Any] = map if pool is None else pool.map
+    try:
 
         def objective(trial: optuna.Trial) -> float:
             params = {p.name: trial.suggest_float(p.name, p.low, p.high, log=p.log) for p in SPACE}
@@ -177,7 +185,7 @@ def search(
             reasons: dict[str, int] = {}
             for stage, stage_seeds in enumerate(stages):
                 jobs = [(o, s, over, episode) for o in cfg.objects for s in stage_seeds]
-                for success, reason in pool.map(_episode, jobs):
+                for success, reason in run_all(_episode, jobs):
                     ok += int(success)
                     n += 1
                     if reason is not None:
@@ -204,6 +212,9 @@ def search(
                     f"{t.user_attrs.get('successes')}/{t.user_attrs.get('episodes')}"
                     f"; best {study.best_value:.3f} (trial {study.best_trial.number})"
                 )
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     return study
 
 

@@ -61,6 +61,7 @@ from quadcatch.experiments.campaign.results import dump_line, read_results
 from quadcatch.experiments.campaign.runner import (
     CampaignResult,
     EpisodeFailed,
+    campaign_executor,
     replay_command,
     run_campaign,
     worker_pool,
@@ -84,6 +85,7 @@ __all__ = [
     "EpisodeFailed",
     "EpisodeFn",
     "build_manifest",
+    "campaign_executor",
     "dump_line",
     "git_revision",
     "is_import_path",

@@ -56,8 +56,8 @@ def _check_method(name: str, simulated: bool) -> None:
             )
         return
     raise ConfigError(
-        f"unknown method {name!r} in methods; choose from {', '.join(BUILTIN_METHODS)} or give a user "
-        "class by import path like mypkg.module:MyMethod"
+        f"unknown method {name!r} in methods; choose from {', '.join(BUILTIN_METHODS)} or give "
+        "a user class by import path like mypkg.module:MyMethod"
     )
 
 

@@ -1,5 +1,6 @@
-"""Running a campaign: the missing (throw, method) units, serially or in spawned worker
-processes, each record written as soon as its episode ends."""
+"""Running a campaign: the missing (throw, method) units, serially, in spawned worker processes
+or as Ray tasks (:mod:`quadcatch.experiments.backends`), each record written by this process —
+the driver — as soon as its episode ends, in whatever order they finish."""
 
 from __future__ import annotations
 
@@ -12,7 +13,6 @@ import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -20,6 +20,7 @@ from typing import Any
 
 from quadcatch import __version__
 from quadcatch.errors import InputError, QuadcatchError
+from quadcatch.experiments.backends import BackendConfig, open_executor, task_failure_types
 from quadcatch.experiments.campaign._constants import (
     DEFAULT_EPISODE_FN,
     MANIFEST_NAME,
@@ -40,6 +41,7 @@ from quadcatch.experiments.campaign.manifest import (
 )
 from quadcatch.experiments.campaign.results import _ResultsWriter, dump_line, read_results
 from quadcatch.experiments.campaign.summary import summarize, summary_markdown
+from quadcatch.provenance import host_info
 
 
 # --- running ----------------------------------------------------------------------------------
@@ -87,7 +89,8 @@ def _worker_init(episode_fn_path: str) -> None:
 
 
 def _run_unit(unit: _Unit, fn: EpisodeFn | None = None) -> tuple[str, Any]:
-    """Run one (throw, method); returns ("ok", result, wall_s) or ("error", message)."""
+    """Run one (throw, method); returns ("ok", (result, wall_s, host)) or ("error", message):
+    ``host`` is the machine and library versions it ran on (:func:`host_info`)."""
     fn = fn if fn is not None else _WORKER_FN
     if fn is None:  # pragma: no cover - guarded by _worker_init
         return ("error", "worker not initialised")
@@ -105,7 +108,7 @@ def _run_unit(unit: _Unit, fn: EpisodeFn | None = None) -> tuple[str, Any]:
         plain = json.loads(dump_line(dict(result)))
     except (TypeError, ValueError) as exc:
         return ("error", f"episode result is not JSON-able: {exc}")
-    return ("ok", (plain, wall_s))
+    return ("ok", (plain, wall_s, host_info()))
 
 
 @contextlib.contextmanager
@@ -149,6 +152,7 @@ def run_campaign(
     on_record: Callable[[dict[str, Any]], None] | None = None,
     progress: bool = True,
     executor: Executor | None = None,
+    backend: BackendConfig | None = None,
 ) -> CampaignResult:
     """Run (or resume) a campaign into ``out``.
 
@@ -159,8 +163,11 @@ def run_campaign(
         workers: processes; 1 runs in this process.
         on_record: called with each new record as soon as it is on disk.
         progress: show a tqdm bar on stderr.
-        executor: an already running :func:`worker_pool` to use (with its own number of
-            workers) instead of starting one; ``workers`` is then ignored.
+        executor: an already running :func:`worker_pool` / :func:`campaign_executor` to use
+            (with its own workers) instead of starting one; ``workers`` and ``backend`` are then
+            ignored.
+        backend: where the throws run (:class:`BackendConfig`: ``local`` processes or ``ray``);
+            default ``workers`` local processes. The records are the same either way.
 
     Returns:
         The :class:`CampaignResult` with the summary (also written as summary.json/summary.md).
@@ -172,6 +179,7 @@ def run_campaign(
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError(f"workers must be an integer ≥ 1, got {workers!r}")
+    backend = backend if backend is not None else BackendConfig("local", workers)
     fn = _episode_fn(config.episode_fn)  # fail early, before any folder or process exists
     if config.episode_fn == DEFAULT_EPISODE_FN:
         for m in config.methods:
@@ -207,7 +215,7 @@ def run_campaign(
         resumed = len(done)
         writer = _ResultsWriter(results_path)
         try:
-            for rec in _execute(units, fn, config, workers, progress, resumed, executor):
+            for rec in _execute(units, fn, config, backend, progress, resumed, executor):
                 writer.append(rec)
                 done[(rec["index"], rec["method"])] = rec
                 if on_record is not None:
@@ -239,11 +247,25 @@ def worker_pool(workers: int, episode_fn: str = DEFAULT_EPISODE_FN) -> ProcessPo
         )
 
 
+def campaign_executor(
+    backend: BackendConfig, episode_fn: str = DEFAULT_EPISODE_FN
+) -> Executor | None:
+    """An executor for :func:`run_campaign` (``executor=``) on ``backend`` — local processes as
+    :func:`worker_pool`, or Ray tasks — with ``episode_fn`` loaded in every worker; ``None`` for
+    one local worker (the throws then run in the calling process). Several campaigns can share
+    it. Shut it down when done."""
+    _episode_fn(episode_fn)
+    if backend.backend == "local":
+        return worker_pool(backend.workers, episode_fn) if backend.workers > 1 else None
+    env = {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), **WORKER_ENV}
+    return open_executor(backend, initializer=_worker_init, initargs=(episode_fn,), env=env)
+
+
 def _execute(
     units: Sequence[_Unit],
     fn: EpisodeFn,
     config: CampaignConfig,
-    workers: int,
+    backend: BackendConfig,
     progress: bool,
     already: int,
     executor: Executor | None = None,
@@ -269,7 +291,7 @@ def _execute(
                 f"throw {unit.index} ({unit.method}, seed {unit.seed}) failed: {payload}\n"
                 f"replay it with: {replay_command(config, unit.method, unit.seed)}"
             )
-        result, wall_s = payload
+        result, wall_s, host = payload
         bar.update(1)
         return {
             "campaign_id": config.campaign_id,
@@ -278,23 +300,30 @@ def _execute(
             "seed": unit.seed,
             "result": result,
             "wall_s": round(wall_s, 6),
+            "host": host,
         }
 
     try:
-        if executor is None and (workers == 1 or len(units) <= 1):
+        serial = backend.backend == "local" and (backend.workers == 1 or len(units) <= 1)
+        if (executor is None and serial) or not units:
             for unit in units:
                 status, payload = _run_unit(unit, fn)
                 yield record(unit, status, payload)
             return
         own = executor is None
-        pool = worker_pool(min(workers, len(units)), config.episode_fn) if own else executor
+        if own:
+            if backend.backend == "local":
+                backend = BackendConfig("local", min(backend.workers, len(units)))
+            pool = campaign_executor(backend, config.episode_fn)
+        else:
+            pool = executor
         assert pool is not None
         futures = {pool.submit(_run_unit, u): u for u in units}
         try:
             for fut in as_completed(futures):
                 status, payload = fut.result()
                 yield record(futures[fut], status, payload)
-        except BrokenProcessPool:
+        except task_failure_types():
             raise EpisodeFailed(
                 "a worker process died (killed, or crashed inside MuJoCo/ONNX Runtime); the "
                 "throws finished so far are kept — run the same command again to resume"
