@@ -5,17 +5,13 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import importlib
 import json
 import os
-import platform
 import subprocess
 from collections.abc import Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from quadcatch import __version__, jsonio
 from quadcatch.errors import ConfigError, DataError
@@ -26,6 +22,7 @@ from quadcatch.experiments.campaign._constants import (
 )
 from quadcatch.experiments.campaign.config import CampaignConfig, _canonical_json, throw_seeds
 from quadcatch.fileio import folder_lock
+from quadcatch.provenance import host_info, library_versions
 
 # --- model files ------------------------------------------------------------------------------
 _MODEL_DIRS = ("perception/models", "catching/assets", "standup/assets")
@@ -86,16 +83,6 @@ def git_revision() -> str | None:
     return res.stdout.strip() or None
 
 
-def _versions() -> dict[str, str]:
-    out = {"python": platform.python_version(), "numpy": np.__version__}
-    for name in ("mujoco", "onnxruntime", "sklearn", "scipy"):
-        try:
-            out[name] = str(importlib.import_module(name).__version__)
-        except (ImportError, AttributeError):
-            continue
-    return out
-
-
 def build_manifest(config: CampaignConfig) -> dict[str, Any]:
     """The manifest of a campaign (see the module docstring)."""
     return {
@@ -104,7 +91,8 @@ def build_manifest(config: CampaignConfig) -> dict[str, Any]:
         "config": config.to_dict(),
         "quadcatch_version": __version__,
         "git_revision": git_revision(),
-        "versions": _versions(),
+        "versions": library_versions(),  # the driver's; each record has its worker's
+        "host": host_info(),
         "seeds": throw_seeds(config.seed, config.throws),
         "models": model_files(config),
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
