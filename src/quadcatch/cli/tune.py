@@ -41,6 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
     add_episode_options(p, *SWEEP_FLAGS, method="min-distance")
+    p.add_argument("--workers", type=_args.workers, default=1,
+                   help="processes (default %(default)s: serially here)")  # fmt: skip
+    _args.add_backend(p)
     p.add_argument("--seed", type=_args.seed, default=0, help="sweep seed")
     p.add_argument("--out", type=_args.path, help="write the sweep as JSON here")
     p.add_argument("--plot", type=_args.path, help="write the success-vs-t_thresh plot here (PNG)")
@@ -76,6 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _t_thresh(args: argparse.Namespace) -> int:
     from quadcatch.experiments.tuning import parse_values, plot_sweep, sweep_t_thresh
 
+    backend = _args.backend(args)
     values = parse_values(args.values)
     objects = [o.strip() for o in args.objects.split(",") if o.strip()]
     out_json = _args.output_file(args, "out", _args.JSON)
@@ -95,6 +99,7 @@ def _t_thresh(args: argparse.Namespace) -> int:
             objects=objects,
             episode=episode,
             progress=progress,
+            backend=backend,
         )
         out = res.to_dict()
         if out_json is not None:

@@ -20,6 +20,8 @@ from typing import Any
 from quadcatch.config import require
 from quadcatch.conventions import OBJECTS, TRAINING_OBJECTS
 from quadcatch.errors import ConfigError
+from quadcatch.experiments.backends import BackendConfig, open_executor
+from quadcatch.experiments.campaign import WORKER_ENV
 from quadcatch.experiments.stats import wilson_interval
 from quadcatch.seeds import sweep_throw_seed
 
@@ -73,6 +75,7 @@ def sweep_t_thresh(
     objects: Sequence[str] = TRAINING_OBJECTS,
     episode: dict[str, Any] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    backend: BackendConfig | None = None,
 ) -> SweepResult:
     """Success rate against t_thresh on the training objects.
 
@@ -84,9 +87,11 @@ def sweep_t_thresh(
         episode: further :class:`~quadcatch.sim.episode.EpisodeConfig` fields (method, aim,
             perception, latency…).
         progress: called with (done, total) after every episode.
+        backend: where the episodes run (default: serially here; local workers or Ray give
+            the same rows).
     """
     from quadcatch.config import from_mapping
-    from quadcatch.sim.episode import EpisodeConfig, run_episode
+    from quadcatch.sim.episode import EpisodeConfig
 
     objs = check_objects(objects)
     vals = [float(v) for v in values_s]
@@ -98,26 +103,38 @@ def sweep_t_thresh(
         if key in base:
             raise ConfigError(f"episode setting {key!r} is set by the sweep itself")
     total = len(vals) * len(objs) * throws_per_object
-    done = 0
+    jobs = [
+        ({**base, "t_thresh_s": v, "object_name": obj}, sweep_throw_seed(seed, oi, i))
+        for v in vals
+        for oi, obj in enumerate(objs)
+        for i in range(throws_per_object)
+    ]
+    for cfg_dict, _ in jobs[:: throws_per_object * len(objs)]:
+        from_mapping(EpisodeConfig, cfg_dict)  # every setting checked before any episode
+    pool = open_executor(backend or BackendConfig(), env=WORKER_ENV)
+    outcomes: list[tuple[bool, str | None]] = []
+    try:
+        for out in map(_sweep_episode, jobs) if pool is None else pool.map(_sweep_episode, jobs):
+            outcomes.append(out)
+            if progress is not None:
+                progress(len(outcomes), total)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     rows = []
-    for v in vals:
-        k_all = 0
-        per: dict[str, list[int]] = {}
+    per_value = len(objs) * throws_per_object
+    for vi, v in enumerate(vals):
+        chunk = outcomes[vi * per_value : (vi + 1) * per_value]
         reasons: dict[str, int] = {}
+        per: dict[str, list[int]] = {}
         for oi, obj in enumerate(objs):
-            cfg = from_mapping(EpisodeConfig, {**base, "t_thresh_s": v, "object_name": obj})
-            k = 0
-            for i in range(throws_per_object):
-                r = run_episode(cfg, sweep_throw_seed(seed, oi, i))
-                k += int(r.success)
-                if r.reason is not None:
-                    reasons[r.reason] = reasons.get(r.reason, 0) + 1
-                done += 1
-                if progress is not None:
-                    progress(done, total)
-            per[obj] = [k, throws_per_object]
-            k_all += k
-        n = len(objs) * throws_per_object
+            part = chunk[oi * throws_per_object : (oi + 1) * throws_per_object]
+            per[obj] = [sum(ok for ok, _ in part), throws_per_object]
+            for _, reason in part:
+                if reason is not None:
+                    reasons[reason] = reasons.get(reason, 0) + 1
+        k_all = sum(k for k, _ in per.values())
+        n = per_value
         rows.append(SweepRow(v, n, k_all, k_all / n, wilson_interval(k_all, n), per, reasons))
     settings = {
         "values_s": vals,
@@ -127,6 +144,15 @@ def sweep_t_thresh(
         "episode": base,
     }
     return SweepResult(rows, best_t_thresh(rows), settings)
+
+
+def _sweep_episode(job: tuple[dict[str, Any], int]) -> tuple[bool, str | None]:
+    """One throw of the sweep (a worker's task): (success, failure reason)."""
+    from quadcatch.config import from_mapping
+    from quadcatch.sim.episode import EpisodeConfig, run_episode
+
+    r = run_episode(from_mapping(EpisodeConfig, job[0]), job[1])
+    return bool(r.success), r.reason
 
 
 def best_t_thresh(rows: Sequence[SweepRow]) -> float:
