@@ -2,7 +2,7 @@
 an exported ONNX model with ONNX Runtime (paper Sec. III-B1: a fine-tuned YOLOv8 finds the thrown
 box in every colour frame).
 
-The inference path, all in numpy around one ``InferenceSession.run``:
+The inference path, numpy and OpenCV around one ``InferenceSession.run``:
 
 1. **letterbox** — resize the frame keeping its aspect ratio so that it fits the model's input
    (``H_in × W_in``, a rectangle such as 192×320 for a 16:9 frame, not a wasteful square), pad
@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final, Protocol, runtime_checkable
 
+import cv2
 import numpy as np
 
 from quadcatch.errors import ArtifactError, ConfigError, InputError
@@ -161,26 +162,22 @@ def check_rgb(rgb: Any) -> np.ndarray:
 
 
 def resize_bilinear(img: np.ndarray, out_hw: tuple[int, int]) -> np.ndarray:
-    """Bilinear resize of an ``(H, W, C)`` uint8 image (pixel centres aligned, like OpenCV's
-    ``INTER_LINEAR``), in numpy so that the runtime needs no OpenCV.
+    """Bilinear resize of an ``(H, W, C)`` uint8 image, pixel centres aligned: OpenCV's
+    ``cv2.resize`` with ``INTER_LINEAR`` (the same ``out_hw`` returns ``img`` itself).
 
-    An exact 2× reduction (640×480 → 320×240, the shipped whole-frame input) samples every
-    output pixel half-way between two input pixels on both axes, so bilinear interpolation *is*
-    the mean of each 2×2 block; that case is computed as an integer block sum, bit-identical to
-    the general path (tested) and ≈ 6× faster (8 ms → 1.3 ms per 640×480 frame here).
+    OpenCV interpolates uint8 images in fixed point (11-bit weights), so a pixel can differ by
+    one grey level from an exact float interpolation; an exact 2× reduction (640×480 → 320×240)
+    is the rounded mean of each 2×2 block either way (tested). It replaced a numpy
+    implementation that took 19 ms per 640×480 → 448×336 frame (0.33 ms with OpenCV;
+    ``benchmarks/bench_resize.py``).
     """
     h, w = img.shape[:2]
     oh, ow = out_hw
     if (oh, ow) == (h, w):
         return img
-    if h == 2 * oh and w == 2 * ow:
-        rows = img[0::2].astype(np.uint16)
-        rows += img[1::2]
-        s = rows[:, 0::2] + rows[:, 1::2]
-        s += 2
-        s >>= 2
-        return s.astype(np.uint8)
-    return _resize_bilinear_general(img, out_hw)
+    out = cv2.resize(img, (ow, oh), interpolation=cv2.INTER_LINEAR)
+    # OpenCV drops a trailing channel axis of length 1; keep the caller's (H, W, C) layout
+    return out.reshape(oh, ow, *img.shape[2:])
 
 
 def block_mean(img: np.ndarray, k: int) -> np.ndarray:
@@ -192,34 +189,15 @@ def block_mean(img: np.ndarray, k: int) -> np.ndarray:
     h, w, c = img.shape
     if h % k or w % k:
         raise InputError(f"block_mean needs sides that are multiples of k={k}, got {h}×{w}")
-    if k <= 2:  # the identity, or resize_bilinear's fast 2× path
+    if k <= 2:  # the identity, or the 2× bilinear reduction (the same block mean)
         return resize_bilinear(img, (h // k, w // k))
     sums = img.reshape(h // k, k, w // k, k, c).sum(axis=(1, 3), dtype=np.uint32)
     return ((sums + (k * k) // 2) // (k * k)).astype(np.uint8)
 
 
-def _resize_bilinear_general(img: np.ndarray, out_hw: tuple[int, int]) -> np.ndarray:
-    h, w = img.shape[:2]
-    oh, ow = out_hw
-    ys = (np.arange(oh) + 0.5) * (h / oh) - 0.5
-    xs = (np.arange(ow) + 0.5) * (w / ow) - 0.5
-    ys = np.clip(ys, 0, h - 1)
-    xs = np.clip(xs, 0, w - 1)
-    y0 = np.floor(ys).astype(np.intp)
-    x0 = np.floor(xs).astype(np.intp)
-    y1 = np.minimum(y0 + 1, h - 1)
-    x1 = np.minimum(x0 + 1, w - 1)
-    wy = (ys - y0)[:, None, None].astype(np.float32)
-    wx = (xs - x0)[None, :, None].astype(np.float32)
-    f = img.astype(np.float32)
-    top = f[y0][:, x0] * (1 - wx) + f[y0][:, x1] * wx
-    bot = f[y1][:, x0] * (1 - wx) + f[y1][:, x1] * wx
-    out = top * (1 - wy) + bot * wy
-    return np.clip(out + 0.5, 0, 255).astype(np.uint8)
-
-
 def letterbox(rgb: np.ndarray, input_hw: tuple[int, int]) -> tuple[np.ndarray, Letterbox]:
-    """Resize ``rgb`` keeping its aspect so that it fits ``input_hw``, centre it, pad with grey.
+    """Resize ``rgb`` keeping its aspect so that it fits ``input_hw``, centre it, pad with grey
+    (:func:`resize_bilinear`, then OpenCV's ``copyMakeBorder``).
 
     Returns:
         the ``(H_in, W_in, 3)`` uint8 input image and the :class:`Letterbox` mapping.
@@ -229,10 +207,12 @@ def letterbox(rgb: np.ndarray, input_hw: tuple[int, int]) -> tuple[np.ndarray, L
     scale = min(ih / h, iw / w)
     nh, nw = max(1, round(h * scale)), max(1, round(w * scale))
     resized = resize_bilinear(rgb, (nh, nw))
-    out = np.full((ih, iw, 3), LETTERBOX_PAD_VALUE, dtype=np.uint8)
     top = (ih - nh) // 2
     left = (iw - nw) // 2
-    out[top : top + nh, left : left + nw] = resized
+    pad = (LETTERBOX_PAD_VALUE,) * 3
+    out = cv2.copyMakeBorder(
+        resized, top, ih - nh - top, left, iw - nw - left, cv2.BORDER_CONSTANT, value=pad
+    )
     # the scale actually applied per axis is nw / w and nh / h; they differ from `scale` by < 1 px
     return out, Letterbox(scale=nw / w, pad_x=float(left), pad_y=float(top))
 
