@@ -43,11 +43,24 @@ def test_the_papers_table_i_numbers_have_wide_intervals() -> None:
     [  # Newcombe (1998), Stat. Med. 17:873, Table II, method 10 (hybrid score)
         (56, 70, 48, 80, 0.2, 0.0524, 0.3339),
         (9, 10, 3, 10, 0.6, 0.1705, 0.8090),
+        (0, 10, 0, 20, 0.0, -0.1611, 0.2775),  # no successes: the two Wilson upper bounds
+        (10, 10, 0, 20, 1.0, 0.6791, 1.0),  # clamped at 1
     ],
 )
 def test_newcombe_matches_the_published_intervals(k1, n1, k2, n2, d, lo, hi) -> None:
     got = newcombe_difference(k1, n1, k2, n2)
     assert got == pytest.approx((d, lo, hi), abs=6e-5)
+
+
+@given(
+    st.integers(1, 500).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))),
+    st.sampled_from([0.8, 0.95, 0.99]),
+)
+def test_wilson_agrees_with_scipys_binomtest(kn, confidence) -> None:
+    # a second library's Wilson interval (scipy.stats.binomtest(...).proportion_ci)
+    k, n = kn
+    ci = sps.binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
+    assert wilson_interval(k, n, confidence) == pytest.approx((ci.low, ci.high), abs=1e-12)
 
 
 @given(st.integers(1, 500).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))))

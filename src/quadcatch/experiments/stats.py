@@ -7,9 +7,10 @@ interval (Wilson 1927), which, unlike the normal ("Wald") interval, stays inside
 close to its nominal coverage at small ``n`` and at rates near 0 or 1 (Brown, Cai & DasGupta 2001).
 
 Differences of two rates use Newcombe's hybrid score interval (Newcombe 1998, method 10), built
-from the two Wilson intervals, and Fisher's exact test for a p-value. Two variants run on the
-*same* throws (paired seeds) are compared with McNemar's exact test (:func:`mcnemar_exact`):
-only the throws where they disagree carry information.
+from the two Wilson intervals, and Fisher's exact test for a p-value. Both intervals are
+statsmodels' (``statsmodels.stats.proportion``), tested against Newcombe's published tables. Two
+variants run on the *same* throws (paired seeds) are compared with McNemar's exact test
+(:func:`mcnemar_exact`): only the throws where they disagree carry information.
 """
 
 from __future__ import annotations
@@ -49,14 +50,15 @@ def _check_counts(successes: int, n: int) -> None:
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion.
+    """Wilson score interval of a binomial proportion (Wilson 1927), computed by statsmodels'
+    ``proportion_confint(method="wilson")``.
 
     With p̂ = k/n and z the normal quantile,
 
         centre = (p̂ + z²/(2n)) / (1 + z²/n)
         half   = z / (1 + z²/n) · sqrt(p̂(1 − p̂)/n + z²/(4n²))
 
-    and the interval is [centre − half, centre + half] (Wilson 1927).
+    and the interval is [centre − half, centre + half].
 
     Args:
         successes: number of successful throws k, 0 ≤ k ≤ n.
@@ -66,23 +68,23 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     Returns:
         (lower, upper) as fractions in [0, 1].
     """
+    from statsmodels.stats.proportion import proportion_confint  # pandas: ≈ 1 s to import
+
     _check_counts(successes, n)
+    z_value(confidence)  # checks the level
     if n == 0:
         return (0.0, 1.0)
-    z = z_value(confidence)
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2.0 * n)) / denom
-    half = z / denom * math.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n))
-    lo = 0.0 if successes == 0 else max(0.0, centre - half)
-    hi = 1.0 if successes == n else min(1.0, centre + half)
+    lo, hi = proportion_confint(successes, n, alpha=1.0 - confidence, method="wilson")
+    lo = 0.0 if successes == 0 else max(0.0, float(lo))
+    hi = 1.0 if successes == n else min(1.0, float(hi))
     return (lo, hi)
 
 
 def newcombe_difference(
     k1: int, n1: int, k2: int, n2: int, confidence: float = 0.95
 ) -> tuple[float, float, float]:
-    """Difference p1 − p2 of two independent rates with Newcombe's hybrid score interval.
+    """Difference p1 − p2 of two independent rates with Newcombe's hybrid score interval,
+    computed by statsmodels' ``confint_proportions_2indep(method="newcomb")``.
 
     With (l1, u1), (l2, u2) the Wilson intervals and d = p1 − p2 (Newcombe 1998, method 10):
 
@@ -92,17 +94,17 @@ def newcombe_difference(
     Returns:
         (difference, lower, upper).
     """
+    from statsmodels.stats.proportion import confint_proportions_2indep
+
     _check_counts(k1, n1)
     _check_counts(k2, n2)
+    z_value(confidence)
     if n1 == 0 or n2 == 0:
         raise InputError("a rate difference needs at least one throw in each group")
-    p1, p2 = k1 / n1, k2 / n2
-    l1, u1 = wilson_interval(k1, n1, confidence)
-    l2, u2 = wilson_interval(k2, n2, confidence)
-    d = p1 - p2
-    lower = d - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2)
-    upper = d + math.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2)
-    return (d, max(-1.0, lower), min(1.0, upper))
+    lower, upper = confint_proportions_2indep(
+        k1, n1, k2, n2, method="newcomb", compare="diff", alpha=1.0 - confidence
+    )
+    return (k1 / n1 - k2 / n2, max(-1.0, float(lower)), min(1.0, float(upper)))
 
 
 @dataclass(frozen=True)
