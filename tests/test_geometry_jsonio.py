@@ -1,4 +1,4 @@
-"""The shared rotation helper and the one JSON encoding."""
+"""The shared rotation helper (against MuJoCo and scipy) and the one JSON encoding."""
 
 from __future__ import annotations
 
@@ -6,10 +6,12 @@ import dataclasses
 import json
 import math
 
+import mujoco
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
 
 from quadcatch import jsonio
 from quadcatch.geometry import OPTICAL_TO_MUJOCO_CAMERA, quat_to_matrix
@@ -24,9 +26,41 @@ def test_quaternions_give_rotations(q: list[float]) -> None:
     np.testing.assert_array_equal(quat_to_matrix(-np.array(q)), R)  # q and −q: one rotation
 
 
+_QUATS = st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4).filter(
+    lambda q: sum(v * v for v in q) > 1e-6
+)
+
+
+@given(_QUATS)
+def test_quat_to_matrix_matches_mujoco_and_scipy(q: list[float]) -> None:
+    R = quat_to_matrix(np.array(q))
+    R_mj = np.zeros(9)
+    mujoco.mju_quat2Mat(R_mj, np.array(q) / np.linalg.norm(q))  # MuJoCo takes a unit quaternion
+    np.testing.assert_allclose(R, R_mj.reshape(3, 3), atol=1e-15)
+    w, x, y, z = q
+    np.testing.assert_allclose(R, Rotation.from_quat([x, y, z, w]).as_matrix(), atol=1e-14)
+    np.testing.assert_array_equal(quat_to_matrix(tuple(q)), R)  # a tuple, as the constants are
+
+
+@given(st.lists(_QUATS, min_size=1, max_size=8))
+def test_a_batch_of_quaternions_is_bit_identical_to_one_at_a_time(qs: list[list[float]]) -> None:
+    Q = np.array(qs)
+    Rs = quat_to_matrix(Q)
+    assert Rs.shape == (len(qs), 3, 3)
+    for q, R in zip(Q, Rs, strict=True):
+        np.testing.assert_array_equal(R, quat_to_matrix(q))
+    assert quat_to_matrix(Q.reshape(1, -1, 4)).shape == (1, len(qs), 3, 3)
+
+
 def test_a_zero_quaternion_is_refused_and_the_flip_is_its_own_inverse() -> None:
     with pytest.raises(ValueError, match="not a quaternion"):
         quat_to_matrix(np.zeros(4))
+    with pytest.raises(ValueError, match="not a quaternion"):
+        quat_to_matrix(np.array([[1.0, 0, 0, 0], [0, 0, 0, 0]]))
+    with pytest.raises(ValueError, match="4 components"):
+        quat_to_matrix(np.ones(3))
+    with pytest.raises(ValueError, match=r"\(\.\.\., 4\)"):
+        quat_to_matrix(np.ones((2, 3)))
     np.testing.assert_array_equal(OPTICAL_TO_MUJOCO_CAMERA @ OPTICAL_TO_MUJOCO_CAMERA, np.eye(3))
 
 

@@ -44,16 +44,6 @@ def kneel_data() -> tuple[mujoco.MjModel, mujoco.MjData]:
     return m, d
 
 
-def test_quat_to_matrix_matches_mujoco() -> None:
-    rng = np.random.default_rng(0)
-    for _ in range(10):
-        q = rng.normal(size=4)
-        q /= np.linalg.norm(q)
-        R = np.zeros(9)
-        mujoco.mju_quat2Mat(R, q)
-        np.testing.assert_allclose(quat_to_matrix(q), R.reshape(3, 3), atol=1e-15)
-
-
 def test_catch_frame_follows_the_contract(frame: CatchFrame, kneel_data) -> None:
     _, d = kneel_data
     T = frame.T_world_C
