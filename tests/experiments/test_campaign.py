@@ -190,7 +190,7 @@ def test_resume_with_changed_model_files_is_refused(tmp_path: Path) -> None:
 
 
 def test_a_corrupt_line_is_named_and_quarantined_and_the_good_records_kept(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
     cfg = config()
     first = run_campaign(cfg, tmp_path, progress=False).records
@@ -209,7 +209,7 @@ def test_a_corrupt_line_is_named_and_quarantined_and_the_good_records_kept(
     assert path.read_bytes() == before
     # a run quarantines both lines, keeps the rest and runs their throws again: same records
     again = run_campaign(cfg, tmp_path, progress=False)
-    assert "2 corrupt line(s) (4, 6)" in capsys.readouterr().err
+    assert "2 corrupt line(s) (4, 6)" in caplog.text  # a warning (the CLI logs it to stderr)
     assert again.resumed == len(first) - 2
     assert untimed(again.records) == untimed(first)
     quarantine = [json.loads(q) for q in (tmp_path / "results.quarantine.jsonl").open()]

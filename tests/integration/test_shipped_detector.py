@@ -71,6 +71,8 @@ def test_detect_and_eval_commands(episodes, tmp_path):
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=True)
     res = json.loads(out.stdout)
     assert res["width"] == 640 and res["detections"], res
+    text = subprocess.run(cmd[:-1], capture_output=True, text=True, timeout=120, check=True)
+    assert "detection(s)" in text.stdout and "box" in text.stdout  # results on stdout
     bad = subprocess.run(
         [sys.executable, "-m", "quadcatch.cli.main", "detect", str(tmp_path / "nope.png")],
         capture_output=True,

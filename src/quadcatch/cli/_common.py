@@ -1,15 +1,22 @@
-"""Helpers shared by the command modules: JSON output on stdout only, logs on stderr, parsing
-of vectors like ``X,Y,Z``."""
+"""Helpers shared by the command modules: JSON output on stdout only, messages through
+:mod:`logging` (which :func:`quadcatch.cli.main.main` sends to stderr), progress bars on stderr,
+parsing of vectors like ``X,Y,Z``."""
 
 from __future__ import annotations
 
+import logging
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from quadcatch.errors import InputError
 from quadcatch.jsonio import dumps
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
+
+_log = logging.getLogger("quadcatch.cli")
 
 
 def print_json(obj: Any) -> None:
@@ -19,8 +26,23 @@ def print_json(obj: Any) -> None:
 
 
 def log(message: str) -> None:
-    """Human-readable progress: stderr, so that ``--json`` stdout stays clean."""
-    print(message, file=sys.stderr)
+    """A human-readable note (logged at INFO: stderr, so that ``--json`` stdout stays clean;
+    ``quadcatch -q`` hides it)."""
+    _log.info(message)
+
+
+def show_progress() -> bool:
+    """Whether a command draws progress bars: stderr is a terminal and ``-q`` was not given."""
+    return _log.isEnabledFor(logging.INFO) and sys.stderr.isatty()
+
+
+def progress_bar(total: int, desc: str, unit: str, **kwargs: Any) -> tqdm:
+    """A tqdm bar on stderr, off (a no-op) where :func:`show_progress` says so."""
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total, desc=desc, unit=unit, file=sys.stderr, disable=not show_progress(), **kwargs
+    )
 
 
 def parse_vector(text: str, n: int = 3, *, what: str = "vector") -> np.ndarray:
@@ -37,3 +59,28 @@ def parse_vector(text: str, n: int = 3, *, what: str = "vector") -> np.ndarray:
     if not np.all(np.isfinite(v)):
         raise InputError(f"{what} must be finite, got {text!r}")
     return v
+
+
+class ProgressBars:
+    """tqdm bars on stderr, one per name, fed by the ``progress(done, total)`` callbacks of the
+    library functions (which draw nothing themselves); a context manager closes them all.
+    Off where :func:`show_progress` says so (``-q``, or stderr not a terminal)."""
+
+    def __init__(self, unit: str) -> None:
+        self.unit = unit
+        self._bars: dict[str, tqdm] = {}
+
+    def update(self, name: str, done: int, total: int, **postfix: Any) -> None:
+        bar = self._bars.get(name)
+        if bar is None:
+            bar = self._bars[name] = progress_bar(total, name, self.unit)
+        if postfix:
+            bar.set_postfix(postfix, refresh=False)
+        bar.update(done - bar.n)
+
+    def __enter__(self) -> ProgressBars:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for bar in self._bars.values():
+            bar.close()

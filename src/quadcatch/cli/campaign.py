@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from quadcatch.cli import _args
-from quadcatch.cli._common import dumps, log
+from quadcatch.cli._common import dumps, log, show_progress
 from quadcatch.config import load_toml
 from quadcatch.errors import ConfigError
 from quadcatch.experiments.campaign import (
@@ -152,7 +152,11 @@ def handle(args: argparse.Namespace) -> int:
             print(dumps({"type": "throw", **rec}), flush=True)
 
     res = run_campaign(
-        cfg, args.out, workers=args.workers, on_record=on_record, progress=not args.no_progress
+        cfg,
+        args.out,
+        workers=args.workers,
+        on_record=on_record,
+        progress=not args.no_progress and show_progress(),
     )
     if res.resumed:
         log(f"campaign: resumed {res.resumed} throws already in {args.out}")

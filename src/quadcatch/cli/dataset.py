@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from quadcatch.cli import _args
-from quadcatch.cli._common import log, print_json
+from quadcatch.cli._common import ProgressBars, print_json
 from quadcatch.errors import InputError
 
 
@@ -134,21 +134,20 @@ def _make(args: argparse.Namespace) -> int:
         **{field: getattr(args, flag[2:].replace("-", "_")) for flag, field, _ in _SHARES},
     )
 
-    def progress(split: str, done: int, total: int) -> None:
-        if done == total or done % 50 == 0:
-            log(f"{split}: {done}/{total} images")
-
-    summary = make_dataset(cfg, args.out, progress=progress)
+    with ProgressBars("image") as bars:
+        summary = make_dataset(
+            cfg, args.out, progress=lambda split, done, n: bars.update(f"dataset {split}", done, n)
+        )
     if args.json:
         print_json(summary)
     else:
         for split, s in summary["splits"].items():
             if s["images"] == 0:
                 continue
-            log(
+            print(
                 f"{split}: {s['images']} images ({s['with_object']} with the object, "
                 f"{s['empty']} empty; {s['ambiguous_skipped']} ambiguous frames skipped), "
                 f"objects {','.join(s['objects'])}"
             )
-        log(f"wrote {summary['data_yaml']} in {summary['seconds']:.0f} s")
+        print(f"wrote {summary['data_yaml']} in {summary['seconds']:.0f} s")
     return 0

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S
 from quadcatch.cli import _args
-from quadcatch.cli._common import dumps, log, print_json
+from quadcatch.cli._common import ProgressBars, dumps, print_json
 from quadcatch.fileio import atomic_path, folder_lock
 
 
@@ -73,10 +73,9 @@ def _collect(args: argparse.Namespace) -> int:
     assert csv_out is not None
 
     def progress(kept: int, tried: int, n: int) -> None:
-        if tried % 10 == 0 or kept == n:
-            log(f"demos collect: {kept}/{n} kept after {tried} throws")
+        bars.update("demos collect", kept, n, throws=tried)
 
-    with folder_lock(csv_out.parent, what="demos collect"):
+    with folder_lock(csv_out.parent, what="demos collect"), ProgressBars("demo") as bars:
         rep = collect_demos(
             args.n,
             args.seed,

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from quadcatch.cli import _args
-from quadcatch.cli._common import log, print_json
+from quadcatch.cli._common import print_json
 from quadcatch.errors import InputError
 
 
@@ -79,8 +79,8 @@ def _detect(args: argparse.Namespace) -> int:
     if args.json:
         print_json(out)
     else:
-        log(f"{path}: {len(dets)} detection(s) in {ms:.1f} ms (input {det.input_hw})")
+        print(f"{path}: {len(dets)} detection(s) in {ms:.1f} ms (input {det.input_hw})")
         for d in dets:
             x1, y1, x2, y2 = d.xyxy
-            log(f"  box  {x1:7.1f} {y1:7.1f} {x2:7.1f} {y2:7.1f}   confidence {d.confidence:.3f}")
+            print(f"  box  {x1:7.1f} {y1:7.1f} {x2:7.1f} {y2:7.1f}   confidence {d.confidence:.3f}")
     return 0

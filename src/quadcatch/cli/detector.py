@@ -230,7 +230,7 @@ def _train(args: argparse.Namespace) -> int:
         print_json(out)
     else:
         for k, v in out.items():
-            log(f"{k}: {v}")
+            print(f"{k}: {v}")
     return 0
 
 
@@ -240,7 +240,7 @@ def _quantize(args: argparse.Namespace) -> int:
     _args.input_file(args.model, option="--model", what="float ONNX model")
     _args.output_file(args, "out", (".onnx",))
     out = quantize_int8(args.model, args.data, args.out, n_calib=args.calib, input_hw=args.input_hw)
-    log(f"int8 model written: {out} ({out.stat().st_size / 1e6:.1f} MB)")
+    print(f"int8 model written: {out} ({out.stat().st_size / 1e6:.1f} MB)")
     return 0
 
 
@@ -252,12 +252,15 @@ def _checkpoint(args: argparse.Namespace) -> int:
     r = checkpoint_from_onnx(
         args.model, args.data, args.out, model_yaml=args.model_yaml, n_calib=args.calib
     )
-    log(
+    line = (
         f"checkpoint written: {args.out} ({int(r['tensors'])} tensors; eval output vs ONNX: "
         f"max |diff| {r['max_abs_diff']:.2e} of max |output| {r['max_abs']:.1f})"
     )
     if args.json:
+        log(line)
         print_json(r)
+    else:
+        print(line)
     return 0
 
 
@@ -276,5 +279,5 @@ def _eval(args: argparse.Namespace) -> int:
     if args.json:
         print_json(res)
     else:
-        log(format_report(res))
+        print(format_report(res))
     return 0

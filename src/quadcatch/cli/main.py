@@ -8,12 +8,20 @@ a full or read-only disk (:class:`~quadcatch.errors.StorageError`) — prints on
 any other :class:`~quadcatch.errors.QuadcatchError` exits 1, and anything else is a bug and keeps
 its traceback. Inputs are checked where they enter (the argument types of
 :mod:`quadcatch.cli._args`, the output checks of :mod:`quadcatch.fileio`), not by a catch-all.
+
+Results go to stdout; everything else — progress, notes, warnings, errors — goes through
+:mod:`logging` to stderr. The entry point is the only place that configures logging (library
+modules only call ``logging.getLogger(__name__)``): the ``quadcatch`` loggers at INFO, other
+packages' at WARNING; ``-q`` keeps only warnings and errors (and turns the progress bars off),
+``-v`` adds quadcatch's debug messages, ``-vv`` every package's.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import logging
 import os
 import pkgutil
 import sys
@@ -22,7 +30,7 @@ import sys
 # The interactive viewer (`--viewer`) opens its own GLFW window and is unaffected.
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 import quadcatch.cli as cli_pkg
 from quadcatch import __version__
@@ -36,6 +44,20 @@ def build_parser() -> argparse.ArgumentParser:
         description="A Go1 on its rear legs catches a thrown object with its front feet.",
     )
     parser.add_argument("--version", action="version", version=f"quadcatch {__version__}")
+    talk = parser.add_mutually_exclusive_group()
+    talk.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        help="more messages on stderr: -v quadcatch's debug messages, -vv every package's",
+    )
+    talk.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="only warnings and errors on stderr, no progress bars (results still on stdout)",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for info in sorted(pkgutil.iter_modules(cli_pkg.__path__), key=lambda m: m.name):
@@ -48,22 +70,59 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _StderrHandler(logging.Handler):
+    """Writes to the ``sys.stderr`` of the moment (not the one at set-up), so that a caller that
+    swaps it — pytest's capture, a redirect — gets the messages."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            sys.stderr.write(self.format(record) + "\n")
+            sys.stderr.flush()
+        except Exception:  # pragma: no cover - a closed stream: logging's own policy
+            self.handleError(record)
+
+
+@contextlib.contextmanager
+def cli_logging(verbose: int = 0, quiet: bool = False) -> Iterator[None]:
+    """Route log records to stderr for one command, as ``-v``/``-q`` ask; restore on exit."""
+    root, ours = logging.getLogger(), logging.getLogger("quadcatch")
+    saved = (root.level, ours.level)
+    handler = _StderrHandler()
+    fmt = "%(levelname)s %(name)s: %(message)s" if verbose else "%(message)s"
+    handler.setFormatter(logging.Formatter(fmt))
+    root.addHandler(handler)
+    root.setLevel(logging.DEBUG if verbose >= 2 else logging.WARNING)
+    ours.setLevel(logging.WARNING if quiet else logging.DEBUG if verbose else logging.INFO)
+    try:
+        yield
+    finally:
+        root.removeHandler(handler)
+        root.setLevel(saved[0])
+        ours.setLevel(saved[1])
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: a bad argument (its message printed, status 2) or --help
         return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    with cli_logging(args.verbose, args.quiet):
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    log = logging.getLogger("quadcatch.cli")
     try:
         return int(args.func(args) or 0)
     except (InputError, HardwareError, StorageError) as exc:
-        print(f"quadcatch {args.command}: error: {exc}", file=sys.stderr)
+        log.error("quadcatch %s: error: %s", args.command, exc)
         return EXIT_BAD_INPUT
     except QuadcatchError as exc:
-        print(f"quadcatch {args.command}: internal error: {exc}", file=sys.stderr)
+        log.error("quadcatch %s: internal error: %s", args.command, exc)
         return EXIT_INTERNAL
     except KeyboardInterrupt:
-        print(f"quadcatch {args.command}: interrupted", file=sys.stderr)
+        log.error("quadcatch %s: interrupted", args.command)
         return 130
 
 

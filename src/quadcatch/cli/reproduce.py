@@ -8,7 +8,7 @@ import shlex
 from pathlib import Path
 
 from quadcatch.cli import _args
-from quadcatch.cli._common import log, print_json
+from quadcatch.cli._common import log, print_json, show_progress
 from quadcatch.errors import ConfigError
 from quadcatch.experiments.campaign import (
     BUILTIN_METHODS,
@@ -114,7 +114,8 @@ def handle(args: argparse.Namespace) -> int:
     parts += ["--throws", str(args.throws)] if args.throws is not None else []
     parts += ["--no-paper-figures"] if args.no_paper_figures else []
     command = " ".join(shlex.quote(a) for a in parts)
-    res = reproduce(args.out, cfg, progress=not args.no_progress, command=command)
+    progress = not args.no_progress and show_progress()
+    res = reproduce(args.out, cfg, progress=progress, command=command)
     if args.json:
         print_json(
             {

@@ -9,7 +9,7 @@ import json
 from typing import Any
 
 from quadcatch.cli import _args
-from quadcatch.cli._common import dumps, log, print_json
+from quadcatch.cli._common import ProgressBars, dumps, log, print_json
 from quadcatch.cli._episode_options import add_episode_options, episode_settings
 from quadcatch.fileio import atomic_path, atomic_write_text, folder_lock
 
@@ -81,20 +81,17 @@ def _t_thresh(args: argparse.Namespace) -> int:
     plot = _args.output_file(args, "plot", _args.PNG)
     episode: dict[str, Any] = episode_settings(args, *SWEEP_FLAGS)
 
-    def progress(done: int, total: int) -> None:
-        if done % 10 == 0 or done == total:
-            log(f"tune t-thresh: {done}/{total} episodes")
-
     lock = folder_lock(out_json.parent, what="tune") if out_json else contextlib.nullcontext()
     with lock:
-        res = sweep_t_thresh(
-            values,
-            throws_per_object=args.throws,
-            seed=args.seed,
-            objects=objects,
-            episode=episode,
-            progress=progress,
-        )
+        with ProgressBars("episode") as bars:
+            res = sweep_t_thresh(
+                values,
+                throws_per_object=args.throws,
+                seed=args.seed,
+                objects=objects,
+                episode=episode,
+                progress=lambda done, total: bars.update("tune t-thresh", done, total),
+            )
         out = res.to_dict()
         if out_json is not None:
             atomic_write_text(out_json, json.dumps(json.loads(dumps(out)), indent=1) + "\n")

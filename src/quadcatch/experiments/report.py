@@ -15,7 +15,7 @@ so an interrupted ``reproduce`` continues where it stopped when run again with t
 from __future__ import annotations
 
 import json
-import sys
+import logging
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -37,6 +37,8 @@ from quadcatch.experiments.campaign import (
 from quadcatch.experiments.stats import compare_rates
 from quadcatch.experiments.studies import ALL_STUDIES, Study, make_study
 from quadcatch.fileio import atomic_write_text, folder_lock
+
+log = logging.getLogger(__name__)
 
 #: the shipped demonstrations, beside the shipped reach GMM
 DEMOS_CSV_NAME = "demos.csv"
@@ -194,8 +196,7 @@ def _run_studies(
     for study in studies:
         sums: dict[str, dict[str, Any]] = {}
         for c in study.campaigns:
-            if progress:
-                print(f"reproduce: {study.name} / {c.label}", file=sys.stderr)
+            log.info("reproduce: %s / %s", study.name, c.label)
             res = run_campaign(
                 c.config,
                 campaign_dir(out, study.name, c.name),

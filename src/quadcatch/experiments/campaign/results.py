@@ -4,8 +4,8 @@ checks every line and drops only a truncated last one."""
 from __future__ import annotations
 
 import json
+import logging
 import os
-import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -14,6 +14,8 @@ from quadcatch import jsonio
 from quadcatch.errors import DataError, StorageError
 from quadcatch.experiments.campaign.config import CampaignConfig, throw_seeds
 from quadcatch.fileio import STORAGE_ERRNOS
+
+log = logging.getLogger(__name__)
 
 
 # --- results file -----------------------------------------------------------------------------
@@ -131,10 +133,14 @@ def _quarantine(path: Path, good: list[bytes], bad: list[tuple[int, bytes, str]]
         os.fsync(fh.fileno())
     os.replace(tmp, path)
     lines = ", ".join(str(b[0]) for b in bad)
-    print(
-        f"quadcatch: {path}: {len(bad)} corrupt line(s) ({lines}) moved to {qpath}; "
-        f"{len(good)} good record(s) kept, the rest run again",
-        file=sys.stderr,
+    log.warning(
+        "quadcatch: %s: %d corrupt line(s) (%s) moved to %s; %d good record(s) kept, "
+        "the rest run again",
+        path,
+        len(bad),
+        lines,
+        qpath,
+        len(good),
     )
 
 
