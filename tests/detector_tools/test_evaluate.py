@@ -62,6 +62,78 @@ def test_ap_ignored_ground_truth_and_small_detections():
     assert average_precision([img([], [], [GT])], 0.5) == 0.0
 
 
+def _synthetic_split(seed: int, n_images: int = 40):
+    """Images with 0–3 objects of 4–60 px and 0–6 scored detections: jittered copies of the
+    objects (some far off, some duplicates) and boxes anywhere; scores with ties."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n_images):
+        gts = []
+        for _ in range(rng.integers(0, 4)):
+            x, y, s = rng.uniform(0, 200), rng.uniform(0, 200), rng.uniform(4, 60)
+            gts.append([x, y, x + s * rng.uniform(0.6, 1.4), y + s])
+        dets = []
+        for g in gts:
+            for _ in range(rng.integers(0, 3)):
+                w = g[2] - g[0]
+                dets.append(np.add(g, rng.normal(0, 0.15 * w, 4)))
+        for _ in range(rng.integers(0, 3)):
+            x, y, s = rng.uniform(0, 200), rng.uniform(0, 200), rng.uniform(3, 50)
+            dets.append([x, y, x + s, y + s])
+        d = np.asarray(dets, float).reshape(-1, 4)
+        d[:, 2:] = np.maximum(d[:, 2:], d[:, :2] + 0.5)
+        conf = np.round(rng.uniform(0.001, 1.0, len(d)), 2)  # rounded: ties across images
+        out.append((d, conf, np.asarray(gts, float).reshape(-1, 4)))
+    return out
+
+
+def _coco_ap(split, min_size_px: float) -> np.ndarray:
+    """pycocotools' AP at each IoU of 0.50:0.05:0.95, objects and unmatched detections below
+    ``min_size_px`` (√area) outside the area range, at most 100 detections per image."""
+    from pycocotools.coco import COCO
+    from pycocotools.cocoeval import COCOeval
+
+    def xywh(b):
+        return [float(b[0]), float(b[1]), float(b[2] - b[0]), float(b[3] - b[1])]
+
+    anns, dets = [], []
+    for i, (d, conf, gts) in enumerate(split):
+        for g in gts:
+            w, h = g[2] - g[0], g[3] - g[1]
+            anns.append({"id": len(anns) + 1, "image_id": i, "category_id": 1,
+                         "bbox": xywh(g), "area": float(w * h), "iscrowd": 0})  # fmt: skip
+        dets += [{"image_id": i, "category_id": 1, "bbox": xywh(b), "score": float(c)}
+                 for b, c in zip(d, conf, strict=True)]  # fmt: skip
+    gt = COCO()
+    gt.dataset = {"images": [{"id": i} for i in range(len(split))], "annotations": anns,
+                  "categories": [{"id": 1, "name": "object"}]}  # fmt: skip
+    gt.createIndex()
+    ev = COCOeval(gt, gt.loadRes(dets), "bbox")
+    ev.params.areaRng, ev.params.areaRngLbl = [[min_size_px**2, 1e10]], ["range"]
+    ev.params.maxDets = [100]
+    ev.evaluate()
+    ev.accumulate()
+    p = ev.eval["precision"][:, :, 0, 0, 0]  # (IoU thresholds, 101 recall levels)
+    return np.where((p > -1).any(axis=1), np.where(p > -1, p, 0).mean(axis=1), np.nan)
+
+
+@pytest.mark.parametrize(("seed", "min_size_px"), [(0, 0.0), (1, 0.0), (2, 12.0), (3, 20.0)])
+def test_ap_equals_pycocotools_on_the_same_detections(seed, min_size_px, capsys):
+    """The same matching and the same 101-point interpolation as COCO's evaluator: equal to
+    rounding at every IoU threshold, with and without an area range (map50_large's rule)."""
+    pytest.importorskip("pycocotools")
+    split = _synthetic_split(seed)
+    per_image = [
+        img(d, c, g, np.sqrt(np.prod(g[:, 2:] - g[:, :2], axis=1)) < min_size_px)
+        for d, c, g in split
+    ]
+    ours = [average_precision(per_image, t, min_size_px) for t in np.linspace(0.5, 0.95, 10)]
+    coco = _coco_ap(split, min_size_px)
+    capsys.readouterr()  # pycocotools prints its progress
+    assert 0.05 < ours[0] < 0.95  # neither trivial nor perfect
+    np.testing.assert_allclose(ours, coco, rtol=0, atol=1e-12)
+
+
 def test_ap_ci_of_a_perfect_detector_is_a_point():
     data = [img([GT], [0.9], [GT])] * 5 + [img([], [], [])]
     assert average_precision_ci(data, 0.5) == pytest.approx((1.0, 1.0))

@@ -2,12 +2,18 @@
 
 Metrics (``quadcatch detector eval``):
 
-* ``map50``, ``map50_95`` — COCO-style average precision (101-point interpolated precision–recall
+* ``map50``, ``map50_95`` — COCO average precision (101-point interpolated precision–recall
   area) at IoU 0.5 and averaged over IoU 0.50:0.05:0.95, from detections at a 0.001 confidence
-  floor (as ultralytics' validator).
+  floor (as ultralytics' validator). It is pycocotools' ``COCOeval`` number, kept here to run
+  without it and on per-image arrays (the bootstrap of :func:`average_precision_ci`):
+  ``tests/detector_tools/test_evaluate.py`` checks it equal to 1e-12 at every IoU threshold on
+  synthetic splits (ties, duplicates, ignored objects), the same greedy matching and envelope;
+  ultralytics' own mAP integrates the interpolated curve with ``np.trapz`` instead and reads a
+  little differently.
 * ``map50_large`` — AP@50 counting only objects at least ``large_px`` (12 px) in the model's
   input (size = √(w·h) of the labelled box times the letterbox scale). Smaller objects are
-  *ignored* as COCO's area ranges do: a detection matching one is neither true nor false.
+  *ignored* as COCO's area ranges do: a detection matching one is neither true nor false (COCO's
+  area range [large_px², ∞), tested against pycocotools as well).
 * ``map50_large_ci95`` — its 95 % percentile-bootstrap interval (1000 resamples of the split's
   images, :func:`average_precision_ci`): with a few dozen objects one miss moves the figure by
   ≈ 0.02–0.03.
