@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from quadcatch.cli import _args
-from quadcatch.cli._common import dumps, log
+from quadcatch.cli._common import dumps, log, show_progress
 from quadcatch.config import load_toml
 from quadcatch.errors import ConfigError
 from quadcatch.experiments.campaign import (
@@ -159,7 +159,7 @@ def handle(args: argparse.Namespace) -> int:
         workers=args.workers,
         backend=backend,
         on_record=on_record,
-        progress=not args.no_progress,
+        progress=not args.no_progress and show_progress(),
     )
     if res.resumed:
         log(f"campaign: resumed {res.resumed} throws already in {args.out}")
