@@ -340,6 +340,28 @@ class CatchController:
         self._gap_at_close = self.cfg.y_opened_m
         self._cmd_center_C = self._center_C.copy()
         self._t_prev: float | None = None
+        self._external_feet: np.ndarray | None = None
+        self._external_close = False
+
+    def drive_externally(self, feet_C_m: np.ndarray, close: bool) -> None:
+        """Take the front feet's targets from outside (a learning agent, :mod:`quadcatch.envs`)
+        from now until the next reset: ``feet_C_m`` (2, 3) are the desired FR and FL feet in C
+        [m] (rows in ``FRONT_LEGS`` order) in place of the catch point ± the gap, and the feet
+        close at the first tick at which ``close`` is true instead of by the closing rule (the
+        closed gains from then on; closing is irreversible). The targets, their freezing at
+        the close and the clipping bookkeeping go on as before, so an episode's judgement reads
+        the same fields. The torque law, the limits and the rear legs' hold are unchanged."""
+        feet = np.array(feet_C_m, dtype=float)
+        if feet.shape != (2, 3) or not np.all(np.isfinite(feet)):
+            raise ValueError(f"feet_C_m must be a finite (2, 3) array, got {feet_C_m!r}")
+        self._external_feet = feet
+        self._external_close = bool(close)
+
+    @staticmethod
+    def feet_around(center_C_m: np.ndarray, gap_m: float) -> np.ndarray:
+        """The two desired feet (2, 3) in C, rows FR, FL, ``gap_m`` either side of the centre
+        along C's y — exactly what :meth:`step` commands from (center, gap)."""
+        return center_C_m + gap_m * _LATERAL_ROWS
 
     def reset(self, state: RobotState, T_C_trunk0: np.ndarray) -> None:
         """Start an episode: forget targets, anchor the trunk-pose estimate (see
@@ -457,6 +479,8 @@ class CatchController:
         """The closing rule: ``t_remain < t_thresh`` (the paper's); with ``contact_lead_s`` and a
         measured width, when the predicted contact time ``t + time_to_contact`` reaches
         ``t_catch + contact_lead_s`` — the same rule for every object width."""
+        if self._external_feet is not None:
+            return self._external_close and not self._closed
         if self._closed or self._t_catch is None:
             return False
         lead = self.cfg.contact_lead_s
@@ -532,26 +556,34 @@ class CatchController:
     def t_remain_s(self, t_s: float) -> float | None:
         return None if self._t_catch is None else self._t_catch - t_s
 
+    def advance(self, t_s: float) -> tuple[np.ndarray, float]:
+        """The target half of a tick at ``t_s``: the closing check (the feet close and the
+        target freezes when :meth:`should_close`), then the desired centre [m, C] and lateral
+        half-gap [m] of the feet (the open feet's centre glides, with ``approach_speed_m_s``).
+        :meth:`step` calls it once per tick; a copy of the controller fed the same targets and
+        times gives the same feet (the scripted policy of :mod:`quadcatch.envs` does)."""
+        if self.should_close(t_s):
+            self._gap_at_close = self.open_gap_m()
+            self._closed = True
+            self._t_close = t_s
+            self._center_closed_C = self._center_C + self._closed_offset
+        if self._closed:
+            gap = self.gap_m(t_s)
+            center = self.center_desired_C(t_s)
+        else:
+            gap = self.open_gap_m()
+            center = self._approach(t_s)
+        self._t_prev = t_s
+        return center, gap
+
     def step(self, state: RobotState) -> JointCommand:
         """One 1 kHz tick: the closing check, then the torques for all 12 joints."""
         t = float(state.t_s)
-        if self.should_close(t):
-            self._gap_at_close = self.open_gap_m()
-            self._closed = True
-            self._t_close = t
-            self._center_closed_C = self._center_C + self._closed_offset
+        center, gap = self.advance(t)
         R_C_trunk, p_C_trunk = self._pose.pose(state)
         q = np.asarray(state.q_rad, dtype=float)
         dq = np.asarray(state.dq_rad_s, dtype=float)
-        if self._closed:
-            gap = self.gap_m(t)
-            center = self.center_desired_C(t)
-            kp, kd = self._kp_closed, self._kd_closed
-        else:
-            gap = self.open_gap_m()
-            center = self._approach(t)
-            kp, kd = self._kp, self._kd
-        self._t_prev = t
+        kp, kd = (self._kp_closed, self._kd_closed) if self._closed else (self._kp, self._kd)
         fpj = self._fpj
         pj = [fpj(leg, q[3 * i : 3 * i + 3]) for i, leg in enumerate(FRONT_LEGS)]
         beta = self.cfg.closed_center_follow
@@ -563,7 +595,10 @@ class CatchController:
             center = center.copy()
             center[1] += beta * (float(mid_C[1]) - float(center[1]))
         # both desired feet (rows FR, FL) from C into the trunk frame: R_C_trunkᵀ (p_C − p)
-        P_des = (center + gap * _LATERAL_ROWS - p_C_trunk) @ R_C_trunk
+        feet_C = self._external_feet
+        if feet_C is None:
+            feet_C = center + gap * _LATERAL_ROWS
+        P_des = (feet_C - p_C_trunk) @ R_C_trunk
         tau = np.empty(N_JOINTS)
         kdj = self._kdj
         for i, _leg in enumerate(FRONT_LEGS):

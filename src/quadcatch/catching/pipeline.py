@@ -317,8 +317,15 @@ class CatchPipeline:
 
     def tick(self, state: RobotState) -> JointCommand:
         """One control tick at ``state.t_s``: take in delivered frames, act on the measurements
-        that have become usable, then run the controller."""
-        t = float(state.t_s)
+        that have become usable, then run the controller (:meth:`perceive`, then
+        :meth:`control`)."""
+        self.perceive(float(state.t_s))
+        return self.control(state)
+
+    def perceive(self, t: float) -> None:
+        """The first half of a tick at ``t`` [s]: take in delivered frames and act on the
+        measurements usable by then (estimator → the controller's target). Between this and
+        :meth:`control`, what the pipeline holds is what the robot knows at ``t``."""
         self._ingest(t)
         while self._pending and self._pending[0].t_available_s <= t:
             m = self._pending.pop(0)
@@ -334,6 +341,10 @@ class CatchPipeline:
                 self.log.frame(out)
             if self.on_outcome is not None:
                 self.on_outcome(out)
+
+    def control(self, state: RobotState) -> JointCommand:
+        """The second half of a tick: the controller's command at ``state`` (logged)."""
+        t = float(state.t_s)
         cmd = self.controller.step(state)
         if self.log is not None:
             self.log.tick(t, self.controller, cmd)

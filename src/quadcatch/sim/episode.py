@@ -407,7 +407,8 @@ def run_episode(
     operator: Any = None,
     render_scene: bool = False,
 ) -> EpisodeResult:
-    """Run one throw and catch (see the module docstring).
+    """Run one throw and catch (see the module docstring): an :class:`Episode` ticked until it
+    is done.
 
     Args:
         cfg: the episode's settings.
@@ -425,69 +426,206 @@ def run_episode(
     Raises:
         ConfigError / ArtifactError: bad settings or a missing GMM file.
     """
-    wall0 = time.perf_counter()
-    rng_throw, rng_sensor, world_seed, rng_contact = episode_streams(seed)
-    rendered = cfg.perception != "oracle"
-    world = get_world(cfg, rendered or render_scene)
-    world.reset(world_seed, keyframe="kneel")  # sets C from the kneeling keyframe
-    contact_info = set_contact(world, cfg, rng_contact)
-    t0 = 0.0
-    standup: dict[str, Any] | None = None
-    if cfg.start == "standup":
-        standup = _stand_up(world, world_seed, cfg, observer)
-        t0 = world.t_s
-        if not standup["success"]:
-            return _standup_failed(cfg, seed, standup, time.perf_counter() - wall0)
-        world.set_catch_frame_here()  # C where the robot knelt, not where the keyframe kneels
-    plan, thrower, path = _plan_throw(world, cfg, rng_throw, t0)
-    ts_true, ps_true, t_arrival = path.ts, path.ps, path.t_arrival_s
-    if operator is not None:
-        operator.start(plan, (ts_true, ps_true), world.workspace)
+    episode = Episode(
+        cfg, seed, log_path=log_path, log_ticks=log_ticks, observer=observer,
+        operator=operator, render_scene=render_scene,
+    )  # fmt: skip
+    while not episode.done:
+        episode.tick()
+    return episode.finish()
 
-    camera, locator = make_perception(cfg, world, rng_sensor, rendered, t0)
-    faults = _inject_faults(cfg, seed, camera, locator, plan)
-    camera, locator = faults.camera, faults.locator
-    log = None
-    if log_path is not None:
-        log = EpisodeLog(log_path, _log_header(cfg, seed, world, plan), ticks=log_ticks)
-    pipeline = build_pipeline(cfg, world, camera, locator, log=log, estimator=operator)
-    robot: Robot = world.robot
-    if cfg.safety:
-        robot = SafeRobot(world.robot)
-    state = robot.state()
-    # the trunk's actual pose in C now (= the keyframe's pose after a reset; after the stand-up,
-    # wherever the stand-up ended); the controller's pose estimate starts from it
-    T_C_trunk0 = world.catch_frame.T_C_world @ world.truth(contacts=False).T_world_trunk
-    pipeline.reset(state, T_C_trunk0)
-    if observer is not None:
-        observer.on_start(world, pipeline, thrower)
 
-    trace = _tick_loop(
-        world, robot, state, pipeline, camera, thrower, cfg, t0, t_arrival, observer, faults.missed
-    )
-    final_pos = thrower.object_C(world.data).copy()
-    sim_wall = time.perf_counter() - wall0
-    result = build_result(cfg, seed, plan, pipeline, world, path, trace, final_pos, sim_wall)
-    result.extra["contact"] = contact_info
-    result.extra["first_front_contact_t_s"] = trace.first_front_contact
-    result.extra["first_contact_minus_arrival_s"] = (
-        None if trace.first_front_contact is None else trace.first_front_contact - t_arrival
-    )
-    result.extra["max_penetration_m"] = trace.max_penetration
-    if cfg.faults.any:
-        result.extra["faults"] = faults.counts()
-    if isinstance(robot, SafeRobot):
-        result.extra["safety"] = {
-            "counts": dict(robot.layer.counts),
-            "stop_reason": robot.stop_reason,
-        }
-    if standup is not None:
-        result.extra["standup"] = standup
-    if log is not None:
-        log.result(result.to_dict())
-        log.close()
-    camera.close()
-    return result
+class Episode:
+    """One throw and catch that its owner ticks: :func:`run_episode` runs it to the end, the
+    Gymnasium environment (:mod:`quadcatch.envs`) steps it one control tick at a time.
+
+    Construction sets the episode up (world reset, contact draw, the optional stand-up, the
+    throw's plan, perception, faults, the pipeline); then each control tick is
+    :meth:`begin_tick` (the thrower's hand, the camera's capture, a missed cycle's draw, the
+    pipeline taking in the measurements usable now — the targets the controller will act on)
+    followed by :meth:`end_tick` (the controller's command through the safety layer, the
+    physics, the trace, the stop rule); :meth:`tick` is both. Between the two halves, the
+    pipeline's state is what the robot knows at this tick, and the controller can be driven
+    from outside (:meth:`~quadcatch.catching.controller.CatchController.drive_externally`).
+    :meth:`finish` judges the run (:func:`~quadcatch.sim.episode_result.build_result`, the one
+    success rule) and closes the log and the camera. ``done`` is set when the stop rule ends
+    the run (or a stand-up failed at setup: :meth:`finish` then returns that result).
+    """
+
+    def __init__(
+        self,
+        cfg: EpisodeConfig,
+        seed: int,
+        *,
+        log_path: str | None = None,
+        log_ticks: bool = True,
+        observer: TickObserver | None = None,
+        operator: Any = None,
+        render_scene: bool = False,
+    ) -> None:
+        self.cfg = cfg
+        self.seed = seed
+        self.observer = observer
+        self._wall0 = time.perf_counter()
+        self._result: EpisodeResult | None = None
+        self.done = False
+        rng_throw, rng_sensor, world_seed, rng_contact = episode_streams(seed)
+        rendered = cfg.perception != "oracle"
+        world = self.world = get_world(cfg, rendered or render_scene)
+        world.reset(world_seed, keyframe="kneel")  # sets C from the kneeling keyframe
+        self.contact_info = set_contact(world, cfg, rng_contact)
+        t0 = 0.0
+        self.standup: dict[str, Any] | None = None
+        if cfg.start == "standup":
+            self.standup = _stand_up(world, world_seed, cfg, observer)
+            t0 = world.t_s
+            if not self.standup["success"]:
+                self._result = _standup_failed(
+                    cfg, seed, self.standup, time.perf_counter() - self._wall0
+                )
+                self.done = True
+                return
+            world.set_catch_frame_here()  # C where the robot knelt, not where the keyframe kneels
+        self.t0_s = t0
+        self.plan, self.thrower, self.path = _plan_throw(world, cfg, rng_throw, t0)
+        if operator is not None:
+            operator.start(self.plan, (self.path.ts, self.path.ps), world.workspace)
+
+        camera, locator = make_perception(cfg, world, rng_sensor, rendered, t0)
+        self.faults = _inject_faults(cfg, seed, camera, locator, self.plan)
+        self.camera, locator = self.faults.camera, self.faults.locator
+        self.log: EpisodeLog | None = None
+        if log_path is not None:
+            header = _log_header(cfg, seed, world, self.plan)
+            self.log = EpisodeLog(log_path, header, ticks=log_ticks)
+        self.pipeline = build_pipeline(cfg, world, self.camera, locator, self.log, operator)
+        self.robot: Robot = world.robot
+        if cfg.safety:
+            self.robot = SafeRobot(world.robot)
+        self.state: RobotState = self.robot.state()
+        # the trunk's actual pose in C now (= the keyframe's pose after a reset; after the
+        # stand-up, wherever the stand-up ended); the controller's pose estimate starts from it
+        self.T_C_trunk0 = world.catch_frame.T_C_world @ world.truth(contacts=False).T_world_trunk
+        self.pipeline.reset(self.state, self.T_C_trunk0)
+        if observer is not None:
+            observer.on_start(world, self.pipeline, self.thrower)
+        self._contacts = ObjectContacts(world.model)
+        dt = world.cfg.control_dt_s
+        self._n_max = math.ceil(cfg.max_time_s / dt) + 1
+        self._t_end = t0 + cfg.max_time_s
+        self.trace = EpisodeTrace(self._n_max)
+        self._object_C = functools.partial(self.thrower.object_C, world.data)
+        self._begun = False
+        self._missed = False
+
+    @property
+    def t_s(self) -> float:
+        """The episode clock at the current tick [s] (the robot state's time)."""
+        return float(self.state.t_s)
+
+    def begin_tick(self) -> None:
+        """The first half of a control tick at :attr:`t_s`: the thrower's hand, the camera's
+        capture when due, the missed-cycle draw, and (unless the cycle is missed) the pipeline
+        taking in the measurements usable now (:meth:`CatchPipeline.perceive`)."""
+        if self.done or self._begun:
+            raise RuntimeError("Episode.begin_tick: the episode is done or the tick has begun")
+        t, trace = self.t_s, self.trace
+        self.thrower.before_step(self.world)
+        if self.camera.capture_due(t):
+            self.camera.capture()
+            if trace.first_capture is None:
+                trace.first_capture = t
+        self._c0 = time.perf_counter()
+        missed = self.faults.missed
+        self._missed = missed is not None and missed.miss()  # a missed cycle: the last command
+        if not self._missed:
+            self.pipeline.perceive(t)
+        self._begun = True
+
+    def end_tick(self) -> bool:
+        """The second half of the control tick: the controller's command (none on a missed
+        cycle: the last one holds) through the safety layer, the physics, the trace, and the
+        stop rule — the hold is judged until ``t_arrival + hold_s``, the object is lost, or
+        ``max_time_s``. Returns :attr:`done`."""
+        if not self._begun:
+            raise RuntimeError("Episode.end_tick before begin_tick")
+        self._begun = False
+        t, trace, cfg = self.t_s, self.trace, self.cfg
+        c0 = self._c0
+        if self._missed:
+            c1 = c2 = c0
+        else:
+            cmd = self.pipeline.control(self.state)
+            c1 = time.perf_counter()
+            self.robot.command(cmd)
+            c2 = time.perf_counter()
+        self.state = state = self.robot.step()
+        c3 = time.perf_counter()
+        trace.ctl_s += c1 - c0
+        trace.cmd_s += c2 - c1
+        trace.step_s += c3 - c2
+        self.thrower.after_step(self.world)
+        ctl = self.pipeline.controller
+        trace.record(
+            t, state, self._contacts.touching(self.world.data), self.thrower.released,
+            ctl.closed, self._object_C,
+        )  # fmt: skip
+        if self.observer is not None:
+            self.observer.on_tick(self.world, self.pipeline)
+        # --- when to stop: the hold is judged until t_arrival + hold_s, power until + 1 s
+        t_arrival = self.path.t_arrival_s
+        if ctl.closed and ctl.t_close_s is not None:
+            self._t_end = t_arrival + max(cfg.hold_s, 1.0)
+        elif t > t_arrival + 0.6:
+            self._t_end = t
+        if trace.floor_contact and trace.t_floor is not None and t > trace.t_floor + 0.05:
+            self._t_end = min(self._t_end, t)
+        if t >= self._t_end - 1e-9 or trace.n >= self._n_max:
+            self.done = True
+        return self.done
+
+    def tick(self) -> bool:
+        """One whole control tick (:meth:`begin_tick` then :meth:`end_tick`); returns
+        :attr:`done`."""
+        self.begin_tick()
+        return self.end_tick()
+
+    def finish(self) -> EpisodeResult:
+        """The episode's :class:`EpisodeResult` (the success rule and the failure's reason of
+        :func:`build_result`); writes the log's result line and closes the log and the camera.
+        Called once, when :attr:`done` (a run stopped early is judged as it stands)."""
+        if self._result is not None:
+            return self._result
+        cfg, seed, trace, path = self.cfg, self.seed, self.trace, self.path
+        final_pos = self.thrower.object_C(self.world.data).copy()
+        sim_wall = time.perf_counter() - self._wall0
+        result = build_result(
+            cfg, seed, self.plan, self.pipeline, self.world, path, trace, final_pos, sim_wall
+        )
+        result.extra["contact"] = self.contact_info
+        result.extra["first_front_contact_t_s"] = trace.first_front_contact
+        result.extra["first_contact_minus_arrival_s"] = (
+            None
+            if trace.first_front_contact is None
+            else trace.first_front_contact - path.t_arrival_s
+        )
+        result.extra["max_penetration_m"] = trace.max_penetration
+        if cfg.faults.any:
+            result.extra["faults"] = self.faults.counts()
+        robot = self.robot
+        if isinstance(robot, SafeRobot):
+            result.extra["safety"] = {
+                "counts": dict(robot.layer.counts),
+                "stop_reason": robot.stop_reason,
+            }
+        if self.standup is not None:
+            result.extra["standup"] = self.standup
+        if self.log is not None:
+            self.log.result(result.to_dict())
+            self.log.close()
+        self.camera.close()
+        self._result = result
+        return result
 
 
 @dataclasses.dataclass
@@ -538,68 +676,6 @@ def _plan_throw(
     t_arrival = cross[0] if cross is not None else plan.release_t_s + plan.flight_time_s
     arrival_point = None if cross is None else cross[1]
     return plan, thrower, TruePath(ts_true, ps_true, t_arrival, arrival_point)
-
-
-def _tick_loop(
-    world: World,
-    robot: Robot,
-    state: RobotState,
-    pipeline: CatchPipeline,
-    camera: OnboardCamera | MiscalibratedCamera,
-    thrower: Thrower,
-    cfg: EpisodeConfig,
-    t0: float,
-    t_arrival: float,
-    observer: TickObserver | None,
-    missed: MissedCycles | None = None,
-) -> EpisodeTrace:
-    """The 1 kHz loop: capture → pipeline tick → command → physics, recorded in a trace, until
-    the hold is judged (``t_arrival + hold_s``), the object is lost, or ``max_time_s``."""
-    contacts = ObjectContacts(world.model)
-    dt = world.cfg.control_dt_s
-    n_max = math.ceil(cfg.max_time_s / dt) + 1
-    t_end_max = t0 + cfg.max_time_s
-    trace = EpisodeTrace(n_max)
-    object_C = functools.partial(thrower.object_C, world.data)
-    t_end = t_end_max
-    ctl = pipeline.controller
-    while trace.n < n_max:
-        t = float(state.t_s)
-        thrower.before_step(world)
-        if camera.capture_due(t):
-            camera.capture()
-            if trace.first_capture is None:
-                trace.first_capture = t
-        c0 = time.perf_counter()
-        if missed is not None and missed.miss():  # a missed cycle: the last command holds
-            c1 = c2 = c0
-        else:
-            cmd = pipeline.tick(state)
-            c1 = time.perf_counter()
-            robot.command(cmd)
-            c2 = time.perf_counter()
-        state = robot.step()
-        c3 = time.perf_counter()
-        trace.ctl_s += c1 - c0
-        trace.cmd_s += c2 - c1
-        trace.step_s += c3 - c2
-        thrower.after_step(world)
-        trace.record(
-            t, state, contacts.touching(world.data), thrower.released, ctl.closed,
-            object_C,
-        )  # fmt: skip
-        if observer is not None:
-            observer.on_tick(world, pipeline)
-        # --- when to stop: the hold is judged until t_arrival + hold_s, power until + 1 s
-        if ctl.closed and ctl.t_close_s is not None:
-            t_end = t_arrival + max(cfg.hold_s, 1.0)
-        elif t > t_arrival + 0.6:
-            t_end = t
-        if trace.floor_contact and trace.t_floor is not None and t > trace.t_floor + 0.05:
-            t_end = min(t_end, t)
-        if t >= t_end - 1e-9:
-            break
-    return trace
 
 
 def _stand_up(world: World, seed: int, cfg: EpisodeConfig, observer: Any) -> dict[str, Any]:
