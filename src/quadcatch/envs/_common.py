@@ -1,0 +1,55 @@
+"""What the two environments share: their episode settings, the throw's seed, the reward."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from quadcatch.config import from_mapping, require, to_dict
+from quadcatch.sim.episode import EpisodeConfig
+from quadcatch.sim.episode_result import EpisodeResult
+
+#: The largest throw seed :func:`throw_seed` draws when ``reset`` is given none (campaign
+#: throw seeds are below 2³²).
+_SEED_HIGH = 2**32 - 1
+
+
+def episode_config(config: EpisodeConfig | Mapping[str, Any] | None, **fields: Any) -> EpisodeConfig:
+    """The episode's settings: ``config`` (an :class:`EpisodeConfig` or a mapping of its
+    fields; ``None`` = the defaults) with ``fields`` on top; unknown names and bad values raise
+    :class:`~quadcatch.errors.ConfigError`."""
+    if isinstance(config, EpisodeConfig):
+        base: dict[str, Any] = to_dict(config)
+    else:
+        base = dict(config or {})
+    return from_mapping(EpisodeConfig, {**base, **fields})
+
+
+def throw_seed(seed: int | None, rng: np.random.Generator) -> int:
+    """The throw's seed for ``reset(seed=…)``: the given seed itself — the same seed
+    :func:`~quadcatch.sim.episode.run_episode` (and so a campaign) takes per throw — or, without
+    one, the next draw of the environment's generator (seeded by the last seeded reset)."""
+    if seed is not None:
+        return int(seed)
+    return int(rng.integers(0, _SEED_HIGH))
+
+
+def check_shaping(shaping: float) -> float:
+    s = float(shaping)
+    require(0.0 <= s <= 1.0, f"shaping must be in [0, 1], got {shaping!r}")
+    return s
+
+
+def terminal_reward(result: EpisodeResult, shaping: float) -> float:
+    """1 for a throw caught and held by the campaign's success rule, else 0; plus ``shaping`` ×
+    the held fraction of the judged window (``EpisodeResult.held_fraction``, the success rule's
+    own number; 0 when the feet never closed), so that a drop scores above a knock-away."""
+    held = result.held_fraction or 0.0
+    return float(result.success) + shaping * float(held)
+
+
+def result_info(result: EpisodeResult) -> dict[str, Any]:
+    """The terminal step's ``info``: the outcome, its reason and the whole result."""
+    return {"success": bool(result.success), "reason": result.reason, "result": result.to_dict()}
