@@ -25,7 +25,9 @@ try:
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
 except ImportError as exc:  # pragma: no cover - depends on the installed extras
-    sys.exit(f'train_sb3.py needs gymnasium and stable-baselines3: pip install "quadcatch[rl]" ({exc})')
+    sys.exit(
+        f'train_sb3.py needs gymnasium and stable-baselines3: pip install "quadcatch[rl]" ({exc})'
+    )
 
 import quadcatch.envs as qe
 from quadcatch.envs.catch_env import rollout

@@ -16,7 +16,9 @@ from quadcatch.sim.episode_result import EpisodeResult
 _SEED_HIGH = 2**32 - 1
 
 
-def episode_config(config: EpisodeConfig | Mapping[str, Any] | None, **fields: Any) -> EpisodeConfig:
+def episode_config(
+    config: EpisodeConfig | Mapping[str, Any] | None, **fields: Any
+) -> EpisodeConfig:
     """The episode's settings: ``config`` (an :class:`EpisodeConfig` or a mapping of its
     fields; ``None`` = the defaults) with ``fields`` on top; unknown names and bad values raise
     :class:`~quadcatch.errors.ConfigError`."""
@@ -51,5 +53,9 @@ def terminal_reward(result: EpisodeResult, shaping: float) -> float:
 
 
 def result_info(result: EpisodeResult) -> dict[str, Any]:
-    """The terminal step's ``info``: the outcome, its reason and the whole result."""
-    return {"success": bool(result.success), "reason": result.reason, "result": result.to_dict()}
+    """The terminal step's ``info``: the outcome, its reason and the whole result but its
+    wall-clock timings (so that the same seed and actions give the same info; the environment's
+    ``result`` attribute keeps them)."""
+    d = result.to_dict()
+    d.pop("timings", None)
+    return {"success": bool(result.success), "reason": result.reason, "result": d}

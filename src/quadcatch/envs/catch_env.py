@@ -105,7 +105,7 @@ class CatchEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         **fields: :class:`EpisodeConfig` fields on top of ``config`` (``object_name="D"``...).
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - gymnasium's own type
 
     def __init__(
         self,
@@ -137,7 +137,8 @@ class CatchEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             high = np.concatenate([FEET_HIGH_C_M, FEET_HIGH_C_M, [1.0]])
         else:
             low, high = -np.ones(7), np.ones(7)
-        self.action_space = spaces.Box(low=low, high=high, dtype=np.float64)
+        self._box = spaces.Box(low=low, high=high, dtype=np.float64)
+        self.action_space = self._box
         self._episode: Episode | None = None
         self._pose: TrunkPoseEstimator | None = None
         self.result: EpisodeResult | None = None
@@ -174,7 +175,7 @@ class CatchEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             a = np.asarray(action, dtype=np.float64)
             if a.shape != (7,):
                 raise ValueError(f"the action must have shape (7,), got {a.shape}")
-            a = np.clip(a, self.action_space.low, self.action_space.high)
+            a = np.clip(a, self._box.low, self._box.high)
             ctl = ep.pipeline.controller
             for _ in range(self.frame_skip):
                 ctl.drive_externally(*self._decode(a))

@@ -54,7 +54,7 @@ class CatchStrategyEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         **fields: :class:`EpisodeConfig` fields on top of ``config``.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - gymnasium's own type
 
     def __init__(
         self,
@@ -76,11 +76,12 @@ class CatchStrategyEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.shaping = check_shaping(shaping)
         self.render_mode = render_mode
         self.observation_space = spaces.Box(0.0, 1.0, shape=(len(OBJECT_NAMES),), dtype=np.float64)
-        self.action_space = spaces.Box(
+        self._box = spaces.Box(
             low=np.array([p.low for p in SPACE]),
             high=np.array([p.high for p in SPACE]),
             dtype=np.float64,
         )
+        self.action_space = self._box
         self._object: str | None = None
         self.throw_seed: int | None = None
         self.result: EpisodeResult | None = None
@@ -112,7 +113,7 @@ class CatchStrategyEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (len(SPACE),):
             raise ValueError(f"the action must have shape ({len(SPACE)},), got {a.shape}")
-        a = np.clip(a, self.action_space.low, self.action_space.high)
+        a = np.clip(a, self._box.low, self._box.high)
         params = {name: float(v) for name, v in zip(STRATEGY_NAMES, a, strict=True)}
         cfg = episode_config(
             self.episode_config,

@@ -1,0 +1,154 @@
+"""quadcatch/Catch-v0: registration, the Gymnasium API contract, seeding, and the key property —
+the shipped controller wrapped as a policy gives, through the environment, the campaign's own
+results on the same throws (the environment and the campaign are one code path)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from typing import Any
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+import quadcatch.envs as qe  # noqa: E402
+from quadcatch.envs.catch_env import OBS_NAMES, rollout  # noqa: E402
+from quadcatch.errors import ConfigError  # noqa: E402
+
+I = {name: i for i, name in enumerate(OBS_NAMES)}
+
+
+def _python(code: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False
+    )
+
+
+def test_quadcatch_does_not_import_gymnasium() -> None:
+    r = _python(
+        "import sys, quadcatch, quadcatch.sim.episode, quadcatch.experiments.campaign\n"
+        "print('gymnasium' in sys.modules)"
+    )
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"
+
+
+def test_missing_gymnasium_names_the_extra() -> None:
+    r = _python(
+        "import sys; sys.modules['gymnasium'] = None\n"
+        "from quadcatch.errors import InputError\n"
+        "try:\n    import quadcatch.envs\nexcept InputError as e:\n    print(e)\n"
+    )
+    assert r.returncode == 0, r.stderr
+    assert 'pip install "quadcatch[gym]"' in r.stdout
+
+
+def test_registered_and_made() -> None:
+    env = gymnasium.make("quadcatch/Catch-v0", object_name="D", frame_skip=5)
+    assert env.unwrapped.episode_config.object_name == "D"
+    assert env.observation_space.shape == (len(OBS_NAMES),)
+    assert env.action_space.shape == (7,)
+    assert env.observation_space.dtype == np.float64
+    env.close()
+    with pytest.raises(ConfigError, match="frame_skip"):
+        qe.CatchEnv(frame_skip=0)
+    with pytest.raises(ConfigError, match="action_mode"):
+        qe.CatchEnv(action_mode="torques")
+    with pytest.raises(ConfigError):
+        qe.CatchEnv(no_such_field=1)
+
+
+@pytest.mark.filterwarnings("ignore:.*(Box|infinity).*:UserWarning")  # physical units, unbounded
+@pytest.mark.parametrize("mode", ["absolute", "residual"])
+def test_check_env(mode: str) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = qe.CatchEnv(frame_skip=10, action_mode=mode)
+    check_env(env, skip_render_check=True)
+    env.close()
+
+
+def test_observation_is_what_the_robot_knows() -> None:
+    env = qe.CatchEnv(frame_skip=50)
+    obs, info = env.reset(seed=7)
+    assert info["throw_seed"] == 7
+    assert obs[I["t_s"]] == 0.0 and obs[I["target_valid"]] == 0.0 and obs[I["closed"]] == 0.0
+    # the open feet start either side of the kneeling pose's nominal centre in C
+    fr, fl = obs[I["FR_x_C_m"] : I["FR_z_C_m"] + 1], obs[I["FL_x_C_m"] : I["FL_z_C_m"] + 1]
+    assert fl[1] > 0.0 > fr[1] and abs(fr[0] - fl[0]) < 0.02
+    seen_target = False
+    for _ in range(17):  # 0.85 s: the throw is released at 0.4 s and predicted in flight
+        obs, _, terminated, _, _ = env.step(np.r_[fr, fl, -1.0])
+        seen_target |= obs[I["target_valid"]] == 1.0
+        assert not terminated
+    assert obs[I["throw_started"]] == 1.0 and obs[I["measurement_valid"]] == 1.0 and seen_target
+    assert obs[I["t_s"]] == pytest.approx(0.85)
+    env.close()
+
+
+def test_seeded_runs_are_identical() -> None:
+    def run(seed: int, steps: int) -> list[np.ndarray]:
+        env = qe.CatchEnv(frame_skip=20)
+        env.action_space.seed(3)
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        for _ in range(steps):
+            a = env.action_space.sample()
+            a[6] = -1.0  # open: the random feet flail, the episode runs its full length
+            obs, reward, terminated, _, _ = env.step(a)
+            out.append(np.append(obs, reward))
+            if terminated:
+                break
+        env.close()
+        return out
+
+    a, b = run(11, 30), run(11, 30)  # 0.6 s: the throw released and measured
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    c = run(12, 30)
+    assert not np.array_equal(a[-1], c[-1])
+
+
+def test_unseeded_resets_follow_the_seeded_one() -> None:
+    env = qe.CatchEnv()
+    seeds = []
+    for seed in (5, None, None, 5, None, None):
+        env.reset(seed=seed)
+        seeds.append(env.unwrapped.throw_seed)
+    env.close()
+    assert seeds[0] == 5 and seeds[:3] == seeds[3:] and len(set(seeds[:3])) == 3
+
+
+def test_scripted_policy_reproduces_the_campaign(
+    campaign_results: dict[int, dict[str, Any]],
+) -> None:
+    """THE key test: per throw, the shipped controller as a policy through the environment
+    gives the campaign's result — success, reason and every other field but wall time."""
+    env = gymnasium.make("quadcatch/Catch-v0", object_name="B")
+    policy = qe.ScriptedPolicy(env)
+    outcomes = []
+    for seed, expected in campaign_results.items():
+        info, ret, steps = rollout(env, policy, seed)
+        got = info["result"]
+        assert (got["success"], got["reason"]) == (expected["success"], expected["reason"])
+        assert got == expected, f"throw {seed} differs"
+        assert ret == float(expected["success"])
+        assert steps == env.unwrapped.result.timings["ticks"]  # one step per control tick
+        outcomes.append(expected["success"])
+    env.close()
+    assert any(outcomes) and not all(outcomes)  # the throws include catches and misses
+
+
+def test_residual_zero_action_is_the_shipped_controller(
+    campaign_results: dict[int, dict[str, Any]],
+) -> None:
+    env = qe.CatchEnv(object_name="B", action_mode="residual", shaping=0.5)
+    for seed in list(campaign_results)[:2]:
+        info, ret, _ = rollout(env, lambda obs: np.zeros(7), seed)
+        expected = campaign_results[seed]
+        assert info["result"] == expected
+        assert ret == pytest.approx(
+            float(expected["success"]) + 0.5 * (expected["held_fraction"] or 0.0)
+        )
+    env.close()
