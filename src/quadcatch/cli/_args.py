@@ -116,6 +116,30 @@ CSV = (".csv",)
 JSON = (".json",)
 LOG = (".jsonl",)
 NPZ = (".npz",)
+RRD = (".rrd",)
+
+
+def add_rerun(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--rerun FILE.rrd``: write a Rerun recording (the optional extra ``viz``)."""
+    parser.add_argument(
+        "--rerun",
+        type=path,
+        default=None,
+        metavar="FILE.rrd",
+        help="write a Rerun recording (open it with `rerun FILE.rrd`; needs pip install "
+        '"quadcatch[viz]")',
+    )
+
+
+def rerun_file(args: argparse.Namespace) -> Path | None:
+    """``--rerun``'s file checked before any work (format, folder, ``--force``), and the Rerun
+    SDK's presence (:class:`~quadcatch.errors.ConfigError` naming the extra to install)."""
+    rrd = output_file(args, "rerun", RRD)
+    if rrd is not None:
+        from quadcatch.catching.recording import import_rerun
+
+        import_rerun()
+    return rrd
 
 
 def output_file(args: argparse.Namespace, dest: str, suffixes: tuple[str, ...]) -> Path | None:

@@ -9,6 +9,7 @@ from typing import Any
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.cli._episode_options import add_episode_options, episode_settings
+from quadcatch.cli._viewer import add_viewer_option, open_viewer
 
 #: the shared episode options of ``quadcatch catch`` (cli/_episode_options.py), in help order
 EPISODE_FLAGS = (
@@ -37,6 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="MP4: external + onboard view, prediction drawn",
     )
+    _args.add_rerun(p)
+    add_viewer_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     _args.add_force(p)
     p.set_defaults(func=_catch)
@@ -45,31 +48,47 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _catch(args: argparse.Namespace) -> int:
     from quadcatch.fileio import atomic_path
     from quadcatch.sim.episode import EpisodeConfig, run_episode
+    from quadcatch.sim.episode_recording import group_observers
 
     log_path = _args.output_file(args, "log", _args.LOG)
     video = _args.output_file(args, "video", _args.VIDEO)
+    rrd = _args.rerun_file(args)
     cfg = EpisodeConfig(**episode_settings(args, *EPISODE_FLAGS))
+    viewer = open_viewer(args)
     with contextlib.ExitStack() as outputs:  # each file appears under its name once complete
-        tmp_log, tmp_video = (
-            None if f is None else outputs.enter_context(atomic_path(f)) for f in (log_path, video)
+        tmp_log, tmp_video, tmp_rrd = (
+            None if f is None else outputs.enter_context(atomic_path(f))
+            for f in (log_path, video, rrd)
         )
-        observer: Any = None
+        observers: list[Any] = []
         if tmp_video is not None:
             from quadcatch.sim.episode_video import EpisodeVideo
 
-            observer = outputs.enter_context(contextlib.closing(EpisodeVideo(tmp_video)))
+            observers.append(outputs.enter_context(contextlib.closing(EpisodeVideo(tmp_video))))
+        recording = None
+        if tmp_rrd is not None:
+            from quadcatch.sim.episode_recording import EpisodeRecording
+
+            recording = outputs.enter_context(contextlib.closing(EpisodeRecording(tmp_rrd)))
+            observers.append(recording)
+        if viewer is not None:
+            observers.append(outputs.enter_context(contextlib.closing(viewer)))
         r = run_episode(
             cfg,
             args.seed,
             log_path=None if tmp_log is None else str(tmp_log),
-            observer=observer,
+            observer=group_observers(observers),
             render_scene=video is not None,
         )
+        if recording is not None:
+            recording.close(r.to_dict())
     d = r.to_dict()
     if args.video is not None:
         d["video"] = str(args.video)
     if args.log is not None:
         d["log"] = str(args.log)
+    if args.rerun is not None:
+        d["rerun"] = str(args.rerun)
     if args.json:
         print_json(d)
     else:

@@ -5,12 +5,16 @@ GMM method and the YOLO detector), its outcome printed, a video and a prediction
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
+from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.cli._episode_options import add_episode_options
+from quadcatch.cli._viewer import add_viewer_option, open_viewer
 from quadcatch.experiments.demo import DemoConfig, run_demo
+from quadcatch.fileio import atomic_path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,13 +41,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=(640, 480),
         help="size of each view, WxH (default 640x480; 64 … 1920 px a side)",
     )
+    _args.add_rerun(p)
+    add_viewer_option(p)
     _args.add_force(p)
     p.add_argument("--json", action="store_true", help="print the outcome as one JSON object")
     p.set_defaults(func=handle)
 
 
 #: what a demo writes into its folder: a folder holding only these is the demo's own to replace
-DEMO_FILES = frozenset({"demo.mp4", "prediction.png", "episode.jsonl", "result.json", ".lock"})
+DEMO_FILES = frozenset(
+    {"demo.mp4", "prediction.png", "episode.jsonl", "result.json", "demo.rrd", ".lock"}
+)
 
 
 def _check_out(out: str, force: bool) -> None:
@@ -58,6 +66,8 @@ def _check_out(out: str, force: bool) -> None:
 def handle(args: argparse.Namespace) -> int:
     width, height = args.view_size
     _check_out(args.out, args.force)
+    rrd = _args.rerun_file(args)
+    viewer = open_viewer(args)
     cfg = DemoConfig(
         seed=args.seed,
         method=args.method,
@@ -68,7 +78,24 @@ def handle(args: argparse.Namespace) -> int:
         width=width,
         height=height,
     )
-    res = run_demo(args.out, cfg)
+    from quadcatch.sim.episode_recording import group_observers
+
+    with contextlib.ExitStack() as outputs:  # the recording appears once complete
+        observers: list[Any] = []
+        recording = None
+        if rrd is not None:
+            from quadcatch.sim.episode_recording import EpisodeRecording
+
+            tmp = outputs.enter_context(atomic_path(rrd))
+            recording = outputs.enter_context(
+                contextlib.closing(EpisodeRecording(tmp, name="quadcatch demo"))
+            )
+            observers.append(recording)
+        if viewer is not None:
+            observers.append(outputs.enter_context(contextlib.closing(viewer)))
+        res = run_demo(args.out, cfg, group_observers(observers))
+        if recording is not None:
+            recording.close(res.episode)
     ep = res.episode
     outcome = {
         "success": ep["success"],
@@ -86,6 +113,7 @@ def handle(args: argparse.Namespace) -> int:
         "plot": str(res.plot),
         "log": str(res.log),
         "video_frames": res.frames,
+        "rerun": None if rrd is None else str(rrd),
     }
     if args.json:
         print_json(outcome)
@@ -110,7 +138,8 @@ def handle(args: argparse.Namespace) -> int:
         f"{ep['perception']}, seed {ep['seed']}; mean power {power}; target error at close "
         f"{'–' if err is None else f'{100 * err:.1f} cm'}"
     )
-    print(f"video: {res.video} ({res.frames} frames); plot: {res.plot}; log: {res.log}")
+    print(f"video: {res.video} ({res.frames} frames); plot: {res.plot}; log: {res.log}"
+          + ("" if rrd is None else f"; recording: {rrd}"))  # fmt: skip
     log(
         f"replay the catch: quadcatch catch --method {ep['method']} --aim {args.aim} --object "
         f"{ep['object_name']} --perception {ep['perception']} --seed {ep['seed']}"

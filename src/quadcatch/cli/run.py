@@ -11,6 +11,7 @@ command through the safety layer, and stops on Ctrl-C, SIGUSR1 or Enter (see doc
 from __future__ import annotations
 
 import argparse
+import contextlib
 import signal
 import sys
 from typing import Any
@@ -63,6 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--log", type=_args.path, default=None, help="write the episode log (JSON lines)"
     )
+    _args.add_rerun(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     sim = p.add_argument_group("simulation (--camera sim)")
     sim.add_argument("--seed", type=_args.seed, default=0, help="the throw's seed")
@@ -185,6 +187,7 @@ def _check_combination(args: argparse.Namespace) -> None:
         )
     _args.output_file(args, "log", _args.LOG)
     _args.output_file(args, "command_log", _args.LOG)
+    _args.rerun_file(args)
     _args.input_file(args.calibration, option="--calibration", what="camera mount TOML")
 
 
@@ -199,11 +202,15 @@ def _run(args: argparse.Namespace) -> int:
 # --camera sim: one simulated episode (exactly `quadcatch catch`), outcomes printed for --robot none
 # ------------------------------------------------------------------------------------------
 def _run_sim(args: argparse.Namespace) -> int:
+    import contextlib
+
+    from quadcatch.fileio import atomic_path
     from quadcatch.hardware.live import outcome_record
     from quadcatch.sim.episode import TickObserver, run_episode
+    from quadcatch.sim.episode_recording import group_observers
 
     cfg = _episode_config(args)
-    observer: Any = None
+    observers: list[Any] = []
     if args.robot == "none":
 
         class Printer(TickObserver):
@@ -216,14 +223,29 @@ def _run_sim(args: argparse.Namespace) -> int:
                 if self.n and sys.stdout.isatty():
                     sys.stdout.flush()
 
-        observer = Printer()
-    r = run_episode(
-        cfg, args.seed, log_path=None if args.log is None else str(args.log), observer=observer
-    )
+        observers.append(Printer())
+    with contextlib.ExitStack() as outputs:  # the recording appears once complete
+        recording = None
+        if args.rerun is not None:
+            from quadcatch.sim.episode_recording import EpisodeRecording
+
+            tmp = outputs.enter_context(atomic_path(args.rerun))
+            recording = outputs.enter_context(contextlib.closing(EpisodeRecording(tmp)))
+            observers.append(recording)
+        r = run_episode(
+            cfg,
+            args.seed,
+            log_path=None if args.log is None else str(args.log),
+            observer=group_observers(observers),
+        )
+        if recording is not None:
+            recording.close(r.to_dict())
     d = r.to_dict()
     d["camera"], d["robot"] = args.camera, args.robot
     if args.log is not None:
         d["log"] = str(args.log)
+    if args.rerun is not None:
+        d["rerun"] = str(args.rerun)
     if args.json or args.robot == "none":
         print_json({"type": "result", **d} if args.robot == "none" else d)
     else:
@@ -274,59 +296,85 @@ def _run_hardware(args: argparse.Namespace) -> int:
     elog = None
     robot: SafeRobot | None = None
     go1: Any = None
-    try:
-        from quadcatch.perception.locate import default_yolo_locator
+    with contextlib.ExitStack() as outputs:  # the recording appears once complete
+        recording: Any = None
+        try:
+            from quadcatch.perception.locate import default_yolo_locator
 
-        locator = default_yolo_locator(SensorModel())
-        if args.log is not None:
-            hardware = {
-                "camera": args.camera,
-                "robot": args.robot,
-                "dry_run": args.dry_run,
-                "mount": mount.to_toml(),
-            }
-            header = log_header(settings, pcfg, ccfg, rig, seed=None, hardware=hardware)
-            elog = EpisodeLog(args.log, header, ticks=args.robot != "none")
-        pipeline = build_pipeline(pcfg, ccfg, rig, camera, locator, log=elog)
-        estop.install_signal_handlers((signal.SIGINT, signal.SIGUSR1))
-        if sys.stdin is not None and sys.stdin.isatty():
-            estop.watch_keys()
-        if args.robot == "none":
-            log("perception only: one JSON line per processed frame; Ctrl-C or Enter stops")
-            summary = run_perception(
-                pipeline, duration_s=args.duration, clock=clock, emit=emit, estop=estop
-            )
-        else:
-            safety = SafetyConfig(torque_limit_fraction=args.torque_fraction, require_arming=True)
-            raw: Any = _raw_robot(args, clock)
-            go1 = raw if args.robot == "go1" else None
-            layer = SafetyLayer(safety, control_dt_s=raw.control_dt_s, estop=estop)
-            robot = SafeRobot(
-                raw, layer, dry_run=args.dry_run, wall_clock=clock, log_path=args.command_log
-            )
-            arm_when_kneeling(raw, robot)
-            log(f"armed ({'dry run: nothing is sent' if args.dry_run else 'LIVE'}); Ctrl-C, "
-                "`kill -USR1` or Enter stops")  # fmt: skip
-            summary = run_live(
-                pipeline,
-                robot,
-                duration_s=args.duration,
-                clock=clock,
-                T_C_trunk0=rig.T_C_trunk0,
-                emit=emit,
-            )
-    finally:
-        estop.restore_signal_handlers()
-        if robot is not None:
-            robot.close()
-        if go1 is not None:
-            go1.close()
-        camera.close()
+            locator = default_yolo_locator(SensorModel())
+            if args.log is not None:
+                hardware = {
+                    "camera": args.camera,
+                    "robot": args.robot,
+                    "dry_run": args.dry_run,
+                    "mount": mount.to_toml(),
+                }
+                header = log_header(settings, pcfg, ccfg, rig, seed=None, hardware=hardware)
+                elog = EpisodeLog(args.log, header, ticks=args.robot != "none")
+            pipeline = build_pipeline(pcfg, ccfg, rig, camera, locator, log=elog)
+            on_tick = None
+            if args.rerun is not None:
+                from quadcatch.catching.recording import PipelineRecording
+                from quadcatch.fileio import atomic_path
+
+                tmp = outputs.enter_context(atomic_path(args.rerun))
+                recording = PipelineRecording(tmp, name=f"quadcatch run {args.robot}")
+                outputs.callback(recording.close)
+                recording.attach(pipeline)
+                on_tick = recording.live_hook(
+                    pipeline, None if args.robot == "none" else rig.T_C_trunk0
+                )
+            estop.install_signal_handlers((signal.SIGINT, signal.SIGUSR1))
+            if sys.stdin is not None and sys.stdin.isatty():
+                estop.watch_keys()
+            if args.robot == "none":
+                log("perception only: one JSON line per processed frame; Ctrl-C or Enter stops")
+                summary = run_perception(
+                    pipeline,
+                    duration_s=args.duration,
+                    clock=clock,
+                    emit=emit,
+                    estop=estop,
+                    on_tick=on_tick,
+                )
+            else:
+                safety = SafetyConfig(
+                    torque_limit_fraction=args.torque_fraction, require_arming=True
+                )
+                raw: Any = _raw_robot(args, clock)
+                go1 = raw if args.robot == "go1" else None
+                layer = SafetyLayer(safety, control_dt_s=raw.control_dt_s, estop=estop)
+                robot = SafeRobot(
+                    raw, layer, dry_run=args.dry_run, wall_clock=clock, log_path=args.command_log
+                )
+                arm_when_kneeling(raw, robot)
+                log(f"armed ({'dry run: nothing is sent' if args.dry_run else 'LIVE'}); Ctrl-C, "
+                    "`kill -USR1` or Enter stops")  # fmt: skip
+                summary = run_live(
+                    pipeline,
+                    robot,
+                    duration_s=args.duration,
+                    clock=clock,
+                    T_C_trunk0=rig.T_C_trunk0,
+                    emit=emit,
+                    on_tick=on_tick,
+                )
+            if recording is not None:
+                recording.close(summary.to_dict())
+        finally:
+            estop.restore_signal_handlers()
+            if robot is not None:
+                robot.close()
+            if go1 is not None:
+                go1.close()
+            camera.close()
     d = {"type": "summary", "camera": args.camera, "robot": args.robot, "dry_run": args.dry_run,
          **summary.to_dict()}  # fmt: skip
     if elog is not None:
         elog.result(d)
         elog.close()
+    if args.rerun is not None:
+        d["rerun"] = str(args.rerun)
     print_json(d)
     return 0
 

@@ -21,7 +21,7 @@ if "mujoco" not in sys.modules and not (
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
-from quadcatch.cli._viewer import require_display
+from quadcatch.cli._viewer import add_viewer_option, open_viewer
 from quadcatch.errors import InputError
 from quadcatch.fileio import atomic_path
 
@@ -42,7 +42,7 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
         help="simulated duration [s] (10; at most 600)",
     )
     p.add_argument("--video", metavar="FILE", help="write an external-view MP4 (headless)")
-    p.add_argument("--viewer", action="store_true", help="open MuJoCo's interactive viewer")
+    add_viewer_option(p)
     p.add_argument("--seed", type=_args.seed, default=0, help="reset seed (0)")
     ms = _args.real(0.0, 200.0, unit="ms")
     p.add_argument("--delay-ms", type=ms, default=None, help="actuator command delay [ms] (≤ 200)")
@@ -62,8 +62,7 @@ def run(args: argparse.Namespace) -> int:
     if args.video and args.viewer:
         raise InputError("choose one of --video and --viewer")
     video = _args.output_file(args, "video", _args.VIDEO)
-    if args.viewer:
-        require_display("--viewer")
+    viewer = open_viewer(args)
     act = ActuatorConfig()
     if args.delay_ms is not None:
         act = dataclasses.replace(act, delay_s=args.delay_ms / 1000.0)
@@ -82,22 +81,8 @@ def run(args: argparse.Namespace) -> int:
             contextlib.closing(VideoRecorder(world.model, str(tmp_video)))
         )
         on_tick = recorder
-    elif args.viewer:
-        import mujoco.viewer
-
-        viewer = outputs.enter_context(
-            contextlib.closing(mujoco.viewer.launch_passive(world.model, world.data))
-        )
-        t_wall0 = time.perf_counter()
-
-        def sync(w: World) -> None:
-            if round(w.t_s * 1000) % 16 == 0:  # ≈ 60 Hz, paced to real time
-                viewer.sync()
-                lag = w.t_s - (time.perf_counter() - t_wall0)
-                if lag > 0:
-                    time.sleep(lag)
-
-        on_tick = sync
+    elif viewer is not None:
+        on_tick = outputs.enter_context(contextlib.closing(viewer))
     t0 = time.perf_counter()
     with outputs:
         report = run_kneel_hold(world, args.seconds, on_tick=on_tick)

@@ -24,6 +24,7 @@ import contextlib
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
+from quadcatch.cli._viewer import add_viewer_option, open_viewer
 from quadcatch.conventions import AIM_PRESETS, OBJECTS
 from quadcatch.errors import InputError
 from quadcatch.fileio import atomic_path
@@ -80,6 +81,7 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
         default=0.5,
         help="simulate this long after arrival [s] (0.5; at most 10)",
     )
+    add_viewer_option(p)
     _args.add_force(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run)
@@ -106,7 +108,10 @@ def run(args: argparse.Namespace) -> int:
     _args.output_file(args, "onboard_video", _args.VIDEO)
     w, h = args.resolution
     tilt = {} if args.tilt is None else {"tilt_deg": args.tilt}
+    viewer = open_viewer(args)
     with contextlib.ExitStack() as stack:
+        if viewer is not None:
+            stack.enter_context(contextlib.closing(viewer))
         video, onboard = (
             None if v is None else str(stack.enter_context(atomic_path(v)))
             for v in (args.video, args.onboard_video)
@@ -121,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
             external_video=video,
             onboard_video=onboard,
         )
-        result = run_throw(cfg)
+        result = run_throw(cfg, on_tick=viewer)
         if csv is not None:
             with atomic_path(csv) as tmp:
                 write_track_csv(tmp, result.track)

@@ -14,6 +14,7 @@ import dataclasses
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 if "mujoco" not in sys.modules and not (
     os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
@@ -22,6 +23,7 @@ if "mujoco" not in sys.modules and not (
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
+from quadcatch.cli._viewer import add_viewer_option, open_viewer
 from quadcatch.errors import InputError
 from quadcatch.fileio import atomic_path
 
@@ -54,6 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=_args.seed, default=0, help="world seed (0)")
     p.add_argument("--video", metavar="FILE", help="write an external-view MP4 (headless)")
     p.add_argument("--plot", metavar="FILE", help="plot the planned trajectory (PNG/PDF/SVG)")
+    add_viewer_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     _args.add_force(p)
     p.set_defaults(func=run)
@@ -75,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     _args.input_file(args.artifact, option="--artifact", what="stand-up artifact (.npz)")
     if args.artifact is not None and Path(args.artifact).suffix.lower() != ".npz":
         raise InputError(f"--artifact {args.artifact}: a stand-up artifact is an .npz file")
+    viewer = open_viewer(args)
     out: dict[str, object] = {}
     if args.optimize:
         cfg = StandupOptConfig()
@@ -124,8 +128,12 @@ def run(args: argparse.Namespace) -> int:
         recorder = outputs.enter_context(
             contextlib.closing(VideoRecorder(world.model, str(tmp), view))
         )
+    on_tick: Any = recorder
+    if viewer is not None:
+        outputs.enter_context(contextlib.closing(viewer))
+        on_tick = viewer if recorder is None else _both(recorder, viewer)
     with outputs:
-        res = run_standup(run_cfg, interpolate(traj), seed=args.seed, world=world, on_tick=recorder)
+        res = run_standup(run_cfg, interpolate(traj), seed=args.seed, world=world, on_tick=on_tick)
     if recorder is not None:
         log(f"video written: {args.video}")
         out["video"] = args.video
@@ -141,3 +149,13 @@ def run(args: argparse.Namespace) -> int:
             f"{res.max_torque_ratio:.2f}"
         )
     return 0
+
+
+def _both(*callbacks: Any) -> Any:
+    """One ``on_tick(world)`` calling each of ``callbacks``."""
+
+    def tick(world: Any) -> None:
+        for cb in callbacks:
+            cb(world)
+
+    return tick

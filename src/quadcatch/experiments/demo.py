@@ -333,9 +333,10 @@ class DemoVideo:
                 r.close()
 
 
-def run_demo(out: str | Path, cfg: DemoConfig | None = None) -> DemoResult:
+def run_demo(out: str | Path, cfg: DemoConfig | None = None, observer: Any = None) -> DemoResult:
     """Run the demo into ``out`` (``demo.mp4``, ``prediction.png``, ``episode.jsonl``,
-    ``result.json``).
+    ``result.json``); ``observer`` (a :class:`~quadcatch.sim.episode.TickObserver`, e.g. a
+    Rerun recording or a viewer) sees the episode too, the stand-up included.
 
     Raises:
         ArtifactError: a part is missing (:func:`check_parts`).
@@ -358,7 +359,7 @@ def run_demo(out: str | Path, cfg: DemoConfig | None = None) -> DemoResult:
         standup_hold_s=cfg.standup_hold_s,
     )
     video = DemoVideo(out / "demo.mp4", cfg)
-    truth = _truth_recorder(video)
+    truth = _truth_recorder(video, observer)
     try:
         if cfg.standup:
             video.caption = "stand-up onto the rear legs (shipped trajectory, 1 kHz PD + ff)"
@@ -396,23 +397,24 @@ def run_demo(out: str | Path, cfg: DemoConfig | None = None) -> DemoResult:
     )
 
 
-def _truth_recorder(video: DemoVideo) -> Any:
-    """A :class:`~quadcatch.sim.episode.TickObserver` that forwards to ``video`` and records the
-    object's true path after release."""
+def _truth_recorder(video: DemoVideo, observer: Any = None) -> Any:
+    """A :class:`~quadcatch.sim.episode.TickObserver` that forwards to ``video`` (and
+    ``observer``) and records the object's true path after release."""
     from quadcatch.sim.episode import TickObserver
 
     class Recorder(_TruthRecorder, TickObserver):
         pass
 
-    return Recorder(video)
+    return Recorder(video, observer)
 
 
 class _TruthRecorder:
     """Forwards the episode's observer calls to the video and records the object's true path
     after release (for the prediction plot)."""
 
-    def __init__(self, video: DemoVideo):
+    def __init__(self, video: DemoVideo, observer: Any = None):
         self.video = video
+        self.observer = observer
         self.t: list[float] = []
         self.p: list[np.ndarray] = []
         self._thrower: Any = None
@@ -420,12 +422,18 @@ class _TruthRecorder:
     def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
         self._thrower = thrower
         self.video.on_start(world, pipeline, thrower)
+        if self.observer is not None:
+            self.observer.on_start(world, pipeline, thrower)
 
     def standup_tick(self, world: Any) -> None:
         self.video.standup_tick(world)
+        if self.observer is not None and hasattr(self.observer, "standup_tick"):
+            self.observer.standup_tick(world)
 
     def on_tick(self, world: Any, pipeline: Any) -> None:
         if self._thrower is not None and self._thrower.released:
             self.t.append(float(world.t_s))
             self.p.append(np.array(self._thrower.object_C(world.data), dtype=float))
         self.video.on_tick(world, pipeline)
+        if self.observer is not None:
+            self.observer.on_tick(world, pipeline)

@@ -34,6 +34,9 @@ from quadcatch.robot.interface import JointCommand, Robot, RobotState
 from quadcatch.robot.safety import EmergencyStop, SafeRobot
 
 Emit = Callable[[dict[str, Any]], None]
+#: called after every control tick with the new state (``run_live``), or after every poll of the
+#: camera with None (``run_perception``): a recording's hook (``quadcatch run --rerun``)
+OnTick = Callable[[RobotState | None], None]
 
 
 def outcome_record(out: FrameOutcome) -> dict[str, Any]:
@@ -98,12 +101,13 @@ def run_live(
     clock: Callable[[], float],
     T_C_trunk0: np.ndarray,
     emit: Emit | None = None,
+    on_tick: OnTick | None = None,
 ) -> LiveSummary:
     """Tick ``pipeline`` on ``robot`` for ``duration_s`` of the episode clock, or until a stop.
 
     The robot paces the loop (its ``step`` waits for the next control tick). Every processed
-    measurement is passed to ``emit``. The safety layer's stop (damped) is sent before return,
-    also when the loop fails.
+    measurement is passed to ``emit``, every new state to ``on_tick``. The safety layer's stop
+    (damped) is sent before return, also when the loop fails.
     """
     state = robot.state()
     pipeline.reset(state, T_C_trunk0)
@@ -126,6 +130,8 @@ def run_live(
                 for out in pipeline.outcomes[n_out:]:
                     emit(outcome_record(out))
             n_out = len(pipeline.outcomes)
+            if on_tick is not None:
+                on_tick(state)
     finally:
         if not robot.stopped:
             robot.layer.trip("end of run")
@@ -153,6 +159,7 @@ def run_perception(
     estop: EmergencyStop | None = None,
     poll_s: float = 0.002,
     sleep: Callable[[float], None] = time.sleep,
+    on_tick: OnTick | None = None,
 ) -> LiveSummary:
     """Perception and prediction only (no robot): frames → locator → estimator, each processed
     measurement emitted with its prediction and catch target, for ``duration_s``.
@@ -174,6 +181,8 @@ def run_perception(
             frames += 1
             targets += int(out.target_position_C_m is not None)
             emit(outcome_record(out))
+        if on_tick is not None:
+            on_tick(None)
         sleep(poll_s)
     return LiveSummary(
         ticks=0,

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -129,8 +130,9 @@ def write_track_csv(path: str | Path, track: np.ndarray) -> None:
             fh.write(f"{t:.6f},{x:.6f},{y:.6f},{z:.6f}\n")
 
 
-def run_throw(cfg: ThrowRunConfig) -> ThrowRunResult:
-    """Throw once at the kneeling robot (module docstring) and report what happened."""
+def run_throw(cfg: ThrowRunConfig, on_tick: Callable[[Any], None] | None = None) -> ThrowRunResult:
+    """Throw once at the kneeling robot (module docstring) and report what happened;
+    ``on_tick(world)`` after every control tick (e.g. a viewer)."""
     from quadcatch.sim.world import World, WorldConfig
 
     t_wall = time.perf_counter()
@@ -192,6 +194,8 @@ def run_throw(cfg: ThrowRunConfig) -> ThrowRunResult:
             thrower.after_step(world)
             drift = max(drift, abs(world.trunk_pitch_rad() - pitch0))
             camera.frames_until(world.t_s)  # nobody consumes them here
+            if on_tick is not None:
+                on_tick(world)
         loop_s = time.perf_counter() - t_loop
     finally:
         camera.close()
