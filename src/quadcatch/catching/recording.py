@@ -38,7 +38,8 @@ give a temporary sibling and rename it once complete, :func:`quadcatch.fileio.at
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +48,8 @@ import numpy as np
 from quadcatch.errors import ConfigError
 from quadcatch.robot.go1_constants import FRONT_LEGS
 
+#: the live loop's per-tick hook (:data:`quadcatch.hardware.live.OnTick`)
+OnTick = Callable[[Any], None]
 #: the recording's one timeline: simulated time (the episode clock on hardware) [s]
 TIMELINE = "episode_time"
 #: how a missing Rerun SDK is fixed
@@ -172,6 +175,26 @@ class MeasuredFeet:
         )
 
 
+@dataclass(frozen=True)
+class _ControllerView:
+    """What a tick records of the controller: closed or not, when, on which centre, and the
+    commanded front feet (FR, FL) [m, C]."""
+
+    closed: bool
+    t_close_s: float | None
+    center: np.ndarray
+    feet: np.ndarray
+
+    @classmethod
+    def of(cls, ctl: Any, t_s: float) -> _ControllerView:
+        return cls(
+            bool(ctl.closed),
+            getattr(ctl, "t_close_s", None),
+            np.array(ctl.center_C_m, dtype=float),
+            np.array(list(ctl.feet_desired_C(t_s).values()), dtype=float),
+        )
+
+
 class PipelineRecording:
     """One Rerun recording of a catching pipeline (see the module docstring).
 
@@ -215,6 +238,10 @@ class PipelineRecording:
         self.oracle_note = False
         self.t_s = 0.0
         self._open = True
+        self._writer: Any = None
+        self._writer_error: Exception | None = None
+        self._queue: Any = None
+        self._switch = 0.005
 
     # ------------------------------------------------------------------ set-up
     def attach(self, pipeline: Any) -> None:
@@ -254,20 +281,16 @@ class PipelineRecording:
         to this tick's (n, 3) points in C (the feet as measured or simulated, the contacts…),
         buffered too (give every entity at every tick, with n = 0 when there is none)."""
         self.log_outcomes(pipeline)
-        ctl = pipeline.controller
-        desired = np.array(list(ctl.feet_desired_C(t_s).values()), float)
-        self._t_last = float(t_s)
-        self._ticks.add(
-            float(t_s),
-            closed=1.0 if ctl.closed else 0.0,
-            **{FEET_DESIRED: desired},
-            **(points or {}),
-        )
+        self._tick_row(float(t_s), _ControllerView.of(pipeline.controller, t_s), points or {})
+
+    def _tick_row(self, t_s: float, ctl: _ControllerView, points: dict[str, np.ndarray]) -> None:
+        self._t_last = t_s
+        self._ticks.add(t_s, closed=1.0 if ctl.closed else 0.0, **{FEET_DESIRED: ctl.feet},
+                        **points)  # fmt: skip
         if ctl.closed and not self._closed_logged:
             self._closed_logged = True
-            t_close = getattr(ctl, "t_close_s", None)
-            t_close = float(t_s) if t_close is None else float(t_close)
-            c = np.asarray(ctl.center_C_m, float)
+            t_close = t_s if ctl.t_close_s is None else float(ctl.t_close_s)
+            c = ctl.center
             self.event(
                 t_close, f"feet close on the catch point ({c[0]:+.3f}, {c[1]:+.3f}, {c[2]:+.3f}) m"
             )
@@ -281,25 +304,59 @@ class PipelineRecording:
     def log_outcomes(self, pipeline: Any) -> None:
         """Log the pipeline's measurements, predictions and catch points not logged yet."""
         for out in pipeline.outcomes[self._n_out :]:
-            self._outcome(out, pipeline)
+            self._outcome(out, pipeline.cfg.method)
         self._n_out = len(pipeline.outcomes)
 
-    def live_hook(self, pipeline: Any, T_C_trunk0: np.ndarray | None = None) -> Any:
+    def live_hook(self, pipeline: Any, T_C_trunk0: np.ndarray | None = None) -> OnTick:
         """The ``on_tick`` hook of :func:`quadcatch.hardware.live.run_live` /
-        ``run_perception``: each tick's state (None: no robot) → :meth:`on_tick` with the front
-        feet as measured (joint encoders + the IMU and rear-foot pose estimate, from
-        ``T_C_trunk0``) under ``world/robot/feet/measured``."""
+        ``run_perception`` (each tick's state; None: no robot): what :meth:`on_tick` records,
+        with the front feet as measured (joint encoders + the IMU and rear-foot pose estimate,
+        from ``T_C_trunk0``) under ``world/robot/feet/measured``.
+
+        The control loop only queues (the controller's closing state and commanded feet, the
+        state, the new outcomes: a few µs); a writer thread does the logging, so that neither
+        a camera frame's JPEG nor a column of ticks delays a 1 kHz tick (the safety watchdog
+        trips at 10 ms). While it runs, the interpreter's thread switch interval is 1 ms
+        (restored by :meth:`close`)."""
+        import queue
+        import sys
+        import threading
+
         feet = MeasuredFeet(T_C_trunk0) if T_C_trunk0 is not None else None
         if feet is not None:
             self.style(FEET_MEASURED, _GREEN, 0.014)
+        items: queue.SimpleQueue[Any] = queue.SimpleQueue()
+        method = pipeline.cfg.method
+        ctl = pipeline.controller
+        seen = [len(pipeline.outcomes)]
+        self._n_out = seen[0]
 
         def hook(state: Any) -> None:
-            if state is None:
-                self.log_outcomes(pipeline)
-                return
-            pts = {} if feet is None else {FEET_MEASURED: feet(state)}
-            self.on_tick(float(state.t_s), pipeline, pts)
+            outs = pipeline.outcomes
+            new = outs[seen[0] :] if len(outs) > seen[0] else ()
+            seen[0] = len(outs)
+            view = None if state is None else _ControllerView.of(ctl, float(state.t_s))
+            items.put((state, new, view))
 
+        def write() -> None:
+            while (item := items.get()) is not None:
+                if self._writer_error is not None:
+                    continue  # drain: the error is raised by close()
+                state, new, view = item
+                try:
+                    for out in new:
+                        self._outcome(out, method)
+                    if state is not None:
+                        pts = {} if feet is None else {FEET_MEASURED: feet(state)}
+                        self._tick_row(float(state.t_s), view, pts)
+                except Exception as exc:  # re-raised by close(), in the owner's thread
+                    self._writer_error = exc
+
+        self._switch = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch, 0.001))
+        self._writer = threading.Thread(target=write, name="rerun-recording", daemon=True)
+        self._queue = items
+        self._writer.start()
         return hook
 
     def points_only(self, t_s: float, points: dict[str, np.ndarray]) -> None:
@@ -309,13 +366,13 @@ class PipelineRecording:
         if len(self._pre) >= self.flush_ticks:
             self._send(self._pre)
 
-    def _outcome(self, out: Any, pipeline: Any) -> None:
+    def _outcome(self, out: Any, method: str) -> None:
         rr = self.rr
         t = float(out.t_processed_s)
         self.at(t)
         m = out.measurement
         frame = self._pending.pop(float(m.t_capture_s), None)
-        for k in [k for k in self._pending if k < m.t_capture_s]:
+        for k in [k for k in list(self._pending) if k < m.t_capture_s]:
             del self._pending[k]  # frames whose measurement never came (not expected)
         if out.throw_started and not self._started_logged:
             self._started_logged = True
@@ -359,9 +416,7 @@ class PipelineRecording:
             )
             if not self._target_logged:
                 self._target_logged = True
-                self.event(
-                    t, f"first catch point ({pipeline.cfg.method}): t = {out.target_t_s:.3f} s"
-                )
+                self.event(t, f"first catch point ({method}): t = {out.target_t_s:.3f} s")
         if frame is not None:
             self._camera(frame, m, out)
 
@@ -483,6 +538,15 @@ class PipelineRecording:
         if not self._open:
             return
         self._open = False
+        if self._writer is not None:  # the live hook's thread: drain its queue first
+            import sys
+
+            self._queue.put(None)
+            self._writer.join()
+            sys.setswitchinterval(self._switch)
+            if self._writer_error is not None:
+                self.stream.disconnect()
+                raise self._writer_error
         self.flush()
         if result is not None:
             ok = result.get("success")

@@ -1,0 +1,91 @@
+"""``quadcatch run --camera realsense --robot go1 --dry-run --rerun FILE``: the live loop's
+recording, on the stand-in SDK and camera of ``test_without_sim`` (the simulator blocked, no
+MuJoCo loaded): the file reads back with every control tick's commanded and measured feet."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_live import LATENCY_S, throw_frames  # noqa: F401 - the rendered throw (a fixture)
+from test_without_sim import HERE, SCRIPT
+
+pytest.importorskip("rerun")
+
+from rrd_reading import read_rrd
+
+
+def test_the_live_loop_records_its_ticks_without_the_simulator(tmp_path: Path) -> None:
+    cal = tmp_path / "cal.toml"
+    cal.write_text("[mount]\ntilt_deg = 10.0\nposition_C_m = [0.05, 0.0, 0.3]\n")
+    rrd = tmp_path / "live.rrd"
+    argv = ["run", "--camera", "realsense", "--robot", "go1", "--dry-run", "--calibration",
+            str(cal), "--duration", "0.2", "--json", "--rerun", str(rrd)]  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(HERE), *argv],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        stdin=subprocess.DEVNULL,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    lines = [json.loads(s) for s in proc.stdout.splitlines() if s.startswith("{")]
+    summary, report = lines[-2], lines[-1]
+    assert report["rc"] == 0, proc.stderr[-3000:]
+    assert summary["rerun"] == str(rrd)
+    assert "mujoco" not in report["modules"]
+    rows, timelines = read_rrd(rrd)
+    assert timelines == {"episode_time"}
+    ticks = summary["ticks"]
+    assert ticks > 0  # as many as this (shared, loaded) machine ran in 0.2 s
+    assert rows["/world/robot/closed"] == ticks
+    assert rows["/world/robot/feet/measured"] == rows["/world/robot/feet/desired"] == ticks + 1
+    assert rows["/events"] == 1  # the result line (no frames came: nothing else happened)
+
+
+def test_perception_only_records_every_frame_with_its_measurement(throw_frames, tmp_path):  # noqa: F811
+    """``--robot none`` on the software D455: each rendered frame, its measurement with the
+    covariance, and the predictions reach the file through the recording's writer thread."""
+    from test_go1_lowlevel import FakeClock
+    from test_live import BlueBoxLocator, DeviceAtTheirTimes
+
+    from quadcatch.catching.assembly import build_pipeline
+    from quadcatch.catching.recording import PipelineRecording
+    from quadcatch.hardware.clock import ClockMapperConfig
+    from quadcatch.hardware.live import run_perception
+    from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig, SoftwareD455
+    from quadcatch.perception.camera import CameraPose
+    from quadcatch.robot.rig import load_rig
+    from quadcatch.sim.episode import EpisodeConfig
+
+    ccfg, frames, _ = throw_frames
+    clock = FakeClock()
+    source = DeviceAtTheirTimes(SoftwareD455(ccfg.K), frames, clock)
+    poses = {round(f.t_capture_s, 6): f.T_C_cam for f in frames}
+    camera = RealSenseCamera(
+        RealSenseConfig(width=ccfg.width, height=ccfg.height,
+                        clock=ClockMapperConfig(min_latency_s=LATENCY_S)),
+        CameraPose.from_tilt(np.radians(10.0)), clock=clock, source=source,
+        pose_at=lambda t: poses[round(t, 6)],
+    )  # fmt: skip
+    ecfg = EpisodeConfig(method="plane")
+    pipeline = build_pipeline(
+        ecfg.pipeline_config(), ecfg.controller_cfg(), load_rig(), camera, BlueBoxLocator()
+    )
+    rrd = tmp_path / "desk.rrd"
+    rec = PipelineRecording(rrd)
+    rec.attach(pipeline)
+    hook = rec.live_hook(pipeline)
+    summary = run_perception(pipeline, duration_s=0.7, clock=clock, emit=lambda r: None,
+                             sleep=clock.sleep, on_tick=hook)  # fmt: skip
+    rec.close(summary.to_dict())
+    rows, _ = read_rrd(rrd)
+    assert rows["/world/camera"] == summary.frames == len(frames)
+    assert rows["/world/camera/image"] == len(frames) + 1  # every frame + the pinhole
+    n_ok = sum(1 for o in pipeline.outcomes if o.measurement.ok)
+    assert rows["/world/object/measurements"] == rows["/world/object/covariance"] == n_ok
+    assert rows["/world/prediction/catch_point"] == summary.targets >= 3
