@@ -57,3 +57,31 @@ def test_run_on_the_simulator_writes_the_same_recording(tmp_path: Path, capsys) 
     assert timelines == {"episode_time"}
     assert rows["/world/robot/closed"] == int(d["timings"]["ticks"])
     assert rows["/world/object/measurements"] >= 1
+
+
+@pytest.mark.integration
+def test_the_demo_records_into_its_folder_and_replaces_its_own_recording(tmp_path, capsys):
+    out = tmp_path / "demo"
+    argv = [
+        "demo",
+        "--out",
+        str(out),
+        "--no-standup",
+        "--perception",
+        "oracle",
+        "--method",
+        "plane",
+        "--view-size",
+        "64x64",
+        "--json",
+        "--rerun",
+        str(out / "demo.rrd"),
+    ]
+    for _ in range(2):  # the second run replaces the demo's own folder, recording included
+        assert main(argv) == 0
+        d = json.loads(capsys.readouterr().out)
+    assert d["rerun"] == str(out / "demo.rrd")
+    rows, timelines = read_rrd(out / "demo.rrd")
+    assert timelines == {"episode_time"}
+    assert rows["/world/object/measurements"] >= 3 and rows["/world/prediction/path"] >= 1
+    assert rows["/world/robot/feet/true"] == rows["/world/robot/closed"] + 1

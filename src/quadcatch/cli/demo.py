@@ -63,10 +63,18 @@ def _check_out(out: str, force: bool) -> None:
     check_output_dir(p, option="--out", force=force, reusable=own)
 
 
+def _own(args: argparse.Namespace) -> bool:
+    """``--rerun OUT/demo.rrd``: the demo's own recording, replaced with its folder."""
+    if args.rerun is None:
+        return False
+    p = Path(args.rerun)
+    return p.name == "demo.rrd" and p.resolve().parent == Path(args.out).resolve()
+
+
 def handle(args: argparse.Namespace) -> int:
     width, height = args.view_size
     _check_out(args.out, args.force)
-    rrd = _args.rerun_file(args)
+    rrd = _args.rerun_file(argparse.Namespace(rerun=args.rerun, force=args.force or _own(args)))
     viewer = open_viewer(args)
     cfg = DemoConfig(
         seed=args.seed,

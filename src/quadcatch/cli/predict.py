@@ -23,7 +23,6 @@ from quadcatch.cli import _args
 from quadcatch.cli._common import log, parse_vector, print_json
 from quadcatch.conventions import THROW_START_SPEED_M_S, X_OFFSET_M
 from quadcatch.estimation.ballistic import PREDICTOR_KINDS
-from quadcatch.fileio import atomic_path
 
 
 def register(subparsers: Any) -> None:
@@ -161,61 +160,39 @@ def print_human(rep: TrackReplay, args: argparse.Namespace) -> None:
     print(f"catch (now = {rep.t_now_s:.3f} s): {_fmt_target(rep.target)}")
 
 
-def plot(rep: TrackReplay, path: str, method: str) -> Path:
-    """Observed points with the predictions from the first 3 points and from all (Fig. 5)."""
-    import matplotlib
+def plot(
+    rep: TrackReplay,
+    path: str,
+    method: str,
+    x_offset_m: float = X_OFFSET_M,
+    predictor: str = "paper",
+) -> Path:
+    """The observed rows with the predictions from the first 3 used points and from all, the
+    catch point and the catch plane: the one prediction plot
+    (:func:`quadcatch.experiments.figures.plot_prediction`, also the demo's)."""
+    from quadcatch.experiments.figures import plot_prediction
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    def curve(pred: Any) -> Any:
+        if pred is None or not pred.ready:
+            return None
+        return lambda ts: np.array([pred.position(float(t)) for t in ts])
 
-    out = Path(path)
-    tr = rep.track
-    used = np.array(rep.used, dtype=bool)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
-    views = ((0, 2, "z [m]", "side view"), (0, 1, "y [m] (left)", "top view"))
-    preds = [(rep.first_points_predictor(3), "prediction from the first 3 points", "--")]
-    preds.append((rep.predictor if rep.predictor.ready else None, "prediction from all", "-"))
-    for ax, (i, j, ylabel, title) in zip(axes, views, strict=True):
-        ax.scatter(tr.p_C_m[used, i], tr.p_C_m[used, j], c="k", s=18, label="observed (used)")
-        if (~used).any():
-            ax.scatter(
-                tr.p_C_m[~used, i],
-                tr.p_C_m[~used, j],
-                facecolors="none",
-                edgecolors="0.5",
-                s=18,
-                label="observed (not used)",
-            )
-        for pred, label, style in preds:
-            if pred is None:
-                continue
-            t_end = rep.target.t_s if rep.target.t_s is not None else rep.t_now_s + 0.2
-            ts = np.linspace(pred.t0, max(t_end, rep.t_now_s), 100)
-            pts = np.array([pred.position(t) for t in ts])
-            ax.plot(pts[:, i], pts[:, j], style, label=label)
-        if rep.target:
-            assert rep.target.position_m is not None
-            ax.scatter(
-                [rep.target.position_m[i]],
-                [rep.target.position_m[j]],
-                marker="*",
-                s=160,
-                c="tab:red",
-                label=f"catch point ({method})",
-                zorder=5,
-            )
-        ax.set_xlabel("x [m] (forward)")
-        ax.set_ylabel(ylabel)
-        ax.set_title(title)
-        ax.invert_xaxis()
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=7, loc="best")
-    fig.suptitle(f"{tr.path or 'track'} — catch frame C")
-    fig.tight_layout()
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    return out
+    tr, target = rep.track, rep.target
+    t_end = max(target.t_s if target.t_s is not None else rep.t_now_s + 0.2, rep.t_now_s)
+    label = f"catch point ({method}, t = {target.t_s:.3f} s)" if target else ""
+    return plot_prediction(
+        path,
+        tr.t_s,
+        tr.p_C_m,
+        curve(rep.first_points_predictor(3)),
+        curve(rep.predictor),
+        used=rep.used,
+        x_offset_m=x_offset_m,
+        catch_point_C_m=target.position_m if target else None,
+        catch_label=label,
+        t_end_s=t_end,
+        title=f"{tr.path or 'track'}: {method} method, {predictor} predictor (catch frame C)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -225,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
     track = read_track(args.track)
     rep = replay_track(track, selector, args.predictor, args.start_speed)
     if args.plot:
-        out = plot(rep, args.plot, args.method)
+        out = plot(rep, args.plot, args.method, args.x_offset, args.predictor)
         log(f"plot written to {out}")
     if args.json:
         print_json(result_dict(rep, args))

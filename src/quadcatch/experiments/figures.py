@@ -5,7 +5,9 @@ Every function takes plain arrays or summaries and writes one PNG (matplotlib's 
 display needed); nothing here runs a simulation.
 
 * :func:`plot_prediction` — the paper's Fig. 5: the trajectory predicted from the first 3
-  observations against the one from all of them, with the observations and the true path.
+  observations against the one from all of them, with the observations, the true path, the
+  chosen catch point and the catch plane, in the side, top and front views (the one prediction
+  plot: ``quadcatch predict --plot``, the demo and the report).
 * :func:`plot_success_curves` — success rate with Wilson 95 % intervals per method against a
   swept value (sensitivity studies, aim offset).
 * :func:`plot_table` — success rates and mean power per method, as bars with intervals.
@@ -46,74 +48,107 @@ def _save(fig: Any, path: str | Path) -> Path:
     return p
 
 
+#: the views of the prediction plot: (horizontal axis, vertical axis, title) as indices in C
+PREDICTION_VIEWS = ((0, 2, "side view (x–z)"), (0, 1, "top view (x–y)"), (1, 2, "front view (y–z)"))
+_AXIS = ("x [m] (forward)", "y [m] (left)", "z [m] (up)")
+
+
 def plot_prediction(
     path: str | Path,
     t_obs_s: np.ndarray,
     p_obs_C_m: np.ndarray,
-    predict_first: Callable[[np.ndarray], np.ndarray],
-    predict_all: Callable[[np.ndarray], np.ndarray],
+    predict_first: Callable[[np.ndarray], np.ndarray] | None,
+    predict_all: Callable[[np.ndarray], np.ndarray] | None,
     *,
+    used: Sequence[bool] | np.ndarray | None = None,
     t_truth_s: np.ndarray | None = None,
     p_truth_C_m: np.ndarray | None = None,
     n_first: int = 3,
     x_offset_m: float | None = None,
+    catch_point_C_m: Sequence[float] | np.ndarray | None = None,
+    catch_label: str = "catch point",
+    t_end_s: float | None = None,
     title: str = "",
 ) -> Path:
-    """The paper's Fig. 5: prediction from the first ``n_first`` vs all observations.
+    """The paper's Fig. 5 — prediction from the first ``n_first`` vs all observations — in the
+    side, top and front views of C (:data:`PREDICTION_VIEWS`), with the chosen catch point and
+    the catch plane. The one prediction plot: ``quadcatch predict --plot``, the demo's
+    ``prediction.png`` and the report's Fig. 5 all draw it. Written atomically.
 
     Args:
-        path: PNG to write.
-        t_obs_s: (n,) capture times of the used observations [s].
+        path: PNG / PDF / SVG to write.
+        t_obs_s: (n,) capture times of the observations [s].
         p_obs_C_m: (n, 3) observed positions in C [m].
-        predict_first: t (m,) → (m, 3), the predictor fitted on the first ``n_first``.
-        predict_all: the same, fitted on all n.
+        predict_first: t (m,) → (m, 3), the predictor fitted on the first ``n_first`` used
+            observations (None: fewer were used).
+        predict_all: the same, fitted on all used ones (None: no prediction).
+        used: which observations the predictor used (default: all); the others are drawn
+            hollow.
         t_truth_s, p_truth_C_m: the object's true path (optional).
-        x_offset_m: draw the plane-intersection catch plane.
+        x_offset_m: draw the plane-intersection method's catch plane x = x_offset, labelled.
+        catch_point_C_m: the chosen catch point, marked in every view with ``catch_label``.
+        t_end_s: draw the predictions until then (default: the truth's end, else 0.15 s after
+            the last observation).
     """
+    from quadcatch.fileio import atomic_path
+
     plt = _plt()
     t_obs = np.asarray(t_obs_s, float)
-    p_obs = np.asarray(p_obs_C_m, float)
-    t_end = float(t_truth_s[-1]) if t_truth_s is not None else float(t_obs[-1]) + 0.15
-    tt = np.linspace(float(t_obs[0]), t_end, 200)
-    first, every = predict_first(tt), predict_all(tt)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for ax, (i, j, xl, yl) in zip(
-        axes, [(0, 2, "x [m]", "z [m]"), (1, 2, "y [m]", "z [m]")], strict=True
-    ):
+    p_obs = np.asarray(p_obs_C_m, float).reshape(-1, 3)
+    mask = np.ones(len(t_obs), bool) if used is None else np.asarray(used, bool)
+    t_used = t_obs[mask] if mask.any() else t_obs
+    if t_end_s is None:
+        t_end_s = float(t_truth_s[-1]) if t_truth_s is not None else float(t_obs[-1]) + 0.15
+    tt = np.linspace(float(t_used[0]), max(float(t_end_s), float(t_used[-1])), 200)
+    first_idx = np.flatnonzero(mask)[:n_first]
+    curves = [
+        (predict_first, "--", "#d62728", f"predicted from the first {n_first}"),
+        (predict_all, "-", "#1f77b4", f"predicted from all {int(mask.sum())} used"),
+    ]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    for ax, (i, j, name) in zip(axes, PREDICTION_VIEWS, strict=True):
         if p_truth_C_m is not None:
-            ax.plot(
-                p_truth_C_m[:, i],
-                p_truth_C_m[:, j],
-                color="0.6",
-                lw=3,
-                alpha=0.5,
-                label="true path",
-            )
-        ax.plot(
-            first[:, i], first[:, j], "--", color="#d62728", label=f"predicted from first {n_first}"
-        )
-        ax.plot(
-            every[:, i], every[:, j], "-", color="#1f77b4", label=f"predicted from all {len(t_obs)}"
-        )
-        ax.plot(p_obs[:n_first, i], p_obs[:n_first, j], "o", color="#d62728", ms=7)
-        ax.plot(
-            p_obs[n_first:, i], p_obs[n_first:, j], "o", color="#1f77b4", ms=5, label="observations"
-        )
+            pt = np.asarray(p_truth_C_m, float)
+            ax.plot(pt[:, i], pt[:, j], color="0.6", lw=3, alpha=0.5, label="true path")
+        for fn, style, colour, label in curves:
+            if fn is not None:
+                P = fn(tt)
+                ax.plot(P[:, i], P[:, j], style, color=colour, label=label)
+        rest = np.setdiff1d(np.flatnonzero(mask), first_idx)
+        ax.plot(p_obs[first_idx, i], p_obs[first_idx, j], "o", color="#d62728", ms=7,
+                label=f"first {n_first} observations")  # fmt: skip
+        ax.plot(p_obs[rest, i], p_obs[rest, j], "o", color="#1f77b4", ms=5,
+                label="observations (used)")  # fmt: skip
+        if (~mask).any():
+            ax.plot(p_obs[~mask, i], p_obs[~mask, j], "o", mfc="none", mec="0.5", ms=5,
+                    label="observations (not used)")  # fmt: skip
         if x_offset_m is not None and i == 0:
-            ax.axvline(x_offset_m, color="k", lw=0.8, ls=":", label="catch plane x_offset")
-        ax.set_xlabel(xl)
-        ax.set_ylabel(yl)
+            ax.axvline(x_offset_m, color="k", lw=0.8, ls=":",
+                       label=f"catch plane x = {x_offset_m:.3f} m (plane method)")  # fmt: skip
+            ax.annotate(f"catch plane\nx = {x_offset_m:.3f} m", (x_offset_m, 0.02),
+                        xycoords=("data", "axes fraction"), fontsize=7, ha="right",
+                        xytext=(-3, 0), textcoords="offset points")  # fmt: skip
+        if catch_point_C_m is not None:
+            c = np.asarray(catch_point_C_m, float)
+            ax.plot([c[i]], [c[j]], "*", color="#ff7f0e", mec="k", ms=15, zorder=5,
+                    label=catch_label)  # fmt: skip
+        ax.set_xlabel(_AXIS[i])
+        ax.set_ylabel(_AXIS[j])
+        ax.set_title(name)
         ax.grid(alpha=0.3)
-    y_mid = 0.5 * (float(np.min(p_obs[:, 1])) + float(np.max(p_obs[:, 1])))
-    half = max(0.15, 0.6 * float(np.ptp(p_obs[:, 1])))
-    axes[1].set_xlim(y_mid + half, y_mid - half)  # y to the left, seen from the thrower
-    axes[0].invert_xaxis()  # the object flies towards −x, drawn left to right
-    axes[0].set_title("side view (catch frame C)")
-    axes[1].set_title("front view")
-    axes[1].legend(fontsize=8, loc="best")
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+        if i == 1:  # the front view, as the robot sees it: left (+y) on the left
+            y_mid = 0.5 * (float(np.min(p_obs[:, 1])) + float(np.max(p_obs[:, 1])))
+            half = max(0.15, 0.6 * float(np.ptp(p_obs[:, 1])))
+            ax.set_xlim(y_mid + half, y_mid - half)
+        else:
+            ax.invert_xaxis()  # the object flies towards −x, drawn left to right
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(title or "prediction in the catch frame C")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    return Path(path)
 
 
 def plot_success_curves(

@@ -432,6 +432,7 @@ def plot_episode_prediction(
     t_true, p_true = np.asarray(t_true_s, float), np.asarray(p_true_C_m, float)
     t_end = float(t_end_s if t_end_s is not None else t_obs[-1]) + 0.05
     keep = t_true <= t_end
+    catch, label = _chosen_catch_point(log)
     return figures.plot_prediction(
         path,
         t_obs,
@@ -442,8 +443,25 @@ def plot_episode_prediction(
         p_truth_C_m=p_true[keep] if keep.any() else None,
         n_first=n_first,
         x_offset_m=X_OFFSET_M,
+        catch_point_C_m=catch,
+        catch_label=label,
+        t_end_s=t_end,
         title=title,
     )
+
+
+def _chosen_catch_point(log: Any) -> tuple[Any, str]:
+    """The episode's catch point: the target the feet closed on (the result's), else the last
+    target the selector chose; with its legend label."""
+    method = (log.header.get("pipeline") or {}).get("method") or "the method"
+    res = log.result or {}
+    if res.get("target_at_close_C_m") is not None:
+        return res["target_at_close_C_m"], f"catch point the feet closed on ({method})"
+    for f in reversed(log.frames):
+        pos = (f.get("target") or {}).get("position_m")
+        if pos is not None:
+            return pos, f"last catch point ({method})"
+    return None, ""
 
 
 def figure6(fig_dir: Path) -> tuple[str, Path, str]:
