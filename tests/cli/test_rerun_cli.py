@@ -48,15 +48,22 @@ def test_the_recording_file_is_checked_before_any_work(tmp_path: Path, capsys) -
     assert (tmp_path / "old.rrd").read_text() == "keep me"
 
 
-def test_run_on_the_simulator_writes_the_same_recording(tmp_path: Path, capsys) -> None:
+def test_run_on_the_simulator_records_without_changing_the_episode(tmp_path: Path, capsys):
     rrd = tmp_path / "run.rrd"
-    argv = ["run", "--camera", "sim", "--robot", "sim", "--method", "plane", "--json"]
-    assert main([*argv, "--rerun", str(rrd)]) == 0
-    d = json.loads(capsys.readouterr().out)
+    argv = ["--method", "plane", "--seed", "4", "--json"]
+    assert main(["run", "--camera", "sim", "--robot", "sim", *argv, "--rerun", str(rrd)]) == 0
+    recorded = json.loads(capsys.readouterr().out)
+    assert main(["catch", *argv]) == 0
+    plain = json.loads(capsys.readouterr().out)
     rows, timelines = read_rrd(rrd)
     assert timelines == {"episode_time"}
-    assert rows["/world/robot/closed"] == int(d["timings"]["ticks"])
+    assert rows["/world/robot/closed"] == int(recorded["timings"]["ticks"])
     assert rows["/world/object/measurements"] >= 1
+    for d in (recorded, plain):
+        d.pop("timings")
+    for k in ("camera", "robot", "rerun"):
+        recorded.pop(k)
+    assert recorded == plain  # the recording only reads
 
 
 @pytest.mark.integration

@@ -16,7 +16,9 @@ GMM method and the YOLO detector — with a video and a prediction plot.
    (the last frame the detector saw, with its detection box and the predicted trajectory
    projected into it), 30 fps of simulated time.
 5. **Prediction plot**: the paper's Fig. 5 for this throw (first 3 vs all observations, the true
-   path), from the episode log.
+   path, the catch point the feet closed on, the labelled catch plane), from the episode log —
+   the same plot as ``quadcatch predict --plot``
+   (:func:`quadcatch.experiments.figures.plot_prediction`).
 """
 
 from __future__ import annotations
