@@ -82,6 +82,25 @@ def import_rerun() -> Any:
     return rerun
 
 
+def default_blueprint(rr: Any) -> Any:
+    """The viewer's layout: the 3D view of C beside the onboard camera, the closing over time
+    and the events."""
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="catch frame C"),
+            rrb.Vertical(
+                rrb.Spatial2DView(origin="world/camera/image", name="onboard camera"),
+                rrb.TimeSeriesView(origin="world/robot/closed", name="feet closed (1)"),
+                rrb.TextLogView(origin="events", name="events"),
+            ),
+            column_shares=[2, 1],
+        ),
+        collapse_panels=False,
+    )
+
+
 def covariance_ellipsoid(cov: np.ndarray, sigmas: float = COV_SIGMAS) -> tuple[np.ndarray, Any]:
     """(half sizes (3,), rotation quaternion x, y, z, w) of the ``sigmas``-σ ellipsoid of a 3×3
     covariance (its principal axes: the eigenvectors, lengths ``sigmas``·√eigenvalue)."""
@@ -218,7 +237,7 @@ class PipelineRecording:
         self.stream = rr.RecordingStream("quadcatch", send_properties=False)
         self.stream.set_log_time_enabled(False)  # one timeline: episode_time
         self.stream.set_log_tick_enabled(False)
-        self.stream.save(str(self.path))
+        self.stream.save(str(self.path), default_blueprint=default_blueprint(rr))
         self.stream.send_recording_name(name)
         self.stream.log("world", rr.ViewCoordinates.FLU, static=True)  # C: x fwd, y left, z up
         self.style(FEET_DESIRED, _ORANGE)

@@ -62,6 +62,8 @@ class EpisodeRecording(TickObserver):
         return np.asarray(P @ T[:3, :3].T + T[:3, 3])
 
     def standup_tick(self, world: Any) -> None:
+        if self._world is None:
+            self.recording.event(float(world.t_s), "stand-up onto the rear legs")
         self._bind(world)
         self.recording.points_only(float(world.t_s), {FEET_TRUE: self._feet_C(world)})
 
