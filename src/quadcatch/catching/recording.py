@@ -6,9 +6,9 @@ simulator, the episode clock on hardware, in seconds. Everything is in the catch
 (x the way the belly faces, y left, z up, metres), logged under ``world/``:
 
 ``world/object/measurements``, ``world/object/covariance``
-    every measurement so far (green: used by the predictor, grey: not used, red crosses in the
-    image: rejected) and its 3σ covariance ellipsoid from the sensor model, logged when the
-    pipeline acted on it (capture + latency + processing).
+    every measurement so far (green: used by the predictor, grey: not used; a rejected one is
+    an event with its reason) and its 3σ covariance ellipsoid from the sensor model, logged
+    when the pipeline acted on it (capture + latency + processing).
 ``world/prediction/path``, ``world/prediction/catch_point``
     the predicted path from that moment for 0.6 s (from the estimator's fitted coefficients) and
     the catch point the selector chose, as they evolve frame by frame.
@@ -25,7 +25,8 @@ simulator, the episode clock on hardware, in seconds. Everything is in the catch
 
 The simulator adds the truth through its observer (:mod:`quadcatch.sim.episode_recording`):
 ``world/object/true_path``, ``world/object/position``, ``world/robot/feet/true`` and
-``world/contacts``. On hardware :meth:`PipelineRecording.on_tick` is given the measured feet.
+``world/contacts``. On hardware :meth:`PipelineRecording.live_hook` adds the measured feet
+(``world/robot/feet/measured``) and moves the logging to a writer thread.
 
 Per-tick data is buffered and sent as columns (``send_columns``) every
 :attr:`PipelineRecording.flush_ticks` ticks: a per-tick ``log`` call costs ≈ 0.2 ms, which
@@ -226,8 +227,6 @@ class PipelineRecording:
         name: the recording's name in the viewer.
         flush_ticks: per-tick values are sent every this many ticks.
     """
-
-    flush_ticks = 500
 
     def __init__(self, path: str | Path, *, name: str = "quadcatch", flush_ticks: int = 500):
         self.rr = import_rerun()
