@@ -23,7 +23,7 @@ import contextlib
 import multiprocessing as mp
 import os
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -110,15 +110,23 @@ def open_executor(
         )
     if cfg.workers == 1:
         return None
-    saved = {k: os.environ.get(k) for k in env}
-    os.environ.update(env)  # spawned children inherit os.environ at start
-    try:
+    with worker_environment(env):
         return ProcessPoolExecutor(
             max_workers=cfg.workers,
             mp_context=mp.get_context(start_method),
             initializer=initializer,
             initargs=initargs,
         )
+
+
+@contextlib.contextmanager
+def worker_environment(env: Mapping[str, str]) -> Iterator[None]:
+    """``env`` set in ``os.environ`` while local workers start (spawned children inherit the
+    environment at start), then restored."""
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        yield
     finally:
         for k, v in saved.items():
             if v is None:
@@ -240,4 +248,5 @@ __all__ = [
     "RayExecutor",
     "open_executor",
     "task_failure_types",
+    "worker_environment",
 ]

@@ -20,7 +20,12 @@ from typing import Any
 
 from quadcatch import __version__
 from quadcatch.errors import InputError, QuadcatchError
-from quadcatch.experiments.backends import BackendConfig, open_executor, task_failure_types
+from quadcatch.experiments.backends import (
+    BackendConfig,
+    open_executor,
+    task_failure_types,
+    worker_environment,
+)
 from quadcatch.experiments.campaign._constants import (
     DEFAULT_EPISODE_FN,
     MANIFEST_NAME,
@@ -111,20 +116,14 @@ def _run_unit(unit: _Unit, fn: EpisodeFn | None = None) -> tuple[str, Any]:
     return ("ok", (plain, wall_s, host_info()))
 
 
-@contextlib.contextmanager
-def _worker_environment() -> Iterator[None]:
-    """Spawned children inherit os.environ at start: set the worker limits around the spawn."""
-    saved = {k: os.environ.get(k) for k in WORKER_ENV}
-    os.environ.update(WORKER_ENV)
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    try:
-        yield
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+def _worker_env() -> dict[str, str]:
+    """Every worker's environment: the thread limits (:data:`WORKER_ENV`), EGL unless set."""
+    return {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), **WORKER_ENV}
+
+
+def _worker_environment() -> contextlib.AbstractContextManager[None]:
+    """The worker limits around a spawn."""
+    return worker_environment(_worker_env())
 
 
 @dataclass
@@ -257,8 +256,9 @@ def campaign_executor(
     _episode_fn(episode_fn)
     if backend.backend == "local":
         return worker_pool(backend.workers, episode_fn) if backend.workers > 1 else None
-    env = {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), **WORKER_ENV}
-    return open_executor(backend, initializer=_worker_init, initargs=(episode_fn,), env=env)
+    return open_executor(
+        backend, initializer=_worker_init, initargs=(episode_fn,), env=_worker_env()
+    )
 
 
 def _execute(
