@@ -50,6 +50,23 @@ def library_versions(packages: tuple[str, ...] = RESULT_PACKAGES) -> dict[str, s
     return out
 
 
+def installed_versions() -> dict[str, str]:
+    """Every installed distribution and its version, sorted by name (what ``pip freeze`` shows;
+    compare it with ``constraints/lock.txt`` to see whether an install is the pinned one).
+    Read once per process (≈ 0.4 s for 170 distributions)."""
+    return dict(_installed())
+
+
+@functools.cache
+def _installed() -> tuple[tuple[str, str], ...]:
+    out: dict[str, str] = {}
+    for dist in importlib.metadata.distributions():
+        name = dist.metadata["Name"]
+        if name:
+            out[str(name).lower().replace("_", "-")] = dist.version
+    return tuple(sorted(out.items()))
+
+
 @functools.cache
 def host_info() -> dict[str, Any]:
     """The machine and software this process runs on (cached: it does not change)."""

@@ -49,3 +49,11 @@ def test_host_info_names_cpu_and_versions() -> None:
     h = host_info()
     assert h["cpu"] and h["cores"] >= 1
     assert {"python", "numpy", "mujoco", "quadcatch"} <= set(h["versions"])
+
+
+def test_installed_versions_list_every_distribution() -> None:
+    from quadcatch.provenance import installed_versions
+
+    v = installed_versions()
+    assert v["numpy"] and v["mujoco"] and v["quadcatch"]
+    assert list(v) == sorted(v)

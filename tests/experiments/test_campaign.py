@@ -133,6 +133,7 @@ def test_manifest_records_config_seeds_versions_and_model_hashes(tmp_path: Path)
     assert man["seeds"] == throw_seeds(7, 6)
     assert man["quadcatch_version"]
     assert "git_revision" in man and "numpy" in man["versions"]
+    assert man["installed"]["mujoco"] == man["versions"]["mujoco"]  # every distribution too
     import hashlib
 
     assert man["models"][str(model)] == hashlib.sha256(model.read_bytes()).hexdigest()

@@ -22,7 +22,7 @@ from quadcatch.experiments.campaign._constants import (
 )
 from quadcatch.experiments.campaign.config import CampaignConfig, _canonical_json, throw_seeds
 from quadcatch.fileio import folder_lock
-from quadcatch.provenance import host_info, library_versions
+from quadcatch.provenance import host_info, installed_versions, library_versions
 
 # --- model files ------------------------------------------------------------------------------
 _MODEL_DIRS = ("perception/models", "catching/assets", "standup/assets")
@@ -93,6 +93,7 @@ def build_manifest(config: CampaignConfig) -> dict[str, Any]:
         "git_revision": git_revision(),
         "versions": library_versions(),  # the driver's; each record has its worker's
         "host": host_info(),
+        "installed": installed_versions(),  # every distribution, as pip freeze lists them
         "seeds": throw_seeds(config.seed, config.throws),
         "models": model_files(config),
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
