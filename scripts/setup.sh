@@ -2,7 +2,10 @@
 # Set up everything the README's two commands need, on a fresh machine of this kind:
 #   scripts/setup.sh runtime   → .venv with quadcatch (runtime dependencies)
 #   scripts/setup.sh dev       → .venv with quadcatch[dev,train] (tests, pyrealsense2, training)
-# Idempotent: a stamp keyed on pyproject.toml skips work that is already done.
+# Every package comes at the version pinned in constraints/lock.txt (`make lock` writes it), so
+# that the runtime and the dev set are the same on every machine; pip, setuptools and wheel too
+# (the project is built without build isolation, with the pinned setuptools).
+# Idempotent: a stamp keyed on pyproject.toml and the lock file skips work that is already done.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 what="${1:-runtime}"
@@ -21,7 +24,9 @@ if [ "$what" = dev ] && ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; t
     || { echo "setup: could not install libusb-1.0-0; install it with: sudo apt-get install libusb-1.0-0" >&2; exit 2; }
 fi
 
-hash=$(cat pyproject.toml | sha1sum | cut -c1-12)
+LOCK=constraints/lock.txt
+[ -f "$LOCK" ] || { echo "setup: $LOCK is missing; write it with: make lock" >&2; exit 2; }
+hash=$(cat pyproject.toml "$LOCK" | sha1sum | cut -c1-12)
 stamp="$VENV/.stamp-$what-$hash"
 [ -f "$stamp" ] && exit 0
 
@@ -41,12 +46,13 @@ fi
 [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
 # This machine kind's pip.conf names local indexes that may be absent: hide only that warning.
 quiet() { "$@" 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; } >&2; }
-quiet "$VENV/bin/python" -m pip install -q --upgrade pip
+quiet "$VENV/bin/python" -m pip install -q -c "$LOCK" pip setuptools wheel
 case "$what" in
   runtime) extras="" ;;
   dev) extras="[dev,train]" ;;
   *) echo "setup: unknown target $what (runtime|dev)" >&2; exit 2 ;;
 esac
 echo "setup: installing quadcatch$extras into $VENV (first run only)" >&2
-quiet "$VENV/bin/python" -m pip install -q -e ".$extras"
+quiet "$VENV/bin/python" -m pip install -q -c "$LOCK" --no-build-isolation -e ".$extras"
+rm -f "$VENV"/.stamp-"$what"-*
 touch "$stamp"

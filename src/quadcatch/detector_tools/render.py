@@ -687,6 +687,6 @@ def gaussian_blur(rgb: np.ndarray, sigma_px: float) -> np.ndarray:
     k /= k.sum()
     x = rgb.astype(np.float32)
     pad = np.pad(x, ((r, r), (r, r), (0, 0)), mode="edge")
-    tmp = sum(k[i] * pad[:, i : i + x.shape[1]] for i in range(2 * r + 1))
+    tmp = np.asarray(sum(k[i] * pad[:, i : i + x.shape[1]] for i in range(2 * r + 1)))
     out = sum(k[i] * tmp[i : i + x.shape[0]] for i in range(2 * r + 1))
     return np.clip(np.asarray(out) + 0.5, 0, 255).astype(np.uint8)
