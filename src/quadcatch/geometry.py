@@ -17,8 +17,9 @@ OPTICAL_TO_MUJOCO_CAMERA: Final[np.ndarray] = np.diag([1.0, -1.0, -1.0])
 
 
 def quat_to_matrix(quat_wxyz: np.ndarray | Sequence[float]) -> np.ndarray:
-    """Rotation matrix of a quaternion (w, x, y, z), normalised here: the one implementation in the
-    package (MuJoCo's ``mju_quat2Mat``; scipy's ``Rotation.from_quat`` with the scalar *last*).
+    """Rotation matrix of a quaternion (w, x, y, z), normalised here: the package's one
+    implementation, tested equal to MuJoCo's ``mju_quat2Mat`` and to scipy's
+    ``Rotation.from_quat`` (which takes the scalar *last*: (x, y, z, w)).
 
     One quaternion (the 1 kHz control loop's case) takes a scalar path in Python floats: ≈ 3 µs,
     against scipy ``Rotation``'s ≈ 20 (``benchmarks/bench_quaternion.py``); an ``(..., 4)`` array
