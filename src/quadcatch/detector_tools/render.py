@@ -53,6 +53,8 @@ from quadcatch.sim.thrower import (
     HandArc,
     HandPose,
     ThrowConfig,
+    look_quat,
+    random_quat,
 )
 
 #: train/val backgrounds: the scene's own randomised draw (sim.scene's texture kinds: noise,
@@ -358,26 +360,6 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def _random_quat(rng: np.random.Generator) -> np.ndarray:
-    q = rng.normal(size=4)
-    return q / np.linalg.norm(q)
-
-
-def _look_quat(z_axis: np.ndarray, x_hint: np.ndarray) -> np.ndarray:
-    """Quaternion (w, x, y, z) of the frame whose z is ``z_axis`` and x is ``x_hint`` ⟂ z."""
-    z = z_axis / np.linalg.norm(z_axis)
-    x = x_hint - float(x_hint @ z) * z
-    if np.linalg.norm(x) < 1e-9:
-        x = np.array([1.0, 0.0, 0.0]) - z[0] * z
-        if np.linalg.norm(x) < 1e-9:
-            x = np.array([0.0, 1.0, 0.0]) - z[1] * z
-    x = x / np.linalg.norm(x)
-    y = np.cross(z, x)
-    q = np.empty(4)
-    mujoco.mju_mat2Quat(q, np.column_stack([x, y, z]).ravel())
-    return q
-
-
 # --- the scene -------------------------------------------------------------------------------
 class ThrowScene:
     """One randomised world and throw; :meth:`frames` renders it at chosen times.
@@ -437,7 +419,7 @@ class ThrowScene:
         )
         self.spin_axis = rng.normal(size=3)
         self.spin_rad_s = 2 * np.pi * abs(rng.normal(0, cfg.spin_rev_s_sigma))
-        self.q0 = _random_quat(rng)
+        self.q0 = random_quat(rng)
         self.hand_phase_s = HAND_PHASE_S
 
     def _build_spec(self) -> mujoco.MjSpec:
@@ -598,13 +580,13 @@ class ThrowScene:
         p_hand = self._to_world(hp.p_C)
         shoulder = self._to_world(hp.shoulder_C)
         arm_dir = p_hand - shoulder
-        self._set_mocap(HAND_BODY, p_hand, _look_quat(-hp.tangent_C, arm_dir))
-        self._set_mocap(ARM_BODY, shoulder, _look_quat(arm_dir, hp.tangent_C))
+        self._set_mocap(HAND_BODY, p_hand, look_quat(-hp.tangent_C, arm_dir))
+        self._set_mocap(ARM_BODY, shoulder, look_quat(arm_dir, hp.tangent_C))
         start = self.arc.pose(self.arc.t_start)
         self._set_mocap(
             PERSON_BODY,
             self._to_world(start.shoulder_C),
-            _look_quat(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])),
+            look_quat(np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])),
         )
 
     def render(self, t_s: float | None, arm_t_s: float | None = None) -> RenderedFrame:

@@ -48,6 +48,7 @@ from quadcatch.sim.thrower.hand import (
     HandArc,
     HandPose,
     Thrower,
+    look_quat,
 )
 from quadcatch.sim.thrower.plan import (
     ARM_LENGTH_M,
@@ -55,6 +56,7 @@ from quadcatch.sim.thrower.plan import (
     ThrowPlan,
     aim_point,
     plan_throw,
+    random_quat,
 )
 
 __all__ = [
@@ -69,8 +71,10 @@ __all__ = [
     "ThrowPlan",
     "Thrower",
     "aim_point",
+    "look_quat",
     "path_position_at",
     "plan_throw",
     "plane_crossing",
+    "random_quat",
     "set_free_state",
 ]

@@ -94,7 +94,7 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
-def _look_quat(z_axis: np.ndarray, x_hint: np.ndarray) -> np.ndarray:
+def look_quat(z_axis: np.ndarray, x_hint: np.ndarray) -> np.ndarray:
     """Quaternion (w, x, y, z) of the frame whose z is ``z_axis`` and x is ``x_hint`` ⟂ z."""
     z = z_axis / math.sqrt(float(z_axis @ z_axis))
     x = x_hint - float(x_hint @ z) * z
@@ -187,16 +187,16 @@ class Thrower:
         if HAND_BODY in self._mocap:
             i = self._mocap[HAND_BODY]
             data.mocap_pos[i] = p_hand
-            data.mocap_quat[i] = _look_quat(-tangent_W, arm_dir)
+            data.mocap_quat[i] = look_quat(-tangent_W, arm_dir)
         if ARM_BODY in self._mocap:
             i = self._mocap[ARM_BODY]
             data.mocap_pos[i] = shoulder
-            data.mocap_quat[i] = _look_quat(arm_dir, tangent_W)
+            data.mocap_quat[i] = look_quat(arm_dir, tangent_W)
         if PERSON_BODY in self._mocap:
             i = self._mocap[PERSON_BODY]
             data.mocap_pos[i] = shoulder
             back = self.R_WC @ np.array([1.0, 0.0, 0.0])
-            data.mocap_quat[i] = _look_quat(np.array([0.0, 0.0, 1.0]), back)
+            data.mocap_quat[i] = look_quat(np.array([0.0, 0.0, 1.0]), back)
 
     def reset(self, world: Any) -> None:
         """Put the object into the hand at the start of the arc (call after ``world.reset``)."""

@@ -246,7 +246,8 @@ def _random_unit(rng: np.random.Generator) -> np.ndarray:
     return v / n if n > 1e-12 else np.array([1.0, 0.0, 0.0])
 
 
-def _random_quat(rng: np.random.Generator) -> np.ndarray:
+def random_quat(rng: np.random.Generator) -> np.ndarray:
+    """A uniformly random orientation: a unit quaternion (w, x, y, z) with w ≥ 0."""
     q = rng.standard_normal(4)
     q /= np.linalg.norm(q)
     return q if q[0] >= 0 else -q
@@ -293,7 +294,7 @@ def plan_throw(
     dp_jit = cfg.release_jitter_pos_sigma_m * rng.standard_normal(3)
     spin_axis = _random_unit(rng)
     spin_rate = 2 * math.pi * cfg.spin_sigma_rev_s * float(rng.standard_normal())
-    quat = _random_quat(rng) if cfg.random_orientation else np.array([1.0, 0.0, 0.0, 0.0])
+    quat = random_quat(rng) if cfg.random_orientation else np.array([1.0, 0.0, 0.0, 0.0])
 
     grid = flight.release_grid_s
     release_t = round((cfg.release_time_s + dt_jit) / grid) * grid
