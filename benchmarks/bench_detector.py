@@ -145,8 +145,8 @@ def run(
 
 def letterbox_ms(frame: Frame, reps: int = 30) -> dict[str, float]:
     """Median time [ms] of the whole frame's letterbox alone, per whole-frame input of
-    :data:`CONFIGS` (the 2× reduction has a block-mean shortcut, other scales take the general
-    bilinear path)."""
+    :data:`CONFIGS` (OpenCV's resize since issue 22; benchmarks/bench_resize.py compares it with
+    the numpy code it replaced)."""
     out = {}
     for hw in sorted({c[1] for c in CONFIGS.values()}):
         letterbox(frame.rgb, hw)
