@@ -11,7 +11,6 @@ from hypothesis import strategies as st
 
 from quadcatch.conventions import X_OFFSET_M, Y_CLOSED_M, Y_OPENED_M
 from quadcatch.errors import ConfigError, ModelError
-from quadcatch.geometry import quat_to_matrix
 from quadcatch.robot import go1_constants as c
 from quadcatch.robot.go1_model import compile_go1
 from quadcatch.robot.kinematics import foot_position, inverse_kinematics
