@@ -37,6 +37,9 @@ def _declared(group: str | None) -> set[str]:
 RUNTIME = _declared(None)
 EXTRAS = set().union(*(_declared(g) for g in PROJECT["optional-dependencies"]))
 DEV = RUNTIME | _declared("dev")
+#: subpackages that are an extra as a whole: never imported by the rest of the package, their own
+#: ``__init__`` says which extra to install when its import fails
+OPTIONAL_PACKAGES = {"envs": _declared("gym")}
 
 
 def _imports(path: Path) -> list[tuple[str, bool]]:
@@ -75,6 +78,9 @@ def test_every_import_of_the_package_is_declared_where_it_is_needed():
     for (mod, module_level), where in _third_party(sorted((ROOT / "src").rglob("*.py"))).items():
         names = {_norm(d) for d in dists[mod]}
         need = RUNTIME if module_level else RUNTIME | EXTRAS
+        sub = Path(where[0]).parts[2] if len(Path(where[0]).parts) > 3 else ""
+        if module_level and all(Path(w).parts[2:3] == (sub,) for w in where):
+            need = need | OPTIONAL_PACKAGES.get(sub, set())
         if not names & need:
             what = "runtime dependencies" if module_level else "dependencies or extras"
             bad.append(f"{mod} ({'/'.join(sorted(names))}) not in the {what}: {where[0]}")
