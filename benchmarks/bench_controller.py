@@ -1,45 +1,89 @@
 """Cost of one catching-controller tick for both front legs (target ≤ 50 µs; issue 7 §5).
 
 One tick = trunk pose from IMU + rear-foot odometry, FK + Jacobian of both front legs, the
-Cartesian PD of seed paper Sec. III-D2, the rear-leg hold, the torque clamp and the
-``JointCommand``. Prints the median over repeated blocks. Run:
-``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_controller.py``.
+Cartesian PD of seed paper Sec. III-D2 with the legs' gravity compensation (the default
+``catch`` preset's), the rear-leg hold, the torque clamp, the limit keeping and the
+``JointCommand``. Prints the median over repeated blocks (thread CPU time). Run:
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_controller.py
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_controller.py --compare /tmp/perf-base .
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from quadcatch.catching.controller import CatchController, CatchControllerConfig
-from quadcatch.robot.interface import JointCommand
-from quadcatch.sim.world import World
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _compare import cpu_name, interleaved, table
 
 
-def main(blocks: int = 30, per_block: int = 1000) -> None:
+def measure(blocks: int = 30, per_block: int = 500) -> dict[str, float]:
+    from quadcatch.catching.controller import CatchController
+    from quadcatch.catching.presets import controller_config
+    from quadcatch.robot.interface import JointCommand
+    from quadcatch.sim.world import World
+
     world = World()
     state = world.robot.state()
-    ctl = CatchController(CatchControllerConfig(), world.workspace, world.kneel_hold_command)
-    ctl.reset(state, world.catch_frame.T_C_trunk)
-    ctl.set_target(np.array([0.25, 0.01, -0.06]), 10.0)
-    z = np.zeros(12)
-    step_us, cmd_us = [], []
-    for _ in range(blocks):
-        t0 = time.perf_counter()
-        for _ in range(per_block):
+    out: dict[str, float] = {}
+    for name in ("paper", "catch"):
+        cfg = controller_config(name)
+        ctl = CatchController(cfg, world.workspace, world.kneel_hold_command)
+        ctl.reset(state, world.catch_frame.T_C_trunk)
+        ctl.set_target(np.array([0.25, 0.01, -0.06]), 10.0)
+        for _ in range(200):
             ctl.step(state)
-        step_us.append((time.perf_counter() - t0) / per_block * 1e6)
-        t0 = time.perf_counter()
+        step_us = []
+        for _ in range(blocks):
+            t0 = time.thread_time()
+            for _ in range(per_block):
+                ctl.step(state)
+            step_us.append((time.thread_time() - t0) / per_block * 1e6)
+        out[f"step_{name}_us"] = statistics.median(step_us)
+    z = np.zeros(12)
+    cmd_us = []
+    for _ in range(blocks):
+        t0 = time.thread_time()
         for _ in range(per_block):
             JointCommand(z, z, z, z, z)
-        cmd_us.append((time.perf_counter() - t0) / per_block * 1e6)
-    med = statistics.median(step_us)
-    ref = statistics.median(cmd_us)
-    print(f"controller step (both front legs + rear hold): median {med:.1f} us (target <= 50 us)")
-    print(f"reference: one validated JointCommand(...) construction: median {ref:.1f} us")
-    print(f"ratio step / JointCommand: {med / ref:.2f}")
+        cmd_us.append((time.thread_time() - t0) / per_block * 1e6)
+    out["joint_command_us"] = statistics.median(cmd_us)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--compare", nargs="+", metavar="SRC")
+    ap.add_argument("--rounds", type=int, default=5)
+    args = ap.parse_args()
+    if args.compare:
+        runs = interleaved(__file__, args.compare, [], args.rounds)
+        print(f"CPU: {cpu_name()}; {args.rounds} interleaved rounds per tree\n")
+        print(table(runs, [
+            ("controller step, 'catch' preset (gravity compensation) [µs]", "step_catch_us", ".1f"),
+            ("controller step, 'paper' preset [µs]", "step_paper_us", ".1f"),
+            ("reference: one validated JointCommand(...) [µs]", "joint_command_us", ".1f"),
+        ], "median per call, thread CPU"))  # fmt: skip
+        return
+    res = measure()
+    if args.json:
+        print(json.dumps(res))
+        return
+    print(f"controller step, 'catch' preset (both front legs + gravity compensation + rear hold): "
+          f"median {res['step_catch_us']:.1f} us (target <= 50 us)")  # fmt: skip
+    print(f"controller step, 'paper' preset: median {res['step_paper_us']:.1f} us")
+    print(f"reference: one validated JointCommand(...) construction: "
+          f"median {res['joint_command_us']:.1f} us")  # fmt: skip
+    print(f"load reference: sum(range(1000)) takes {load_reference_us():.1f} us here")
 
 
 def load_reference_us() -> float:
@@ -52,4 +96,3 @@ def load_reference_us() -> float:
 
 if __name__ == "__main__":
     main()
-    print(f"load reference: sum(range(1000)) takes {load_reference_us():.1f} us here")

@@ -2,28 +2,47 @@
 
 Runs ``--n`` centre throws (min-distance, object B, oracle perception, no rendering, no log)
 after one warm-up episode that compiles the world, in this single process (one core), and prints
-the median wall time per episode, the throughput, and the median per-tick split: the pipeline
-(frames → targets, the controller), the command (safety layer + actuator input) and the physics
-step. Also the oracle locator's median cost per frame, the pipeline's default processing time
-for oracle perception. Run: ``OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_episode.py``.
+the median wall time per episode, the throughput, and the median per-tick split in the
+thread's CPU time (on a shared machine the wall clock also counts waiting for a core): the whole
+tick loop, the physics alone (the time inside ``mujoco.mj_step``, timed by a thin wrapper) and
+the rest — the Python around the physics (pipeline, controller, safety layer, actuator model,
+thrower, contacts, trace) — with the physics' share of a tick (Amdahl: the loop can get at most
+1 / share faster without touching the physics). Also the episode's own split (pipeline /
+command / step, ``result.timings``) and the oracle locator's median cost per frame.
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_episode.py [--n 20] [--seed0 0]
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_episode.py --compare /tmp/perf-base . \\
+        [--rounds 3] [--n 8]
+
+``--compare`` runs the same episodes on each tree (``benchmarks/_compare.py``: interleaved
+rounds, medians) and says on how many seeds the results (``result.to_dict()`` without its
+wall-clock timings) are identical between the first tree and each other.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import statistics
+import sys
 import time
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from quadcatch.perception.camera import CameraPose, Intrinsics
-from quadcatch.perception.frame import Frame
-from quadcatch.perception.oracle import OracleLocator
-from quadcatch.perception.sensor_model import SensorModel
-from quadcatch.sim.episode import EpisodeConfig, run_episode
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _compare import cpu_name, interleaved, table
 
 
 def oracle_cost_us(n: int = 2000) -> float:
+    from quadcatch.perception.camera import CameraPose, Intrinsics
+    from quadcatch.perception.frame import Frame
+    from quadcatch.perception.oracle import OracleLocator
+    from quadcatch.perception.sensor_model import SensorModel
+
     K = Intrinsics.from_hfov(640, 480, 90.0)
     pose = CameraPose.from_tilt(np.radians(10.0), (0.05, 0.0, 0.1))
     frame = Frame(0, 0.5, 0.58, None, None, K, pose.T, truth_p_C_m=np.array([1.8, 0.05, 0.3]))
@@ -36,37 +55,159 @@ def oracle_cost_us(n: int = 2000) -> float:
     return 1e6 * statistics.median(ts)
 
 
+def digest(result: Any) -> str:
+    """SHA-256 of the result's JSON without its wall-clock timings (what must not change)."""
+    d = result.to_dict()
+    d.pop("timings", None)
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
+
+
+def episodes(n: int, seed0: int) -> dict[str, Any]:
+    """Run the warm-up and ``n`` episodes with the tick loop and ``mj_step`` timed."""
+    import mujoco
+
+    import quadcatch.sim.episode as ep
+
+    cfg = ep.EpisodeConfig(method="min-distance", object_name="B", perception="oracle")
+    ep.run_episode(cfg, 10_000)  # warm-up: compiles and caches the world
+    acc = {"physics": 0.0, "loop": 0.0, "loop_wall": 0.0}
+    bare_step = mujoco.mj_step
+    bare_loop = ep._tick_loop
+    # the thread's CPU time: on a shared machine the wall clock also counts the waits for a core
+    clock = time.thread_time
+
+    def timed_step(m: Any, d: Any, *a: Any, **k: Any) -> None:
+        t0 = clock()
+        bare_step(m, d, *a, **k)
+        acc["physics"] += clock() - t0
+
+    def timed_loop(*a: Any, **k: Any) -> Any:
+        # mj_step is timed only inside the tick loop (the throw planner steps a flight model)
+        acc["physics"] = 0.0
+        mujoco.mj_step = timed_step
+        w0 = time.perf_counter()
+        t0 = clock()
+        try:
+            out = bare_loop(*a, **k)
+        finally:
+            acc["loop"] = clock() - t0
+            acc["loop_wall"] = time.perf_counter() - w0
+            mujoco.mj_step = bare_step
+        return out
+
+    ep._tick_loop = timed_loop
+    rows = []
+    try:
+        for seed in range(seed0, seed0 + n):
+            t0 = time.perf_counter()
+            r = ep.run_episode(cfg, seed)
+            wall = time.perf_counter() - t0
+            ticks = r.timings["ticks"]
+            rows.append(
+                {
+                    "seed": seed,
+                    "wall_s": wall,
+                    "ticks": ticks,
+                    "tick_us": 1e6 * acc["loop"] / ticks,
+                    "tick_wall_us": 1e6 * acc["loop_wall"] / ticks,
+                    "physics_us": 1e6 * acc["physics"] / ticks,
+                    "pipeline_us": r.timings["pipeline_us_per_tick"],
+                    "command_us": r.timings["command_us_per_tick"],
+                    "step_us": r.timings["physics_us_per_tick"],
+                    "success": bool(r.success),
+                    "digest": digest(r),
+                }
+            )
+    finally:
+        mujoco.mj_step = bare_step
+        ep._tick_loop = bare_loop
+    for row in rows:
+        row["other_us"] = row["tick_us"] - row["physics_us"]
+    med = {
+        k: statistics.median(row[k] for row in rows)
+        for k in ("wall_s", "ticks", "tick_us", "tick_wall_us", "physics_us", "other_us",
+                  "pipeline_us", "command_us", "step_us")
+    }  # fmt: skip
+    med["physics_share"] = med["physics_us"] / med["tick_us"]
+    med["caught"] = sum(row["success"] for row in rows)
+    med["n"] = n
+    med["oracle_us"] = oracle_cost_us()
+    return {"median": med, "episodes": rows}
+
+
+def print_single(res: dict[str, Any]) -> None:
+    m = res["median"]
+    print(f"oracle episodes: n={m['n']}, median wall {m['wall_s']:.3f} s per episode, "
+          f"median {m['ticks']:.0f} ticks ({m['caught']}/{m['n']} caught)")  # fmt: skip
+    print(f"throughput: {60.0 / m['wall_s']:.0f} episodes/min/core (target >= 120)")
+    print(f"per tick (median, thread CPU time): whole loop {m['tick_us']:.0f} us = physics "
+          f"(mj_step) {m['physics_us']:.0f} us + the rest {m['other_us']:.0f} us; physics share "
+          f"{m['physics_share']:.2f} (Amdahl: at most {1 / m['physics_share']:.2f}x faster "
+          "without touching the physics)")  # fmt: skip
+    print(f"episode's own split (median): pipeline {m['pipeline_us']:.0f} us, command (safety "
+          f"layer + actuator input) {m['command_us']:.0f} us, step (actuator model + physics + "
+          f"state) {m['step_us']:.0f} us")  # fmt: skip
+    print(f"oracle locator: median {m['oracle_us']:.0f} us per frame")
+
+
+def compare(srcs: list[str], rounds: int, n: int, seed0: int) -> None:
+    # each round runs different seeds (seed0 + r·n ...) on every tree: the per-seed results pair
+    runs: dict[str, list[dict[str, Any]]] = {s: [] for s in srcs}
+    for r in range(rounds):
+        args = ["--n", str(n), "--seed0", str(seed0 + r * n)]
+        one = (
+            interleaved(__file__, srcs, args, 1)
+            if r % 2 == 0
+            else interleaved(__file__, list(reversed(srcs)), args, 1)
+        )
+        for s in srcs:
+            runs[s].extend(one[s])
+    flat = {s: [row for run in runs[s] for row in run["episodes"]] for s in srcs}
+    per_tick = {s: [row for row in flat[s]] for s in srcs}
+    print(f"CPU: {cpu_name()}; {rounds} rounds × {n} oracle episodes per tree, interleaved\n")
+    print(table(per_tick, [
+        ("whole tick, CPU [µs]", "tick_us", ".1f"),
+        ("physics, inside mj_step, CPU [µs]", "physics_us", ".1f"),
+        ("the rest (non-physics), CPU [µs]", "other_us", ".1f"),
+        ("whole tick, wall [µs]", "tick_wall_us", ".1f"),
+        ("episode's pipeline [µs]", "pipeline_us", ".1f"),
+        ("episode's command [µs]", "command_us", ".1f"),
+        ("episode's step (actuator + physics + state) [µs]", "step_us", ".1f"),
+        ("wall per episode [s]", "wall_s", ".3f"),
+    ], "median per tick"))  # fmt: skip
+    for s in srcs:
+        rows = flat[s]
+        share = statistics.median(r["physics_us"] for r in rows) / statistics.median(
+            r["tick_us"] for r in rows
+        )
+        caught = sum(r["success"] for r in rows)
+        print(f"\n{s}: physics share of a tick {share:.2f} (Amdahl bound {1 / share:.2f}x); "
+              f"{caught}/{len(rows)} caught")  # fmt: skip
+    base = {r["seed"]: r["digest"] for r in flat[srcs[0]]}
+    for s in srcs[1:]:
+        same = sum(base.get(r["seed"]) == r["digest"] for r in flat[s])
+        diff = [r["seed"] for r in flat[s] if base.get(r["seed"]) != r["digest"]]
+        print(f"identical results {srcs[0]} vs {s}: {same}/{len(flat[s])} seeds"
+              + (f" (differ: {diff})" if diff else ""))  # fmt: skip
+
+
 def main() -> None:
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=20)
+    ap.add_argument("--seed0", type=int, default=0)
+    ap.add_argument("--json", action="store_true", help="one JSON object (for --compare)")
+    ap.add_argument("--compare", nargs="+", metavar="SRC", help="checkouts to compare ('.' = this)")
+    ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
-    cfg = EpisodeConfig(method="min-distance", object_name="B", perception="oracle")
-    run_episode(cfg, 10_000)  # warm-up: compiles and caches the world
-    walls, ticks, pipe, cmd, phys, ok = [], [], [], [], [], 0
-    caught_walls: list[float] = []
-    for seed in range(args.n):
-        t0 = time.perf_counter()
-        r = run_episode(cfg, seed)
-        walls.append(time.perf_counter() - t0)
-        ticks.append(r.timings["ticks"])
-        pipe.append(r.timings["pipeline_us_per_tick"])
-        cmd.append(r.timings["command_us_per_tick"])
-        phys.append(r.timings["physics_us_per_tick"])
-        ok += int(r.success)
-        if r.success:
-            caught_walls.append(walls[-1])
-    med = statistics.median(walls)
-    print(f"oracle episodes: n={args.n}, median wall {med:.3f} s per episode, "
-          f"median {statistics.median(ticks):.0f} ticks ({ok}/{args.n} caught)")  # fmt: skip
-    print(f"throughput: {60.0 / med:.0f} episodes/min/core (target >= 120); mean-based "
-          f"{60.0 / statistics.fmean(walls):.0f}")  # fmt: skip
-    if caught_walls:
-        mc = statistics.median(caught_walls)
-        print(f"caught episodes only (1 s hold): median {mc:.3f} s → {60.0 / mc:.0f} per min/core")
-    pm, cm, ph = (statistics.median(v) for v in (pipe, cmd, phys))
-    print(f"per tick (median): pipeline {pm:.0f} us, command (safety layer + actuator input) "
-          f"{cm:.0f} us, physics {ph:.0f} us")  # fmt: skip
-    print(f"oracle locator: median {oracle_cost_us():.0f} us per frame")
+    if args.compare:
+        compare(args.compare, args.rounds, args.n, args.seed0)
+        return
+    res = episodes(args.n, args.seed0)
+    if args.json:
+        print(json.dumps(res))
+        return
+    print_single(res)
+    print(f"load reference: sum(range(1000)) takes {load_reference_us():.1f} us here")
 
 
 def load_reference_us() -> float:
@@ -79,4 +220,3 @@ def load_reference_us() -> float:
 
 if __name__ == "__main__":
     main()
-    print(f"load reference: sum(range(1000)) takes {load_reference_us():.1f} us here")

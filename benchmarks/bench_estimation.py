@@ -1,8 +1,13 @@
 #!/usr/bin/env python3
 """Speed of the estimation core: one predictor update (per kind), one catch-point selection (per
-method; mixtures of 1 and 3 components), and one rendered-frame depth corruption at 640×480.
+method; mixtures of 1 and 3 components), the per-frame path after detection (oracle locate +
+throw start + predictor + selection, per method, on a throw's frames) and one rendered-frame
+depth corruption at 640×480.
 
     .venv/bin/python benchmarks/bench_estimation.py [--repeats 20]
+    .venv/bin/python benchmarks/bench_estimation.py --compare /tmp/perf-base . [--rounds 5]
+
+(``--compare``: the same figures on each tree, interleaved rounds, medians; benchmarks/_compare.py.)
 
 Prints medians per call, as wall-clock time and as the thread's CPU time (the two agree on an
 idle machine; on a shared, overloaded one the wall time includes waiting for a core), and the
@@ -13,13 +18,20 @@ Targets (issue 2): ≤ 30 µs per update, ≤ 100 µs per selection, ≤ 3 ms pe
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
+import sys
 import time
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _compare import cpu_name, interleaved, table
 
 from quadcatch.catching.reach_gmm import ReachGmm
 from quadcatch.catching.selection import (
@@ -157,10 +169,72 @@ def bench_depth(repeats: int) -> tuple[float, float, float]:
     return timer.medians(1e6)
 
 
+def bench_frame_path(repeats: int) -> dict[str, tuple[float, float, float]]:
+    """Per frame: the oracle locator on the frame, then the estimator (throw start, predictor,
+    selector, the outcome) — everything of the per-frame path after the detector."""
+    from quadcatch.catching.assembly import build_estimator
+    from quadcatch.catching.pipeline import PipelineConfig
+    from quadcatch.perception.frame import Frame
+    from quadcatch.perception.oracle import OracleLocator
+    from quadcatch.robot.rig import load_rig
+
+    rig = load_rig()
+    K = Intrinsics.from_hfov(640, 480, 90.0)
+    T = CameraPose.from_tilt(math.radians(10.0), (0.05, 0.0, 0.10)).T
+    v0 = np.array([-3.97, 0.0, 0.95])
+    frames = []
+    for k in range(16):
+        tau = k / 30.0
+        p = np.array([2.0, 0.02, 0.5]) + v0 * tau + np.array([0, 0, -0.5 * G * tau * tau])
+        frames.append(Frame(k, tau, tau + 0.08, None, None, K, T, truth_p_C_m=p))
+    out = {}
+    for method in ("min-distance", "gmm"):
+        est_cfg = PipelineConfig(method=method)
+        timer = Timer()
+        for _ in range(ROUNDS):
+            for r in range(repeats):
+                loc = OracleLocator(SensorModel(), np.random.default_rng(r))
+                est = build_estimator(est_cfg, rig)
+                for f in frames:
+                    with timer:
+                        est.process(loc.locate(f), f.t_available_s)
+            timer.end_round()
+        out[method] = timer.medians(1e3)
+    return out
+
+
+def measure(repeats: int) -> dict[str, float]:
+    """Every figure as {name: median CPU µs (ms for corrupt_depth)} (for ``--json``)."""
+    out: dict[str, float] = {}
+    for k, (_, c, _) in bench_updates(repeats).items():
+        out[f"update {k}"] = c
+    for k, (_, c, _) in bench_selection(repeats).items():
+        out[f"select {k}"] = c
+    for k, (_, c, _) in bench_frame_path(repeats).items():
+        out[f"frame {k}"] = c
+    return out
+
+
+def compare(srcs: list[str], rounds: int, repeats: int) -> None:
+    runs = interleaved(__file__, srcs, ["--repeats", str(repeats)], rounds)
+    keys = list(runs[srcs[0]][0])
+    print(f"CPU: {cpu_name()}; {rounds} interleaved rounds per tree, median thread-CPU per call\n")
+    print(table(runs, [(f"{k} [µs]", k, ".1f") for k in keys], "median per call"))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=20)
+    ap.add_argument("--json", action="store_true", help="one JSON object (for --compare)")
+    ap.add_argument("--compare", nargs="+", metavar="SRC")
+    ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
+    if args.compare:
+        compare(args.compare, args.rounds, args.repeats)
+        return
+    if args.json:
+        print(json.dumps(measure(args.repeats)))
+        return
     print(f"load average: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     a, b = np.ones(3), np.ones(3)
     ref = Timer()
@@ -178,6 +252,9 @@ def main() -> None:
     print("catch-point selection")
     for k, (w, c, b) in bench_selection(args.repeats).items():
         print(f"  {k:<30} {w:8.1f} µs {c:7.1f} µs {b:9.1f} µs   ≤ 100 µs")
+    print("per-frame path after the detector: oracle locate + throw start + predictor + selection")
+    for k, (w, c, b) in bench_frame_path(args.repeats).items():
+        print(f"  {k:<30} {w:8.1f} µs {c:7.1f} µs {b:9.1f} µs")
     w, c, b = bench_depth(args.repeats)
     print(f"  {'corrupt_depth 640×480':<30} {w:8.2f} ms {c:7.2f} ms {b:9.2f} ms   ≤ 3 ms")
 

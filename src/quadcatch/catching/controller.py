@@ -63,7 +63,7 @@ from quadcatch.robot.go1_constants import (
     TORQUE_LIMITS_NM,
 )
 from quadcatch.robot.interface import JointCommand, RobotState
-from quadcatch.robot.kinematics import gravity_torque
+from quadcatch.robot.kinematics import gravity_torques
 from quadcatch.robot.safety import SafetyConfig, torque_bounds
 from quadcatch.robot.workspace import WorkspaceLike
 
@@ -202,17 +202,14 @@ class _ModuleKinematics:
         self._fp = kinematics.foot_position
         self._fj = kinematics.foot_jacobian
         self.foot_position_and_jacobian = kinematics.foot_position_and_jacobian
+        self.foot_position_floats = kinematics.foot_position_floats
+        self.feet_position_and_jacobian = kinematics.feet_position_and_jacobian
 
     def foot_position(self, leg: str, q_leg: np.ndarray) -> np.ndarray:
         return np.asarray(self._fp(leg, q_leg), dtype=float)
 
     def foot_jacobian(self, leg: str, q_leg: np.ndarray) -> np.ndarray:
         return np.asarray(self._fj(leg, q_leg), dtype=float)
-
-
-def _leg_q(q: np.ndarray, leg: str) -> np.ndarray:
-    i = LEGS.index(leg) * 3
-    return np.asarray(q[i : i + 3], dtype=float)
 
 
 _GRAVITY_C = np.array([0.0, 0.0, -GRAVITY_M_S2])
@@ -240,10 +237,11 @@ def _joint_command(
 ) -> JointCommand:
     """A :class:`JointCommand` from arrays that are (12,) floats by construction: the shape and
     sign checks of ``JointCommand.__post_init__`` hold already (gains come from a validated hold
-    command), so only finiteness is checked here, in one pass — the constructor's five
-    separate checks cost more than the whole control law on this hot path. The safety layer
-    re-validates whatever it sends on."""
-    if not (np.isfinite(tau).all() and np.isfinite(q_des).all()):
+    command), so only finiteness is checked here, in one sum (NaN and ±inf propagate through
+    it; a sum that overflows goes the slow way, which validates properly) — the constructor's
+    checks cost more than the whole control law on this hot path. The safety layer re-validates
+    whatever it sends on."""
+    if not math.isfinite(float(tau.sum()) + float(q_des.sum())):
         return JointCommand(q_des, dq_des, kp, kd, tau)  # raises, naming the bad field
     cmd = object.__new__(JointCommand)
     object.__setattr__(cmd, "q_des_rad", q_des)
@@ -290,8 +288,11 @@ class CatchController:
         self._hold = hold_command
         self._kin: LegKinematics = kinematics if kinematics is not None else _ModuleKinematics()
         self._fpj = _position_and_jacobian(self._kin)
+        # both front legs in one allocation when the kinematics can (the project's own)
+        self._feet_pj = getattr(self._kin, "feet_position_and_jacobian", None)
         self._pose = TrunkPoseEstimator(self._kin, cfg.trunk_position_from_rear_feet)
         self._tau_max = TORQUE_LIMITS_NM * cfg.torque_scale
+        self._neg_tau_max = -self._tau_max
         self._kp = float(cfg.kp_n_m)
         self._kd = float(cfg.kd_n_s_m)
         self._kdj = float(cfg.kd_joint_nm_s_rad)
@@ -323,6 +324,15 @@ class CatchController:
         self._q_mid6 = 0.5 * (self._q_hi[:6] + self._q_lo[:6])
         self._q_half6 = 0.5 * (self._q_hi[:6] - self._q_lo[:6])
         self._v_max6 = self._limits.velocity_max_rad_s[:6]
+        # the same bounds as floats, for the per-tick check in plain Python
+        self._limit_rows6 = list(
+            zip(
+                self._q_mid6.tolist(),
+                self._q_half6.tolist(),
+                self._v_max6.tolist(),
+                strict=True,
+            )
+        )
         self.reset_targets()
 
     # ------------------------------------------------------------------ state
@@ -552,51 +562,67 @@ class CatchController:
             center = self._approach(t)
             kp, kd = self._kp, self._kd
         self._t_prev = t
-        fpj = self._fpj
-        pj = [fpj(leg, q[3 * i : 3 * i + 3]) for i, leg in enumerate(FRONT_LEGS)]
+        ql = q.tolist()
+        P, J = self._front_feet(q, ql)  # (2, 3) foot positions, (2, 3, 3) Jacobians (FR, FL)
         beta = self.cfg.closed_center_follow
         if self._closed and beta > 0.0:
             # self-centring pinch: the pair's lateral centre follows the feet's own midpoint, so
             # the first foot to touch the box is not fought by the common mode (the squeeze, the
             # difference of the two, is unchanged)
-            mid_C = R_C_trunk @ (0.5 * (pj[0][0] + pj[1][0])) + p_C_trunk
+            mid_C = R_C_trunk @ (0.5 * (P[0] + P[1])) + p_C_trunk
             center = center.copy()
             center[1] += beta * (float(mid_C[1]) - float(center[1]))
         # both desired feet (rows FR, FL) from C into the trunk frame: R_C_trunkᵀ (p_C − p)
         P_des = (center + gap * _LATERAL_ROWS - p_C_trunk) @ R_C_trunk
+        # per leg τ = Jᵀ [K_p (p_d − p) − K_d J q̇] − K_d,joint q̇, both legs in batched products
+        # (the same matrix–vector products as leg by leg, bit for bit)
+        dq6 = dq[:6]
+        v = J @ dq6.reshape(2, 3, 1)
+        force = kp * (P_des - P) - kd * v.reshape(2, 3)
         tau = np.empty(N_JOINTS)
-        kdj = self._kdj
-        for i, _leg in enumerate(FRONT_LEGS):
-            a = 3 * i
-            dql = dq[a : a + 3]
-            p, J = pj[i]
-            force = kp * (P_des[i] - p) - kd * (J @ dql)
-            tau[a : a + 3] = force @ J - kdj * dql  # Jᵀ F − K_d,joint q̇
+        np.subtract((force.reshape(2, 1, 3) @ J).reshape(6), self._kdj * dq6, out=tau[:6])
         if self.cfg.gravity_compensation:
             g_trunk = R_C_trunk.T @ _GRAVITY_C
-            for i, leg in enumerate(FRONT_LEGS):
-                tau[3 * i : 3 * i + 3] += gravity_torque(leg, q[3 * i : 3 * i + 3], g_trunk)
+            tau[:6] += gravity_torques(FRONT_LEGS, (ql[0:3], ql[3:6]), g_trunk).reshape(6)
         self._rear_parts(self._hold(state))
         tau[6:] = self._rear_tau
-        np.clip(tau, -self._tau_max, self._tau_max, out=tau)
+        np.minimum(tau, self._tau_max, out=tau)
+        np.maximum(tau, self._neg_tau_max, out=tau)
         q_des = self._rear_q_des.copy()
         q_des[:6] = q[:6]
-        self._respect_limits(q, dq, q_des, tau)
+        self._respect_limits(q, dq, q_des, tau, ql)
         return _joint_command(q_des, self._rear_dq_des, self._rear_kp, self._rear_kd, tau)
 
+    def _front_feet(self, q: np.ndarray, ql: list[float]) -> tuple[np.ndarray, np.ndarray]:
+        """The front feet's positions (2, 3) and Jacobians (2, 3, 3) in the trunk frame."""
+        if self._feet_pj is not None:
+            P, J = self._feet_pj(FRONT_LEGS, (ql[0:3], ql[3:6]))
+            return np.asarray(P, dtype=float), np.asarray(J, dtype=float)
+        pj = [self._fpj(leg, q[3 * i : 3 * i + 3]) for i, leg in enumerate(FRONT_LEGS)]
+        return (
+            np.array([np.asarray(p, dtype=float) for p, _ in pj]),
+            np.array([np.asarray(j, dtype=float) for _, j in pj]),
+        )
+
     def _respect_limits(
-        self, q: np.ndarray, dq: np.ndarray, q_des: np.ndarray, tau: np.ndarray
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        q_des: np.ndarray,
+        tau: np.ndarray,
+        ql: list[float] | None = None,
     ) -> None:
         """Keep the command inside the joint limits the safety layer enforces, in place, so that
         it never has to intervene: a front joint past its soft limit gets no torque pushing it
         further (the restoring bound of :func:`~quadcatch.robot.safety.torque_bounds`), and the
         rear targets move at most the target-rate limit per tick from the previous target (from
         the measured pose on the first tick). Inside the limits nothing changes."""
-        if (np.abs(q[:6] - self._q_mid6) > self._q_half6).any() or (
-            np.abs(dq[:6]) > self._v_max6
-        ).any():
-            lo, hi = torque_bounds(self._limits, q, dq)
-            np.clip(tau[:6], lo[:6], hi[:6], out=tau[:6])
+        qf = q[:6].tolist() if ql is None else ql[:6]
+        for qj, dqj, (mid, half, vmax) in zip(qf, dq[:6].tolist(), self._limit_rows6, strict=True):
+            if abs(qj - mid) > half or abs(dqj) > vmax:
+                lo, hi = torque_bounds(self._limits, q, dq)
+                np.clip(tau[:6], lo[:6], hi[:6], out=tau[:6])
+                break
         if self._rate_settled is self._rear_q_des:
             return  # the rear targets reached their (unchanged) hold target: nothing to rate
         active = self._rear_kp > 0

@@ -85,6 +85,12 @@ class ReachGmm:
     def n_components(self) -> int:
         return int(self._k)
 
+    @property
+    def log_norm(self) -> np.ndarray:
+        """Per component its log weight + Gaussian normaliser, (K,): ``logpdf`` of a point at
+        Mahalanobis² q_k is ``logsumexp_k(log_norm_k − q_k / 2)``."""
+        return self._log_norm
+
     # --- evaluation ----------------------------------------------------------------------------
     def logpdf(self, p: Any) -> Any:
         """log density at (3,) → float, or (N, 3) → (N,) [log 1/m³]."""

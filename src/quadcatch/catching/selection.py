@@ -96,18 +96,49 @@ class Selector(Protocol):
     def select(self, pred: Predictor, t_now_s: float) -> CatchTarget: ...
 
 
-@dataclass(frozen=True)
 class _Traj:
-    """r(τ) = P2 τ² + P1 τ + P0 in C, τ from t0."""
+    """r(τ) = P2 τ² + P1 τ + P0 in C, τ from t0: the coefficients as floats (``p0``, ``p1``,
+    ``p2``, what the exact methods compute with) and, made on first use, as arrays (``P0``...,
+    for the vectorised search of a mixture)."""
 
-    t0: float
-    P0: np.ndarray
-    P1: np.ndarray
-    P2: np.ndarray
+    __slots__ = ("_arrays", "p0", "p1", "p2", "t0")
+
+    def __init__(
+        self,
+        t0: float,
+        p0: tuple[float, float, float],
+        p1: tuple[float, float, float],
+        p2: tuple[float, float, float],
+    ) -> None:
+        self.t0 = t0
+        self.p0, self.p1, self.p2 = p0, p1, p2
+        self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def _arr(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._arrays is None:
+            self._arrays = (np.array(self.p0), np.array(self.p1), np.array(self.p2))
+        return self._arrays
+
+    @property
+    def P0(self) -> np.ndarray:
+        return self._arr()[0]
+
+    @property
+    def P1(self) -> np.ndarray:
+        return self._arr()[1]
+
+    @property
+    def P2(self) -> np.ndarray:
+        return self._arr()[2]
 
     def at(self, tau: Any) -> np.ndarray:
         tau = np.asarray(tau, dtype=float)
         return (tau[..., None] * self.P2 + self.P1) * tau[..., None] + self.P0
+
+    def point(self, tau: float) -> np.ndarray:
+        """r(τ) at one τ, (3,) — :meth:`at` in plain floats (the same operations per axis)."""
+        p0, p1, p2 = self.p0, self.p1, self.p2
+        return np.array([(tau * p2[i] + p1[i]) * tau + p0[i] for i in range(3)])
 
 
 def _trajectory(pred: Predictor) -> _Traj | None:
@@ -119,9 +150,9 @@ def _trajectory(pred: Predictor) -> _Traj | None:
     az, bz, cz = c["z"]
     return _Traj(
         float(pred.t0),
-        np.array([bx, by, cz], dtype=float),
-        np.array([ax, ay, bz], dtype=float),
-        np.array([0.0, 0.0, az], dtype=float),
+        (float(bx), float(by), float(cz)),
+        (float(ax), float(ay), float(bz)),
+        (0.0, 0.0, float(az)),
     )
 
 
@@ -145,13 +176,13 @@ def _search(
 def _window(tr: _Traj, t_now_s: float, h: SearchHorizon) -> tuple[float, float] | CatchTarget:
     """[τ_now, τ_end] of the search, or a falsy target with its reason."""
     tau_now = float(t_now_s) - tr.t0
-    ax, bx = tr.P1[0], tr.P0[0]
+    ax, bx = tr.p1[0], tr.p0[0]
     if ax >= -1e-9:
         return CatchTarget.none("moving_away")
     tau_body = (h.body_plane_x_m - bx) / ax
     if tau_body <= tau_now:
         return CatchTarget.none("already_past")
-    az, bz, cz = tr.P2[2], tr.P1[2], tr.P0[2] - h.ground_z_m
+    az, bz, cz = tr.p2[2], tr.p1[2], tr.p0[2] - h.ground_z_m
     z_now = (az * tau_now + bz) * tau_now + cz
     if z_now <= 0:
         return CatchTarget.none("already_past")
@@ -219,19 +250,32 @@ def _real_roots_cubic(a: float, b: float, c: float, d: float) -> list[float]:
     return out
 
 
+def _dot3(a: Any, b: Any) -> float:
+    """a · b of two 3-sequences of floats, in ``np.dot``'s order (bit for bit)."""
+    return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
+
+
 def _min_quadratic_form(
-    tr: _Traj, center: np.ndarray, M: np.ndarray, lo: float, hi: float
+    tr: _Traj, center: Any, M: np.ndarray | None, lo: float, hi: float
 ) -> tuple[float, float]:
     """argmin over τ ∈ [lo, hi] of q(τ) = (r(τ) − c)ᵀ M (r(τ) − c), exactly: q is a quartic, so
-    its minimum is at a real root of the cubic q' or at an end. Returns (τ*, q(τ*))."""
-    P0 = tr.P0 - center
-    MP2 = M @ tr.P2
-    MP1 = M @ tr.P1
-    a4 = float(tr.P2 @ MP2)
-    a3 = 2.0 * float(tr.P1 @ MP2)
-    a2 = float(tr.P1 @ MP1) + 2.0 * float(P0 @ MP2)
-    a1 = 2.0 * float(P0 @ MP1)
-    a0 = float(P0 @ (M @ P0))
+    its minimum is at a real root of the cubic q' or at an end. Returns (τ*, q(τ*)).
+
+    ``M = None`` is the identity (the distance itself). The quartic's coefficients in plain
+    floats; a general M multiplies the three vectors in one batched matrix–vector product (the
+    same products as one at a time)."""
+    c0, c1, c2 = center
+    p0, p1, p2 = tr.p0, tr.p1, tr.p2
+    P0 = (p0[0] - c0, p0[1] - c1, p0[2] - c2)
+    if M is None:
+        MP2, MP1, MP0 = p2, p1, P0
+    else:
+        MP2, MP1, MP0 = (M @ np.array((p2, p1, P0)).reshape(3, 3, 1)).reshape(3, 3).tolist()
+    a4 = _dot3(p2, MP2)
+    a3 = 2.0 * _dot3(p1, MP2)
+    a2 = _dot3(p1, MP1) + 2.0 * _dot3(P0, MP2)
+    a1 = 2.0 * _dot3(P0, MP1)
+    a0 = _dot3(P0, MP0)
     cands = [lo, hi]
     cands += [r for r in _real_roots_cubic(4 * a4, 3 * a3, 2 * a2, a1) if lo < r < hi]
     best_t, best_q = lo, math.inf
@@ -262,12 +306,12 @@ class PlaneIntersection:
         if isinstance(found, CatchTarget):
             return found
         tr, lo, hi = found
-        tau = (self.x_offset_m - tr.P0[0]) / tr.P1[0]
+        tau = (self.x_offset_m - tr.p0[0]) / tr.p1[0]
         if tau < lo:
             return CatchTarget.none("already_past")
         if tau > hi:
             return CatchTarget.none("never_in_reach")
-        return CatchTarget(tr.at(tau), float(tr.t0 + tau), None, 0.0)
+        return CatchTarget(tr.point(tau), float(tr.t0 + tau), None, 0.0)
 
 
 class MinDistanceToCenter:
@@ -295,6 +339,7 @@ class MinDistanceToCenter:
         if max_distance_m is not None:
             require_positive("max_distance_m", max_distance_m)
         self.center_m = c
+        self._center = tuple(c.tolist())
         self.horizon = horizon if horizon is not None else SearchHorizon()
         self.max_distance_m = max_distance_m
 
@@ -303,11 +348,11 @@ class MinDistanceToCenter:
         if isinstance(found, CatchTarget):
             return found
         tr, lo, hi = found
-        tau, q = _min_quadratic_form(tr, self.center_m, np.eye(3), lo, hi)
+        tau, q = _min_quadratic_form(tr, self._center, None, lo, hi)
         d = math.sqrt(q)
         if self.max_distance_m is not None and d > self.max_distance_m:
             return CatchTarget.none("never_in_reach")
-        return CatchTarget(tr.at(tau), float(tr.t0 + tau), None, d)
+        return CatchTarget(tr.point(tau), float(tr.t0 + tau), None, d)
 
 
 class GmmMaxLikelihood:
@@ -342,6 +387,7 @@ class GmmMaxLikelihood:
         self._u_refine = np.linspace(0.0, 1.0, self.n_refine)
         if gmm.n_components == 1:
             self._precision = np.linalg.inv(gmm.covariances[0])
+            self._mean = tuple(np.asarray(gmm.means[0], dtype=float).tolist())
 
     def select(self, pred: Predictor, t_now_s: float) -> CatchTarget:
         found = _search(pred, t_now_s, self.horizon)
@@ -349,12 +395,13 @@ class GmmMaxLikelihood:
             return found
         tr, lo, hi = found
         if self.gmm.n_components == 1:
-            tau, _ = _min_quadratic_form(tr, self.gmm.means[0], self._precision, lo, hi)
-            p = tr.at(tau)
-            lp = float(self.gmm.logpdf(p))
+            # one component: maximum likelihood = minimum Mahalanobis² q, and lp = c − q / 2
+            tau, q = _min_quadratic_form(tr, self._mean, self._precision, lo, hi)
+            p = tr.point(tau)
+            lp = float(self.gmm.log_norm[0]) - 0.5 * q
         else:
             tau, lp = self._search(tr, lo, hi)
-            p = tr.at(tau)
+            p = tr.point(tau)
         if self.min_logpdf is not None and lp < self.min_logpdf:
             return CatchTarget.none("never_in_reach")
         return CatchTarget(p, float(tr.t0 + tau), None, lp)

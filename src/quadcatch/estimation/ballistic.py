@@ -177,21 +177,33 @@ class Rejection:
     mahalanobis2: float | None = None
 
 
-@dataclass
 class _Point:
-    t_s: float
-    p: np.ndarray
-    cov: np.ndarray | None
-    W: np.ndarray | None = None
-    d2: float | None = None
-    c6: tuple[float, ...] | None = None  # cov's upper entries as floats (fast scalar math)
-    # weighted: (RLS state, H, P₀Hᵀ, HP₀Hᵀ) computed by the gate, reused by the RLS step
-    gate_cache: tuple[Any, ...] | None = None
+    """One accepted (or pending) measurement: its time, the point as an array and as floats,
+    its covariance (and that as its 6 upper floats), and what the gate and the weighted fit
+    cache on it."""
 
-    def __post_init__(self) -> None:
-        if self.cov is not None:
-            (a, b, c), (_, d, e), (_, _, f) = self.cov.tolist()
-            self.c6 = (a, b, c, d, e, f)
+    __slots__ = ("W", "c6", "cov", "d2", "gate_cache", "p", "t_s", "xyz")
+
+    def __init__(
+        self,
+        t_s: float,
+        p: np.ndarray,
+        cov: np.ndarray | None,
+        xyz: tuple[float, float, float] | None = None,
+        c6: tuple[float, ...] | None = None,
+    ) -> None:
+        self.t_s = t_s
+        self.p = p
+        self.cov = cov
+        self.xyz = xyz if xyz is not None else tuple(float(v) for v in p)
+        if c6 is None and cov is not None:
+            (a, b, c), (_, d, e), (_, _, f) = cov.tolist()
+            c6 = (a, b, c, d, e, f)
+        self.c6 = c6  # cov's upper entries as floats (fast scalar math)
+        self.W: np.ndarray | None = None
+        self.d2: float | None = None
+        # weighted: (RLS state, H, P₀Hᵀ, HP₀Hᵀ) computed by the gate, reused by the RLS step
+        self.gate_cache: tuple[Any, ...] | None = None
 
 
 @dataclass
@@ -351,11 +363,18 @@ class BallisticPredictor:
             return False
         self._t_last = t_s
         c = None
+        c6 = None
         if cov is not None:
             c = np.asarray(cov, dtype=float)
-            if c.shape != (3, 3) or not math.isfinite(float(c.sum())):
+            if c.shape != (3, 3):
                 raise InvalidMeasurement("cov", "cov must be a finite 3×3 matrix")
-        pt = _Point(t_s, p, c)
+            r0, r1, r2 = c.tolist()
+            # one float sum of the nine entries: NaN and ±inf propagate (an overflowing sum of
+            # huge finite entries is refused too — no covariance is that large)
+            if not math.isfinite(sum(r0) + sum(r1) + sum(r2)):
+                raise InvalidMeasurement("cov", "cov must be a finite 3×3 matrix")
+            c6 = (r0[0], r0[1], r0[2], r1[1], r1[2], r2[2])
+        pt = _Point(t_s, p, c, (x, y, z), c6)
         if self.cfg.gate and self.ready:
             d2 = self._mahalanobis2(pt)
             pt.d2 = d2
@@ -375,7 +394,7 @@ class BallisticPredictor:
             self._points.pop(0)
         if self.cfg.gate and 4 <= self._s.n <= self.cfg.early_window:
             self._early_check()
-        return any(q is pt for q in self._points[-1:])
+        return bool(self._points) and self._points[-1] is pt
 
     def update_measurement(self, m: Any) -> bool:
         """Convenience: add a :class:`~quadcatch.perception.measurement.Measurement` if valid."""
@@ -387,7 +406,7 @@ class BallisticPredictor:
         assert self._t0 is not None
         s = self._s
         tau = pt.t_s - self._t0
-        x, y, z = float(pt.p[0]), float(pt.p[1]), float(pt.p[2])
+        x, y, z = pt.xyz
         t2 = tau * tau
         s.n += sign
         s.s1 += sign * tau
@@ -637,12 +656,8 @@ class BallisticPredictor:
 
     def coefficients(self) -> dict[str, list[float]]:
         """``{"x": [a, b], "y": [a, b], "z": [a, b, c]}``, highest power first, τ = t − t0."""
-        th = self._require()
-        return {
-            "x": [float(th[0]), float(th[1])],
-            "y": [float(th[2]), float(th[3])],
-            "z": [float(th[4]), float(th[5]), float(th[6])],
-        }
+        ax, bx, ay, by, az, bz, cz = self._require().tolist()
+        return {"x": [ax, bx], "y": [ay, by], "z": [az, bz, cz]}
 
     def theta(self) -> np.ndarray:
         """(7,) ``[a_x, b_x, a_y, b_y, a_z, b_z, c_z]`` (copy)."""
@@ -729,11 +744,12 @@ class BallisticPredictor:
         return (max(v, sig2[0], pooled), max(v, sig2[1], pooled), max(v, sig2[2], pooled))
 
     def _mahalanobis2(self, pt: _Point) -> float:
-        th = self._require()
+        th = self._require().tolist()
         tau = pt.t_s - self.t0
-        r0 = float(pt.p[0]) - (th[0] * tau + th[1])
-        r1 = float(pt.p[1]) - (th[2] * tau + th[3])
-        r2 = float(pt.p[2]) - ((th[4] * tau + th[5]) * tau + th[6])
+        x, y, z = pt.xyz
+        r0 = x - (th[0] * tau + th[1])
+        r1 = y - (th[2] * tau + th[3])
+        r2 = z - ((th[4] * tau + th[5]) * tau + th[6])
         if self.cfg.kind == "weighted" and self._rls is not None:
             assert self._P is not None
             H = _H(tau)

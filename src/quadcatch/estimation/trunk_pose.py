@@ -35,6 +35,9 @@ class TrunkPoseEstimator:
 
     def __init__(self, kinematics: LegKinematics, use_rear_feet: bool = True) -> None:
         self._kin = kinematics
+        # the kinematics' float-level foot position when it has one (the project's analytic
+        # kinematics: ``foot_position_floats``): no arrays per rear leg on the 1 kHz path
+        self._fp_floats = getattr(kinematics, "foot_position_floats", None)
         self._use_rear = use_rear_feet
         self._R_C_w = np.eye(3)
         self._p0 = np.zeros(3)
@@ -64,9 +67,16 @@ class TrunkPoseEstimator:
             return R, self._p0
         # mean over the rear legs of (anchor − R·foot) = mean anchor − R·(mean foot)
         q = state.q_rad
-        fp = self._kin.foot_position
-        feet = fp("RR", q[6:9]) + fp("RL", q[9:12])
-        return R, self._anchor_mean - R @ (0.5 * feet)
+        fpf = self._fp_floats
+        if fpf is not None:
+            ql = q.tolist()
+            a0, a1, a2 = fpf("RR", ql[6], ql[7], ql[8])
+            b0, b1, b2 = fpf("RL", ql[9], ql[10], ql[11])
+            half = np.array([0.5 * (a0 + b0), 0.5 * (a1 + b1), 0.5 * (a2 + b2)])
+        else:
+            fp = self._kin.foot_position
+            half = 0.5 * (fp("RR", q[6:9]) + fp("RL", q[9:12]))
+        return R, self._anchor_mean - R @ half
 
 
 def _leg_q(q: np.ndarray, leg: str) -> np.ndarray:

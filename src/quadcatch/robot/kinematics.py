@@ -26,6 +26,7 @@ few microseconds, because the catch controller evaluates FK + J of two legs ever
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from math import cos, sin
@@ -73,13 +74,19 @@ def foot_position(leg: str, q_leg: np.ndarray | Sequence[float]) -> np.ndarray:
     if leg not in _HIP:
         _check_leg(leg)
     q0, q1, q2 = _angles(q_leg)
+    return np.array(foot_position_floats(leg, q0, q1, q2))
+
+
+def foot_position_floats(leg: str, q0: float, q1: float, q2: float) -> tuple[float, float, float]:
+    """:func:`foot_position` as three floats, from the three angles as floats (no checks: the
+    trunk-pose estimate's hot path; ``leg`` must be valid)."""
     hx, hy, hz = _HIP[leg]
     sd = _SIDE[leg] * D
     q12 = q1 + q2
     xp = -L1 * sin(q1) - L2 * sin(q12)
     zp = -L1 * cos(q1) - L2 * cos(q12)
     s0, c0 = sin(q0), cos(q0)
-    return np.array([hx + xp, hy + sd * c0 - zp * s0, hz + sd * s0 + zp * c0])
+    return (hx + xp, hy + sd * c0 - zp * s0, hz + sd * s0 + zp * c0)
 
 
 def foot_jacobian(leg: str, q_leg: np.ndarray | Sequence[float]) -> np.ndarray:
@@ -95,11 +102,32 @@ def foot_jacobian(leg: str, q_leg: np.ndarray | Sequence[float]) -> np.ndarray:
 def foot_position_and_jacobian(
     leg: str, q_leg: np.ndarray | Sequence[float]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`foot_position` and :func:`foot_jacobian` in one pass (the controller's hot path;
-    one allocation, the two results are views of it)."""
+    """:func:`foot_position` and :func:`foot_jacobian` in one pass (one allocation, the two
+    results are views of it)."""
     if leg not in _HIP:
         _check_leg(leg)
-    q0, q1, q2 = _angles(q_leg)
+    out = np.array(_position_and_jacobian_floats(leg, *_angles(q_leg)))
+    return out[:3], out[3:].reshape(3, 3)
+
+
+def feet_position_and_jacobian(
+    legs: Sequence[str], q_legs: Sequence[Sequence[float]]
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`foot_position_and_jacobian` of several legs in one allocation — the catch
+    controller's hot path: ((n, 3) positions, (n, 3, 3) Jacobians), views of one array.
+
+    Args:
+        legs: leg names (unknown names raise ``KeyError``; checked by the caller).
+        q_legs: per leg its three angles as floats [rad].
+    """
+    out = np.array(
+        [_position_and_jacobian_floats(leg, *q) for leg, q in zip(legs, q_legs, strict=True)]
+    )
+    return out[:, :3], out[:, 3:].reshape(len(legs), 3, 3)
+
+
+def _position_and_jacobian_floats(leg: str, q0: float, q1: float, q2: float) -> list[float]:
+    """The foot position (3) then the row-major Jacobian (9) as floats."""
     hx, hy, hz = _HIP[leg]
     sd = _SIDE[leg] * D
     q12 = q1 + q2
@@ -110,25 +138,12 @@ def foot_position_and_jacobian(
     s0, c0 = sin(q0), cos(q0)
     y_r = sd * c0 - zp * s0
     z_r = sd * s0 + zp * c0
-    out = np.array(
-        [
-            hx + xp, hy + y_r, hz + z_r,
-            0.0, zp, -c12,
-            -z_r, xp * s0, -s12 * s0,
-            y_r, -xp * c0, s12 * c0,
-        ]
-    )  # fmt: skip
-    return out[:3], out[3:].reshape(3, 3)
-
-
-def _rx(a: float) -> np.ndarray:
-    c_, s_ = cos(a), sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c_, -s_], [0.0, s_, c_]])
-
-
-def _ry(a: float) -> np.ndarray:
-    c_, s_ = cos(a), sin(a)
-    return np.array([[c_, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c_]])
+    return [
+        hx + xp, hy + y_r, hz + z_r,
+        0.0, zp, -c12,
+        -z_r, xp * s0, -s12 * s0,
+        y_r, -xp * c0, s12 * c0,
+    ]  # fmt: skip
 
 
 _LINKS: Final[dict[str, tuple[tuple[float, np.ndarray], ...]]] = {
@@ -138,6 +153,30 @@ _LINKS: Final[dict[str, tuple[tuple[float, np.ndarray], ...]]] = {
     )
     for leg in c.LEGS
 }
+# per leg, the five vectors the link frames rotate (as (5, 3, 1) columns): the thigh joint's
+# lateral offset, the calf's length along −z, and the hip, thigh and calf centres of mass
+_FRAME_VECTORS: Final[dict[str, np.ndarray]] = {
+    leg: np.array([[0.0, _SIDE[leg] * D, 0.0], [0.0, 0.0, -L1], *(com for _, com in _LINKS[leg])])[
+        :, :, None
+    ]
+    for leg in c.LEGS
+}
+_MASSES: Final[dict[str, tuple[float, float, float]]] = {
+    leg: (_LINKS[leg][0][0], _LINKS[leg][1][0], _LINKS[leg][2][0]) for leg in c.LEGS
+}
+
+
+@functools.lru_cache(maxsize=32)
+def _frame_vectors(legs: tuple[str, ...]) -> np.ndarray:
+    """:data:`_FRAME_VECTORS` of these legs stacked, (len(legs), 5, 3, 1) (cached)."""
+    return np.stack([_FRAME_VECTORS[leg] for leg in legs])
+
+
+def _moment(
+    a0: float, a1: float, a2: float, r0: float, r1: float, r2: float, f: tuple[float, ...]
+) -> float:
+    """(a × r) · f, in the order of ``np.dot(np.cross(a, r), f)`` (bit for bit)."""
+    return ((a1 * r2 - a2 * r1) * f[0] + (a2 * r0 - a0 * r2) * f[1]) + (a0 * r1 - a1 * r0) * f[2]
 
 
 def gravity_torque(
@@ -150,26 +189,66 @@ def gravity_torque(
     The catching controller adds it so that the feet do not sag under the legs' weight."""
     if leg not in _HIP:
         _check_leg(leg)
-    q0, q1, q2 = _angles(q_leg)
-    g = np.asarray(g_trunk_m_s2, dtype=float)
-    h = np.array(_HIP[leg])
-    x_axis = np.array([1.0, 0.0, 0.0])
-    R0 = _rx(q0)
-    R1 = R0 @ _ry(q1)
-    R2 = R1 @ _ry(q2)
-    p1 = h + R0 @ np.array([0.0, _SIDE[leg] * D, 0.0])
-    p2 = p1 + R1 @ np.array([0.0, 0.0, -L1])
-    y1 = R0[:, 1]  # thigh and knee axes (both the rotated y)
-    joints = ((x_axis, h), (y1, p1), (y1, p2))
-    frames = ((h, R0), (p1, R1), (p2, R2))
-    tau = np.zeros(3)
-    for i, ((m_i, com_local), (origin, R)) in enumerate(zip(_LINKS[leg], frames, strict=True)):
-        com = origin + R @ com_local
-        f = m_i * g
-        for k in range(i + 1):
-            axis, p_k = joints[k]
-            tau[k] -= float(np.dot(np.cross(axis, com - p_k), f))
-    return tau
+    return gravity_torques((leg,), [_angles(q_leg)], g_trunk_m_s2)[0]
+
+
+def gravity_torques(
+    legs: Sequence[str], q_legs: Sequence[Sequence[float]], g_trunk_m_s2: np.ndarray
+) -> np.ndarray:
+    """:func:`gravity_torque` of several legs at once, (len(legs), 3) [N m] — the controller's
+    hot path: the link frames of all legs in two batched matrix products and one batched
+    matrix–vector product, the joint moments in plain floats. The same numbers bit for bit as
+    one leg at a time (the same BLAS products, the same order of the scalar sums).
+
+    Args:
+        legs: leg names (checked by the caller: unknown names raise ``KeyError``).
+        q_legs: per leg its (abduction, thigh, knee) angles [rad] as floats.
+        g_trunk_m_s2: gravity in the trunk frame [m/s²], (3,).
+    """
+    n = len(legs)
+    # per leg seven 3×3 slots: the link frames R0, R1, R0, R1, R2 (the order of the rotated
+    # vectors, _FRAME_VECTORS), then R_y(q1), R_y(q2); R0 = R_x(q0), R1 = R0 R_y(q1),
+    # R2 = R1 R_y(q2)
+    buf = np.empty((n, 7, 3, 3))
+    flat: list[float] = []
+    trig = []
+    for q0, q1, q2 in q_legs:
+        c0, s0, c1, s1, c2, s2 = cos(q0), sin(q0), cos(q1), sin(q1), cos(q2), sin(q2)
+        trig.append((c0, s0))
+        rx = (1.0, 0.0, 0.0, 0.0, c0, -s0, 0.0, s0, c0)
+        flat += rx
+        flat += rx  # slot 1: overwritten by R1
+        flat += rx
+        flat += rx  # slot 3: R1 again
+        flat += rx  # slot 4: overwritten by R2
+        flat += (c1, 0.0, s1, 0.0, 1.0, 0.0, -s1, 0.0, c1, c2, 0.0, s2, 0.0, 1.0, 0.0, -s2, 0.0, c2)
+    buf.reshape(-1)[:] = flat
+    np.matmul(buf[:, 0], buf[:, 5], out=buf[:, 1])
+    buf[:, 3] = buf[:, 1]
+    np.matmul(buf[:, 1], buf[:, 6], out=buf[:, 4])
+    vecs = _frame_vectors(tuple(legs))
+    rv = (buf[:, :5] @ vecs).tolist()  # R0 v_off, R1 v_calf, R0 com_hip, R1 com_thigh, R2 com_calf
+    g0, g1, g2 = (float(v) for v in g_trunk_m_s2)
+    out = []
+    for leg, (c0, s0), (off, calf, ch, ct, cc) in zip(legs, trig, rv, strict=True):
+        hx, hy, hz = _HIP[leg]
+        p1 = (hx + off[0][0], hy + off[1][0], hz + off[2][0])
+        p2 = (p1[0] + calf[0][0], p1[1] + calf[1][0], p1[2] + calf[2][0])
+        m0, m1, m2 = _MASSES[leg]
+        tau0 = tau1 = tau2 = 0.0
+        # link i's centre of mass and weight; joint k's axis (x, then the rotated y twice)
+        for i, (origin, r, m) in enumerate(((_HIP[leg], ch, m0), (p1, ct, m1), (p2, cc, m2))):
+            com = (origin[0] + r[0][0], origin[1] + r[1][0], origin[2] + r[2][0])
+            f = (m * g0, m * g1, m * g2)
+            tau0 -= _moment(1.0, 0.0, 0.0, com[0] - hx, com[1] - hy, com[2] - hz, f)
+            if i >= 1:
+                r1 = (com[0] - p1[0], com[1] - p1[1], com[2] - p1[2])
+                tau1 -= _moment(0.0, c0, s0, *r1, f)
+            if i == 2:
+                r2 = (com[0] - p2[0], com[1] - p2[1], com[2] - p2[2])
+                tau2 -= _moment(0.0, c0, s0, *r2, f)
+        out.append((tau0, tau1, tau2))
+    return np.array(out)
 
 
 _TWO_PI: Final[float] = 2.0 * math.pi

@@ -261,16 +261,16 @@ class ObjectContacts:
         n = data.ncon
         if n == 0:
             return False, False, False, False, 0.0
-        g = data.contact.geom[:n]
-        hit = (g[:, 0] == self.obj) | (g[:, 1] == self.obj)
-        if not hit.any():
+        con = data.contact
+        g = con.geom[:n]
+        if not (g == self.obj).any():  # the common case (the robot's own contacts): one check
             return False, False, False, False, 0.0
-        gg = g[hit]
-        other = np.where(gg[:, 0] == self.obj, gg[:, 1], gg[:, 0])
-        cat = self.cat[other]
+        # the object's contacts (an object touching itself has none): category of the partner
+        rows, cols = np.nonzero(g == self.obj)
+        cat = self.cat[g[rows, 1 - cols]]
         robot = cat != self.FLOOR
-        depth = float(-data.contact.dist[:n][hit][robot].min()) if robot.any() else 0.0
-        cats = set(cat.tolist())
+        depth = float(-con.dist[:n][rows][robot].min()) if robot.any() else 0.0
+        cats = cat.tolist()
         return (
             self.LEFT in cats,
             self.RIGHT in cats,

@@ -328,6 +328,7 @@ class World:
         self._s_quat = sensor_slice(IMU_QUAT_SENSOR)
         self._s_gyro = sensor_slice(IMU_GYRO_SENSOR)
         self._s_acc = sensor_slice(IMU_ACC_SENSOR)
+        self._bind_views()
         self.actuator = ActuatorModel(self.cfg.actuator, self.cfg.sim_dt_s)
         self._kneel_trunk: KneelPose = (
             self.cfg.kneel_trunk_pos_m,
@@ -352,6 +353,26 @@ class World:
         self.T_world_C = self.catch_frame.T_world_C
         self.workspace = Workspace(self.catch_frame)
         self.reset(self.cfg.seed)
+
+    def _bind_views(self) -> None:
+        """Views of the joint, actuator and IMU entries of ``data``, made once: the 1 kHz loop
+        reads and writes through them instead of slicing MuJoCo's arrays every physics step
+        (the buffers live as long as ``data``; ``mj_resetData`` keeps them). An index set that
+        is not contiguous cannot be a view: those stay ``None`` and are sliced each time."""
+        d = self.data
+
+        def view(arr: np.ndarray, sl: slice | np.ndarray) -> np.ndarray | None:
+            return arr[sl] if isinstance(sl, slice) else None
+
+        self._q_view = view(d.qpos, self._qsl)
+        self._v_view = view(d.qvel, self._vsl)
+        self._ctrl_view = view(d.ctrl, self._ctrl_sl)
+        sd = d.sensordata
+        self._quat_view, self._gyro_view, self._acc_view = (
+            sd[self._s_quat],
+            sd[self._s_gyro],
+            sd[self._s_acc],
+        )
 
     # -- time and reset ------------------------------------------------------------------------
     @property
@@ -397,12 +418,19 @@ class World:
     def step_control(self) -> None:
         """One control tick: ``n_substeps`` physics steps through the actuator model."""
         m, d = self.model, self.data
-        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl
-        qsl, vsl, csl = self._qsl, self._vsl, self._ctrl_sl
         torque = self.actuator.torque
-        for _ in range(self.n_substeps):
-            ctrl[csl] = torque(qpos[qsl], qvel[vsl])
-            mujoco.mj_step(m, d)
+        step = mujoco.mj_step
+        q, v, ctrl = self._q_view, self._v_view, self._ctrl_view
+        if q is None or v is None or ctrl is None:  # joints or actuators not contiguous
+            qpos, qvel, ctrl_all = d.qpos, d.qvel, d.ctrl
+            qsl, vsl, csl = self._qsl, self._vsl, self._ctrl_sl
+            for _ in range(self.n_substeps):
+                ctrl_all[csl] = torque(qpos[qsl], qvel[vsl])
+                step(m, d)
+        else:
+            for _ in range(self.n_substeps):
+                ctrl[:] = torque(q, v)
+                step(m, d)
         self._state_cache = None
 
     def kneel_hold_command(self, state: RobotState | None = None) -> JointCommand:
@@ -423,8 +451,9 @@ class World:
         if self._state_cache is not None:
             return self._state_cache
         d = self.data
-        q = d.qpos[self._qsl].copy()
-        gyro = d.sensordata[self._s_gyro].copy()
+        qv, vv = self._q_view, self._v_view
+        q = d.qpos[self._qsl].copy() if qv is None else qv.copy()
+        gyro = self._gyro_view.copy()
         if self.cfg.encoder_noise_rad > 0:
             q += self.rng.normal(0.0, self.cfg.encoder_noise_rad, q.shape)
         if self.cfg.gyro_noise_rad_s > 0:
@@ -432,11 +461,11 @@ class World:
         st = RobotState(
             t_s=float(d.time),
             q_rad=q,
-            dq_rad_s=d.qvel[self._vsl].copy(),
+            dq_rad_s=d.qvel[self._vsl].copy() if vv is None else vv.copy(),
             tau_nm=self.actuator.applied_nm.copy(),
-            imu_quat_wxyz=d.sensordata[self._s_quat].copy(),
+            imu_quat_wxyz=self._quat_view.copy(),
             imu_gyro_rad_s=gyro,
-            imu_acc_m_s2=d.sensordata[self._s_acc].copy(),
+            imu_acc_m_s2=self._acc_view.copy(),
         )
         self._state_cache = st
         return st

@@ -201,8 +201,10 @@ class SafetyLayer:
         self.estop = estop if estop is not None else EmergencyStop()
         self._armed = not self.cfg.require_arming
         self._stop_reason: str | None = None
-        self._prev_q_des: np.ndarray | None = None
-        self._prev_kp_active = np.zeros(N_JOINTS, dtype=bool)
+        # the previous tick's targets and which joints were under PD, as Python floats and
+        # bools: the fast path reads them joint by joint
+        self._prev_q_des: list[float] | None = None
+        self._prev_kp_active: list[bool] = [False] * N_JOINTS
         self._last_tick_wall_s: float | None = None
         self.counts: dict[str, int] = dict.fromkeys(LIMIT_NAMES, 0)
         self.n_filtered = 0
@@ -271,7 +273,7 @@ class SafetyLayer:
         self._stop_reason = None
         self._armed = not self.cfg.require_arming
         self._prev_q_des = None
-        self._prev_kp_active[:] = False
+        self._prev_kp_active = [False] * N_JOINTS
         self._last_tick_wall_s = None
 
     # -- watchdog -----------------------------------------------------------------------------
@@ -335,13 +337,15 @@ class SafetyLayer:
         """The torque at ``(q, dq)`` if ``cmd`` needs no change, else ``None``.
 
         The same conditions as :meth:`_limit` changing nothing, joint by joint in plain Python
-        (twice as fast as a dozen numpy calls on 12-vectors; NaN fails every comparison).
+        (twice as fast as a dozen numpy calls on 12-vectors — measured again for issue 23: a
+        stacked (9, 12) numpy check is 1.5× slower than this loop; NaN fails every comparison).
+        The previous targets stay Python lists between ticks (no array round trip).
         """
         kp_max, kd_max = self._kp_max, self._kd_max
         prev = self._prev_q_des
         q_l = q.tolist()
-        prev_l = q_l if prev is None else prev.tolist()
-        prev_on = self._prev_kp_active.tolist()
+        prev_l = q_l if prev is None else prev
+        prev_on = self._prev_kp_active
         taus = []
         new_prev = []
         active = []
@@ -375,8 +379,8 @@ class SafetyLayer:
             if not (-tmax <= tau <= tmax) or not (-tmax <= tff <= tmax):
                 return None
             taus.append(tau)
-        self._prev_q_des = np.array(new_prev)
-        self._prev_kp_active = np.array(active)
+        self._prev_q_des = new_prev
+        self._prev_kp_active = active
         return np.array(taus)
 
     def _limit(self, cmd: JointCommand, q: np.ndarray, dq: np.ndarray) -> FilterResult:
@@ -405,7 +409,7 @@ class SafetyLayer:
         # from the measured position (a switch from torque to PD starts where the joint is).
         q_ref = np.clip(q, q_lo, q_hi)
         if self._prev_q_des is not None:
-            q_ref = np.where(self._prev_kp_active, self._prev_q_des, q_ref)
+            q_ref = np.where(np.array(self._prev_kp_active), np.array(self._prev_q_des), q_ref)
         q_rated = np.clip(q_des, q_ref - self._step, q_ref + self._step)
         if np.any((q_rated != q_des) & active):
             limited.add("target_rate")
@@ -435,8 +439,8 @@ class SafetyLayer:
             kd = np.where(pure, 0.0, kd)
             tau_ff = np.where(pure, tau_safe, tau_ff)
         active = kp > 0
-        self._prev_q_des = np.where(active, q_des, q)
-        self._prev_kp_active = active
+        self._prev_q_des = np.where(active, q_des, q).tolist()
+        self._prev_kp_active = active.tolist()
         out = JointCommand(q_des, dq_des, kp, kd, tau_ff)
         for name in limited:
             self.counts[name] += 1

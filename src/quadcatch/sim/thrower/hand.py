@@ -161,6 +161,7 @@ class Thrower:
         self._visual_regime = 2  # none yet
         self._t: list[float] = []
         self._p: list[np.ndarray] = []
+        self._raw_W: list[np.ndarray] = []  # recorded world positions not yet turned into C
 
     # --- frames ----------------------------------------------------------------------------
     def _to_W(self, p_C: np.ndarray) -> np.ndarray:
@@ -204,6 +205,7 @@ class Thrower:
         self._visual_regime = 2
         self._t.clear()
         self._p.clear()
+        self._raw_W.clear()
         hp = self.arc.pose(self.arc.t_start)
         set_free_state(
             world.data,
@@ -219,6 +221,8 @@ class Thrower:
 
     def before_step(self, world: Any) -> None:
         """Drive the hand (and the object, until release) for the step starting at ``world.t_s``."""
+        if self.released and not self._mocap:
+            return  # nothing to drive: the object flies free and no hand is drawn
         t = float(world.t_s)
         d = world.data
         hp = self.arc.pose(t)
@@ -250,15 +254,21 @@ class Thrower:
         )
 
     def after_step(self, world: Any) -> None:
-        """Record the object's free-flight path (after release)."""
+        """Record the object's free-flight path (after release): the world position now, turned
+        into C only when :attr:`path_C` is read (off the 1 kHz loop; the same numbers)."""
         if self.released:
-            self._t.append(float(world.t_s))
-            self._p.append(self.object_C(world.data))
+            d = world.data
+            self._t.append(float(d.time))
+            self._raw_W.append(d.qpos[self.qadr : self.qadr + 3].copy())
 
     # --- results ------------------------------------------------------------------------------
     @property
     def path_C(self) -> tuple[np.ndarray, np.ndarray]:
         """``(t (N,), p_C (N, 3))`` of the object since release, one sample per step."""
+        if self._raw_W:
+            R_CW = self.R_WC.T
+            self._p.extend(np.asarray(R_CW @ (p_W - self.p_WC)) for p_W in self._raw_W)
+            self._raw_W.clear()
         if not self._t:
             return np.zeros(0), np.zeros((0, 3))
         return np.asarray(self._t), np.asarray(self._p)

@@ -1,0 +1,90 @@
+"""Before/after in one invocation: run a benchmark script against several source trees,
+interleaved, and take medians (the CPU is shared, so the trees must see the same load).
+
+A benchmark that supports it takes ``--json`` (print one JSON object of figures) and
+``--compare SRC [SRC ...]``: each SRC is a checkout (its ``src/`` is put first on PYTHONPATH;
+``.`` is this tree). Round r runs the script once per tree, in an order that alternates from
+round to round (A B, B A, A B, ...), so a slow spell hits both.
+
+    git worktree add /tmp/perf-base 68709d8
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_episode.py --compare /tmp/perf-base .
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+THIS_TREE = Path(__file__).resolve().parent.parent
+
+
+def tree_src(src: str) -> Path:
+    """The ``src`` folder of a checkout (``.`` = this tree)."""
+    root = THIS_TREE if src == "." else Path(src).resolve()
+    path = root / "src"
+    if not (path / "quadcatch").is_dir():
+        raise SystemExit(f"{src}: no src/quadcatch there; give a checkout of the project")
+    return path
+
+
+def cpu_name() -> str:
+    """The CPU's model name from /proc/cpuinfo (``unknown`` elsewhere)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"
+
+
+def run_once(script: str, src: str, args: Sequence[str]) -> dict[str, Any]:
+    """One run of ``script --json args`` with PYTHONPATH at ``src``'s tree; its JSON object."""
+    env = dict(os.environ, PYTHONPATH=str(tree_src(src)), OMP_NUM_THREADS="1")
+    proc = subprocess.run(
+        [sys.executable, script, "--json", *args], env=env, capture_output=True, text=True
+    )
+    if proc.returncode != 0:
+        raise SystemExit(f"{script} on {src} failed:\n{proc.stderr[-3000:]}")
+    out = proc.stdout
+    last: dict[str, Any] = json.loads(out.strip().splitlines()[-1])
+    return last
+
+
+def interleaved(
+    script: str, srcs: Sequence[str], args: Sequence[str], rounds: int
+) -> dict[str, list[dict[str, Any]]]:
+    """``rounds`` runs per tree, alternating the order each round; src → its runs."""
+    runs: dict[str, list[dict[str, Any]]] = {s: [] for s in srcs}
+    for r in range(rounds):
+        order = list(srcs) if r % 2 == 0 else list(reversed(srcs))
+        for s in order:
+            print(f"  round {r + 1}/{rounds}: {s}", file=sys.stderr, flush=True)
+            runs[s].append(run_once(script, s, args))
+    return runs
+
+
+def median_of(runs: list[dict[str, Any]], key: str) -> float:
+    """Median over the runs of one figure."""
+    return float(statistics.median(float(r[key]) for r in runs))
+
+
+def table(
+    runs: dict[str, list[dict[str, Any]]], rows: Sequence[tuple[str, str, str]], title: str
+) -> str:
+    """A markdown table: one row per (label, key, format), one column per tree, and the ratio of
+    the last tree to the first."""
+    srcs = list(runs)
+    head = f"| {title} | " + " | ".join(srcs) + " | last / first |"
+    lines = [head, "|---" * (len(srcs) + 2) + "|"]
+    for label, key, fmt in rows:
+        vals = [median_of(runs[s], key) for s in srcs]
+        ratio = f"{vals[-1] / vals[0]:.2f}" if vals[0] else "—"
+        lines.append(f"| {label} | " + " | ".join(format(v, fmt) for v in vals) + f" | {ratio} |")
+    return "\n".join(lines)
