@@ -173,10 +173,11 @@ def _frame_vectors(legs: tuple[str, ...]) -> np.ndarray:
 
 
 def _moment(
-    a0: float, a1: float, a2: float, r0: float, r1: float, r2: float, f: tuple[float, ...]
-) -> float:
+    a0: float, a1: float, a2: float, r0: float, r1: float, r2: float, f0: float, f1: float,
+    f2: float,
+) -> float:  # fmt: skip
     """(a × r) · f, in the order of ``np.dot(np.cross(a, r), f)`` (bit for bit)."""
-    return ((a1 * r2 - a2 * r1) * f[0] + (a2 * r0 - a0 * r2) * f[1]) + (a0 * r1 - a1 * r0) * f[2]
+    return ((a1 * r2 - a2 * r1) * f0 + (a2 * r0 - a0 * r2) * f1) + (a0 * r1 - a1 * r0) * f2
 
 
 def gravity_torque(
@@ -232,21 +233,23 @@ def gravity_torques(
     out = []
     for leg, (c0, s0), (off, calf, ch, ct, cc) in zip(legs, trig, rv, strict=True):
         hx, hy, hz = _HIP[leg]
-        p1 = (hx + off[0][0], hy + off[1][0], hz + off[2][0])
-        p2 = (p1[0] + calf[0][0], p1[1] + calf[1][0], p1[2] + calf[2][0])
+        p1x, p1y, p1z = hx + off[0][0], hy + off[1][0], hz + off[2][0]
+        p2x, p2y, p2z = p1x + calf[0][0], p1y + calf[1][0], p1z + calf[2][0]
         m0, m1, m2 = _MASSES[leg]
+        # link i's centre of mass (origin + R_i com_i) and weight f_i; τ_k −= (a_k × (com − p_k))
+        # · f_i for the joints k ≤ i: the abduction axis x at the hip, the rotated y (0, c0, s0)
+        # at the thigh joint p1 and at the knee p2
+        hip = ((hx + ch[0][0], hy + ch[1][0], hz + ch[2][0]), m0)
+        thigh = ((p1x + ct[0][0], p1y + ct[1][0], p1z + ct[2][0]), m1)
+        shank = ((p2x + cc[0][0], p2y + cc[1][0], p2z + cc[2][0]), m2)
         tau0 = tau1 = tau2 = 0.0
-        # link i's centre of mass and weight; joint k's axis (x, then the rotated y twice)
-        for i, (origin, r, m) in enumerate(((_HIP[leg], ch, m0), (p1, ct, m1), (p2, cc, m2))):
-            com = (origin[0] + r[0][0], origin[1] + r[1][0], origin[2] + r[2][0])
-            f = (m * g0, m * g1, m * g2)
-            tau0 -= _moment(1.0, 0.0, 0.0, com[0] - hx, com[1] - hy, com[2] - hz, f)
+        for i, ((cx, cy, cz), m) in enumerate((hip, thigh, shank)):
+            f0, f1, f2 = m * g0, m * g1, m * g2
+            tau0 -= _moment(1.0, 0.0, 0.0, cx - hx, cy - hy, cz - hz, f0, f1, f2)
             if i >= 1:
-                r1 = (com[0] - p1[0], com[1] - p1[1], com[2] - p1[2])
-                tau1 -= _moment(0.0, c0, s0, *r1, f)
+                tau1 -= _moment(0.0, c0, s0, cx - p1x, cy - p1y, cz - p1z, f0, f1, f2)
             if i == 2:
-                r2 = (com[0] - p2[0], com[1] - p2[1], com[2] - p2[2])
-                tau2 -= _moment(0.0, c0, s0, *r2, f)
+                tau2 -= _moment(0.0, c0, s0, cx - p2x, cy - p2y, cz - p2z, f0, f1, f2)
         out.append((tau0, tau1, tau2))
     return np.array(out)
 

@@ -97,6 +97,8 @@ class ActuatorModel:
         self._tau_cmd = np.zeros(N_JOINTS)
         self._tmp = np.zeros(N_JOINTS)
         self._step = 0
+        self._rows_of: np.ndarray | None = None  # the command _rows are views of
+        self._rows: tuple[np.ndarray, ...] = ()
 
     @staticmethod
     def _pack(cmd: JointCommand) -> np.ndarray:
@@ -141,14 +143,18 @@ class ActuatorModel:
             self._active = pending.popleft()[1]
         self._step = step + 1
         a = self._active
+        if a is not self._rows_of:  # the five rows as views, made once per command
+            self._rows = tuple(a)
+            self._rows_of = a
+        q_des, dq_des, kp, kd, tau_ff = self._rows
         cmd = self._tau_cmd
         tmp = self._tmp
-        np.subtract(a[0], q_rad, out=cmd)
-        cmd *= a[2]
-        np.subtract(a[1], dq_rad_s, out=tmp)
-        tmp *= a[3]
+        np.subtract(q_des, q_rad, out=cmd)
+        cmd *= kp
+        np.subtract(dq_des, dq_rad_s, out=tmp)
+        tmp *= kd
         cmd += tmp
-        cmd += a[4]
+        cmd += tau_ff
         np.minimum(cmd, self.limit_nm, out=cmd)  # (cheaper than np.clip on 12 values)
         np.maximum(cmd, self._neg_limit_nm, out=cmd)
         tau = self._tau

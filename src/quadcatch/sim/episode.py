@@ -263,7 +263,7 @@ class ObjectContacts:
             return False, False, False, False, 0.0
         con = data.contact
         g = con.geom[:n]
-        if not (g == self.obj).any():  # the common case (the robot's own contacts): one check
+        if self.obj not in g.ravel().tolist():  # the common case: only the robot's own contacts
             return False, False, False, False, 0.0
         # the object's contacts (an object touching itself has none): category of the partner
         rows, cols = np.nonzero(g == self.obj)

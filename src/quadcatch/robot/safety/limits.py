@@ -279,12 +279,13 @@ class SafetyLayer:
     # -- watchdog -----------------------------------------------------------------------------
     def check_state(self, state: RobotState, now_s: float) -> None:
         """Trip on a non-finite or stale state (``now_s`` on the control clock)."""
-        # One sum per array: NaN and ±inf propagate through a sum of finite readings.
-        total = float(
-            state.q_rad.sum()
-            + state.dq_rad_s.sum()
-            + state.tau_nm.sum()
-            + state.imu_quat_wxyz.sum()
+        # One float sum of every reading: NaN and ±inf propagate through a sum of finite ones
+        # (the readings as Python floats: four numpy reductions of 12 values cost more).
+        total = (
+            sum(state.q_rad.tolist())
+            + sum(state.dq_rad_s.tolist())
+            + sum(state.tau_nm.tolist())
+            + sum(state.imu_quat_wxyz.tolist())
         )
         if not (math.isfinite(total) and math.isfinite(state.t_s)):
             for name in ("q_rad", "dq_rad_s", "tau_nm", "imu_quat_wxyz"):
