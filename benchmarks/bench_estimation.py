@@ -191,6 +191,7 @@ def bench_frame_path(repeats: int) -> dict[str, tuple[float, float, float]]:
     for method in ("min-distance", "gmm"):
         est_cfg = PipelineConfig(method=method)
         timer = Timer()
+        timer_est = Timer()  # the estimator alone, on the same measurements located beforehand
         for _ in range(ROUNDS):
             for r in range(repeats):
                 loc = OracleLocator(SensorModel(), np.random.default_rng(r))
@@ -198,8 +199,16 @@ def bench_frame_path(repeats: int) -> dict[str, tuple[float, float, float]]:
                 for f in frames:
                     with timer:
                         est.process(loc.locate(f), f.t_available_s)
+                loc = OracleLocator(SensorModel(), np.random.default_rng(r))
+                ms = [(loc.locate(f), f.t_available_s) for f in frames]
+                est = build_estimator(est_cfg, rig)
+                for m, t in ms:
+                    with timer_est:
+                        est.process(m, t)
             timer.end_round()
-        out[method] = timer.medians(1e3)
+            timer_est.end_round()
+        out[f"{method}: locate + estimator"] = timer.medians(1e3)
+        out[f"{method}: estimator only"] = timer_est.medians(1e3)
     return out
 
 

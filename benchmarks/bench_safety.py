@@ -1,19 +1,25 @@
 """Cost of the safety layer per 1 kHz tick (it filters every command of every episode).
 
 Run: ``.venv/bin/python benchmarks/bench_safety.py`` — prints medians over 7 repeats of 5000
-calls: a command inside every limit (the fast path), one that needs limiting (the full filter),
-and SafeRobot.command() around the simulator's hold (state read + watchdog + filter + send).
+calls (thread CPU time): a command inside every limit (the fast path), one that needs limiting
+(the full filter), and SafeRobot.command() around the simulator's hold (state read + watchdog +
+filter + send). ``--compare /tmp/perf-base .`` runs it on each tree, interleaved
+(benchmarks/_compare.py).
 """
 
 from __future__ import annotations
 
+import argparse
+import json
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from quadcatch.robot.go1_constants import N_JOINTS, kneel_q
-from quadcatch.robot.interface import JointCommand, RobotState
-from quadcatch.robot.safety import SafeRobot, SafetyLayer
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _compare import cpu_name, interleaved, table
 
 
 def median_us(fn, n: int = 5000, repeats: int = 7) -> float:
@@ -21,14 +27,18 @@ def median_us(fn, n: int = 5000, repeats: int = 7) -> float:
         fn()
     out = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         for _ in range(n):
             fn()
-        out.append((time.perf_counter() - t0) / n)
+        out.append((time.thread_time() - t0) / n)
     return float(np.median(out)) * 1e6
 
 
-def main() -> None:
+def measure() -> dict[str, float]:
+    from quadcatch.robot.go1_constants import N_JOINTS, kneel_q
+    from quadcatch.robot.interface import JointCommand, RobotState
+    from quadcatch.robot.safety import SafeRobot, SafetyLayer
+
     q = kneel_q()
     state = RobotState(
         0.0,
@@ -53,11 +63,36 @@ def main() -> None:
     hold = world.kneel_hold_command()
     wrapped = median_us(lambda: robot.command(hold))
     bare = median_us(lambda: world.robot.command(hold))
-    print(f"filter, command inside the limits (fast path): {fast:7.1f} µs median")
-    print(f"filter, command beyond the torque limit:       {full:7.1f} µs median")
-    print(f"SafeRobot.command(hold) on the simulator:      {wrapped:7.1f} µs median")
-    print(f"SimRobot.command(hold), bare:                  {bare:7.1f} µs median")
-    print(f"overhead per tick:                             {wrapped - bare:7.1f} µs")
+    return {"fast": fast, "full": full, "wrapped": wrapped, "bare": bare,
+            "overhead": wrapped - bare}  # fmt: skip
+
+
+ROWS = [
+    ("filter, command inside the limits (fast path) [µs]", "fast", ".1f"),
+    ("filter, command beyond the torque limit [µs]", "full", ".1f"),
+    ("SafeRobot.command(hold) on the simulator [µs]", "wrapped", ".1f"),
+    ("SimRobot.command(hold), bare [µs]", "bare", ".1f"),
+    ("overhead per tick [µs]", "overhead", ".1f"),
+]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--compare", nargs="+", metavar="SRC")
+    ap.add_argument("--rounds", type=int, default=5)
+    args = ap.parse_args()
+    if args.compare:
+        runs = interleaved(__file__, args.compare, [], args.rounds)
+        print(f"CPU: {cpu_name()}; {args.rounds} interleaved rounds per tree\n")
+        print(table(runs, ROWS, "median per call, thread CPU"))
+        return
+    res = measure()
+    if args.json:
+        print(json.dumps(res))
+        return
+    for label, key, _ in ROWS:
+        print(f"{label:<52} {res[key]:7.1f}")
 
 
 if __name__ == "__main__":

@@ -227,3 +227,19 @@ def test_make_selector_and_validation():
         PlaneIntersection(x_offset_m=-0.1)
     with pytest.raises(ConfigError):
         SearchHorizon(max_time_s=0.0)
+
+
+def test_gmm_single_component_score_is_its_logpdf():
+    """With one component the maximum-likelihood point's score, log_norm − q/2 from the exact
+    quadratic form, is the mixture's log density there."""
+    pred = make_predictor("paper")
+    for t in (0.0, 0.033, 0.067, 0.1, 0.133):
+        pred.update(t, np.array([2.0 - 4.2 * t, 0.02 + 0.1 * t, 0.1 + 1.8 * t - 4.905 * t * t]))
+    gmm = ReachGmm(
+        np.array([1.0]),
+        np.array([[0.215, 0.0, -0.067]]),
+        np.array([np.diag([0.03, 0.05, 0.04]) ** 2]),
+    )
+    target = GmmMaxLikelihood(gmm).select(pred, 0.133)
+    assert target
+    assert target.score == pytest.approx(float(gmm.logpdf(target.position_m)), abs=1e-9)

@@ -174,3 +174,60 @@ def test_gravity_torque_is_mujocos_bias_at_rest(seed: int) -> None:
         dofs = [int(m.joint(c.joint_name(leg, k)).dofadr[0]) for k in c.JOINT_KINDS]
         got = gravity_torque(leg, d.qpos[7 + 3 * i : 10 + 3 * i], g_trunk)
         np.testing.assert_allclose(got, d.qfrc_bias[dofs], atol=1e-10)
+
+
+def _gravity_torque_reference(leg: str, q_leg: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """The leg's gravity torques the straightforward way (link frames, np.cross per joint)."""
+    from quadcatch.robot import kinematics as kin
+
+    q0, q1, q2 = (float(v) for v in q_leg)
+
+    def rx(a: float) -> np.ndarray:
+        return np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+
+    def ry(a: float) -> np.ndarray:
+        return np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+
+    h = np.asarray(c.hip_position_in_trunk(leg), dtype=float)
+    R0 = rx(q0)
+    R1 = R0 @ ry(q1)
+    R2 = R1 @ ry(q2)
+    p1 = h + R0 @ np.array([0.0, c.leg_signs(leg)[1] * kin.D, 0.0])
+    p2 = p1 + R1 @ np.array([0.0, 0.0, -kin.L1])
+    joints = ((np.array([1.0, 0.0, 0.0]), h), (R0[:, 1], p1), (R0[:, 1], p2))
+    tau = np.zeros(3)
+    for i, ((m_i, com_local), (origin, R)) in enumerate(
+        zip(kin._LINKS[leg], ((h, R0), (p1, R1), (p2, R2)), strict=True)
+    ):
+        com = origin + R @ com_local
+        for k in range(i + 1):
+            axis, p_k = joints[k]
+            tau[k] -= float(np.dot(np.cross(axis, com - p_k), m_i * g))
+    return tau
+
+
+def test_batched_gravity_and_feet_equal_one_leg_at_a_time() -> None:
+    """The controller's batched gravity torques and FK + Jacobians are the per-leg functions'
+    numbers exactly (the same products), and the reference formula's to rounding."""
+    from quadcatch.robot.kinematics import (
+        feet_position_and_jacobian,
+        gravity_torque,
+        gravity_torques,
+    )
+
+    rng = np.random.default_rng(7)
+    legs = ("FR", "FL")
+    for _ in range(200):
+        q = rng.uniform(LO, HI, size=(2, 3))
+        g = rng.normal(size=3) * 9.81
+        both = gravity_torques(legs, q.tolist(), g)
+        for i, leg in enumerate(legs):
+            np.testing.assert_array_equal(both[i], gravity_torque(leg, q[i], g))
+            np.testing.assert_allclose(
+                both[i], _gravity_torque_reference(leg, q[i], g), rtol=0, atol=1e-12
+            )
+        P, J = feet_position_and_jacobian(legs, q.tolist())
+        for i, leg in enumerate(legs):
+            p1, J1 = foot_position_and_jacobian(leg, q[i])
+            np.testing.assert_array_equal(P[i], p1)
+            np.testing.assert_array_equal(J[i], J1)

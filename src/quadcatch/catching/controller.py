@@ -524,11 +524,14 @@ class CatchController:
             self._cmd_center_C = self._center_C
             return self._center_C
         dt = 0.0 if self._t_prev is None else max(0.0, t_s - self._t_prev)
-        step = self._center_C - self._cmd_center_C
-        n = float(np.linalg.norm(step))
+        # in floats, the operations of ‖c − m‖ (np.linalg.norm: √(x·x)) and c + k (c − m)
+        (c0, c1, c2), (m0, m1, m2) = self._center_C.tolist(), self._cmd_center_C.tolist()
+        s0, s1, s2 = c0 - m0, c1 - m1, c2 - m2
+        n = math.sqrt((s0 * s0 + s1 * s1) + s2 * s2)
         if n > v * dt and n > 0.0:
-            step = step * (v * dt / n)
-        self._cmd_center_C = self._cmd_center_C + step
+            k = v * dt / n
+            s0, s1, s2 = s0 * k, s1 * k, s2 * k
+        self._cmd_center_C = np.array([m0 + s0, m1 + s1, m2 + s2])
         return self._cmd_center_C
 
     def feet_desired_C(self, t_s: float | None = None) -> dict[str, np.ndarray]:

@@ -553,34 +553,38 @@ class BallisticPredictor:
             self._theta, self._P, self._chi2, self._wscale = theta, P, chi2, scale
             self._ready = True
             return
-        ax = (n * s.sxt - s.s1 * s.sx) / det_t
-        bx = (s.s2 * s.sx - s.s1 * s.sxt) / det_t
-        ay = (n * s.syt - s.s1 * s.sy) / det_t
-        by = (s.s2 * s.sy - s.s1 * s.syt) / det_t
-        lin = (n / det_t, -s.s1 / det_t, s.s2 / det_t)  # (A⁻¹)₀₀, ₀₁, ₁₁ of [[Στ², Στ], [Στ, n]]
+        # the sums as locals (the same expressions, fewer attribute reads)
+        s1, s2, s3, s4 = s.s1, s.s2, s.s3, s.s4
+        sx, sxt, sxx, sy, syt, syy = s.sx, s.sxt, s.sxx, s.sy, s.syt, s.syy
+        sz, szt, sztt, szz = s.sz, s.szt, s.sztt, s.szz
+        ax = (n * sxt - s1 * sx) / det_t
+        bx = (s2 * sx - s1 * sxt) / det_t
+        ay = (n * syt - s1 * sy) / det_t
+        by = (s2 * sy - s1 * syt) / det_t
+        lin = (n / det_t, -s1 / det_t, s2 / det_t)  # (A⁻¹)₀₀, ₀₁, ₁₁ of [[Στ², Στ], [Στ, n]]
         lam = 0.0
         if kind == "known-g":
             az = -0.5 * g
-            zs = s.sz - az * s.s2  # Σ (z − a_z τ²)
-            zts = s.szt - az * s.s3
-            bz = (n * zts - s.s1 * zs) / det_t
-            cz = (s.s2 * zs - s.s1 * zts) / det_t
+            zs = sz - az * s2  # Σ (z − a_z τ²)
+            zts = szt - az * s3
+            bz = (n * zts - s1 * zs) / det_t
+            cz = (s2 * zs - s1 * zts) / det_t
             zinv: tuple[float, ...] = (0.0, 0.0, 0.0, lin[0], lin[1], lin[2])
         else:
             lam = self.cfg.ridge_lambda if kind == "paper" else 0.0
-            inv = _inv3(s.s4 + lam, s.s3, s.s2, s.s2, s.s1, n)
+            inv = _inv3(s4 + lam, s3, s2, s2, s1, n)
             if inv is None:
                 return
             if lam == 0.0:
                 det = (
-                    s.s4 * (s.s2 * n - s.s1 * s.s1)
-                    - s.s3 * (s.s3 * n - s.s1 * s.s2)
-                    + s.s2 * (s.s3 * s.s1 - s.s2 * s.s2)
+                    s4 * (s2 * n - s1 * s1)
+                    - s3 * (s3 * n - s1 * s2)
+                    + s2 * (s3 * s1 - s2 * s2)
                 )
-                if det <= 1e-10 * s.s4 * s.s2 * n:  # fewer than three distinct times
+                if det <= 1e-10 * s4 * s2 * n:  # fewer than three distinct times
                     return
             zinv = inv
-            r0, r1, r2 = s.sztt - lam * 0.5 * g, s.szt, s.sz
+            r0, r1, r2 = sztt - lam * 0.5 * g, szt, sz
             i00, i01, i02, i11, i12, i22 = inv
             az = i00 * r0 + i01 * r1 + i02 * r2
             bz = i01 * r0 + i11 * r1 + i12 * r2
@@ -588,28 +592,29 @@ class BallisticPredictor:
         theta = np.array([ax, bx, ay, by, az, bz, cz])
         # residual sums of squares per axis (the data part, without the ridge's pseudo-point)
         rss_x = (
-            s.sxx - 2 * (ax * s.sxt + bx * s.sx) + ax * ax * s.s2 + 2 * ax * bx * s.s1 + bx * bx * n
+            sxx - 2 * (ax * sxt + bx * sx) + ax * ax * s2 + 2 * ax * bx * s1 + bx * bx * n
         )
         rss_y = (
-            s.syy - 2 * (ay * s.syt + by * s.sy) + ay * ay * s.s2 + 2 * ay * by * s.s1 + by * by * n
+            syy - 2 * (ay * syt + by * sy) + ay * ay * s2 + 2 * ay * by * s1 + by * by * n
         )
         rss_z = (
-            s.szz
-            - 2 * (az * s.sztt + bz * s.szt + cz * s.sz)
-            + az * az * s.s4
-            + 2 * az * bz * s.s3
-            + (bz * bz + 2 * az * cz) * s.s2
-            + 2 * bz * cz * s.s1
+            szz
+            - 2 * (az * sztt + bz * szt + cz * sz)
+            + az * az * s4
+            + 2 * az * bz * s3
+            + (bz * bz + 2 * az * cz) * s2
+            + 2 * bz * cz * s1
             + cz * cz * n
         )
         rss = [max(rss_x, 0.0), max(rss_y, 0.0), max(rss_z, 0.0)]
         model = self._sigma2_model()
         sig2 = list(model)
-        p_axis = (2, 2, self.n_params_z)
+        npz = 2 if kind == "known-g" else 3  # n_params_z
+        p_axis = (2, 2, npz)
         for i in range(3):
             if s.n >= p_axis[i] + 3:
                 sig2[i] = max(sig2[i], rss[i] / (s.n - p_axis[i]))
-        dof_pool = 3 * s.n - 4 - self.n_params_z
+        dof_pool = 3 * s.n - 4 - npz
         self._s2_pooled = (rss[0] + rss[1] + rss[2]) / dof_pool if dof_pool > 0 else 0.0
         if self.cfg.adaptive_sigma and s.n_cov == 0:  # σ unknown: the data's scale, pooled
             sig2 = [max(v, self._s2_pooled) for v in sig2]
