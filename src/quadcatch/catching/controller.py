@@ -238,9 +238,9 @@ def _joint_command(
     """A :class:`JointCommand` from arrays that are (12,) floats by construction: the shape and
     sign checks of ``JointCommand.__post_init__`` hold already (gains come from a validated hold
     command), so only finiteness is checked here, in one float sum (NaN and ±inf propagate
-    through it; a sum that overflows goes the slow way, which validates properly) — the constructor's
-    checks cost more than the whole control law on this hot path. The safety layer re-validates
-    whatever it sends on."""
+    through it; a sum that overflows goes the slow way, which validates properly) — the
+    constructor's checks cost more than the whole control law on this hot path. The safety
+    layer re-validates whatever it sends on."""
     if not math.isfinite(sum(tau.tolist()) + sum(q_des.tolist())):
         return JointCommand(q_des, dq_des, kp, kd, tau)  # raises, naming the bad field
     cmd = object.__new__(JointCommand)

@@ -576,11 +576,7 @@ class BallisticPredictor:
             if inv is None:
                 return
             if lam == 0.0:
-                det = (
-                    s4 * (s2 * n - s1 * s1)
-                    - s3 * (s3 * n - s1 * s2)
-                    + s2 * (s3 * s1 - s2 * s2)
-                )
+                det = s4 * (s2 * n - s1 * s1) - s3 * (s3 * n - s1 * s2) + s2 * (s3 * s1 - s2 * s2)
                 if det <= 1e-10 * s4 * s2 * n:  # fewer than three distinct times
                     return
             zinv = inv
@@ -591,12 +587,8 @@ class BallisticPredictor:
             cz = i02 * r0 + i12 * r1 + i22 * r2
         theta = np.array([ax, bx, ay, by, az, bz, cz])
         # residual sums of squares per axis (the data part, without the ridge's pseudo-point)
-        rss_x = (
-            sxx - 2 * (ax * sxt + bx * sx) + ax * ax * s2 + 2 * ax * bx * s1 + bx * bx * n
-        )
-        rss_y = (
-            syy - 2 * (ay * syt + by * sy) + ay * ay * s2 + 2 * ay * by * s1 + by * by * n
-        )
+        rss_x = sxx - 2 * (ax * sxt + bx * sx) + ax * ax * s2 + 2 * ax * bx * s1 + bx * bx * n
+        rss_y = syy - 2 * (ay * syt + by * sy) + ay * ay * s2 + 2 * ay * by * s1 + by * by * n
         rss_z = (
             szz
             - 2 * (az * sztt + bz * szt + cz * sz)
