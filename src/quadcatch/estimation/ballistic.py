@@ -177,21 +177,33 @@ class Rejection:
     mahalanobis2: float | None = None
 
 
-@dataclass
 class _Point:
-    t_s: float
-    p: np.ndarray
-    cov: np.ndarray | None
-    W: np.ndarray | None = None
-    d2: float | None = None
-    c6: tuple[float, ...] | None = None  # cov's upper entries as floats (fast scalar math)
-    # weighted: (RLS state, H, P₀Hᵀ, HP₀Hᵀ) computed by the gate, reused by the RLS step
-    gate_cache: tuple[Any, ...] | None = None
+    """One accepted (or pending) measurement: its time, the point as an array and as floats,
+    its covariance (and that as its 6 upper floats), and what the gate and the weighted fit
+    cache on it."""
 
-    def __post_init__(self) -> None:
-        if self.cov is not None:
-            (a, b, c), (_, d, e), (_, _, f) = self.cov.tolist()
-            self.c6 = (a, b, c, d, e, f)
+    __slots__ = ("W", "c6", "cov", "d2", "gate_cache", "p", "t_s", "xyz")
+
+    def __init__(
+        self,
+        t_s: float,
+        p: np.ndarray,
+        cov: np.ndarray | None,
+        xyz: tuple[float, float, float] | None = None,
+        c6: tuple[float, ...] | None = None,
+    ) -> None:
+        self.t_s = t_s
+        self.p = p
+        self.cov = cov
+        self.xyz = xyz if xyz is not None else tuple(float(v) for v in p)
+        if c6 is None and cov is not None:
+            (a, b, c), (_, d, e), (_, _, f) = cov.tolist()
+            c6 = (a, b, c, d, e, f)
+        self.c6 = c6  # cov's upper entries as floats (fast scalar math)
+        self.W: np.ndarray | None = None
+        self.d2: float | None = None
+        # weighted: (RLS state, H, P₀Hᵀ, HP₀Hᵀ) computed by the gate, reused by the RLS step
+        self.gate_cache: tuple[Any, ...] | None = None
 
 
 @dataclass
@@ -351,11 +363,18 @@ class BallisticPredictor:
             return False
         self._t_last = t_s
         c = None
+        c6 = None
         if cov is not None:
             c = np.asarray(cov, dtype=float)
-            if c.shape != (3, 3) or not math.isfinite(float(c.sum())):
+            if c.shape != (3, 3):
                 raise InvalidMeasurement("cov", "cov must be a finite 3×3 matrix")
-        pt = _Point(t_s, p, c)
+            r0, r1, r2 = c.tolist()
+            # one float sum of the nine entries: NaN and ±inf propagate (an overflowing sum of
+            # huge finite entries is refused too — no covariance is that large)
+            if not math.isfinite(sum(r0) + sum(r1) + sum(r2)):
+                raise InvalidMeasurement("cov", "cov must be a finite 3×3 matrix")
+            c6 = (r0[0], r0[1], r0[2], r1[1], r1[2], r2[2])
+        pt = _Point(t_s, p, c, (x, y, z), c6)
         if self.cfg.gate and self.ready:
             d2 = self._mahalanobis2(pt)
             pt.d2 = d2
@@ -375,7 +394,7 @@ class BallisticPredictor:
             self._points.pop(0)
         if self.cfg.gate and 4 <= self._s.n <= self.cfg.early_window:
             self._early_check()
-        return any(q is pt for q in self._points[-1:])
+        return bool(self._points) and self._points[-1] is pt
 
     def update_measurement(self, m: Any) -> bool:
         """Convenience: add a :class:`~quadcatch.perception.measurement.Measurement` if valid."""
@@ -387,7 +406,7 @@ class BallisticPredictor:
         assert self._t0 is not None
         s = self._s
         tau = pt.t_s - self._t0
-        x, y, z = float(pt.p[0]), float(pt.p[1]), float(pt.p[2])
+        x, y, z = pt.xyz
         t2 = tau * tau
         s.n += sign
         s.s1 += sign * tau
@@ -534,63 +553,60 @@ class BallisticPredictor:
             self._theta, self._P, self._chi2, self._wscale = theta, P, chi2, scale
             self._ready = True
             return
-        ax = (n * s.sxt - s.s1 * s.sx) / det_t
-        bx = (s.s2 * s.sx - s.s1 * s.sxt) / det_t
-        ay = (n * s.syt - s.s1 * s.sy) / det_t
-        by = (s.s2 * s.sy - s.s1 * s.syt) / det_t
-        lin = (n / det_t, -s.s1 / det_t, s.s2 / det_t)  # (A⁻¹)₀₀, ₀₁, ₁₁ of [[Στ², Στ], [Στ, n]]
+        # the sums as locals (the same expressions, fewer attribute reads)
+        s1, s2, s3, s4 = s.s1, s.s2, s.s3, s.s4
+        sx, sxt, sxx, sy, syt, syy = s.sx, s.sxt, s.sxx, s.sy, s.syt, s.syy
+        sz, szt, sztt, szz = s.sz, s.szt, s.sztt, s.szz
+        ax = (n * sxt - s1 * sx) / det_t
+        bx = (s2 * sx - s1 * sxt) / det_t
+        ay = (n * syt - s1 * sy) / det_t
+        by = (s2 * sy - s1 * syt) / det_t
+        lin = (n / det_t, -s1 / det_t, s2 / det_t)  # (A⁻¹)₀₀, ₀₁, ₁₁ of [[Στ², Στ], [Στ, n]]
         lam = 0.0
         if kind == "known-g":
             az = -0.5 * g
-            zs = s.sz - az * s.s2  # Σ (z − a_z τ²)
-            zts = s.szt - az * s.s3
-            bz = (n * zts - s.s1 * zs) / det_t
-            cz = (s.s2 * zs - s.s1 * zts) / det_t
+            zs = sz - az * s2  # Σ (z − a_z τ²)
+            zts = szt - az * s3
+            bz = (n * zts - s1 * zs) / det_t
+            cz = (s2 * zs - s1 * zts) / det_t
             zinv: tuple[float, ...] = (0.0, 0.0, 0.0, lin[0], lin[1], lin[2])
         else:
             lam = self.cfg.ridge_lambda if kind == "paper" else 0.0
-            inv = _inv3(s.s4 + lam, s.s3, s.s2, s.s2, s.s1, n)
+            inv = _inv3(s4 + lam, s3, s2, s2, s1, n)
             if inv is None:
                 return
             if lam == 0.0:
-                det = (
-                    s.s4 * (s.s2 * n - s.s1 * s.s1)
-                    - s.s3 * (s.s3 * n - s.s1 * s.s2)
-                    + s.s2 * (s.s3 * s.s1 - s.s2 * s.s2)
-                )
-                if det <= 1e-10 * s.s4 * s.s2 * n:  # fewer than three distinct times
+                det = s4 * (s2 * n - s1 * s1) - s3 * (s3 * n - s1 * s2) + s2 * (s3 * s1 - s2 * s2)
+                if det <= 1e-10 * s4 * s2 * n:  # fewer than three distinct times
                     return
             zinv = inv
-            r0, r1, r2 = s.sztt - lam * 0.5 * g, s.szt, s.sz
+            r0, r1, r2 = sztt - lam * 0.5 * g, szt, sz
             i00, i01, i02, i11, i12, i22 = inv
             az = i00 * r0 + i01 * r1 + i02 * r2
             bz = i01 * r0 + i11 * r1 + i12 * r2
             cz = i02 * r0 + i12 * r1 + i22 * r2
         theta = np.array([ax, bx, ay, by, az, bz, cz])
         # residual sums of squares per axis (the data part, without the ridge's pseudo-point)
-        rss_x = (
-            s.sxx - 2 * (ax * s.sxt + bx * s.sx) + ax * ax * s.s2 + 2 * ax * bx * s.s1 + bx * bx * n
-        )
-        rss_y = (
-            s.syy - 2 * (ay * s.syt + by * s.sy) + ay * ay * s.s2 + 2 * ay * by * s.s1 + by * by * n
-        )
+        rss_x = sxx - 2 * (ax * sxt + bx * sx) + ax * ax * s2 + 2 * ax * bx * s1 + bx * bx * n
+        rss_y = syy - 2 * (ay * syt + by * sy) + ay * ay * s2 + 2 * ay * by * s1 + by * by * n
         rss_z = (
-            s.szz
-            - 2 * (az * s.sztt + bz * s.szt + cz * s.sz)
-            + az * az * s.s4
-            + 2 * az * bz * s.s3
-            + (bz * bz + 2 * az * cz) * s.s2
-            + 2 * bz * cz * s.s1
+            szz
+            - 2 * (az * sztt + bz * szt + cz * sz)
+            + az * az * s4
+            + 2 * az * bz * s3
+            + (bz * bz + 2 * az * cz) * s2
+            + 2 * bz * cz * s1
             + cz * cz * n
         )
         rss = [max(rss_x, 0.0), max(rss_y, 0.0), max(rss_z, 0.0)]
         model = self._sigma2_model()
         sig2 = list(model)
-        p_axis = (2, 2, self.n_params_z)
+        npz = 2 if kind == "known-g" else 3  # n_params_z
+        p_axis = (2, 2, npz)
         for i in range(3):
             if s.n >= p_axis[i] + 3:
                 sig2[i] = max(sig2[i], rss[i] / (s.n - p_axis[i]))
-        dof_pool = 3 * s.n - 4 - self.n_params_z
+        dof_pool = 3 * s.n - 4 - npz
         self._s2_pooled = (rss[0] + rss[1] + rss[2]) / dof_pool if dof_pool > 0 else 0.0
         if self.cfg.adaptive_sigma and s.n_cov == 0:  # σ unknown: the data's scale, pooled
             sig2 = [max(v, self._s2_pooled) for v in sig2]
@@ -637,12 +653,8 @@ class BallisticPredictor:
 
     def coefficients(self) -> dict[str, list[float]]:
         """``{"x": [a, b], "y": [a, b], "z": [a, b, c]}``, highest power first, τ = t − t0."""
-        th = self._require()
-        return {
-            "x": [float(th[0]), float(th[1])],
-            "y": [float(th[2]), float(th[3])],
-            "z": [float(th[4]), float(th[5]), float(th[6])],
-        }
+        ax, bx, ay, by, az, bz, cz = self._require().tolist()
+        return {"x": [ax, bx], "y": [ay, by], "z": [az, bz, cz]}
 
     def theta(self) -> np.ndarray:
         """(7,) ``[a_x, b_x, a_y, b_y, a_z, b_z, c_z]`` (copy)."""
@@ -729,11 +741,12 @@ class BallisticPredictor:
         return (max(v, sig2[0], pooled), max(v, sig2[1], pooled), max(v, sig2[2], pooled))
 
     def _mahalanobis2(self, pt: _Point) -> float:
-        th = self._require()
+        th = self._require().tolist()
         tau = pt.t_s - self.t0
-        r0 = float(pt.p[0]) - (th[0] * tau + th[1])
-        r1 = float(pt.p[1]) - (th[2] * tau + th[3])
-        r2 = float(pt.p[2]) - ((th[4] * tau + th[5]) * tau + th[6])
+        x, y, z = pt.xyz
+        r0 = x - (th[0] * tau + th[1])
+        r1 = y - (th[2] * tau + th[3])
+        r2 = z - ((th[4] * tau + th[5]) * tau + th[6])
         if self.cfg.kind == "weighted" and self._rls is not None:
             assert self._P is not None
             H = _H(tau)
