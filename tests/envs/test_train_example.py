@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,18 +16,23 @@ pytest.importorskip("stable_baselines3")
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "train_sb3.py"
 
 
-def test_train_example_smoke(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    spec = importlib.util.spec_from_file_location("train_sb3", EXAMPLE)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+def test_train_example_smoke(tmp_path: Path) -> None:
+    # run as a user runs it, in its own interpreter: torch's runtime is not mixed into a test
+    # worker that has ONNX Runtime, MuJoCo's EGL context and others loaded already
     out = tmp_path / "sb3"
-    summary = module.main(
-        ["--timesteps", "16", "--n-steps", "16", "--eval-throws", "1", "--out", str(out)]
+    argv = ["--timesteps", "16", "--n-steps", "16", "--eval-throws", "1", "--out", str(out)]
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    res = subprocess.run(
+        [sys.executable, str(EXAMPLE), *argv],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        check=False,
     )
+    assert res.returncode == 0, res.stderr[-2000:]
     assert (out / "model.zip").is_file()
     saved = json.loads((out / "eval.json").read_text(encoding="utf-8"))
-    assert saved["eval"]["n"] == 1 == summary["eval"]["n"]
+    assert saved["eval"]["n"] == 1
     assert saved["train"]["timesteps"] >= 16
-    text = capsys.readouterr().out
-    assert "agent" in text and "scripted" in text and "Wilson 95 %" in text
+    assert "agent" in res.stdout and "scripted" in res.stdout and "Wilson 95 %" in res.stdout
