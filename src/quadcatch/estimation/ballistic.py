@@ -408,21 +408,38 @@ class BallisticPredictor:
         tau = pt.t_s - self._t0
         x, y, z = pt.xyz
         t2 = tau * tau
-        s.n += sign
-        s.s1 += sign * tau
-        s.s2 += sign * t2
-        s.s3 += sign * t2 * tau
-        s.s4 += sign * t2 * t2
-        s.sx += sign * x
-        s.sxt += sign * x * tau
-        s.sxx += sign * x * x
-        s.sy += sign * y
-        s.syt += sign * y * tau
-        s.syy += sign * y * y
-        s.sz += sign * z
-        s.szt += sign * z * tau
-        s.sztt += sign * z * t2
-        s.szz += sign * z * z
+        if sign > 0:  # the common case: the same sums without the factor 1 (1·v is v exactly)
+            s.n += 1
+            s.s1 += tau
+            s.s2 += t2
+            s.s3 += t2 * tau
+            s.s4 += t2 * t2
+            s.sx += x
+            s.sxt += x * tau
+            s.sxx += x * x
+            s.sy += y
+            s.syt += y * tau
+            s.syy += y * y
+            s.sz += z
+            s.szt += z * tau
+            s.sztt += z * t2
+            s.szz += z * z
+        else:
+            s.n += sign
+            s.s1 += sign * tau
+            s.s2 += sign * t2
+            s.s3 += sign * t2 * tau
+            s.s4 += sign * t2 * t2
+            s.sx += sign * x
+            s.sxt += sign * x * tau
+            s.sxx += sign * x * x
+            s.sy += sign * y
+            s.syt += sign * y * tau
+            s.syy += sign * y * y
+            s.sz += sign * z
+            s.szt += sign * z * tau
+            s.sztt += sign * z * t2
+            s.szz += sign * z * z
         if pt.c6 is not None:
             c6 = pt.c6
             s.vx += sign * c6[0]
@@ -677,7 +694,10 @@ class BallisticPredictor:
 
     def _cov6(self, t_s: float) -> tuple[float, ...]:
         """Prediction covariance at ``t_s`` as its 6 upper entries (xx, xy, xz, yy, yz, zz)."""
-        tau = float(t_s) - self.t0
+        return self._cov6_at(float(t_s) - self.t0)
+
+    def _cov6_at(self, tau: float) -> tuple[float, ...]:
+        """:meth:`_cov6` at ``τ = t − t0``."""
         if self.cfg.kind == "weighted":
             assert self._P is not None
             H = _H(tau)
@@ -742,7 +762,9 @@ class BallisticPredictor:
 
     def _mahalanobis2(self, pt: _Point) -> float:
         th = self._require().tolist()
-        tau = pt.t_s - self.t0
+        t0 = self._t0
+        assert t0 is not None  # a fit exists
+        tau = pt.t_s - t0
         x, y, z = pt.xyz
         r0 = x - (th[0] * tau + th[1])
         r1 = y - (th[2] * tau + th[3])
@@ -758,7 +780,7 @@ class BallisticPredictor:
                 PHt, HPH = PHt * k, HPH * k
             pt.gate_cache = (self._rls, H, PHt, HPH)
         else:
-            xx, xy, xz, yy, yz, zz = self._cov6(pt.t_s)
+            xx, xy, xz, yy, yz, zz = self._cov6_at(tau)
         if pt.c6 is not None:
             c = pt.c6
             S = (xx + c[0], xy + c[1], xz + c[2], yy + c[3], yz + c[4], zz + c[5])
