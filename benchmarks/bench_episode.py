@@ -72,7 +72,6 @@ def episodes(n: int, seed0: int) -> dict[str, Any]:
     ep.run_episode(cfg, 10_000)  # warm-up: compiles and caches the world
     acc = {"physics": 0.0, "loop": 0.0, "loop_wall": 0.0}
     bare_step = mujoco.mj_step
-    bare_loop = ep._tick_loop
     # the thread's CPU time: on a shared machine the wall clock also counts the waits for a core
     clock = time.thread_time
 
@@ -81,21 +80,48 @@ def episodes(n: int, seed0: int) -> dict[str, Any]:
         bare_step(m, d, *a, **k)
         acc["physics"] += clock() - t0
 
-    def timed_loop(*a: Any, **k: Any) -> Any:
-        # mj_step is timed only inside the tick loop (the throw planner steps a flight model)
+    # the tick loop is timed from its start to its end, and mj_step only inside it (the throw
+    # planner steps a flight model): before the steppable Episode (68709d8) the loop was the
+    # function ``_tick_loop``; since, it runs between ``Episode.__init__`` and ``finish``
+    def loop_begins() -> None:
         acc["physics"] = 0.0
         mujoco.mj_step = timed_step
-        w0 = time.perf_counter()
-        t0 = clock()
-        try:
-            out = bare_loop(*a, **k)
-        finally:
-            acc["loop"] = clock() - t0
-            acc["loop_wall"] = time.perf_counter() - w0
-            mujoco.mj_step = bare_step
-        return out
+        acc["w0"] = time.perf_counter()
+        acc["t0"] = clock()
 
-    ep._tick_loop = timed_loop
+    def loop_ends() -> None:
+        if mujoco.mj_step is timed_step:
+            acc["loop"] = clock() - acc["t0"]
+            acc["loop_wall"] = time.perf_counter() - acc["w0"]
+            mujoco.mj_step = bare_step
+
+    patched: list[tuple[Any, str, Any]] = []
+    if hasattr(ep, "_tick_loop"):
+        bare_loop = ep._tick_loop
+
+        def timed_loop(*a: Any, **k: Any) -> Any:
+            loop_begins()
+            try:
+                return bare_loop(*a, **k)
+            finally:
+                loop_ends()
+
+        patched.append((ep, "_tick_loop", bare_loop))
+        ep._tick_loop = timed_loop
+    else:
+        bare_init, bare_finish = ep.Episode.__init__, ep.Episode.finish
+
+        def timed_init(self: Any, *a: Any, **k: Any) -> None:
+            bare_init(self, *a, **k)
+            loop_begins()
+
+        def timed_finish(self: Any) -> Any:
+            loop_ends()
+            return bare_finish(self)
+
+        patched += [(ep.Episode, "__init__", bare_init), (ep.Episode, "finish", bare_finish)]
+        ep.Episode.__init__ = timed_init  # type: ignore[method-assign]
+        ep.Episode.finish = timed_finish  # type: ignore[method-assign]
     rows = []
     try:
         for seed in range(seed0, seed0 + n):
@@ -120,7 +146,8 @@ def episodes(n: int, seed0: int) -> dict[str, Any]:
             )
     finally:
         mujoco.mj_step = bare_step
-        ep._tick_loop = bare_loop
+        for owner, name, bare in patched:
+            setattr(owner, name, bare)
     for row in rows:
         row["other_us"] = row["tick_us"] - row["physics_us"]
     med = {

@@ -12,11 +12,12 @@ the rendered pipeline achieves.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from quadcatch.perception.camera import CameraPose
+from quadcatch.errors import ConfigError
 from quadcatch.perception.measurement import Measurement
 
 if TYPE_CHECKING:
@@ -61,13 +62,45 @@ class OracleLocator:
             return Measurement.rejected(
                 frame.t_capture_s, frame.t_available_s, "no_truth", source=self.name
             )
-        pose = CameraPose.from_T(frame.T_C_cam)
-        return self.sensor.observe(
+        R, p = _pose_arrays(frame.T_C_cam)
+        return self.sensor.observe_Rt(
             np.asarray(frame.truth_p_C_m, dtype=float),
-            pose,
+            R,
+            p,
             frame.intrinsics,
             self.rng,
             frame.t_capture_s,
             frame.t_available_s,
             source=self.name,
         )
+
+
+def _pose_arrays(T_C_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rotation and origin of a frame's 4×4 pose, checked as
+    :meth:`quadcatch.perception.camera.CameraPose.from_T` checks them (a finite rotation: RᵀR = I
+    to ``numpy.allclose``'s tolerances, det ≥ 0), in Python floats instead of ≈ 60 µs of numpy
+    calls per frame. Returns the same views of ``T_C_cam`` that ``CameraPose`` holds.
+
+    Raises:
+        ConfigError: not 4×4, not finite, or not a rotation (CameraPose's messages).
+    """
+    T = np.asarray(T_C_cam, dtype=float)
+    if T.shape != (4, 4):
+        raise ConfigError(f"T_C_cam must be 4×4, got {T.shape}")
+    R, p = T[:3, :3], T[:3, 3]
+    (a, b, c), (d, e, f), (g, h, i) = rows = R.tolist()
+    if not all(math.isfinite(x) for row in rows for x in row):
+        raise ConfigError(f"R_C_cam must be a finite 3×3 matrix, got shape {R.shape}")
+    # RᵀR against I with allclose's |x − y| ≤ atol + rtol·|y| (atol 1e-6, rtol 1e-5)
+    diag = (a * a + d * d + g * g, b * b + e * e + h * h, c * c + f * f + i * i)
+    off = (a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if (
+        not all(abs(x - 1.0) <= 1e-6 + 1e-5 for x in diag)
+        or not all(abs(x) <= 1e-6 for x in off)
+        or det < 0
+    ):
+        raise ConfigError("R_C_cam must be a rotation (orthonormal, det +1)")
+    if not all(math.isfinite(x) for x in p.tolist()):
+        raise ConfigError(f"p_C_cam must be 3 finite numbers, got {p!r}")
+    return R, p

@@ -237,13 +237,43 @@ class SensorModel:
         :class:`Measurement` with a reason, never an exception): ``"behind_camera"``,
         ``"outside_image"``, ``"min_range"``, ``"out_of_range"``, ``"no_depth"`` (a hole).
         """
+        return self.observe_Rt(
+            p_C_true, pose.R_C_cam, pose.p_C_cam, K, rng, t_capture_s, t_available_s, source
+        )
+
+    def observe_Rt(
+        self,
+        p_C_true: Any,
+        R_C_cam: np.ndarray,
+        p_C_cam: np.ndarray,
+        K: Intrinsics,
+        rng: np.random.Generator,
+        t_capture_s: float,
+        t_available_s: float,
+        source: str = "oracle",
+    ) -> Measurement:
+        """:meth:`observe` with the pose as its rotation (3, 3) and origin (3,) arrays, which
+        the caller has checked (a rotation, finite) — the oracle's per-frame path.
+
+        The same IEEE operations in the same order as :func:`project`, :func:`deproject`,
+        :meth:`CameraPose.to_cam` / :meth:`~CameraPose.to_C` and :meth:`covariance_C` (the
+        3-vector and 3×3 products are the same numpy calls on the same arrays; the scalar work
+        is in Python floats instead of numpy scalars and 0-d arrays): bit for bit the same
+        measurement (``tests/perception/test_oracle.py``).
+        """
         cfg = self.cfg
-        p_cam = pose.to_cam(np.asarray(p_C_true, dtype=float))
-        z = float(p_cam[2])
+        p_cam = (np.asarray(p_C_true, dtype=float) - p_C_cam) @ R_C_cam
+        x_c, y_c, z = p_cam.tolist()
         if not math.isfinite(z) or z <= 0:
             return Measurement.rejected(t_capture_s, t_available_s, "behind_camera", source)
-        u, v = project(K, p_cam)
-        if not bool(K.inside(u, v)):
+        if K.model != "none":
+            u, v = project(K, p_cam)
+        elif not (math.isfinite(x_c) and math.isfinite(y_c)):
+            raise InvalidMeasurement("nan", f"point {p_cam!r} is not finite")
+        else:
+            u = x_c / z * K.fx + K.ppx
+            v = y_c / z * K.fy + K.ppy
+        if not (-0.5 <= u < K.width - 0.5 and -0.5 <= v < K.height - 0.5):
             return Measurement.rejected(t_capture_s, t_available_s, "outside_image", source)
         on = cfg.enabled
         if on and cfg.min_range and z < self.min_range_m(K):
@@ -254,27 +284,55 @@ class SensorModel:
             return Measurement.rejected(t_capture_s, t_available_s, "no_depth", source)
         s_px = self._jitter_px()
         if s_px > 0:
-            du, dv = rng.standard_normal(2)
+            du, dv = rng.standard_normal(2).tolist()
             u, v = u + s_px * du, v + s_px * dv
             # a detection centre stays on the image
             u = min(max(u, -0.5), K.width - 0.5 - 1e-9)
             v = min(max(v, -0.5), K.height - 0.5 - 1e-9)
-        d = z + float(self.depth_sigma_m(z, K)) * (float(rng.standard_normal()) if on else 0.0)
+        d = z + self._sigma_z(z, K) * (float(rng.standard_normal()) if on else 0.0)
         if on and cfg.quantise:
             d = round(d / cfg.quantum_m) * cfg.quantum_m
         reason = check_pixel_depth(K, u, v, d, cfg.max_range_m)
         if reason is not None:
             return Measurement.rejected(t_capture_s, t_available_s, reason, source)
-        p_C = pose.pixel_to_C(K, u, v, d, max_range_m=cfg.max_range_m)
-        cov = self.covariance_C(p_C, pose, K)
+        if K.model != "none":
+            p_C = CameraPose(R_C_cam, p_C_cam).pixel_to_C(K, u, v, d, max_range_m=cfg.max_range_m)
+        else:
+            p_C = np.array([d * ((u - K.ppx) / K.fx), d * ((v - K.ppy) / K.fy), d]) @ R_C_cam.T
+            p_C += p_C_cam
+        # covariance_C, its checks and arithmetic as there
+        xc, yc, zc = ((p_C - p_C_cam) @ R_C_cam).tolist()
+        if zc <= 0:
+            raise InvalidMeasurement("behind_camera", f"point {p_C!r} is behind the camera")
+        s_z = self._sigma_z(zc, K)
+        q = cfg.quantum_m if (on and cfg.quantise) else 0.0
+        var_z = s_z * s_z + q * q / 12.0
+        r0, r1 = xc / zc, yc / zc
+        f = _VARIANCE_FLOOR_M2
+        c01, c02, c12 = var_z * (r0 * r1) + 0.0, var_z * r0 + 0.0, var_z * r1 + 0.0
+        cov = np.array(
+            [
+                [var_z * (r0 * r0) + (zc * s_px / K.fx) ** 2 + f, c01, c02],
+                [c01, var_z * (r1 * r1) + (zc * s_px / K.fy) ** 2 + f, c12],
+                [c02, c12, var_z + f],
+            ]
+        )
         return Measurement(
             t_capture_s,
             t_available_s,
             p_C_m=p_C,
-            cov_C_m2=cov,
+            cov_C_m2=R_C_cam @ cov @ R_C_cam.T,
             source=source,
-            pixel_uv=(float(u), float(v)),
+            pixel_uv=(u, v),
         )
+
+    def _sigma_z(self, z: float, K: Intrinsics) -> float:
+        """:meth:`depth_sigma_m` of one depth, in floats (the same operations in its order)."""
+        cfg = self.cfg
+        if not (cfg.enabled and cfg.depth_noise):
+            return 0.0 * z
+        f = self.depth_focal_px(K)
+        return cfg.noise_scale * (z * z) * cfg.subpixel_px / (f * cfg.baseline_m)
 
     # --- rendered depth -------------------------------------------------------------------------
     def correlated_field(
