@@ -59,6 +59,16 @@ _Z999: Final[float] = 3.090232306167813  # standard normal quantile of 0.999
 
 def chi2_quantile_999(dof: int) -> float:
     """χ² 0.999 quantile (Wilson–Hilferty approximation, within 1 % for dof ≥ 1)."""
+    q = _CHI2_999.get(dof)
+    if q is None:
+        q = _CHI2_999[dof] = _chi2_quantile_999(dof)
+    return q
+
+
+_CHI2_999: dict[int, float] = {}  # chi2_quantile_999's values so far (the early check asks)
+
+
+def _chi2_quantile_999(dof: int) -> float:
     k = max(int(dof), 1)
     c = 2.0 / (9.0 * k)
     return k * (1.0 - c + _Z999 * math.sqrt(c)) ** 3
@@ -301,6 +311,7 @@ class BallisticPredictor:
         self._points: list[_Point] = []
         self._pending: list[_Point] = []
         self._theta: np.ndarray | None = None
+        self._th: tuple[float, ...] = ()  # θ as floats (paper, ols, known-g: the gate reads it)
         self._P: np.ndarray | None = None
         self._dirty = True
         self._ready = False
@@ -375,13 +386,16 @@ class BallisticPredictor:
                 raise InvalidMeasurement("cov", "cov must be a finite 3×3 matrix")
             c6 = (r0[0], r0[1], r0[2], r1[1], r1[2], r2[2])
         pt = _Point(t_s, p, c, (x, y, z), c6)
-        if self.cfg.gate and self.ready:
+        cfg = self.cfg
+        if cfg.gate:
+            self._solve()  # what ``ready`` does, without the property
+        if cfg.gate and self._ready:
             d2 = self._mahalanobis2(pt)
             pt.d2 = d2
             if d2 > self._gate_threshold():
                 self._pending.append(pt)
                 self.rejections.append(Rejection(t_s, p, "gate", d2))
-                if len(self._pending) >= self.cfg.gate_reset_after:
+                if len(self._pending) >= cfg.gate_reset_after:
                     self._reexamine()
                     return any(q is pt for q in self._points)
                 return False
@@ -389,12 +403,14 @@ class BallisticPredictor:
         if self._t0 is None:
             self._t0 = t_s
         self._add(pt, +1)
-        self._points.append(pt)
-        if len(self._points) > self.cfg.max_stored_points:
-            self._points.pop(0)
-        if self.cfg.gate and 4 <= self._s.n <= self.cfg.early_window:
+        points = self._points
+        points.append(pt)
+        if len(points) > cfg.max_stored_points:
+            points.pop(0)
+        if cfg.gate and 4 <= self._s.n <= cfg.early_window:
             self._early_check()
-        return bool(self._points) and self._points[-1] is pt
+            points = self._points  # the check may drop a point (a new list)
+        return bool(points) and points[-1] is pt
 
     def update_measurement(self, m: Any) -> bool:
         """Convenience: add a :class:`~quadcatch.perception.measurement.Measurement` if valid."""
@@ -602,7 +618,8 @@ class BallisticPredictor:
             az = i00 * r0 + i01 * r1 + i02 * r2
             bz = i01 * r0 + i11 * r1 + i12 * r2
             cz = i02 * r0 + i12 * r1 + i22 * r2
-        theta = np.array([ax, bx, ay, by, az, bz, cz])
+        self._th = (ax, bx, ay, by, az, bz, cz)
+        theta = np.array(self._th)
         # residual sums of squares per axis (the data part, without the ridge's pseudo-point)
         rss_x = sxx - 2 * (ax * sxt + bx * sx) + ax * ax * s2 + 2 * ax * bx * s1 + bx * bx * n
         rss_y = syy - 2 * (ay * syt + by * sy) + ay * ay * s2 + 2 * ay * by * s1 + by * by * n
@@ -615,26 +632,43 @@ class BallisticPredictor:
             + 2 * bz * cz * s1
             + cz * cz * n
         )
-        rss = [max(rss_x, 0.0), max(rss_y, 0.0), max(rss_z, 0.0)]
-        model = self._sigma2_model()
-        sig2 = list(model)
+        # max(r, 0.0) and max(σ², v) spelt out as max evaluates them (NaN and −0.0 alike)
+        rx = 0.0 if 0.0 > rss_x else rss_x
+        ry = 0.0 if 0.0 > rss_y else rss_y
+        rz = 0.0 if 0.0 > rss_z else rss_z
+        m = s.n
+        n_cov = s.n_cov
+        if n_cov > 0:  # _sigma2_model
+            mx, my, mz = s.vx / n_cov, s.vy / n_cov, s.vz / n_cov
+            mx = 1e-12 if 1e-12 > mx else mx
+            my = 1e-12 if 1e-12 > my else my
+            mz = 1e-12 if 1e-12 > mz else mz
+        else:
+            mx = my = mz = self.cfg.measurement_sigma_m**2
+        gx, gy, gz = mx, my, mz
         npz = 2 if kind == "known-g" else 3  # n_params_z
-        p_axis = (2, 2, npz)
-        for i in range(3):
-            if s.n >= p_axis[i] + 3:
-                sig2[i] = max(sig2[i], rss[i] / (s.n - p_axis[i]))
-        dof_pool = 3 * s.n - 4 - npz
-        self._s2_pooled = (rss[0] + rss[1] + rss[2]) / dof_pool if dof_pool > 0 else 0.0
-        if self.cfg.adaptive_sigma and s.n_cov == 0:  # σ unknown: the data's scale, pooled
-            sig2 = [max(v, self._s2_pooled) for v in sig2]
+        if m >= 5:  # p_axis + 3 for x and y (2 parameters each)
+            v = rx / (m - 2)
+            gx = v if v > gx else gx
+            v = ry / (m - 2)
+            gy = v if v > gy else gy
+        if m >= npz + 3:
+            v = rz / (m - npz)
+            gz = v if v > gz else gz
+        dof_pool = 3 * m - 4 - npz
+        pooled = self._s2_pooled = (rx + ry + rz) / dof_pool if dof_pool > 0 else 0.0
+        if n_cov == 0 and self.cfg.adaptive_sigma:  # σ unknown: the data's scale, pooled
+            gx = pooled if pooled > gx else gx
+            gy = pooled if pooled > gy else gy
+            gz = pooled if pooled > gz else gz
         if lam > 0:
-            rss[2] += lam * (az + 0.5 * g) ** 2
+            rz += lam * (az + 0.5 * g) ** 2
         self._theta = theta
         self._lin = lin
         self._zinv = zinv
-        self._sig2 = sig2
+        self._sig2 = [gx, gy, gz]
         self._P = None  # built on request (parameter_covariance)
-        self._chi2 = rss[0] / model[0] + rss[1] / model[1] + rss[2] / model[2]
+        self._chi2 = rx / mx + ry / my + rz / mz
         self._ready = True
 
     def _require(self) -> np.ndarray:
@@ -761,7 +795,8 @@ class BallisticPredictor:
         return (max(v, sig2[0], pooled), max(v, sig2[1], pooled), max(v, sig2[2], pooled))
 
     def _mahalanobis2(self, pt: _Point) -> float:
-        th = self._require().tolist()
+        theta = self._require()
+        th = theta.tolist() if self.cfg.kind == "weighted" else self._th
         t0 = self._t0
         assert t0 is not None  # a fit exists
         tau = pt.t_s - t0
