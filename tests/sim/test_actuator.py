@@ -105,3 +105,48 @@ def test_delay_must_be_whole_physics_steps() -> None:
     with pytest.raises(ConfigError, match="whole number of physics steps"):
         ActuatorModel(ActuatorConfig(delay_s=0.0015), 0.001)
     assert delay_steps(0.0015, 0.0005) == 3
+
+
+def _reference_torque(active: np.ndarray, tau: np.ndarray, q, dq, limit, alpha) -> np.ndarray:
+    """The numpy model as it was before the float path: the same operations on 12-vectors."""
+    q_des, dq_des, kp, kd, tau_ff = active
+    cmd = (q_des - q) * kp
+    cmd += (dq_des - dq) * kd
+    cmd += tau_ff
+    cmd = np.maximum(np.minimum(cmd, limit), -limit)
+    if alpha == 1.0:
+        return cmd
+    cmd -= tau
+    cmd *= alpha
+    return tau + cmd
+
+
+@pytest.mark.parametrize("lag_tau_s", [0.003, 0.0])
+def test_the_float_path_is_bit_for_bit_the_vector_model(lag_tau_s: float) -> None:
+    """torque_floats (the world's call) gives numpy's bits, clamped and NaN alike, and the
+    lag state that applied_nm and torque() report stays in step with it."""
+    rng = np.random.default_rng(3)
+    act = ActuatorModel(ActuatorConfig(delay_s=0.0, lag_tau_s=lag_tau_s), 0.00025)
+    ref_tau = np.zeros(N_JOINTS)
+    for k in range(200):
+        if k % 7 == 0:
+            qd = rng.normal(0, 1, N_JOINTS)
+            act.send(
+                JointCommand(
+                    qd,
+                    rng.normal(0, 3, N_JOINTS),
+                    rng.uniform(0, 80, N_JOINTS),
+                    rng.uniform(0, 3, N_JOINTS),
+                    rng.normal(0, 10, N_JOINTS),
+                )
+            )
+        q, dq = rng.normal(0, 1, N_JOINTS), rng.normal(0, 5, N_JOINTS)
+        if k == 14:
+            q[3] = np.nan  # NaN passes through the clamp as minimum/maximum pass it
+        ref_tau = _reference_torque(act.active_command, ref_tau, q, dq, act.limit_nm, act.alpha)
+        got = act.torque_floats(q, dq) if k % 2 else act.torque(q, dq).tolist()
+        assert np.array(got).tobytes() == ref_tau.tobytes()
+        assert act.applied_nm.tobytes() == ref_tau.tobytes()
+        if k == 20:  # the NaN stays in the lag state until a reset
+            act.reset()
+            ref_tau = np.zeros(N_JOINTS)

@@ -91,14 +91,15 @@ class ActuatorModel:
         self._ideal = self.alpha == 1.0
         self.limit_nm = TORQUE_LIMITS_NM * cfg.torque_scale
         self._neg_limit_nm = -self.limit_nm
+        self._limits_l = list(zip(self.limit_nm.tolist(), self._neg_limit_nm.tolist(), strict=True))
         self._pending: deque[tuple[int, np.ndarray]] = deque()
         self._active = np.zeros((5, N_JOINTS))  # q_des, dq_des, kp, kd, tau_ff
-        self._tau = np.zeros(N_JOINTS)
-        self._tau_cmd = np.zeros(N_JOINTS)
-        self._tmp = np.zeros(N_JOINTS)
+        self._tau = np.zeros(N_JOINTS)  # the lag state as an array (applied_nm), kept in sync
+        self._tau_l = [0.0] * N_JOINTS  # ... with these floats, which torque_floats advances
+        self._tau_stale = False
         self._step = 0
-        self._rows_of: np.ndarray | None = None  # the command _rows are views of
-        self._rows: tuple[np.ndarray, ...] = ()
+        self._rows_of: np.ndarray | None = None  # the command _rows are made of
+        self._rows: list[list[float]] = []
 
     @staticmethod
     def _pack(cmd: JointCommand) -> np.ndarray:
@@ -117,14 +118,18 @@ class ActuatorModel:
         state at its steady torque; otherwise zero torque."""
         self._pending.clear()
         self._step = 0
+        self._rows_of = None
+        self._tau_stale = False
         if initial is None:
             self._active[:] = 0.0
             self._tau[:] = 0.0
+            self._tau_l = self._tau.tolist()
             return
         self._active[:] = self._pack(initial)
         q = np.zeros(N_JOINTS) if q_rad is None else q_rad
         dq = np.zeros(N_JOINTS) if dq_rad_s is None else dq_rad_s
         self._tau[:] = np.clip(initial.torque_at(q, dq), self._neg_limit_nm, self.limit_nm)
+        self._tau_l = self._tau.tolist()
 
     def send(self, cmd: JointCommand) -> None:
         """Queue ``cmd``; it becomes active ``delay_steps`` physics steps from now."""
@@ -137,38 +142,59 @@ class ActuatorModel:
     def torque(self, q_rad: np.ndarray, dq_rad_s: np.ndarray) -> np.ndarray:
         """Advance one physics step and return the applied joint torques [N m] (a view that the
         next call overwrites; copy it to keep it)."""
+        self.torque_floats(q_rad, dq_rad_s)
+        return self.applied_nm
+
+    def torque_floats(self, q_rad: np.ndarray, dq_rad_s: np.ndarray) -> list[float]:
+        """:meth:`torque` as 12 Python floats (the world's per-physics-step call; the list is
+        the model's state: do not change it).
+
+        Joint by joint, the operations numpy did on the 12-vectors in the same order —
+        ``(q_des − q)·kp + (dq_des − dq)·kd + tau_ff``, clamped to the limits (NaN passes as
+        ``minimum``/``maximum`` pass it), then ``τ + (τ_cmd − τ)·α`` — so the same bits; a
+        dozen float operations per joint cost less than nine numpy calls on 12 values.
+        """
         pending = self._pending
         step = self._step
         while pending and pending[0][0] <= step:
             self._active = pending.popleft()[1]
         self._step = step + 1
         a = self._active
-        if a is not self._rows_of:  # the five rows as views, made once per command
-            self._rows = tuple(a)
+        if a is not self._rows_of:  # the five rows as floats, made once per command
+            self._rows = a.tolist()
             self._rows_of = a
         q_des, dq_des, kp, kd, tau_ff = self._rows
-        cmd = self._tau_cmd
-        tmp = self._tmp
-        np.subtract(q_des, q_rad, out=cmd)
-        cmd *= kp
-        np.subtract(dq_des, dq_rad_s, out=tmp)
-        tmp *= kd
-        cmd += tmp
-        cmd += tau_ff
-        np.minimum(cmd, self.limit_nm, out=cmd)  # (cheaper than np.clip on 12 values)
-        np.maximum(cmd, self._neg_limit_nm, out=cmd)
-        tau = self._tau
-        if self._ideal:
-            tau[:] = cmd
-        else:
-            cmd -= tau
-            cmd *= self.alpha
-            tau += cmd
-        return tau
+        cmd = []
+        for qd, qj, k, dqd, dqj, d, ff, (hi, lo) in zip(
+            q_des,
+            q_rad.tolist(),
+            kp,
+            dq_des,
+            dq_rad_s.tolist(),
+            kd,
+            tau_ff,
+            self._limits_l,
+            strict=True,
+        ):
+            c = (qd - qj) * k + (dqd - dqj) * d + ff
+            if c > hi:
+                c = hi
+            elif c < lo:
+                c = lo
+            cmd.append(c)
+        if not self._ideal:
+            alpha = self.alpha
+            cmd = [t + (c - t) * alpha for c, t in zip(cmd, self._tau_l, strict=True)]
+        self._tau_l = cmd
+        self._tau_stale = True
+        return cmd
 
     @property
     def applied_nm(self) -> np.ndarray:
         """The torque of the last step [N m] (what the motors report as their estimate)."""
+        if self._tau_stale:
+            self._tau[:] = self._tau_l
+            self._tau_stale = False
         return self._tau
 
     @property

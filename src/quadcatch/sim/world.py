@@ -428,8 +428,9 @@ class World:
                 ctrl_all[csl] = torque(qpos[qsl], qvel[vsl])
                 step(m, d)
         else:
+            torque_floats = self.actuator.torque_floats
             for _ in range(self.n_substeps):
-                ctrl[:] = torque(q, v)
+                ctrl[:] = torque_floats(q, v)
                 step(m, d)
         self._state_cache = None
 
