@@ -618,8 +618,7 @@ class BallisticPredictor:
             az = i00 * r0 + i01 * r1 + i02 * r2
             bz = i01 * r0 + i11 * r1 + i12 * r2
             cz = i02 * r0 + i12 * r1 + i22 * r2
-        self._th = (ax, bx, ay, by, az, bz, cz)
-        theta = np.array(self._th)
+        self._th = (ax, bx, ay, by, az, bz, cz)  # θ as an array only when asked (_require)
         # residual sums of squares per axis (the data part, without the ridge's pseudo-point)
         rss_x = sxx - 2 * (ax * sxt + bx * sx) + ax * ax * s2 + 2 * ax * bx * s1 + bx * bx * n
         rss_y = syy - 2 * (ay * syt + by * sy) + ay * ay * s2 + 2 * ay * by * s1 + by * by * n
@@ -663,7 +662,6 @@ class BallisticPredictor:
             gz = pooled if pooled > gz else gz
         if lam > 0:
             rz += lam * (az + 0.5 * g) ** 2
-        self._theta = theta
         self._lin = lin
         self._zinv = zinv
         self._sig2 = [gx, gy, gz]
@@ -673,11 +671,13 @@ class BallisticPredictor:
 
     def _require(self) -> np.ndarray:
         self._solve()
-        if not self._ready or self._theta is None:
+        if not self._ready:
             raise NotReadyError(
                 f"the {self.cfg.kind} predictor has {self._s.n} usable point(s); it needs at least "
                 "3 with distinct capture times"
             )
+        if self._theta is None:  # paper, ols, known-g: the solve leaves θ as floats
+            self._theta = np.array(self._th)
         return self._theta
 
     # --- queries -------------------------------------------------------------------------------
@@ -795,8 +795,11 @@ class BallisticPredictor:
         return (max(v, sig2[0], pooled), max(v, sig2[1], pooled), max(v, sig2[2], pooled))
 
     def _mahalanobis2(self, pt: _Point) -> float:
-        theta = self._require()
-        th = theta.tolist() if self.cfg.kind == "weighted" else self._th
+        if self.cfg.kind == "weighted":
+            th = self._require().tolist()
+        else:
+            self._solve()
+            th = self._th if self._ready else self._require().tolist()  # (raises)
         t0 = self._t0
         assert t0 is not None  # a fit exists
         tau = pt.t_s - t0
