@@ -65,7 +65,7 @@ class _Timed:
         return getattr(self._inner, name)
 
 
-def frame_latency(episodes: int) -> dict[str, Any]:
+def frame_latency(episodes: int, object_name: str = "D") -> dict[str, Any]:
     from quadcatch.sim.episode import EpisodeConfig, TickObserver, run_episode
 
     loc_s: list[float] = []
@@ -84,7 +84,7 @@ def frame_latency(episodes: int) -> dict[str, Any]:
 
             pipeline.estimator.process = process
 
-    cfg = EpisodeConfig(method="gmm", aim="center", object_name="D", perception="yolo")
+    cfg = EpisodeConfig(method="gmm", aim="center", object_name=object_name, perception="yolo")
     for i in range(episodes):
         run_episode(cfg, throw_seed(2024, i), observer=Instrument())
     n = min(len(loc_s), len(est_s))
@@ -104,6 +104,7 @@ def main() -> int:
     ap.add_argument("--throws", type=int, default=10, help="throws per method (oracle)")
     ap.add_argument("--yolo-throws", type=int, default=2, help="throws per method (yolo)")
     ap.add_argument("--latency-episodes", type=int, default=2)
+    ap.add_argument("--latency-object", default="D", help="the object of the latency episodes")
     ap.add_argument("--methods", default="plane,min-distance,gmm", help="methods of the campaigns")
     args = ap.parse_args()
     methods = tuple(m for m in args.methods.split(",") if m)
@@ -125,7 +126,7 @@ def main() -> int:
             f"{r['successes']} caught"
         )
     if args.part in ("all", "latency"):
-        r = frame_latency(args.latency_episodes)
+        r = frame_latency(args.latency_episodes, args.latency_object)
         print(
             f"frame → target (yolo): {r['frames']} frames, median "
             f"{r['frame_to_target_median_ms']:.1f} ms (locate {r['locate_median_ms']:.1f} + "
