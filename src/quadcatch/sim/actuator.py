@@ -164,27 +164,25 @@ class ActuatorModel:
             self._rows = a.tolist()
             self._rows_of = a
         q_des, dq_des, kp, kd, tau_ff = self._rows
-        cmd = []
-        for qd, qj, k, dqd, dqj, d, ff, (hi, lo) in zip(
-            q_des,
-            q_rad.tolist(),
-            kp,
-            dq_des,
-            dq_rad_s.tolist(),
-            kd,
-            tau_ff,
-            self._limits_l,
-            strict=True,
-        ):
-            c = (qd - qj) * k + (dqd - dqj) * d + ff
-            if c > hi:
-                c = hi
-            elif c < lo:
-                c = lo
-            cmd.append(c)
-        if not self._ideal:
+        # per joint: x = q_des, y = q, k = kp, u = dq_des, w = dq, d = kd, f = tau_ff, the
+        # limits (hi, lo) and t = the lag state; one comprehension (a second pass costs more)
+        rows = zip(
+            q_des, q_rad.tolist(), kp, dq_des, dq_rad_s.tolist(), kd, tau_ff, self._limits_l,
+            self._tau_l, strict=True,
+        )  # fmt: skip
+        if self._ideal:
+            cmd = [
+                hi if (c := (x - y) * k + (u - w) * d + f) > hi else lo if c < lo else c
+                for x, y, k, u, w, d, f, (hi, lo), _ in rows
+            ]
+        else:
             alpha = self.alpha
-            cmd = [t + (c - t) * alpha for c, t in zip(cmd, self._tau_l, strict=True)]
+            cmd = [
+                t
+                + ((hi if (c := (x - y) * k + (u - w) * d + f) > hi else lo if c < lo else c) - t)
+                * alpha
+                for x, y, k, u, w, d, f, (hi, lo), t in rows
+            ]
         self._tau_l = cmd
         self._tau_stale = True
         return cmd

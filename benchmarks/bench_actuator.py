@@ -1,0 +1,84 @@
+"""Cost of the actuator model per physics step (4 per 1 kHz tick).
+
+Run: ``.venv/bin/python benchmarks/bench_actuator.py`` — the median over 7 repeats of 20000
+calls (thread CPU time) of the actuator's per-physics-step call as the world makes it
+(``torque_floats`` where the tree has it, else ``torque``) with the write into a ``ctrl`` array,
+with the default lag and with an ideal actuator. ``--compare /tmp/perf-base .`` runs it on each
+tree, interleaved (benchmarks/_compare.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _compare import cpu_name, interleaved, table
+
+
+def median_us(fn: Any, n: int, repeats: int = 7) -> float:
+    for _ in range(50):
+        fn()
+    out = []
+    for _ in range(repeats):
+        t0 = time.thread_time()
+        for _ in range(n):
+            fn()
+        out.append((time.thread_time() - t0) / n)
+    return 1e6 * float(np.median(out))
+
+
+def measure() -> dict[str, float]:
+    from quadcatch.robot.interface import JointCommand
+    from quadcatch.sim.actuator import ActuatorConfig, ActuatorModel
+
+    out = {}
+    for key, lag_s in (("lag", 0.003), ("ideal", 0.0)):
+        rng = np.random.default_rng(0)
+        act = ActuatorModel(ActuatorConfig(lag_tau_s=lag_s), 0.00025)
+        act.send(JointCommand(rng.normal(size=12), rng.normal(size=12), np.full(12, 20.0),
+                              np.full(12, 0.5), rng.normal(size=12)))  # fmt: skip
+        q, v, ctrl = rng.normal(size=12), rng.normal(size=12), np.zeros(12)
+        call = getattr(act, "torque_floats", act.torque)
+
+        def one(call: Any = call, q: Any = q, v: Any = v, ctrl: Any = ctrl) -> None:
+            ctrl[:] = call(q, v)
+
+        out[key] = median_us(one, 20000)
+    return out
+
+
+ROWS = [
+    ("actuator, one physics step, 3 ms lag (+ ctrl write) [µs]", "lag", ".2f"),
+    ("actuator, one physics step, ideal (+ ctrl write) [µs]", "ideal", ".2f"),
+]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--compare", nargs="+", metavar="SRC")
+    ap.add_argument("--rounds", type=int, default=5)
+    args = ap.parse_args()
+    if args.compare:
+        runs = interleaved(__file__, args.compare, [], args.rounds)
+        print(f"CPU: {cpu_name()}; {args.rounds} interleaved rounds per tree\n")
+        print(table(runs, ROWS, "median per call, thread CPU"))
+        return
+    res = measure()
+    if args.json:
+        print(json.dumps(res))
+        return
+    for label, key, _ in ROWS:
+        print(f"{label:<58} {res[key]:7.2f}")
+
+
+if __name__ == "__main__":
+    main()
