@@ -456,11 +456,16 @@ class BallisticPredictor:
             s.szt += sign * z * tau
             s.sztt += sign * z * t2
             s.szz += sign * z * z
-        if pt.c6 is not None:
-            c6 = pt.c6
-            s.vx += sign * c6[0]
-            s.vy += sign * c6[3]
-            s.vz += sign * c6[5]
+        c6 = pt.c6
+        if c6 is not None:
+            if sign > 0:  # as above: 1·v is v exactly
+                s.vx += c6[0]
+                s.vy += c6[3]
+                s.vz += c6[5]
+            else:
+                s.vx += sign * c6[0]
+                s.vy += sign * c6[3]
+                s.vz += sign * c6[5]
             s.n_cov += sign
         if self.cfg.kind == "weighted":
             if sign > 0 and self._rls is not None and s.n > self.cfg.early_window:
