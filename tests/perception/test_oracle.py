@@ -119,10 +119,20 @@ def _reference_observe(sm, p_C_true, pose, K, rng, t_c, t_a, source="oracle"):
                        pixel_uv=(float(u), float(v)))  # fmt: skip
 
 
+_K_DISTORTED = Intrinsics(380.0, 381.0, 321.5, 238.2, 640, 480, "inverse_brown_conrady",
+                          (0.01, -0.02, 0.001, -0.0005, 0.003))  # fmt: skip
+
+
 @pytest.mark.parametrize(
-    "cfg", [SensorConfig(), SensorConfig(enabled=False), SensorConfig(noise_scale=3.0)]
+    ("cfg", "K"),
+    [
+        (SensorConfig(), K),
+        (SensorConfig(enabled=False), K),
+        (SensorConfig(noise_scale=3.0), K),
+        (SensorConfig(), _K_DISTORTED),
+    ],
 )
-def test_the_float_path_is_bit_for_bit_the_reference(cfg):
+def test_the_float_path_is_bit_for_bit_the_reference(cfg, K):
     """The oracle's per-frame path (floats, the pose checked without CameraPose) gives the same
     bits as the numpy path it replaced, rejections included, on random poses and points."""
     rng_case = np.random.default_rng(7)
