@@ -88,3 +88,32 @@ def table(
         ratio = f"{vals[-1] / vals[0]:.2f}" if vals[0] else "—"
         lines.append(f"| {label} | " + " | ".join(format(v, fmt) for v in vals) + f" | {ratio} |")
     return "\n".join(lines)
+
+
+Row = tuple[str, str, str]  # (label, key of the measurement, format)
+
+
+def bench_main(
+    script: str, doc: str | None, measure: Any, rows: Sequence[Row], width: int = 58
+) -> None:
+    """The command line every per-call benchmark shares: ``--json`` (one JSON object, what
+    ``--compare`` reads back), ``--compare SRC…`` (the same benchmark on other trees, interleaved,
+    one table), or a plain table of this tree's medians."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=(doc or "").splitlines()[0] if doc else None)
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--compare", nargs="+", metavar="SRC")
+    ap.add_argument("--rounds", type=int, default=5)
+    args = ap.parse_args()
+    if args.compare:
+        runs = interleaved(script, args.compare, [], args.rounds)
+        print(f"CPU: {cpu_name()}; {args.rounds} interleaved rounds per tree\n")
+        print(table(runs, list(rows), "median per call, thread CPU"))
+        return
+    res = measure()
+    if args.json:
+        print(json.dumps(res))
+        return
+    for label, key, fmt in rows:
+        print(f"{label:<{width}} {res[key]:7{fmt}}")

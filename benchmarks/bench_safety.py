@@ -9,8 +9,6 @@ filter + send). ``--compare /tmp/perf-base .`` runs it on each tree, interleaved
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -19,7 +17,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _compare import cpu_name, interleaved, table
+from _compare import bench_main
 
 
 def median_us(fn, n: int = 5000, repeats: int = 7) -> float:
@@ -77,22 +75,7 @@ ROWS = [
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true")
-    ap.add_argument("--compare", nargs="+", metavar="SRC")
-    ap.add_argument("--rounds", type=int, default=5)
-    args = ap.parse_args()
-    if args.compare:
-        runs = interleaved(__file__, args.compare, [], args.rounds)
-        print(f"CPU: {cpu_name()}; {args.rounds} interleaved rounds per tree\n")
-        print(table(runs, ROWS, "median per call, thread CPU"))
-        return
-    res = measure()
-    if args.json:
-        print(json.dumps(res))
-        return
-    for label, key, _ in ROWS:
-        print(f"{label:<52} {res[key]:7.1f}")
+    bench_main(__file__, __doc__, measure, ROWS, width=52)
 
 
 if __name__ == "__main__":
