@@ -94,11 +94,16 @@ Row = tuple[str, str, str]  # (label, key of the measurement, format)
 
 
 def bench_main(
-    script: str, doc: str | None, measure: Any, rows: Sequence[Row], width: int = 58
+    script: str,
+    doc: str | None,
+    measure: Any,
+    rows: Sequence[Row],
+    width: int = 58,
+    report: Any = None,
 ) -> None:
     """The command line every per-call benchmark shares: ``--json`` (one JSON object, what
     ``--compare`` reads back), ``--compare SRC…`` (the same benchmark on other trees, interleaved,
-    one table), or a plain table of this tree's medians."""
+    one table), or a plain table of this tree's medians (or ``report(result)``'s own lines)."""
     import argparse
 
     ap = argparse.ArgumentParser(description=(doc or "").splitlines()[0] if doc else None)
@@ -114,6 +119,9 @@ def bench_main(
     res = measure()
     if args.json:
         print(json.dumps(res))
+        return
+    if report is not None:
+        report(res)
         return
     for label, key, fmt in rows:
         print(f"{label:<{width}} {res[key]:7{fmt}}")

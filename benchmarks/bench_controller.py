@@ -11,8 +11,6 @@ Cartesian PD of seed paper Sec. III-D2 with the legs' gravity compensation (the 
 
 from __future__ import annotations
 
-import argparse
-import json
 import statistics
 import sys
 import time
@@ -22,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _compare import cpu_name, interleaved, table
+from _compare import bench_main
 
 
 def measure(blocks: int = 30, per_block: int = 500) -> dict[str, float]:
@@ -59,31 +57,24 @@ def measure(blocks: int = 30, per_block: int = 500) -> dict[str, float]:
     return out
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true")
-    ap.add_argument("--compare", nargs="+", metavar="SRC")
-    ap.add_argument("--rounds", type=int, default=5)
-    args = ap.parse_args()
-    if args.compare:
-        runs = interleaved(__file__, args.compare, [], args.rounds)
-        print(f"CPU: {cpu_name()}; {args.rounds} interleaved rounds per tree\n")
-        print(table(runs, [
-            ("controller step, 'catch' preset (gravity compensation) [µs]", "step_catch_us", ".1f"),
-            ("controller step, 'paper' preset [µs]", "step_paper_us", ".1f"),
-            ("reference: one validated JointCommand(...) [µs]", "joint_command_us", ".1f"),
-        ], "median per call, thread CPU"))  # fmt: skip
-        return
-    res = measure()
-    if args.json:
-        print(json.dumps(res))
-        return
+ROWS = [
+    ("controller step, 'catch' preset (gravity compensation) [µs]", "step_catch_us", ".1f"),
+    ("controller step, 'paper' preset [µs]", "step_paper_us", ".1f"),
+    ("reference: one validated JointCommand(...) [µs]", "joint_command_us", ".1f"),
+]
+
+
+def report(res: dict[str, float]) -> None:
     print(f"controller step, 'catch' preset (both front legs + gravity compensation + rear hold): "
           f"median {res['step_catch_us']:.1f} us (target <= 50 us)")  # fmt: skip
     print(f"controller step, 'paper' preset: median {res['step_paper_us']:.1f} us")
     print(f"reference: one validated JointCommand(...) construction: "
           f"median {res['joint_command_us']:.1f} us")  # fmt: skip
     print(f"load reference: sum(range(1000)) takes {load_reference_us():.1f} us here")
+
+
+def main() -> None:
+    bench_main(__file__, __doc__, measure, ROWS, report=report)
 
 
 def load_reference_us() -> float:

@@ -15,10 +15,7 @@ from quadcatch.errors import ConfigError
 from quadcatch.perception.camera import Intrinsics
 from quadcatch.perception.frame import Frame
 from quadcatch.perception.measurement import Measurement
-
-rr = pytest.importorskip("rerun")
-
-from rrd_reading import read_rrd  # noqa: E402
+from rrd_reading import read_rrd
 
 
 def test_the_covariance_ellipsoid_has_the_principal_axes_and_sigmas():

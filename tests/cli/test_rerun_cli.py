@@ -9,9 +9,6 @@ from pathlib import Path
 import pytest
 
 from quadcatch.cli.main import main
-
-pytest.importorskip("rerun")
-
 from rrd_reading import read_rrd
 
 

@@ -121,7 +121,8 @@ def _coco_ap(split, min_size_px: float) -> np.ndarray:
 def test_ap_equals_pycocotools_on_the_same_detections(seed, min_size_px, capsys):
     """The same matching and the same 101-point interpolation as COCO's evaluator: equal to
     rounding at every IoU threshold, with and without an area range (map50_large's rule)."""
-    pytest.importorskip("pycocotools")
+    import pycocotools  # noqa: F401 - the [dev] extra; a missing one fails, not skips
+
     split = _synthetic_split(seed)
     per_image = [
         img(d, c, g, np.sqrt(np.prod(g[:, 2:] - g[:, :2], axis=1)) < min_size_px)

@@ -8,14 +8,13 @@ import subprocess
 import sys
 from typing import Any
 
+import gymnasium
 import numpy as np
 import pytest
 
-gymnasium = pytest.importorskip("gymnasium")
-
-import quadcatch.envs as qe  # noqa: E402
-from quadcatch.envs.catch_env import OBS_NAMES, rollout  # noqa: E402
-from quadcatch.errors import ConfigError  # noqa: E402
+import quadcatch.envs as qe
+from quadcatch.envs.catch_env import OBS_NAMES, rollout
+from quadcatch.errors import ConfigError
 
 I = {name: i for i, name in enumerate(OBS_NAMES)}
 

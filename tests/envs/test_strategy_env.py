@@ -4,15 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium
 import numpy as np
 import pytest
 
-gymnasium = pytest.importorskip("gymnasium")
-
-import quadcatch.envs as qe  # noqa: E402
-from quadcatch.envs.strategy_env import OBJECT_NAMES, STRATEGY_NAMES  # noqa: E402
-from quadcatch.errors import ConfigError  # noqa: E402
-from quadcatch.experiments.strategy_search import SPACE  # noqa: E402
+import quadcatch.envs as qe
+from quadcatch.envs.strategy_env import OBJECT_NAMES, STRATEGY_NAMES
+from quadcatch.errors import ConfigError
+from quadcatch.experiments.strategy_search import SPACE
 
 
 def test_spaces_are_the_search_space() -> None:

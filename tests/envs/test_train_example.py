@@ -8,11 +8,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
-pytest.importorskip("gymnasium")
-pytest.importorskip("stable_baselines3")
-
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "train_sb3.py"
 
 

@@ -4,38 +4,18 @@ MuJoCo loaded): the file reads back with every control tick's commanded and meas
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
 from test_live import LATENCY_S, throw_frames  # noqa: F401 - the rendered throw (a fixture)
-from test_without_sim import HERE, SCRIPT
-
-pytest.importorskip("rerun")
+from test_without_sim import dry_run_with_the_simulator_blocked
 
 from rrd_reading import read_rrd
 
 
 def test_the_live_loop_records_its_ticks_without_the_simulator(tmp_path: Path) -> None:
-    cal = tmp_path / "cal.toml"
-    cal.write_text("[mount]\ntilt_deg = 10.0\nposition_C_m = [0.05, 0.0, 0.3]\n")
     rrd = tmp_path / "live.rrd"
-    argv = ["run", "--camera", "realsense", "--robot", "go1", "--dry-run", "--calibration",
-            str(cal), "--duration", "0.2", "--json", "--rerun", str(rrd)]  # fmt: skip
-    proc = subprocess.run(
-        [sys.executable, "-c", SCRIPT, str(HERE), *argv],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        stdin=subprocess.DEVNULL,
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    lines = [json.loads(s) for s in proc.stdout.splitlines() if s.startswith("{")]
-    summary, report = lines[-2], lines[-1]
-    assert report["rc"] == 0, proc.stderr[-3000:]
+    summary, report = dry_run_with_the_simulator_blocked(tmp_path, "--rerun", str(rrd))
     assert summary["rerun"] == str(rrd)
     assert "mujoco" not in report["modules"]
     rows, timelines = read_rrd(rrd)

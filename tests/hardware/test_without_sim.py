@@ -71,11 +71,13 @@ SCRIPT = textwrap.dedent(
 )
 
 
-def test_run_robot_go1_works_with_the_simulator_blocked(tmp_path: Path) -> None:
+def dry_run_with_the_simulator_blocked(tmp_path: Path, *extra: str) -> tuple[dict, dict]:
+    """``quadcatch run --robot go1 --dry-run … --json`` in a fresh interpreter with the simulator
+    blocked; returns its summary line and the module report."""
     cal = tmp_path / "cal.toml"
     cal.write_text("[mount]\ntilt_deg = 10.0\nposition_C_m = [0.05, 0.0, 0.3]\n")
     argv = ["run", "--camera", "realsense", "--robot", "go1", "--dry-run", "--calibration",
-            str(cal), "--duration", "0.2", "--json"]  # fmt: skip
+            str(cal), "--duration", "0.2", "--json", *extra]  # fmt: skip
     proc = subprocess.run(
         [sys.executable, "-c", SCRIPT, str(HERE), *argv],
         capture_output=True,
@@ -87,6 +89,11 @@ def test_run_robot_go1_works_with_the_simulator_blocked(tmp_path: Path) -> None:
     lines = [json.loads(s) for s in proc.stdout.splitlines() if s.startswith("{")]
     summary, report = lines[-2], lines[-1]
     assert report["rc"] == 0, proc.stderr[-3000:]
+    return summary, report
+
+
+def test_run_robot_go1_works_with_the_simulator_blocked(tmp_path: Path) -> None:
+    summary, report = dry_run_with_the_simulator_blocked(tmp_path)
     assert summary["type"] == "summary" and summary["robot"] == "go1" and summary["dry_run"]
     assert not any(m.startswith("quadcatch.sim") for m in report["modules"])
     assert "quadcatch.catching.assembly" in report["modules"]
