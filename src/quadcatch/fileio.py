@@ -126,7 +126,8 @@ def check_output_dir(
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise InputError(f"{_where(option, p)}: is a file; give a folder path")
-    if p.is_dir() and not (force or reusable) and any(p.iterdir()):
+    # the lock file alone (a run stopped before it wrote anything) is not the user's data
+    if p.is_dir() and not (force or reusable) and any(c.name != LOCK_NAME for c in p.iterdir()):
         raise InputError(
             f"{_where(option, p)}: the folder is not empty; pass --force to write into it, or "
             "choose a new folder"
