@@ -24,10 +24,11 @@ if TYPE_CHECKING:
     from quadcatch.perception.frame import Frame
     from quadcatch.perception.sensor_model import SensorModel
 
-#: Median cost of one :meth:`OracleLocator.locate` on this project's shared 2-core machines [s]
-#: (``benchmarks/bench_episode.py`` prints it: 98 µs under the usual load). The pipeline's
-#: default processing time for the oracle: honest timing charges what the perception in use
-#: costs.
+#: The pipeline's default processing time for the oracle [s]: the median cost of one
+#: :meth:`OracleLocator.locate` on this project's shared 2-core machines when it was set (98 µs,
+#: ``benchmarks/bench_episode.py`` prints the current figure: ≈ 40 µs since issue 23's float
+#: path). Deliberately not lowered with the code's speed: a faster loop must not make catches
+#: easier, and every documented oracle result was charged this value.
 ORACLE_PROCESSING_TIME_S: float = 1e-4
 
 

@@ -8,7 +8,8 @@ Each video frame (30 fps of simulated time) renders
 
 and draws into both, by projecting points in C through each camera's pose and intrinsics:
 
-* the predicted path from the latest prediction (cyan dots, 10 ms apart, from now on),
+* the predicted path from the latest prediction (cyan dots, 10 ms apart, from now on, as the
+  Rerun recording draws it: :func:`~quadcatch.catching.recording.predicted_path`),
 * the latest catch target (yellow cross) and, once frozen, the closed-feet target (red cross),
 * on the onboard view the latest measurement's pixel (green circle; "×" for a rejected one) and
   the detector's box when there is one.
@@ -25,6 +26,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from quadcatch.catching.recording import predicted_path
 from quadcatch.geometry import OPTICAL_TO_MUJOCO_CAMERA
 from quadcatch.sim.episode import TickObserver
 from quadcatch.sim.render import ONBOARD_CAMERA
@@ -122,16 +124,7 @@ class EpisodeVideo(TickObserver):
         t = float(world.data.time)
         out = pipeline.outcomes[-1] if pipeline.outcomes else None
         if out is not None and out.prediction is not None:
-            co = out.prediction["coefficients"]
-            tau = (t - out.prediction["t0"]) + np.arange(0.0, 0.7, 0.01)
-            P = np.stack(
-                [
-                    np.polyval(co["x"], tau),
-                    np.polyval(co["y"], tau),
-                    np.polyval(co["z"], tau),
-                ],
-                axis=1,
-            )
+            P = predicted_path(out.prediction, t)  # the recording's path: one definition
             for u, v in self._project(world, cam_id, P):
                 if np.isfinite(u) and np.isfinite(v):
                     dr.ellipse([u - 2, v - 2, u + 2, v + 2], fill=(0, 220, 255))
