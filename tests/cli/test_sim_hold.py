@@ -30,7 +30,6 @@ def test_hold_human_output(capsys: pytest.CaptureFixture[str]) -> None:
     [
         (["--seconds", "-1"], "--seconds"),
         (["--seconds", "0"], "--seconds"),
-        (["--video", "x.mp4", "--viewer"], "one of --video and --viewer"),
         (["--delay-ms", "0.5"], "whole number of physics steps"),
         (["--lag-ms", "-2"], "--lag-ms"),
     ],
@@ -64,3 +63,32 @@ def test_hold_video(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
     assert len(frames) == 16
     assert frames[0].shape == (480, 640, 3)
     assert frames[0].std() > 5  # a rendered scene, not a blank image
+
+
+@pytest.mark.integration
+def test_video_and_viewer_together_both_see_every_tick(
+    tmp_path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """As on the other commands, ``--video`` and ``--viewer`` go together (a stand-in viewer:
+    there is no display here)."""
+    import quadcatch.cli.sim_hold as sim_hold
+
+    class StandInViewer:
+        def __init__(self) -> None:
+            self.ticks = 0
+            self.closed = False
+
+        def __call__(self, world: object) -> None:
+            self.ticks += 1
+
+        def close(self) -> None:
+            self.closed = True
+
+    viewer = StandInViewer()
+    monkeypatch.setattr(sim_hold, "open_viewer", lambda args: viewer if args.viewer else None)
+    path = tmp_path / "hold.mp4"
+    argv = ["sim", "hold", "--seconds", "0.2", "--video", str(path), "--viewer", "--json"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["video_frames"] == 7 and path.is_file()  # t = 0, 1/30, …, 6/30 s
+    assert viewer.ticks == 199 and viewer.closed  # after each of the 199 steps to t = 0.2 s

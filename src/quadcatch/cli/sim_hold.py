@@ -22,7 +22,6 @@ if "mujoco" not in sys.modules and not (
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.cli._viewer import add_viewer_option, open_viewer
-from quadcatch.errors import InputError
 from quadcatch.fileio import atomic_path
 
 
@@ -59,8 +58,6 @@ def run(args: argparse.Namespace) -> int:
     from quadcatch.sim.kneel import run_kneel_hold
     from quadcatch.sim.world import World, WorldConfig
 
-    if args.video and args.viewer:
-        raise InputError("choose one of --video and --viewer")
     video = _args.output_file(args, "video", _args.VIDEO)
     viewer = open_viewer(args)
     act = ActuatorConfig()
@@ -70,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         act = dataclasses.replace(act, lag_tau_s=args.lag_ms / 1000.0)
     cfg = WorldConfig(actuator=act, seed=args.seed)
     world = World(cfg)
-    on_tick: Callable[[World], None] | None = None
+    ticks: list[Callable[[World], None]] = []  # the video and the viewer, either or both
     recorder = None
     outputs = contextlib.ExitStack()  # the video appears under its name once complete
     if video is not None:
@@ -80,12 +77,17 @@ def run(args: argparse.Namespace) -> int:
         recorder = outputs.enter_context(
             contextlib.closing(VideoRecorder(world.model, str(tmp_video)))
         )
-        on_tick = recorder
-    elif viewer is not None:
-        on_tick = outputs.enter_context(contextlib.closing(viewer))
+        ticks.append(recorder)
+    if viewer is not None:
+        ticks.append(outputs.enter_context(contextlib.closing(viewer)))
+
+    def on_tick(w: World) -> None:
+        for tick in ticks:
+            tick(w)
+
     t0 = time.perf_counter()
     with outputs:
-        report = run_kneel_hold(world, args.seconds, on_tick=on_tick)
+        report = run_kneel_hold(world, args.seconds, on_tick=on_tick if ticks else None)
     wall = time.perf_counter() - t0
     out = report.to_dict()
     out.update(
