@@ -17,6 +17,7 @@ import os
 import statistics
 import subprocess
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -42,6 +43,20 @@ def cpu_name() -> str:
     except OSError:
         pass
     return "unknown"
+
+
+def median_us(fn: Any, n: int, repeats: int = 7, warmup: int = 50) -> float:
+    """Median over ``repeats`` rounds of ``n`` calls of ``fn()`` of the thread CPU time per call
+    [µs], after ``warmup`` calls (the per-call benchmarks' one timing rule)."""
+    for _ in range(warmup):
+        fn()
+    out = []
+    for _ in range(repeats):
+        t0 = time.thread_time()
+        for _ in range(n):
+            fn()
+        out.append((time.thread_time() - t0) / n)
+    return 1e6 * statistics.median(out)
 
 
 def run_once(script: str, src: str, args: Sequence[str]) -> dict[str, Any]:

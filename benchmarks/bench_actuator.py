@@ -10,7 +10,6 @@ tree, interleaved (benchmarks/_compare.py).
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -18,19 +17,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _compare import bench_main
-
-
-def median_us(fn: Any, n: int, repeats: int = 7) -> float:
-    for _ in range(50):
-        fn()
-    out = []
-    for _ in range(repeats):
-        t0 = time.thread_time()
-        for _ in range(n):
-            fn()
-        out.append((time.thread_time() - t0) / n)
-    return 1e6 * float(np.median(out))
+from _compare import bench_main, median_us
 
 
 def measure() -> dict[str, float]:

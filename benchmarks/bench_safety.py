@@ -10,26 +10,13 @@ filter + send). ``--compare /tmp/perf-base .`` runs it on each tree, interleaved
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _compare import bench_main
-
-
-def median_us(fn, n: int = 5000, repeats: int = 7) -> float:
-    for _ in range(200):
-        fn()
-    out = []
-    for _ in range(repeats):
-        t0 = time.thread_time()
-        for _ in range(n):
-            fn()
-        out.append((time.thread_time() - t0) / n)
-    return float(np.median(out)) * 1e6
+from _compare import bench_main, median_us
 
 
 def measure() -> dict[str, float]:
@@ -50,8 +37,8 @@ def measure() -> dict[str, float]:
     inside = JointCommand.pd(q, 60.0, 2.0, tau_ff_nm=np.ones(N_JOINTS))
     beyond = JointCommand.torque(np.full(N_JOINTS, 100.0))
     layer = SafetyLayer(control_dt_s=0.001)
-    fast = median_us(lambda: layer.filter(inside, state))
-    full = median_us(lambda: layer.filter(beyond, state))
+    fast = median_us(lambda: layer.filter(inside, state), 5000, warmup=200)
+    full = median_us(lambda: layer.filter(beyond, state), 5000, warmup=200)
 
     from quadcatch.sim.world import World
 
@@ -59,8 +46,8 @@ def measure() -> dict[str, float]:
     world.reset(0)
     robot = SafeRobot(world.robot)
     hold = world.kneel_hold_command()
-    wrapped = median_us(lambda: robot.command(hold))
-    bare = median_us(lambda: world.robot.command(hold))
+    wrapped = median_us(lambda: robot.command(hold), 5000, warmup=200)
+    bare = median_us(lambda: world.robot.command(hold), 5000, warmup=200)
     return {"fast": fast, "full": full, "wrapped": wrapped, "bare": bare,
             "overhead": wrapped - bare}  # fmt: skip
 

@@ -22,28 +22,14 @@ from __future__ import annotations
 
 import os
 import sys
-import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _compare import bench_main
-
-
-def median_us(fn: Any, n: int = 20000, repeats: int = 7) -> float:
-    for _ in range(50):
-        fn()
-    out = []
-    for _ in range(repeats):
-        t0 = time.thread_time()
-        for _ in range(n):
-            fn()
-        out.append((time.thread_time() - t0) / n)
-    return 1e6 * float(np.median(out))
+from _compare import bench_main, median_us
 
 
 def measure() -> dict[str, float]:
@@ -70,7 +56,8 @@ def measure() -> dict[str, float]:
         for _ in range(n_sub):
             ctrl[:] = floats
 
-    out = {"command": median_us(command), "state": median_us(state), "writes": median_us(writes)}
+    parts = (("command", command), ("state", state), ("writes", writes))
+    out = {key: median_us(fn, 20000) for key, fn in parts}
     out["floor"] = out["command"] + out["state"] + out["writes"]
     out["left"] = 30.0 - out["floor"]
     return out
