@@ -27,7 +27,7 @@ from typing import Any
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from quadcatch.experiments.campaign import CampaignConfig, run_campaign, throw_seed
+from quadcatch.experiments.campaign import CampaignConfig, run_campaign
 
 
 def throughput(perception: str, throws: int, methods: tuple[str, ...]) -> dict[str, Any]:
@@ -49,44 +49,11 @@ def throughput(perception: str, throws: int, methods: tuple[str, ...]) -> dict[s
     }
 
 
-class _Timed:
-    """Wraps a locator: times each ``locate`` call, passes everything else through."""
-
-    def __init__(self, inner: Any, sink: list[float]):
-        self._inner, self._sink = inner, sink
-
-    def locate(self, frame: Any) -> Any:
-        t0 = time.perf_counter()
-        m = self._inner.locate(frame)
-        self._sink.append(time.perf_counter() - t0)
-        return m
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._inner, name)
-
-
 def frame_latency(episodes: int, object_name: str = "D") -> dict[str, Any]:
-    from quadcatch.sim.episode import EpisodeConfig, TickObserver, run_episode
+    from bench_frame_path import timed_frames  # the same instrumented calls, wall clock
 
-    loc_s: list[float] = []
-    est_s: list[float] = []
-
-    class Instrument(TickObserver):
-        def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
-            pipeline.locator = _Timed(pipeline.locator, loc_s)
-            inner = pipeline.estimator.process
-
-            def process(m: Any, t: float) -> Any:
-                t0 = time.perf_counter()
-                out = inner(m, t)
-                est_s.append(time.perf_counter() - t0)
-                return out
-
-            pipeline.estimator.process = process
-
-    cfg = EpisodeConfig(method="gmm", aim="center", object_name=object_name, perception="yolo")
-    for i in range(episodes):
-        run_episode(cfg, throw_seed(2024, i), observer=Instrument())
+    frames, est_s = timed_frames(episodes, object_name, clock=time.perf_counter)
+    loc_s = [s for _, s in frames]
     n = min(len(loc_s), len(est_s))
     total = [a + b for a, b in zip(loc_s[:n], est_s[:n], strict=True)]
     return {

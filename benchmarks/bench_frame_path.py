@@ -18,11 +18,11 @@ import os
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ.setdefault("ORT_NUM_THREADS", "1")
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -48,11 +48,17 @@ def inference_ms(hw: tuple[int, int], n: int = 30) -> float:
     return 1e3 * statistics.median(ts)
 
 
-def measure(episodes: int = 3, object_name: str = "B") -> dict[str, float]:
+def timed_frames(
+    episodes: int, object_name: str, clock: Callable[[], float] = time.thread_time
+) -> tuple[list[tuple[str, float]], list[float]]:
+    """Run ``episodes`` YOLO episodes (GMM, centre aim, throw seeds 2024/i) with the locator and
+    the estimator timed by ``clock`` around each call: (search mode, detect + locate [s]) per
+    located frame and the estimator's [s] per processed measurement, in order (one of each per
+    frame). ``bench_campaign.py --part latency`` times the same calls on the wall clock."""
     from quadcatch.experiments.campaign import throw_seed
     from quadcatch.sim.episode import EpisodeConfig, TickObserver, run_episode
 
-    frames: list[tuple[str, float]] = []  # (mode, detect + locate CPU) per located frame
+    frames: list[tuple[str, float]] = []
     est: list[float] = []
 
     class Instrument(TickObserver):
@@ -68,17 +74,17 @@ def measure(episodes: int = 3, object_name: str = "B") -> dict[str, float]:
 
             def locate(frame: Any) -> Any:
                 mode[0] = "still"
-                t0 = time.thread_time()
+                t0 = clock()
                 m = inner_locate(frame)
-                frames.append((mode[0], time.thread_time() - t0))
+                frames.append((mode[0], clock() - t0))
                 return m
 
             inner_process = pipeline.estimator.process
 
             def process(m: Any, t: float) -> Any:
-                t0 = time.thread_time()
+                t0 = clock()
                 out = inner_process(m, t)
-                est.append(time.thread_time() - t0)
+                est.append(clock() - t0)
                 return out
 
             loc.detect, loc.locate = detect, locate
@@ -87,6 +93,11 @@ def measure(episodes: int = 3, object_name: str = "B") -> dict[str, float]:
     cfg = EpisodeConfig(method="gmm", aim="center", object_name=object_name, perception="yolo")
     for i in range(episodes):
         run_episode(cfg, throw_seed(2024, i), observer=Instrument())
+    return frames, est
+
+
+def measure(episodes: int = 3, object_name: str = "B") -> dict[str, float]:
+    frames, est = timed_frames(episodes, object_name)
     n = min(len(frames), len(est))
     total = [frames[i][1] + est[i] for i in range(n)]
     out = {
@@ -117,6 +128,7 @@ ROWS = [
 
 
 def main() -> None:
+    os.environ.setdefault("ORT_NUM_THREADS", "1")  # here, not at import (bench_campaign imports)
     bench_main(__file__, __doc__, measure, ROWS, width=52)
 
 

@@ -48,7 +48,10 @@ CASES: dict[str, Case] = {
         "demos collect",
     ),
     "tune t-thresh": (
-        lambda d: f"tune t-thresh --values 0.1,0.12 --throws 1 --out {d}/tune/s.json".split(),
+        lambda d: [
+            *["tune", "t-thresh", "--values", "0.1,0.12", "--throws", "1", "--out"],
+            f"{d}/tune/s.json",
+        ],
         lambda d: d / "tune",
         "tune",
     ),

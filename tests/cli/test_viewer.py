@@ -115,3 +115,22 @@ def test_the_passive_viewer_opens_once_per_model_syncs_when_due_and_stops_when_c
     assert len(launched) == 2 and launched[0].closed
     viewer.close()
     assert launched[1].closed
+
+
+def test_each_tick_is_none_the_one_callback_or_both_in_order():
+    from quadcatch.cli._viewer import each_tick
+
+    calls: list[tuple[str, object]] = []
+
+    def video(w: object) -> None:
+        calls.append(("video", w))
+
+    def viewer(w: object) -> None:
+        calls.append(("viewer", w))
+
+    assert each_tick(None, None) is None
+    assert each_tick(video, None) is video and each_tick(None, viewer) is viewer
+    both = each_tick(video, viewer)
+    assert both is not None
+    both("world")
+    assert calls == [("video", "world"), ("viewer", "world")]

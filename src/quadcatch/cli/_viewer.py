@@ -167,3 +167,17 @@ def open_viewer(args: argparse.Namespace, *, option: str = "--viewer") -> Passiv
         return None
     require_display(option)
     return PassiveViewer()
+
+
+def each_tick(*callbacks: Callable[[Any], None] | None) -> Callable[[Any], None] | None:
+    """One ``on_tick(world)`` for the video recorder and the viewer of a command, either or both
+    (``None`` entries are left out): ``None`` for none, the callback itself for one."""
+    live = [cb for cb in callbacks if cb is not None]
+    if len(live) <= 1:
+        return live[0] if live else None
+
+    def tick(world: Any) -> None:
+        for cb in live:
+            cb(world)
+
+    return tick

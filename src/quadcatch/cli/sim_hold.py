@@ -12,7 +12,6 @@ import contextlib
 import os
 import sys
 import time
-from collections.abc import Callable
 
 if "mujoco" not in sys.modules and not (
     os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
@@ -21,7 +20,7 @@ if "mujoco" not in sys.modules and not (
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
-from quadcatch.cli._viewer import add_viewer_option, open_viewer
+from quadcatch.cli._viewer import add_viewer_option, each_tick, open_viewer
 from quadcatch.fileio import atomic_path
 
 
@@ -67,7 +66,6 @@ def run(args: argparse.Namespace) -> int:
         act = dataclasses.replace(act, lag_tau_s=args.lag_ms / 1000.0)
     cfg = WorldConfig(actuator=act, seed=args.seed)
     world = World(cfg)
-    ticks: list[Callable[[World], None]] = []  # the video and the viewer, either or both
     recorder = None
     outputs = contextlib.ExitStack()  # the video appears under its name once complete
     if video is not None:
@@ -77,17 +75,11 @@ def run(args: argparse.Namespace) -> int:
         recorder = outputs.enter_context(
             contextlib.closing(VideoRecorder(world.model, str(tmp_video)))
         )
-        ticks.append(recorder)
     if viewer is not None:
-        ticks.append(outputs.enter_context(contextlib.closing(viewer)))
-
-    def on_tick(w: World) -> None:
-        for tick in ticks:
-            tick(w)
-
+        outputs.enter_context(contextlib.closing(viewer))
     t0 = time.perf_counter()
     with outputs:
-        report = run_kneel_hold(world, args.seconds, on_tick=on_tick if ticks else None)
+        report = run_kneel_hold(world, args.seconds, on_tick=each_tick(recorder, viewer))
     wall = time.perf_counter() - t0
     out = report.to_dict()
     out.update(

@@ -14,7 +14,6 @@ import dataclasses
 import os
 import sys
 from pathlib import Path
-from typing import Any
 
 if "mujoco" not in sys.modules and not (
     os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
@@ -23,7 +22,7 @@ if "mujoco" not in sys.modules and not (
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
-from quadcatch.cli._viewer import add_viewer_option, open_viewer
+from quadcatch.cli._viewer import add_viewer_option, each_tick, open_viewer
 from quadcatch.errors import InputError
 from quadcatch.fileio import atomic_path
 
@@ -128,10 +127,9 @@ def run(args: argparse.Namespace) -> int:
         recorder = outputs.enter_context(
             contextlib.closing(VideoRecorder(world.model, str(tmp), view))
         )
-    on_tick: Any = recorder
     if viewer is not None:
         outputs.enter_context(contextlib.closing(viewer))
-        on_tick = viewer if recorder is None else _both(recorder, viewer)
+    on_tick = each_tick(recorder, viewer)
     with outputs:
         res = run_standup(run_cfg, interpolate(traj), seed=args.seed, world=world, on_tick=on_tick)
     if recorder is not None:
@@ -149,13 +147,3 @@ def run(args: argparse.Namespace) -> int:
             f"{res.max_torque_ratio:.2f}"
         )
     return 0
-
-
-def _both(*callbacks: Any) -> Any:
-    """One ``on_tick(world)`` calling each of ``callbacks``."""
-
-    def tick(world: Any) -> None:
-        for cb in callbacks:
-            cb(world)
-
-    return tick
