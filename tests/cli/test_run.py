@@ -53,6 +53,10 @@ def test_sim_without_robot_control_prints_frames_then_the_result(capsys):
         (["--camera", "realsense", "--robot", "none", "--perception", "oracle"], "ground truth"),
         (["--camera", "realsense", "--robot", "none"], "--calibration"),
         (["--camera", "sim", "--robot", "sim", "--seed", "-1"], "--seed"),
+        (
+            ["--camera", "sim", "--robot", "sim", "--delay-calibration", "c.toml"],
+            "--delay-calibration is for the live robot",
+        ),
     ],
 )
 def test_refusals_and_bad_combinations_exit_2(capsys, argv, message):
@@ -67,3 +71,27 @@ def test_no_camera_connected_is_a_clear_hardware_error(capsys, tmp_path):
     err = capsys.readouterr().err
     assert rc == 2  # a missing device is the user's to fix, not a bug
     assert "RealSense" in err and "rs-enumerate-devices" in err
+
+
+def test_delay_calibration_reaches_the_live_controller(tmp_path, capsys):
+    """`calibrate delay --out` → `run --delay-calibration`: the live controller closes earlier by
+    the identified amount; a file without the value is refused naming the fix."""
+    import argparse
+
+    from quadcatch.cli import run as run_cli
+    from quadcatch.errors import InputError
+
+    calib = tmp_path / "calib.toml"
+    argv = ["calibrate", "delay", "--delay-ms", "6", "--pulses", "2", "--out", str(calib)]
+    assert main(argv) == 0
+    capsys.readouterr()
+    ns = argparse.Namespace(
+        delay_calibration=calib, t_thresh="tuned", method="gmm", predictor="paper",
+        processing=0.0, gmm=None, perception="yolo",
+    )  # fmt: skip
+    _, _, ccfg = run_cli._live_configs(ns)
+    assert ccfg.delay_compensation_s == pytest.approx(0.004, abs=4e-4)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[episode]\nactuator_delay_s = 0.01\n")
+    with pytest.raises(InputError, match="calibrate delay"):
+        run_cli._delay_compensation_s(argparse.Namespace(delay_calibration=bad))

@@ -96,6 +96,10 @@ class CatchControllerConfig:
         match_fall_after_s: after the predicted catch the centre goes on falling from v_z and
             decelerates uniformly to rest in this long (the feet give way downwards; 0: stop at
             the catch point) [s].
+        delay_compensation_s: close this much earlier than the closing rule says — the robot's
+            identified command latency minus the one the rule was tuned with
+            (:func:`quadcatch.robot.delay_id.delay_compensation_s`, ``quadcatch calibrate
+            delay``; negative: later) [s].
     """
 
     kp_n_m: float = KP_CARTESIAN_N_M
@@ -125,6 +129,7 @@ class CatchControllerConfig:
     gravity_compensation: bool = False
     match_fall_s: float = 0.0
     match_fall_after_s: float = 0.0
+    delay_compensation_s: float = 0.0
 
     def __post_init__(self) -> None:
         require_positive("kp_n_m", self.kp_n_m)
@@ -185,6 +190,10 @@ class CatchControllerConfig:
         require(
             0.0 <= self.closed_center_follow <= 1.0,
             f"closed_center_follow must be in [0, 1], got {self.closed_center_follow!r}",
+        )
+        require(
+            math.isfinite(self.delay_compensation_s) and abs(self.delay_compensation_s) <= 0.1,
+            f"delay_compensation_s must be within ±0.1 s, got {self.delay_compensation_s!r}",
         )
         for name in ("match_fall_s", "match_fall_after_s"):
             v = getattr(self, name)
@@ -511,16 +520,18 @@ class CatchController:
     def should_close(self, t_s: float) -> bool:
         """The closing rule: ``t_remain < t_thresh`` (the paper's); with ``contact_lead_s`` and a
         measured width, when the predicted contact time ``t + time_to_contact`` reaches
-        ``t_catch + contact_lead_s`` — the same rule for every object width."""
+        ``t_catch + contact_lead_s`` — the same rule for every object width. Either fires
+        ``delay_compensation_s`` earlier on a robot identified as slower than tuned."""
         if self._external_feet is not None:
             return self._external_close and not self._closed
         if self._closed or self._t_catch is None:
             return False
         lead = self.cfg.contact_lead_s
         ttc = self.time_to_contact_s() if lead is not None else None
+        comp = self.cfg.delay_compensation_s
         if lead is None or ttc is None:
-            return self._t_catch - t_s < self.cfg.t_thresh_s
-        return t_s + ttc >= self._t_catch + lead
+            return self._t_catch - t_s < self.cfg.t_thresh_s + comp
+        return t_s + ttc + comp >= self._t_catch + lead
 
     def gap_m(self, t_s: float) -> float:
         """The lateral half-gap of the desired feet at ``t_s`` [m]: :meth:`open_gap_m` while open;

@@ -162,6 +162,49 @@ def nonempty(text: str) -> str:
     return text.strip()
 
 
+def ipv4(text: str) -> str:
+    """An IPv4 address argument (``type=``), normalised."""
+    import ipaddress
+
+    try:
+        return str(ipaddress.IPv4Address(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"must be an IPv4 address like 192.168.123.10, got {text!r}"
+        ) from None
+
+
+#: the Go1's low-level address on its own network (Unitree's documented default)
+GO1_IP = "192.168.123.10"
+
+
+def add_go1_link(
+    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
+    *,
+    ip_help: str,
+    ip_default: str | None = GO1_IP,
+) -> None:
+    """The Go1 link's options (``--go1-ip``, ``--go1-port``, ``--go1-local-port``,
+    ``--power-protect``), declared once for every command that talks to a Go1."""
+    parser.add_argument("--go1-ip", type=ipv4, default=ip_default, help=ip_help)
+    parser.add_argument(
+        "--go1-port", type=integer(1, 65535), default=8007, help="its UDP port (8007)"
+    )
+    parser.add_argument(
+        "--go1-local-port",
+        type=integer(0, 65535),
+        default=8080,
+        help="our UDP port (8080, the SDK's; 0: any free port)",
+    )
+    parser.add_argument(
+        "--power-protect",
+        type=integer(1, 10),
+        default=1,
+        help="SDK PowerProtect level 1 … 10 (1, the most conservative; a refused command is "
+        "not applied)",
+    )
+
+
 def add_force(parser: argparse.ArgumentParser) -> None:
     """``--force``: replace existing output files (never done without it)."""
     parser.add_argument(

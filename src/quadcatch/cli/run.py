@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import signal
 import sys
 from typing import Any
@@ -102,33 +103,24 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=10.0,
         help="how long to run [s] (10; at most 3600)",
     )
-    hw.add_argument(
-        "--go1-ip",
-        type=_ipv4,
-        default="192.168.123.10",
-        help="the Go1's low-level address; 127.0.0.1: a simulated board (--camera sim starts "
+    _args.add_go1_link(
+        hw,
+        ip_help="the Go1's low-level address; 127.0.0.1: a simulated board (--camera sim starts "
         "one, or `quadcatch sim board`)",
-    )
-    hw.add_argument(
-        "--go1-port", type=_args.integer(1, 65535), default=8007, help="its UDP port (8007)"
-    )
-    hw.add_argument(
-        "--go1-local-port",
-        type=_args.integer(0, 65535),
-        default=8080,
-        help="our UDP port (8080, the SDK's; 0: any free port)",
-    )
-    hw.add_argument(
-        "--power-protect",
-        type=_args.integer(1, 10),
-        default=1,
-        help="SDK PowerProtect level 1 … 10",
     )
     hw.add_argument(
         "--torque-fraction",
         type=_args.real(0.0, 1.0, lo_open=True),
         default=0.5,
         help="fraction (0 … 1] of the Go1 torque limits the safety layer allows (live robot)",
+    )
+    hw.add_argument(
+        "--delay-calibration",
+        type=_args.path,
+        default=None,
+        metavar="FILE.toml",
+        help="close earlier by the latency `quadcatch calibrate delay --robot go1 --out FILE` "
+        "identified (its delay_compensation_s; live robot)",
     )
     _args.add_force(p)
     hw.add_argument(
@@ -164,17 +156,6 @@ def _recording(args: argparse.Namespace) -> str | None:
     return args.camera[4:] if args.camera.startswith("bag:") else None
 
 
-def _ipv4(text: str) -> str:
-    import ipaddress
-
-    try:
-        return str(ipaddress.IPv4Address(text))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"must be an IPv4 address like 192.168.123.10, got {text!r}"
-        ) from None
-
-
 def _episode_config(args: argparse.Namespace) -> Any:
     from quadcatch.sim.episode import EpisodeConfig
 
@@ -197,17 +178,44 @@ def _live_configs(args: argparse.Namespace) -> tuple[dict[str, Any], Any, Any]:
         processing_time_s=args.processing,
         gmm_path=args.gmm,
     )
-    ccfg = controller_config(DEFAULT_CONTROLLER, t_thresh_s=t_thresh)
+    comp = _delay_compensation_s(args)
+    ccfg = controller_config(DEFAULT_CONTROLLER, t_thresh_s=t_thresh, delay_compensation_s=comp)
     settings = {
         "method": args.method,
         "predictor": args.predictor,
         "perception": args.perception or "yolo",
         "controller": DEFAULT_CONTROLLER,
         "t_thresh_s": ccfg.t_thresh_s,
+        "delay_compensation_s": ccfg.delay_compensation_s,
         "gmm_path": args.gmm,
         "processing_time_s": args.processing,
     }
     return settings, pcfg, ccfg
+
+
+def _delay_compensation_s(args: argparse.Namespace) -> float:
+    """``--delay-calibration``'s ``delay_compensation_s`` (0 without one)."""
+    path = getattr(args, "delay_calibration", None)
+    if path is None:
+        return 0.0
+    from quadcatch.config import load_toml
+
+    src = _args.input_file(path, option="--delay-calibration", what="TOML")
+    data = load_toml(src if src is not None else path)
+    try:
+        value = data["episode"]["controller_overrides"]["delay_compensation_s"]
+        comp = float(value)
+    except (KeyError, TypeError, ValueError):
+        raise InputError(
+            f"--delay-calibration {path}: no [episode.controller_overrides] "
+            "delay_compensation_s = <seconds>; write the file with `quadcatch calibrate delay "
+            "--robot go1 --out FILE.toml`"
+        ) from None
+    if not (math.isfinite(comp) and abs(comp) <= 0.1):
+        raise InputError(
+            f"--delay-calibration {path}: delay_compensation_s = {value!r} is not within ±0.1 s"
+        )
+    return comp
 
 
 def _loopback(args: argparse.Namespace) -> bool:
@@ -216,6 +224,11 @@ def _loopback(args: argparse.Namespace) -> bool:
 
 
 def _check_combination(args: argparse.Namespace) -> None:
+    if getattr(args, "delay_calibration", None) is not None and args.camera == "sim":
+        raise InputError(
+            "--delay-calibration is for the live robot (--camera realsense|bag:FILE); in "
+            "simulation give its [episode.controller_overrides] to `quadcatch campaign --config`"
+        )
     import ipaddress
 
     if _loopback(args):
