@@ -205,6 +205,32 @@ def add_go1_link(
     )
 
 
+def add_actuator(parser: argparse.ArgumentParser, *, what: str = "actuator") -> None:
+    """``--delay-ms`` / ``--lag-ms``: the simulated actuator's command delay and torque lag
+    (the modelled 2 ms and 3 ms when not given; :mod:`quadcatch.sim.actuator`)."""
+    ms = real(0.0, 200.0, unit="ms")
+    parser.add_argument(
+        "--delay-ms", type=ms, default=None, help=f"{what} command delay [ms] (2; ≤ 200)"
+    )
+    parser.add_argument(
+        "--lag-ms", type=ms, default=None, help=f"{what} torque lag τ [ms] (3; ≤ 200)"
+    )
+
+
+def actuator_config(args: argparse.Namespace) -> Any:
+    """The :class:`~quadcatch.sim.actuator.ActuatorConfig` of :func:`add_actuator`'s options."""
+    import dataclasses
+
+    from quadcatch.sim.actuator import ActuatorConfig
+
+    act = ActuatorConfig()
+    if args.delay_ms is not None:
+        act = dataclasses.replace(act, delay_s=args.delay_ms / 1000.0)
+    if args.lag_ms is not None:
+        act = dataclasses.replace(act, lag_tau_s=args.lag_ms / 1000.0)
+    return act
+
+
 def add_force(parser: argparse.ArgumentParser) -> None:
     """``--force``: replace existing output files (never done without it)."""
     parser.add_argument(

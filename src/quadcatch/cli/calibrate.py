@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
-import math
 from typing import Any
 
 from quadcatch.cli import _args
@@ -47,11 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("--robot", choices=("sim", "go1"), default="sim", help="which robot (sim)")
-    ms = _args.real(0.0, 200.0, unit="ms")
-    p.add_argument(
-        "--delay-ms", type=ms, default=None, help="sim: the actuator's command delay [ms] (2)"
-    )
-    p.add_argument("--lag-ms", type=ms, default=None, help="sim: its torque lag τ [ms] (3)")
+    _args.add_actuator(p, what="sim: the simulated actuator's")
     p.add_argument(
         "--joint",
         default="FL_hip_joint",
@@ -172,14 +166,9 @@ def _toml(d: dict[str, Any]) -> str:
 
 def _probe_sim(args: argparse.Namespace, pcfg: Any) -> tuple[Any, str]:
     from quadcatch.robot.delay_id import run_delay_probe
-    from quadcatch.sim.actuator import ActuatorConfig
     from quadcatch.sim.world import World, WorldConfig
 
-    act = ActuatorConfig()
-    if args.delay_ms is not None:
-        act = dataclasses.replace(act, delay_s=args.delay_ms / 1000.0)
-    if args.lag_ms is not None:
-        act = dataclasses.replace(act, lag_tau_s=args.lag_ms / 1000.0)
+    act = _args.actuator_config(args)
     world = World(WorldConfig(actuator=act, seed=0))
     world.reset(keyframe="kneel")
     rec = run_delay_probe(world.robot, world.kneel_hold_command, pcfg)
@@ -231,6 +220,4 @@ def _probe_go1(args: argparse.Namespace, pcfg: Any) -> tuple[Any, str]:
             log(f"the SDK's PowerProtect refused {raw.n_power_protect} commands (level "
                 f"{args.power_protect}); a refused pulse has no response: raise --power-protect "
                 "or lower --torque")  # fmt: skip
-    if not math.isfinite(rec.control_dt_s):  # pragma: no cover - the adapter's own period
-        raise RuntimeError("the robot reported no control period")
     return rec, f"go1 at {args.go1_ip}:{args.go1_port}"

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import math
 import signal
 import sys
 from typing import Any
@@ -203,19 +202,14 @@ def _delay_compensation_s(args: argparse.Namespace) -> float:
     src = _args.input_file(path, option="--delay-calibration", what="TOML")
     data = load_toml(src if src is not None else path)
     try:
-        value = data["episode"]["controller_overrides"]["delay_compensation_s"]
-        comp = float(value)
+        comp = float(data["episode"]["controller_overrides"]["delay_compensation_s"])
     except (KeyError, TypeError, ValueError):
         raise InputError(
             f"--delay-calibration {path}: no [episode.controller_overrides] "
             "delay_compensation_s = <seconds>; write the file with `quadcatch calibrate delay "
             "--robot go1 --out FILE.toml`"
         ) from None
-    if not (math.isfinite(comp) and abs(comp) <= 0.1):
-        raise InputError(
-            f"--delay-calibration {path}: delay_compensation_s = {value!r} is not within ±0.1 s"
-        )
-    return comp
+    return comp  # its range is the controller config's to check (CatchControllerConfig)
 
 
 def _loopback(args: argparse.Namespace) -> bool:

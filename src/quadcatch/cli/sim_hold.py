@@ -42,28 +42,20 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
     p.add_argument("--video", metavar="FILE", help="write an external-view MP4 (headless)")
     add_viewer_option(p)
     p.add_argument("--seed", type=_args.seed, default=0, help="reset seed (0)")
-    ms = _args.real(0.0, 200.0, unit="ms")
-    p.add_argument("--delay-ms", type=ms, default=None, help="actuator command delay [ms] (≤ 200)")
-    p.add_argument("--lag-ms", type=ms, default=None, help="actuator torque lag τ [ms] (≤ 200)")
+    _args.add_actuator(p)
     _args.add_force(p)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    import dataclasses
 
-    from quadcatch.sim.actuator import ActuatorConfig
     from quadcatch.sim.kneel import run_kneel_hold
     from quadcatch.sim.world import World, WorldConfig
 
     video = _args.output_file(args, "video", _args.VIDEO)
     viewer = open_viewer(args)
-    act = ActuatorConfig()
-    if args.delay_ms is not None:
-        act = dataclasses.replace(act, delay_s=args.delay_ms / 1000.0)
-    if args.lag_ms is not None:
-        act = dataclasses.replace(act, lag_tau_s=args.lag_ms / 1000.0)
+    act = _args.actuator_config(args)
     cfg = WorldConfig(actuator=act, seed=args.seed)
     world = World(cfg)
     recorder = None

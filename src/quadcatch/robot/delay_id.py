@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -169,7 +170,13 @@ def _unit_response(s: np.ndarray, lag: float, tm: float) -> np.ndarray:
     if abs(tm - lag) < 1e-6 * max(tm, lag):
         # the double root τ_lag = T_m = T: y = g [T (1 − e^{−s/T}) − s e^{−s/T}]
         return ramp_m - s * np.exp(-s / tm)
-    return ramp_m - (np.exp(-s / lag) - np.exp(-s / tm)) / (1.0 / tm - 1.0 / lag)
+    return _two_pole(s, lag, tm)
+
+
+def _two_pole(s: np.ndarray, lag: Any, tm: Any) -> np.ndarray:
+    """The general case (τ_lag ≠ T_m, both finite and positive), broadcasting over arrays of
+    time constants: ``T_m (1 − e^{−s/T_m}) − (e^{−s/τ} − e^{−s/T_m}) / (1/T_m − 1/τ)``."""
+    return tm * -np.expm1(-s / tm) - (np.exp(-s / lag) - np.exp(-s / tm)) / (1.0 / tm - 1.0 / lag)
 
 
 def fit_step_response(
@@ -211,9 +218,7 @@ def fit_step_response(
     best = (math.inf, 0.0, 0.0, math.inf, 0.0)
     for d in np.arange(0.0, max_delay_s + 0.5 * grid_s, grid_s):
         s = np.maximum(t - d, 0.0)[None, None, :]
-        B = mechs * -np.expm1(-s / mechs) - (np.exp(-s / lags) - np.exp(-s / mechs)) / (
-            1.0 / mechs - 1.0 / lags
-        )  # (lags, mechs, N): _unit_response for every pair at once
+        B = _two_pole(s, lags, mechs)  # (lags, mechs, N): every pair at once
         bb = np.einsum("ijk,ijk->ij", B, B)
         by = B @ y
         ok = (bb > 0.0) & (by > 0.0)
