@@ -92,6 +92,8 @@ def test_load_toml_errors(tmp_path: Path) -> None:
     bad.write_text("a = = 1\n")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_toml(bad)
+    with pytest.raises(ConfigError, match="cannot be read"):
+        load_toml(tmp_path / ("x" * 300 + ".toml"))  # too long a name, even to look it up
 
 
 def test_measurement_validation() -> None:

@@ -196,10 +196,10 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], *, prefix: str = "") -> 
 def load_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file; a missing or malformed file raises :class:`ConfigError`."""
     p = Path(path)
-    if p.exists() and not p.is_file():  # a FIFO would block the read, a device never end it
-        kind = "a folder" if p.is_dir() else "not a regular file (a FIFO or a device)"
-        raise ConfigError(f"config file {p} is {kind}; give a .toml file")
     try:
+        if p.exists() and not p.is_file():  # a FIFO would block the read, a device never end it
+            kind = "a folder" if p.is_dir() else "not a regular file (a FIFO or a device)"
+            raise ConfigError(f"config file {p} is {kind}; give a .toml file")
         with p.open("rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
@@ -210,9 +210,7 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(
             f"config file {p} is not text (TOML is UTF-8); give a .toml file"
         ) from None
-    except IsADirectoryError:
-        raise ConfigError(f"config file {p} is a folder; give a .toml file") from None
-    except OSError as exc:
+    except OSError as exc:  # a name too long (even for exists()), permission denied, …
         raise ConfigError(f"config file {p} cannot be read ({exc.strerror})") from None
 
 

@@ -4,10 +4,12 @@ Each module in :mod:`quadcatch.cli` that defines ``register(subparsers)`` adds i
 group; the module's handlers are thin shells over library functions. Errors map to the exit
 statuses of :mod:`quadcatch.conventions`: what the user can fix — an
 :class:`~quadcatch.errors.InputError`, a missing device (:class:`~quadcatch.errors.HardwareError`),
-a full or read-only disk (:class:`~quadcatch.errors.StorageError`) — prints one line and exits 2;
-any other :class:`~quadcatch.errors.QuadcatchError` exits 1, and anything else is a bug and keeps
-its traceback. Inputs are checked where they enter (the argument types of
-:mod:`quadcatch.cli._args`, the output checks of :mod:`quadcatch.fileio`), not by a catch-all.
+a robot the safety layer refuses or stops (:class:`~quadcatch.errors.SafetyError`: not kneeling,
+a limit, the e-stop), a full or read-only disk (:class:`~quadcatch.errors.StorageError`) —
+prints one line and exits 2; any other :class:`~quadcatch.errors.QuadcatchError` exits 1, and
+anything else is a bug and keeps its traceback. Inputs are checked where they enter (the argument
+types of :mod:`quadcatch.cli._args`, the output checks of :mod:`quadcatch.fileio`), not by a
+catch-all.
 
 Results go to stdout; everything else — progress, notes, warnings, errors — goes through
 :mod:`logging` to stderr. The entry point is the only place that configures logging (library
@@ -45,7 +47,13 @@ from quadcatch.cli import _parser, _streams
 from quadcatch.cli._args import MAX_THREADS
 from quadcatch.cli._env import check_environment
 from quadcatch.conventions import EXIT_BAD_INPUT, EXIT_INTERNAL
-from quadcatch.errors import HardwareError, InputError, QuadcatchError, StorageError
+from quadcatch.errors import (
+    HardwareError,
+    InputError,
+    QuadcatchError,
+    SafetyError,
+    StorageError,
+)
 from quadcatch.fileio import DISK_FULL_ERRNOS
 
 
@@ -124,20 +132,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # argparse: a bad argument (its message printed, status 2) or --help
         return int(exc.code) if isinstance(exc.code, int) else EXIT_BAD_INPUT
     with cli_logging(verbose, quiet):
-        return _run(args)
+        return _run(args, leaf.prog)  # the whole command's name: "quadcatch sim throw"
 
 
-def _run(args: argparse.Namespace) -> int:
+def _run(args: argparse.Namespace, name: str) -> int:
     log = logging.getLogger("quadcatch.cli")
-    leaf = getattr(args, "_leaf_parser", None)  # the whole command's name: "quadcatch sim throw"
-    name = leaf.prog if leaf is not None else f"quadcatch {args.command}"
     with _streams.guarded_stdout() as out:
         try:
             check_environment(max_threads=MAX_THREADS)
             rc = int(args.func(args) or 0)
             sys.stdout.flush()  # what is still buffered fails here, inside the handlers below
             return rc
-        except (InputError, HardwareError, StorageError) as exc:
+        except (InputError, HardwareError, SafetyError, StorageError) as exc:
             log.error("%s: error: %s", name, exc)
             return EXIT_BAD_INPUT
         except QuadcatchError as exc:

@@ -23,7 +23,6 @@ from quadcatch.cli import _args
 from quadcatch.cli._common import log, parse_vector, print_json
 from quadcatch.conventions import THROW_START_SPEED_M_S, X_OFFSET_M
 from quadcatch.estimation.ballistic import PREDICTOR_KINDS
-from quadcatch.fileio import atomic_path
 
 
 def register(subparsers: Any) -> None:
@@ -214,8 +213,7 @@ def run(args: argparse.Namespace) -> int:
     track = read_track(args.track)
     rep = replay_track(track, selector, args.predictor, args.start_speed)
     if plot_path is not None:
-        with atomic_path(plot_path) as tmp:  # the plot appears under its name once complete
-            plot(rep, str(tmp), args.method, args.x_offset, args.predictor)
+        plot(rep, str(plot_path), args.method, args.x_offset, args.predictor)  # written atomically
         log(f"plot written to {args.plot}")
     if args.json:
         print_json(result_dict(rep, args))
