@@ -147,12 +147,17 @@ def t_thresh(text: str) -> str:
     return text
 
 
+def names(text: str, option: str, example: str) -> tuple[str, ...]:
+    """A comma-separated list of at least one name (which ones a command allows, it checks)."""
+    out = tuple(o.strip() for o in text.split(",") if o.strip())
+    if not out:
+        raise InputError(f"{option} {text!r}: give at least one, e.g. {example}")
+    return out
+
+
 def objects(text: str, option: str = "--objects") -> tuple[str, ...]:
-    """``--objects A,B,C``: at least one name (which ones a command allows, it checks)."""
-    names = tuple(o.strip() for o in text.split(",") if o.strip())
-    if not names:
-        raise InputError(f"{option} {text!r}: give at least one object, e.g. A,B,C")
-    return names
+    """``--objects A,B,C``: at least one name."""
+    return names(text, option, "A,B,C")
 
 
 def nonempty(text: str) -> str:

@@ -22,7 +22,8 @@ from quadcatch.conventions import (
     THROW_STYLES,
 )
 
-#: the help text of ``--throw-style`` (campaign and reproduce declare it with their own default)
+#: the help text of ``--throw-style`` (campaign, reproduce and sim throw declare it with their own
+#: help or default: there it sets every campaign's, every study's, or the one throw's style)
 THROW_STYLE_HELP = (
     "how the box leaves the hand: lab (aligned, ±10°, ≈ 0.5 rev/s backspin), casual (±30°, "
     f"livelier spin) or tumbling (random orientation, 2 rev/s about a random axis); default "

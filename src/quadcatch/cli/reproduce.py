@@ -10,7 +10,6 @@ from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json, show_progress
 from quadcatch.cli._episode_options import THROW_STYLE_HELP
 from quadcatch.conventions import THROW_STYLES
-from quadcatch.errors import ConfigError
 from quadcatch.experiments.campaign import (
     BUILTIN_METHODS,
     MANIFEST_NAME,
@@ -69,13 +68,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=handle)
 
 
-def _names(text: str, what: str) -> tuple[str, ...]:
-    names = tuple(s.strip() for s in text.split(",") if s.strip())
-    if not names:
-        raise ConfigError(f"--{what} must name at least one, got {text!r}")
-    return names
-
-
 def _check_out(out: str, force: bool) -> None:
     """--out: new, empty, an earlier reproduce run to resume, or anything with --force."""
     from quadcatch.fileio import check_output_dir, check_path_length
@@ -98,8 +90,8 @@ def handle(args: argparse.Namespace) -> int:
         workers=args.workers,
         backend=args.backend,
         ray_address=args.ray_address,
-        studies=_names(args.studies, "studies"),
-        methods=_names(args.methods, "methods"),
+        studies=_args.names(args.studies, "--studies", "table1,low"),
+        methods=_args.names(args.methods, "--methods", "plane,gmm"),
         throws=args.throws,
         throw_style=args.throw_style,
         extra_figures=not args.no_paper_figures,
