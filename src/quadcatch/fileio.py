@@ -28,7 +28,7 @@ import fcntl
 import os
 import stat
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from quadcatch.errors import InputError, StorageError
@@ -292,10 +292,11 @@ def check_output_dir(
     *,
     option: str,
     force: bool = False,
-    reusable: bool = False,
+    reusable: bool | Callable[[Path], bool] = False,
 ) -> Path:
     """Check, before any work, that ``path`` can be an output folder: new, empty, ``reusable``
-    (the caller resumes into it after checking its manifest), or replaced with ``force``.
+    (the caller resumes into it after checking its manifest: a flag, or a test of the existing
+    folder, called only once the path is known to be a folder), or replaced with ``force``.
     Nothing is created (the run makes the folder when it starts writing).
 
     Raises:
@@ -309,6 +310,8 @@ def check_output_dir(
     if problem is not None and not new and "permission" not in problem:
         problem = problem.replace("a regular file, not a folder", "a file")
         raise InputError(f"{_where(option, p)}: {problem}; give a folder path")
+    if callable(reusable):
+        reusable = p.is_dir() and reusable(p)
     # the lock file alone (a run stopped before it wrote anything) is not the user's data
     if p.is_dir() and not (force or reusable) and any(c.name != LOCK_NAME for c in p.iterdir()):
         raise InputError(

@@ -146,11 +146,9 @@ def check_campaign_out(out: str | Path, force: bool) -> Path:
     """A campaign's ``--out``: new, empty, a campaign folder to resume (its manifest decides;
     results without one are named as such), or any folder with ``--force``."""
     from quadcatch.experiments.campaign.manifest import check_campaign_folder
-    from quadcatch.fileio import check_output_dir, check_path_length
+    from quadcatch.fileio import check_output_dir
 
-    p = check_path_length(out, option="--out")  # before anything looks the path up
-    resumable = p.is_dir() and check_campaign_folder(p)
-    return check_output_dir(p, option="--out", force=force, reusable=resumable)
+    return check_output_dir(out, option="--out", force=force, reusable=check_campaign_folder)
 
 
 def handle(args: argparse.Namespace) -> int:

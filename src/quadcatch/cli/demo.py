@@ -56,11 +56,12 @@ DEMO_FILES = frozenset(
 
 def _check_out(out: str, force: bool) -> None:
     """--out: new, empty, an earlier demo's folder (replaced), or anything with --force."""
-    from quadcatch.fileio import check_output_dir, check_path_length
+    from quadcatch.fileio import check_output_dir
 
-    p = check_path_length(out, option="--out")  # before anything looks the path up
-    own = p.is_dir() and all(f.name in DEMO_FILES or f.name.startswith(".") for f in p.iterdir())
-    check_output_dir(p, option="--out", force=force, reusable=own)
+    def own(p: Path) -> bool:
+        return all(f.name in DEMO_FILES or f.name.startswith(".") for f in p.iterdir())
+
+    check_output_dir(out, option="--out", force=force, reusable=own)
 
 
 def _own(args: argparse.Namespace) -> bool:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import shlex
+from pathlib import Path
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json, show_progress
@@ -70,15 +71,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _check_out(out: str, force: bool) -> None:
     """--out: new, empty, an earlier reproduce run to resume, or anything with --force."""
-    from quadcatch.fileio import check_output_dir, check_path_length
+    from quadcatch.fileio import check_output_dir
 
-    p = check_path_length(out, option="--out")  # before anything looks the path up
-    earlier = p.is_dir() and (
-        (p / "figures").is_dir()
-        or (p / "report.md").is_file()
-        or any((d / MANIFEST_NAME).is_file() for d in p.iterdir() if d.is_dir())
-    )
-    check_output_dir(p, option="--out", force=force, reusable=earlier)
+    def earlier(p: Path) -> bool:
+        return (
+            (p / "figures").is_dir()
+            or (p / "report.md").is_file()
+            or any((d / MANIFEST_NAME).is_file() for d in p.iterdir() if d.is_dir())
+        )
+
+    check_output_dir(out, option="--out", force=force, reusable=earlier)
 
 
 def handle(args: argparse.Namespace) -> int:

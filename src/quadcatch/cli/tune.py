@@ -132,11 +132,11 @@ def _strategy(args: argparse.Namespace) -> int:
         trials=args.trials, throws_per_object=args.throws, seed=args.seed, objects=objects,
         episode={"method": args.method, "perception": args.perception}, workers=args.workers,
     )  # fmt: skip
-    from quadcatch.fileio import check_output_dir, check_path_length
+    from quadcatch.fileio import check_output_dir
 
-    check_path_length(args.out, option="--out")  # before anything looks the path up
-    resumable = (args.out / "study.db").is_file()
-    check_output_dir(args.out, option="--out", force=False, reusable=resumable)
+    check_output_dir(
+        args.out, option="--out", force=False, reusable=lambda p: (p / "study.db").is_file()
+    )
     with folder_lock(args.out, what="strategy search"):
         study = ss.search(cfg, args.out / "study.db", progress=log, backend=backend)
         summary = ss.summarize(study, cfg)
