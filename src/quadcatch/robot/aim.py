@@ -9,21 +9,31 @@ point typed in millimetres named as such.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 from quadcatch.config import require, require_point_near
 from quadcatch.conventions import AIM_DISTANCE_MAX_M, AIM_PRESETS
 
 
-def check_aim(aim: str, *, name: str = "aim") -> None:
+def check_aim_near(p_C_m: Iterable[float], *, name: str = "aim") -> None:
+    """An explicit aim point in C [m] lies within
+    :data:`~quadcatch.conventions.AIM_DISTANCE_MAX_M` of C's origin (mm typed for m named)."""
+    require_point_near(name, p_C_m, AIM_DISTANCE_MAX_M, "the front feet reach ≈ 0.2 m")
+
+
+def check_aim(aim: str, *, name: str = "aim") -> list[float] | None:
     """An aim: a preset of :data:`~quadcatch.conventions.AIM_PRESETS` or ``x,y,z`` in C [m] —
     three finite numbers within :data:`~quadcatch.conventions.AIM_DISTANCE_MAX_M` of C's origin.
+
+    Returns:
+        ``None`` for a preset, the parsed ``[x, y, z]`` for an explicit point.
 
     Raises:
         ConfigError: an unknown preset, a malformed point, or one too far (mm typed for m named).
     """
     require(isinstance(aim, str), f"{name} must be a preset or 'x,y,z', got {aim!r}")
     if aim in AIM_PRESETS:
-        return
+        return None
     parts = aim.split(",")
     try:
         v = [float(x) for x in parts]
@@ -34,4 +44,5 @@ def check_aim(aim: str, *, name: str = "aim") -> None:
         f"unknown {name} {aim!r}; choose from {', '.join(AIM_PRESETS)} or give an explicit point "
         "in the catch frame C as x,y,z in metres",
     )
-    require_point_near(name, v, AIM_DISTANCE_MAX_M, "the front feet reach ≈ 0.2 m")
+    check_aim_near(v, name=name)
+    return v

@@ -14,7 +14,6 @@ import numpy as np
 from quadcatch.config import require, require_non_negative, require_positive
 from quadcatch.conventions import (
     AIM_INSET_M,
-    AIM_PRESETS,
     AIM_SCATTER_SIGMA_M,
     FLIGHT_TIME_HALF_WIDTH_S,
     FLIGHT_TIME_S,
@@ -29,6 +28,7 @@ from quadcatch.conventions import (
     ThrowStyle,
 )
 from quadcatch.errors import ConfigError
+from quadcatch.robot.aim import check_aim, check_aim_near
 from quadcatch.robot.workspace import WorkspaceLike
 from quadcatch.sim.objects import ObjectConfig
 from quadcatch.sim.thrower.flight import FlightModel, plane_crossing
@@ -194,21 +194,6 @@ class ThrowPlan:
         return out
 
 
-#: an explicit aim further than this from C's origin (the catch frame, between the front feet)
-#: is no throw at the robot: its front feet reach ≈ 0.2 m
-MAX_AIM_DISTANCE_M = 1.0
-
-
-def _near_robot(p: np.ndarray, aim: object) -> np.ndarray:
-    d = float(np.linalg.norm(p))
-    if d > MAX_AIM_DISTANCE_M:
-        raise ConfigError(
-            f"an explicit aim must lie within {MAX_AIM_DISTANCE_M:g} m of the catch frame's "
-            f"origin (the feet reach ≈ 0.2 m), got {aim!r} ({d:.2f} m away)"
-        )
-    return p
-
-
 def aim_point(
     workspace: WorkspaceLike, aim: str | Sequence[float] | np.ndarray
 ) -> tuple[str, np.ndarray]:
@@ -219,27 +204,18 @@ def aim_point(
         aim: a preset of :data:`~quadcatch.conventions.AIM_PRESETS`, ``"x,y,z"``, or a 3-vector.
 
     Raises:
-        ConfigError: an unknown preset or a malformed ``"x,y,z"``.
+        ConfigError: an unknown preset, a malformed ``"x,y,z"``, or a point further than
+            :data:`~quadcatch.conventions.AIM_DISTANCE_MAX_M` from C's origin.
     """
     if not isinstance(aim, str):
         p = np.asarray(aim, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ConfigError(f"an explicit aim must be 3 finite numbers in C, got {aim!r}")
-        return "explicit", _near_robot(p, aim)
-    if "," in aim:
-        parts = aim.split(",")
-        try:
-            p = np.array([float(s) for s in parts])
-        except ValueError:
-            p = np.zeros(0)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise ConfigError(f"an explicit aim must be 'x,y,z' (metres in C), got {aim!r}")
-        return "explicit", _near_robot(p, aim)
-    if aim not in AIM_PRESETS:
-        raise ConfigError(
-            f"unknown aim preset {aim!r}; choose one of {', '.join(AIM_PRESETS)} "
-            "or give 'x,y,z' in C"
-        )
+        check_aim_near(p)
+        return "explicit", p
+    explicit = check_aim(aim)  # a preset, or x,y,z near the robot
+    if explicit is not None:
+        return "explicit", np.array(explicit)
     center = np.asarray(workspace.nominal_center_C, dtype=float)
     if aim == "center":
         return aim, center.copy()
