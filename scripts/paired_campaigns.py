@@ -20,6 +20,7 @@ import argparse
 import json
 import sys
 from collections import Counter
+from collections.abc import Hashable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -112,6 +113,24 @@ def load_group(group: str, method: str) -> dict[tuple[int, int], dict[str, Any]]
     return out
 
 
+def paired(
+    ra: Mapping[Hashable, dict[str, Any]],
+    rb: Mapping[Hashable, dict[str, Any]],
+    seeds: Sequence[Hashable],
+) -> dict[str, Any]:
+    """Two variants on the same throws (``seeds``, keys of both): the throws caught by one only,
+    McNemar's exact p and the paired difference in success (B − A) with its 95 % interval."""
+    a_only = sum(ra[s]["success"] and not rb[s]["success"] for s in seeds)
+    b_only = sum(rb[s]["success"] and not ra[s]["success"] for s in seeds)
+    n = len(seeds)
+    diff = (b_only - a_only) / n
+    se = float(np.sqrt(max(0.0, a_only + b_only - (b_only - a_only) ** 2 / n))) / n
+    return {
+        "a_only": a_only, "b_only": b_only, "mcnemar_p": mcnemar_exact(a_only, b_only),
+        "diff_b_minus_a": diff, "diff_ci95": [diff - 1.96 * se, diff + 1.96 * se],
+    }  # fmt: skip
+
+
 def compare(folders: list[Path] | list[str], method: str) -> dict[str, Any]:
     runs = [load_group(str(f), method) for f in folders]
     seeds = sorted(set.intersection(*(set(r) for r in runs)))
@@ -122,17 +141,8 @@ def compare(folders: list[Path] | list[str], method: str) -> dict[str, Any]:
         out["campaigns"].append({"folder": str(f), **summarize([r[s] for s in seeds])})
     pairs = []
     for i in range(len(folders) - 1):
-        (fa, ra), (fb, rb) = (folders[i], runs[i]), (folders[i + 1], runs[i + 1])
-        a_only = sum(ra[s]["success"] and not rb[s]["success"] for s in seeds)
-        b_only = sum(rb[s]["success"] and not ra[s]["success"] for s in seeds)
-        n = len(seeds)
-        diff = (b_only - a_only) / n
-        se = float(np.sqrt(max(0.0, a_only + b_only - (b_only - a_only) ** 2 / n))) / n
-        pairs.append(
-            {"a": str(fa), "b": str(fb), "a_only": a_only, "b_only": b_only,
-             "mcnemar_p": mcnemar_exact(a_only, b_only), "diff_b_minus_a": diff,
-             "diff_ci95": [diff - 1.96 * se, diff + 1.96 * se]}
-        )  # fmt: skip
+        pairs.append({"a": str(folders[i]), "b": str(folders[i + 1]),
+                      **paired(runs[i], runs[i + 1], seeds)})  # fmt: skip
     out["neighbours"] = pairs
     return out
 

@@ -26,15 +26,17 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections import Counter
 from pathlib import Path
 from typing import Any
 
 from quadcatch.conventions import TRAINING_OBJECTS
 from quadcatch.experiments.backends import BackendConfig
 from quadcatch.experiments.campaign import CampaignConfig, campaign_executor, run_campaign
-from quadcatch.experiments.stats import mcnemar_exact, wilson_interval
 from quadcatch.sim.contact import DEFAULT_RANGES as R
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from paired_campaigns import paired
+from paired_campaigns import summarize as summarize_results
 
 
 def _pin(**ends: str) -> dict[str, Any]:
@@ -94,17 +96,13 @@ def summarize(
     out = {}
     for name, res in rows.items():
         keys = sorted(set(res) & set(ref))
-        k = sum(bool(res[x]["success"]) for x in keys)
-        n = len(keys)
-        lo, hi = wilson_interval(k, n)
-        a_only = sum(bool(res[x]["success"]) and not ref[x]["success"] for x in keys)
-        b_only = sum(bool(ref[x]["success"]) and not res[x]["success"] for x in keys)
-        k0 = sum(bool(ref[x]["success"]) for x in keys)
-        reasons = Counter(res[x]["reason"] for x in keys if not res[x]["success"])
+        s = summarize_results([res[x] for x in keys])
+        p = paired(res, ref, keys)  # a: this row, b: the default
+        gained, lost = p["a_only"], p["b_only"]
         out[name] = {
-            "caught": k, "throws": n, "success_rate": k / n, "ci95": [lo, hi],
-            "delta_points": 100.0 * (k - k0) / n, "gained": a_only, "lost": b_only,
-            "mcnemar_p": mcnemar_exact(a_only, b_only), "reasons": dict(reasons.most_common()),
+            **{k: s[k] for k in ("caught", "throws", "success_rate", "ci95")},
+            "delta_points": 100.0 * (gained - lost) / s["throws"], "gained": gained, "lost": lost,
+            "mcnemar_p": p["mcnemar_p"], "reasons": s["reasons"],
         }  # fmt: skip
     return out
 

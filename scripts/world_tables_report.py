@@ -8,16 +8,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections import Counter
 from pathlib import Path
 from typing import Any
 
 from quadcatch.errors import InputError
 from quadcatch.experiments.campaign import RESULTS_NAME
-from quadcatch.experiments.stats import wilson_interval
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from paired_campaigns import load
+from paired_campaigns import load, summarize
 
 METHODS = ("plane", "min-distance", "gmm")
 
@@ -36,17 +34,16 @@ def _load(folder: Path) -> dict[str, list[dict[str, Any]]]:
 
 
 def _cell(results: list[dict[str, Any]]) -> str:
-    n = len(results)
-    if n == 0:
+    if not results:
         return "—"
-    k = sum(bool(r["success"]) for r in results)
-    lo, hi = wilson_interval(k, n)
-    return f"{100 * k / n:.0f} ({100 * lo:.0f}–{100 * hi:.0f})"
+    s = summarize(results)
+    lo, hi = s["ci95"]
+    return f"{100 * s['caught'] / s['throws']:.0f} ({100 * lo:.0f}–{100 * hi:.0f})"
 
 
 def _mix(results: list[dict[str, Any]]) -> str:
-    c = Counter(r["reason"] for r in results if not r["success"])
-    return ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in c.most_common()) or "—"
+    reasons = summarize(results)["reasons"] if results else {}
+    return ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in reasons.items()) or "—"
 
 
 def _power(results: list[dict[str, Any]]) -> str:
@@ -77,7 +74,7 @@ def report(out: Path) -> str:
     for style in styles:
         res = _load(out / style / "D-center").get("gmm", [])
         if res:
-            k = sum(bool(r["success"]) for r in res)
+            k = summarize(res)["caught"]
             lines.append(f"| {style} | {k}/{len(res)} = {_cell(res)} | {_mix(res)} |")
     return "\n".join(lines)
 
