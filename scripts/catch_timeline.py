@@ -26,6 +26,7 @@ import numpy as np
 from quadcatch.config import from_mapping, load_toml
 from quadcatch.conventions import TRAINING_OBJECTS
 from quadcatch.experiments.campaign import throw_seed
+from quadcatch.sim.thrower import pinch_face_angles_deg
 
 
 class Timeline:
@@ -56,7 +57,7 @@ class Timeline:
         v = R_Cw @ d.qvel[self.va : self.va + 3]
         Rb = R_Cw @ d.geom_xmat[self.geom].reshape(3, 3)
         w = Rb @ d.qvel[self.va + 3 : self.va + 6]
-        tilt = float(np.degrees(np.arccos(min(1.0, np.max(np.abs(Rb[1, :]))))))
+        tilt = float(pinch_face_angles_deg(Rb))  # pinch line to the nearest face
         feet = {leg: R_Cw @ d.site_xpos[s] + p_Cw for leg, s in self.sites.items()}
         forces = {}
         for i in range(d.ncon):

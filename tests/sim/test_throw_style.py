@@ -11,15 +11,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import expm
+from scipy.spatial.transform import Rotation
 
 from quadcatch.conventions import OBJECTS, THROW_STYLES
 from quadcatch.errors import ConfigError
+from quadcatch.geometry import quat_to_matrix
 from quadcatch.sim.episode import EpisodeConfig
 from quadcatch.sim.thrower import (
     aligned_rotation,
     attitude_statistics,
     draw_release_attitude,
     pinch_face_angle_deg,
+    pinch_face_angles_deg,
     resolve_throw_style,
 )
 
@@ -89,6 +92,15 @@ def test_backspin_is_positive_omega_y_top_towards_the_thrower() -> None:
     assert np.cross(w, [0.0, 0.0, 1.0])[0] > 0
     assert np.allclose(q, [1.0, 0.0, 0.0, 0.0])  # A's sizes are already longest-x, shortest-z
     assert pinch_face_angle_deg(q) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_pinch_face_angle_batch_equals_one_at_a_time_and_scipy() -> None:
+    q = np.random.default_rng(11).standard_normal((2000, 4))
+    one = np.array([pinch_face_angle_deg(x) for x in q])
+    assert np.array_equal(pinch_face_angles_deg(quat_to_matrix(q)), one)
+    R = Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix()  # scipy: scalar last
+    ref = np.degrees(np.arccos(np.minimum(1.0, np.max(np.abs(R[:, 1, :]), axis=1))))
+    np.testing.assert_allclose(one, ref, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("name", sorted(OBJECTS))

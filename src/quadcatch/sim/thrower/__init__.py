@@ -64,6 +64,7 @@ from quadcatch.sim.thrower.style import (
     attitude_statistics,
     draw_release_attitude,
     pinch_face_angle_deg,
+    pinch_face_angles_deg,
     random_quat,
     resolve_throw_style,
 )
@@ -86,6 +87,7 @@ __all__ = [
     "look_quat",
     "path_position_at",
     "pinch_face_angle_deg",
+    "pinch_face_angles_deg",
     "plan_throw",
     "plane_crossing",
     "random_quat",

@@ -30,6 +30,7 @@ from scipy.spatial.transform import Rotation
 from quadcatch.config import require
 from quadcatch.conventions import THROW_STYLES, ThrowStyle
 from quadcatch.errors import ConfigError
+from quadcatch.geometry import quat_to_matrix
 
 #: the C axes an aligned box's longest edge may lie along
 LONG_AXES: tuple[str, ...] = ("x", "y")
@@ -167,17 +168,23 @@ def draw_release_attitude(
     return quat, spin
 
 
+def pinch_face_angles_deg(R_C_box: np.ndarray) -> np.ndarray:
+    """The angle between the pinch line (C's y) and the box's nearest face normal [deg] of a
+    box rotation (C ← box) ``(3, 3)``, or of each of a stack ``(..., 3, 3)``: C's y seen in the
+    box's frame is the row ``R[1, :]``; its largest component is the cosine to the nearest face."""
+    c = np.minimum(1.0, np.max(np.abs(np.asarray(R_C_box, dtype=float)[..., 1, :]), axis=-1))
+    return np.degrees(np.arccos(c))
+
+
 def pinch_face_angle_deg(quat_wxyz: np.ndarray) -> float:
     """The angle between the pinch line (C's y) and the box's nearest face normal [deg]."""
-    w, x, y, z = (float(v) for v in quat_wxyz)
-    R = Rotation.from_quat([x, y, z, w]).as_matrix()
-    return math.degrees(math.acos(min(1.0, float(np.max(np.abs(R[1, :]))))))
+    return float(pinch_face_angles_deg(quat_to_matrix(np.asarray(quat_wxyz, dtype=float))))
 
 
 def attitude_statistics(quats: np.ndarray, spins_rad_s: np.ndarray) -> dict[str, float]:
     """Mean and RMS of |ω| [rev/s] and of the pinch-line-to-face angle [deg] over draws."""
     w = np.linalg.norm(np.asarray(spins_rad_s, dtype=float), axis=1) / (2 * math.pi)
-    a = np.array([pinch_face_angle_deg(q) for q in np.asarray(quats, dtype=float)])
+    a = pinch_face_angles_deg(quat_to_matrix(np.asarray(quats, dtype=float).reshape(-1, 4)))
     return {
         "spin_mean_rev_s": float(w.mean()),
         "spin_rms_rev_s": float(np.sqrt(np.mean(w**2))),
