@@ -178,3 +178,16 @@ def test_the_style_enters_the_physics_identity_and_the_record() -> None:
     assert {v["name"] for v in ids.values()} == set(THROW_STYLES)
     assert ids["lab"] != ids["casual"]
     assert physics_identity(EpisodeConfig(backspin_rev_s=1.0)) != physics_identity(EpisodeConfig())
+
+
+def test_a_random_orientation_with_per_axis_spin_keeps_the_per_axis_sigmas() -> None:
+    # tumbling with spin_axis_random off: ω_i = 2π σ_i n_i (3 normals), then the orientation
+    style = resolve_throw_style("tumbling", spin_axis_random=False, spin_sigma_rev_s=[0.5, 0, 0])
+    for seed in range(20):
+        q, w = draw_release_attitude(style, OBJECTS["B"].size_m, np.random.default_rng(seed))
+        rng = np.random.default_rng(seed)
+        w0 = 2 * math.pi * (np.array([0.5, 0.0, 0.0]) * rng.standard_normal(3))
+        q0 = rng.standard_normal(4)
+        q0 /= np.linalg.norm(q0)
+        assert np.array_equal(w, w0) and w[1] == w[2] == 0.0
+        assert np.array_equal(q, q0 if q0[0] >= 0 else -q0)

@@ -6,11 +6,14 @@ A style (:class:`~quadcatch.conventions.ThrowStyle`) is named (``lab``, ``casual
 (:func:`resolve_throw_style`). The draw (:func:`draw_release_attitude`) is the last draw of a
 throw's plan, so styles change nothing else about a throw drawn from the same seed:
 
-* ``random_orientation``: spin axis u ~ uniform on the sphere (3 normals), rate ~ N(0, σ²)
-  (1 normal), a uniformly random orientation (4 normals) — the project's draw before styles, in
-  the same order, so ``tumbling`` reproduces those throws bit for bit;
-* aligned: the scatter r ~ N(0, σ_r² I₃) (3 normals), R = exp([r]×) · R_aligned, then
-  ω_i = 2π (m_i + σ_i n_i) per axis of C (3 normals), m = (0, backspin, 0).
+* ``random_orientation``: the spin, then a uniformly random orientation (4 normals) — with
+  ``spin_axis_random`` the project's draw before styles, in the same order, so ``tumbling``
+  reproduces those throws bit for bit;
+* aligned: the scatter r ~ N(0, σ_r² I₃) (3 normals), R = exp([r]×) · R_aligned, then the spin.
+
+The spin: with ``spin_axis_random`` ω = 2π · rate · u, an axis u ~ uniform on the sphere
+(3 normals) and a rate ~ N(0, σ²) (1 normal); without, ω_i = 2π σ_i n_i per axis of C
+(3 normals); then the backspin (0, 2π backspin, 0) is added.
 
 The statistics (:func:`attitude_statistics`): |ω| and the angle between the pinch line (C's y)
 and the box's nearest face normal, arccos maxᵢ |R_{y i}| — 0° when a face looks straight at
@@ -144,25 +147,31 @@ def _quat_wxyz(R: np.ndarray) -> np.ndarray:
     return q if q[0] >= 0 else -q
 
 
+def _draw_spin(
+    style: ThrowStyle, sig: tuple[float, float, float], rng: np.random.Generator
+) -> np.ndarray:
+    """ω in C [rad/s] before backspin: about a uniformly random axis at rate ~ N(0, σ²) (3 + 1
+    normals) where ``style.spin_axis_random``, else ω_i = 2π σ_i n_i per axis of C (3 normals)."""
+    if style.spin_axis_random:
+        spin_axis = _random_unit(rng)
+        return 2 * math.pi * sig[0] * float(rng.standard_normal()) * spin_axis
+    return 2 * math.pi * (np.array(sig) * rng.standard_normal(3))
+
+
 def draw_release_attitude(
     style: ThrowStyle, size_m: Sequence[float], rng: np.random.Generator
 ) -> tuple[np.ndarray, np.ndarray]:
     """The box's orientation (quaternion w, x, y, z; C ← box) and angular velocity in C [rad/s]
     at release, drawn from ``rng`` in the fixed order of the module docstring."""
     sig = _sigma3(style.spin_sigma_rev_s)
-    if style.random_orientation:
-        spin_axis = _random_unit(rng)
-        spin = 2 * math.pi * sig[0] * float(rng.standard_normal()) * spin_axis
+    if style.random_orientation:  # the spin first: the draw before styles, in its order
+        spin = _draw_spin(style, sig, rng)
         quat = random_quat(rng)
     else:
         r = math.radians(style.orientation_sigma_deg) * rng.standard_normal(3)
         R = Rotation.from_rotvec(r).as_matrix() @ aligned_rotation(size_m, style.long_axis)
         quat = _quat_wxyz(R)
-        if style.spin_axis_random:
-            spin_axis = _random_unit(rng)
-            spin = 2 * math.pi * sig[0] * float(rng.standard_normal()) * spin_axis
-        else:
-            spin = 2 * math.pi * (np.array(sig) * rng.standard_normal(3))
+        spin = _draw_spin(style, sig, rng)
     if style.backspin_rev_s:
         spin = spin + np.array([0.0, 2 * math.pi * style.backspin_rev_s, 0.0])
     return quat, spin
