@@ -212,6 +212,17 @@ _CONES: Final[dict[str, int]] = {
     "elliptic": int(mujoco.mjtCone.mjCONE_ELLIPTIC),
 }
 
+
+def mujoco_integrator(name: str) -> int:
+    """MuJoCo's ``mjtIntegrator`` value of a :attr:`Go1ModelConfig.integrator` name."""
+    return _INTEGRATORS[name]
+
+
+def mujoco_cone(name: str) -> int:
+    """MuJoCo's ``mjtCone`` value of a :attr:`Go1ModelConfig.cone` name."""
+    return _CONES[name]
+
+
 _CAP = mujoco.mjtGeom.mjGEOM_CAPSULE
 _CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
 _BOX = mujoco.mjtGeom.mjGEOM_BOX

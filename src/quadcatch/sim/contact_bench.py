@@ -37,7 +37,7 @@ from quadcatch.conventions import (
     OBJECTS,
 )
 from quadcatch.robot.go1_constants import FOOT_RADIUS_M
-from quadcatch.robot.go1_model import Go1ModelConfig
+from quadcatch.robot.go1_model import Go1ModelConfig, mujoco_cone, mujoco_integrator
 from quadcatch.sim.contact import (
     CONDIM,
     ContactMaterial,
@@ -129,10 +129,11 @@ class PinchMeasurement:
 
 
 def _options(spec: mujoco.MjSpec, timestep_s: float, gravity: bool) -> None:
-    mc = Go1ModelConfig(noslip_iterations=CATCH_NOSLIP_ITERATIONS)  # the catch episode's
+    # the catch episode's solver (EpisodeConfig.world_config's model at its defaults)
+    mc = Go1ModelConfig(integrator=CATCH_INTEGRATOR, noslip_iterations=CATCH_NOSLIP_ITERATIONS)
     spec.option.timestep = timestep_s
-    spec.option.integrator = int(getattr(mujoco.mjtIntegrator, f"mjINT_{CATCH_INTEGRATOR.upper()}"))
-    spec.option.cone = int(mujoco.mjtCone.mjCONE_ELLIPTIC)
+    spec.option.integrator = mujoco_integrator(mc.integrator)
+    spec.option.cone = mujoco_cone(mc.cone)
     spec.option.impratio = mc.impratio
     spec.option.iterations = mc.iterations
     spec.option.ls_iterations = mc.ls_iterations
