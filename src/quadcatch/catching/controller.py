@@ -595,10 +595,22 @@ class CatchController:
     def feet_desired_C(self, t_s: float | None = None) -> dict[str, np.ndarray]:
         """Desired foot positions in C for the current mode [m] (at ``t_s``; the closing time
         when not given)."""
+        return self._feet_and_center(t_s)[0]
+
+    def _feet_and_center(self, t_s: float | None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """:meth:`feet_desired_C` and the centre they are placed around (not a copy)."""
         t = (self._t_close if self._t_close is not None else 0.0) if t_s is None else t_s
         gap = self.gap_m(t)
-        c = self.center_desired_C(t) + np.array([0.0, 0.0, self.fall_offset(t)[0]])
-        return {leg: c + np.array([0.0, _LATERAL_SIGN[leg] * gap, 0.0]) for leg in FRONT_LEGS}
+        c = self._with_fall(self.center_desired_C(t), t)
+        feet = {leg: c + np.array([0.0, _LATERAL_SIGN[leg] * gap, 0.0]) for leg in FRONT_LEGS}
+        return feet, c
+
+    def _with_fall(self, center: np.ndarray, t_s: float) -> np.ndarray:
+        """``center`` moved by :meth:`fall_offset`'s offset at ``t_s``; ``center`` itself when
+        ``match_fall_s`` is off (the default: nothing computed, nothing allocated)."""
+        if not self._match_fall:
+            return center
+        return center + np.array([0.0, 0.0, self.fall_offset(t_s)[0]])
 
     def t_remain_s(self, t_s: float) -> float | None:
         return None if self._t_catch is None else self._t_catch - t_s
@@ -757,13 +769,10 @@ class CatchController:
         self._rear_kd = _frozen(np.where(_REAR_MASK, hold.kd_nms_rad, z))
 
     def status(self, t_s: float) -> ControllerStatus:
-        return ControllerStatus(
-            t_s,
-            self._closed,
-            self.t_remain_s(t_s),
-            self.center_desired_C(t_s) + np.array([0.0, 0.0, self.fall_offset(t_s)[0]]),
-            self.feet_desired_C(t_s),
-        )
+        feet, center = self._feet_and_center(t_s)
+        if not self._match_fall:  # the controller's own array: a new one, + 0.0 as it always was
+            center = center + 0.0  # (a −0.0 recorded as 0.0, bit for bit the earlier status)
+        return ControllerStatus(t_s, self._closed, self.t_remain_s(t_s), center, feet)
 
     def front_torques(self, state: RobotState) -> np.ndarray:
         """The front legs' Cartesian-PD torques (6,) at this state, unclamped, without the
