@@ -189,6 +189,10 @@ class CatchEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             high = np.array([RESIDUAL_SCALE_M] * 6 + [RESIDUAL_CLOSE_S])
             low = -high
         self._physical = spaces.Box(low=low, high=high, dtype=np.float64)
+        # a normalised a ∈ [−1, 1] is mid + half · a in physical units; for the residual's
+        # symmetric range mid is exactly 0 and half exactly high (±1 is the range's end)
+        self._action_mid = 0.5 * (self._physical.low + self._physical.high)
+        self._action_half = 0.5 * (self._physical.high - self._physical.low)
         # normalised: float32, as Stable-Baselines3 recommends (±1 needs no float64; a policy's
         # output is float32); physical: float64, so that a scripted policy's targets are exact
         self._box = (
@@ -280,11 +284,7 @@ class CatchEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         a = checked_action(action, self._box, ACTION_NAMES)
         if not self.normalize_actions:
             return a
-        if self.action_mode == "residual":  # the residual's units: ±1 is the range's end
-            return a * self._physical.high
-        mid = 0.5 * (self._physical.low + self._physical.high)
-        half = 0.5 * (self._physical.high - self._physical.low)
-        return mid + half * a
+        return self._action_mid + self._action_half * a
 
     def _decode(self, a: np.ndarray) -> tuple[np.ndarray, bool]:
         """The feet targets (2, 3) in C and the close of a physical action at this tick."""
