@@ -73,10 +73,13 @@ def check_sweep(
     throws_per_object: int,
     objects: Sequence[str] = TRAINING_OBJECTS,
     episode: dict[str, Any] | None = None,
-) -> None:
+) -> tuple[tuple[str, ...], list[float], dict[str, Any]]:
     """Check a sweep's settings before anything runs or is written: the objects (A–C), the
     thresholds, and every episode it would run as a valid configuration whose GMM and detector
     are present (:func:`~quadcatch.experiments.campaign.episode_fn.validate_sim_config`).
+
+    Returns:
+        ``(objects, thresholds [s] as floats, the episode settings as a new dict)``, checked.
 
     Raises:
         ConfigError (an :class:`~quadcatch.errors.InputError`): the first setting that is wrong.
@@ -95,6 +98,7 @@ def check_sweep(
     for v in vals:
         for obj in objs:
             validate_sim_config({**base, "t_thresh_s": v, "object_name": obj})
+    return objs, vals, base
 
 
 def sweep_t_thresh(
@@ -120,10 +124,9 @@ def sweep_t_thresh(
         backend: where the episodes run (default: serially here; local workers or Ray give
             the same rows).
     """
-    check_sweep(values_s, throws_per_object=throws_per_object, objects=objects, episode=episode)
-    objs = check_objects(objects)
-    vals = [float(v) for v in values_s]
-    base = dict(episode or {})
+    objs, vals, base = check_sweep(
+        values_s, throws_per_object=throws_per_object, objects=objects, episode=episode
+    )
     total = len(vals) * len(objs) * throws_per_object
     jobs = [
         ({**base, "t_thresh_s": v, "object_name": obj}, sweep_throw_seed(seed, oi, i))
