@@ -188,6 +188,27 @@ def test_command_pace_is_the_world_driven_directly(world):
     client.close()
 
 
+def test_the_reused_state_datagram_is_the_codecs_bytes(world):
+    """The board's preallocated LowState (constant fields set once, encoded outside the lock)
+    sends exactly what encode_low_state makes of the same state, tick after tick, feet on the
+    ground and torques of both signs."""
+    world.reset(0)
+    board = Go1Board(world, BoardConfig(port=0, peer=None, max_run_s=30))
+    rng = np.random.default_rng(7)
+    hold = world.kneel_hold_command()
+    try:
+        for k in range(40):
+            tau = hold.tau_ff_nm + rng.normal(0.0, 3.0, N_JOINTS)
+            board.handle(wire.encode_low_cmd(packet_of(JointCommand(
+                hold.q_des_rad, hold.dq_des_rad_s, hold.kp_nm_rad, hold.kd_nms_rad, tau
+            ), seq=k + 1)), ("127.0.0.1", 9), 0.0)  # fmt: skip
+            data = board.step_tick(physics=k % 5 != 4)
+            assert data == wire.encode_low_state(board.state_packet())
+        assert wire.decode_low_state(data).foot_force[2] > 0
+    finally:
+        board._sock.close()
+
+
 def test_states_are_streamed_to_the_peer_and_follow_the_sender(world):
     world.reset(0)
     peer, other = Client(), Client()

@@ -260,6 +260,54 @@ def encode_low_state(s: LowStatePacket) -> bytes:
     return _with_crc(a.tobytes())
 
 
+class LowStateWriter:
+    """One ``LowState`` datagram kept from send to send, for a board that sends one every tick:
+    what never changes (head, level flag, the motors' servo mode, SOC 100 %, zero ddq and
+    temperatures, the 8 unused motor slots) is set once, and :meth:`encode` writes only the
+    rest. Its bytes are :func:`encode_low_state`'s for the same values."""
+
+    def __init__(self) -> None:
+        a = np.zeros(1, dtype=LOW_STATE_DTYPE)
+        a["head"] = np.frombuffer(HEAD, dtype=np.uint8)
+        a["levelFlag"] = LOWLEVEL
+        a["motorState"]["mode"] = MOTOR_MODE_SERVO
+        a["bms"]["SOC"] = 100
+        self._a = a
+        m, imu = a["motorState"][0], a["imu"][0]  # views into the packet
+        self._q, self._dq, self._tau = m["q"], m["dq"], m["tauEst"]
+        self._quat, self._gyro = imu["quaternion"], imu["gyroscope"]
+        self._acc, self._rpy = imu["accelerometer"], imu["rpy"]
+        self._feet, self._tick, self._reserve = a["footForce"][0], a["tick"], a["reserve"]
+
+    def encode(
+        self,
+        q_rad: np.ndarray,
+        dq_rad_s: np.ndarray,
+        tau_est_nm: np.ndarray,
+        imu_quat_wxyz: np.ndarray,
+        imu_gyro_rad_s: np.ndarray,
+        imu_acc_m_s2: np.ndarray,
+        imu_rpy_rad: np.ndarray,
+        foot_force: np.ndarray,
+        tick: int,
+        reserve: int,
+    ) -> bytes:
+        """The datagram, CRC included, of the 12 joints (quadcatch's order, put in their SDK
+        slots: :data:`SDK_MOTOR_INDEX`) and the rest (as in :class:`LowStatePacket`)."""
+        i = SDK_MOTOR_INDEX
+        self._q[i] = q_rad
+        self._dq[i] = dq_rad_s
+        self._tau[i] = to_fixed(tau_est_nm, TAU_SCALE)
+        self._quat[:] = imu_quat_wxyz
+        self._gyro[:] = imu_gyro_rad_s
+        self._acc[:] = imu_acc_m_s2
+        self._rpy[:] = imu_rpy_rad
+        self._feet[:] = to_fixed(foot_force, 1)
+        self._tick[0] = tick & 0xFFFFFFFF
+        self._reserve[0] = reserve & 0xFFFFFFFF
+        return _with_crc(self._a.tobytes())
+
+
 def decode_low_state(data: bytes) -> LowStatePacket:
     """Decode a ``LowState`` datagram.
 

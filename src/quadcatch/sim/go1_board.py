@@ -61,8 +61,8 @@ from quadcatch.robot.go1_wire import (
     VEL_STOP_F,
     LowCmdPacket,
     LowStatePacket,
+    LowStateWriter,
     decode_low_cmd,
-    encode_low_state,
 )
 from quadcatch.robot.interface import JointCommand
 from quadcatch.sim.world import World
@@ -211,9 +211,9 @@ def command_from_packet(pkt: LowCmdPacket, damping_kd_nms_rad: float) -> tuple[J
     i = SDK_MOTOR_INDEX
     q = pkt.q_rad[i]
     dq = pkt.dq_rad_s[i]
-    kp = pkt.kp_nm_rad[i].copy()
-    kd = pkt.kd_nms_rad[i].copy()
-    tau = pkt.tau_nm[i].copy()
+    kp = pkt.kp_nm_rad[i]  # fancy indexing: copies, written below
+    kd = pkt.kd_nms_rad[i]
+    tau = pkt.tau_nm[i]
     if not (np.isfinite(q).all() and np.isfinite(dq).all()):
         raise WireError("value", "a LowCmd with a non-finite q or dq")
     if kp.min() < 0 or kd.min() < 0:
@@ -269,6 +269,7 @@ class Go1Board:
         self._n_fault = 0
         self.t_start_s = math.nan
         self._feet = _FootForces(world)
+        self._writer = LowStateWriter()  # the state datagram, reused every tick
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self._sock.bind((self.cfg.host, self.cfg.port))
@@ -339,7 +340,13 @@ class Go1Board:
                 self.counts.ticks += 1
             self.tick += 1
             self._times.append((self.tick, w.t_s))
-            data = encode_low_state(self.state_packet())
+            st = w.measured_state()  # copies: encoded below without the lock
+            feet = self._feet.newtons()
+            tick, seq = self.tick, self.last_seq
+        data = self._writer.encode(
+            st.q_rad, st.dq_rad_s, st.tau_nm, st.imu_quat_wxyz, st.imu_gyro_rad_s,
+            st.imu_acc_m_s2, _rpy(st.imu_quat_wxyz), feet, tick, seq,
+        )  # fmt: skip
         self.counts.step_s += time.perf_counter() - t0
         return data
 
