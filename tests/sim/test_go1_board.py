@@ -209,6 +209,27 @@ def test_the_reused_state_datagram_is_the_codecs_bytes(world):
         board._sock.close()
 
 
+def test_time_of_tick_knows_the_last_4096_ticks_only(world):
+    world.reset(0)
+    board = Go1Board(world, BoardConfig(port=0, peer=None, max_run_s=30))
+    try:
+        with pytest.raises(KeyError):
+            board.time_of_tick(1)  # nothing sent yet
+        times = []
+        for _ in range(4100):
+            board.step_tick()
+            times.append(world.t_s)
+        board.step_tick(physics=False)  # held: a new tick, the same time
+        assert board.time_of_tick(4101) == times[-1] == board.time_of_tick(4100)
+        assert board.time_of_tick(4099) == times[-2] < times[-1]
+        assert board.time_of_tick(6) == times[5] < times[6]  # the oldest kept
+        for gone in (5, 0, 4102):
+            with pytest.raises(KeyError):
+                board.time_of_tick(gone)
+    finally:
+        board._sock.close()
+
+
 def test_states_are_streamed_to_the_peer_and_follow_the_sender(world):
     world.reset(0)
     peer, other = Client(), Client()

@@ -352,11 +352,17 @@ class Go1Board:
 
     def time_of_tick(self, tick: int) -> float:
         """The world's time [s] of the state sent with ``tick`` (one of the last 4096)."""
-        for k, t in reversed(self._times):
+        times = self._times  # appended to by the board thread: indexed, never iterated
+        for _ in range(8):
+            if not times:
+                break
+            i = tick - times[-1][0] - 1  # ticks are consecutive: the newest is at -1
+            if not -len(times) <= i < 0:
+                break
+            k, t = times[i]
             if k == tick:
                 return t
-            if k < tick:
-                break
+            # a tick was appended between the two reads: index again
         raise KeyError(f"tick {tick} is not among the board's last {len(self._times)} states")
 
     # -- the loop (IO) --------------------------------------------------------------------------
