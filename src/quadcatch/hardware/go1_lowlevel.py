@@ -42,7 +42,6 @@ length, level flag); ``GetRecv`` then still gives the last valid one. ``PowerPro
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 from collections.abc import Callable
@@ -66,6 +65,7 @@ from quadcatch.robot.go1_wire import (
     SDK_MOTOR_INDEX,
     SDK_MOTOR_NAMES,
     VEL_STOP_F,
+    bind_udp_once,
 )
 from quadcatch.robot.interface import JointCommand, RobotState
 
@@ -396,13 +396,10 @@ def _check_port_free(port: int) -> None:
     (its states would then go to the other process): check first."""
     if port == 0:
         return
-    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
-        probe.bind(("0.0.0.0", port))
+        bind_udp_once("0.0.0.0", port)
     except OSError as exc:
         raise HardwareError(
             f"local UDP port {port} is taken ({exc}); another quadcatch run or SDK program is "
             "talking to a robot: stop it, or choose another Go1Config.local_port"
         ) from None
-    finally:
-        probe.close()

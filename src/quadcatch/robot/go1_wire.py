@@ -31,6 +31,7 @@ whose CRC, length, head (0xFE 0xEF) or level flag (0xFF) is wrong.
 from __future__ import annotations
 
 import binascii
+import socket
 from dataclasses import dataclass, field
 from typing import Final
 
@@ -95,6 +96,22 @@ LOW_STATE_DTYPE: Final = np.dtype(
 )  # fmt: skip
 LOW_CMD_LENGTH: Final[int] = LOW_CMD_DTYPE.itemsize  # 614
 LOW_STATE_LENGTH: Final[int] = LOW_STATE_DTYPE.itemsize  # 807
+
+
+def bind_udp_once(host: str, port: int = 0) -> int:
+    """Bind a throwaway UDP socket to ``(host, port)`` and close it again: the port it got
+    (``port``, or a free one for 0), for a link that must know a port before opening it.
+
+    Raises:
+        OSError: the port is taken (or ``host`` is not this machine's).
+    """
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        s.bind((host, port))
+        return int(s.getsockname()[1])
+    finally:
+        s.close()
+
 
 _BITREV8 = bytes(int(f"{b:08b}"[::-1], 2) for b in range(256))
 

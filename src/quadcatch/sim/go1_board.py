@@ -62,6 +62,7 @@ from quadcatch.robot.go1_wire import (
     LowCmdPacket,
     LowStatePacket,
     LowStateWriter,
+    bind_udp_once,
     decode_low_cmd,
 )
 from quadcatch.robot.interface import JointCommand
@@ -551,12 +552,7 @@ def _rpy(q_wxyz: np.ndarray) -> np.ndarray:
 
 def free_udp_port(host: str = "127.0.0.1") -> int:
     """A UDP port that is free on ``host`` now (for a link whose two ends must know it)."""
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
-        s.bind((host, 0))
-        return int(s.getsockname()[1])
-    finally:
-        s.close()
+    return bind_udp_once(host)
 
 
 __all__ = [
