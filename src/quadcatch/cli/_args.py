@@ -205,6 +205,20 @@ def add_go1_link(
     )
 
 
+def go1_config(args: argparse.Namespace, **extra: Any) -> Any:
+    """The :class:`~quadcatch.hardware.go1_lowlevel.Go1Config` of :func:`add_go1_link`'s options
+    (``extra``: its other fields)."""
+    from quadcatch.hardware.go1_lowlevel import Go1Config
+
+    return Go1Config(
+        robot_ip=args.go1_ip,
+        robot_port=args.go1_port,
+        local_port=args.go1_local_port,
+        power_protect_level=args.power_protect,
+        **extra,
+    )
+
+
 def add_actuator(parser: argparse.ArgumentParser, *, what: str = "actuator") -> None:
     """``--delay-ms`` / ``--lag-ms``: the simulated actuator's command delay and torque lag
     (the modelled 2 ms and 3 ms when not given; :mod:`quadcatch.sim.actuator`)."""

@@ -181,7 +181,7 @@ def _probe_go1(args: argparse.Namespace, pcfg: Any) -> tuple[Any, str]:
 
     from quadcatch.errors import HardwareError, SafetyError
     from quadcatch.hardware.clock import EpisodeClock
-    from quadcatch.hardware.go1_lowlevel import Go1Config, Go1LowLevelRobot
+    from quadcatch.hardware.go1_lowlevel import Go1LowLevelRobot
     from quadcatch.hardware.go1_sdk import stdout_to_stderr
     from quadcatch.hardware.live import arm_when_kneeling
     from quadcatch.robot.delay_id import run_delay_probe
@@ -192,16 +192,7 @@ def _probe_go1(args: argparse.Namespace, pcfg: Any) -> tuple[Any, str]:
     clock = EpisodeClock()
     estop = EmergencyStop()
     with stdout_to_stderr(), contextlib.ExitStack() as stack:
-        raw = Go1LowLevelRobot(
-            Go1Config(
-                robot_ip=args.go1_ip,
-                robot_port=args.go1_port,
-                local_port=args.go1_local_port,
-                power_protect_level=args.power_protect,
-            ),
-            clock=clock,
-            send_enabled=True,
-        )
+        raw = Go1LowLevelRobot(_args.go1_config(args), clock=clock, send_enabled=True)
         stack.callback(raw.close)
         layer = SafetyLayer(
             SafetyConfig(require_arming=True), control_dt_s=raw.control_dt_s, estop=estop

@@ -532,18 +532,9 @@ def _raw_robot(args: argparse.Namespace, clock: Any) -> Any:
     run), or the simulated one paced to the wall clock (``--robot sim``, the only place the
     live path touches the simulator)."""
     if args.robot == "go1":
-        from quadcatch.hardware.go1_lowlevel import Go1Config, Go1LowLevelRobot
+        from quadcatch.hardware.go1_lowlevel import Go1LowLevelRobot
 
-        return Go1LowLevelRobot(
-            Go1Config(
-                robot_ip=args.go1_ip,
-                robot_port=args.go1_port,
-                local_port=args.go1_local_port,
-                power_protect_level=args.power_protect,
-            ),
-            clock=clock,
-            send_enabled=not args.dry_run,
-        )
+        return Go1LowLevelRobot(_args.go1_config(args), clock=clock, send_enabled=not args.dry_run)
     from quadcatch.hardware.live import PacedRobot
     from quadcatch.sim.world import World
 
