@@ -31,10 +31,10 @@ from typing import Any
 
 import numpy as np
 
+from quadcatch.cli._streams import c_stdout_to_stderr
 from quadcatch.experiments.go1_loopback import LoopbackConfig, run_loopback_episode
 from quadcatch.hardware.clock import EpisodeClock
 from quadcatch.hardware.go1_lowlevel import Go1Config, Go1LowLevelRobot
-from quadcatch.hardware.go1_sdk import stdout_to_stderr
 from quadcatch.robot import go1_wire as wire
 from quadcatch.robot.interface import JointCommand, RobotState
 from quadcatch.robot.safety import SafeRobot, SafetyConfig
@@ -176,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     lcfg = LoopbackConfig(safety=safety, power_protect_level=args.power_protect)
     cfg = EpisodeConfig()
     rows = []
-    with stdout_to_stderr():
+    with c_stdout_to_stderr():
         for seed in args.seeds:
             rows.append(_episode_row(seed, cfg, lcfg))
             print(f"seed {seed} done", file=sys.stderr, flush=True)

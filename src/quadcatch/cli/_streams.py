@@ -10,17 +10,19 @@
 :class:`StdoutGuard` stands in for ``sys.stdout`` during a command, so that a failure there is
 told apart from one on a file (:class:`StdoutFailed`); :func:`silence_stdout` points file
 descriptor 1 at ``/dev/null`` after such a failure, so that the interpreter's last flush at exit
-does not raise again.
+does not raise again. :func:`c_stdout_to_stderr` sends what C code writes to file descriptor 1
+(the Go1 SDK binding's prints) to stderr while Python's output still goes, guarded, to stdout.
 """
 
 from __future__ import annotations
 
 import contextlib
 import errno
+import io
 import os
 import sys
 from collections.abc import Iterator
-from typing import Any, TextIO
+from typing import Any, TextIO, cast
 
 #: exit status of a command whose reader closed the pipe (128 + SIGPIPE)
 EXIT_CLOSED_PIPE = 141
@@ -77,6 +79,81 @@ def guarded_stdout() -> Iterator[StdoutGuard]:
         yield guard
     finally:
         sys.stdout = saved
+
+
+class _FdWriter:
+    """A text stream writing straight to a file descriptor: nothing is buffered, so a failure
+    surfaces at the write that met it and nothing is left to flush once the descriptor is
+    closed."""
+
+    def __init__(self, fd: int, encoding: str, errors: str) -> None:
+        self._fd = fd
+        self.encoding, self.errors = encoding, errors
+
+    def write(self, text: str) -> int:
+        data = memoryview(text.encode(self.encoding, self.errors))
+        while data:
+            data = data[os.write(self._fd, data) :]
+        return len(text)
+
+    def flush(self) -> None:
+        return None
+
+    def fileno(self) -> int:
+        return self._fd
+
+    def isatty(self) -> bool:
+        return os.isatty(self._fd)
+
+
+@contextlib.contextmanager
+def c_stdout_to_stderr() -> Iterator[None]:
+    """While open, file descriptor 1 is stderr's, so that what C code prints there (the SDK
+    binding's "UDP Initialized…", "End Safety.") goes to stderr; what Python writes to
+    ``sys.stdout`` still reaches the real stdout, through the :class:`StdoutGuard` when one is
+    installed (a closed pipe then raises :class:`StdoutFailed`, as anywhere else). A stdout
+    without a file descriptor (a test's capture) is left as it is."""
+    out = sys.stdout
+    guard = out if isinstance(out, StdoutGuard) else None
+    stream: Any = guard._stream if guard is not None else out
+    try:
+        fd_out = stream.fileno()
+        fd_err = sys.stderr.fileno()
+    except (AttributeError, ValueError, io.UnsupportedOperation):
+        yield
+        return
+    out.flush()
+    _flush_c_stdio()  # what C wrote before still goes to stdout
+    saved = os.dup(fd_out)
+    real = _FdWriter(
+        saved,
+        getattr(stream, "encoding", None) or "utf-8",
+        getattr(stream, "errors", None) or "strict",
+    )
+    os.dup2(fd_err, fd_out)
+    if guard is not None:
+        guard._stream = cast(TextIO, real)
+    else:
+        sys.stdout = cast(TextIO, real)
+    try:
+        yield
+    finally:
+        _flush_c_stdio()  # what C buffered for fd 1 still goes to stderr
+        if guard is not None:
+            guard._stream = stream
+        else:
+            sys.stdout = out
+        os.dup2(saved, fd_out)
+        os.close(saved)
+
+
+def _flush_c_stdio() -> None:
+    """``fflush(NULL)``: C's own stdout buffer (full when fd 1 is not a terminal), where the
+    C library has one to flush."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError, TypeError):
+        ctypes.CDLL(None).fflush(None)
 
 
 def silence_stdout(stream: object) -> None:

@@ -25,6 +25,7 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
+from quadcatch.cli._streams import c_stdout_to_stderr
 
 RISK_FLAG = "--i-understand-the-risks"
 TOML = (".toml",)
@@ -182,7 +183,6 @@ def _probe_go1(args: argparse.Namespace, pcfg: Any) -> tuple[Any, str]:
     from quadcatch.errors import HardwareError, SafetyError
     from quadcatch.hardware.clock import EpisodeClock
     from quadcatch.hardware.go1_lowlevel import Go1LowLevelRobot
-    from quadcatch.hardware.go1_sdk import stdout_to_stderr
     from quadcatch.hardware.live import arm_when_kneeling
     from quadcatch.robot.delay_id import run_delay_probe
     from quadcatch.robot.rig import load_rig
@@ -191,7 +191,7 @@ def _probe_go1(args: argparse.Namespace, pcfg: Any) -> tuple[Any, str]:
     rig = load_rig()
     clock = EpisodeClock()
     estop = EmergencyStop()
-    with stdout_to_stderr(), contextlib.ExitStack() as stack:
+    with c_stdout_to_stderr(), contextlib.ExitStack() as stack:  # the SDK prints on fd 1
         raw = Go1LowLevelRobot(_args.go1_config(args), clock=clock, send_enabled=True)
         stack.callback(raw.close)
         layer = SafetyLayer(

@@ -23,6 +23,7 @@ from typing import Any
 from quadcatch.cli import _args
 from quadcatch.cli._common import dumps, log, print_json
 from quadcatch.cli._episode_options import add_episode_options, episode_settings
+from quadcatch.cli._streams import c_stdout_to_stderr
 from quadcatch.conventions import PERCEPTION_MODES
 from quadcatch.errors import InputError
 
@@ -274,15 +275,11 @@ def _check_combination(args: argparse.Namespace) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     _check_combination(args)
-    if _loopback(args):
-        return _run_loopback(args)
+    if args.robot == "go1":  # the real Go1, or a simulated board on loopback
+        with c_stdout_to_stderr():  # the SDK binding prints on fd 1: to stderr
+            return _run_loopback(args) if _loopback(args) else _run_hardware(args)
     if args.camera == "sim":
         return _run_sim(args)
-    if args.robot == "go1":
-        from quadcatch.hardware.go1_sdk import stdout_to_stderr
-
-        with stdout_to_stderr():  # the SDK binding prints on stdout
-            return _run_hardware(args)
     return _run_hardware(args)
 
 
@@ -291,7 +288,6 @@ def _run(args: argparse.Namespace) -> int:
 # ------------------------------------------------------------------------------------------
 def _run_loopback(args: argparse.Namespace) -> int:
     from quadcatch.experiments.go1_loopback import LoopbackConfig, run_loopback_episode
-    from quadcatch.hardware.go1_sdk import stdout_to_stderr
     from quadcatch.robot.safety import EmergencyStop, SafetyConfig
 
     cfg = _episode_config(args)
@@ -302,16 +298,15 @@ def _run_loopback(args: argparse.Namespace) -> int:
         go1_ip=args.go1_ip,
     )
     log(f"loopback: the real SDK over UDP to a simulated Go1 board on {args.go1_ip}")
-    with stdout_to_stderr():
-        estop.install_signal_handlers((signal.SIGINT, signal.SIGUSR1))
-        try:
-            res = run_loopback_episode(
-                cfg, args.seed, lcfg, estop=estop,
-                log_path=None if args.log is None else str(args.log),
-                command_log=args.command_log,
-            )  # fmt: skip
-        finally:
-            estop.restore_signal_handlers()
+    estop.install_signal_handlers((signal.SIGINT, signal.SIGUSR1))
+    try:
+        res = run_loopback_episode(
+            cfg, args.seed, lcfg, estop=estop,
+            log_path=None if args.log is None else str(args.log),
+            command_log=args.command_log,
+        )  # fmt: skip
+    finally:
+        estop.restore_signal_handlers()
     d = res.to_dict()
     d["camera"], d["robot"], d["go1_ip"] = args.camera, args.robot, args.go1_ip
     if args.log is not None:

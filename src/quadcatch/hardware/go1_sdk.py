@@ -1,4 +1,4 @@
-"""Finding Unitree's legged-SDK binding (``robot_interface``) and keeping its prints off stdout.
+"""Finding Unitree's legged-SDK binding (``robot_interface``).
 
 Where the binding comes from, in this order:
 
@@ -10,18 +10,16 @@ Where the binding comes from, in this order:
 3. a ``robot_interface`` module already on ``sys.path``.
 
 The binding writes to the process's stdout from C++ ("UDP Initialized…", "Error: Power
-Protection.", "End Safety."): :func:`stdout_to_stderr` moves file descriptor 1 to stderr for
-as long as it is open, so that a command's ``--json`` output stays the only thing on stdout.
+Protection.", "End Safety."): the commands that load it send file descriptor 1 to stderr while
+it runs (:func:`quadcatch.cli._streams.c_stdout_to_stderr`), so that a command's ``--json``
+output stays the only thing on stdout.
 """
 
 from __future__ import annotations
 
-import contextlib
 import importlib
-import io
 import os
 import sys
-from collections.abc import Iterator
 from types import ModuleType
 
 from quadcatch.errors import HardwareError
@@ -61,28 +59,3 @@ def import_sdk(sdk_path: str | None = None) -> ModuleType:
         except ImportError as exc:
             errors.append(f"{name}: {exc}")
     raise HardwareError(f"{BUILD_HINT} (import errors: {'; '.join(errors)})") from None
-
-
-@contextlib.contextmanager
-def stdout_to_stderr() -> Iterator[None]:
-    """Send what is written to file descriptor 1 (the binding's C++ prints) to stderr while
-    open; Python's ``sys.stdout`` keeps writing to the real stdout."""
-    try:
-        fd_out = sys.stdout.fileno()
-        fd_err = sys.stderr.fileno()
-    except (AttributeError, ValueError, io.UnsupportedOperation):  # captured streams (tests)
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(fd_out)
-    py_stdout = sys.stdout
-    real = open(saved, "w", encoding=getattr(py_stdout, "encoding", None) or "utf-8", closefd=False)  # noqa: SIM115
-    os.dup2(fd_err, fd_out)
-    sys.stdout = real
-    try:
-        yield
-    finally:
-        real.flush()
-        sys.stdout = py_stdout
-        os.dup2(saved, fd_out)
-        os.close(saved)
