@@ -18,6 +18,7 @@ from quadcatch.experiments.go1_loopback import (
     LoopbackConfig,
     command_latencies,
     run_loopback_episode,
+    tick_periods,
 )
 from quadcatch.hardware.go1_lowlevel import LinkTiming
 from quadcatch.robot.safety import SafetyConfig
@@ -76,3 +77,12 @@ def test_quadcatch_run_on_loopback(capsys, tmp_path):
     assert "success" in d and "reason" in d
     n = sum(1 for _ in log.open())
     assert n >= lb["live"]["ticks"]  # every command the safety layer filtered, logged
+
+
+def test_tick_periods_are_the_gaps_between_the_loops_sends():
+    timing = LinkTiming(
+        sent=[(1, 0.0100), (2, 0.0110), (3, 0.0125), (4, 0.0135), (5, 0.0900)],
+        fresh=[],
+    )  # sent[0]: before the loop; sent[4]: close()'s damping, after the loop's stop
+    np.testing.assert_allclose(tick_periods(timing, 1, 2), [0.0015, 0.0010])
+    assert tick_periods(timing, 1, 0).size == 0

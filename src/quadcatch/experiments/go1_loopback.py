@@ -72,7 +72,8 @@ class LoopTiming:
     """The control loop's timing on loopback [s].
 
     Attributes:
-        periods_s: the wall time between consecutive control ticks.
+        periods_s: the wall time between consecutive control ticks (between their commands'
+            sends, :func:`tick_periods`).
         latency_s: per command, from its ``Send()`` to the arrival of the first state the
             board computed after applying it (the sequence number the board echoes).
     """
@@ -98,6 +99,15 @@ class LoopTiming:
 
 def _ms(x: float) -> float:
     return round(float(x) * 1e3, 4)
+
+
+def tick_periods(timing: LinkTiming, first: int, ticks: int) -> np.ndarray:
+    """The wall time between consecutive control ticks [s], from when their commands left: each
+    of the loop's ``ticks`` steps sends one (the first is ``timing.sent[first]``), and the
+    damped stop after them one more; ``ticks`` periods (a damping the adapter's guard sent
+    between two ticks splits that period in two)."""
+    t = np.array([ts for _, ts in timing.sent[first : first + ticks + 1]], dtype=float)
+    return np.diff(t)
 
 
 def command_latencies(timing: LinkTiming) -> np.ndarray:
@@ -229,7 +239,6 @@ def run_loopback_episode(
     )
     clock = EpisodeClock()
     board = Go1Board(world, bcfg, hooks=_EpisodeHooks(episode), lock=lock, clock=clock)
-    periods: list[float] = []
     go1: Go1LowLevelRobot | None = None
     robot: SafeRobot | None = None
     try:
@@ -245,18 +254,12 @@ def run_loopback_episode(
         )  # fmt: skip
         layer = SafetyLayer(lcfg.safety, control_dt_s=go1.control_dt_s, estop=estop)
         robot = SafeRobot(go1, layer, wall_clock=clock, log_path=command_log)
-        arm_when_kneeling(go1, robot)
-        last = [float(clock())]
-
-        def on_tick(_state: RobotState | None) -> None:
-            now = float(clock())
-            periods.append(now - last[0])
-            last[0] = now
-
+        arm_when_kneeling(go1, robot)  # sends nothing: no command yet
+        n_before = len(go1.timing.sent) if go1.timing is not None else 0
         pipeline: Any = _OnBoardTime(episode.pipeline, go1, board)
         live = run_live(
             pipeline, robot, duration_s=cfg.max_time_s + 1.0, clock=clock,
-            T_C_trunk0=episode.T_C_trunk0, on_tick=on_tick, until=lambda: episode.done,
+            T_C_trunk0=episode.T_C_trunk0, until=lambda: episode.done,
         )  # fmt: skip
     finally:
         if robot is not None:
@@ -264,7 +267,8 @@ def run_loopback_episode(
         if go1 is not None:
             go1.close()
         board.stop()
-    timing = LoopTiming(np.array(periods), command_latencies(go1.timing or LinkTiming([], [])))
+    link = go1.timing or LinkTiming([], [])
+    timing = LoopTiming(tick_periods(link, n_before, live.ticks), command_latencies(link))
     with lock:
         result = episode.finish()
     result.extra["safety"] = {"counts": live.safety_counts, "stop_reason": live.stop_reason}
