@@ -110,6 +110,8 @@ class DeviceAtTheirTimes:
     def __init__(self, dev: SoftwareD455, frames, clock, epoch_ms: float = 4.2e6) -> None:
         self.dev, self.frames, self.clock, self.epoch_ms = dev, list(frames), clock, epoch_ms
 
+    ended = False  # a FramesetSource: a live camera never ends
+
     @property
     def depth_scale_m(self) -> float:
         return self.dev.depth_scale_m

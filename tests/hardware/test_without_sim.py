@@ -73,6 +73,7 @@ SCRIPT = textwrap.dedent(
     class NoFrames:
         # a connected camera that delivers nothing in this short run
         depth_scale_m = 0.001
+        ended = False
         def poll(self):
             return []
         def stop(self):

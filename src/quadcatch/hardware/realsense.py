@@ -148,6 +148,12 @@ class FramesetSource(Protocol):
         """Every frameset available now, oldest first, without blocking."""
         ...
 
+    @property
+    def ended(self) -> bool:
+        """No frameset will come any more (a recording played to its end; never for a live
+        camera or a :class:`SoftwareD455`)."""
+        ...
+
     def stop(self) -> None: ...
 
 
@@ -156,32 +162,45 @@ class PipelineSource:
 
     def __init__(self, cfg: RealSenseConfig) -> None:
         rs = import_realsense()
-        self._rs = rs
-        self._pipe = rs.pipeline()
         conf = rs.config()
         if cfg.serial:
             conf.enable_device(cfg.serial)
         dw, dh = cfg.depth_size
         conf.enable_stream(rs.stream.depth, dw, dh, rs.format.z16, cfg.fps)
         conf.enable_stream(rs.stream.color, cfg.width, cfg.height, rs.format.rgb8, cfg.fps)
-        try:
-            profile = self._pipe.start(conf)
-        except RuntimeError as exc:
-            raise HardwareError(
-                f"could not start the RealSense streams (colour {cfg.width}×{cfg.height}, depth "
-                f"{dw}×{dh}, {cfg.fps} fps): {exc}. Is a D455 connected over USB 3 "
+        dev = self._start(
+            rs,
+            conf,
+            lambda exc: (
+                f"could not start the RealSense streams (colour {cfg.width}×{cfg.height}, "
+                f"depth {dw}×{dh}, {cfg.fps} fps): {exc}. Is a D455 connected over USB 3 "
                 "(`rs-enumerate-devices`), and is the profile one it supports?"
-            ) from None
-        dev = profile.get_device()
-        self._depth_scale = float(dev.first_depth_sensor().get_depth_scale())
+            ),
+        )
         for sensor in dev.query_sensors():
             # Raw hardware timestamps: quadcatch maps them itself (ClockMapper).
             if sensor.supports(rs.option.global_time_enabled):
                 sensor.set_option(rs.option.global_time_enabled, 0.0)
 
+    def _start(self, rs: ModuleType, conf: Any, failed: Callable[[RuntimeError], str]) -> Any:
+        """Start the pipeline on ``conf``; its device (``failed`` words the HardwareError)."""
+        self._rs = rs
+        self._pipe = rs.pipeline()
+        try:
+            self._profile = self._pipe.start(conf)
+        except RuntimeError as exc:
+            raise HardwareError(failed(exc)) from None
+        dev = self._profile.get_device()
+        self._depth_scale = float(dev.first_depth_sensor().get_depth_scale())
+        return dev
+
     @property
     def depth_scale_m(self) -> float:
         return self._depth_scale
+
+    @property
+    def ended(self) -> bool:
+        return False
 
     def poll(self) -> list[Any]:
         out: list[Any] = []
@@ -195,10 +214,11 @@ class PipelineSource:
         self._pipe.stop()
 
 
+#: the files ``RecordingSource`` plays (``quadcatch run --camera bag:FILE``)
 RECORDING_SUFFIXES: tuple[str, ...] = (".bag", ".db3")
 
 
-class RecordingSource:
+class RecordingSource(PipelineSource):
     """A RealSense recording played back in real time, once (a :class:`FramesetSource`).
 
     Args:
@@ -210,34 +230,27 @@ class RecordingSource:
 
     def __init__(self, path: str) -> None:
         rs = import_realsense()
-        self._rs = rs
         self.path = str(path)
-        self._pipe = rs.pipeline()
         conf = rs.config()
         conf.enable_device_from_file(self.path, repeat_playback=False)
         conf.enable_stream(rs.stream.depth)
         conf.enable_stream(rs.stream.color)
-        try:
-            profile = self._pipe.start(conf)
-        except RuntimeError as exc:
-            raise HardwareError(
-                f"could not play the RealSense recording {self.path}: {exc}. It needs a colour "
-                "and a depth stream (record with the RealSense Viewer or rs.recorder)"
-            ) from None
-        dev = profile.get_device()
+        dev = self._start(
+            rs,
+            conf,
+            lambda exc: (
+                f"could not play the RealSense recording {self.path}: {exc}. It needs a "
+                "colour and a depth stream (record with the RealSense Viewer or rs.recorder)"
+            ),
+        )
         self._playback = dev.as_playback()
         self._playback.set_real_time(True)
         self._playback.pause()  # until the first poll: no frame is lost while the camera sets up
         self._resumed = False
-        self._depth_scale = float(dev.first_depth_sensor().get_depth_scale())
-        color = profile.get_stream(rs.stream.color).as_video_stream_profile()
+        color = self._profile.get_stream(rs.stream.color).as_video_stream_profile()
         self.size = (int(color.width()), int(color.height()))
         self._ended = False
         self._played = False  # the status reads "stopped" before the first frame, too
-
-    @property
-    def depth_scale_m(self) -> float:
-        return self._depth_scale
 
     @property
     def ended(self) -> bool:
@@ -248,12 +261,7 @@ class RecordingSource:
         if not self._resumed:
             self._playback.resume()
             self._resumed = True
-        out: list[Any] = []
-        while True:
-            fs = self._pipe.poll_for_frames()
-            if not fs:
-                break
-            out.append(fs)
+        out = super().poll()
         self._played = self._played or bool(out)
         stopped = self._playback.current_status() == self._rs.playback_status.stopped
         if not out and self._played and stopped:
@@ -262,7 +270,7 @@ class RecordingSource:
 
     def stop(self) -> None:
         with contextlib.suppress(RuntimeError):  # already stopped at the end of the file
-            self._pipe.stop()
+            super().stop()
 
 
 @dataclass(frozen=True)
@@ -368,7 +376,7 @@ class RealSenseCamera:
     def ended(self) -> bool:
         """A recording (:class:`RecordingSource`) has played to its end; a live camera never
         ends."""
-        return bool(getattr(self._source, "ended", False)) and not self._pending
+        return self._source.ended and not self._pending
 
     # -- extras -------------------------------------------------------------------------------
     def health(self) -> CameraHealth:
@@ -398,7 +406,7 @@ class RealSenseCamera:
         self._watch_stall(now)
 
     def _watch_stall(self, now: float) -> None:
-        if getattr(self._source, "ended", False):
+        if self._source.ended:
             return  # the end of a recording is no stall
         if self._last_arrival is None:
             silent = now - self._t_start
@@ -644,6 +652,10 @@ class SoftwareD455:
     def poll(self) -> list[Any]:
         out, self._ready = self._ready, []
         return out
+
+    @property
+    def ended(self) -> bool:
+        return False  # fed for as long as frames are pushed
 
     def stop(self) -> None:
         for s in self._streaming:
