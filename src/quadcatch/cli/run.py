@@ -28,8 +28,6 @@ from quadcatch.conventions import PERCEPTION_MODES
 from quadcatch.errors import InputError
 
 CAMERAS = ("sim", "realsense")
-#: a RealSense recording as the camera: ``--camera bag:FILE`` (librealsense reads these)
-RECORDING_SUFFIXES = (".bag", ".db3")
 ROBOTS = ("sim", "go1", "none")
 RISK_FLAG = "--i-understand-the-risks"
 
@@ -137,7 +135,9 @@ def _camera(text: str) -> str:
 
     if text in CAMERAS:
         return text
-    if text.startswith("bag:"):
+    if text.startswith("bag:"):  # a RealSense recording (librealsense reads these)
+        from quadcatch.hardware.realsense import RECORDING_SUFFIXES
+
         path = Path(text[4:])
         if path.suffix.lower() not in RECORDING_SUFFIXES:
             raise argparse.ArgumentTypeError(
