@@ -24,6 +24,8 @@ import sys
 from collections.abc import Iterator
 from typing import Any, TextIO, cast
 
+from quadcatch.fileio import DISK_FULL_ERRNOS
+
 #: exit status of a command whose reader closed the pipe (128 + SIGPIPE)
 EXIT_CLOSED_PIPE = 141
 
@@ -170,7 +172,7 @@ def silence_stdout(stream: object) -> None:
 
 def stdout_message(exc: OSError) -> str:
     """The one line for a failed stdout (not a closed pipe)."""
-    if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+    if exc.errno in DISK_FULL_ERRNOS:
         return (
             f"cannot write the output to stdout: {exc.strerror}; free space where stdout goes, "
             "or redirect it elsewhere"

@@ -98,10 +98,7 @@ def run_delay(args: argparse.Namespace) -> int:
     )
 
     out = _args.output_file(args, "out", TOML)
-    try:
-        pcfg = DelayProbeConfig(joint=args.joint, torque_step_nm=args.torque, pulses=args.pulses)
-    except ValueError as exc:
-        raise InputError(f"calibrate delay: {exc}") from None
+    pcfg = DelayProbeConfig(joint=args.joint, torque_step_nm=args.torque, pulses=args.pulses)
     if args.robot == "sim":
         if args.go1_ip is not None or args.risks_accepted:
             raise InputError(f"--go1-ip and {RISK_FLAG} are for --robot go1")
@@ -180,7 +177,6 @@ def _probe_go1(args: argparse.Namespace, pcfg: Any) -> tuple[Any, str]:
     """The real Go1 (or a board on loopback) behind the safety layer, armed when kneeling."""
     import signal
 
-    from quadcatch.errors import HardwareError, SafetyError
     from quadcatch.hardware.clock import EpisodeClock
     from quadcatch.hardware.go1_lowlevel import Go1LowLevelRobot
     from quadcatch.hardware.live import arm_when_kneeling
@@ -201,10 +197,7 @@ def _probe_go1(args: argparse.Namespace, pcfg: Any) -> tuple[Any, str]:
         stack.callback(robot.close)
         estop.install_signal_handlers((signal.SIGINT, signal.SIGUSR1))
         stack.callback(estop.restore_signal_handlers)
-        try:
-            arm_when_kneeling(raw, robot)
-        except SafetyError as exc:
-            raise HardwareError(str(exc)) from None
+        arm_when_kneeling(raw, robot)  # not kneeling: a SafetyError, one line and exit 2
         log(f"armed: pulsing {pcfg.joint} ({pcfg.pulses} × ±{pcfg.torque_step_nm:g} N m)")
         rec = run_delay_probe(robot, rig.kneel_hold_command, pcfg)
         if raw.n_power_protect:
