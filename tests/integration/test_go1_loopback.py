@@ -28,7 +28,7 @@ pytestmark = pytest.mark.integration
 
 #: two shared CI cores hiccup for 10 ms often enough to stop a run; the default watchdog is
 #: what the script measures with
-RELAXED = SafetyConfig(require_arming=True, stale_state_timeout_s=0.25, max_tick_gap_s=0.25)
+RELAXED = SafetyConfig(require_arming=True, stale_state_timeout_s=1.0, max_tick_gap_s=1.0)
 
 
 def test_a_throw_over_the_wire_is_judged_like_a_direct_one():
