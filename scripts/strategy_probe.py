@@ -5,6 +5,7 @@ first contact.
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/strategy_probe.py \\
         [--controller squeeze] [--overrides '{"kp_n_m": 2500}'] [--width now|lagged] \\
+        [--episode '{"actuator_delay_s": 0.01}'] [--arrival-offset-ms 5] \\
         [--throws 20] [--seed 7] [--objects A,B,C] [--workers 2] [--json]
 
 ``--width now`` gives the controller the box's current lateral half-extent (its true pose and
@@ -45,19 +46,33 @@ def half_width_true(world: Any) -> float:
     return float(np.sum(np.abs(y_C @ R) * m.geom_size[g]))
 
 
+def _offset_arrival(ctl: Any, offset_s: float) -> None:
+    """Hand the controller every predicted arrival time ``offset_s`` late (early when < 0)."""
+    set_target = ctl.set_target
+
+    def shifted(p: Any, t: Any, *a: Any, **k: Any) -> bool:
+        return bool(set_target(p, None if t is None else t + offset_s, *a, **k))
+
+    ctl.set_target = shifted
+
+
 class Probe:
     """Tick observer: feeds the true width (when asked) and records the first front contacts."""
 
-    def __init__(self, width: str | None) -> None:
+    def __init__(self, width: str | None, arrival_offset_s: float = 0.0) -> None:
         self.width = width
+        self.arrival_offset_s = arrival_offset_s
 
     def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
         from quadcatch.robot.go1_constants import body_name
         from quadcatch.sim.objects import OBJECT_GEOM
 
         m = world.model
+        if self.arrival_offset_s:
+            _offset_arrival(pipeline.controller, self.arrival_offset_s)
         self.thrower, self.history, self.first = thrower, [], {}
         self.tilt: float | None = None
+        self.at_close: tuple[float | None, float] | None = None
         self.geom = m.geom(OBJECT_GEOM).id
         self.sides = {
             m.body(body_name("FL", "calf")).id: "L",
@@ -70,7 +85,14 @@ class Probe:
         ctl = pipeline.controller
         if self.thrower.released:
             self.history.append(half_width_true(world))
-        if self.width and not ctl.closed and pipeline.estimator.started and self.history:
+        if ctl.closed and self.at_close is None and self.history:
+            self.at_close = (ctl.half_width_m, self.history[-1])
+        if (
+            self.width in ("now", "lagged")
+            and not ctl.closed
+            and pipeline.estimator.started
+            and self.history
+        ):
             lag = 0 if self.width == "now" else 100
             ctl._half_width = self.history[max(0, len(self.history) - 1 - lag)]
         if not self.thrower.released:
@@ -95,12 +117,17 @@ class Probe:
                 self.tilt = float(np.degrees(np.arccos(np.max(np.abs(Rb[1, :])))))
 
 
-def _run(job: tuple[str, int, str, dict[str, Any], str | None]) -> dict[str, Any]:
+Job = tuple[str, int, str, dict[str, Any], str | None, dict[str, Any], float]
+
+
+def _run(job: Job) -> dict[str, Any]:
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
-    obj, seed, controller, over, width = job
-    probe = Probe(width)
-    cfg = EpisodeConfig(object_name=obj, controller=controller, controller_overrides=over)
+    obj, seed, controller, over, width, episode, offset_s = job
+    probe = Probe(width, offset_s)
+    cfg = EpisodeConfig(
+        object_name=obj, controller=controller, controller_overrides=over, **episode
+    )
     r = run_episode(cfg, seed, observer=probe)
     first = min(probe.first.values()) if probe.first else None
     return {
@@ -108,6 +135,8 @@ def _run(job: tuple[str, int, str, dict[str, Any], str | None]) -> dict[str, Any
         "restitution": r.extra["contact"]["materials"]["foot"]["restitution"],
         "tilt_deg": probe.tilt, "dx_first_m": None if first is None else first[1],
         "mean_power_mech_w": r.mean_power_mech_w,
+        "half_width_at_close_m": None if probe.at_close is None else probe.at_close[0],
+        "true_half_width_at_close_m": None if probe.at_close is None else probe.at_close[1],
     }  # fmt: skip
 
 
@@ -124,7 +153,15 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--controller", default="squeeze")
     ap.add_argument("--overrides", default="{}", help="controller fields as JSON")
-    ap.add_argument("--width", choices=("now", "lagged"), default=None)
+    ap.add_argument(
+        "--width", choices=("now", "lagged", "measured"), default=None,
+        help="the true width now / 0.1 s ago, or the pipeline's measured one (the default)",
+    )  # fmt: skip
+    ap.add_argument("--episode", default="{}", help="EpisodeConfig fields as JSON")
+    ap.add_argument(
+        "--arrival-offset-ms", type=float, default=0.0,
+        help="hand the controller every predicted arrival time this much late (< 0: early)",
+    )  # fmt: skip
     ap.add_argument("--throws", type=int, default=20)
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--objects", default="A,B,C")
@@ -136,7 +173,8 @@ def main() -> int:
         print("strategy_probe: training objects A-C only (D is the test object)", file=sys.stderr)
         return 2
     over = json.loads(args.overrides)
-    jobs = [(o, s, args.controller, over, args.width) for o in objects
+    episode, off = json.loads(args.episode), 1e-3 * args.arrival_offset_ms
+    jobs = [(o, s, args.controller, over, args.width, episode, off) for o in objects
             for s in throw_seeds(args.seed, args.throws)]  # fmt: skip
     with mp.get_context("fork").Pool(args.workers) as pool:
         rows = pool.map(_run, jobs)

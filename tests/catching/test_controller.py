@@ -501,6 +501,23 @@ def test_close_from_time_to_contact_property(half_width, margin, lead, t):
     assert c.should_close(t) == (t + ttc >= t_catch + lead)
 
 
+def test_squeeze_depth_closes_the_feet_that_far_inside_the_faces():
+    c = _controller(squeeze_depth_m=0.02, t_thresh_s=0.05)
+    c.set_target(np.array([0.25, 0.0, -0.05]), 0.5)
+    assert c.closed_gap_m() == c.cfg.y_closed_m  # no width: the paper's closed gap
+    c.set_target(np.array([0.25, 0.0, -0.05]), 0.5, half_width_m=0.035)
+    assert c.closed_gap_m() == pytest.approx(0.035 + 0.023 - 0.02)
+    c.advance(0.46)  # closes; the gap steps to the closed one and the width is frozen with it
+    assert c.closed and c.gap_m(0.47) == pytest.approx(0.038)
+    c.set_target(np.array([0.25, 0.0, -0.05]), 0.5, half_width_m=0.05)
+    assert c.gap_m(0.48) == pytest.approx(0.038)
+    thin = _controller(squeeze_depth_m=0.05)
+    thin.set_target(np.array([0.25, 0.0, -0.05]), 0.5, half_width_m=0.02)
+    assert thin.closed_gap_m() == thin.cfg.y_closed_m  # never closer than y_closed
+    with pytest.raises(ConfigError, match="squeeze_depth_m"):
+        CatchControllerConfig(squeeze_depth_m=0.0)
+
+
 def test_time_to_contact_rule_falls_back_to_t_thresh_without_a_width():
     c = _controller(contact_lead_s=0.0, t_thresh_s=0.05)
     c.set_target(np.array([0.25, 0.0, -0.05]), 0.5)

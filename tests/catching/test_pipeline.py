@@ -4,6 +4,7 @@ throw-start gate, exact targets on a noiseless parabola, the log and its errors.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -298,3 +299,47 @@ def test_latency_rule_property(latency, processing):
     for o in pipe.outcomes:
         usable = o.measurement.t_capture_s + latency + processing
         assert usable - 1e-9 <= o.t_processed_s < usable + 1e-3 + 1e-9
+
+
+class WidthLocator(TruthLocator):
+    """Exact truth with a measured half-width per frame: ``widths[frame.index % len]``."""
+
+    def __init__(self, widths: list[float | None]) -> None:
+        super().__init__()
+        self.widths = widths
+
+    def locate(self, frame: Frame) -> Measurement:
+        w = self.widths[frame.index % len(self.widths)]
+        return dataclasses.replace(super().locate(frame), half_width_m=w)
+
+
+def test_the_median_of_the_last_three_widths_reaches_the_controller():
+    # one wild width in three (a box cut by the image border, say) never reaches the feet
+    pipe = _pipeline(locator=WidthLocator([0.04, 0.09, 0.041]))
+    seen: list[float | None] = []
+    set_target = pipe.controller.set_target
+
+    def spy(p, t, v=None, w=None):
+        seen.append(w)
+        return set_target(p, t, v, w)
+
+    pipe.controller.set_target = spy  # type: ignore[method-assign]
+    _run(pipe)
+    assert pipe.estimator.started and seen
+    assert all(w is not None and 0.04 <= w <= 0.041 for w in seen[2:]), seen
+    assert pipe.controller.half_width_m is not None
+    assert 0.04 <= pipe.controller.half_width_m <= 0.041
+
+
+def test_no_measured_width_leaves_the_controller_without_one():
+    pipe = _pipeline(locator=WidthLocator([None]))
+    _run(pipe)
+    assert pipe.estimator.half_width_m is None and pipe.controller.half_width_m is None
+
+
+def test_the_width_survives_the_log_round_trip():
+    m = Measurement(0.1, 0.2, p_C_m=np.array([1.0, 0.0, 0.2]), source="x", half_width_m=0.035)
+    assert measurement_from_dict(measurement_dict(m)).half_width_m == 0.035
+    d = measurement_dict(m)
+    del d["half_width_m"]  # a log written before the width was measured
+    assert measurement_from_dict(d).half_width_m is None

@@ -19,7 +19,9 @@ from quadcatch.perception.camera import (
     deproject,
     deproject_batch,
     project,
+    silhouette_box_px,
 )
+from quadcatch.perception.measurement import Measurement, half_width_from_box
 
 # D455-like colour coefficients (k1, k2, p1, p2, k3) of the magnitude real units report
 COEFFS = (-0.0553, 0.0652, -0.0009, 0.0007, -0.0208)
@@ -243,3 +245,30 @@ def test_pose_validation():
         CameraPose(np.eye(2))
     with pytest.raises(ConfigError, match="p_C_cam"):
         CameraPose(np.eye(3), np.array([0.0, math.nan, 0.0]))
+
+
+def test_the_silhouette_box_of_a_face_on_box_is_its_front_face():
+    K = Intrinsics(fx=500.0, fy=500.0, ppx=320.0, ppy=240.0, width=640, height=480)
+    box = silhouette_box_px((0.1, 0.06, 0.05), np.array([0.0, 0.0, 2.0]), np.eye(3), K)
+    assert box is not None
+    hw, hh = 0.05 * 500 / 1.975, 0.03 * 500 / 1.975  # the front face at z = 2 − 0.025
+    np.testing.assert_allclose(box, (320 - hw, 240 - hh, 320 + hw, 240 + hh), rtol=1e-12)
+    assert silhouette_box_px((0.1, 0.06, 0.05), np.array([0.0, 0.0, -1.0]), np.eye(3), K) is None
+    # the half-width it implies at the front face's depth is the box's own
+    assert half_width_from_box(box, 1.975, K.fx) == pytest.approx(0.05, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("box", "depth", "fx"),
+    [((10, 0, 10, 5), 1.0, 500.0), ((0, 0, 10, 5), 0.0, 500.0),
+     ((0, 0, 10, 5), float("nan"), 500.0), ((0, 0, 10, 5), 1.0, 0.0),
+     ((0, 0, float("inf"), 5), 1.0, 500.0)],
+)  # fmt: skip
+def test_no_half_width_from_an_empty_box_or_a_bad_depth(box, depth, fx):
+    assert half_width_from_box(box, depth, fx) is None
+
+
+def test_a_measured_width_must_be_positive_and_finite():
+    for bad in (0.0, -0.01, float("nan")):
+        with pytest.raises(ValueError, match="half_width_m"):
+            Measurement(0.0, 0.1, p_C_m=np.zeros(3), half_width_m=bad)

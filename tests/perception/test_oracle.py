@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -175,3 +176,14 @@ def test_a_pose_that_is_no_rotation_is_refused():
         OracleLocator(SensorModel(), np.random.default_rng(0)).locate(
             Frame(0, 0.5, 0.58, None, None, K, T, truth_p_C_m=np.array([2.0, 0, 0]))
         )
+
+
+def test_a_silhouette_box_gives_the_half_width_at_the_observed_depth():
+    loc = OracleLocator(SensorModel(SensorConfig(enabled=False)), np.random.default_rng(0))
+    p = np.array([1.8, 0.1, 0.3])
+    z = float(POSE.to_cam(p)[2])
+    box = (300.0, 200.0, 340.0, 230.0)  # 40 px wide
+    m = loc.locate(dataclasses.replace(_frame(p), truth_bbox_xyxy=box))
+    assert m.ok and m.bbox_xyxy == box
+    assert m.half_width_m == pytest.approx(0.5 * 40.0 * z / K.fx, rel=1e-9)
+    assert loc.locate(_frame(p)).half_width_m is None  # no box, no width

@@ -100,6 +100,11 @@ class CatchControllerConfig:
             identified command latency minus the one the rule was tuned with
             (:func:`quadcatch.robot.delay_id.delay_compensation_s`, ``quadcatch calibrate
             delay``; negative: later) [s].
+        squeeze_depth_m: with a measured width, the closed feet aim this far inside the
+            object's faces — half-gap ``half_width + foot radius − depth`` (at least
+            ``y_closed``) instead of ``y_closed`` — so the lateral squeeze is the closed lateral
+            stiffness × depth whatever the width, and feet that close early wait as a channel
+            just narrower than the object instead of shut [m] (``None``: ``y_closed``).
     """
 
     kp_n_m: float = KP_CARTESIAN_N_M
@@ -130,6 +135,7 @@ class CatchControllerConfig:
     match_fall_s: float = 0.0
     match_fall_after_s: float = 0.0
     delay_compensation_s: float = 0.0
+    squeeze_depth_m: float | None = None
 
     def __post_init__(self) -> None:
         require_positive("kp_n_m", self.kp_n_m)
@@ -195,6 +201,11 @@ class CatchControllerConfig:
             math.isfinite(self.delay_compensation_s) and abs(self.delay_compensation_s) <= 0.1,
             f"delay_compensation_s must be within ±0.1 s, got {self.delay_compensation_s!r}",
         )
+        if self.squeeze_depth_m is not None:
+            require(
+                math.isfinite(self.squeeze_depth_m) and 0.0 < self.squeeze_depth_m <= 0.1,
+                f"squeeze_depth_m must be in (0, 0.1] m, got {self.squeeze_depth_m!r}",
+            )
         for name in ("match_fall_s", "match_fall_after_s"):
             v = getattr(self, name)
             require(
@@ -533,19 +544,30 @@ class CatchController:
             return self._t_catch - t_s < self.cfg.t_thresh_s + comp
         return t_s + ttc + comp >= self._t_catch + lead
 
+    def closed_gap_m(self) -> float:
+        """The closed feet's lateral half-gap [m]: ``y_closed``; with ``squeeze_depth_m`` and a
+        measured width, ``half_width + foot radius − squeeze_depth`` (at least ``y_closed``)."""
+        cfg = self.cfg
+        contact = self.contact_gap_m() if cfg.squeeze_depth_m is not None else None
+        if contact is None or cfg.squeeze_depth_m is None:
+            return cfg.y_closed_m
+        return max(cfg.y_closed_m, contact - cfg.squeeze_depth_m)
+
     def gap_m(self, t_s: float) -> float:
         """The lateral half-gap of the desired feet at ``t_s`` [m]: :meth:`open_gap_m` while open;
-        once closed ``y_closed`` (a step, the paper's rule) or, with ``close_duration_s > 0``, a
-        smoothstep ``y_open + (y_closed − y_open)·(3s² − 2s³)``, ``s = (t − t_close)/T``."""
+        once closed :meth:`closed_gap_m` (a step, the paper's rule) or, with
+        ``close_duration_s > 0``, a smoothstep ``y_open + (y_c − y_open)·(3s² − 2s³)``,
+        ``s = (t − t_close)/T``."""
         cfg = self.cfg
         if not self._closed:
             return self.open_gap_m()
+        y_c = self.closed_gap_m()
         dur = cfg.close_duration_s
         if dur <= 0.0 or self._t_close is None:
-            return cfg.y_closed_m
+            return y_c
         y0 = self._gap_at_close
         s = min(max((t_s - self._t_close) / dur, 0.0), 1.0)
-        return y0 + (cfg.y_closed_m - y0) * s * s * (3.0 - 2.0 * s)
+        return y0 + (y_c - y0) * s * s * (3.0 - 2.0 * s)
 
     def center_desired_C(self, t_s: float) -> np.ndarray:
         """The point the feet are placed around at ``t_s`` [m, C]: the catch point while open;

@@ -181,14 +181,37 @@ class CatchEstimator:
     detector), the points that confirmed it — all of them already moving faster than the
     threshold, the paper's criterion — are fed to the predictor too when it fires, oldest first,
     so the confirmation costs no data.
+
+    The object's half-width (:attr:`half_width_m`) is the median of the last ``width_frames``
+    measured widths (a detector's box at the object's depth) since the throw started; ``None``
+    when the locator measures none.
     """
 
-    def __init__(self, predictor: Predictor, selector: Selector, throw_start: ThrowStart) -> None:
+    def __init__(
+        self,
+        predictor: Predictor,
+        selector: Selector,
+        throw_start: ThrowStart,
+        width_frames: int = 3,
+    ) -> None:
+        if width_frames < 1:
+            raise ValueError(f"width_frames must be ≥ 1, got {width_frames}")
         self.predictor = predictor
         self.selector = selector
         self.throw_start = throw_start
         self.started = False
         self._recent: list[Measurement] = []
+        self._width_frames = int(width_frames)
+        self._widths: list[float] = []
+        self.half_width_m: float | None = None
+
+    def _note_width(self, m: Measurement) -> None:
+        if m.half_width_m is None:
+            return
+        self._widths = [*self._widths[1 - self._width_frames :], m.half_width_m]
+        w = sorted(self._widths)
+        n = len(w)
+        self.half_width_m = w[n // 2] if n % 2 else 0.5 * (w[n // 2 - 1] + w[n // 2])
 
     def process(self, m: Measurement, t_now_s: float) -> FrameOutcome:
         used = False
@@ -201,6 +224,7 @@ class CatchEstimator:
                 self._recent = []
             if self.started:
                 used = bool(self.predictor.update(m.t_capture_s, m.p_C_m, m.cov_C_m2))
+                self._note_width(m)
             else:
                 self._recent = [*self._recent[-8:], m]
         prediction: dict[str, Any] | None = None
@@ -236,6 +260,7 @@ def measurement_dict(m: Measurement) -> dict[str, Any]:
         "source": m.source,
         "pixel_uv": None if m.pixel_uv is None else [float(v) for v in m.pixel_uv],
         "confidence": None if m.confidence is None else float(m.confidence),
+        "half_width_m": None if m.half_width_m is None else float(m.half_width_m),
     }
 
 
@@ -248,6 +273,7 @@ def measurement_from_dict(d: dict[str, Any]) -> Measurement:
         cov_C_m2=None if d["cov_C_m2"] is None else np.asarray(d["cov_C_m2"], dtype=float),
         reason=d["reason"],
         source=str(d.get("source", "log")),
+        half_width_m=None if d.get("half_width_m") is None else float(d["half_width_m"]),
     )
 
 
@@ -334,7 +360,10 @@ class CatchPipeline:
             self.outcomes.append(out)
             if out.target_position_C_m is not None and out.target_t_s is not None:
                 taken = self.controller.set_target(
-                    out.target_position_C_m, out.target_t_s, self._velocity_at(out.target_t_s)
+                    out.target_position_C_m,
+                    out.target_t_s,
+                    self._velocity_at(out.target_t_s),
+                    getattr(self.estimator, "half_width_m", None),
                 )
                 if taken and self.first_target_t_s is None:
                     self.first_target_t_s = t

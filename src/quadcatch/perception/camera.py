@@ -433,11 +433,36 @@ def silhouette_area_px(
 ) -> float:
     """Area of a box's silhouette in the image [px²], unoccluded and not clipped by the border
     (the convex hull of its 8 projected corners; exact for a convex box fully in front)."""
-    half = 0.5 * np.asarray(size_m)
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-    corners = p_cam + (signs * half) @ R_cam_obj.T
+    uv = _box_corners_px(size_m, p_cam, R_cam_obj, K)
+    return 0.0 if uv is None else _hull_area(uv)
+
+
+def silhouette_box_px(
+    size_m: tuple[float, float, float],
+    p_cam: np.ndarray,
+    R_cam_obj: np.ndarray,
+    K: Intrinsics,
+) -> tuple[float, float, float, float] | None:
+    """The box ``(x₁, y₁, x₂, y₂)`` [px] around a box's silhouette, unoccluded and not clipped by
+    the border — what a perfect detector would draw; ``None`` when it is not fully in front."""
+    uv = _box_corners_px(size_m, p_cam, R_cam_obj, K)
+    if uv is None:
+        return None
+    (x1, y1), (x2, y2) = uv.min(axis=0).tolist(), uv.max(axis=0).tolist()
+    return (x1, y1, x2, y2)
+
+
+_CORNER_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+
+
+def _box_corners_px(
+    size_m: tuple[float, float, float], p_cam: np.ndarray, R_cam_obj: np.ndarray, K: Intrinsics
+) -> np.ndarray | None:
+    """The 8 projected corners (8, 2) [px] of a box of full sizes ``size_m`` at ``p_cam`` with
+    orientation ``R_cam_obj``; ``None`` when a corner is within 5 cm of the camera plane."""
+    corners = p_cam + (_CORNER_SIGNS * (0.5 * np.asarray(size_m))) @ R_cam_obj.T
     if np.any(corners[:, 2] <= 0.05):
-        return 0.0
+        return None
     u = K.fx * corners[:, 0] / corners[:, 2] + K.ppx
     v = K.fy * corners[:, 1] / corners[:, 2] + K.ppy
-    return _hull_area(np.stack([u, v], axis=1))
+    return np.stack([u, v], axis=1)

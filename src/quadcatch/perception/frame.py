@@ -27,6 +27,9 @@ class Frame:
             (p_C = T_C_cam[:3, :3] @ p_cam + T_C_cam[:3, 3]).
         segmentation: (H, W) int32 object mask/ids, simulation truth only (``None`` on hardware).
         truth_p_C_m: the object's true centre in C at capture, simulation truth only.
+        truth_bbox_xyxy: the box [px] around the object's whole silhouette at capture
+            (unoccluded, not clipped by the border: a perfect detector's box), simulation truth
+            only; ``None`` when the object is not fully in front of the camera.
     """
 
     index: int
@@ -38,6 +41,7 @@ class Frame:
     T_C_cam: np.ndarray
     segmentation: np.ndarray | None = None
     truth_p_C_m: np.ndarray | None = None
+    truth_bbox_xyxy: tuple[float, float, float, float] | None = None
 
 
 @runtime_checkable

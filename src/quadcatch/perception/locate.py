@@ -58,7 +58,7 @@ from quadcatch.conventions import OBJECTS, TRAINING_OBJECTS
 from quadcatch.errors import InputError, InvalidMeasurement
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.detector import Detection
-from quadcatch.perception.measurement import Measurement
+from quadcatch.perception.measurement import Measurement, half_width_from_box
 from quadcatch.perception.motion import MotionConfig, MotionProposer
 
 if TYPE_CHECKING:
@@ -465,6 +465,8 @@ class YoloLocator:
             pixel_uv=(u - 0.5, v - 0.5),
             bbox_xyxy=det.xyxy,
             confidence=det.confidence,
+            # the silhouette's lateral edges are the front face's: the face depth scales them
+            half_width_m=half_width_from_box(det.xyxy, float(depth), K.fx),
             extra={
                 "depth_m": float(depth),
                 "face_offset_m": float(offset_m),

@@ -8,6 +8,7 @@ act on it before ``t_available_s``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
@@ -33,6 +34,10 @@ class Measurement:
         pixel_uv: detection centre in pixels, when a detector was involved.
         bbox_xyxy: detection box in pixels, when a detector was involved.
         confidence: detector confidence, when a detector was involved.
+        half_width_m: the object's half-extent across the image [m] — the detection box's width
+            at the object's depth (:func:`half_width_from_box`), ``None`` without a box. The
+            camera's image x runs along C's y (the feet's closing direction) to within the
+            camera's roll, so it is the half-width the feet close on.
     """
 
     t_capture_s: float
@@ -45,6 +50,7 @@ class Measurement:
     bbox_xyxy: tuple[float, float, float, float] | None = None
     confidence: float | None = None
     extra: dict[str, float] = field(default_factory=dict)
+    half_width_m: float | None = None
 
     def __post_init__(self) -> None:
         if self.t_available_s < self.t_capture_s:
@@ -63,6 +69,10 @@ class Measurement:
             if c.shape != (3, 3) or not np.all(np.isfinite(c)):
                 raise ValueError("cov_C_m2 must be a finite 3×3 matrix")
             object.__setattr__(self, "cov_C_m2", c)
+        if self.half_width_m is not None and not (
+            math.isfinite(self.half_width_m) and self.half_width_m > 0.0
+        ):
+            raise ValueError(f"half_width_m must be finite and > 0, got {self.half_width_m!r}")
 
     @property
     def ok(self) -> bool:
@@ -74,6 +84,20 @@ class Measurement:
         cls, t_capture_s: float, t_available_s: float, reason: str, source: str = "unknown"
     ) -> Measurement:
         return cls(t_capture_s, t_available_s, reason=reason, source=source)
+
+
+def half_width_from_box(
+    bbox_xyxy: tuple[float, float, float, float], depth_m: float, fx_px: float
+) -> float | None:
+    """The half-width [m] of an object whose image box is ``bbox_xyxy`` [px] at ``depth_m`` [m]
+    along the optical axis, by the pinhole model: ``(x₂ − x₁) · depth / (2 f_x)``. ``None`` for
+    an empty box or a depth or focal length that is not finite and positive."""
+    w_px = float(bbox_xyxy[2]) - float(bbox_xyxy[0])
+    if not (w_px > 0.0 and math.isfinite(w_px)):
+        return None
+    if not (math.isfinite(depth_m) and depth_m > 0.0 and math.isfinite(fx_px) and fx_px > 0.0):
+        return None
+    return 0.5 * w_px * float(depth_m) / float(fx_px)
 
 
 @runtime_checkable

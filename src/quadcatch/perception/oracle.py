@@ -6,19 +6,22 @@ capture, the stereo depth noise along the viewing ray, pixel jitter, the minimum
 holes (all from :class:`quadcatch.perception.sensor_model.SensorModel`). What it leaves out: the
 detector (missed or misplaced boxes), occlusion by the thrower's hand or the robot's own legs, and
 the object's extent (the true *centre* is observed, while a real depth reading sees the front face;
-the YOLO locator corrects face → centre itself). Its results are therefore an upper bound on what
-the rendered pipeline achieves.
+the YOLO locator corrects face → centre itself). When the frame carries the object's true
+silhouette box (the simulated camera's ``truth_bbox_xyxy``), the measurement carries it as a
+perfect detector's box with the half-width it implies at the observed centre's depth. Its results
+are therefore an upper bound on what the rendered pipeline achieves.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from quadcatch.errors import ConfigError
-from quadcatch.perception.measurement import Measurement
+from quadcatch.perception.measurement import Measurement, half_width_from_box
 
 if TYPE_CHECKING:
     from quadcatch.perception.frame import Frame
@@ -64,7 +67,7 @@ class OracleLocator:
                 frame.t_capture_s, frame.t_available_s, "no_truth", source=self.name
             )
         R, p = _pose_arrays(frame.T_C_cam)
-        return self.sensor.observe_Rt(
+        m = self.sensor.observe_Rt(
             np.asarray(frame.truth_p_C_m, dtype=float),
             R,
             p,
@@ -74,6 +77,13 @@ class OracleLocator:
             frame.t_available_s,
             source=self.name,
         )
+        box = frame.truth_bbox_xyxy
+        if box is None or m.p_C_m is None:
+            return m
+        # a perfect detector's box at the observed centre's depth along the optical axis
+        depth = float((m.p_C_m - p) @ R[:, 2])
+        half = half_width_from_box(box, depth, frame.intrinsics.fx)
+        return m if half is None else dataclasses.replace(m, half_width_m=half, bbox_xyxy=box)
 
 
 def _pose_arrays(T_C_cam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

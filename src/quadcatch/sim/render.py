@@ -447,18 +447,36 @@ class OnboardCamera:
         """
         from quadcatch.perception.camera import silhouette_area_px
 
+        _refresh_kinematics(self.world.model, self.world.data)
+        box = self._object_in_camera()
+        return 0.0 if box is None else silhouette_area_px(*box, self._K)
+
+    def object_box_px_now(self) -> tuple[float, float, float, float] | None:
+        """The box [px] around the object's whole silhouette for the world's current state
+        (:func:`~quadcatch.perception.camera.silhouette_box_px`: a perfect detector's box;
+        ``None`` without an object or when it is not fully in front of the camera). The world's
+        kinematics must be current."""
+        from quadcatch.perception.camera import silhouette_box_px
+
+        box = self._object_in_camera()
+        return None if box is None else silhouette_box_px(*box, self._K)
+
+    def _object_in_camera(
+        self,
+    ) -> tuple[tuple[float, float, float], np.ndarray, np.ndarray] | None:
+        """The object box's full sizes [m], centre [m] and orientation in the camera's optical
+        frame now (``None`` without an object)."""
         g = self.object_geom_id
         if g < 0:
-            return 0.0
+            return None
         m, d = self.world.model, self.world.data
-        _refresh_kinematics(m, d)
         T = self.T_C_cam_now()
         R_cam_C = T[:3, :3].T
         p_C = self._R_CW @ (np.asarray(d.geom_xpos[g]) - self._p_WC)
         p_cam = R_cam_C @ (p_C - T[:3, 3])
         R_cam_obj = R_cam_C @ self._R_CW @ np.asarray(d.geom_xmat[g]).reshape(3, 3)
         sx, sy, sz = (2.0 * float(v) for v in m.geom_size[g])  # a box's half sizes
-        return silhouette_area_px((sx, sy, sz), p_cam, R_cam_obj, self._K)
+        return (sx, sy, sz), p_cam, R_cam_obj
 
     def capture(self) -> Frame:
         """Render the world's current state as the next frame, queue it and return it."""
@@ -492,6 +510,7 @@ class OnboardCamera:
             T_C_cam=self.T_C_cam_now(),
             segmentation=seg,
             truth_p_C_m=self.object_C_now(),
+            truth_bbox_xyxy=self.object_box_px_now(),
         )
         self._queue.append(frame)
         return frame
