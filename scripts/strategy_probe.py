@@ -73,6 +73,8 @@ class Probe:
         self.thrower, self.history, self.first = thrower, [], {}
         self.tilt: float | None = None
         self.at_close: tuple[float | None, float] | None = None
+        self.squeeze: tuple[float, float] | None = None
+        self.touch: float | None = None
         self.geom = m.geom(OBJECT_GEOM).id
         self.sides = {
             m.body(body_name("FL", "calf")).id: "L",
@@ -85,6 +87,12 @@ class Probe:
         ctl = pipeline.controller
         if self.thrower.released:
             self.history.append(half_width_true(world))
+        t_touch = getattr(ctl, "t_touch_s", None)
+        if t_touch is not None and self.touch is None and ctl.t_catch_s is not None:
+            self.touch = t_touch - ctl.t_catch_s
+        t_sq = getattr(ctl, "t_squeeze_s", None)
+        if t_sq is not None and self.squeeze is None and ctl.t_catch_s is not None:
+            self.squeeze = (t_sq - ctl.t_catch_s, t_sq - (ctl.t_close_s or t_sq))
         if ctl.closed and self.at_close is None and self.history:
             self.at_close = (ctl.half_width_m, self.history[-1])
         if (
@@ -137,6 +145,10 @@ def _run(job: Job) -> dict[str, Any]:
         "mean_power_mech_w": r.mean_power_mech_w,
         "half_width_at_close_m": None if probe.at_close is None else probe.at_close[0],
         "true_half_width_at_close_m": None if probe.at_close is None else probe.at_close[1],
+        # the squeeze's start after the predicted arrival and after the close [s]
+        "squeeze_after_arrival_s": None if probe.squeeze is None else probe.squeeze[0],
+        "squeeze_after_close_s": None if probe.squeeze is None else probe.squeeze[1],
+        "touch_after_arrival_s": probe.touch,
     }  # fmt: skip
 
 

@@ -3,6 +3,7 @@ the target freeze (seed paper Sec. III-D2)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -518,6 +519,66 @@ def test_squeeze_depth_closes_the_feet_that_far_inside_the_faces():
         CatchControllerConfig(squeeze_depth_m=0.0)
 
 
+def _staged(**kw) -> CatchController:
+    c = _controller(stage_clearance_m=-0.01, t_thresh_s=0.05, squeeze_fallback_s=0.01, **kw)
+    c.set_target(np.array([0.25, 0.0, -0.05]), 0.5, half_width_m=0.035)
+    c.advance(0.46)  # the closing rule fires: the feet go to the faces and wait
+    return c
+
+
+def _feet_at(c: CatchController, gap: float, dy=(0.0, 0.0)) -> np.ndarray:
+    """Feet (rows FR, FL) ``gap`` either side of the controller's centre, FR moved by dy[0]
+    and FL by dy[1] along y — in the trunk frame of an identity trunk pose."""
+    P = c.feet_around(c.center_C_m, gap)
+    P[:, 1] += dy
+    return P
+
+
+def test_the_staged_close_waits_at_the_faces():
+    c = _staged()
+    assert c.closed and c.t_squeeze_s is None
+    assert c.gap_m(0.47) == pytest.approx(0.035 + 0.023 - 0.01)  # the faces, 1 cm inside
+    plain = _controller(t_thresh_s=0.05, stage_clearance_m=-0.01)
+    plain.set_target(np.array([0.25, 0.0, -0.05]), 0.5)  # no width: the paper's step close
+    plain.advance(0.46)
+    assert plain.t_squeeze_s == 0.46 and plain.gap_m(0.47) == plain.cfg.y_closed_m
+
+
+def test_a_touch_is_an_outward_jump_of_a_feet_acceleration():
+    c, I, o = _staged(), np.eye(3), np.zeros(3)
+    g = c.gap_m(0.47)
+    still = np.zeros((2, 3))
+    for t in (0.470, 0.471, 0.472):  # at rest at the targets: nothing
+        assert not c.contact_detected(t, c.center_C_m, g, _feet_at(c, g), still, I, o)
+    # decelerating smoothly inward (the PD settling): nothing
+    for k, t in enumerate((0.473, 0.474, 0.475)):
+        V = np.array([[0.0, 0.01 * k, 0.0], [0.0, -0.01 * k, 0.0]])
+        assert not c.contact_detected(t, c.center_C_m, g, _feet_at(c, g), V, I, o)
+    # FL (the + y side) knocked outward: its velocity jumps by 0.2 m/s in a tick (200 m/s²)
+    V = np.array([[0.0, 0.02, 0.0], [0.0, -0.02 + 0.2, 0.0]])
+    assert c.contact_detected(0.476, c.center_C_m, g, _feet_at(c, g), V, I, o)
+
+
+def test_a_slow_push_outward_is_a_touch_once_the_foot_had_arrived():
+    c, I, o = _staged(), np.eye(3), np.zeros(3)
+    g, still = c.gap_m(0.47), np.zeros((2, 3))
+    # still gliding in from 2 cm outside: outside its target, but it has not arrived yet
+    assert not c.contact_detected(0.47, c.center_C_m, g, _feet_at(c, g + 0.02), still, I, o)
+    assert not c.contact_detected(0.471, c.center_C_m, g, _feet_at(c, g), still, I, o)
+    # FR pushed 4 mm out (to −y) after it had arrived
+    P = _feet_at(c, g, dy=(-0.004, 0.0))
+    assert c.contact_detected(0.472, c.center_C_m, g, P, still, I, o)
+
+
+def test_the_staged_close_squeezes_at_the_fallback_without_a_touch():
+    c = _staged()
+    q = kneel_q()
+    c.step(_state(0.505, q))
+    assert c.t_squeeze_s is None  # before t_catch + 10 ms
+    c.step(_state(0.511, q))
+    assert c.t_squeeze_s == 0.511 and c.gap_m(0.512) == c.cfg.y_closed_m
+
+
 def test_time_to_contact_rule_falls_back_to_t_thresh_without_a_width():
     c = _controller(contact_lead_s=0.0, t_thresh_s=0.05)
     c.set_target(np.array([0.25, 0.0, -0.05]), 0.5)
@@ -595,6 +656,21 @@ def test_the_catch_preset_is_the_searched_record(tmp_path):
     bad.write_text("{not json")
     with pytest.raises(ArtifactError, match="tune strategy"):
         _catch_preset(bad)
+
+
+def test_the_width_preset_is_catch_that_closes_on_the_measured_width():
+    width, catch = controller_config("width"), controller_config("catch")
+    assert dataclasses.replace(width, open_margin_m=None, contact_lead_s=None) == catch
+    c = CatchController(width, WS, _hold)
+    c.reset(_state(0.0, kneel_q()), _T_C_trunk0())
+    c.set_target(np.array([0.25, 0.0, -0.05]), 0.5)
+    assert c.open_gap_m() == catch.y_opened_m  # no width measured: catch's opening and rule
+    assert not c.should_close(0.5 - catch.t_thresh_s - 1e-4) and c.should_close(0.49)
+    c.set_target(np.array([0.25, 0.0, -0.05]), 0.5, half_width_m=0.03)
+    assert c.open_gap_m() == pytest.approx(0.03 + 0.023 + 0.02)
+    ttc = c.time_to_contact_s()
+    assert ttc == pytest.approx(0.01 + 0.02 / 2.5)  # dead time + the margin's travel
+    assert not c.should_close(0.5 - ttc - 1e-4) and c.should_close(0.5 - ttc)
 
 
 @given(T=st.floats(0.005, 0.2), Ta=st.floats(0.0, 0.2), vz=st.floats(-6.0, 6.0))

@@ -343,3 +343,13 @@ def test_the_width_survives_the_log_round_trip():
     d = measurement_dict(m)
     del d["half_width_m"]  # a log written before the width was measured
     assert measurement_from_dict(d).half_width_m is None
+
+
+def test_the_arrival_offset_shifts_every_time_the_controller_is_told():
+    plain, late = _pipeline(), _pipeline()
+    late.cfg = PipelineConfig(method="plane", arrival_offset_s=0.01)
+    _run(plain), _run(late)
+    assert plain.controller.t_catch_s is not None and late.controller.t_catch_s is not None
+    assert late.controller.t_catch_s == pytest.approx(plain.controller.t_catch_s + 0.01)
+    with pytest.raises(ConfigError, match="arrival_offset_s"):
+        PipelineConfig(arrival_offset_s=0.5)

@@ -105,6 +105,23 @@ class CatchControllerConfig:
             ``y_closed``) instead of ``y_closed`` — so the lateral squeeze is the closed lateral
             stiffness × depth whatever the width, and feet that close early wait as a channel
             just narrower than the object instead of shut [m] (``None``: ``y_closed``).
+        stage_clearance_m: the staged close (with a measured width; ``None``: off). When the
+            closing rule fires the feet go only to the object's faces — half-gap
+            ``half_width + foot radius + clearance`` (negative: that far inside) — and wait
+            there; the squeeze to the closed gap starts at the first contact the legs' own state
+            shows (:meth:`CatchController.contact_detected`) or ``squeeze_fallback_s`` after
+            the predicted arrival, whichever is first. Closing early then costs nothing: the
+            feet wait beside the object's path instead of shut across it [m].
+        contact_detect_m: a waiting foot that has been within this of its target and is then
+            pushed this far outward of it has been touched [m].
+        contact_detect_jump_m_s2: a waiting foot whose lateral acceleration jumps outward
+            (away from the catch point) by more than this from one tick to the next has been
+            touched [m/s²] (the PD's own acceleration changes smoothly; an impact does not).
+        squeeze_fallback_s: the staged close squeezes at the predicted arrival + this when no
+            contact was seen [s].
+        squeeze_after_touch_s: the staged close squeezes this long after the first touch (the
+            touch is the object's leading part reaching the waiting feet; its centre follows)
+            [s].
     """
 
     kp_n_m: float = KP_CARTESIAN_N_M
@@ -136,6 +153,11 @@ class CatchControllerConfig:
     match_fall_after_s: float = 0.0
     delay_compensation_s: float = 0.0
     squeeze_depth_m: float | None = None
+    stage_clearance_m: float | None = None
+    contact_detect_m: float = 0.003
+    contact_detect_jump_m_s2: float = 60.0
+    squeeze_fallback_s: float = 0.01
+    squeeze_after_touch_s: float = 0.0
 
     def __post_init__(self) -> None:
         require_positive("kp_n_m", self.kp_n_m)
@@ -179,15 +201,9 @@ class CatchControllerConfig:
         require_non_negative("follow_s", self.follow_s)
         require_non_negative("follow_distance_max_m", self.follow_distance_max_m)
         if self.open_margin_m is not None:
-            require(
-                math.isfinite(self.open_margin_m) and 0.0 <= self.open_margin_m <= 0.15,
-                f"open_margin_m must be in [0, 0.15] m, got {self.open_margin_m!r}",
-            )
+            _require_in("open_margin_m", self.open_margin_m, 0.15, "m")
         if self.contact_lead_s is not None:
-            require(
-                math.isfinite(self.contact_lead_s) and abs(self.contact_lead_s) <= 0.1,
-                f"contact_lead_s must be within ±0.1 s, got {self.contact_lead_s!r}",
-            )
+            _require_within("contact_lead_s", self.contact_lead_s, 0.1, "s")
         require_non_negative("close_dead_time_s", self.close_dead_time_s)
         require_positive("close_speed_m_s", self.close_speed_m_s)
         require_positive("foot_radius_m", self.foot_radius_m)
@@ -197,21 +213,34 @@ class CatchControllerConfig:
             0.0 <= self.closed_center_follow <= 1.0,
             f"closed_center_follow must be in [0, 1], got {self.closed_center_follow!r}",
         )
-        require(
-            math.isfinite(self.delay_compensation_s) and abs(self.delay_compensation_s) <= 0.1,
-            f"delay_compensation_s must be within ±0.1 s, got {self.delay_compensation_s!r}",
-        )
+        _require_within("delay_compensation_s", self.delay_compensation_s, 0.1, "s")
         if self.squeeze_depth_m is not None:
             require(
                 math.isfinite(self.squeeze_depth_m) and 0.0 < self.squeeze_depth_m <= 0.1,
                 f"squeeze_depth_m must be in (0, 0.1] m, got {self.squeeze_depth_m!r}",
             )
+        if self.stage_clearance_m is not None:
+            _require_within("stage_clearance_m", self.stage_clearance_m, 0.05, "m")
+        require_positive("contact_detect_m", self.contact_detect_m)
+        require_positive("contact_detect_jump_m_s2", self.contact_detect_jump_m_s2)
+        _require_within("squeeze_fallback_s", self.squeeze_fallback_s, 0.1, "s")
+        _require_in("squeeze_after_touch_s", self.squeeze_after_touch_s, 0.05, "s")
         for name in ("match_fall_s", "match_fall_after_s"):
-            v = getattr(self, name)
-            require(
-                math.isfinite(v) and 0.0 <= v <= 0.2,
-                f"{name} must be in [0, 0.2] s, got {v!r}",
-            )
+            _require_in(name, getattr(self, name), 0.2, "s")
+
+
+def _require_within(name: str, value: float, bound: float, unit: str) -> None:
+    require(
+        math.isfinite(value) and abs(value) <= bound,
+        f"{name} must be within ±{bound} {unit}, got {value!r}",
+    )
+
+
+def _require_in(name: str, value: float, high: float, unit: str) -> None:
+    require(
+        math.isfinite(value) and 0.0 <= value <= high,
+        f"{name} must be in [0, {high}] {unit}, got {value!r}",
+    )
 
 
 def _position_and_jacobian(
@@ -390,6 +419,11 @@ class CatchController:
         self._external_feet: np.ndarray | None = None
         self._external_close = False
         self._vz_des = 0.0
+        self._waiting = False  # the staged close: feet at the faces, no squeeze yet
+        self._armed = [False, False]  # per foot (FR, FL): has been within contact_detect_m
+        self._lateral_prev: tuple[float, list[float], list[float] | None] | None = None
+        self._t_squeeze: float | None = None
+        self._t_touch: float | None = None
 
     def drive_externally(self, feet_C_m: np.ndarray, close: bool) -> None:
         """Take the front feet's targets from outside (a learning agent, :mod:`quadcatch.envs`)
@@ -553,6 +587,26 @@ class CatchController:
             return cfg.y_closed_m
         return max(cfg.y_closed_m, contact - cfg.squeeze_depth_m)
 
+    def stage_gap_m(self) -> float:
+        """The staged close's waiting half-gap [m]: ``half_width + foot radius + clearance``,
+        between the closed gap and the open one."""
+        contact = self.contact_gap_m()
+        clearance = self.cfg.stage_clearance_m
+        if contact is None or clearance is None:
+            return self.closed_gap_m()
+        return min(self.open_gap_m(), max(self.closed_gap_m(), contact + clearance))
+
+    @property
+    def t_touch_s(self) -> float | None:
+        """When the staged close's waiting feet were first touched [s]; ``None`` before."""
+        return self._t_touch
+
+    @property
+    def t_squeeze_s(self) -> float | None:
+        """When the squeeze started [s]: the close itself, or with the staged close the first
+        contact or the fallback; ``None`` before."""
+        return self._t_squeeze
+
     def gap_m(self, t_s: float) -> float:
         """The lateral half-gap of the desired feet at ``t_s`` [m]: :meth:`open_gap_m` while open;
         once closed :meth:`closed_gap_m` (a step, the paper's rule) or, with
@@ -561,6 +615,8 @@ class CatchController:
         cfg = self.cfg
         if not self._closed:
             return self.open_gap_m()
+        if self._waiting:
+            return self.stage_gap_m()
         y_c = self.closed_gap_m()
         dur = cfg.close_duration_s
         if dur <= 0.0 or self._t_close is None:
@@ -648,6 +704,13 @@ class CatchController:
             self._closed = True
             self._t_close = t_s
             self._center_closed_C = self._center_C + self._closed_offset
+            self._waiting = (
+                self.cfg.stage_clearance_m is not None
+                and self._half_width is not None
+                and self._external_feet is None
+            )
+            if not self._waiting:
+                self._t_squeeze = t_s
         if self._closed:
             gap = self.gap_m(t_s)
             center = self.center_desired_C(t_s)
@@ -698,6 +761,19 @@ class CatchController:
         kp, kd = (self._kp_closed, self._kd_closed) if self._closed else (self._kp, self._kd)
         ql = q.tolist()
         P, J = self._front_feet(q, ql)  # (2, 3) foot positions, (2, 3, 3) Jacobians (FR, FL)
+        if self._waiting:  # the staged close: squeeze at the first touch (or the fallback)
+            V = (J @ dq[:6].reshape(2, 3, 1)).reshape(2, 3)
+            cfg = self.cfg
+            late = self._t_catch is not None and t >= self._t_catch + cfg.squeeze_fallback_s
+            if self._t_touch is None and self.contact_detected(
+                t, center, gap, P, V, R_C_trunk, p_C_trunk
+            ):
+                self._t_touch = t
+            touched = self._t_touch is not None and t >= self._t_touch + cfg.squeeze_after_touch_s
+            if late or touched:
+                self._waiting = False
+                self._t_squeeze = t
+                gap = self.gap_m(t)
         beta = self.cfg.closed_center_follow
         if self._closed and beta > 0.0:
             # self-centring pinch: the pair's lateral centre follows the feet's own midpoint, so
@@ -733,6 +809,51 @@ class CatchController:
         q_des[:6] = q[:6]
         self._respect_limits(q, dq, q_des, tau, ql)
         return _joint_command(q_des, self._rear_dq_des, self._rear_kp, self._rear_kd, tau)
+
+    def contact_detected(
+        self,
+        t_s: float,
+        center_C: np.ndarray,
+        gap_m: float,
+        P: np.ndarray,
+        V: np.ndarray,
+        R_C_trunk: np.ndarray,
+        p_C_trunk: np.ndarray,
+    ) -> bool:
+        """Whether a waiting foot has been touched, from the legs' own state (call once a tick):
+        its lateral acceleration in C jumping outward by more than ``contact_detect_jump_m_s2``
+        between two ticks (an impact; the PD's own acceleration changes smoothly), or its
+        lateral position more than ``contact_detect_m`` outward of its target ``c_y ± gap``
+        after it had come within that of it (a slow push).
+
+        Args:
+            t_s: the tick's time [s].
+            center_C: the feet's centre [m, C]; gap_m: their target half-gap [m].
+            P, V: the front feet's positions [m] and velocities [m/s] in the trunk frame (2, 3),
+                rows FR, FL.
+            R_C_trunk, p_C_trunk: the trunk's pose in C.
+        """
+        cfg = self.cfg
+        y = (P @ R_C_trunk.T + p_C_trunk)[:, 1].tolist()
+        vy = (V @ R_C_trunk.T)[:, 1].tolist()
+        prev, self._lateral_prev = self._lateral_prev, None
+        ay: list[float] | None = None
+        if prev is not None and t_s > prev[0]:
+            dt = t_s - prev[0]
+            ay = [(v - v0) / dt for v, v0 in zip(vy, prev[1], strict=True)]
+        self._lateral_prev = (t_s, vy, ay)
+        c, thr = float(center_C[1]), cfg.contact_detect_m
+        touched = False
+        ay0 = None if prev is None else prev[2]
+        for i, leg in enumerate(FRONT_LEGS):
+            sign = _LATERAL_SIGN[leg]
+            out = sign * (y[i] - c) - gap_m  # > 0: outside its target
+            if abs(out) <= thr:
+                self._armed[i] = True
+            jump = 0.0 if ay is None or ay0 is None else sign * (ay[i] - ay0[i])
+            if (self._armed[i] and out > thr) or jump > cfg.contact_detect_jump_m_s2:
+                touched = True
+        return touched
 
     def _front_feet(self, q: np.ndarray, ql: list[float]) -> tuple[np.ndarray, np.ndarray]:
         """The front feet's positions (2, 3) and Jacobians (2, 3, 3) in the trunk frame."""

@@ -73,6 +73,9 @@ class PipelineConfig:
             row; the confirming points are fed to the predictor when it fires (no data lost).
         x_offset_m: the plane-intersection method's catch plane along C's x [m].
         gmm_path: the reach mixture for ``method="gmm"``; ``None`` = the shipped default.
+        arrival_offset_s: hand the controller every predicted arrival time this much late
+            (< 0: early) [s] — a sensitivity knob for how much a closing strategy hangs on the
+            predicted time (0 in every real use).
     """
 
     method: str = "gmm"
@@ -82,6 +85,7 @@ class PipelineConfig:
     throw_start_confirm_pairs: int = 3
     x_offset_m: float = X_OFFSET_M
     gmm_path: str | None = None
+    arrival_offset_s: float = 0.0
 
     def __post_init__(self) -> None:
         SELECTORS.check(self.method)
@@ -96,6 +100,10 @@ class PipelineConfig:
                 "processing_time_s", self.processing_time_s, 0.5,
                 "longer than a useful part of the ≈ 0.5 s flight",
             )  # fmt: skip
+        require(
+            math.isfinite(self.arrival_offset_s) and abs(self.arrival_offset_s) <= 0.1,
+            f"arrival_offset_s must be within ±0.1 s, got {self.arrival_offset_s!r}",
+        )
         require(self.throw_start_speed_m_s > 0, "throw_start_speed_m_s must be > 0")
         require(
             self.throw_start_confirm_pairs >= 1,
@@ -361,7 +369,7 @@ class CatchPipeline:
             if out.target_position_C_m is not None and out.target_t_s is not None:
                 taken = self.controller.set_target(
                     out.target_position_C_m,
-                    out.target_t_s,
+                    out.target_t_s + self.cfg.arrival_offset_s,
                     self._velocity_at(out.target_t_s),
                     getattr(self.estimator, "half_width_m", None),
                 )

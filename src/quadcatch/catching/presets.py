@@ -109,6 +109,19 @@ def _catch_preset(path: Path = CATCH_STRATEGY_PATH) -> dict[str, object]:
 #: same success); its numbers from the Optuna search on A–C (:data:`CATCH_STRATEGY_PATH`).
 CONTROLLER_PRESETS["catch"] = _catch_preset()
 
+#: ``width``: ``catch`` with the object's measured width (perception's detection box at its depth,
+#: :attr:`~quadcatch.perception.measurement.Measurement.half_width_m`): the open feet wait
+#: ``open_margin_m`` outside the object's faces instead of at a fixed ±0.109 m, and close when the
+#: predicted contact (the legs' closing response: dead time + travel / speed) reaches the predicted
+#: arrival (``contact_lead_s`` 0) — the same rule for every width, where a fixed threshold closes
+#: late on a narrow object. Margin and lead from a 3 × 3 grid on A–C (docs/catching.md "The
+#: measured width"). Without a measured width it is ``catch``.
+CONTROLLER_PRESETS["width"] = {
+    **CONTROLLER_PRESETS["catch"],
+    "open_margin_m": 0.02,
+    "contact_lead_s": 0.0,
+}
+
 #: The controller used when none is named (``EpisodeConfig.controller``, ``--controller``).
 DEFAULT_CONTROLLER: str = "catch"
 

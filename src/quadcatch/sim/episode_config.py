@@ -95,6 +95,9 @@ class EpisodeConfig:
             ``catching/controller.py``: ``paper`` = the seed paper's PD with a step close,
             ``squeeze`` = the default: late, fast and stiff lateral close).
         processing_time_s: perception processing time [s]; ``None`` = the locator's median.
+        arrival_offset_s: a sensitivity knob: every predicted arrival time is handed to the
+            controller this much late (< 0: early) [s] (:class:`~quadcatch.catching.pipeline.
+            PipelineConfig`); 0 in every real use.
         camera_latency_s: camera delivery latency [s]; ``None`` = the camera model's default.
         depth_noise_scale: multiplies the sensor model's noise (0 = noise-free depth and pixels).
         camera_tilt_error_deg: the camera's true tilt differs from the calibrated one by this
@@ -149,6 +152,7 @@ class EpisodeConfig:
     t_thresh_s: float | None = None
     controller: str = DEFAULT_CONTROLLER
     processing_time_s: float | None = None
+    arrival_offset_s: float = 0.0
     camera_latency_s: float | None = None
     depth_noise_scale: float = 1.0
     camera_tilt_error_deg: float = 0.0
@@ -181,9 +185,7 @@ class EpisodeConfig:
     faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
-        PipelineConfig(  # validates method, predictor, processing time
-            method=self.method, predictor=self.predictor, processing_time_s=self.processing_time_s
-        )
+        self.pipeline_config()  # validates method, predictor, processing time, arrival offset
         check_aim(self.aim)  # a preset or x,y,z near the robot (mm typed for m named)
         require(
             self.object_name in OBJECTS,
@@ -297,6 +299,7 @@ class EpisodeConfig:
             predictor=self.predictor,
             processing_time_s=self.processing_time_s,
             gmm_path=self.gmm_path,
+            arrival_offset_s=self.arrival_offset_s,
         )
 
     def throw_config(self) -> ThrowConfig:

@@ -1,0 +1,64 @@
+"""Compare ``scripts/strategy_probe.py --json`` runs on the same throws (paired seeds): success
+with its Wilson interval, per object, the throws each variant gains and loses against the first
+file, McNemar's exact p and the failure mix.
+
+    .venv/bin/python scripts/probe_compare.py BASE.json VARIANT.json [VARIANT.json ...]
+
+Throws are matched by (object, seed); a throw missing from the first file is an error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+from quadcatch.experiments.stats import mcnemar_exact, wilson_interval
+
+
+def _rows(path: str) -> list[dict[str, Any]]:
+    try:
+        rows = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise SystemExit(f"probe_compare: cannot read {path}: {exc}") from None
+    if not isinstance(rows, list) or not rows:
+        raise SystemExit(f"probe_compare: {path} holds no probe rows (strategy_probe.py --json)")
+    return rows
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument(
+        "files", nargs="+", help="strategy_probe.py --json outputs; the first is the base"
+    )
+    args = ap.parse_args()
+    base = {(r["object"], r["seed"]): bool(r["success"]) for r in _rows(args.files[0])}
+    for path in args.files:
+        rows = _rows(path)
+        k, n = sum(bool(r["success"]) for r in rows), len(rows)
+        lo, hi = wilson_interval(k, n)
+        objects = sorted({r["object"] for r in rows})
+        per = " ".join(
+            f"{o} {sum(r['success'] for r in rows if r['object'] == o)}" for o in objects
+        )
+        try:
+            gain = sum(1 for r in rows if r["success"] and not base[(r["object"], r["seed"])])
+            lost = sum(1 for r in rows if not r["success"] and base[(r["object"], r["seed"])])
+        except KeyError as exc:
+            raise SystemExit(
+                f"probe_compare: throw {exc} of {path} is not in {args.files[0]}"
+            ) from None
+        mix = Counter(r["reason"] for r in rows if not r["success"])
+        print(
+            f"{Path(path).stem}: {k}/{n} = {k / n:.2f} [{lo:.2f}, {hi:.2f}] ({per}); "
+            f"vs base +{gain}/-{lost}, McNemar p = {mcnemar_exact(gain, lost):.3g}; "
+            f"failures {dict(mix.most_common())}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
