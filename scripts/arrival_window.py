@@ -1,0 +1,110 @@
+"""How wide is a closing strategy's timing window? The same A–C throws caught with every
+predicted arrival handed to the controller shifted by each offset (``--arrival-offset-ms`` of
+``scripts/strategy_probe.py``: a strategy that closes from the predicted time closes that much
+later), for one or more strategies, with Wilson intervals, McNemar's exact p against the
+unshifted run, and a plot.
+
+    OMP_NUM_THREADS=1 .venv/bin/python scripts/arrival_window.py OUT \\
+        [--variant catch={}] [--variant 'width={"open_margin_m": 0.02, "contact_lead_s": 0}'] \\
+        [--offsets -10,-5,0,5,10] [--throws 20] [--seed 5150] [--workers 2]
+
+Each run is ``strategy_probe.py --controller catch --overrides JSON --json`` saved as
+``OUT/<variant>_off<ms>.json`` (an existing file is reused: rerun to finish); the table is
+printed and the plot written to ``OUT/arrival_window.png``. Training objects only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+from quadcatch.experiments.stats import mcnemar_exact, wilson_interval
+
+HERE = Path(__file__).resolve().parent
+
+
+def _variant(text: str) -> tuple[str, dict[str, object]]:
+    name, _, over = text.partition("=")
+    if not name or not over:
+        raise argparse.ArgumentTypeError(f"a variant is NAME=JSON, got {text!r}")
+    try:
+        value = json.loads(over)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"variant {name}: {exc}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"variant {name}: the overrides must be a JSON object")
+    return name, value
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--variant", type=_variant, action="append", default=None)
+    ap.add_argument("--offsets", default="-10,-5,0,5,10", help="ms, comma-separated")
+    ap.add_argument("--throws", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=5150)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    variants = args.variant or [("catch", {})]
+    offsets = [float(v) for v in args.offsets.split(",") if v.strip()]
+    if 0.0 not in offsets:
+        offsets.append(0.0)
+    args.out.mkdir(parents=True, exist_ok=True)
+    table: dict[str, dict[float, list[dict[str, object]]]] = {}
+    for name, over in variants:
+        for off in sorted(offsets):
+            path = args.out / f"{name}_off{off:g}.json"
+            if not path.exists() or not path.stat().st_size:
+                cmd = [sys.executable, str(HERE / "strategy_probe.py"), "--controller", "catch",
+                       "--throws", str(args.throws), "--seed", str(args.seed),
+                       "--overrides", json.dumps(over), "--arrival-offset-ms", f"{off:g}",
+                       "--workers", str(args.workers), "--json"]  # fmt: skip
+                rows = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+                path.write_text(rows, encoding="utf-8")
+            table.setdefault(name, {})[off] = json.loads(path.read_text(encoding="utf-8"))
+    print("| strategy | offset [ms] | caught [Wilson 95 %] | vs unshifted (+/−, McNemar p) "
+          "| failures |")  # fmt: skip
+    print("|---|---|---|---|---|")
+    for name, runs in table.items():
+        base = {(r["object"], r["seed"]): r["success"] for r in runs[0.0]}
+        for off, rows in sorted(runs.items()):
+            k, n = sum(bool(r["success"]) for r in rows), len(rows)
+            lo, hi = wilson_interval(k, n)
+            gain = sum(1 for r in rows if r["success"] and not base[(r["object"], r["seed"])])
+            lost = sum(1 for r in rows if not r["success"] and base[(r["object"], r["seed"])])
+            mix = ", ".join(f"{k_} {v}" for k_, v in Counter(
+                str(r["reason"]) for r in rows if not r["success"]).most_common())  # fmt: skip
+            print(f"| {name} | {off:+g} | {k}/{n} = {k / n:.0%} [{lo:.0%}, {hi:.0%}] | "
+                  f"+{gain}/−{lost}, p = {mcnemar_exact(gain, lost):.2g} | {mix} |")  # fmt: skip
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for name, runs in table.items():
+        offs = sorted(runs)
+        rates, los, his = [], [], []
+        for off in offs:
+            rows = runs[off]
+            k, n = sum(bool(r["success"]) for r in rows), len(rows)
+            lo, hi = wilson_interval(k, n)
+            rates.append(k / n), los.append(k / n - lo), his.append(hi - k / n)
+        ax.errorbar(offs, rates, yerr=[los, his], marker="o", capsize=3, label=name)
+    ax.set_xlabel("predicted arrival handed to the controller, shifted by [ms]")
+    ax.set_ylabel(f"caught (A–C, {args.throws} throws each)")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(args.out / "arrival_window.png", dpi=120)
+    print(f"plot: {args.out / 'arrival_window.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
