@@ -40,17 +40,32 @@ def _variant(text: str) -> tuple[str, dict[str, object]]:
     return name, value
 
 
+def _offsets(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"offsets are ms, comma-separated, got {text!r}") from None
+    if not values or not all(abs(v) <= 100.0 for v in values):
+        raise argparse.ArgumentTypeError(f"offsets must be within ±100 ms, got {text!r}")
+    return values
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("--variant", type=_variant, action="append", default=None)
-    ap.add_argument("--offsets", default="-10,-5,0,5,10", help="ms, comma-separated")
+    ap.add_argument(
+        "--offsets",
+        type=_offsets,
+        default=[-10.0, -5.0, 0.0, 5.0, 10.0],
+        help="ms, comma-separated",
+    )
     ap.add_argument("--throws", type=int, default=20)
     ap.add_argument("--seed", type=int, default=5150)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     variants = args.variant or [("catch", {})]
-    offsets = [float(v) for v in args.offsets.split(",") if v.strip()]
+    offsets = list(args.offsets)
     if 0.0 not in offsets:
         offsets.append(0.0)
     args.out.mkdir(parents=True, exist_ok=True)
