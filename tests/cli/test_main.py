@@ -3,11 +3,13 @@ results on stdout, and nothing left configured once a command returns."""
 
 from __future__ import annotations
 
+import json
 import logging
 
+import numpy as np
 import pytest
 
-from quadcatch.cli._common import ProgressBars, log, show_progress
+from quadcatch.cli._common import ProgressBars, log, print_json, show_progress
 from quadcatch.cli.main import cli_logging, main
 
 
@@ -67,3 +69,9 @@ def test_progress_bars_follow_quiet_on_a_terminal(quiet, monkeypatch, capsys):
         bars.update("work", 2, 2)
     err = capsys.readouterr().err
     assert ("work: 100%" in err) != quiet
+
+
+def test_json_output_writes_a_non_finite_number_as_null(capsys):
+    print_json({"latency_ms": float("nan"), "power_w": np.float64(np.inf), "ok": [1.5, 2]})
+    assert json.loads(capsys.readouterr().out) == {"latency_ms": None, "power_w": None,
+                                                   "ok": [1.5, 2]}  # fmt: skip

@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -98,6 +99,16 @@ def test_ray_executor_shared_by_campaigns(ray_local: Any, tmp_path: Path) -> Non
     assert ray_local.is_initialized()  # a session the caller started is left running
 
 
+def test_executor_map_keeps_the_order(ray_local: Any) -> None:
+    ex = RayExecutor()
+    try:
+        assert list(ex.map(abs, [-3, 2, -1])) == [3, 2, 1]
+    finally:
+        ex.shutdown()
+    with pytest.raises(RuntimeError, match="after shutdown"):
+        ex.submit(abs, 1)
+
+
 def test_a_dead_ray_worker_stops_the_campaign_keeping_the_rest(
     ray_local: Any, tmp_path: Path
 ) -> None:
@@ -115,13 +126,18 @@ def test_a_dead_ray_worker_stops_the_campaign_keeping_the_rest(
         run_campaign(cfg, tmp_path, backend=BackendConfig("ray", 2), progress=False)
     kept = read_results(tmp_path / "results.jsonl", cfg)
     assert all(seed != die for seed in (r["seed"] for r in kept.values()))
+    # the campaign's stop force-cancels the tasks still running, and Ray kills their workers
+    # asynchronously: a task scheduled meanwhile can land on a dying worker (seen once on a
+    # loaded 2-core machine). Let the instance settle, so that the order of the tests is free.
+    _wait_until_healthy(ray_local)
 
 
-def test_executor_map_keeps_the_order(ray_local: Any) -> None:
-    ex = RayExecutor()
-    try:
-        assert list(ex.map(abs, [-3, 2, -1])) == [3, 2, 1]
-    finally:
-        ex.shutdown()
-    with pytest.raises(RuntimeError, match="after shutdown"):
-        ex.submit(abs, 1)
+def _wait_until_healthy(ray: Any, tries: int = 20) -> None:
+    ping = ray.remote(num_cpus=1, max_retries=0)(lambda x: abs(x))  # by value: no import
+    for _ in range(tries):
+        try:
+            if ray.get([ping.remote(-1) for _ in range(2)], timeout=30) == [1, 1]:
+                return
+        except ray.exceptions.RayError:
+            time.sleep(0.5)
+    raise AssertionError(f"the local Ray instance did not recover in {tries} tries")

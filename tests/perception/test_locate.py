@@ -215,6 +215,22 @@ def test_size_model_offset_scales_with_the_apparent_size(box_px):
     assert err == pytest.approx(expected, abs=1e-5)
 
 
+@pytest.mark.parametrize("depth", [0.6, 1.5, 2.5])
+def test_size_range_model_scales_the_ratio_with_the_face_depth(depth):
+    pose = CameraPose.from_tilt(0.0)
+    c_cam = np.array([0.1, 0.05, depth])
+    frame, det = locate_known(pose, c_cam, off=0.0)
+    det.dets = [Detection(_square(d.center_uv, 20.0), d.confidence) for d in det.dets]
+    sensor = SensorModel(SensorConfig(enabled=False))
+    cfg = LocatorConfig(face_offset="size-range", face_offset_range_kappa=(0.1, 0.2))
+    m = YoloLocator(det, sensor, cfg).locate(frame)
+    assert m.ok
+    size = 20.0 * depth / np.sqrt(K.fx * K.fy)
+    assert m.extra["face_offset_m"] == pytest.approx((0.1 + 0.2 * depth) * size, rel=1e-6)
+    # the half-width it reports is the box at the face depth
+    assert m.half_width_m == pytest.approx(0.5 * 20.0 * depth / K.fx, rel=1e-6)  # float32 depth
+
+
 def _square(center_uv: tuple[float, float], side: float) -> tuple[float, float, float, float]:
     cu, cv = center_uv
     return (cu - side / 2, cv - side / 2, cu + side / 2, cv + side / 2)
@@ -223,6 +239,8 @@ def _square(center_uv: tuple[float, float], side: float) -> tuple[float, float, 
 def test_face_offset_config_is_checked():
     with pytest.raises(ConfigError, match="face_offset"):
         LocatorConfig(face_offset="mean")
+    with pytest.raises(ConfigError, match="face_offset_range_kappa"):
+        LocatorConfig(face_offset_range_kappa=(0.1, float("nan")))
 
 
 def test_locate_rejections_carry_reasons():

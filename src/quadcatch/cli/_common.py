@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from quadcatch.errors import InputError
-from quadcatch.jsonio import dumps
+from quadcatch.jsonio import dumps, plain
 
 if TYPE_CHECKING:
     from tqdm import tqdm
@@ -20,8 +20,10 @@ _log = logging.getLogger("quadcatch.cli")
 
 
 def print_json(obj: Any) -> None:
-    """Print exactly one JSON object on stdout."""
-    sys.stdout.write(dumps(obj) + "\n")
+    """Print exactly one JSON object on stdout; a non-finite float (a timing with no samples,
+    a power over no window) is written as ``null`` — JSON has no NaN, and a run must not end in
+    a traceback after its work is done."""
+    sys.stdout.write(dumps(plain(obj, nonfinite_to_none=True)) + "\n")
     sys.stdout.flush()
 
 

@@ -130,6 +130,14 @@ def face_offset_model(
 #: κ, κ_σ of :func:`face_offset_model` for A–C (tests/perception/test_locate.py recomputes them)
 FACE_OFFSET_RATIO: Final[float] = 0.321
 FACE_OFFSET_RATIO_SIGMA: Final[float] = 0.107
+#: (κ₀, κ₁ [1/m]) of the range-dependent size ratio κ(z) = κ₀ + κ₁·z for **lab** throws of A–C:
+#: the robust fit of ``scripts/face_offset_calibration.py --throws 6 --seed 7100`` (269 frames
+#: after the release, 25 false detections dropped; the bias by range of κ·s, +1.0 … −3.0 cm,
+#: becomes −0.4 … +0.8 cm). Lab throws show their end face far away and end + top near, which
+#: the uniform-orientation κ does not know.
+FACE_OFFSET_RANGE_KAPPA: Final[tuple[float, float]] = (0.1259, 0.2090)
+#: The front face → centre models :class:`LocatorConfig` accepts.
+FACE_OFFSET_MODELS: Final[tuple[str, ...]] = ("size", "size-range", "constant")
 #: Detect + locate time per frame of the shipped configuration on this project's 2-core machine
 #: [s], charged by the pipeline to every measurement: ``benchmarks/bench_detector.py``'s mean on
 #: the slowest machine measured, rounded up (the measurements: docs/detector.md).
@@ -145,7 +153,10 @@ class LocatorConfig:
             quarter of its area).
         min_depth_px: fewest valid depth pixels for a measurement.
         depth_band_m: after the first median, pixels farther than this from it are dropped [m].
-        face_offset: ``"size"`` (offset κ·s from the box's apparent size s) or ``"constant"``.
+        face_offset: ``"size"`` (offset κ·s from the box's apparent size s), ``"size-range"``
+            (κ(z)·s with κ(z) = κ₀ + κ₁·z at the face depth z: calibrated on lab throws of A–C,
+            ``scripts/face_offset_calibration.py``) or ``"constant"``.
+        face_offset_range_kappa: (κ₀, κ₁ [1/m]) of the ``"size-range"`` model.
         face_offset_ratio: κ of the size model.
         face_offset_ratio_sigma: κ_σ: the size model's offset uncertainty is κ_σ·s.
         face_to_center_m: the constant model's front face → centre offset along the ray [m].
@@ -174,6 +185,7 @@ class LocatorConfig:
     min_depth_px: int = 3
     depth_band_m: float = 0.15
     face_offset: str = "size"
+    face_offset_range_kappa: tuple[float, float] = FACE_OFFSET_RANGE_KAPPA
     face_offset_ratio: float = FACE_OFFSET_RATIO
     face_offset_ratio_sigma: float = FACE_OFFSET_RATIO_SIGMA
     face_to_center_m: float = FACE_TO_CENTER_M
@@ -196,8 +208,13 @@ class LocatorConfig:
         require(self.min_depth_px >= 1, f"min_depth_px must be ≥ 1, got {self.min_depth_px}")
         require_positive("depth_band_m", self.depth_band_m)
         require(
-            self.face_offset in ("size", "constant"),
-            f"face_offset must be 'size' or 'constant', got {self.face_offset!r}",
+            self.face_offset in FACE_OFFSET_MODELS,
+            f"face_offset must be one of {', '.join(FACE_OFFSET_MODELS)}, got {self.face_offset!r}",
+        )
+        k = tuple(self.face_offset_range_kappa)
+        require(
+            len(k) == 2 and all(math.isfinite(float(v)) for v in k),
+            f"face_offset_range_kappa must be (κ₀, κ₁ [1/m]), got {self.face_offset_range_kappa!r}",
         )
         require_non_negative("face_offset_ratio", self.face_offset_ratio)
         require_non_negative("face_offset_ratio_sigma", self.face_offset_ratio_sigma)
@@ -411,7 +428,11 @@ class YoloLocator:
             return cfg.face_to_center_m, cfg.face_offset_sigma_m
         w_px, h_px = det.size_wh
         size_m = math.sqrt(max(w_px, 0.0) * max(h_px, 0.0)) * depth_m / math.sqrt(K.fx * K.fy)
-        return cfg.face_offset_ratio * size_m, cfg.face_offset_ratio_sigma * size_m
+        kappa = cfg.face_offset_ratio
+        if cfg.face_offset == "size-range":
+            k0, k1 = cfg.face_offset_range_kappa
+            kappa = max(0.0, k0 + k1 * depth_m)
+        return kappa * size_m, cfg.face_offset_ratio_sigma * size_m
 
     def locate(self, frame: Frame) -> Measurement:
         """Locate the object in one frame; rejects (never raises) with a reason."""
@@ -479,8 +500,12 @@ class YoloLocator:
         )
 
 
-def default_yolo_locator(sensor: SensorModel, predictor: Any = None) -> YoloLocator:
-    """The shipped detector in its shipped configuration behind a :class:`YoloLocator`."""
+def default_yolo_locator(
+    sensor: SensorModel, predictor: Any = None, face_offset: str = "size"
+) -> YoloLocator:
+    """The shipped detector in its shipped configuration behind a :class:`YoloLocator`, with
+    the front face → centre model ``face_offset`` (:data:`FACE_OFFSET_MODELS`)."""
     from quadcatch.perception.detector import load_shipped_detector
 
-    return YoloLocator(load_shipped_detector(), sensor, predictor=predictor)
+    cfg = LocatorConfig(face_offset=face_offset)
+    return YoloLocator(load_shipped_detector(), sensor, cfg, predictor=predictor)

@@ -370,6 +370,8 @@ def make_perception(
     )
     if cfg.camera_tilt_error_deg != 0.0:
         camera = MiscalibratedCamera(camera, math.radians(cfg.camera_tilt_error_deg))
+    if cfg.perception == "yolo":
+        return camera, _yolo_locator(sensor, cfg.face_offset)
     return camera, LOCATORS.create(cfg.perception, sensor=sensor, rng=rng_sensor)
 
 
@@ -390,7 +392,7 @@ LOCATORS: Registry[Any] = Registry(
 )
 
 
-def _yolo_locator(sensor: Any) -> Any:
+def _yolo_locator(sensor: Any, face_offset: str = "size") -> Any:
     try:
         from quadcatch.perception.locate import default_yolo_locator
     except ImportError as exc:
@@ -398,7 +400,7 @@ def _yolo_locator(sensor: Any) -> Any:
             f"perception 'yolo' needs the detector's locator (quadcatch.perception.locate): "
             f"{exc}; use --perception oracle"
         ) from None
-    return default_yolo_locator(sensor)
+    return default_yolo_locator(sensor, face_offset=face_offset)
 
 
 def run_episode(

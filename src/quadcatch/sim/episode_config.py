@@ -39,6 +39,7 @@ from quadcatch.conventions import (
     RELEASE_DISTANCE_M,
     ThrowStyle,
 )
+from quadcatch.perception.locate import FACE_OFFSET_MODELS
 from quadcatch.registry import is_import_path
 from quadcatch.robot.aim import check_aim
 from quadcatch.robot.go1_model import Go1ModelConfig
@@ -89,6 +90,9 @@ class EpisodeConfig:
         aim: aim preset (``center``, ``low``, ``left``, ``right``, ``up``) or ``"x,y,z"`` in C.
         object_name: thrown object A–D.
         perception: ``oracle`` (truth through the sensor model) or ``yolo``.
+        face_offset: the YOLO locator's front face → centre model (``size``: κ·s, the shipped
+            one; ``size-range``: κ(z)·s calibrated on lab throws of A–C; ``constant``;
+            :class:`~quadcatch.perception.locate.LocatorConfig`).
         t_thresh_s: closing threshold [s]; ``None`` = the one tuned for ``controller`` (paper
             controller 0.10 s, squeeze 0.03 s; the paper's own value is 0.15 s).
         controller: named catching-controller configuration (``CONTROLLER_PRESETS`` in
@@ -149,6 +153,7 @@ class EpisodeConfig:
     aim: str = "center"
     object_name: str = "B"
     perception: str = "oracle"
+    face_offset: str = "size"
     t_thresh_s: float | None = None
     controller: str = DEFAULT_CONTROLLER
     processing_time_s: float | None = None
@@ -187,6 +192,11 @@ class EpisodeConfig:
     def __post_init__(self) -> None:
         self.pipeline_config()  # validates method, predictor, processing time, arrival offset
         check_aim(self.aim)  # a preset or x,y,z near the robot (mm typed for m named)
+        require(
+            self.face_offset in FACE_OFFSET_MODELS,
+            f"unknown face_offset {self.face_offset!r}; choose one of "
+            f"{', '.join(FACE_OFFSET_MODELS)}",
+        )
         require(
             self.object_name in OBJECTS,
             f"unknown object {self.object_name!r}; choose one of {', '.join(OBJECTS)}",
