@@ -8,7 +8,8 @@ would remove the bias (``LocatorConfig.face_offset = "size-range"``).
 Every frame located after the release: the offset that would have put the measurement on the
 object's true centre, ``o* = (p_true − p_face)·ray`` (p_face: the deprojected face point), over
 the apparent size ``s = √(w h)·z/f`` of the detection, against the measured face depth z. Prints
-the bias of today's κ·s by range, the least-squares κ₀, κ₁ and the residual spread. Training
+the bias of today's κ·s by range, the least-squares κ₀, κ₁ and the residual spread, and how
+much wider the detector's box is than the object's true silhouette. Training
 objects only; D is refused.
 """
 
@@ -31,7 +32,7 @@ class _Frames:
     release."""
 
     def __init__(self) -> None:
-        self.rows: list[tuple[float, float, float, float]] = []
+        self.rows: list[tuple[float, float, float, float, float]] = []
 
     def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
         loc, rows = pipeline.locator, self.rows
@@ -51,7 +52,9 @@ class _Frames:
             x1, y1, x2, y2 = m.bbox_xyxy
             K = frame.intrinsics
             s = math.sqrt(max(x2 - x1, 0.0) * max(y2 - y1, 0.0)) * z / math.sqrt(K.fx * K.fy)
-            rows.append((z, s, o_true, o))
+            tb = frame.truth_bbox_xyxy  # the true silhouette's box: how much wider YOLO's is
+            ratio = (x2 - x1) / (tb[2] - tb[0]) if tb is not None and tb[2] > tb[0] else math.nan
+            rows.append((z, s, o_true, o, ratio))
             return m
 
         loc.locate = recording
@@ -83,7 +86,7 @@ def main() -> int:
     # a face more than 20 cm from the centre is another object's (a false detection), not a face
     keep = np.abs(a[:, 2]) <= 0.2
     a, dropped = a[keep], int((~keep).sum())
-    z, s, o_true, o = a.T
+    z, s, o_true, o, box_ratio = a.T
     from scipy.optimize import least_squares
 
     # robust (soft-L1, 1 cm scale) fit of the offset itself: a few frames of a partly hidden or
@@ -105,6 +108,7 @@ def main() -> int:
             "bias_size_model_cm": float(100 * np.median(o[sel] - o_true[sel])),
             "bias_size_range_model_cm": float(100 * np.median(
                 (k0 + k1 * z[sel]) * s[sel] - o_true[sel])),
+            "box_width_over_silhouette": float(np.nanmedian(box_ratio[sel])),
         })  # fmt: skip
     if args.json:
         print(json.dumps(out, indent=1))
@@ -115,7 +119,8 @@ def main() -> int:
     for r in out["by_range"]:
         print(f"  depth {r['depth_m'][0]:.2f}–{r['depth_m'][1]:.2f} m: {r['frames']:3d} frames, "
               f"offset − truth: κ·s {r['bias_size_model_cm']:+.2f} cm, "
-              f"κ(z)·s {r['bias_size_range_model_cm']:+.2f} cm")  # fmt: skip
+              f"κ(z)·s {r['bias_size_range_model_cm']:+.2f} cm; "
+              f"box / silhouette width {r['box_width_over_silhouette']:.2f}")  # fmt: skip
     return 0
 
 

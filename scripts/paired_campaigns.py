@@ -94,6 +94,17 @@ def summarize(results: list[dict[str, Any]]) -> dict[str, Any]:
         "caught": k, "throws": n, "success_rate": k / n, "ci95": [lo, hi],
         "reasons": dict(reasons.most_common()), "first_contact": timing,
     }  # fmt: skip
+    # the catch time the strategy acted on (frozen at the close) against the true arrival, and
+    # how far the target at the close was from the true path: perception's part of the timing
+    pred = [1e3 * (r["t_catch_s"] - r["t_arrival_s"]) for r in results
+            if r.get("t_catch_s") is not None and r.get("t_arrival_s") is not None]  # fmt: skip
+    if pred:
+        q = np.percentile(pred, [25, 50, 75])
+        out["predicted_minus_true_arrival_ms"] = {"median": float(q[1]), "iqr": [q[0], q[2]]}
+    path = [100 * r["target_path_dist_m"] for r in results
+            if r.get("target_path_dist_m") is not None]  # fmt: skip
+    if path:
+        out["target_path_distance_cm_median"] = float(np.median(path))
     power = [r["mean_power_mech_w"] for r in results if r["success"] and r.get("mean_power_mech_w")]
     out["mean_power_mech_w"] = float(np.mean(power)) if power else None
     if pens:
@@ -162,6 +173,12 @@ def _print(rep: dict[str, Any]) -> None:
             for label, v in t["success_by_first_contact"].items():
                 if v["throws"]:
                     print(f"    {label:>15}: {v['caught']}/{v['throws']} caught")
+        if "predicted_minus_true_arrival_ms" in c:
+            a = c["predicted_minus_true_arrival_ms"]
+            d_cm = c.get("target_path_distance_cm_median", float("nan"))
+            print(f"  catch time acted on − true arrival: median {a['median']:+.1f} ms, IQR "
+                  f"[{a['iqr'][0]:+.1f}, {a['iqr'][1]:+.1f}] ms; target at the close from the "
+                  f"true path: median {d_cm:.2f} cm")  # fmt: skip
         if "max_penetration_mm" in c:
             p = c["max_penetration_mm"]
             print(f"  deepest robot–object penetration per throw: median {p['median']:.1f} mm, "

@@ -16,6 +16,8 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from quadcatch.experiments.stats import mcnemar_exact, wilson_interval
 
 
@@ -52,10 +54,17 @@ def main() -> int:
                 f"probe_compare: throw {exc} of {path} is not in {args.files[0]}"
             ) from None
         mix = Counter(r["reason"] for r in rows if not r["success"])
+        sq = [1e3 * r["squeeze_after_arrival_s"] for r in rows
+              if r.get("squeeze_after_arrival_s") is not None]  # fmt: skip
+        sq_txt = ""
+        if sq:
+            lo_ms, med, hi_ms = np.percentile(sq, [0, 50, 100])
+            sq_txt = (f"; squeeze − predicted arrival median {med:+.1f} ms "
+                      f"[{lo_ms:+.1f}, {hi_ms:+.1f}]")  # fmt: skip
         print(
             f"{Path(path).stem}: {k}/{n} = {k / n:.2f} [{lo:.2f}, {hi:.2f}] ({per}); "
             f"vs base +{gain}/-{lost}, McNemar p = {mcnemar_exact(gain, lost):.3g}; "
-            f"failures {dict(mix.most_common())}"
+            f"failures {dict(mix.most_common())}{sq_txt}"
         )
     return 0
 
