@@ -46,30 +46,17 @@ def half_width_true(world: Any) -> float:
     return float(np.sum(np.abs(y_C @ R) * m.geom_size[g]))
 
 
-def _offset_arrival(ctl: Any, offset_s: float) -> None:
-    """Hand the controller every predicted arrival time ``offset_s`` late (early when < 0)."""
-    set_target = ctl.set_target
-
-    def shifted(p: Any, t: Any, *a: Any, **k: Any) -> bool:
-        return bool(set_target(p, None if t is None else t + offset_s, *a, **k))
-
-    ctl.set_target = shifted
-
-
 class Probe:
     """Tick observer: feeds the true width (when asked) and records the first front contacts."""
 
-    def __init__(self, width: str | None, arrival_offset_s: float = 0.0) -> None:
+    def __init__(self, width: str | None) -> None:
         self.width = width
-        self.arrival_offset_s = arrival_offset_s
 
     def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
         from quadcatch.robot.go1_constants import body_name
         from quadcatch.sim.objects import OBJECT_GEOM
 
         m = world.model
-        if self.arrival_offset_s:
-            _offset_arrival(pipeline.controller, self.arrival_offset_s)
         self.thrower, self.history, self.first = thrower, [], {}
         self.tilt: float | None = None
         self.at_close: tuple[float | None, float] | None = None
@@ -132,7 +119,9 @@ def _run(job: Job) -> dict[str, Any]:
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
     obj, seed, controller, over, width, episode, offset_s = job
-    probe = Probe(width, offset_s)
+    probe = Probe(width)
+    if offset_s:  # the pipeline's own knob (EpisodeConfig.arrival_offset_s)
+        episode = {**episode, "arrival_offset_s": offset_s}
     cfg = EpisodeConfig(
         object_name=obj, controller=controller, controller_overrides=over, **episode
     )
