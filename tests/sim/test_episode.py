@@ -117,10 +117,11 @@ def test_a_users_locator_and_controller_preset_plug_in_by_import_path() -> None:
 
 def test_the_yolo_face_offset_model_is_an_episode_setting():
     from quadcatch.perception.sensor_model import SensorModel
-    from quadcatch.sim.episode import _yolo_locator
+    from quadcatch.sim.episode import LOCATORS
 
     assert EpisodeConfig().face_offset == "size"  # the shipped model
-    loc = _yolo_locator(SensorModel(), EpisodeConfig(face_offset="size-range").face_offset)
+    face_offset = EpisodeConfig(face_offset="size-range").face_offset
+    loc = LOCATORS.create("yolo", sensor=SensorModel(), rng=None, face_offset=face_offset)
     assert loc.cfg.face_offset == "size-range"
     with pytest.raises(ConfigError, match="face_offset"):
         EpisodeConfig(face_offset="centre")

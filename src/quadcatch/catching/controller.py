@@ -761,19 +761,10 @@ class CatchController:
         kp, kd = (self._kp_closed, self._kd_closed) if self._closed else (self._kp, self._kd)
         ql = q.tolist()
         P, J = self._front_feet(q, ql)  # (2, 3) foot positions, (2, 3, 3) Jacobians (FR, FL)
+        dq6 = dq[:6]
+        v = J @ dq6.reshape(2, 3, 1)  # the feet's velocities in the trunk frame (2, 3, 1)
         if self._waiting:  # the staged close: squeeze at the first touch (or the fallback)
-            V = (J @ dq[:6].reshape(2, 3, 1)).reshape(2, 3)
-            cfg = self.cfg
-            late = self._t_catch is not None and t >= self._t_catch + cfg.squeeze_fallback_s
-            if self._t_touch is None and self.contact_detected(
-                t, center, gap, P, V, R_C_trunk, p_C_trunk
-            ):
-                self._t_touch = t
-            touched = self._t_touch is not None and t >= self._t_touch + cfg.squeeze_after_touch_s
-            if late or touched:
-                self._waiting = False
-                self._t_squeeze = t
-                gap = self.gap_m(t)
+            gap = self._squeeze_on_touch(t, center, gap, P, v.reshape(2, 3), R_C_trunk, p_C_trunk)
         beta = self.cfg.closed_center_follow
         if self._closed and beta > 0.0:
             # self-centring pinch: the pair's lateral centre follows the feet's own midpoint, so
@@ -789,8 +780,6 @@ class CatchController:
         P_des = (feet_C - p_C_trunk) @ R_C_trunk
         # per leg τ = Jᵀ [K_p (p_d − p) − K_d J q̇] − K_d,joint q̇, both legs in batched products
         # (the same matrix–vector products as leg by leg, bit for bit)
-        dq6 = dq[:6]
-        v = J @ dq6.reshape(2, 3, 1)
         force = kp * (P_des - P) - kd * v.reshape(2, 3)
         if self._vz_des != 0.0:
             # the falling centre's velocity as the damping's reference: K_d (v_d − v), v_d in the
@@ -809,6 +798,32 @@ class CatchController:
         q_des[:6] = q[:6]
         self._respect_limits(q, dq, q_des, tau, ql)
         return _joint_command(q_des, self._rear_dq_des, self._rear_kp, self._rear_kd, tau)
+
+    def _squeeze_on_touch(
+        self,
+        t_s: float,
+        center_C: np.ndarray,
+        gap_m: float,
+        P: np.ndarray,
+        V: np.ndarray,
+        R_C_trunk: np.ndarray,
+        p_C_trunk: np.ndarray,
+    ) -> float:
+        """The staged close's tick while the feet wait at the faces: note the first touch
+        (:meth:`contact_detected`), start the squeeze ``squeeze_after_touch_s`` after it or at
+        the predicted arrival + ``squeeze_fallback_s``; returns the half-gap to command now."""
+        cfg = self.cfg
+        late = self._t_catch is not None and t_s >= self._t_catch + cfg.squeeze_fallback_s
+        if self._t_touch is None and self.contact_detected(
+            t_s, center_C, gap_m, P, V, R_C_trunk, p_C_trunk
+        ):
+            self._t_touch = t_s
+        touched = self._t_touch is not None and t_s >= self._t_touch + cfg.squeeze_after_touch_s
+        if not (late or touched):
+            return gap_m
+        self._waiting = False
+        self._t_squeeze = t_s
+        return self.gap_m(t_s)
 
     def contact_detected(
         self,

@@ -370,12 +370,17 @@ def make_perception(
     )
     if cfg.camera_tilt_error_deg != 0.0:
         camera = MiscalibratedCamera(camera, math.radians(cfg.camera_tilt_error_deg))
-    if cfg.perception == "yolo":
-        return camera, _yolo_locator(sensor, cfg.face_offset)
-    return camera, LOCATORS.create(cfg.perception, sensor=sensor, rng=rng_sensor)
+    locator = LOCATORS.create(
+        cfg.perception, sensor=sensor, rng=rng_sensor, face_offset=cfg.face_offset
+    )
+    return camera, locator
 
 
-def _oracle_locator(sensor: SensorModel, rng: np.random.Generator) -> Locator:
+def _oracle_locator(
+    sensor: SensorModel, rng: np.random.Generator, face_offset: str = "size"
+) -> Locator:
+    """The oracle observes the true centre: it has no face → centre model (``face_offset`` is
+    the YOLO locator's setting, accepted and unused)."""
     from quadcatch.perception.oracle import OracleLocator
 
     return OracleLocator(sensor, rng)
@@ -387,7 +392,10 @@ def _oracle_locator(sensor: SensorModel, rng: np.random.Generator) -> Locator:
 #: :class:`~quadcatch.perception.measurement.Locator`).
 LOCATORS: Registry[Any] = Registry(
     "perception mode",
-    {"oracle": _oracle_locator, "yolo": lambda sensor, rng: _yolo_locator(sensor)},
+    {
+        "oracle": _oracle_locator,
+        "yolo": lambda sensor, rng, face_offset: _yolo_locator(sensor, face_offset),
+    },
     required=("locate",),
 )
 
