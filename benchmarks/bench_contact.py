@@ -5,6 +5,7 @@ physics steps.
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_contact.py [--dt-ms 0.2 0.25 0.5] [--json]
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_contact.py --dt-ms 0.125 0.2 0.25 \
         --scan-restitution 0.03 0.05 0.07 0.1 0.13 0.15
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_contact.py --slide [--json]
 
 Impacts (:mod:`quadcatch.sim.contact_bench`): a box dropped from 0.3 m onto a fixed foot, and a
 50 kg foot striking the free box at 4.5 m/s, at each (stiffness, restitution) corner — contact
@@ -15,6 +16,11 @@ relation (1 − d) F / K and the physical F / K, slip under gravity and under a 
 same pinch 1 cm off the box's centre, where torsional friction alone resists gravity's twist
 (informative: reported, not required to hold). The last line says whether every impact is within
 20 % and every centred pinch held.
+
+``--slide``: instead, the box launched at 4 m/s between two feet pressing 100 N each
+(:func:`~quadcatch.sim.contact_bench.slide`), at both stiffness ends and restitutions 0.07 /
+0.3 / 0.6, with each friction response (:data:`~quadcatch.sim.contact.FRICTION_RESPONSES`):
+its deceleration over 2 ms against Coulomb's 2 μ N / m with the normal force MuJoCo realised.
 """
 
 from __future__ import annotations
@@ -24,7 +30,12 @@ import json
 
 from quadcatch.conventions import OBJECTS
 from quadcatch.sim import contact_bench as bench
-from quadcatch.sim.contact import DEFAULT_RANGES, ContactMaterial, smallest_restitution
+from quadcatch.sim.contact import (
+    DEFAULT_RANGES,
+    FRICTION_RESPONSES,
+    ContactMaterial,
+    smallest_restitution,
+)
 
 CORNERS = [("lo", "lo"), ("lo", "hi"), ("hi", "lo"), ("hi", "hi")]
 
@@ -121,6 +132,26 @@ def _print(res: dict[str, object]) -> None:
           f"centred pinch held: {res['pass']}")  # fmt: skip
 
 
+def _slide(dt_s: float, as_json: bool) -> None:
+    rows = []
+    for k in DEFAULT_RANGES.stiffness_n_m:
+        for e in (0.07, 0.3, 0.6):
+            mat = ContactMaterial(k, e, 0.7, 0.005)
+            for resp in FRICTION_RESPONSES:
+                r = bench.slide("B", mat, dt_s, 100.0, friction_response=resp)
+                rows.append({"stiffness_n_m": k, "restitution": e, **r.to_dict()})
+    if as_json:
+        print(json.dumps(rows))
+        return
+    print("| K N/m | e | friction response | deceleration m/s² | 2 μ F / m | realised normal N "
+          "| decel / (2 μ N / m) |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['stiffness_n_m']:.0e} | {r['restitution']:g} | {r['friction_response']} "
+              f"| {r['decel_m_s2']:.0f} | {r['coulomb_m_s2']:.0f} | {r['normal_n']:.0f} "
+              f"| {r['ratio_actual']:.2f} |")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--dt-ms", type=float, nargs="+", default=[0.2])
@@ -129,7 +160,14 @@ def main() -> None:
         "--scan-restitution", type=float, nargs="+", metavar="E",
         help="instead of the table: the stiff end at these restitutions, every object, per step",
     )  # fmt: skip
+    ap.add_argument(
+        "--slide", action="store_true",
+        help="instead of the table: sliding friction against Coulomb, per friction response",
+    )  # fmt: skip
     args = ap.parse_args()
+    if args.slide:
+        _slide(args.dt_ms[0] * 1e-3, args.json)
+        return
     if args.scan_restitution:
         rows = [r for dt in args.dt_ms for r in scan_restitution(dt * 1e-3, args.scan_restitution)]
         if args.json:

@@ -222,6 +222,9 @@ def test_each_throw_draws_its_contact_sets_it_on_the_cached_world_and_replays(gm
     assert ContactSample.from_dict(nominal.extra["contact"]["materials"]) == (
         DEFAULT_RANGES.nominal()
     )
+    mindlin = run_episode(_cfg("plane", gmm_file, friction_response="mindlin"), seed=5)
+    assert mindlin.extra["contact"]["friction_response"] == "mindlin"
+    assert mindlin.extra["contact"]["materials"] == mats  # the same draw, another friction
     legacy = run_episode(_cfg("plane", gmm_file, contact="legacy"), seed=5)
     assert legacy.extra["contact"] == {"model": "legacy"}
     assert legacy.extra["max_penetration_m"] >= 0.0
@@ -232,3 +235,5 @@ def test_a_physics_step_that_would_clamp_the_contact_is_refused():
         EpisodeConfig(sim_dt_s=0.002)
     with pytest.raises(ConfigError, match="contact model"):
         EpisodeConfig(contact="soft")
+    with pytest.raises(ConfigError, match="friction_response"):
+        EpisodeConfig(friction_response="coulomb")

@@ -31,9 +31,12 @@ from quadcatch.sim.contact import (
     _impact_unit,
     check_resolvable,
     damping_ratio_for_restitution,
+    friction_time_s,
     predict_impact,
     smallest_restitution,
     solref_for,
+    solreffriction_for,
+    tangential_stiffness_n_m,
 )
 from quadcatch.sim.objects import OBJECT_GEOM, add_object
 
@@ -216,6 +219,55 @@ def test_apply_sets_each_material() -> None:
         assert np.all(m.pair_margin[idx] == 0.0)
     pairs.apply_legacy(m)
     np.testing.assert_allclose(m.pair_solref, [LEGACY_SOLREF] * m.npair)
+
+
+def test_mindlin_friction_time_from_the_patch() -> None:
+    # k_t = 8 G* a, G* = G / (2 − ν) = (6.5 MPa / 3) / 1.5; τ_f = √(m / k_t)
+    mat = ContactMaterial(2e4, 0.3, 0.7, 0.005)
+    k_t = 8.0 * (6.5e6 / 3.0 / 1.5) * 0.005
+    assert tangential_stiffness_n_m(mat) == pytest.approx(k_t)
+    assert friction_time_s(mat, 0.17) == pytest.approx(math.sqrt(0.17 / k_t))
+    for a in DEFAULT_RANGES.patch_radius_m:  # 1.3–2.4 ms over the objects and the ranges
+        for m in (0.15, 0.2):
+            tau = friction_time_s(ContactMaterial(2e4, 0.3, 0.7, a), m)
+            assert 1.2e-3 < tau < 2.5e-3
+    # the response: MuJoCo's default (use solref) or the Mindlin time; refused below 2 steps
+    assert solreffriction_for(mat, 0.17, CATCH_SIM_DT_S, "normal") == (0.0, 0.0)
+    tau, zeta = solreffriction_for(mat, 0.17, CATCH_SIM_DT_S, "mindlin")
+    assert tau == friction_time_s(mat, 0.17) and zeta == 1.0
+    with pytest.raises(ConfigError, match="friction response"):
+        solreffriction_for(mat, 0.17, CATCH_SIM_DT_S, "coulomb")
+    with pytest.raises(ConfigError, match="physics step"):
+        solreffriction_for(mat, 0.17, 2e-3, "mindlin")
+
+
+def test_apply_sets_the_friction_response() -> None:
+    m = _world_with_object("B")
+    pairs = ObjectPairs.from_model(m, OBJECT_GEOM, FLOOR_GEOM, FEET)
+    s = DEFAULT_RANGES.nominal()
+    pairs.apply(m, s, OBJECTS["B"].mass_kg, "mindlin")
+    for name in ("foot", "link", "floor"):
+        idx = pairs.ids[name]
+        want = friction_time_s(getattr(s, name), OBJECTS["B"].mass_kg)
+        np.testing.assert_allclose(m.pair_solreffriction[idx], [[want, 1.0]] * len(idx))
+    pairs.apply(m, s, OBJECTS["B"].mass_kg)  # the default: MuJoCo's, the normal solref
+    assert np.all(m.pair_solreffriction == 0.0)
+
+
+@pytest.mark.parametrize("k", [5e3, 5e4])
+def test_bench_slide_friction_follows_coulomb_only_with_its_own_time_constant(k: float) -> None:
+    # a lively contact (e = 0.6): with the normal's time constant the sliding box feels a
+    # fraction of μN; with the Mindlin time constant Coulomb's μN of the realised normal force
+    lively = ContactMaterial(k, 0.6, 0.7, 0.005)
+    own = bench.slide("B", lively, CATCH_SIM_DT_S, 100.0, friction_response="mindlin")
+    assert own.ratio_actual == pytest.approx(1.0, abs=0.08)
+    mixed = bench.slide("B", lively, CATCH_SIM_DT_S, 100.0, friction_response="normal")
+    assert mixed.ratio_actual < 0.85
+    # a dead contact (e = 0.07, the stiff end) slides at μN either way
+    dead = ContactMaterial(5e4, 0.07, 0.7, 0.005)
+    for resp in ("normal", "mindlin"):
+        r = bench.slide("B", dead, CATCH_SIM_DT_S, 100.0, friction_response=resp)
+        assert r.ratio_actual == pytest.approx(1.0, abs=0.08)
 
 
 def test_the_box_lands_on_a_foot_through_its_pair() -> None:

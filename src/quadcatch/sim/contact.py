@@ -108,6 +108,18 @@ CONDIM: Final[int] = 4
 TORSION_FACTOR: Final[float] = 3.0 * math.pi / 16.0
 
 MATERIALS: Final[tuple[str, ...]] = ("foot", "link", "floor")
+#: How the friction dimensions of a contact respond (``EpisodeConfig.friction_response``):
+#: ``"normal"`` — MuJoCo's default, the friction rows relax with the *normal* solref's time
+#: constant τ = 1/(ζω) (what every episode did before 2026-12-23: a lively contact, small ζ,
+#: then has a sluggish friction that cannot reach μN while sliding); ``"mindlin"`` — their own
+#: time constant from the contact's tangential stiffness (:func:`friction_time_s`), so that
+#: a sliding contact carries Coulomb's μN whatever its restitution.
+FRICTION_RESPONSES: Final[tuple[str, ...]] = ("normal", "mindlin")
+#: Shear modulus of the foot's rubber [Pa]: G = E / (2 (1 + ν)) = E / 3 (ν = 0.5) at the middle
+#: of Gent's E = 3.6–9.4 MPa for Shore A 60–80 (the stiffness source above).
+RUBBER_SHEAR_MODULUS_PA: Final[float] = 0.5 * (3.6e6 + 9.4e6) / 3.0
+#: Poisson's ratio of rubber (incompressible).
+RUBBER_POISSON: Final[float] = 0.5
 #: Contact models an episode can run with (``EpisodeConfig.contact``).
 CONTACT_MODELS: Final[tuple[str, ...]] = ("ensemble", "nominal", "legacy")
 
@@ -462,6 +474,53 @@ def check_resolvable(
                 solref_for(ranges.corner(k, e, "lo", "lo").foot, m, timestep_s)
 
 
+def tangential_stiffness_n_m(material: ContactMaterial) -> float:
+    """Mindlin's tangential stiffness of the contact patch, k_t = 8 G* a (Johnson 1985, §7.2),
+    with 1/G* = (2 − ν)/G of the rubber (the paperboard's in-plane shear modulus, ≈ 1 GPa, is
+    three orders stiffer and drops out) and ``patch_radius_m`` a [N/m]: 3.5 × 10⁴ N/m at
+    a = 3 mm to 9.2 × 10⁴ N/m at 8 mm."""
+    g_star = RUBBER_SHEAR_MODULUS_PA / (2.0 - RUBBER_POISSON)
+    return 8.0 * g_star * material.patch_radius_m
+
+
+def friction_time_s(material: ContactMaterial, mass_kg: float) -> float:
+    """The friction rows' time constant [s]: √(m / k_t), the period scale of the box on the
+    patch's tangential stiffness (:func:`tangential_stiffness_n_m`) — 1.3–2.4 ms for the
+    objects: a contact sliding faster than ≈ μ N d τ / (2 m) (0.1–0.4 m/s at N = 100 N) carries
+    Coulomb's μN, slower slip dies out within ≈ τ / 2 (sticking, on the scale of a tick).
+    MuJoCo's friction rows of an elliptic cone have no position, only this first-order velocity
+    decay (its modelling chapter, "Friction"): with the normal's τ (up to 32 ms for a lively,
+    soft contact) a box sliding at 4 m/s between two feet pressed with 100 N each felt 20–40 N
+    of friction instead of μ·200 N."""
+    require(mass_kg > 0 and math.isfinite(mass_kg), f"mass_kg must be > 0, got {mass_kg!r}")
+    return math.sqrt(mass_kg / tangential_stiffness_n_m(material))
+
+
+def solreffriction_for(
+    material: ContactMaterial, mass_kg: float, timestep_s: float, response: str
+) -> tuple[float, float]:
+    """MuJoCo's ``solreffriction`` for ``response`` (:data:`FRICTION_RESPONSES`): ``(0, 0)``
+    (use solref) for ``"normal"``, ``(friction_time_s, 1)`` for ``"mindlin"`` (the damping
+    ratio is ignored in friction rows).
+
+    Raises:
+        ConfigError: an unknown response, or a time constant below 2 physics steps.
+    """
+    require(
+        response in FRICTION_RESPONSES,
+        f"unknown friction response {response!r}; choose one of {', '.join(FRICTION_RESPONSES)}",
+    )
+    if response == "normal":
+        return 0.0, 0.0
+    tau = friction_time_s(material, mass_kg)
+    if tau < 2.0 * timestep_s * (1.0 - 1e-9):
+        raise ConfigError(
+            f"the friction time constant {tau * 1e3:.3f} ms of a {mass_kg} kg box is below 2 × "
+            f"the {timestep_s * 1e3:g} ms physics step; use a step ≤ {tau / 2 * 1e3:.3f} ms"
+        )
+    return tau, 1.0
+
+
 def pair_friction(material: ContactMaterial) -> list[float]:
     mu = material.friction
     return [mu, mu, material.torsional_m, 0.0, 0.0]
@@ -504,14 +563,21 @@ class ObjectPairs:
         robot = np.concatenate([ids["foot"], ids["link"]])
         return cls(ids, robot)
 
-    def apply(self, model: mujoco.MjModel, sample: ContactSample, mass_kg: float) -> None:
-        """Set every pair's solref, solimp, friction, condim, margin from ``sample``."""
+    def apply(
+        self,
+        model: mujoco.MjModel,
+        sample: ContactSample,
+        mass_kg: float,
+        friction_response: str = "normal",
+    ) -> None:
+        """Set every pair's solref, solreffriction (:func:`solreffriction_for`), solimp,
+        friction, condim, margin from ``sample``."""
         dt = float(model.opt.timestep)
         for name in MATERIALS:
             mat: ContactMaterial = getattr(sample, name)
             idx = self.ids[name]
             model.pair_solref[idx] = solref_for(mat, mass_kg, dt)
-            model.pair_solreffriction[idx] = 0.0
+            model.pair_solreffriction[idx] = solreffriction_for(mat, mass_kg, dt, friction_response)
             model.pair_solimp[idx] = pair_solimp()
             model.pair_friction[idx] = pair_friction(mat)
             model.pair_dim[idx] = CONDIM

@@ -45,6 +45,7 @@ from quadcatch.sim.contact import (
     pair_solimp,
     predict_impact,
     solref_for,
+    solreffriction_for,
     static_penetration_m,
 )
 
@@ -158,10 +159,18 @@ def _foot(parent: mujoco.MjsBody, name: str, pos: list[float] | None = None) -> 
     )  # fmt: skip
 
 
-def _pair(spec: mujoco.MjSpec, foot: str, material: ContactMaterial, mass: float) -> None:
+def _pair(
+    spec: mujoco.MjSpec,
+    foot: str,
+    material: ContactMaterial,
+    mass: float,
+    friction_response: str = "normal",
+) -> None:
+    dt = float(spec.option.timestep)
     spec.add_pair(
         geomname1="box", geomname2=foot, condim=CONDIM, friction=pair_friction(material),
-        solref=list(solref_for(material, mass, float(spec.option.timestep))), solimp=pair_solimp(),
+        solref=list(solref_for(material, mass, dt)), solimp=pair_solimp(),
+        solreffriction=list(solreffriction_for(material, mass, dt, friction_response)),
         margin=0.0, gap=0.0,
     )  # fmt: skip
 
@@ -343,6 +352,35 @@ def squeeze_force_n(object_name: str, controller: str = "squeeze") -> float:
     return k_y * (half + FOOT_RADIUS_M - cfg.y_closed_m)
 
 
+def _pinch_rig(
+    object_name: str,
+    material: ContactMaterial,
+    timestep_s: float,
+    gravity: bool,
+    offset_m: float,
+    friction_response: str = "normal",
+) -> mujoco.MjModel:
+    """The pinch rig, compiled: the box (long axis along x, width along y — the pinch axis —,
+    height along z; ``offset_m`` along x) between a fixed foot and one on a heavy, damped
+    carriage (``pusher_y``) that presses, but does not oscillate."""
+    obj = OBJECTS[object_name]
+    spec = mujoco.MjSpec()
+    _options(spec, timestep_s, gravity=gravity)
+    half_y = 0.5 * obj.size_m[1]
+    _box(spec, object_name, [offset_m, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0])
+    _foot(spec.worldbody, "foot", [0.0, half_y + FOOT_RADIUS_M, 0.0])
+    pusher = spec.worldbody.add_body(name="pusher", pos=[0.0, -(half_y + FOOT_RADIUS_M), 0.0])
+    pj = pusher.add_joint(name="pusher_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
+    pj.damping = [500.0, 0.0, 0.0]
+    _foot(pusher, "foot_2")
+    pusher.mass = 50.0
+    pusher.inertia = [1e-3, 1e-3, 1e-3]
+    pusher.explicitinertial = True
+    for f in ("foot", "foot_2"):
+        _pair(spec, f, material, obj.mass_kg, friction_response)
+    return spec.compile()
+
+
 def pinch(
     object_name: str,
     material: ContactMaterial,
@@ -356,23 +394,7 @@ def pinch(
     """Two feet squeeze the box across its width with ``force_n``: gravity, then a ±``shake_g``
     vertical shake. ``offset_m`` moves the pinch line off the box's centre (along its length),
     so that gravity twists it about the pinch axis (torsional friction must hold it)."""
-    obj = OBJECTS[object_name]
-    spec = mujoco.MjSpec()
-    _options(spec, timestep_s, gravity=True)
-    half_y = 0.5 * obj.size_m[1]
-    # box long axis horizontal along x, width along y (pinch axis), height along z
-    _box(spec, object_name, [offset_m, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0])
-    _foot(spec.worldbody, "foot", [0.0, half_y + FOOT_RADIUS_M, 0.0])
-    pusher = spec.worldbody.add_body(name="pusher", pos=[0.0, -(half_y + FOOT_RADIUS_M), 0.0])
-    pj = pusher.add_joint(name="pusher_y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
-    pj.damping = [500.0, 0.0, 0.0]  # a damped carriage: it presses, it does not oscillate
-    _foot(pusher, "foot_2")
-    pusher.mass = 50.0
-    pusher.inertia = [1e-3, 1e-3, 1e-3]
-    pusher.explicitinertial = True
-    _pair(spec, "foot", material, obj.mass_kg)
-    _pair(spec, "foot_2", material, obj.mass_kg)
-    m = spec.compile()
+    m = _pinch_rig(object_name, material, timestep_s, True, offset_m)
     d = mujoco.MjData(m)
     pdof = int(m.joint("pusher_y").dofadr[0])
     box_body = int(m.body("box").id)
@@ -408,3 +430,77 @@ def pinch(
     return PinchMeasurement(
         object_name, force_n, pen, exp_mj, exp_phys, slip_g, slip_s, rot, bool(held)
     )
+
+
+@dataclass(frozen=True)
+class SlideMeasurement:
+    """A box launched along its length between two feet that press it with ``force_n`` each (no
+    gravity): its mean deceleration over the first ``window_s`` of sliding, against Coulomb's
+    2 μ F / m with the applied F (``ratio``) and with the feet's mean normal force N as MuJoCo
+    realised it (``ratio_actual``: 2 μ N / m)."""
+
+    object_name: str
+    friction_response: str
+    force_n: float
+    speed_m_s: float
+    decel_m_s2: float
+    coulomb_m_s2: float
+    normal_n: float
+
+    @property
+    def ratio(self) -> float:
+        """Realised deceleration over Coulomb's with the applied force."""
+        return self.decel_m_s2 / self.coulomb_m_s2
+
+    @property
+    def ratio_actual(self) -> float:
+        """Realised deceleration over Coulomb's with the realised normal force."""
+        return self.ratio * self.force_n / self.normal_n if self.normal_n > 0 else math.inf
+
+    def to_dict(self) -> dict[str, object]:
+        return {**asdict(self), "ratio": self.ratio, "ratio_actual": self.ratio_actual}
+
+
+def slide(
+    object_name: str,
+    material: ContactMaterial,
+    timestep_s: float,
+    force_n: float,
+    speed_m_s: float = 4.0,
+    window_s: float = 0.002,
+    friction_response: str = "normal",
+) -> SlideMeasurement:
+    """The pinch of :func:`pinch` without gravity: once squeezed (0.3 s), the box is set sliding
+    along its length at ``speed_m_s`` between the two feet (the one fixed, the other on a heavy
+    damped carriage pressing with ``force_n``) and its speed is read ``window_s`` later — short
+    enough that it still slides (Coulomb: Δv = 2 μ F window / m < speed). Coulomb's law with the
+    material's μ decelerates it at 2 μ F / m whatever the restitution; what MuJoCo realises
+    depends on the friction rows' time constant (:func:`~quadcatch.sim.contact.solreffriction_for`).
+    """
+    obj = OBJECTS[object_name]
+    m = _pinch_rig(object_name, material, timestep_s, False, 0.0, friction_response)
+    d = mujoco.MjData(m)
+    pdof = int(m.joint("pusher_y").dofadr[0])
+    vx = int(m.joint("box_free").dofadr[0])
+    box_g = int(m.geom("box").id)
+    dt = m.opt.timestep
+    for _ in range(round(0.3 / dt)):  # squeeze
+        d.qfrc_applied[pdof] = force_n
+        mujoco.mj_step(m, d)
+    d.qvel[vx] = -speed_m_s
+    f6, normals = np.zeros(6), []
+    for _ in range(round(window_s / dt)):
+        d.qfrc_applied[pdof] = force_n
+        mujoco.mj_step(m, d)
+        n = 0.0
+        for i in range(d.ncon):
+            if box_g in (d.contact[i].geom1, d.contact[i].geom2):
+                mujoco.mj_contactForce(m, d, i, f6)
+                n += float(f6[0])
+        normals.append(0.5 * n)
+    v1 = max(0.0, -float(d.qvel[vx]))
+    coulomb = 2.0 * material.friction * force_n / obj.mass_kg
+    return SlideMeasurement(
+        object_name, friction_response, force_n, speed_m_s, (speed_m_s - v1) / window_s,
+        coulomb, float(np.mean(normals)),
+    )  # fmt: skip

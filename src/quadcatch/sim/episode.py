@@ -186,6 +186,8 @@ def physics_identity(cfg: EpisodeConfig) -> dict[str, Any]:
         contact.update(solref=LEGACY_SOLREF, solimp=LEGACY_SOLIMP, friction=LEGACY_FRICTION)
     else:
         contact["ranges"] = dataclasses.asdict(cfg.contact_ranges_value())
+        if cfg.friction_response != "normal":  # (absent: MuJoCo's default, as every id before)
+            contact["friction_response"] = cfg.friction_response
     wcfg = cfg.world_config()
     return _finite_json(
         {
@@ -215,8 +217,11 @@ def set_contact(world: World, cfg: EpisodeConfig, rng: np.random.Generator) -> d
         return {"model": "legacy"}
     ranges = cfg.contact_ranges_value()
     sample = ranges.draw(rng) if cfg.contact == "ensemble" else ranges.nominal()
-    pairs.apply(world.model, sample, OBJECTS[cfg.object_name].mass_kg)
-    return {"model": cfg.contact, "materials": sample.to_dict()}
+    pairs.apply(world.model, sample, OBJECTS[cfg.object_name].mass_kg, cfg.friction_response)
+    out: dict[str, Any] = {"model": cfg.contact, "materials": sample.to_dict()}
+    if cfg.friction_response != "normal":
+        out["friction_response"] = cfg.friction_response
+    return out
 
 
 def get_flight(world: World, cfg: EpisodeConfig) -> FlightModel:

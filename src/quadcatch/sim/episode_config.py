@@ -46,6 +46,7 @@ from quadcatch.robot.go1_model import Go1ModelConfig
 from quadcatch.sim.actuator import DEFAULT_DELAY_S, DEFAULT_LAG_TAU_S, ActuatorConfig
 from quadcatch.sim.contact import (
     CONTACT_MODELS,
+    FRICTION_RESPONSES,
     ContactRanges,
     check_resolvable,
     contact_ranges,
@@ -133,6 +134,11 @@ class EpisodeConfig:
         contact_ranges: fields of :class:`~quadcatch.sim.contact.ContactRanges` replacing the
             sourced ranges (sensitivity studies; a campaign's ``[episode.contact_ranges]``
             table), e.g. ``{"restitution": [0.2, 0.2]}`` pins it while the draw order stays.
+        friction_response: how the contacts' friction rows respond
+            (:data:`~quadcatch.sim.contact.FRICTION_RESPONSES`): ``normal`` (MuJoCo's default,
+            the normal solref's time constant — a lively contact then slides with far less than
+            μN) or ``mindlin`` (their own time constant from the patch's tangential stiffness:
+            Coulomb's μN while sliding; :func:`quadcatch.sim.contact.friction_time_s`).
         sim_dt_s: physics step [s] (control stays at 1 kHz); must resolve the stiffest contact
             of the ranges (MuJoCo would otherwise clamp it; refused).
         integrator: MuJoCo integrator (:data:`~quadcatch.conventions.CATCH_INTEGRATOR`,
@@ -182,6 +188,7 @@ class EpisodeConfig:
     standup_hold_s: float = 0.5
     contact: str = "ensemble"
     contact_ranges: dict[str, Any] = field(default_factory=dict)
+    friction_response: str = "normal"
     sim_dt_s: float = CATCH_SIM_DT_S
     integrator: str = CATCH_INTEGRATOR
     joint_armature_kgm2: tuple[float, float, float] | None = None
@@ -243,6 +250,11 @@ class EpisodeConfig:
         require(
             self.contact in CONTACT_MODELS,
             f"unknown contact model {self.contact!r}; choose one of {', '.join(CONTACT_MODELS)}",
+        )
+        require(
+            self.friction_response in FRICTION_RESPONSES,
+            f"unknown friction_response {self.friction_response!r}; choose one of "
+            f"{', '.join(FRICTION_RESPONSES)}",
         )
         require_positive("sim_dt_s", self.sim_dt_s)
         ranges = self.contact_ranges_value()
