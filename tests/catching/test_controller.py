@@ -579,6 +579,88 @@ def test_the_staged_close_squeezes_at_the_fallback_without_a_touch():
     assert c.t_squeeze_s == 0.511 and c.gap_m(0.512) == c.cfg.y_closed_m
 
 
+def _gliding(**kw) -> CatchController:
+    kw = {"stage_glide_end_s": 0.01, **kw}
+    c = _controller(stage_clearance_m=-0.01, stage_glide_m_s=0.4, t_thresh_s=0.05,
+                    squeeze_fallback_s=-0.008, **kw)  # fmt: skip
+    c.set_target(np.array([0.25, 0.0, -0.05]), 0.5, half_width_m=0.035)
+    c.advance(0.46)
+    return c
+
+
+def test_the_gliding_stage_closes_on_the_faces_at_the_glide_speed_then_waits():
+    c = _gliding()
+    contact = 0.035 + 0.023
+    # gap = contact + clearance + glide · max(0, t_catch − end − t), until 10 ms before 0.5 s
+    assert c.gap_m(0.47) == pytest.approx(contact - 0.01 + 0.4 * 0.02)
+    assert c.gap_m(0.48) == pytest.approx(contact - 0.01 + 0.4 * 0.01)
+    assert c.gap_m(0.49) == pytest.approx(contact - 0.01)
+    assert c.gap_m(0.491) == c.gap_m(0.49)  # arrived: it waits there
+    assert c._glide_rate(0.48) == 0.4 and c._glide_rate(0.491) == 0.0
+    # far from the catch the glide's start is clamped at the open gap (no glide rate there)
+    assert c.gap_m(0.10) == c.open_gap_m() and c._glide_rate(0.10) == 0.0
+
+
+def test_the_gliding_stage_squeezes_before_the_arrival_at_a_negative_fallback():
+    c = _gliding()
+    q = kneel_q()
+    c.step(_state(0.49, q))
+    assert c.t_squeeze_s is None
+    c.step(_state(0.492, q))  # t_catch − 8 ms
+    assert c.t_squeeze_s == 0.492 and c.gap_m(0.493) == c.cfg.y_closed_m
+
+
+def test_a_gliding_foot_that_slows_below_half_the_glide_has_been_touched():
+    c, I, o = _gliding(), np.eye(3), np.zeros(3)
+    t, g = 0.47, c.gap_m(0.47)
+    inward = np.array([[0.0, 0.4, 0.0], [0.0, -0.4, 0.0]])  # FR moves +y, FL −y: inward
+    assert not c.contact_detected(t, c.center_C_m, g, _feet_at(c, g), inward, I, o)
+    slowed = inward.copy()
+    slowed[1, 1] = -0.15  # FL stopped by the object's face
+    assert c.contact_detected(t + 1e-3, c.center_C_m, g, _feet_at(c, g), slowed, I, o)
+    fresh = _gliding()  # a foot that never glided (still settling) is not read as touched
+    assert not fresh.contact_detected(t, fresh.center_C_m, g, _feet_at(fresh, g), slowed, I, o)
+
+
+def test_touches_before_the_contact_window_are_ignored():
+    c = _gliding(contact_window_s=0.02, squeeze_after_touch_s=0.0)
+    I, o = np.eye(3), np.zeros(3)
+    P = c.feet_around(c.center_C_m, c.gap_m(0.47))
+    V = np.zeros((2, 3))
+    # a jump of the FL foot's outward acceleration: a touch, but 30 ms before t_catch
+    for k, t in enumerate((0.468, 0.469, 0.470)):
+        V = np.array([[0.0, 0.0, 0.0], [0.0, 0.3 * k * k, 0.0]])
+        c._squeeze_on_touch(t, c.center_C_m, c.gap_m(t), P, V, I, o)
+    assert c.t_touch_s is None and c.t_squeeze_s is None
+    late = _gliding(contact_window_s=0.04, squeeze_after_touch_s=0.0)
+    for k, t in enumerate((0.468, 0.469, 0.470)):
+        V = np.array([[0.0, 0.0, 0.0], [0.0, 0.3 * k * k, 0.0]])
+        late._squeeze_on_touch(t, late.center_C_m, late.gap_m(t), P, V, I, o)
+    assert late.t_touch_s == 0.470 and late.t_squeeze_s == 0.470
+
+
+def test_the_stage_lateral_damping_replaces_only_the_lateral_gain_while_waiting():
+    q = kneel_q()
+    dq = np.zeros(12)
+    dq[:6] = 0.5
+    kw = dict(kd_closed_n_s_m=(50.0, 15.0, 50.0), stage_glide_end_s=0.05)
+    a, b = _gliding(**kw), _gliding(stage_kd_lateral_n_s_m=60.0, **kw)
+    np.testing.assert_array_equal(b._kd_stage, [50.0, 60.0, 50.0])
+    ta, tb = a.step(_state(0.47, q, dq)).tau_ff_nm, b.step(_state(0.47, q, dq)).tau_ff_nm
+    assert not np.allclose(ta[:6], tb[:6])  # the front legs feel the other damping
+    np.testing.assert_array_equal(ta[6:], tb[6:])
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [("stage_glide_m_s", 0.0), ("stage_kd_lateral_n_s_m", -1.0), ("contact_window_s", -0.01),
+     ("stage_glide_end_s", 0.5)],
+)  # fmt: skip
+def test_the_glide_settings_are_validated(field, value):
+    with pytest.raises(ConfigError, match=field):
+        CatchControllerConfig(**{field: value})
+
+
 def test_time_to_contact_rule_falls_back_to_t_thresh_without_a_width():
     c = _controller(contact_lead_s=0.0, t_thresh_s=0.05)
     c.set_target(np.array([0.25, 0.0, -0.05]), 0.5)

@@ -121,7 +121,20 @@ class CatchControllerConfig:
             contact was seen [s].
         squeeze_after_touch_s: the staged close squeezes this long after the first touch (the
             touch is the object's leading part reaching the waiting feet; its centre follows)
-            [s].
+            [s] (``None``: touches are not watched for; the squeeze starts at the fallback).
+        stage_glide_m_s: the staged close's feet do not wait still: their half-gap closes on
+            the faces at this lateral speed, ``contact + clearance + glide · (t_catch − t)``,
+            so that they meet the object gently (a foot closing at 2–3 m/s rebounds off a
+            lively box) whenever it comes, and a timing error of Δt is a gap error of only
+            glide · Δt [m/s] (``None``: the feet wait at the stage gap).
+        stage_glide_end_s: the glide reaches the stage gap this long before the predicted
+            arrival and stops there (negative: after it) [s].
+        contact_window_s: touches the staged close detects earlier than this before the
+            predicted arrival are ignored (the feet settling onto their glide; the object's
+            leading part reaches them at most ≈ half its length / speed early) [s] (``None``:
+            every touch counts).
+        stage_kd_lateral_n_s_m: the lateral (trunk y) damping while the staged feet wait or
+            glide, in place of the closed one (``None``: the closed damping) [N s/m].
     """
 
     kp_n_m: float = KP_CARTESIAN_N_M
@@ -157,7 +170,11 @@ class CatchControllerConfig:
     contact_detect_m: float = 0.003
     contact_detect_jump_m_s2: float = 60.0
     squeeze_fallback_s: float = 0.01
-    squeeze_after_touch_s: float = 0.0
+    squeeze_after_touch_s: float | None = 0.0
+    stage_glide_m_s: float | None = None
+    stage_kd_lateral_n_s_m: float | None = None
+    contact_window_s: float | None = None
+    stage_glide_end_s: float = 0.0
 
     def __post_init__(self) -> None:
         require_positive("kp_n_m", self.kp_n_m)
@@ -224,7 +241,15 @@ class CatchControllerConfig:
         require_positive("contact_detect_m", self.contact_detect_m)
         require_positive("contact_detect_jump_m_s2", self.contact_detect_jump_m_s2)
         _require_within("squeeze_fallback_s", self.squeeze_fallback_s, 0.1, "s")
-        _require_in("squeeze_after_touch_s", self.squeeze_after_touch_s, 0.05, "s")
+        if self.squeeze_after_touch_s is not None:
+            _require_in("squeeze_after_touch_s", self.squeeze_after_touch_s, 0.05, "s")
+        if self.stage_glide_m_s is not None:
+            require_positive("stage_glide_m_s", self.stage_glide_m_s)
+        _require_within("stage_glide_end_s", self.stage_glide_end_s, 0.1, "s")
+        if self.contact_window_s is not None:
+            _require_in("contact_window_s", self.contact_window_s, 0.1, "s")
+        if self.stage_kd_lateral_n_s_m is not None:
+            require_non_negative("stage_kd_lateral_n_s_m", self.stage_kd_lateral_n_s_m)
         for name in ("match_fall_s", "match_fall_after_s"):
             _require_in(name, getattr(self, name), 0.2, "s")
 
@@ -370,6 +395,10 @@ class CatchController:
             if cfg.kd_closed_n_s_m is None
             else np.asarray(cfg.kd_closed_n_s_m, dtype=float)
         )
+        self._kd_stage: np.ndarray | None = None
+        if cfg.stage_kd_lateral_n_s_m is not None:
+            self._kd_stage = np.broadcast_to(np.asarray(self._kd_closed, float), (3,)).copy()
+            self._kd_stage[1] = float(cfg.stage_kd_lateral_n_s_m)
         self._closed_offset = np.asarray(cfg.closed_offset_C_m, dtype=float)
         self._hold_offset = np.asarray(cfg.hold_offset_C_m, dtype=float)
         self._has_hold = bool(np.any(self._hold_offset != 0.0))
@@ -421,6 +450,7 @@ class CatchController:
         self._vz_des = 0.0
         self._waiting = False  # the staged close: feet at the faces, no squeeze yet
         self._armed = [False, False]  # per foot (FR, FL): has been within contact_detect_m
+        self._gliding = [False, False]  # per foot: has moved inward at the glide speed
         self._lateral_prev: tuple[float, list[float], list[float] | None] | None = None
         self._t_squeeze: float | None = None
         self._t_touch: float | None = None
@@ -587,14 +617,31 @@ class CatchController:
             return cfg.y_closed_m
         return max(cfg.y_closed_m, contact - cfg.squeeze_depth_m)
 
-    def stage_gap_m(self) -> float:
+    def stage_gap_m(self, t_s: float | None = None) -> float:
         """The staged close's waiting half-gap [m]: ``half_width + foot radius + clearance``,
-        between the closed gap and the open one."""
+        with ``stage_glide_m_s`` plus ``glide · (t_catch − t)`` (closing on the faces), between
+        the closed gap and the open one."""
         contact = self.contact_gap_m()
         clearance = self.cfg.stage_clearance_m
         if contact is None or clearance is None:
             return self.closed_gap_m()
-        return min(self.open_gap_m(), max(self.closed_gap_m(), contact + clearance))
+        want = contact + clearance
+        glide = self.cfg.stage_glide_m_s
+        if glide is not None and t_s is not None and self._t_catch is not None:
+            want += glide * max(0.0, self._t_catch - self.cfg.stage_glide_end_s - t_s)
+        return min(self.open_gap_m(), max(self.closed_gap_m(), want))
+
+    def _glide_rate(self, t_s: float) -> float:
+        """d(stage gap)/dt magnitude [m/s] while the staged gap glides (0 when clamped)."""
+        glide = self.cfg.stage_glide_m_s
+        if glide is None:
+            return 0.0
+        g = self.stage_gap_m(t_s)
+        if g >= self.open_gap_m() or g <= self.closed_gap_m():
+            return 0.0
+        if self._t_catch is not None and t_s >= self._t_catch - self.cfg.stage_glide_end_s:
+            return 0.0
+        return glide
 
     @property
     def t_touch_s(self) -> float | None:
@@ -616,7 +663,7 @@ class CatchController:
         if not self._closed:
             return self.open_gap_m()
         if self._waiting:
-            return self.stage_gap_m()
+            return self.stage_gap_m(t_s)
         y_c = self.closed_gap_m()
         dur = cfg.close_duration_s
         if dur <= 0.0 or self._t_close is None:
@@ -763,8 +810,12 @@ class CatchController:
         P, J = self._front_feet(q, ql)  # (2, 3) foot positions, (2, 3, 3) Jacobians (FR, FL)
         dq6 = dq[:6]
         v = J @ dq6.reshape(2, 3, 1)  # the feet's velocities in the trunk frame (2, 3, 1)
+        glide_rate = 0.0
         if self._waiting:  # the staged close: squeeze at the first touch (or the fallback)
             gap = self._squeeze_on_touch(t, center, gap, P, v.reshape(2, 3), R_C_trunk, p_C_trunk)
+            if self._waiting and self._kd_stage is not None:
+                kd = self._kd_stage
+            glide_rate = self._glide_rate(t) if self._waiting else 0.0
         beta = self.cfg.closed_center_follow
         if self._closed and beta > 0.0:
             # self-centring pinch: the pair's lateral centre follows the feet's own midpoint, so
@@ -781,6 +832,10 @@ class CatchController:
         # per leg τ = Jᵀ [K_p (p_d − p) − K_d J q̇] − K_d,joint q̇, both legs in batched products
         # (the same matrix–vector products as leg by leg, bit for bit)
         force = kp * (P_des - P) - kd * v.reshape(2, 3)
+        if glide_rate != 0.0:
+            # the gliding feet's lateral velocity as the damping's reference (no lag behind
+            # the moving gap, which the touch detector would read as a push)
+            force = force + kd * (glide_rate * (-_LATERAL_ROWS @ R_C_trunk))
         if self._vz_des != 0.0:
             # the falling centre's velocity as the damping's reference: K_d (v_d − v), v_d in the
             # trunk frame (the feet track the fall instead of lagging K_d v / K_p behind it)
@@ -814,11 +869,17 @@ class CatchController:
         the predicted arrival + ``squeeze_fallback_s``; returns the half-gap to command now."""
         cfg = self.cfg
         late = self._t_catch is not None and t_s >= self._t_catch + cfg.squeeze_fallback_s
-        if self._t_touch is None and self.contact_detected(
-            t_s, center_C, gap_m, P, V, R_C_trunk, p_C_trunk
+        window = cfg.contact_window_s
+        early = window is not None and self._t_catch is not None and t_s < self._t_catch - window
+        after = cfg.squeeze_after_touch_s
+        if (
+            after is not None
+            and self._t_touch is None
+            and self.contact_detected(t_s, center_C, gap_m, P, V, R_C_trunk, p_C_trunk)
+            and not early
         ):
             self._t_touch = t_s
-        touched = self._t_touch is not None and t_s >= self._t_touch + cfg.squeeze_after_touch_s
+        touched = after is not None and self._t_touch is not None and t_s >= self._t_touch + after
         if not (late or touched):
             return gap_m
         self._waiting = False
@@ -860,6 +921,7 @@ class CatchController:
         c, thr = float(center_C[1]), cfg.contact_detect_m
         touched = False
         ay0 = None if prev is None else prev[2]
+        glide = self._glide_rate(t_s)
         for i, leg in enumerate(FRONT_LEGS):
             sign = _LATERAL_SIGN[leg]
             out = sign * (y[i] - c) - gap_m  # > 0: outside its target
@@ -868,6 +930,14 @@ class CatchController:
             jump = 0.0 if ay is None or ay0 is None else sign * (ay[i] - ay0[i])
             if (self._armed[i] and out > thr) or jump > cfg.contact_detect_jump_m_s2:
                 touched = True
+            if glide > 0.0:
+                # a gliding foot moves inward at the glide speed; one that has and then slows
+                # to under half of it has met the object
+                inward = -sign * vy[i]
+                if inward >= 0.75 * glide:
+                    self._gliding[i] = True
+                elif self._gliding[i] and inward < 0.5 * glide:
+                    touched = True
         return touched
 
     def _front_feet(self, q: np.ndarray, ql: list[float]) -> tuple[np.ndarray, np.ndarray]:
