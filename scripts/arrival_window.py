@@ -6,7 +6,11 @@ unshifted run, and a plot.
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/arrival_window.py OUT \\
         [--variant catch={}] [--variant 'width={"open_margin_m": 0.02, "contact_lead_s": 0}'] \\
-        [--offsets -10,-5,0,5,10] [--throws 20] [--seed 5150] [--workers 2]
+        [--variant 'mindlin={"episode": {"friction_response": "mindlin"}}'] \
+        [--offsets -10,-5,0,5,10] [--throws 20] [--seed 5150] [--independent-objects] [--workers 2]
+
+A variant's JSON is the controller's overrides; an ``"episode"`` entry in it is taken out and
+handed to the probe as ``--episode`` (EpisodeConfig fields: another world for the same strategy).
 
 Each run is ``strategy_probe.py --controller catch --overrides JSON --json`` saved as
 ``OUT/<variant>_off<ms>.json`` (an existing file is reused: rerun to finish); the table is
@@ -63,6 +67,11 @@ def main() -> int:
     ap.add_argument("--throws", type=int, default=20)
     ap.add_argument("--seed", type=int, default=5150)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument(
+        "--independent-objects",
+        action="store_true",
+        help="each object its own throws (strategy_probe.py --independent-objects)",
+    )
     args = ap.parse_args()
     variants = args.variant or [("catch", {})]
     offsets = list(args.offsets)
@@ -74,10 +83,14 @@ def main() -> int:
         for off in sorted(offsets):
             path = args.out / f"{name}_off{off:g}.json"
             if not path.exists() or not path.stat().st_size:
+                ctl = {k: v for k, v in over.items() if k != "episode"}
                 cmd = [sys.executable, str(HERE / "strategy_probe.py"), "--controller", "catch",
                        "--throws", str(args.throws), "--seed", str(args.seed),
-                       "--overrides", json.dumps(over), "--arrival-offset-ms", f"{off:g}",
+                       "--overrides", json.dumps(ctl), "--arrival-offset-ms", f"{off:g}",
+                       "--episode", json.dumps(over.get("episode", {})),
                        "--workers", str(args.workers), "--json"]  # fmt: skip
+                if args.independent_objects:
+                    cmd.append("--independent-objects")
                 rows = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
                 path.write_text(rows, encoding="utf-8")
             table.setdefault(name, {})[off] = json.loads(path.read_text(encoding="utf-8"))

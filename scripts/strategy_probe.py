@@ -6,7 +6,7 @@ first contact.
     OMP_NUM_THREADS=1 .venv/bin/python scripts/strategy_probe.py \\
         [--controller squeeze] [--overrides '{"kp_n_m": 2500}'] [--width now|lagged] \\
         [--episode '{"actuator_delay_s": 0.01}'] [--arrival-offset-ms 5] \\
-        [--throws 20] [--seed 7] [--objects A,B,C] [--workers 2] [--json]
+        [--throws 20] [--seed 7] [--objects A,B,C] [--independent-objects] [--workers 2] [--json]
 
 ``--width now`` gives the controller the box's current lateral half-extent (its true pose and
 size: simulator truth no robot has) at every tick until it closes; ``--width lagged`` the one
@@ -166,6 +166,12 @@ def main() -> int:
     ap.add_argument("--throws", type=int, default=20)
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--objects", default="A,B,C")
+    ap.add_argument(
+        "--independent-objects", action="store_true",
+        help="give each object its own throws (campaign indices k·n … (k+1)·n − 1 for the k-th "
+        "object) instead of the same n throws for every object: 3n independent throws (the same "
+        "throw index shares its contact draw, orientation and spin across objects otherwise)",
+    )  # fmt: skip
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
@@ -175,8 +181,14 @@ def main() -> int:
         return 2
     over = json.loads(args.overrides)
     episode, off = json.loads(args.episode), 1e-3 * args.arrival_offset_ms
+    n = args.throws
+    seeds = throw_seeds(args.seed, n * len(objects))
+    per_object = {
+        o: seeds[k * n : (k + 1) * n] if args.independent_objects else seeds[:n]
+        for k, o in enumerate(objects)
+    }
     jobs = [(o, s, args.controller, over, args.width, episode, off) for o in objects
-            for s in throw_seeds(args.seed, args.throws)]  # fmt: skip
+            for s in per_object[o]]  # fmt: skip
     with mp.get_context("fork").Pool(args.workers) as pool:
         rows = pool.map(_run, jobs)
     if args.json:
