@@ -13,8 +13,10 @@ A variant's JSON is the controller's overrides; an ``"episode"`` entry in it is 
 handed to the probe as ``--episode`` (EpisodeConfig fields: another world for the same strategy).
 
 Each run is ``strategy_probe.py --controller catch --overrides JSON --json`` saved as
-``OUT/<variant>_off<ms>.json`` (an existing file is reused: rerun to finish); the table is
-printed and the plot written to ``OUT/arrival_window.png``. Training objects only.
+``OUT/<variant>_off<ms>.json`` with the run's settings beside it (``….args.json``): an existing
+file is reused when its settings match (rerun to finish an interrupted table) and run again when
+they do not; the table is printed and the plot written to ``OUT/arrival_window.png``. Training
+objects only.
 """
 
 from __future__ import annotations
@@ -82,7 +84,16 @@ def main() -> int:
     for name, over in variants:
         for off in sorted(offsets):
             path = args.out / f"{name}_off{off:g}.json"
-            if not path.exists() or not path.stat().st_size:
+            sidecar = path.with_suffix(".args.json")
+            run_args = {
+                "variant": over,
+                "offset_ms": off,
+                "throws": args.throws,
+                "seed": args.seed,
+                "independent_objects": args.independent_objects,
+            }
+            stale = sidecar.exists() and json.loads(sidecar.read_text("utf-8")) != run_args
+            if stale or not path.exists() or not path.stat().st_size:
                 ctl = {k: v for k, v in over.items() if k != "episode"}
                 cmd = [sys.executable, str(HERE / "strategy_probe.py"), "--controller", "catch",
                        "--throws", str(args.throws), "--seed", str(args.seed),
@@ -93,6 +104,7 @@ def main() -> int:
                     cmd.append("--independent-objects")
                 rows = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
                 path.write_text(rows, encoding="utf-8")
+                sidecar.write_text(json.dumps(run_args), encoding="utf-8")
             table.setdefault(name, {})[off] = json.loads(path.read_text(encoding="utf-8"))
     print("| strategy | offset [ms] | caught [Wilson 95 %] | vs unshifted (+/−, McNemar p) "
           "| failures |")  # fmt: skip
