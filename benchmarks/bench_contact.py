@@ -5,7 +5,8 @@ physics steps.
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_contact.py [--dt-ms 0.2 0.25 0.5] [--json]
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_contact.py --dt-ms 0.125 0.2 0.25 \
         --scan-restitution 0.03 0.05 0.07 0.1 0.13 0.15
-    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_contact.py --slide [--json]
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_contact.py --slide [--time-scale 1 3 10] \
+        [--json]
 
 Impacts (:mod:`quadcatch.sim.contact_bench`): a box dropped from 0.3 m onto a fixed foot, and a
 50 kg foot striking the free box at 4.5 m/s, at each (stiffness, restitution) corner — contact
@@ -132,14 +133,18 @@ def _print(res: dict[str, object]) -> None:
           f"centred pinch held: {res['pass']}")  # fmt: skip
 
 
-def _slide(dt_s: float, as_json: bool) -> None:
+def _slide(dt_s: float, as_json: bool, scales: list[float]) -> None:
     rows = []
     for k in DEFAULT_RANGES.stiffness_n_m:
         for e in (0.07, 0.3, 0.6):
             mat = ContactMaterial(k, e, 0.7, 0.005)
             for resp in FRICTION_RESPONSES:
-                r = bench.slide("B", mat, dt_s, 100.0, friction_response=resp)
-                rows.append({"stiffness_n_m": k, "restitution": e, **r.to_dict()})
+                for scale in scales if resp == "mindlin" else [1.0]:
+                    r = bench.slide("B", mat, dt_s, 100.0, friction_response=resp,
+                                    friction_time_scale=scale)  # fmt: skip
+                    name = resp if scale == 1.0 else f"{resp} ×{scale:g}"
+                    rows.append({"stiffness_n_m": k, "restitution": e, **r.to_dict(),
+                                 "friction_response": name})  # fmt: skip
     if as_json:
         print(json.dumps(rows))
         return
@@ -164,9 +169,13 @@ def main() -> None:
         "--slide", action="store_true",
         help="instead of the table: sliding friction against Coulomb, per friction response",
     )  # fmt: skip
+    ap.add_argument(
+        "--time-scale", type=float, nargs="+", default=[1.0], metavar="S",
+        help="with --slide: the mindlin rows' friction time constant × each S",
+    )  # fmt: skip
     args = ap.parse_args()
     if args.slide:
-        _slide(args.dt_ms[0] * 1e-3, args.json)
+        _slide(args.dt_ms[0] * 1e-3, args.json, args.time_scale)
         return
     if args.scan_restitution:
         rows = [r for dt in args.dt_ms for r in scan_restitution(dt * 1e-3, args.scan_restitution)]

@@ -237,3 +237,5 @@ def test_a_physics_step_that_would_clamp_the_contact_is_refused():
         EpisodeConfig(contact="soft")
     with pytest.raises(ConfigError, match="friction_response"):
         EpisodeConfig(friction_response="coulomb")
+    with pytest.raises(ConfigError, match="friction_time_scale"):
+        EpisodeConfig(friction_time_scale=-1.0)

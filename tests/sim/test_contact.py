@@ -239,6 +239,11 @@ def test_mindlin_friction_time_from_the_patch() -> None:
         solreffriction_for(mat, 0.17, CATCH_SIM_DT_S, "coulomb")
     with pytest.raises(ConfigError, match="physics step"):
         solreffriction_for(mat, 0.17, 2e-3, "mindlin")
+    # a sensitivity study's scale multiplies the time constant (and must be positive)
+    scaled, _ = solreffriction_for(mat, 0.17, CATCH_SIM_DT_S, "mindlin", 3.0)
+    assert scaled == pytest.approx(3 * tau)
+    with pytest.raises(ConfigError, match="time scale"):
+        solreffriction_for(mat, 0.17, CATCH_SIM_DT_S, "mindlin", 0.0)
 
 
 def test_apply_sets_the_friction_response() -> None:

@@ -497,11 +497,15 @@ def friction_time_s(material: ContactMaterial, mass_kg: float) -> float:
 
 
 def solreffriction_for(
-    material: ContactMaterial, mass_kg: float, timestep_s: float, response: str
+    material: ContactMaterial,
+    mass_kg: float,
+    timestep_s: float,
+    response: str,
+    time_scale: float = 1.0,
 ) -> tuple[float, float]:
     """MuJoCo's ``solreffriction`` for ``response`` (:data:`FRICTION_RESPONSES`): ``(0, 0)``
-    (use solref) for ``"normal"``, ``(friction_time_s, 1)`` for ``"mindlin"`` (the damping
-    ratio is ignored in friction rows).
+    (use solref) for ``"normal"``, ``(time_scale · friction_time_s, 1)`` for ``"mindlin"`` (the
+    damping ratio is ignored in friction rows; ``time_scale`` ≠ 1 only for sensitivity studies).
 
     Raises:
         ConfigError: an unknown response, or a time constant below 2 physics steps.
@@ -510,9 +514,13 @@ def solreffriction_for(
         response in FRICTION_RESPONSES,
         f"unknown friction response {response!r}; choose one of {', '.join(FRICTION_RESPONSES)}",
     )
+    require(
+        math.isfinite(time_scale) and time_scale > 0,
+        f"the friction time scale must be > 0, got {time_scale!r}",
+    )
     if response == "normal":
         return 0.0, 0.0
-    tau = friction_time_s(material, mass_kg)
+    tau = time_scale * friction_time_s(material, mass_kg)
     if tau < 2.0 * timestep_s * (1.0 - 1e-9):
         raise ConfigError(
             f"the friction time constant {tau * 1e3:.3f} ms of a {mass_kg} kg box is below 2 × "
@@ -569,6 +577,7 @@ class ObjectPairs:
         sample: ContactSample,
         mass_kg: float,
         friction_response: str = "normal",
+        friction_time_scale: float = 1.0,
     ) -> None:
         """Set every pair's solref, solreffriction (:func:`solreffriction_for`), solimp,
         friction, condim, margin from ``sample``."""
@@ -577,7 +586,9 @@ class ObjectPairs:
             mat: ContactMaterial = getattr(sample, name)
             idx = self.ids[name]
             model.pair_solref[idx] = solref_for(mat, mass_kg, dt)
-            model.pair_solreffriction[idx] = solreffriction_for(mat, mass_kg, dt, friction_response)
+            model.pair_solreffriction[idx] = solreffriction_for(
+                mat, mass_kg, dt, friction_response, friction_time_scale
+            )
             model.pair_solimp[idx] = pair_solimp()
             model.pair_friction[idx] = pair_friction(mat)
             model.pair_dim[idx] = CONDIM

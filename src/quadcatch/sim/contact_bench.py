@@ -165,12 +165,15 @@ def _pair(
     material: ContactMaterial,
     mass: float,
     friction_response: str = "normal",
+    friction_time_scale: float = 1.0,
 ) -> None:
     dt = float(spec.option.timestep)
     spec.add_pair(
         geomname1="box", geomname2=foot, condim=CONDIM, friction=pair_friction(material),
         solref=list(solref_for(material, mass, dt)), solimp=pair_solimp(),
-        solreffriction=list(solreffriction_for(material, mass, dt, friction_response)),
+        solreffriction=list(
+            solreffriction_for(material, mass, dt, friction_response, friction_time_scale)
+        ),
         margin=0.0, gap=0.0,
     )  # fmt: skip
 
@@ -359,6 +362,7 @@ def _pinch_rig(
     gravity: bool,
     offset_m: float,
     friction_response: str = "normal",
+    friction_time_scale: float = 1.0,
 ) -> mujoco.MjModel:
     """The pinch rig, compiled: the box (long axis along x, width along y — the pinch axis —,
     height along z; ``offset_m`` along x) between a fixed foot and one on a heavy, damped
@@ -377,7 +381,7 @@ def _pinch_rig(
     pusher.inertia = [1e-3, 1e-3, 1e-3]
     pusher.explicitinertial = True
     for f in ("foot", "foot_2"):
-        _pair(spec, f, material, obj.mass_kg, friction_response)
+        _pair(spec, f, material, obj.mass_kg, friction_response, friction_time_scale)
     return spec.compile()
 
 
@@ -469,6 +473,7 @@ def slide(
     speed_m_s: float = 4.0,
     window_s: float = 0.002,
     friction_response: str = "normal",
+    friction_time_scale: float = 1.0,
 ) -> SlideMeasurement:
     """The pinch of :func:`pinch` without gravity: once squeezed (0.3 s), the box is set sliding
     along its length at ``speed_m_s`` between the two feet (the one fixed, the other on a heavy
@@ -478,7 +483,9 @@ def slide(
     depends on the friction rows' time constant (:func:`~quadcatch.sim.contact.solreffriction_for`).
     """
     obj = OBJECTS[object_name]
-    m = _pinch_rig(object_name, material, timestep_s, False, 0.0, friction_response)
+    m = _pinch_rig(
+        object_name, material, timestep_s, False, 0.0, friction_response, friction_time_scale
+    )
     d = mujoco.MjData(m)
     pdof = int(m.joint("pusher_y").dofadr[0])
     vx = int(m.joint("box_free").dofadr[0])

@@ -188,6 +188,8 @@ def physics_identity(cfg: EpisodeConfig) -> dict[str, Any]:
         contact["ranges"] = dataclasses.asdict(cfg.contact_ranges_value())
         if cfg.friction_response != "normal":  # (absent: MuJoCo's default, as every id before)
             contact["friction_response"] = cfg.friction_response
+            if cfg.friction_time_scale != 1.0:
+                contact["friction_time_scale"] = cfg.friction_time_scale
     wcfg = cfg.world_config()
     return _finite_json(
         {
@@ -217,10 +219,13 @@ def set_contact(world: World, cfg: EpisodeConfig, rng: np.random.Generator) -> d
         return {"model": "legacy"}
     ranges = cfg.contact_ranges_value()
     sample = ranges.draw(rng) if cfg.contact == "ensemble" else ranges.nominal()
-    pairs.apply(world.model, sample, OBJECTS[cfg.object_name].mass_kg, cfg.friction_response)
+    mass = OBJECTS[cfg.object_name].mass_kg
+    pairs.apply(world.model, sample, mass, cfg.friction_response, cfg.friction_time_scale)
     out: dict[str, Any] = {"model": cfg.contact, "materials": sample.to_dict()}
     if cfg.friction_response != "normal":
         out["friction_response"] = cfg.friction_response
+        if cfg.friction_time_scale != 1.0:
+            out["friction_time_scale"] = cfg.friction_time_scale
     return out
 
 

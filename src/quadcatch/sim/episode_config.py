@@ -139,6 +139,8 @@ class EpisodeConfig:
             the normal solref's time constant — a lively contact then slides with far less than
             μN) or ``mindlin`` (their own time constant from the patch's tangential stiffness:
             Coulomb's μN while sliding; :func:`quadcatch.sim.contact.friction_time_s`).
+        friction_time_scale: with ``mindlin``, the friction rows' time constant × this
+            (sensitivity studies: a longer one asks the solver for less friction at once).
         sim_dt_s: physics step [s] (control stays at 1 kHz); must resolve the stiffest contact
             of the ranges (MuJoCo would otherwise clamp it; refused).
         integrator: MuJoCo integrator (:data:`~quadcatch.conventions.CATCH_INTEGRATOR`,
@@ -189,6 +191,7 @@ class EpisodeConfig:
     contact: str = "ensemble"
     contact_ranges: dict[str, Any] = field(default_factory=dict)
     friction_response: str = "normal"
+    friction_time_scale: float = 1.0
     sim_dt_s: float = CATCH_SIM_DT_S
     integrator: str = CATCH_INTEGRATOR
     joint_armature_kgm2: tuple[float, float, float] | None = None
@@ -256,6 +259,7 @@ class EpisodeConfig:
             f"unknown friction_response {self.friction_response!r}; choose one of "
             f"{', '.join(FRICTION_RESPONSES)}",
         )
+        require_positive("friction_time_scale", self.friction_time_scale)
         require_positive("sim_dt_s", self.sim_dt_s)
         ranges = self.contact_ranges_value()
         if self.contact != "legacy":
