@@ -1,6 +1,7 @@
 """Train a Stable-Baselines3 agent on ``quadcatch/Catch-v0`` (or ``CatchStrategy-v0``) for a few
 minutes on CPU, then evaluate it against the scripted strategy (the shipped controller) on the
-same held-out throws, paired, with Wilson intervals; the model is saved.
+same held-out throws, paired, with Wilson intervals; the model (``OUT/model.zip``), the training
+log (``OUT/log/progress.csv``) and the evaluation (``OUT/eval.json``) are saved.
 
     python examples/train_sb3.py --minutes 5 --out out/sb3
 
@@ -24,6 +25,7 @@ try:
     import gymnasium
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import configure
 except ImportError as exc:  # pragma: no cover - depends on the installed extras
     sys.exit(
         f'train_sb3.py needs gymnasium and stable-baselines3: pip install "quadcatch[rl]" ({exc})'
@@ -111,6 +113,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         policy_kwargs={"log_std_init": -2.0},
         verbose=0,
     )
+    # the training log beside the model (SB3's default is a fresh folder under the system's
+    # temporary directory for every run)
+    model.set_logger(configure(str(args.out / "log"), ["csv"]))
     clock = _WallClock(60.0 * args.minutes)
     model.learn(total_timesteps=args.timesteps, callback=clock)
     train_s = time.perf_counter() - clock.t0

@@ -27,6 +27,7 @@ def test_train_example_smoke(tmp_path: Path) -> None:
     )
     assert res.returncode == 0, res.stderr[-2000:]
     assert (out / "model.zip").is_file()
+    assert (out / "log" / "progress.csv").is_file()  # the training log beside the model
     saved = json.loads((out / "eval.json").read_text(encoding="utf-8"))
     assert saved["eval"]["n"] == 1
     assert saved["train"]["timesteps"] >= 16
