@@ -6,7 +6,7 @@ unshifted run, and a plot.
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/arrival_window.py OUT \\
         [--variant catch={}] [--variant 'width={"open_margin_m": 0.02, "contact_lead_s": 0}'] \\
-        [--variant 'mindlin={"episode": {"friction_response": "mindlin"}}'] \
+        [--variant 'mindlin={"episode": {"friction_response": "mindlin"}}'] \\
         [--offsets -10,-5,0,5,10] [--throws 20] [--seed 5150] [--independent-objects] [--workers 2]
 
 A variant's JSON is the controller's overrides; an ``"episode"`` entry in it is taken out and

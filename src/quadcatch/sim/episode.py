@@ -186,10 +186,7 @@ def physics_identity(cfg: EpisodeConfig) -> dict[str, Any]:
         contact.update(solref=LEGACY_SOLREF, solimp=LEGACY_SOLIMP, friction=LEGACY_FRICTION)
     else:
         contact["ranges"] = dataclasses.asdict(cfg.contact_ranges_value())
-        if cfg.friction_response != "normal":  # (absent: MuJoCo's default, as every id before)
-            contact["friction_response"] = cfg.friction_response
-            if cfg.friction_time_scale != 1.0:
-                contact["friction_time_scale"] = cfg.friction_time_scale
+        contact.update(_friction_settings(cfg))
     wcfg = cfg.world_config()
     return _finite_json(
         {
@@ -221,11 +218,17 @@ def set_contact(world: World, cfg: EpisodeConfig, rng: np.random.Generator) -> d
     sample = ranges.draw(rng) if cfg.contact == "ensemble" else ranges.nominal()
     mass = OBJECTS[cfg.object_name].mass_kg
     pairs.apply(world.model, sample, mass, cfg.friction_response, cfg.friction_time_scale)
-    out: dict[str, Any] = {"model": cfg.contact, "materials": sample.to_dict()}
-    if cfg.friction_response != "normal":
-        out["friction_response"] = cfg.friction_response
-        if cfg.friction_time_scale != 1.0:
-            out["friction_time_scale"] = cfg.friction_time_scale
+    return {"model": cfg.contact, "materials": sample.to_dict(), **_friction_settings(cfg)}
+
+
+def _friction_settings(cfg: EpisodeConfig) -> dict[str, Any]:
+    """The friction rows' settings where they are not MuJoCo's default (absent otherwise, so
+    that the campaign ids and the records of the default world read as they always did)."""
+    if cfg.friction_response == "normal":
+        return {}
+    out: dict[str, Any] = {"friction_response": cfg.friction_response}
+    if cfg.friction_time_scale != 1.0:
+        out["friction_time_scale"] = cfg.friction_time_scale
     return out
 
 
