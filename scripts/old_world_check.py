@@ -36,6 +36,7 @@ OLD_WORLD: dict[str, Any] = {
     "throw_style": "tumbling",
     "sim_dt_s": 0.00025,
     "integrator": "implicitfast",
+    "friction_response": "normal",
     "contact_ranges": {k: list(v) for k, v in dataclasses.asdict(UNSOURCED_RANGES).items()},
 }
 #: keys this tree adds to a record's ``throw``

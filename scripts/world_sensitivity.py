@@ -81,7 +81,7 @@ def run_row(
     for obj in TRAINING_OBJECTS:
         cfg = CampaignConfig(
             methods=("gmm",), aim="center", throws=args.throws, seed=args.seed, object_name=obj,
-            perception="oracle", episode={**episode, "controller": controller},
+            perception="oracle", episode={**args.episode, **episode, "controller": controller},
         )  # fmt: skip
         folder = args.out / controller / name / obj
         res = run_campaign(cfg, folder, executor=executor, progress=False)
@@ -115,6 +115,11 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--controllers", default="catch,paper")
     ap.add_argument("--rows", default=",".join(r[0] for r in ROWS), help="a subset of the rows")
+    ap.add_argument(
+        "--episode", type=json.loads, default={}, metavar="JSON",
+        help="EpisodeConfig settings under every row, e.g. '{\"friction_response\": \"normal\"}' "
+        "(the world the table was measured in before 2026-12-24)",
+    )  # fmt: skip
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     wanted = [r.strip() for r in args.rows.split(",") if r.strip()]

@@ -3,6 +3,7 @@ latency rule, the log and its exact replay."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -57,7 +58,10 @@ def test_one_episode_per_method(method, gmm_file):
 #: Aligned, spin-free centre throws whose outcome is far from a threshold: the same at physics
 #: steps of 0.125, 0.2 and 0.25 ms on the sourced contact (seed 2 flipped between steps on the
 #: earlier contact and stays out, since an outcome near a threshold can flip between CPUs too).
-PINNED_OUTCOMES = {0: None, 1: "knocked_away", 3: None, 4: None, 5: "knocked_away"}
+#: With the friction rows' own time constant (``mindlin``, the default) seeds 0–7 are all caught
+#: at the three steps; with MuJoCo's (``normal``, the default until 2026-12-24) 1 and 5 are not.
+PINNED_OUTCOMES = {0: None, 1: None, 3: None, 4: None, 5: None}
+PINNED_OUTCOMES_NORMAL_ROWS = {1: "knocked_away", 5: "knocked_away"}
 
 
 def test_centre_throws_are_caught_and_held():
@@ -68,6 +72,9 @@ def test_centre_throws_are_caught_and_held():
     )
     results = [run_episode(cfg, seed=s) for s in PINNED_OUTCOMES]
     assert {r.seed: r.reason for r in results} == PINNED_OUTCOMES
+    old = dataclasses.replace(cfg, friction_response="normal")
+    lost = {s: run_episode(old, seed=s).reason for s in PINNED_OUTCOMES_NORMAL_ROWS}
+    assert lost == PINNED_OUTCOMES_NORMAL_ROWS
     caught = [r for r in results if r.success]
     for r in caught:
         assert r.held_fraction is not None and r.held_fraction >= 0.95
@@ -222,9 +229,10 @@ def test_each_throw_draws_its_contact_sets_it_on_the_cached_world_and_replays(gm
     assert ContactSample.from_dict(nominal.extra["contact"]["materials"]) == (
         DEFAULT_RANGES.nominal()
     )
-    mindlin = run_episode(_cfg("plane", gmm_file, friction_response="mindlin"), seed=5)
-    assert mindlin.extra["contact"]["friction_response"] == "mindlin"
-    assert mindlin.extra["contact"]["materials"] == mats  # the same draw, another friction
+    assert a.extra["contact"]["friction_response"] == "mindlin"  # the default, recorded
+    normal = run_episode(_cfg("plane", gmm_file, friction_response="normal"), seed=5)
+    assert "friction_response" not in normal.extra["contact"]  # as every record before it read
+    assert normal.extra["contact"]["materials"] == mats  # the same draw, another friction
     legacy = run_episode(_cfg("plane", gmm_file, contact="legacy"), seed=5)
     assert legacy.extra["contact"] == {"model": "legacy"}
     assert legacy.extra["max_penetration_m"] >= 0.0

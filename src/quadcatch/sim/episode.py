@@ -222,8 +222,9 @@ def set_contact(world: World, cfg: EpisodeConfig, rng: np.random.Generator) -> d
 
 
 def _friction_settings(cfg: EpisodeConfig) -> dict[str, Any]:
-    """The friction rows' settings where they are not MuJoCo's default (absent otherwise, so
-    that the campaign ids and the records of the default world read as they always did)."""
+    """The friction rows' settings where they are not MuJoCo's own (absent for ``normal``, so
+    that the campaign ids and records of the episodes before 2026-12-24, all ``normal``, keep
+    meaning that world, and the ``mindlin`` default's differ from them)."""
     if cfg.friction_response == "normal":
         return {}
     out: dict[str, Any] = {"friction_response": cfg.friction_response}

@@ -135,10 +135,11 @@ class EpisodeConfig:
             sourced ranges (sensitivity studies; a campaign's ``[episode.contact_ranges]``
             table), e.g. ``{"restitution": [0.2, 0.2]}`` pins it while the draw order stays.
         friction_response: how the contacts' friction rows respond
-            (:data:`~quadcatch.sim.contact.FRICTION_RESPONSES`): ``normal`` (MuJoCo's default,
-            the normal solref's time constant — a lively contact then slides with far less than
-            μN) or ``mindlin`` (their own time constant from the patch's tangential stiffness:
-            Coulomb's μN while sliding; :func:`quadcatch.sim.contact.friction_time_s`).
+            (:data:`~quadcatch.sim.contact.FRICTION_RESPONSES`): ``mindlin`` (default since
+            2026-12-24: their own time constant from the patch's tangential stiffness, Coulomb's
+            μN while sliding; :func:`quadcatch.sim.contact.friction_time_s`) or ``normal``
+            (MuJoCo's default and every episode's before: the normal solref's time constant — a
+            lively contact then slides with as little as a quarter of μN; docs/world.md).
         friction_time_scale: with ``mindlin``, the friction rows' time constant × this
             (sensitivity studies: a longer one asks the solver for less friction at once).
         sim_dt_s: physics step [s] (control stays at 1 kHz); must resolve the stiffest contact
@@ -190,7 +191,7 @@ class EpisodeConfig:
     standup_hold_s: float = 0.5
     contact: str = "ensemble"
     contact_ranges: dict[str, Any] = field(default_factory=dict)
-    friction_response: str = "normal"
+    friction_response: str = "mindlin"
     friction_time_scale: float = 1.0
     sim_dt_s: float = CATCH_SIM_DT_S
     integrator: str = CATCH_INTEGRATOR
