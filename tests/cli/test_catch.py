@@ -30,6 +30,8 @@ def _run(capsys, *argv: str) -> tuple[int, str, str]:
         (["catch", "--predictor", "kalman"], "unknown predictor"),
         (["tune", "t-thresh", "--objects", "A,D", "--throws", "1"], "test object"),
         (["tune", "t-thresh", "--values", "fast"], "t_thresh values"),
+        (["tune", "strategy", "--out", "o", "--arrival-offsets-ms", "early"], "milliseconds"),
+        (["tune", "strategy", "--out", "o", "--arrival-offsets-ms=0,200"], "±100 ms"),
         (["demos", "fit", "--csv", "/nonexistent/demos.csv"], "does not exist"),
         (["demos", "collect", "--n", "0"], "--n"),
         (["replay", "/nonexistent/log.jsonl"], "does not exist"),

@@ -65,6 +65,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--seed", type=_args.seed, default=1900,
                    help="search seed (default %(default)s)")  # fmt: skip
     s.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
+    s.add_argument(
+        "--arrival-offsets-ms", type=_offsets_ms, default=(0.0,), metavar="MS[,MS...]",
+        help="catch every throw once per offset of the predicted arrival handed to the "
+        "controller and score the mean (e.g. -10,0,10: a search for a wide timing window; "
+        "default 0)",
+    )  # fmt: skip
+    s.add_argument(
+        "--independent-objects", action="store_true",
+        help="each object its own throws instead of the same throws for every object",
+    )  # fmt: skip
+    s.add_argument(
+        "--start-from-shipped", action="store_true",
+        help="enqueue the shipped catch strategy's parameters as the first trial",
+    )  # fmt: skip
     add_episode_options(s, "--method", "--perception")
     s.add_argument("--workers", type=_args.workers, default=2,
                    help="processes (default %(default)s)")  # fmt: skip
@@ -74,6 +88,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument("--json", action="store_true", help="print the summary as JSON")
     s.set_defaults(func=_strategy)
+
+
+def _offsets_ms(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"offsets are milliseconds, comma-separated (e.g. -10,0,10), got {text!r}"
+        ) from None
+    if not values:
+        raise argparse.ArgumentTypeError(f"give at least one offset in ms, got {text!r}")
+    return values
 
 
 def _t_thresh(args: argparse.Namespace) -> int:
@@ -131,6 +157,8 @@ def _strategy(args: argparse.Namespace) -> int:
     cfg = ss.SearchConfig(
         trials=args.trials, throws_per_object=args.throws, seed=args.seed, objects=objects,
         episode={"method": args.method, "perception": args.perception}, workers=args.workers,
+        arrival_offsets_ms=args.arrival_offsets_ms, independent_objects=args.independent_objects,
+        start_params=ss.shipped_params() if args.start_from_shipped else None,
     )  # fmt: skip
     from quadcatch.fileio import check_output_dir
 

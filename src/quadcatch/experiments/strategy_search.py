@@ -4,7 +4,9 @@ the training objects A–C only, paired throws, the calibrated contact ensemble.
 
 Each trial is a controller configuration (:func:`overrides`); it is scored by its successes on
 the same throws — ``throws_per_object`` campaign seeds (:func:`throw_seeds` of the search seed)
-thrown at each of A, B, C — run in two stages: the first half of the throws, then, unless the
+thrown at each of A, B, C, or each object its own (``independent_objects``), each caught once
+per arrival offset (``arrival_offsets_ms``: a search for a wide timing window) — run in two
+stages: the first half of the throws, then, unless the
 trial is already clearly worse than the best full one, the rest (Optuna's trial pruning). The
 study lives in an SQLite file, so a search resumes where it stopped; :func:`summarize` writes
 the versioned record (every trial, the best parameters, the episodes spent).
@@ -43,7 +45,7 @@ from typing import Any
 
 from quadcatch.config import require
 from quadcatch.conventions import TRAINING_OBJECTS
-from quadcatch.errors import ConfigError, InputError
+from quadcatch.errors import ArtifactError, ConfigError, InputError
 from quadcatch.experiments.backends import BackendConfig, open_executor
 from quadcatch.experiments.campaign import WORKER_ENV, throw_seeds
 from quadcatch.experiments.stats import wilson_interval
@@ -100,6 +102,19 @@ def overrides(params: dict[str, float]) -> dict[str, Any]:
     }
 
 
+def shipped_params() -> dict[str, float]:
+    """The shipped ``catch`` strategy's point of :data:`SPACE` (its record's ``chosen`` trial)."""
+    from quadcatch.catching.presets import CATCH_STRATEGY_PATH
+
+    try:
+        params = json.loads(CATCH_STRATEGY_PATH.read_text(encoding="utf-8"))["chosen"]["params"]
+        return {p.name: float(params[p.name]) for p in SPACE}
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ArtifactError(
+            f"the catch strategy's record {CATCH_STRATEGY_PATH} has no chosen parameters ({exc})"
+        ) from None
+
+
 def _episode(job: tuple[str, int, dict[str, Any], dict[str, Any]]) -> tuple[bool, str | None]:
     from quadcatch.config import from_mapping
     from quadcatch.sim.episode import EpisodeConfig, run_episode
@@ -124,6 +139,15 @@ class SearchConfig:
         prune_margin: a trial stops after its first stage when its rate there is below the best
             full trial's by more than this.
         workers: processes.
+        arrival_offsets_ms: every throw is caught once with each of these offsets of the
+            predicted arrival handed to the controller (``EpisodeConfig.arrival_offset_s``) and
+            a trial scores its mean success over them: ``(0,)`` scores the tuned timing only;
+            ``(-10, 0, 10)`` the timing window the catch issue asks for.
+        independent_objects: each object its own throws (``throw_seeds(seed, n · objects)``
+            split in turn) instead of the same n throws for every object — n · objects
+            independent draws of orientation, spin and contact rather than n.
+        start_params: a point of :data:`SPACE` enqueued as the first trial (e.g. the shipped
+            strategy's, so that the search starts from it and scores it on its own throws).
     """
 
     trials: int = 60
@@ -133,6 +157,9 @@ class SearchConfig:
     episode: dict[str, Any] | None = None
     prune_margin: float = 0.15
     workers: int = 2
+    arrival_offsets_ms: tuple[float, ...] = (0.0,)
+    independent_objects: bool = False
+    start_params: dict[str, float] | None = None
 
     def __post_init__(self) -> None:
         require(self.trials >= 1, f"trials must be ≥ 1, got {self.trials}")
@@ -147,6 +174,32 @@ class SearchConfig:
                 f"only; {', '.join(bad)} refused (D is the test object)"
             )
         require(self.workers >= 1, f"workers must be ≥ 1, got {self.workers}")
+        offs = tuple(self.arrival_offsets_ms)
+        require(
+            len(offs) >= 1 and all(math.isfinite(o) and abs(o) <= 100.0 for o in offs),
+            f"arrival_offsets_ms must be one or more offsets within ±100 ms, got {offs!r}",
+        )
+        if self.start_params is not None:
+            names = {p.name: p for p in SPACE}
+            bad = sorted(set(self.start_params) ^ set(names))
+            require(not bad, f"start_params must give exactly the SPACE's parameters: {bad}")
+            for k, v in self.start_params.items():
+                q = names[k]
+                require(
+                    q.low <= float(v) <= q.high,
+                    f"start_params {k} = {v} lies outside its range [{q.low}, {q.high}]",
+                )
+
+    def stage_throws(self) -> tuple[dict[str, list[int]], dict[str, list[int]]]:
+        """Per object, the throw seeds of the two stages (the first half, then the rest)."""
+        n, half = self.throws_per_object, self.throws_per_object // 2
+        k = len(self.objects)
+        seeds = throw_seeds(self.seed, n * k if self.independent_objects else n)
+        own = {
+            o: seeds[i * n : (i + 1) * n] if self.independent_objects else seeds
+            for i, o in enumerate(self.objects)
+        }
+        return ({o: s[:half] for o, s in own.items()}, {o: s[half:] for o, s in own.items()})
 
 
 def search(
@@ -161,10 +214,9 @@ def search(
     cluster); only this process talks to the study's database."""
     import optuna
 
-    seeds = throw_seeds(cfg.seed, cfg.throws_per_object)
-    half = cfg.throws_per_object // 2
-    stages = (seeds[:half], seeds[half:])
+    stages = cfg.stage_throws()
     episode = dict(cfg.episode or {})
+    episodes = [{**episode, "arrival_offset_s": o * 1e-3} for o in cfg.arrival_offsets_ms]
     storage_path.parent.mkdir(parents=True, exist_ok=True)
     study = optuna.create_study(
         study_name="catch-strategy",
@@ -173,6 +225,8 @@ def search(
         sampler=optuna.samplers.TPESampler(seed=cfg.seed, n_startup_trials=12),
         load_if_exists=True,
     )
+    if cfg.start_params is not None and not study.trials:
+        study.enqueue_trial(dict(cfg.start_params))
     backend = backend if backend is not None else BackendConfig("local", cfg.workers)
     pool = open_executor(backend, env=WORKER_ENV, start_method="fork")
     run_all: Callable[[Any, Any], Any] = map if pool is None else pool.map
@@ -184,7 +238,9 @@ def search(
             ok = n = 0
             reasons: dict[str, int] = {}
             for stage, stage_seeds in enumerate(stages):
-                jobs = [(o, s, over, episode) for o in cfg.objects for s in stage_seeds]
+                jobs = [
+                    (o, s, over, ep) for o in cfg.objects for s in stage_seeds[o] for ep in episodes
+                ]
                 for success, reason in run_all(_episode, jobs):
                     ok += int(success)
                     n += 1
@@ -202,7 +258,9 @@ def search(
                     raise optuna.TrialPruned()
             return ok / n
 
-        done = len(study.trials)
+        # an enqueued start point waits in the study until it runs: not yet a trial done
+        waiting = optuna.trial.TrialState.WAITING
+        done = sum(t.state != waiting for t in study.trials)
         for _ in range(max(0, cfg.trials - done)):
             study.optimize(objective, n_trials=1)
             if progress is not None:
@@ -246,6 +304,9 @@ def summarize(study: Any, cfg: SearchConfig) -> dict[str, Any]:
             "objects": list(cfg.objects),
             "episode": cfg.episode or {},
             "prune_margin": cfg.prune_margin,
+            "arrival_offsets_ms": list(cfg.arrival_offsets_ms),
+            "independent_objects": cfg.independent_objects,
+            "start_params": cfg.start_params,
             "space": [p.__dict__ for p in SPACE],
             "fixed": {"approach_speed_m_s": APPROACH_SPEED_M_S, "gravity_compensation": True},
             "episodes_spent": episodes,
@@ -277,6 +338,7 @@ __all__: Sequence[str] = (
     "overrides",
     "search",
     "seeds_disjoint",
+    "shipped_params",
     "summarize",
     "write_summary",
 )
