@@ -11,6 +11,8 @@ unshifted run, and a plot.
 
 A variant's JSON is the controller's overrides; an ``"episode"`` entry in it is taken out and
 handed to the probe as ``--episode`` (EpisodeConfig fields: another world for the same strategy).
+``NAME=@SUMMARY.json#N`` takes trial N of a ``quadcatch tune strategy`` summary
+(``NAME=@SUMMARY.json#N+JSON``: with JSON's overrides on top).
 
 Each run is ``strategy_probe.py --controller catch --overrides JSON --json`` saved as
 ``OUT/<variant>_off<ms>.json`` with the run's settings beside it (``….args.json``): an existing
@@ -33,17 +35,37 @@ from quadcatch.experiments.stats import mcnemar_exact, wilson_interval
 HERE = Path(__file__).resolve().parent
 
 
+def _search_trial(spec: str) -> dict[str, object]:
+    """``SUMMARY.json#N``: trial N's overrides in a ``quadcatch tune strategy`` summary."""
+    from quadcatch.experiments.strategy_search import overrides
+
+    path, _, number = spec.partition("#")
+    try:
+        trials = json.loads(Path(path).read_text(encoding="utf-8"))["trials"]
+        params = next(t["params"] for t in trials if t["number"] == int(number))
+    except (OSError, ValueError, KeyError, TypeError, StopIteration) as exc:
+        raise argparse.ArgumentTypeError(
+            f"{spec!r} is not SUMMARY.json#TRIAL of a strategy search ({exc!r})"
+        ) from None
+    return overrides(params)
+
+
 def _variant(text: str) -> tuple[str, dict[str, object]]:
     name, _, over = text.partition("=")
     if not name or not over:
         raise argparse.ArgumentTypeError(f"a variant is NAME=JSON, got {text!r}")
+    base: dict[str, object] = {}
+    if over.startswith("@"):  # @SUMMARY.json#N[+JSON]: a search's trial, JSON on top
+        spec, plus, over = over[1:].partition("+")
+        base = _search_trial(spec)
+        over = over if plus else "{}"
     try:
         value = json.loads(over)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(f"variant {name}: {exc}") from None
     if not isinstance(value, dict):
         raise argparse.ArgumentTypeError(f"variant {name}: the overrides must be a JSON object")
-    return name, value
+    return name, {**base, **value}
 
 
 def _offsets(text: str) -> list[float]:
