@@ -63,6 +63,7 @@ class Probe:
         self.squeeze: tuple[float, float] | None = None
         self.touch: float | None = None
         self.geom = m.geom(OBJECT_GEOM).id
+        self.dof = int(m.jnt_dofadr[m.body_jntadr[m.geom_bodyid[self.geom]]])
         self.sides = {
             m.body(body_name("FL", "calf")).id: "L",
             m.body(body_name("FR", "calf")).id: "R",
@@ -106,7 +107,9 @@ class Probe:
             leg, sl = ("FL", slice(3, 6)) if side == "L" else ("FR", slice(0, 3))
             foot = R @ K.foot_position(leg, st.q_rad[sl]) + p
             box = self.thrower.object_C(d)
-            self.first[side] = (float(d.time), float(box[0] - foot[0]))
+            v_C = world.T_world_C[:3, :3].T @ d.qvel[self.dof : self.dof + 3]
+            self.first[side] = (float(d.time), float(box[0] - foot[0]),
+                                (foot - box).tolist(), v_C.tolist())  # fmt: skip
             if self.tilt is None:
                 Rb = world.T_world_C[:3, :3].T @ d.geom_xmat[self.geom].reshape(3, 3)
                 self.tilt = float(np.degrees(np.arccos(np.max(np.abs(Rb[1, :])))))
@@ -131,6 +134,9 @@ def _run(job: Job) -> dict[str, Any]:
         "object": obj, "seed": seed, "success": r.success, "reason": r.reason,
         "restitution": r.extra["contact"]["materials"]["foot"]["restitution"],
         "tilt_deg": probe.tilt, "dx_first_m": None if first is None else first[1],
+        # the first-touching foot's centre relative to the box's, and the box's velocity, in C
+        "foot_rel_first_C_m": None if first is None else first[2],
+        "box_v_first_C_m_s": None if first is None else first[3],
         "mean_power_mech_w": r.mean_power_mech_w,
         "half_width_at_close_m": None if probe.at_close is None else probe.at_close[0],
         "true_half_width_at_close_m": None if probe.at_close is None else probe.at_close[1],
