@@ -56,7 +56,7 @@ STUDIES: dict[str, tuple[str, list[tuple[str, float, dict[str, Any]]]]] = {
 
 
 def _campaign(args: argparse.Namespace, faults: dict[str, Any], throws: int) -> CampaignConfig:
-    episode: dict[str, Any] = {"faults": faults} if faults else {}
+    episode: dict[str, Any] = {**args.episode, **({"faults": faults} if faults else {})}
     return CampaignConfig.from_dict(
         {
             "methods": ["gmm"],
@@ -172,6 +172,11 @@ def main() -> int:
     ap.add_argument("--ray-address", default=None, help="an existing Ray cluster (with ray)")
     ap.add_argument("--object", default="D")
     ap.add_argument("--only", default="", help="comma-separated studies (default: all)")
+    ap.add_argument(
+        "--episode", type=json.loads, default={}, metavar="JSON",
+        help="EpisodeConfig settings under every campaign, e.g. "
+        "'{\"friction_response\": \"normal\"}' (the world of the runs before 2026-12-24)",
+    )  # fmt: skip
     args = ap.parse_args()
     chosen = [s for s in args.only.split(",") if s] or list(STUDIES)
     unknown = sorted(set(chosen) - set(STUDIES))
