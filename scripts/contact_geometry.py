@@ -9,7 +9,7 @@ across the path spins the box about the hinge (angular momentum m v d about it),
 path does not.
 
     .venv/bin/python scripts/contact_geometry.py RUN.json [RUN.json ...] [--bin-cm 1] \
-        [--cross=-6,-2,2,4,8 --cross-across=-3,-1.5,-0.75,0,1.5]
+        [--by-object] [--cross=-6,-2,2,4,8 --cross-across=-3,-1.5,-0.75,0,1.5]
 
 ``--cross`` (along) with ``--cross-across`` adds the two-way table (bin edges in cm).
 
@@ -92,6 +92,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", type=Path, nargs="+", help="probe JSON files")
     ap.add_argument("--bin-cm", type=float, default=1.0)
+    ap.add_argument(
+        "--by-object", action="store_true", help="the along-path table once per object as well"
+    )
     ap.add_argument("--cross", type=_edges, metavar="CM,CM,...", help="along-path bin edges")
     ap.add_argument(
         "--cross-across",
@@ -102,6 +105,7 @@ def main() -> int:
     )
     args = ap.parse_args()
     along, across, both, missing, total = [], [], [], 0, 0
+    per_object: dict[str, list[tuple[float, bool, str | None]]] = {}
     for path in args.runs:
         try:
             rows = json.loads(path.read_text(encoding="utf-8"))
@@ -109,6 +113,13 @@ def main() -> int:
             ap.error(f"{path}: not a probe's JSON ({exc})")
         if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
             ap.error(f"{path}: not a probe's JSON list of throws (an arrival_window .args.json?)")
+        if args.by_object:
+            counts = {
+                o: f"{sum(bool(r['success']) for r in rows if r['object'] == o)}/"
+                f"{sum(r['object'] == o for r in rows)}"
+                for o in sorted({str(r["object"]) for r in rows})
+            }
+            print(f"{path.name}: " + ", ".join(f"{o} {c}" for o, c in counts.items()))
         for row in rows:
             total += 1
             o = offsets(row)
@@ -117,13 +128,19 @@ def main() -> int:
                 continue
             ok, reason = bool(row["success"]), row.get("reason")
             along.append((o[0], ok, reason))
+            per_object.setdefault(str(row["object"]), []).append((o[0], ok, reason))
             across.append((o[1], ok, reason))
             both.append((o[0], o[1], ok))
     if not along:
         ap.error("no record has the first-contact fields (rerun the probe from this tree)")
+    if args.by_object:
+        print()
     print(f"{total} throws, {total - missing} with a front-leg contact\n")
     _table(along, args.bin_cm / 100.0, "along the path (> 0: foot ahead of the centre)")
     _table(across, args.bin_cm / 100.0, "across the path (> 0: foot above the centre's line)")
+    if args.by_object:
+        for name, rows_ in sorted(per_object.items()):
+            _table(rows_, args.bin_cm / 100.0, f"object {name}: along the path")
     if args.cross:
         _cross(both, args.cross, args.cross_across)
     return 0
