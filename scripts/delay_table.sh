@@ -9,7 +9,10 @@
 # Runs, per delay d in 0 2 5 10 ms, one GMM/centre/oracle campaign per object with
 # [episode] actuator_delay_s = d (the 2 ms default is the modelled actuator, "not told" and
 # "told" alike there), and one more with the calibration's delay_compensation_s; then prints
-# the paired table (scripts/paired_campaigns.py) against the 2 ms row.
+# every variant's rate and failures and each variant paired with the one before it
+# (scripts/paired_campaigns.py; pair any two, e.g. a row against the 2 ms one, with it). With
+# INDEPENDENT_OBJECTS=1 the k-th object (from 0) is thrown campaign seed SEED + k, so that the
+# objects do not share their throws (orientation, spin and contact draw).
 set -euo pipefail
 [ $# -ge 4 ] || { sed -n 2,12p "$0"; exit 2; }
 out=$1 seed=$2 throws=$3; shift 3
@@ -29,10 +32,14 @@ for d in 2 0 5 10; do
       sed -n '/^\[episode.controller_overrides\]/,$p' "$out/calib-d$d.toml" >> "$cfg"
     fi
     dirs=()
+    k=0
     for o in "$@"; do
       dir="$out/$name-$o"
+      s=$seed
+      [ "${INDEPENDENT_OBJECTS:-0}" = 1 ] && s=$((seed + k))
+      k=$((k + 1))
       [ -f "$dir/summary.json" ] || $Q campaign --methods gmm --aim center --throws "$throws" \
-        --seed "$seed" --object "$o" --perception oracle --workers 2 --no-progress \
+        --seed "$s" --object "$o" --perception oracle --workers 2 --no-progress \
         --config "$cfg" --out "$dir" --force | grep caught
       dirs+=("$dir")
     done
