@@ -2,7 +2,11 @@
 with its Wilson interval, per object, the throws each variant gains and loses against the first
 file, McNemar's exact p and the failure mix.
 
-    .venv/bin/python scripts/probe_compare.py BASE.json VARIANT.json [VARIANT.json ...]
+    .venv/bin/python scripts/probe_compare.py BASE.json VARIANT.json [VARIANT.json ...] \
+        [--tilt-deg 0,15,30,45,91]
+
+``--tilt-deg`` adds each file's catches binned by the face tilt at the first contact (the angle
+between the pinch line, C's y, and the nearest face normal of the box).
 
 Throws are matched by (object, seed); a throw missing from the first file is an error.
 """
@@ -10,6 +14,7 @@ Throws are matched by (object, seed); a throw missing from the first file is an 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import sys
 from collections import Counter
@@ -36,7 +41,17 @@ def main() -> int:
     ap.add_argument(
         "files", nargs="+", help="strategy_probe.py --json outputs; the first is the base"
     )
+    ap.add_argument("--tilt-deg", default=None, metavar="DEG,DEG,...",
+                    help="bin edges of the face tilt at first contact [deg]")  # fmt: skip
     args = ap.parse_args()
+    edges: list[float] = []
+    if args.tilt_deg:
+        try:
+            edges = [float(v) for v in args.tilt_deg.split(",") if v.strip()]
+        except ValueError:
+            ap.error(f"--tilt-deg takes degrees, comma-separated, got {args.tilt_deg!r}")
+        if len(edges) < 2 or edges != sorted(edges):
+            ap.error(f"--tilt-deg needs two or more increasing edges, got {args.tilt_deg!r}")
     base = {(r["object"], r["seed"]): bool(r["success"]) for r in _rows(args.files[0])}
     for path in args.files:
         rows = _rows(path)
@@ -66,6 +81,13 @@ def main() -> int:
             f"vs base +{gain}/-{lost}, McNemar p = {mcnemar_exact(gain, lost):.3g}; "
             f"failures {dict(mix.most_common())}{sq_txt}"
         )
+        if edges:
+            cells = []
+            for a, b in itertools.pairwise(edges):
+                hit = [r["success"] for r in rows
+                       if r.get("tilt_deg") is not None and a <= r["tilt_deg"] < b]  # fmt: skip
+                cells.append(f"{a:g}–{b:g}° {sum(hit)}/{len(hit)}")
+            print("  by face tilt at first contact: " + ", ".join(cells))
     return 0
 
 
