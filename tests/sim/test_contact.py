@@ -255,8 +255,12 @@ def test_apply_sets_the_friction_response() -> None:
         idx = pairs.ids[name]
         want = friction_time_s(getattr(s, name), OBJECTS["B"].mass_kg)
         np.testing.assert_allclose(m.pair_solreffriction[idx], [[want, 1.0]] * len(idx))
-    pairs.apply(m, s, OBJECTS["B"].mass_kg)  # the default: MuJoCo's, the normal solref
+    pairs.apply(m, s, OBJECTS["B"].mass_kg, "normal")  # MuJoCo's own: the normal solref
     assert np.all(m.pair_solreffriction == 0.0)
+    pairs.apply(m, s, OBJECTS["B"].mass_kg)  # the default is the episodes' (mindlin)
+    idx = pairs.ids["foot"]
+    want = friction_time_s(s.foot, OBJECTS["B"].mass_kg)
+    np.testing.assert_allclose(m.pair_solreffriction[idx], [[want, 1.0]] * len(idx))
 
 
 @pytest.mark.parametrize("k", [5e3, 5e4])

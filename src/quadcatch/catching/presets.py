@@ -84,16 +84,30 @@ CONTROLLER_PRESETS: dict[str, dict[str, object]] = {
 CATCH_STRATEGY_PATH: Path = Path(__file__).with_name("assets") / "catch_strategy.json"
 
 
-def _catch_preset(path: Path = CATCH_STRATEGY_PATH) -> dict[str, object]:
-    """``squeeze`` with the searched overrides (lists become tuples, as the config has them)."""
+def catch_strategy_record(path: Path = CATCH_STRATEGY_PATH, *keys: str) -> object:
+    """The entry at ``keys`` (e.g. ``"overrides"``, or ``"chosen", "params"``) of the strategy
+    search's record.
+
+    Raises:
+        ArtifactError: the file is missing or malformed, or has no such entry.
+    """
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-        over = data["overrides"]
+        value: object = json.loads(path.read_text(encoding="utf-8"))
+        for key in keys:
+            value = value[key]  # type: ignore[index]
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ArtifactError(
-            f"the catch strategy's settings {path} are missing or malformed ({exc}); restore "
+            f"the catch strategy's settings {path} are missing or malformed ({exc!r}); restore "
             "the file from the repository or run `quadcatch tune strategy`"
         ) from None
+    return value
+
+
+def _catch_preset(path: Path = CATCH_STRATEGY_PATH) -> dict[str, object]:
+    """``squeeze`` with the searched overrides (lists become tuples, as the config has them)."""
+    over = catch_strategy_record(path, "overrides")
+    if not isinstance(over, dict):
+        raise ArtifactError(f"the catch strategy's overrides in {path} must be a JSON object")
     return {
         **CONTROLLER_PRESETS["squeeze"],
         **{k: tuple(v) if isinstance(v, list) else v for k, v in over.items()},

@@ -104,14 +104,14 @@ def overrides(params: dict[str, float]) -> dict[str, Any]:
 
 def shipped_params() -> dict[str, float]:
     """The shipped ``catch`` strategy's point of :data:`SPACE` (its record's ``chosen`` trial)."""
-    from quadcatch.catching.presets import CATCH_STRATEGY_PATH
+    from quadcatch.catching.presets import CATCH_STRATEGY_PATH, catch_strategy_record
 
+    params = catch_strategy_record(CATCH_STRATEGY_PATH, "chosen", "params")
     try:
-        params = json.loads(CATCH_STRATEGY_PATH.read_text(encoding="utf-8"))["chosen"]["params"]
-        return {p.name: float(params[p.name]) for p in SPACE}
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+        return {p.name: float(params[p.name]) for p in SPACE}  # type: ignore[index]
+    except (KeyError, TypeError, ValueError) as exc:
         raise ArtifactError(
-            f"the catch strategy's record {CATCH_STRATEGY_PATH} has no chosen parameters ({exc})"
+            f"the catch strategy's chosen parameters in {CATCH_STRATEGY_PATH} lack {exc!r}"
         ) from None
 
 

@@ -115,6 +115,9 @@ MATERIALS: Final[tuple[str, ...]] = ("foot", "link", "floor")
 #: time constant from the contact's tangential stiffness (:func:`friction_time_s`), so that
 #: a sliding contact carries Coulomb's μN whatever its restitution.
 FRICTION_RESPONSES: Final[tuple[str, ...]] = ("normal", "mindlin")
+#: The friction rows of every episode and bench rig unless told otherwise (since 2026-12-24;
+#: ``"normal"``, MuJoCo's own, before): their own Mindlin time constant (docs/world.md).
+DEFAULT_FRICTION_RESPONSE: Final[str] = "mindlin"
 #: Shear modulus of the foot's rubber [Pa]: G = E / (2 (1 + ν)) = E / 3 (ν = 0.5) at the middle
 #: of Gent's E = 3.6–9.4 MPa for Shore A 60–80 (the stiffness source above).
 RUBBER_SHEAR_MODULUS_PA: Final[float] = 0.5 * (3.6e6 + 9.4e6) / 3.0
@@ -576,7 +579,7 @@ class ObjectPairs:
         model: mujoco.MjModel,
         sample: ContactSample,
         mass_kg: float,
-        friction_response: str = "normal",
+        friction_response: str = DEFAULT_FRICTION_RESPONSE,
         friction_time_scale: float = 1.0,
     ) -> None:
         """Set every pair's solref, solreffriction (:func:`solreffriction_for`), solimp,

@@ -40,6 +40,7 @@ from quadcatch.robot.go1_constants import FOOT_RADIUS_M
 from quadcatch.robot.go1_model import Go1ModelConfig, mujoco_cone, mujoco_integrator
 from quadcatch.sim.contact import (
     CONDIM,
+    DEFAULT_FRICTION_RESPONSE,
     ContactMaterial,
     pair_friction,
     pair_solimp,
@@ -164,7 +165,7 @@ def _pair(
     foot: str,
     material: ContactMaterial,
     mass: float,
-    friction_response: str = "normal",
+    friction_response: str = DEFAULT_FRICTION_RESPONSE,
     friction_time_scale: float = 1.0,
 ) -> None:
     dt = float(spec.option.timestep)
@@ -361,7 +362,7 @@ def _pinch_rig(
     timestep_s: float,
     gravity: bool,
     offset_m: float,
-    friction_response: str = "normal",
+    friction_response: str = DEFAULT_FRICTION_RESPONSE,
     friction_time_scale: float = 1.0,
 ) -> mujoco.MjModel:
     """The pinch rig, compiled: the box (long axis along x, width along y — the pinch axis —,
@@ -472,7 +473,7 @@ def slide(
     force_n: float,
     speed_m_s: float = 4.0,
     window_s: float = 0.002,
-    friction_response: str = "normal",
+    friction_response: str = DEFAULT_FRICTION_RESPONSE,
     friction_time_scale: float = 1.0,
 ) -> SlideMeasurement:
     """The pinch of :func:`pinch` without gravity: once squeezed (0.3 s), the box is set sliding

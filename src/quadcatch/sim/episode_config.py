@@ -46,6 +46,7 @@ from quadcatch.robot.go1_model import Go1ModelConfig
 from quadcatch.sim.actuator import DEFAULT_DELAY_S, DEFAULT_LAG_TAU_S, ActuatorConfig
 from quadcatch.sim.contact import (
     CONTACT_MODELS,
+    DEFAULT_FRICTION_RESPONSE,
     FRICTION_RESPONSES,
     ContactRanges,
     check_resolvable,
@@ -191,7 +192,7 @@ class EpisodeConfig:
     standup_hold_s: float = 0.5
     contact: str = "ensemble"
     contact_ranges: dict[str, Any] = field(default_factory=dict)
-    friction_response: str = "mindlin"
+    friction_response: str = DEFAULT_FRICTION_RESPONSE
     friction_time_scale: float = 1.0
     sim_dt_s: float = CATCH_SIM_DT_S
     integrator: str = CATCH_INTEGRATOR
