@@ -4,7 +4,10 @@ opening and closing threshold are those of ``catching/assets/catch_strategy.json
 adds the searched gains and height offset).
 
     OMP_NUM_THREADS=1 .venv/bin/python scripts/ablation.py --object D --throws 100 --seed 2026 \\
-        --out out/ablation [--workers 2]
+        --out out/ablation [--workers 2] [--remove]
+
+With ``--remove`` the rows are the full ``catch`` strategy and the strategy with each ingredient
+removed in turn (set back to the ``squeeze`` preset's value), McNemar's p against the full one.
 
 Each variant is one ``quadcatch campaign`` (GMM, centre throws, oracle perception, the contact
 ensemble) in ``OUT/<n>-<variant>``, resumable; the table (success with its Wilson interval, the
@@ -21,9 +24,12 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from paired_campaigns import compare
+from paired_campaigns import compare, load
 
+from quadcatch.catching.presets import CONTROLLER_PRESETS, T_THRESH_SQUEEZE_S
+from quadcatch.conventions import KD_CARTESIAN_N_S_M, KP_CARTESIAN_N_M, Y_OPENED_M
 from quadcatch.experiments.campaign import CampaignConfig, run_campaign
+from quadcatch.experiments.stats import mcnemar_exact
 
 STIFF = {
     "kp_n_m": 2500.0,
@@ -64,6 +70,31 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("catch (tuned)", {"controller": "catch"}),
 ]
 
+#: (ingredient, the ``catch`` overrides that remove it: the ``squeeze`` preset's values)
+REMOVALS: list[tuple[str, dict[str, Any]]] = [
+    ("stiff tracking (open)", {"kp_n_m": KP_CARTESIAN_N_M, "kd_n_s_m": KD_CARTESIAN_N_S_M}),
+    ("gravity compensation", {"gravity_compensation": False}),
+    ("approach speed limit", {"approach_speed_m_s": None}),
+    ("searched opening", {"y_opened_m": Y_OPENED_M}),
+    ("searched closing threshold", {"t_thresh_s": T_THRESH_SQUEEZE_S}),
+    (
+        "searched closed gains",
+        {"kp_closed_n_m": CONTROLLER_PRESETS["squeeze"]["kp_closed_n_m"], "kd_closed_n_s_m": None},
+    ),
+    ("closed height offset", {"closed_offset_C_m": [0.0, 0.0, 0.0]}),
+]
+
+
+def variants(remove: bool) -> list[tuple[str, dict[str, Any]]]:
+    """The ablation's rows: ingredients added in turn, or (``remove``) the full ``catch`` and each
+    ingredient removed from it."""
+    if not remove:
+        return VARIANTS
+    return [("catch (full)", {"controller": "catch"})] + [
+        (f"− {name}", {"controller": "catch", "controller_overrides": over})
+        for name, over in REMOVALS
+    ]
+
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -74,14 +105,19 @@ def main() -> int:
     ap.add_argument("--perception", default="oracle", choices=("oracle", "yolo"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument(
+        "--remove", action="store_true", help="remove each ingredient from the full strategy"
+    )
     args = ap.parse_args()
+    rows = variants(args.remove)
     folders = []
-    for i, (name, episode) in enumerate(VARIANTS):
+    for i, (name, episode) in enumerate(rows):
         cfg = CampaignConfig(
             methods=("gmm",), aim=args.aim, throws=args.throws, seed=args.seed,
             object_name=args.object, perception=args.perception, episode=episode,
         )  # fmt: skip
-        folder = args.out / f"{i}-{name.replace(' ', '').replace('(', '-').replace(')', '')}"
+        slug = "".join(ch if ch.isalnum() or ch in "+-" else "" for ch in name.replace("−", "no-"))
+        folder = args.out / f"{i}-{slug}"
         res = run_campaign(cfg, folder, workers=args.workers, progress=False)
         folders.append(folder)
         m = res.summary["methods"]["gmm"]
@@ -89,12 +125,22 @@ def main() -> int:
     rep = compare(folders, "gmm")
     print(f"object {args.object}, aim {args.aim}, {rep['paired_throws']} paired throws, seed "
           f"{args.seed}, GMM, {args.perception} perception, contact ensemble\n")  # fmt: skip
-    print("| variant | caught [Wilson 95 %] | McNemar p vs previous | failures | first contact − "
+    against = "the full strategy" if args.remove else "previous"
+    print(f"| variant | caught [Wilson 95 %] | McNemar p vs {against} | failures | first contact − "
           "arrival, median [IQR] ms | mean mech. power W |")  # fmt: skip
     print("|---|---|---|---|---|---|")
-    for i, ((name, _), c) in enumerate(zip(VARIANTS, rep["campaigns"], strict=True)):
+    runs = [load(f, "gmm") for f in folders]
+    seeds = sorted(set.intersection(*(set(r) for r in runs)))
+    for i, ((name, _), c) in enumerate(zip(rows, rep["campaigns"], strict=True)):
         lo, hi = c["ci95"]
-        p = "—" if i == 0 else f"{rep['neighbours'][i - 1]['mcnemar_p']:.3g}"
+        if i == 0:
+            p = "—"
+        elif args.remove:
+            full_only = sum(runs[0][s]["success"] and not runs[i][s]["success"] for s in seeds)
+            this_only = sum(runs[i][s]["success"] and not runs[0][s]["success"] for s in seeds)
+            p = f"{mcnemar_exact(full_only, this_only):.3g} (+{this_only}/−{full_only})"
+        else:
+            p = f"{rep['neighbours'][i - 1]['mcnemar_p']:.3g}"
         t = c["first_contact"]
         timing = (
             f"{t['median_ms']:+.1f} [{t['iqr_ms'][0]:+.1f}, {t['iqr_ms'][1]:+.1f}]"

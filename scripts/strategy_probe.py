@@ -46,11 +46,28 @@ def half_width_true(world: Any) -> float:
     return float(np.sum(np.abs(y_C @ R) * m.geom_size[g]))
 
 
+def pinch_rows_true(world: Any, horizontal: bool) -> np.ndarray:
+    """The feet's directions from the catch point (rows FR, FL) along the box axis nearest C's y,
+    from its true pose (simulator truth): ``horizontal`` keeps only its part in C's x–y plane
+    (the box's yaw), otherwise the whole axis (yaw and roll)."""
+    from quadcatch.sim.objects import OBJECT_GEOM
+
+    g = world.model.geom(OBJECT_GEOM).id
+    Rb = world.T_world_C[:3, :3].T @ world.data.geom_xmat[g].reshape(3, 3)
+    k = int(np.argmax(np.abs(Rb[1, :])))
+    n = Rb[:, k] * np.sign(Rb[1, k])
+    if horizontal:
+        n = np.array([n[0], n[1], 0.0])
+    n = n / np.linalg.norm(n)
+    return np.array([-n, n])
+
+
 class Probe:
     """Tick observer: feeds the true width (when asked) and records the first front contacts."""
 
-    def __init__(self, width: str | None) -> None:
+    def __init__(self, width: str | None, pinch_axis: str | None = None) -> None:
         self.width = width
+        self.pinch_axis = pinch_axis
 
     def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
         from quadcatch.robot.go1_constants import body_name
@@ -91,6 +108,8 @@ class Probe:
         ):
             lag = 0 if self.width == "now" else 100
             ctl._half_width = self.history[max(0, len(self.history) - 1 - lag)]
+        if self.pinch_axis is not None and not ctl.closed and pipeline.estimator.started:
+            ctl._lateral_rows = pinch_rows_true(world, horizontal=self.pinch_axis == "yaw")
         if not self.thrower.released:
             return
         m, d = world.model, world.data
@@ -115,14 +134,14 @@ class Probe:
                 self.tilt = float(np.degrees(np.arccos(np.max(np.abs(Rb[1, :])))))
 
 
-Job = tuple[str, int, str, dict[str, Any], str | None, dict[str, Any], float]
+Job = tuple[str, int, str, dict[str, Any], str | None, dict[str, Any], float, str | None]
 
 
 def _run(job: Job) -> dict[str, Any]:
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
-    obj, seed, controller, over, width, episode, offset_s = job
-    probe = Probe(width)
+    obj, seed, controller, over, width, episode, offset_s, pinch_axis = job
+    probe = Probe(width, pinch_axis)
     if offset_s:  # the pipeline's own knob (EpisodeConfig.arrival_offset_s)
         episode = {**episode, "arrival_offset_s": offset_s}
     cfg = EpisodeConfig(
@@ -164,6 +183,11 @@ def main() -> int:
         "--width", choices=("now", "lagged", "measured"), default=None,
         help="the true width now / 0.1 s ago, or the pipeline's measured one (the default)",
     )  # fmt: skip
+    ap.add_argument(
+        "--pinch-axis", choices=("yaw", "full"), default=None,
+        help="upper bound, simulator truth: until the close the feet pinch along the box axis "
+        "nearest C's y (yaw: its horizontal part; full: with its roll) instead of along y",
+    )  # fmt: skip
     ap.add_argument("--episode", default="{}", help="EpisodeConfig fields as JSON")
     ap.add_argument(
         "--arrival-offset-ms", type=float, default=0.0,
@@ -193,8 +217,8 @@ def main() -> int:
         o: seeds[k * n : (k + 1) * n] if args.independent_objects else seeds[:n]
         for k, o in enumerate(objects)
     }
-    jobs = [(o, s, args.controller, over, args.width, episode, off) for o in objects
-            for s in per_object[o]]  # fmt: skip
+    jobs = [(o, s, args.controller, over, args.width, episode, off, args.pinch_axis)
+            for o in objects for s in per_object[o]]  # fmt: skip
     with mp.get_context("fork").Pool(args.workers) as pool:
         rows = pool.map(_run, jobs)
     if args.json:

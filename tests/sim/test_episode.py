@@ -12,7 +12,7 @@ from quadcatch.perception.camera import CameraPose, Intrinsics
 from quadcatch.perception.frame import Frame
 from quadcatch.perception.oracle import OracleLocator
 from quadcatch.perception.sensor_model import SensorConfig, SensorModel
-from quadcatch.sim.episode import EpisodeConfig, MiscalibratedCamera
+from quadcatch.sim.episode import EpisodeConfig, MiscalibratedCamera, physics_identity
 
 K = Intrinsics.from_hfov(640, 480, 90.0)
 POSE = CameraPose.from_tilt(0.0, (0.05, 0.0, 0.1))
@@ -119,9 +119,17 @@ def test_the_yolo_face_offset_model_is_an_episode_setting():
     from quadcatch.perception.sensor_model import SensorModel
     from quadcatch.sim.episode import LOCATORS
 
-    assert EpisodeConfig().face_offset == "size"  # the shipped model
-    face_offset = EpisodeConfig(face_offset="size-range").face_offset
+    assert EpisodeConfig().face_offset == "size-range"  # calibrated on the simulator's renders
+    face_offset = EpisodeConfig(face_offset="size").face_offset
     loc = LOCATORS.create("yolo", sensor=SensorModel(), rng=None, face_offset=face_offset)
-    assert loc.cfg.face_offset == "size-range"
+    assert loc.cfg.face_offset == "size"
     with pytest.raises(ConfigError, match="face_offset"):
         EpisodeConfig(face_offset="centre")
+    # a YOLO campaign's id names the model (a resume never mixes the two); an oracle one does not
+    yolo = [
+        physics_identity(EpisodeConfig(perception="yolo", face_offset=f))
+        for f in ("size", "size-range")
+    ]
+    assert yolo[0] != yolo[1]
+    oracle = [physics_identity(EpisodeConfig(face_offset=f)) for f in ("size", "size-range")]
+    assert oracle[0] == oracle[1] and "face_offset" not in oracle[0]

@@ -442,6 +442,7 @@ class CatchController:
         self._velocity_C: np.ndarray | None = None
         self._center_closed_C: np.ndarray | None = None
         self._half_width: float | None = None
+        self._lateral_rows = _LATERAL_ROWS  # the feet's directions from the centre (FR, FL)
         self._gap_at_close = self.cfg.y_opened_m
         self._cmd_center_C = self._center_C.copy()
         self._t_prev: float | None = None
@@ -827,7 +828,7 @@ class CatchController:
         # both desired feet (rows FR, FL) from C into the trunk frame: R_C_trunkᵀ (p_C − p)
         feet_C = self._external_feet
         if feet_C is None:
-            feet_C = center + gap * _LATERAL_ROWS
+            feet_C = center + gap * self._lateral_rows
         P_des = (feet_C - p_C_trunk) @ R_C_trunk
         # per leg τ = Jᵀ [K_p (p_d − p) − K_d J q̇] − K_d,joint q̇, both legs in batched products
         # (the same matrix–vector products as leg by leg, bit for bit)

@@ -198,6 +198,9 @@ def physics_identity(cfg: EpisodeConfig) -> dict[str, Any]:
             "hold_gains": [wcfg.hold_kp_nm_rad, wcfg.hold_kd_nms_rad],
             "controller": dataclasses.asdict(cfg.controller_cfg()),
             "throw_style": style_to_dict(cfg.throw_style_value()),
+            # the YOLO locator's face → centre model (its default changed on 2026-12-24; the
+            # oracle has none, so its campaigns keep their ids)
+            **({"face_offset": cfg.face_offset} if cfg.perception == "yolo" else {}),
         }
     )
 

@@ -92,9 +92,11 @@ class EpisodeConfig:
         aim: aim preset (``center``, ``low``, ``left``, ``right``, ``up``) or ``"x,y,z"`` in C.
         object_name: thrown object A–D.
         perception: ``oracle`` (truth through the sensor model) or ``yolo``.
-        face_offset: the YOLO locator's front face → centre model (``size``: κ·s, the shipped
-            one; ``size-range``: κ(z)·s calibrated on lab throws of A–C; ``constant``;
-            :class:`~quadcatch.perception.locate.LocatorConfig`).
+        face_offset: the YOLO locator's front face → centre model (``size-range``, the default
+            since 2026-12-24: κ(z)·s calibrated on the simulator's renders of lab throws of A–C
+            with the shipped detector, ``scripts/face_offset_calibration.py``; ``size``: κ·s
+            from the geometry alone, the live path's default until calibrated on a real camera;
+            ``constant``; :class:`~quadcatch.perception.locate.LocatorConfig`).
         t_thresh_s: closing threshold [s]; ``None`` = the one tuned for ``controller`` (paper
             controller 0.10 s, squeeze 0.03 s; the paper's own value is 0.15 s).
         controller: named catching-controller configuration (``CONTROLLER_PRESETS`` in
@@ -163,7 +165,7 @@ class EpisodeConfig:
     aim: str = "center"
     object_name: str = "B"
     perception: str = "oracle"
-    face_offset: str = "size"
+    face_offset: str = "size-range"
     t_thresh_s: float | None = None
     controller: str = DEFAULT_CONTROLLER
     processing_time_s: float | None = None
