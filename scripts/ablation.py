@@ -6,8 +6,9 @@ adds the searched gains and height offset).
     OMP_NUM_THREADS=1 .venv/bin/python scripts/ablation.py --object D --throws 100 --seed 2026 \\
         --out out/ablation [--workers 2] [--remove]
 
-With ``--remove`` the rows are the full ``catch`` strategy and the strategy with each ingredient
-removed in turn (set back to the ``squeeze`` preset's value), McNemar's p against the full one.
+With ``--remove`` the rows are the full default strategy (``width``) and the strategy with each
+ingredient removed in turn (set back to the ``squeeze`` preset's value), McNemar's p against the
+full one.
 
 Each variant is one ``quadcatch campaign`` (GMM, centre throws, oracle perception, the contact
 ensemble) in ``OUT/<n>-<variant>``, resumable; the table (success with its Wilson interval, the
@@ -26,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from paired_campaigns import compare, load
 
-from quadcatch.catching.presets import CONTROLLER_PRESETS, T_THRESH_SQUEEZE_S
+from quadcatch.catching.presets import CONTROLLER_PRESETS, DEFAULT_CONTROLLER
 from quadcatch.conventions import KD_CARTESIAN_N_S_M, KP_CARTESIAN_N_M, Y_OPENED_M
 from quadcatch.experiments.campaign import CampaignConfig, run_campaign
 from quadcatch.experiments.stats import mcnemar_exact
@@ -70,13 +71,19 @@ VARIANTS: list[tuple[str, dict[str, Any]]] = [
     ("catch (tuned)", {"controller": "catch"}),
 ]
 
-#: (ingredient, the ``catch`` overrides that remove it: the ``squeeze`` preset's values)
+#: (ingredient, the default ``width`` strategy's overrides that remove it: the ``squeeze``
+#: preset's values; the measured width's row gives ``catch``). ``t_thresh_s`` is no ingredient
+#: of it: with a measured width the close comes from the predicted contact, the threshold is only
+#: the fallback without one.
 REMOVALS: list[tuple[str, dict[str, Any]]] = [
+    (
+        "the measured width (opening, contact-time close)",
+        {"open_margin_m": None, "contact_lead_s": None},
+    ),
     ("stiff tracking (open)", {"kp_n_m": KP_CARTESIAN_N_M, "kd_n_s_m": KD_CARTESIAN_N_S_M}),
     ("gravity compensation", {"gravity_compensation": False}),
     ("approach speed limit", {"approach_speed_m_s": None}),
     ("searched opening", {"y_opened_m": Y_OPENED_M}),
-    ("searched closing threshold", {"t_thresh_s": T_THRESH_SQUEEZE_S}),
     (
         "searched closed gains",
         {"kp_closed_n_m": CONTROLLER_PRESETS["squeeze"]["kp_closed_n_m"], "kd_closed_n_s_m": None},
@@ -86,12 +93,12 @@ REMOVALS: list[tuple[str, dict[str, Any]]] = [
 
 
 def variants(remove: bool) -> list[tuple[str, dict[str, Any]]]:
-    """The ablation's rows: ingredients added in turn, or (``remove``) the full ``catch`` and each
-    ingredient removed from it."""
+    """The ablation's rows: ingredients added in turn, or (``remove``) the full default strategy
+    and each ingredient removed from it."""
     if not remove:
         return VARIANTS
-    return [("catch (full)", {"controller": "catch"})] + [
-        (f"− {name}", {"controller": "catch", "controller_overrides": over})
+    return [(f"{DEFAULT_CONTROLLER} (full)", {"controller": DEFAULT_CONTROLLER})] + [
+        (f"− {name}", {"controller": DEFAULT_CONTROLLER, "controller_overrides": over})
         for name, over in REMOVALS
     ]
 

@@ -5,7 +5,7 @@
 #
 #   OMP_NUM_THREADS=1 bash scripts/evaluate_catch.sh OUT [SEED] [THROWS] [WORKERS]
 #
-# SEED (default 2612) is the campaign seed of every D figure and of A, B, C (each object has its
+# SEED (default 2613; 2612 was evaluation 1) is the campaign seed of every D figure and of A, B, C (each object has its
 # own throws: `--object X --seed SEED` throws SeedSequence(SEED) children, the pairing within D is
 # by that seed); THROWS (default 200) per figure; Table I keeps the paper's 50 per method (seed
 # SEED). Then `.venv/bin/python scripts/evaluate_catch_report.py OUT` prints the table with the
@@ -13,7 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:?usage: evaluate_catch.sh OUT [SEED] [THROWS] [WORKERS]}"
-SEED="${2:-2612}"
+SEED="${2:-2613}"
 N="${3:-200}"
 W="${4:-2}"
 mkdir -p "$OUT"
@@ -53,15 +53,15 @@ for off in -10 10; do
   run "D-offset${off}ms" --object D --aim center --perception oracle --config "$OUT/offset$off.toml"
 done
 # Table I as the paper ran it (D, centre, 50 throws × plane / min-distance / GMM): the paper's
-# controller at its A–C-tuned threshold and the `catch` strategy in every throw style (oracle) and
+# controller at its A–C-tuned threshold and the default `width` strategy in every throw style (oracle) and
 # with the shipped YOLO detector on lab throws; the paper's controller also at the published 0.15 s
 # (lab, oracle)
 printf '[episode]\nt_thresh_s = 0.15\n' > "$OUT/published.toml"
 for style_perception in lab/oracle casual/oracle tumbling/oracle lab/yolo; do
   style=${style_perception%/*} perception=${style_perception#*/}
   [ "$perception" = yolo ] && run D-center-yolo --object D --aim center --perception yolo
-  ctls="catch paper"
-  [ "$style_perception" = lab/oracle ] && ctls="catch paper paper-published"
+  ctls="width paper"
+  [ "$style_perception" = lab/oracle ] && ctls="width paper paper-published"
   for ctl in $ctls; do
     cfg=()
     [ "$ctl" = paper-published ] && cfg=(--config "$OUT/published.toml")

@@ -725,7 +725,11 @@ def test_the_catch_preset_is_the_searched_record(tmp_path):
 
     record = json.loads(CATCH_STRATEGY_PATH.read_text())
     cfg = controller_config("catch")
-    assert DEFAULT_CONTROLLER == "catch"
+    # the default is `catch` closing on the measured width: the searched settings underneath
+    assert DEFAULT_CONTROLLER == "width"
+    width = controller_config(DEFAULT_CONTROLLER)
+    assert width.open_margin_m == 0.02 and width.contact_lead_s == 0.0
+    assert width == controller_config("catch", open_margin_m=0.02, contact_lead_s=0.0)
     assert cfg.kp_n_m == record["overrides"]["kp_n_m"]
     assert cfg.kp_closed_n_m == tuple(record["overrides"]["kp_closed_n_m"])
     assert cfg.gravity_compensation and cfg.approach_speed_m_s == 1.0

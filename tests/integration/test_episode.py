@@ -188,13 +188,13 @@ def test_episode_video_has_both_views(tmp_path):
 
 
 def test_controller_presets_carry_their_tuned_thresholds():
-    """The default controller is ``catch`` at its own searched threshold; ``paper`` stays
+    """The default controller is ``width`` at ``catch``'s searched threshold; ``paper`` stays
     selectable with the threshold tuned for it; an explicit t_thresh_s wins; unknown names are
     refused."""
     from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S
     from quadcatch.catching.presets import DEFAULT_CONTROLLER, T_THRESH_TUNED_S
 
-    assert EpisodeConfig().controller == DEFAULT_CONTROLLER == "catch"
+    assert EpisodeConfig().controller == DEFAULT_CONTROLLER == "width"
     assert EpisodeConfig().t_thresh_value_s == T_THRESH_TUNED_S
     assert EpisodeConfig(controller="paper").t_thresh_value_s == T_THRESH_PAPER_CONTROLLER_S
     assert EpisodeConfig(controller="paper", t_thresh_s=0.15).t_thresh_value_s == 0.15

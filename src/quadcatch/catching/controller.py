@@ -600,7 +600,15 @@ class CatchController:
         ``delay_compensation_s`` earlier on a robot identified as slower than tuned."""
         if self._external_feet is not None:
             return self._external_close and not self._closed
-        if self._closed or self._t_catch is None:
+        if self._closed:
+            return False
+        return self.closing_rule(t_s)
+
+    def closing_rule(self, t_s: float) -> bool:
+        """Whether the closing rule of :meth:`should_close` holds at ``t_s`` with the current
+        target, whoever drives the feet (a learning agent shifts it by evaluating it at
+        ``t_s + δ``: the rule fires δ earlier); ``False`` without a predicted catch time."""
+        if self._t_catch is None:
             return False
         lead = self.cfg.contact_lead_s
         ttc = self.time_to_contact_s() if lead is not None else None

@@ -136,8 +136,12 @@ CONTROLLER_PRESETS["width"] = {
     "contact_lead_s": 0.0,
 }
 
-#: The controller used when none is named (``EpisodeConfig.controller``, ``--controller``).
-DEFAULT_CONTROLLER: str = "catch"
+#: The controller used when none is named (``EpisodeConfig.controller``, ``--controller``):
+#: ``width`` since 2026-12-24 — ``catch``'s first contact came later the narrower the object
+#: (A, B, C, D: +1.4, +3.8, +5.4, +8.4 ms after the arrival), ``width``'s does not (A–C: +5.1,
+#: +4.9, +6.0 ms) at the same A–C rate (527 against 526 of 600 paired throws); docs/catching.md,
+#: "A close that does not depend on the width".
+DEFAULT_CONTROLLER: str = "width"
 
 #: The closing threshold of the default controller (:data:`DEFAULT_CONTROLLER`), also the
 #: ``"tuned"`` preset of :func:`parse_t_thresh`.

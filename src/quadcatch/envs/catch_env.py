@@ -92,8 +92,10 @@ FEET_LOW_C_M = np.array([0.05, -0.40, -0.45])
 FEET_HIGH_C_M = np.array([0.45, 0.40, 0.40])
 #: A residual action of ±1 moves a foot target this far from the shipped controller's [m].
 RESIDUAL_SCALE_M = 0.10
-#: A residual ``close`` of ±1 moves the closing threshold ``t_thresh`` by this much [s]: the
-#: feet close at the first tick with ``t_remain < t_thresh + RESIDUAL_CLOSE_S · close``.
+#: A residual ``close`` of ±1 fires the shipped closing rule this much earlier / later [s]: the
+#: feet close at the first tick t at which the rule holds at ``t + RESIDUAL_CLOSE_S · close``
+#: (:meth:`~quadcatch.catching.controller.CatchController.closing_rule`; for the threshold rule
+#: ``t_remain < t_thresh + RESIDUAL_CLOSE_S · close``).
 RESIDUAL_CLOSE_S = 0.02
 ACTION_MODES: tuple[str, ...] = ("absolute", "residual")
 _NO_FEET = np.zeros((2, 3))
@@ -293,8 +295,8 @@ class CatchEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         assert self._episode is not None
         ctl = self._episode.pipeline.controller
         t = self._episode.t_s
-        t_remain = ctl.t_remain_s(t)
-        close = t_remain is not None and t_remain < ctl.cfg.t_thresh_s + a[6]
+        # the shipped closing rule (the threshold's or the predicted contact's), fired a[6] early
+        close = ctl.closing_rule(t + float(a[6]))
         # the shipped controller's own feet at this tick (its open feet glide to the target; a
         # second call of advance at the same tick in step() changes nothing)
         ctl.drive_externally(_NO_FEET, bool(close))
