@@ -39,14 +39,14 @@ def test_check_env() -> None:
 
 
 def test_shipped_strategy_gives_the_campaign_result(
-    campaign_results: dict[int, dict[str, Any]],
+    catch_campaign_results: dict[int, dict[str, Any]],
 ) -> None:
     env = gymnasium.make("quadcatch/CatchStrategy-v0", object_name="B")
-    seed = next(s for s, r in campaign_results.items() if r["success"])
+    seed = next(s for s, r in catch_campaign_results.items() if r["success"])
     env.reset(seed=seed)
     _, reward, terminated, truncated, info = env.step(qe.CatchStrategyEnv.shipped_action())
     assert terminated and not truncated and reward == 1.0
-    assert info["result"] == campaign_results[seed]
+    assert info["result"] == catch_campaign_results[seed]
 
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])

@@ -59,7 +59,8 @@ def test_one_episode_per_method(method, gmm_file):
 #: steps of 0.125, 0.2 and 0.25 ms on the sourced contact (seed 2 flipped between steps on the
 #: earlier contact and stays out, since an outcome near a threshold can flip between CPUs too).
 #: With the friction rows' own time constant (``mindlin``, the default) seeds 0–7 are all caught
-#: at the three steps; with MuJoCo's (``normal``, the default until 2026-12-24) 1 and 5 are not.
+#: at the three steps; with MuJoCo's (``normal``, the default until 2026-12-24) and the ``catch``
+#: preset (the default controller until then) 1 and 5 are not.
 PINNED_OUTCOMES = {0: None, 1: None, 3: None, 4: None, 5: None}
 PINNED_OUTCOMES_NORMAL_ROWS = {1: "knocked_away", 5: "knocked_away"}
 
@@ -72,7 +73,7 @@ def test_centre_throws_are_caught_and_held():
     )
     results = [run_episode(cfg, seed=s) for s in PINNED_OUTCOMES]
     assert {r.seed: r.reason for r in results} == PINNED_OUTCOMES
-    old = dataclasses.replace(cfg, friction_response="normal")
+    old = dataclasses.replace(cfg, friction_response="normal", controller="catch")
     lost = {s: run_episode(old, seed=s).reason for s in PINNED_OUTCOMES_NORMAL_ROWS}
     assert lost == PINNED_OUTCOMES_NORMAL_ROWS
     caught = [r for r in results if r.success]

@@ -70,6 +70,7 @@ OBS_NAMES: tuple[str, ...] = (
     "t_remain_s",
     "target_vx_C_m_s", "target_vy_C_m_s", "target_vz_C_m_s",
     "clip_distance_m",
+    "half_width_m",
     "FR_x_C_m", "FR_y_C_m", "FR_z_C_m",
     "FL_x_C_m", "FL_y_C_m", "FL_z_C_m",
     "FR_vx_C_m_s", "FR_vy_C_m_s", "FR_vz_C_m_s",
@@ -117,6 +118,8 @@ def _bounds() -> tuple[np.ndarray, np.ndarray]:
             low[i], high[i] = -OBS_TIME_S, OBS_TIME_S
         elif name == "clip_distance_m":
             low[i], high[i] = 0.0, 2 * OBS_RANGE_M
+        elif name == "half_width_m":
+            low[i], high[i] = 0.0, OBS_RANGE_M
         elif name.endswith("_m_s"):
             low[i], high[i] = -OBS_SPEED_M_S, OBS_SPEED_M_S
         else:  # positions in C
@@ -339,6 +342,7 @@ def observation(ep: Episode, pose: TrunkPoseEstimator) -> np.ndarray:
     else:
         obs[_I["target_x_C_m"] : _I["target_z_C_m"] + 1] = ctl.center_C_m
     obs[_I["clip_distance_m"]] = ctl.clip_distance_m
+    obs[_I["half_width_m"]] = ctl.half_width_m or 0.0  # perception's measured width; 0: none
     state = ep.state
     R, p = pose.pose(state)
     q = np.asarray(state.q_rad, dtype=float)
@@ -400,7 +404,8 @@ class ScriptedPolicy:
             if self._cfg.follow_s > 0.0:
                 velocity = obs[_I["target_vx_C_m_s"] : _I["target_vz_C_m_s"] + 1].copy()
             target = obs[_I["target_x_C_m"] : _I["target_z_C_m"] + 1].copy()
-            ctl.set_target(target, float(obs[_I["t_catch_s"]]), velocity)
+            hw = float(obs[_I["half_width_m"]])
+            ctl.set_target(target, float(obs[_I["t_catch_s"]]), velocity, hw if hw > 0 else None)
         center, gap = ctl.advance(t)
         feet = CatchController.feet_around(center, gap)
         return np.concatenate([feet.reshape(6), [1.0 if ctl.closed else -1.0]])

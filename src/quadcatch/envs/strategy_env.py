@@ -8,7 +8,9 @@ on top of the ``squeeze`` preset exactly as the search does
 (:func:`~quadcatch.experiments.strategy_search.overrides`); the step runs the whole throw with the
 shipped controller so configured (:func:`~quadcatch.sim.episode.run_episode`) and ends. The
 shipped ``catch`` preset is the point :meth:`CatchStrategyEnv.shipped_action` — through this
-environment it gives the campaign's outcome of the same seed.
+environment it gives the campaign's outcome of the same seed with ``controller="catch"``. The
+default ``width`` preset adds the measured width's opening and close to that point, which this
+space does not include.
 """
 
 from __future__ import annotations
