@@ -260,8 +260,8 @@ def test_wire_faults_change_what_is_sent(world, kind):
                 data, _ = client.sock.recvfrom(4096)
             except TimeoutError:
                 break
-            if t_first is None:
-                t_first = time.monotonic() - t0
+            if t_first is None:  # on the board's own clock: the fault window starts there
+                t_first = time.monotonic() - board.t_start_s
             got.append(data)
     c = board.counts
     client.close()
