@@ -127,7 +127,9 @@ def test_a_silent_board_gets_the_damped_stop(world):
     assert o.t_stop is not None and "stale state" in o.why
     first = next(a for a in o.applied if is_damping(a.command, KD_STOP))
     took = first.t_s - 0.2
-    assert STALE_S <= took < 1.0
+    # the watchdog ages the state from the last one received, up to a tick (1 ms) before the mute
+    # began, and acts on a control tick: the stop comes at least STALE_S − 2 ticks after it
+    assert STALE_S - 0.002 <= took < 1.0
 
 
 def test_a_board_that_stops_leaves_the_loop_stopped(world):
