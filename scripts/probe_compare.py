@@ -76,11 +76,26 @@ def main() -> int:
             lo_ms, med, hi_ms = np.percentile(sq, [0, 50, 100])
             sq_txt = (f"; squeeze − predicted arrival median {med:+.1f} ms "
                       f"[{lo_ms:+.1f}, {hi_ms:+.1f}]")  # fmt: skip
+        power_txt = ""
+        for key, unit in (("mean_power_mech_w", "W mech."), ("mean_power_elec_w", "W elec.")):
+            vals = [r[key] for r in rows if r["success"] and r.get(key) is not None]
+            if vals:
+                power_txt += f"{'; power over catches ' if not power_txt else ', '}"
+                power_txt += f"{float(np.mean(vals)):.1f} {unit}"
         print(
             f"{Path(path).stem}: {k}/{n} = {k / n:.2f} [{lo:.2f}, {hi:.2f}] ({per}); "
             f"vs base +{gain}/-{lost}, McNemar p = {mcnemar_exact(gain, lost):.3g}; "
-            f"failures {dict(mix.most_common())}{sq_txt}"
+            f"failures {dict(mix.most_common())}{sq_txt}{power_txt}"
         )
+        ratios = [
+            r["half_width_at_close_m"] / r["true_half_width_at_close_m"]
+            for r in rows
+            if r.get("half_width_at_close_m") and r.get("true_half_width_at_close_m")
+        ]
+        if ratios:
+            q25, q50, q75 = np.percentile(ratios, [25, 50, 75])
+            print(f"  measured / true half-width at the close: median {q50:.3f} "
+                  f"[IQR {q25:.3f}, {q75:.3f}] over {len(ratios)} closes")  # fmt: skip
         if edges:
             cells = []
             for a, b in itertools.pairwise(edges):

@@ -138,14 +138,17 @@ Job = tuple[str, int, str, dict[str, Any], str | None, dict[str, Any], float, st
 
 
 def _run(job: Job) -> dict[str, Any]:
+    from quadcatch.config import from_mapping
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
     obj, seed, controller, over, width, episode, offset_s, pinch_axis = job
     probe = Probe(width, pinch_axis)
     if offset_s:  # the pipeline's own knob (EpisodeConfig.arrival_offset_s)
         episode = {**episode, "arrival_offset_s": offset_s}
-    cfg = EpisodeConfig(
-        object_name=obj, controller=controller, controller_overrides=over, **episode
+    # through from_mapping, as a campaign's TOML is: JSON lists become the config's tuples
+    cfg = from_mapping(
+        EpisodeConfig,
+        {**episode, "object_name": obj, "controller": controller, "controller_overrides": over},
     )
     r = run_episode(cfg, seed, observer=probe)
     first = min(probe.first.values()) if probe.first else None
@@ -157,6 +160,7 @@ def _run(job: Job) -> dict[str, Any]:
         "foot_rel_first_C_m": None if first is None else first[2],
         "box_v_first_C_m_s": None if first is None else first[3],
         "mean_power_mech_w": r.mean_power_mech_w,
+        "mean_power_elec_w": r.mean_power_elec_w,
         "half_width_at_close_m": None if probe.at_close is None else probe.at_close[0],
         "true_half_width_at_close_m": None if probe.at_close is None else probe.at_close[1],
         # the squeeze's start after the predicted arrival and after the close [s]
@@ -229,8 +233,11 @@ def main() -> int:
     mix = Counter(r["reason"] for r in rows if not r["success"])
     power = [r["mean_power_mech_w"] for r in rows if r["success"] and r["mean_power_mech_w"]]
     p_mean = float(np.mean(power)) if power else float("nan")
+    elec = [r["mean_power_elec_w"] for r in rows if r["success"] and r["mean_power_elec_w"]]
+    e_mean = float(np.mean(elec)) if elec else float("nan")
     print(f"{args.controller} {json.dumps(over)} width={args.width}: {k}/{len(rows)} {per}; "
-          f"failures {dict(mix)}; mean mech. power {p_mean:.1f} W")  # fmt: skip
+          f"failures {dict(mix)}; mean power over catches {p_mean:.1f} W mech., "
+          f"{e_mean:.0f} W elec.")  # fmt: skip
     print("  by restitution: " + _by(rows, "restitution", [0.2, 0.3, 0.4, 0.5, 0.61]))
     print(
         "  by face tilt at first contact [deg]: " + _by(rows, "tilt_deg", [0, 10, 20, 30, 40, 50])

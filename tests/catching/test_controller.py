@@ -694,6 +694,87 @@ def test_approach_speed_limits_the_open_feet_centre():
     np.testing.assert_allclose(c._cmd_center_C, target, atol=1e-12)
 
 
+def test_the_deadline_glide_reaches_a_far_target_before_the_deadline():
+    """With approach_deadline_s the open feet's centre glides at d / (t_catch − deadline − t)
+    when the slow speed would be late, at most approach_speed_max_m_s: a 20 cm move with
+    0.1 s to the deadline goes at 2 m/s (not 1), and is there by the deadline."""
+    c = _controller(approach_speed_m_s=1.0, approach_deadline_s=0.05, approach_speed_max_m_s=3.0,
+                    t_thresh_s=0.001)  # fmt: skip
+    start = c.center_C_m
+    target = start + np.array([0.0, 0.0, 0.20])
+    c.set_target(target, 0.15)
+    c.step(_state(0.0, kneel_q()))
+    c.step(_state(0.001, kneel_q()))
+    moved = float(np.linalg.norm(c._cmd_center_C - start))
+    assert moved == pytest.approx(0.2 / 0.099 * 0.001, rel=1e-9)  # d / time left, one tick
+    for k in range(2, 101):
+        c.step(_state(0.001 * k, kneel_q()))
+    np.testing.assert_allclose(c._cmd_center_C, target, atol=1e-9)  # there by t = 0.1 s
+    # a near target keeps the slow speed: the same 20 ms move as without the deadline
+    near = _controller(approach_speed_m_s=1.0, approach_deadline_s=0.05)
+    near.set_target(near.center_C_m + np.array([0.0, 0.0, 0.10]), 5.0)
+    for k in range(21):
+        near.step(_state(0.001 * k, kneel_q()))
+    np.testing.assert_allclose(near._cmd_center_C - start, [0.0, 0.0, 0.020], atol=1e-9)
+
+
+@given(st.floats(0.0, 0.4), st.floats(0.0, 0.3))
+@settings(max_examples=40, deadline=None)
+def test_the_deadline_speed_is_bounded(d, left):
+    """The deadline glide never goes slower than the slow speed nor faster than its cap."""
+    c = _controller(approach_speed_m_s=1.0, approach_deadline_s=0.05, approach_speed_max_m_s=2.5)
+    c.set_target(c.center_C_m + np.array([0.0, 0.0, d]), 0.05 + left)
+    v = c._deadline_speed(0.0, 0.05, 1.0)
+    assert 1.0 <= v <= 2.5
+    dist = float(np.linalg.norm(c.center_C_m - c._cmd_center_C))  # after the workspace clip
+    if left > 0.0 and dist / left <= 2.5:
+        assert v == pytest.approx(max(1.0, dist / left))
+
+
+def test_the_hold_relaxes_the_lateral_squeeze_to_the_holding_force():
+    """From hold_relax_after_s after the predicted arrival the lateral force bound falls
+    linearly from squeeze_force_cap_n to hold_squeeze_n over hold_relax_ramp_s; the other
+    axes and the open feet are not bounded."""
+    c = _closed_controller(hold_squeeze_n=20.0, hold_relax_after_s=0.05, hold_relax_ramp_s=0.05,
+                           kp_closed_n_m=(2500.0, 2400.0, 2500.0))  # fmt: skip
+    assert c.hold_force_bound_n(0.2) is None and c.hold_force_bound_n(0.249) is None
+    assert c.hold_force_bound_n(0.25 + 1e-9) == pytest.approx(110.0)
+    assert c.hold_force_bound_n(0.275) == pytest.approx(65.0)
+    assert c.hold_force_bound_n(0.3) == pytest.approx(20.0)
+    assert c.hold_force_bound_n(1.0) == pytest.approx(20.0)
+    # the commanded lateral force of each foot at the hold: |F_y| ≤ 20 N (the feet far apart,
+    # so the stiff squeeze alone would ask for ≈ 2400 N/m × 0.12 m ≈ 290 N)
+    q = kneel_q()
+    st_ = _state(0.5, q)
+    tau = c.front_torques(st_)
+    ref = _closed_controller(kp_closed_n_m=(2500.0, 2400.0, 2500.0))
+    tau_ref = ref.front_torques(st_)
+    for i, leg in enumerate(("FR", "FL")):
+        J = kinematics.foot_jacobian(leg, q[3 * i : 3 * i + 3])
+        dq_free = tau[3 * i : 3 * i + 3]
+        F = np.linalg.solve(J.T, dq_free)
+        F_ref = np.linalg.solve(J.T, tau_ref[3 * i : 3 * i + 3])
+        assert abs(F[1]) <= 20.0 + 1e-9 < abs(F_ref[1])
+        np.testing.assert_allclose(F[[0, 2]], F_ref[[0, 2]], atol=1e-9)
+    # the tick applies the same bound (the torques of step are front_torques', clamped)
+    cmd = c.step(st_)
+    np.testing.assert_allclose(
+        cmd.tau_ff_nm[:6], np.clip(tau, -TORQUE_LIMITS_NM[:6], TORQUE_LIMITS_NM[:6]), atol=1e-9
+    )
+    off = _controller(t_thresh_s=0.1)
+    assert off.hold_force_bound_n(1.0) is None
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [{"approach_deadline_s": 0.5}, {"approach_speed_max_m_s": 0.0}, {"hold_squeeze_n": 0.0},
+     {"hold_relax_ramp_s": 0.0}, {"hold_relax_after_s": -0.1}, {"squeeze_force_cap_n": -1.0}],
+)  # fmt: skip
+def test_the_hold_and_deadline_settings_are_validated(kw):
+    with pytest.raises(ConfigError):
+        CatchControllerConfig(**kw)
+
+
 def test_self_centring_pinch_keeps_the_squeeze():
     """With closed_center_follow = 1 the lateral centre is the feet's own midpoint: the two feet
     get opposite lateral forces of equal size (the squeeze), whatever their common offset."""
@@ -729,7 +810,10 @@ def test_the_catch_preset_is_the_searched_record(tmp_path):
     assert DEFAULT_CONTROLLER == "width"
     width = controller_config(DEFAULT_CONTROLLER)
     assert width.open_margin_m == 0.02 and width.contact_lead_s == 0.0
-    assert width == controller_config("catch", open_margin_m=0.02, contact_lead_s=0.0)
+    assert width == controller_config(
+        "catch", open_margin_m=0.02, contact_lead_s=0.0, hold_squeeze_n=20.0,
+        approach_deadline_s=0.06,
+    )  # fmt: skip
     assert cfg.kp_n_m == record["overrides"]["kp_n_m"]
     assert cfg.kp_closed_n_m == tuple(record["overrides"]["kp_closed_n_m"])
     assert cfg.gravity_compensation and cfg.approach_speed_m_s == 1.0
@@ -746,7 +830,11 @@ def test_the_catch_preset_is_the_searched_record(tmp_path):
 
 def test_the_width_preset_is_catch_that_closes_on_the_measured_width():
     width, catch = controller_config("width"), controller_config("catch")
-    assert dataclasses.replace(width, open_margin_m=None, contact_lead_s=None) == catch
+    # catch + the measured width's opening and close + the relaxed hold + the deadline glide
+    assert dataclasses.replace(
+        width, open_margin_m=None, contact_lead_s=None, hold_squeeze_n=None,
+        approach_deadline_s=None,
+    ) == catch  # fmt: skip
     c = CatchController(width, WS, _hold)
     c.reset(_state(0.0, kneel_q()), _T_C_trunk0())
     c.set_target(np.array([0.25, 0.0, -0.05]), 0.5)

@@ -135,6 +135,23 @@ class CatchControllerConfig:
             every touch counts).
         stage_kd_lateral_n_s_m: the lateral (trunk y) damping while the staged feet wait or
             glide, in place of the closed one (``None``: the closed damping) [N s/m].
+        approach_deadline_s: with ``approach_speed_m_s``, the open feet's centre glides faster
+            when it must: at ``max(approach_speed, d / (t_catch − deadline − t))`` for a
+            distance d still to go, at most ``approach_speed_max_m_s`` — it reaches a far catch
+            point (a high throw) ``deadline`` before the predicted arrival, and a near one at
+            the slow speed as before [s] (``None``: the fixed speed).
+        approach_speed_max_m_s: the deadline glide's speed cap [m/s].
+        hold_squeeze_n: once the object is held, the squeeze relaxes to a holding force: from
+            ``hold_relax_after_s`` after the predicted arrival the feet's lateral (trunk y)
+            force is bounded by a bound falling linearly over ``hold_relax_ramp_s`` from
+            ``squeeze_force_cap_n`` to this — enough friction to carry the object
+            (2 μ F ≫ m g), a fraction of the torque-limited squeeze that stopped it, whose
+            winding losses (∝ τ²) dominate the electrical power [N] (``None``: the stopping
+            squeeze is held to the end).
+        hold_relax_after_s: when the relaxation starts, after the predicted arrival [s].
+        hold_relax_ramp_s: how long the bound takes to fall to ``hold_squeeze_n`` [s].
+        squeeze_force_cap_n: the bound the relaxation starts from: the lateral force the
+            hip-abduction torque limit allows at the closed feet (23.7 N m over ≈ 0.22 m) [N].
     """
 
     kp_n_m: float = KP_CARTESIAN_N_M
@@ -175,6 +192,12 @@ class CatchControllerConfig:
     stage_kd_lateral_n_s_m: float | None = None
     contact_window_s: float | None = None
     stage_glide_end_s: float = 0.0
+    approach_deadline_s: float | None = None
+    approach_speed_max_m_s: float = 3.0
+    hold_squeeze_n: float | None = None
+    hold_relax_after_s: float = 0.03
+    hold_relax_ramp_s: float = 0.02
+    squeeze_force_cap_n: float = 110.0
 
     def __post_init__(self) -> None:
         require_positive("kp_n_m", self.kp_n_m)
@@ -252,6 +275,14 @@ class CatchControllerConfig:
             require_non_negative("stage_kd_lateral_n_s_m", self.stage_kd_lateral_n_s_m)
         for name in ("match_fall_s", "match_fall_after_s"):
             _require_in(name, getattr(self, name), 0.2, "s")
+        if self.approach_deadline_s is not None:
+            _require_within("approach_deadline_s", self.approach_deadline_s, 0.2, "s")
+        require_positive("approach_speed_max_m_s", self.approach_speed_max_m_s)
+        if self.hold_squeeze_n is not None:
+            require_positive("hold_squeeze_n", self.hold_squeeze_n)
+        _require_in("hold_relax_after_s", self.hold_relax_after_s, 1.0, "s")
+        require_positive("hold_relax_ramp_s", self.hold_relax_ramp_s)
+        require_positive("squeeze_force_cap_n", self.squeeze_force_cap_n)
 
 
 def _require_within(name: str, value: float, bound: float, unit: str) -> None:
@@ -382,6 +413,7 @@ class CatchController:
         self._feet_pj = getattr(self._kin, "feet_position_and_jacobian", None)
         self._pose = TrunkPoseEstimator(self._kin, cfg.trunk_position_from_rear_feet)
         self._match_fall = cfg.match_fall_s > 0.0
+        self._relaxing = cfg.hold_squeeze_n is not None
         self._tau_max = TORQUE_LIMITS_NM * cfg.torque_scale
         self._neg_tau_max = -self._tau_max
         self._kp = float(cfg.kp_n_m)
@@ -716,6 +748,9 @@ class CatchController:
             self._cmd_center_C = self._center_C
             return self._center_C
         dt = 0.0 if self._t_prev is None else max(0.0, t_s - self._t_prev)
+        deadline = self.cfg.approach_deadline_s
+        if deadline is not None and self._t_catch is not None:
+            v = self._deadline_speed(t_s, deadline, v)
         # in floats, the operations of ‖c − m‖ (np.linalg.norm: √(x·x)) and c + k (c − m)
         (c0, c1, c2), (m0, m1, m2) = self._center_C.tolist(), self._cmd_center_C.tolist()
         s0, s1, s2 = c0 - m0, c1 - m1, c2 - m2
@@ -725,6 +760,32 @@ class CatchController:
             s0, s1, s2 = s0 * k, s1 * k, s2 * k
         self._cmd_center_C = np.array([m0 + s0, m1 + s1, m2 + s2])
         return self._cmd_center_C
+
+    def _deadline_speed(self, t_s: float, deadline_s: float, v_min: float) -> float:
+        """The deadline glide's speed at ``t_s`` (``approach_deadline_s``): the distance to the
+        catch point over the time left before ``t_catch − deadline``, between ``v_min`` and
+        ``approach_speed_max_m_s`` (the cap once that time is gone)."""
+        assert self._t_catch is not None
+        v_max = self.cfg.approach_speed_max_m_s
+        left = self._t_catch - deadline_s - t_s
+        d = float(np.linalg.norm(self._center_C - self._cmd_center_C))
+        if left <= 0.0:
+            return max(v_min, v_max) if d > 0.0 else v_min
+        return min(max(v_min, d / left), max(v_min, v_max))
+
+    def hold_force_bound_n(self, t_s: float) -> float | None:
+        """The bound on each foot's lateral force at ``t_s`` while the squeeze relaxes to the
+        holding force (:attr:`CatchControllerConfig.hold_squeeze_n`) [N]; ``None`` while the
+        squeeze is unbounded (before the relaxation, open, or the option off)."""
+        f_hold = self.cfg.hold_squeeze_n
+        if f_hold is None or not self._closed or self._waiting or self._t_catch is None:
+            return None
+        tau = t_s - self._t_catch - self.cfg.hold_relax_after_s
+        if tau < 0.0:
+            return None
+        s = min(tau / self.cfg.hold_relax_ramp_s, 1.0)
+        cap = self.cfg.squeeze_force_cap_n
+        return cap + (f_hold - cap) * s
 
     def feet_desired_C(self, t_s: float | None = None) -> dict[str, np.ndarray]:
         """Desired foot positions in C for the current mode [m] (at ``t_s``; the closing time
@@ -845,6 +906,10 @@ class CatchController:
             # the gliding feet's lateral velocity as the damping's reference (no lag behind
             # the moving gap, which the touch detector would read as a push)
             force = force + kd * (glide_rate * (-_LATERAL_ROWS @ R_C_trunk))
+        bound = self.hold_force_bound_n(t) if self._relaxing else None
+        if bound is not None:
+            # the hold: the lateral squeeze relaxed to a holding force (winding losses ∝ τ²)
+            np.clip(force[:, 1], -bound, bound, out=force[:, 1])
         if self._vz_des != 0.0:
             # the falling centre's velocity as the damping's reference: K_d (v_d − v), v_d in the
             # trunk frame (the feet track the fall instead of lagging K_d v / K_p behind it)
@@ -1017,11 +1082,15 @@ class CatchController:
         R_C_trunk, p_C_trunk = self._pose.pose(state)
         out = []
         kp, kd = (self._kp_closed, self._kd_closed) if self._closed else (self._kp, self._kd)
+        bound = self.hold_force_bound_n(float(state.t_s))
         for leg, p_des_C in self.feet_desired_C(float(state.t_s)).items():
             sl = _FRONT_SLICES[leg]
             ql, dql = state.q_rad[sl], state.dq_rad_s[sl]
             J = self._kin.foot_jacobian(leg, ql)
             p = self._kin.foot_position(leg, ql)
             p_des = R_C_trunk.T @ (p_des_C - p_C_trunk)
-            out.append(J.T @ (kp * (p_des - p) - kd * (J @ dql)) - self._kdj * dql)
+            force = kp * (p_des - p) - kd * (J @ dql)
+            if bound is not None:
+                force[1] = min(max(float(force[1]), -bound), bound)
+            out.append(J.T @ force - self._kdj * dql)
         return np.concatenate(out)

@@ -128,19 +128,29 @@ CONTROLLER_PRESETS["catch"] = _catch_preset()
 #: ``open_margin_m`` outside the object's faces instead of at a fixed ±0.109 m, and close when the
 #: predicted contact (the legs' closing response: dead time + travel / speed) reaches the predicted
 #: arrival (``contact_lead_s`` 0) — the same rule for every width, where a fixed threshold closes
-#: late on a narrow object. Margin and lead from a 3 × 3 grid on A–C (docs/catching.md "The
-#: measured width"). Without a measured width it is ``catch``.
+#: late on a narrow object. Margin and lead from a 3 × 3 grid on A–C (docs/catching-research.md "The
+#: measured width"). Without a measured width it is ``catch``. Since 2026-12-24 (evaluation 3) two
+#: more ingredients, set from the mechanics, not from a search: the squeeze **relaxes to a
+#: holding force** once the box has been stopped (20 N a foot from 30 ms after the predicted
+#: arrival, over 20 ms: ten times the heaviest object's weight at the lowest sourced foot
+#: friction, 2 · 0.5 · 20 N against 0.2 kg · g; a first contact ≈ 5 ms after the arrival and
+#: ≤ 10 ms of braking leave the box stopped by then) — the torque-limited squeeze held for a
+#: second was ≈ 90 % of the electrical power; and the open feet glide to a far target **by a
+#: deadline** (60 ms before the predicted arrival, at most 3 m/s) instead of always at 1 m/s, which
+#: was too slow for high throws (docs/catching-research.md, "The hold and the deadline glide").
 CONTROLLER_PRESETS["width"] = {
     **CONTROLLER_PRESETS["catch"],
     "open_margin_m": 0.02,
     "contact_lead_s": 0.0,
+    "hold_squeeze_n": 20.0,
+    "approach_deadline_s": 0.06,
 }
 
 #: The controller used when none is named (``EpisodeConfig.controller``, ``--controller``):
 #: ``width`` since 2026-12-24 — ``catch``'s first contact came later the narrower the object
 #: (A, B, C, D: +1.4, +3.8, +5.4, +8.4 ms after the arrival), ``width``'s does not (A–C: +5.1,
-#: +4.9, +6.0 ms) at the same A–C rate (527 against 526 of 600 paired throws); docs/catching.md,
-#: "A close that does not depend on the width".
+#: +4.9, +6.0 ms) at the same A–C rate (527 against 526 of 600 paired throws);
+#: docs/catching-research.md, "A close that does not depend on the width".
 DEFAULT_CONTROLLER: str = "width"
 
 #: The closing threshold of the default controller (:data:`DEFAULT_CONTROLLER`), also the
