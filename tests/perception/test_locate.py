@@ -231,6 +231,23 @@ def test_size_range_model_scales_the_ratio_with_the_face_depth(depth):
     assert m.half_width_m == pytest.approx(0.5 * 20.0 * depth / K.fx, rel=1e-6)  # float32 depth
 
 
+def test_the_width_calibration_divides_the_half_width():
+    """LocatorConfig.box_width_ratio r: the reported half-width is the box's at its depth / r."""
+    pose = CameraPose.from_tilt(0.0)
+    c_cam = np.array([0.1, 0.05, 1.2])
+    sensor = SensorModel(SensorConfig(enabled=False))
+    widths = []
+    for ratio in (1.0, 1.25):
+        frame, det = locate_known(pose, c_cam, off=0.0)
+        det.dets = [Detection(_square(d.center_uv, 24.0), d.confidence) for d in det.dets]
+        m = YoloLocator(det, sensor, LocatorConfig(box_width_ratio=ratio)).locate(frame)
+        assert m.ok and m.half_width_m is not None
+        widths.append(m.half_width_m)
+    assert widths[1] == pytest.approx(widths[0] / 1.25, rel=1e-12)
+    with pytest.raises(ConfigError, match="box_width_ratio"):
+        LocatorConfig(box_width_ratio=3.0)
+
+
 def _square(center_uv: tuple[float, float], side: float) -> tuple[float, float, float, float]:
     cu, cv = center_uv
     return (cu - side / 2, cv - side / 2, cu + side / 2, cv + side / 2)

@@ -133,3 +133,18 @@ def test_the_yolo_face_offset_model_is_an_episode_setting():
     assert yolo[0] != yolo[1]
     oracle = [physics_identity(EpisodeConfig(face_offset=f)) for f in ("size", "size-range")]
     assert oracle[0] == oracle[1] and "face_offset" not in oracle[0]
+
+
+def test_the_yolo_width_calibration_is_an_episode_setting():
+    from quadcatch.perception.sensor_model import SensorModel
+    from quadcatch.sim.episode import LOCATORS
+
+    assert EpisodeConfig().yolo_box_width_ratio == 1.0  # the boxes trusted unless calibrated
+    loc = LOCATORS.create("yolo", sensor=SensorModel(), rng=None, box_width_ratio=1.12)
+    assert loc.cfg.box_width_ratio == 1.12
+    with pytest.raises(ConfigError, match="yolo_box_width_ratio"):
+        EpisodeConfig(yolo_box_width_ratio=0.0)
+    # a calibrated YOLO campaign's id names the ratio; an uncalibrated one keeps its old id
+    base = physics_identity(EpisodeConfig(perception="yolo"))
+    cal = physics_identity(EpisodeConfig(perception="yolo", yolo_box_width_ratio=1.12))
+    assert "box_width_ratio" not in base and cal["box_width_ratio"] == 1.12

@@ -179,6 +179,11 @@ class LocatorConfig:
         track_max_gap_frames: the pixel track predicts from detections at most this many frames
             old.
         source: the measurements' ``source``.
+        box_width_ratio: the detector's measured half-width over the object's true lateral
+            half-extent, as calibrated (the half-width of :func:`half_width_from_box` is divided
+            by it): 1 trusts the box; the shipped detector's boxes in the simulator give 1.12
+            at the close on lab throws of A–C (docs/detector.md, "The measured width") —
+            a real camera's needs its own calibration.
     """
 
     central_fraction: float = 0.5
@@ -199,6 +204,7 @@ class LocatorConfig:
     motion: MotionConfig = field(default_factory=MotionConfig)
     track_max_gap_frames: int = 3
     source: str = "yolo"
+    box_width_ratio: float = 1.0
 
     def __post_init__(self) -> None:
         require(
@@ -221,6 +227,11 @@ class LocatorConfig:
         require_non_negative("face_to_center_m", self.face_to_center_m)
         require_non_negative("face_offset_sigma_m", self.face_offset_sigma_m)
         require_positive("gate_px", self.gate_px)
+        require(
+            math.isfinite(self.box_width_ratio) and 0.5 <= self.box_width_ratio <= 2.0,
+            f"box_width_ratio must be in [0.5, 2] (the detector's half-width over the true one), "
+            f"got {self.box_width_ratio!r}",
+        )
         require_non_negative("gate_box_factor", self.gate_box_factor)
         require(self.track_max_gap_frames >= 1, "track_max_gap_frames must be ≥ 1")
         require(0.0 < self.crop_max_fill <= 1.0, "crop_max_fill must be in (0, 1]")
@@ -477,6 +488,8 @@ class YoloLocator:
         self._track.append((frame.index, u, v))
         del self._track[:-2]
         self._last_size_px = float(max(det.size_wh))
+        # the width calibrated (LocatorConfig.box_width_ratio)
+        half = half_width_from_box(det.xyxy, float(depth), K.fx)
         return Measurement(
             tc,
             ta,
@@ -487,7 +500,7 @@ class YoloLocator:
             bbox_xyxy=det.xyxy,
             confidence=det.confidence,
             # the silhouette's lateral edges are the front face's: the face depth scales them
-            half_width_m=half_width_from_box(det.xyxy, float(depth), K.fx),
+            half_width_m=None if half is None else half / cfg.box_width_ratio,
             extra={
                 "depth_m": float(depth),
                 "face_offset_m": float(offset_m),
@@ -501,11 +514,15 @@ class YoloLocator:
 
 
 def default_yolo_locator(
-    sensor: SensorModel, predictor: Any = None, face_offset: str = "size"
+    sensor: SensorModel,
+    predictor: Any = None,
+    face_offset: str = "size",
+    box_width_ratio: float = 1.0,
 ) -> YoloLocator:
     """The shipped detector in its shipped configuration behind a :class:`YoloLocator`, with
-    the front face → centre model ``face_offset`` (:data:`FACE_OFFSET_MODELS`)."""
+    the front face → centre model ``face_offset`` (:data:`FACE_OFFSET_MODELS`) and the width
+    calibration ``box_width_ratio`` (:class:`LocatorConfig`)."""
     from quadcatch.perception.detector import load_shipped_detector
 
-    cfg = LocatorConfig(face_offset=face_offset)
+    cfg = LocatorConfig(face_offset=face_offset, box_width_ratio=box_width_ratio)
     return YoloLocator(load_shipped_detector(), sensor, cfg, predictor=predictor)

@@ -201,6 +201,12 @@ def physics_identity(cfg: EpisodeConfig) -> dict[str, Any]:
             # the YOLO locator's face → centre model (its default changed on 2026-12-24; the
             # oracle has none, so its campaigns keep their ids)
             **({"face_offset": cfg.face_offset} if cfg.perception == "yolo" else {}),
+            # ... and its width calibration (since 2026-12-24; 1 = the boxes trusted, as before)
+            **(
+                {"box_width_ratio": cfg.yolo_box_width_ratio}
+                if cfg.perception == "yolo" and cfg.yolo_box_width_ratio != 1.0
+                else {}
+            ),
         }
     )
 
@@ -388,16 +394,21 @@ def make_perception(
     if cfg.camera_tilt_error_deg != 0.0:
         camera = MiscalibratedCamera(camera, math.radians(cfg.camera_tilt_error_deg))
     locator = LOCATORS.create(
-        cfg.perception, sensor=sensor, rng=rng_sensor, face_offset=cfg.face_offset
-    )
+        cfg.perception, sensor=sensor, rng=rng_sensor, face_offset=cfg.face_offset,
+        box_width_ratio=cfg.yolo_box_width_ratio,
+    )  # fmt: skip
     return camera, locator
 
 
 def _oracle_locator(
-    sensor: SensorModel, rng: np.random.Generator, face_offset: str = "size"
+    sensor: SensorModel,
+    rng: np.random.Generator,
+    face_offset: str = "size",
+    box_width_ratio: float = 1.0,
 ) -> Locator:
-    """The oracle observes the true centre: it has no face → centre model (``face_offset`` is
-    the YOLO locator's setting, accepted and unused)."""
+    """The oracle observes the true centre: it has no face → centre model and measures the
+    true silhouette (``face_offset`` and ``box_width_ratio`` are the YOLO locator's settings,
+    accepted and unused)."""
     from quadcatch.perception.oracle import OracleLocator
 
     return OracleLocator(sensor, rng)
@@ -411,13 +422,15 @@ LOCATORS: Registry[Any] = Registry(
     "perception mode",
     {
         "oracle": _oracle_locator,
-        "yolo": lambda sensor, rng, face_offset: _yolo_locator(sensor, face_offset),
+        "yolo": lambda sensor, rng, face_offset="size", box_width_ratio=1.0: _yolo_locator(
+            sensor, face_offset, box_width_ratio
+        ),
     },
     required=("locate",),
 )
 
 
-def _yolo_locator(sensor: Any, face_offset: str = "size") -> Any:
+def _yolo_locator(sensor: Any, face_offset: str = "size", box_width_ratio: float = 1.0) -> Any:
     try:
         from quadcatch.perception.locate import default_yolo_locator
     except ImportError as exc:
@@ -425,7 +438,7 @@ def _yolo_locator(sensor: Any, face_offset: str = "size") -> Any:
             f"perception 'yolo' needs the detector's locator (quadcatch.perception.locate): "
             f"{exc}; use --perception oracle"
         ) from None
-    return default_yolo_locator(sensor, face_offset=face_offset)
+    return default_yolo_locator(sensor, face_offset=face_offset, box_width_ratio=box_width_ratio)
 
 
 def run_episode(

@@ -3,6 +3,7 @@ loop is :mod:`quadcatch.sim.episode`, the result :mod:`quadcatch.sim.episode_res
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -97,6 +98,8 @@ class EpisodeConfig:
             with the shipped detector, ``scripts/face_offset_calibration.py``; ``size``: κ·s
             from the geometry alone, the live path's default until calibrated on a real camera;
             ``constant``; :class:`~quadcatch.perception.locate.LocatorConfig`).
+        yolo_box_width_ratio: the YOLO locator's width calibration (the detector's half-width
+            over the true one; ``LocatorConfig.box_width_ratio``; 1: the boxes trusted).
         t_thresh_s: closing threshold [s]; ``None`` = the one tuned for ``controller`` (paper
             controller 0.10 s, squeeze 0.03 s; the paper's own value is 0.15 s).
         controller: named catching-controller configuration (``CONTROLLER_PRESETS`` in
@@ -166,6 +169,7 @@ class EpisodeConfig:
     object_name: str = "B"
     perception: str = "oracle"
     face_offset: str = "size-range"
+    yolo_box_width_ratio: float = 1.0
     t_thresh_s: float | None = None
     controller: str = DEFAULT_CONTROLLER
     processing_time_s: float | None = None
@@ -210,6 +214,11 @@ class EpisodeConfig:
             self.face_offset in FACE_OFFSET_MODELS,
             f"unknown face_offset {self.face_offset!r}; choose one of "
             f"{', '.join(FACE_OFFSET_MODELS)}",
+        )
+        require(
+            math.isfinite(self.yolo_box_width_ratio) and 0.5 <= self.yolo_box_width_ratio <= 2.0,
+            f"yolo_box_width_ratio must be in [0.5, 2] (the detector's half-width over the true "
+            f"one), got {self.yolo_box_width_ratio!r}",
         )
         require(
             self.object_name in OBJECTS,
