@@ -5,7 +5,7 @@
 #
 #   OMP_NUM_THREADS=1 bash scripts/evaluate_catch.sh OUT [SEED] [THROWS] [WORKERS]
 #
-# SEED (default 2613; 2612 was evaluation 1) is the campaign seed of every D figure and of A, B, C (each object has its
+# SEED (default 2614; 2612, 2613 were evaluations 1, 2) is the campaign seed of every D figure and of A, B, C (each object has its
 # own throws: `--object X --seed SEED` throws SeedSequence(SEED) children, the pairing within D is
 # by that seed); THROWS (default 200) per figure; Table I keeps the paper's 50 per method (seed
 # SEED). Then `.venv/bin/python scripts/evaluate_catch_report.py OUT` prints the table with the
@@ -13,7 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:?usage: evaluate_catch.sh OUT [SEED] [THROWS] [WORKERS]}"
-SEED="${2:-2613}"
+SEED="${2:-2614}"
 N="${3:-200}"
 W="${4:-2}"
 mkdir -p "$OUT"

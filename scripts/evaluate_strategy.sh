@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The closing strategy's evaluation (docs/catching.md "The catch strategy"): every figure of the
+# The closing strategy's evaluation (docs/catching-research.md "The catch strategy"): every figure of the
 # strategy issue's table, on the evaluation seed fixed in the docs before the run (2026; the
 # search used 1900, scripts/../experiments/strategy_search.py checks they share no throw), the
 # contact ensemble, oracle perception unless said. Resumable: rerun to finish an interrupted run.

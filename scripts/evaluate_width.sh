@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The `width` closing strategy's evaluation on the held-out object D (docs/catching.md "The
+# The `width` closing strategy's evaluation on the held-out object D (docs/catching-research.md "The
 # measured width"): the strategy issue's figures, on the evaluation seed 2612 committed with this
 # script before it ran (the A-C grid used 5150, the validation 5152: no throw shared, checked by
 # quadcatch.experiments.strategy_search.seeds_disjoint), the contact ensemble, GMM, lab throws,
