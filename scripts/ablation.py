@@ -89,7 +89,6 @@ REMOVALS: list[tuple[str, dict[str, Any]]] = [
         {"kp_closed_n_m": CONTROLLER_PRESETS["squeeze"]["kp_closed_n_m"], "kd_closed_n_s_m": None},
     ),
     ("closed height offset", {"closed_offset_C_m": [0.0, 0.0, 0.0]}),
-    ("relaxed hold (the squeeze held at the torque limit)", {"hold_squeeze_n": None}),
     ("deadline glide (the approach always at 1 m/s)", {"approach_deadline_s": None}),
 ]
 

@@ -811,8 +811,7 @@ def test_the_catch_preset_is_the_searched_record(tmp_path):
     width = controller_config(DEFAULT_CONTROLLER)
     assert width.open_margin_m == 0.02 and width.contact_lead_s == 0.0
     assert width == controller_config(
-        "catch", open_margin_m=0.02, contact_lead_s=0.0, hold_squeeze_n=20.0,
-        approach_deadline_s=0.06,
+        "catch", open_margin_m=0.02, contact_lead_s=0.0, approach_deadline_s=0.06
     )  # fmt: skip
     assert cfg.kp_n_m == record["overrides"]["kp_n_m"]
     assert cfg.kp_closed_n_m == tuple(record["overrides"]["kp_closed_n_m"])
@@ -830,10 +829,9 @@ def test_the_catch_preset_is_the_searched_record(tmp_path):
 
 def test_the_width_preset_is_catch_that_closes_on_the_measured_width():
     width, catch = controller_config("width"), controller_config("catch")
-    # catch + the measured width's opening and close + the relaxed hold + the deadline glide
+    # catch + the measured width's opening and close + the deadline glide
     assert dataclasses.replace(
-        width, open_margin_m=None, contact_lead_s=None, hold_squeeze_n=None,
-        approach_deadline_s=None,
+        width, open_margin_m=None, contact_lead_s=None, approach_deadline_s=None
     ) == catch  # fmt: skip
     c = CatchController(width, WS, _hold)
     c.reset(_state(0.0, kneel_q()), _T_C_trunk0())

@@ -129,20 +129,16 @@ CONTROLLER_PRESETS["catch"] = _catch_preset()
 #: predicted contact (the legs' closing response: dead time + travel / speed) reaches the predicted
 #: arrival (``contact_lead_s`` 0) — the same rule for every width, where a fixed threshold closes
 #: late on a narrow object. Margin and lead from a 3 × 3 grid on A–C (docs/catching-research.md "The
-#: measured width"). Without a measured width it is ``catch``. Since 2026-12-24 (evaluation 3) two
-#: more ingredients, set from the mechanics, not from a search: the squeeze **relaxes to a
-#: holding force** once the box has been stopped (20 N a foot from 30 ms after the predicted
-#: arrival, over 20 ms: ten times the heaviest object's weight at the lowest sourced foot
-#: friction, 2 · 0.5 · 20 N against 0.2 kg · g; a first contact ≈ 5 ms after the arrival and
-#: ≤ 10 ms of braking leave the box stopped by then) — the torque-limited squeeze held for a
-#: second was ≈ 90 % of the electrical power; and the open feet glide to a far target **by a
-#: deadline** (60 ms before the predicted arrival, at most 3 m/s) instead of always at 1 m/s, which
-#: was too slow for high throws (docs/catching-research.md, "The hold and the deadline glide").
+#: measured width"). Without a measured width it is ``catch``. Since 2026-12-24 the open feet
+#: glide to a far target **by a deadline** (60 ms before the predicted arrival, at most 3 m/s)
+#: instead of always at 1 m/s, which was too slow for high throws. The relaxed hold
+#: (``hold_squeeze_n``) was in it for evaluation 3 and taken out after it: with 10 ms of actuator
+#: delay the force-bounded squeeze of the ringing stiff loop drops the box
+#: (docs/catching-research.md, "The hold and the deadline glide").
 CONTROLLER_PRESETS["width"] = {
     **CONTROLLER_PRESETS["catch"],
     "open_margin_m": 0.02,
     "contact_lead_s": 0.0,
-    "hold_squeeze_n": 20.0,
     "approach_deadline_s": 0.06,
 }
 
