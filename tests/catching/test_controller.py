@@ -724,9 +724,9 @@ def test_the_deadline_speed_is_bounded(d, left):
     """The deadline glide never goes slower than the slow speed nor faster than its cap."""
     c = _controller(approach_speed_m_s=1.0, approach_deadline_s=0.05, approach_speed_max_m_s=2.5)
     c.set_target(c.center_C_m + np.array([0.0, 0.0, d]), 0.05 + left)
-    v = c._deadline_speed(0.0, 0.05, 1.0)
-    assert 1.0 <= v <= 2.5
     dist = float(np.linalg.norm(c.center_C_m - c._cmd_center_C))  # after the workspace clip
+    v = c._deadline_speed(0.0, 0.05, 1.0, dist)
+    assert 1.0 <= v <= 2.5
     if left > 0.0 and dist / left <= 2.5:
         assert v == pytest.approx(max(1.0, dist / left))
 

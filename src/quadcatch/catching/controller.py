@@ -748,27 +748,26 @@ class CatchController:
             self._cmd_center_C = self._center_C
             return self._center_C
         dt = 0.0 if self._t_prev is None else max(0.0, t_s - self._t_prev)
-        deadline = self.cfg.approach_deadline_s
-        if deadline is not None and self._t_catch is not None:
-            v = self._deadline_speed(t_s, deadline, v)
         # in floats, the operations of ‖c − m‖ (np.linalg.norm: √(x·x)) and c + k (c − m)
         (c0, c1, c2), (m0, m1, m2) = self._center_C.tolist(), self._cmd_center_C.tolist()
         s0, s1, s2 = c0 - m0, c1 - m1, c2 - m2
         n = math.sqrt((s0 * s0 + s1 * s1) + s2 * s2)
+        deadline = self.cfg.approach_deadline_s
+        if deadline is not None and self._t_catch is not None:
+            v = self._deadline_speed(t_s, deadline, v, n)
         if n > v * dt and n > 0.0:
             k = v * dt / n
             s0, s1, s2 = s0 * k, s1 * k, s2 * k
         self._cmd_center_C = np.array([m0 + s0, m1 + s1, m2 + s2])
         return self._cmd_center_C
 
-    def _deadline_speed(self, t_s: float, deadline_s: float, v_min: float) -> float:
-        """The deadline glide's speed at ``t_s`` (``approach_deadline_s``): the distance to the
-        catch point over the time left before ``t_catch − deadline``, between ``v_min`` and
-        ``approach_speed_max_m_s`` (the cap once that time is gone)."""
+    def _deadline_speed(self, t_s: float, deadline_s: float, v_min: float, d: float) -> float:
+        """The deadline glide's speed at ``t_s`` (``approach_deadline_s``): the distance ``d``
+        still to go to the catch point [m] over the time left before ``t_catch − deadline``,
+        between ``v_min`` and ``approach_speed_max_m_s`` (the cap once that time is gone)."""
         assert self._t_catch is not None
         v_max = self.cfg.approach_speed_max_m_s
         left = self._t_catch - deadline_s - t_s
-        d = float(np.linalg.norm(self._center_C - self._cmd_center_C))
         if left <= 0.0:
             return max(v_min, v_max) if d > 0.0 else v_min
         return min(max(v_min, d / left), max(v_min, v_max))
