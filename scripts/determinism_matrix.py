@@ -6,10 +6,11 @@ recorded so that two revisions can be compared throw by throw.
     OMP_NUM_THREADS=1 .venv/bin/python scripts/determinism_matrix.py --out out/det-after \\
         --compare out/det-before/fingerprint.json
 
-The matrix: perception oracle and YOLO × start kneel and stand-up × the shipped and the paper
-controller (object D, centre, GMM, 20 throws, campaign seed 20 unless told). For each campaign it
-records the campaign id and every throw's result without its wall-clock timings; ``--compare``
-prints each campaign's id and the throws whose results differ, and exits 1 on any difference.
+The matrix: perception oracle and YOLO × start kneel and stand-up × the shipped (``width``), the
+``catch`` and the paper controller (object D, centre, GMM, 20 throws, campaign seed 20 unless
+told). For each campaign it records the campaign id and every throw's result without its
+wall-clock timings; ``--compare`` prints each campaign's id and the throws whose results
+differ, and exits 1 on any difference.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ MATRIX: list[tuple[str, str, dict[str, Any]]] = [
     (f"{perception}-{start}-{controller}", perception, {"start": start, "controller": controller})
     for perception in ("oracle", "yolo")
     for start in ("kneel", "standup")
-    for controller in ("catch", "paper")
+    for controller in ("width", "catch", "paper")
 ]
 
 #: fields of a throw's result that measure the machine, not the episode

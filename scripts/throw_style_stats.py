@@ -19,7 +19,8 @@ import numpy as np
 
 from quadcatch.conventions import OBJECTS, THROW_STYLES, X_OFFSET_M
 from quadcatch.seeds import episode_streams
-from quadcatch.sim.episode import EpisodeConfig, get_flight, get_world
+from quadcatch.sim.episode import EpisodeConfig, get_world
+from quadcatch.sim.episode_world import get_flight
 from quadcatch.sim.thrower import attitude_statistics, draw_release_attitude, plan_throw
 
 N_MC = 100_000

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from quadcatch.catching.presets import parse_t_thresh
+from quadcatch.catching.settings import parse_t_thresh
 from quadcatch.catching.track import parse_track, read_track
 from quadcatch.cli.main import main
 from quadcatch.config import milli_hint, nonfinite_entries, require_point_near

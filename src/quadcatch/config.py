@@ -179,6 +179,15 @@ def _coerce(name: str, tp: Any, value: Any) -> Any:
 def from_mapping(cls: type[T], data: Mapping[str, Any], *, prefix: str = "") -> T:
     """Build the frozen dataclass ``cls`` from ``data``; unknown keys and wrong types raise
     :class:`ConfigError` naming the key and the valid ones."""
+    return cls(**coerce_kwargs(cls, data, prefix=prefix))
+
+
+def coerce_kwargs(cls: type, data: Mapping[str, Any], *, prefix: str = "") -> dict[str, Any]:
+    """The keyword arguments of the dataclass ``cls`` from ``data``, each coerced to its field's
+    type (lists to tuples, ints to floats, nested tables to their dataclasses); unknown keys and
+    wrong types raise :class:`ConfigError` naming the key and the valid ones. A config class
+    builds itself from them (``cls(**coerce_kwargs(cls, data))``), so the call stays in its
+    own module."""
     if not dataclasses.is_dataclass(cls):
         raise TypeError(f"{cls!r} is not a dataclass")
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
@@ -189,8 +198,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], *, prefix: str = "") -> 
             f"valid keys: {', '.join(sorted(fields))}"
         )
     hints = typing.get_type_hints(cls)
-    kwargs = {k: _coerce(prefix + k, hints[k], v) for k, v in data.items()}
-    return cls(**kwargs)
+    return {k: _coerce(prefix + k, hints[k], v) for k, v in data.items()}
 
 
 def load_toml(path: str | Path) -> dict[str, Any]:

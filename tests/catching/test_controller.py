@@ -12,8 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadcatch.catching.controller import CatchController, CatchControllerConfig
-from quadcatch.catching.presets import T_THRESH_PRESETS, controller_config, parse_t_thresh
-from quadcatch.conventions import T_THRESH_PAPER_S
+from quadcatch.catching.presets import controller_config
 from quadcatch.errors import ConfigError
 from quadcatch.estimation.trunk_pose import TrunkPoseEstimator
 from quadcatch.geometry import quat_to_matrix as quat_wxyz_to_matrix
@@ -94,7 +93,6 @@ def test_config_defaults_are_the_papers():
     cfg = CatchControllerConfig()
     assert (cfg.kp_n_m, cfg.kd_n_s_m, cfg.kd_joint_nm_s_rad) == (400.0, 8.0, 1.0)
     assert (cfg.y_opened_m, cfg.y_closed_m) == (0.15, 0.01)
-    assert T_THRESH_PRESETS["published"] == T_THRESH_PAPER_S == 0.15
 
 
 @pytest.mark.parametrize(
@@ -110,19 +108,6 @@ def test_config_defaults_are_the_papers():
 def test_bad_config_is_refused(kw):
     with pytest.raises(ConfigError):
         CatchControllerConfig(**kw)
-
-
-def test_t_thresh_presets_and_numbers():
-    assert parse_t_thresh("published") == 0.15
-    with pytest.raises(ConfigError, match="ambiguous.*published.*--controller paper"):
-        parse_t_thresh("paper")
-    assert parse_t_thresh("tuned") == T_THRESH_PRESETS["tuned"]
-    assert parse_t_thresh("0.1") == 0.1
-    assert parse_t_thresh(0.09) == 0.09
-    with pytest.raises(ConfigError, match="published"):
-        parse_t_thresh("soon")
-    with pytest.raises(ConfigError):
-        parse_t_thresh(-0.1)
 
 
 def test_quaternion_matrix_is_a_rotation():
@@ -348,13 +333,6 @@ def test_feet_converge_on_a_kinematic_double_integrator():
 
 
 # ---------------------------------------------------------------- closing profile, squeeze, hold
-def test_paper_preset_is_the_default_config():
-    assert controller_config("paper") == CatchControllerConfig()
-    assert controller_config("Paper", t_thresh_s=0.12).t_thresh_s == 0.12
-    with pytest.raises(ConfigError, match="paper"):
-        controller_config("gentle-hands")
-
-
 @pytest.mark.parametrize(
     "kw",
     [
@@ -791,40 +769,6 @@ def test_self_centring_pinch_keeps_the_squeeze():
         J = kinematics.foot_jacobian(leg, q[3 * i : 3 * i + 3])
         forces.append(np.linalg.solve(J.T, cmd.tau_ff_nm[3 * i : 3 * i + 3]))
     assert forces[0][1] == pytest.approx(-forces[1][1], rel=1e-6)
-
-
-def test_the_catch_preset_is_the_searched_record(tmp_path):
-    import json
-
-    from quadcatch.catching.presets import (
-        CATCH_STRATEGY_PATH,
-        CONTROLLER_PRESETS,
-        DEFAULT_CONTROLLER,
-        _catch_preset,
-    )
-    from quadcatch.errors import ArtifactError
-
-    record = json.loads(CATCH_STRATEGY_PATH.read_text())
-    cfg = controller_config("catch")
-    # the default is `catch` closing on the measured width: the searched settings underneath
-    assert DEFAULT_CONTROLLER == "width"
-    width = controller_config(DEFAULT_CONTROLLER)
-    assert width.open_margin_m == 0.02 and width.contact_lead_s == 0.0
-    assert width == controller_config(
-        "catch", open_margin_m=0.02, contact_lead_s=0.0, approach_deadline_s=0.06
-    )  # fmt: skip
-    assert cfg.kp_n_m == record["overrides"]["kp_n_m"]
-    assert cfg.kp_closed_n_m == tuple(record["overrides"]["kp_closed_n_m"])
-    assert cfg.gravity_compensation and cfg.approach_speed_m_s == 1.0
-    # the record says where it came from: the chosen trial is one of the validated candidates
-    chosen = record["chosen"]["trial"]
-    assert chosen in [c["trial"] for c in record["validation"]["candidates"]]
-    assert set(record["validation"]["objects"]) <= {"A", "B", "C"}
-    assert CONTROLLER_PRESETS["catch"]["t_thresh_s"] == record["overrides"]["t_thresh_s"]
-    bad = tmp_path / "broken.json"
-    bad.write_text("{not json")
-    with pytest.raises(ArtifactError, match="tune strategy"):
-        _catch_preset(bad)
 
 
 def test_the_width_preset_is_catch_that_closes_on_the_measured_width():

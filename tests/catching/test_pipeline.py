@@ -5,7 +5,6 @@ throw-start gate, exact targets on a noiseless parabola, the log and its errors.
 from __future__ import annotations
 
 import dataclasses
-import json
 
 import numpy as np
 import pytest
@@ -13,19 +12,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadcatch.catching.controller import CatchController, CatchControllerConfig
-from quadcatch.catching.episode_log import EpisodeLog, read_log, replay
-from quadcatch.catching.pipeline import (
-    CatchEstimator,
-    CatchPipeline,
-    PipelineConfig,
-    build_throw_start,
-    load_gmm,
-    measurement_dict,
-    measurement_from_dict,
-)
+from quadcatch.catching.episode_log import EpisodeLog, read_log
+from quadcatch.catching.estimator import CatchEstimator, build_throw_start
+from quadcatch.catching.pipeline import CatchPipeline, PipelineConfig
+from quadcatch.catching.replay import replay
 from quadcatch.catching.selection import make_selector
 from quadcatch.conventions import GRAVITY_M_S2
-from quadcatch.errors import ArtifactError, ConfigError, DataError, InputError
+from quadcatch.errors import ConfigError, InputError
 from quadcatch.estimation.ballistic import make_predictor
 from quadcatch.perception.camera import Intrinsics
 from quadcatch.perception.frame import Frame
@@ -195,37 +188,6 @@ def test_log_round_trip_and_exact_replay(tmp_path):
     assert not replay(back, method="min-distance").exact
 
 
-def test_measurement_dict_round_trip():
-    m = Measurement(0.1, 0.2, p_C_m=np.array([1.0, 2.0, 3.0]), cov_C_m2=np.eye(3) * 1e-4,
-                    source="oracle", pixel_uv=(1.5, 2.5))  # fmt: skip
-    back = measurement_from_dict(json.loads(json.dumps(measurement_dict(m))))
-    assert np.array_equal(back.p_C_m, m.p_C_m) and np.array_equal(back.cov_C_m2, m.cov_C_m2)
-    r = measurement_from_dict(measurement_dict(Measurement.rejected(0.1, 0.2, "no_depth")))
-    assert r.reason == "no_depth" and r.p_C_m is None
-
-
-@pytest.mark.parametrize(
-    "text, msg",
-    [
-        ("", "empty episode log"),
-        ("not json\n", "not a JSON line"),
-        ('{"type": "frame"}\n', "header"),
-        ('{"type": "header", "format": "quadcatch-episode-log", "version": 99}\n', "version"),
-        ('{"type": "header", "format": "quadcatch-episode-log", "version": 1}\n'
-         '{"type": "frame", "t_processed_s": 0.1}\n', "malformed frame"),
-        ('{"type": "header", "format": "quadcatch-episode-log", "version": 1}\n'
-         '{"type": "weird"}\n', "unknown record type"),
-    ],
-)  # fmt: skip
-def test_corrupt_logs_are_refused_with_their_line(tmp_path, text, msg):
-    p = tmp_path / "bad.jsonl"
-    p.write_text(text, encoding="utf-8")
-    with pytest.raises(DataError, match=msg):
-        read_log(p)
-    with pytest.raises(DataError, match="does not exist"):
-        read_log(tmp_path / "missing.jsonl")
-
-
 def test_bad_pipeline_settings():
     with pytest.raises(ConfigError, match="unknown catch method"):
         PipelineConfig(method="nearest")
@@ -245,19 +207,6 @@ def test_user_method_by_import_path():
     sel = make_selector("quadcatch.catching.selection:PlaneIntersection")
     assert hasattr(sel, "select")
     assert PipelineConfig(method="quadcatch.catching.selection:PlaneIntersection")
-
-
-def test_missing_and_malformed_gmm_files(tmp_path):
-    with pytest.raises(ArtifactError, match="does not exist"):
-        load_gmm(tmp_path / "nope.json")
-    bad = tmp_path / "bad.json"
-    bad.write_text("{not json", encoding="utf-8")
-    with pytest.raises(ArtifactError):
-        load_gmm(bad)
-    wrong = tmp_path / "wrong.json"
-    wrong.write_text(json.dumps({"format": "something else"}), encoding="utf-8")
-    with pytest.raises(ArtifactError):
-        load_gmm(wrong)
 
 
 def test_the_confirming_points_feed_the_predictor_when_the_trigger_fires():
@@ -335,14 +284,6 @@ def test_no_measured_width_leaves_the_controller_without_one():
     pipe = _pipeline(locator=WidthLocator([None]))
     _run(pipe)
     assert pipe.estimator.half_width_m is None and pipe.controller.half_width_m is None
-
-
-def test_the_width_survives_the_log_round_trip():
-    m = Measurement(0.1, 0.2, p_C_m=np.array([1.0, 0.0, 0.2]), source="x", half_width_m=0.035)
-    assert measurement_from_dict(measurement_dict(m)).half_width_m == 0.035
-    d = measurement_dict(m)
-    del d["half_width_m"]  # a log written before the width was measured
-    assert measurement_from_dict(d).half_width_m is None
 
 
 def test_the_arrival_offset_shifts_every_time_the_controller_is_told():

@@ -10,7 +10,14 @@ import pytest
 from scipy.special import logsumexp
 from scipy.stats import multivariate_normal
 
-from quadcatch.catching.reach_gmm import FORMAT, VERSION, ReachGmm
+from quadcatch.catching.reach_gmm import (
+    DEFAULT_GMM_PATH,
+    FORMAT,
+    VERSION,
+    ReachGmm,
+    gmm_json,
+    load_gmm,
+)
 from quadcatch.errors import ArtifactError, ConfigError, DataError
 
 CENTER = np.array([0.215, 0.0, -0.067])
@@ -135,3 +142,21 @@ def test_quartics_along_a_parabola_are_exact():
     comp = log_norm - 0.5 * powers @ Q
     ref = gm.logpdf(P0 + taus[:, None] * P1 + taus[:, None] ** 2 * P2)
     np.testing.assert_allclose(logsumexp(comp, axis=1), ref, rtol=1e-10)
+
+
+def test_missing_and_malformed_gmm_files(tmp_path):
+    with pytest.raises(ArtifactError, match="does not exist"):
+        load_gmm(tmp_path / "nope.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json", encoding="utf-8")
+    with pytest.raises(ArtifactError):
+        load_gmm(bad)
+    wrong = tmp_path / "wrong.json"
+    wrong.write_text(json.dumps({"format": "something else"}), encoding="utf-8")
+    with pytest.raises(ArtifactError):
+        load_gmm(wrong)
+
+
+def test_the_shipped_mixture_loads_and_embeds():
+    assert len(load_gmm(None).weights) >= 1
+    assert gmm_json(None) == json.loads(DEFAULT_GMM_PATH.read_text(encoding="utf-8"))

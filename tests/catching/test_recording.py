@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from quadcatch.catching import recording
-from quadcatch.catching.pipeline import FrameOutcome
+from quadcatch.catching.estimator import FrameOutcome
 from quadcatch.errors import ConfigError
 from quadcatch.perception.camera import Intrinsics
 from quadcatch.perception.frame import Frame

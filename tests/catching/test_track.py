@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadcatch.catching.selection import PlaneIntersection
+from quadcatch.catching.estimator import build_estimator
+from quadcatch.catching.pipeline import PipelineConfig
 from quadcatch.catching.track import parse_track, read_track, replay_track, write_track
 from quadcatch.errors import DataError
 
@@ -53,9 +54,14 @@ def test_replay_skips_the_hand_phase_and_reports_final_membership():
     text = "\n".join(
         f"{t},{p[0]},{p[1]},{p[2]}" for t, p in zip(rows_t, np.vstack([hand, fly]), strict=True)
     )
-    rep = replay_track(parse_track(text), PlaneIntersection())
+    est = build_estimator(PipelineConfig(method="plane"), (0.2, 0.0, 0.0), None)
+    rep = replay_track(parse_track(text), est)
     assert rep.used[:6] == [False] * 6  # the hand phase and the release row before the trigger
     assert all(rep.used[6:])
+    # the pipeline's trigger: three fast pairs (rows 5→6, 6→7, 7→8), the confirming rows 6 and 7
+    # fed to the fit when it fires at row 8
+    assert rep.throw_start_t_s == pytest.approx(rows_t[8])
+    assert [r.started for r in rep.rows] == [False] * 8 + [True] * 9
     assert rep.target and rep.target.position_m[0] == pytest.approx(0.25)
     first3 = rep.first_points_predictor(3)
     assert first3 is not None and first3.n_used == 3

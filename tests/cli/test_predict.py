@@ -41,7 +41,11 @@ def test_every_method_gives_a_catch(capsys, method, gmm_file):
     assert len(d["used"]) == n_rows == len(d["rows"])
     assert d["used"][0] is False and d["used"][-1] is True  # hand phase first, then the flight
     assert set(d["coefficients"]) == {"x", "y", "z"} and len(d["coefficients"]["z"]) == 3
-    assert d["t0"] == pytest.approx(d["throw_start_t"])
+    # the pipeline's trigger fires on the third fast row pair; its two confirming rows are in the
+    # fit, so the fit starts two rows before the trigger fired
+    first_used = next(r["t"] for r, u in zip(d["rows"], d["used"], strict=True) if u)
+    assert d["t0"] == pytest.approx(first_used) and d["throw_start_t"] > d["t0"]
+    assert sum(r["started"] for r in d["rows"]) == sum(d["used"]) - 2
     c = d["catch"]
     assert c is not None and len(c["position"]) == 3 and c["t"] > d["now"]
     # the sample throw is aimed at the nominal centre and arrives at t = 0.75 s
@@ -79,7 +83,7 @@ def test_not_enough_rows_is_a_result_not_an_error(capsys, tmp_path):
     p.write_text("0.0,2.0,0,0.5\n0.033,1.85,0,0.53\n")
     rc = main(["predict", str(p), "--method", "plane", "--json"])
     d = json.loads(capsys.readouterr().out)
-    assert rc == 0 and d["catch"] is None and d["catch_reason"] == "not_ready"
+    assert rc == 0 and d["catch"] is None and d["catch_reason"] == "no_prediction"
     assert d["coefficients"] is None and d["t0"] is None
 
 

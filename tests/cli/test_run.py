@@ -86,10 +86,10 @@ def test_delay_calibration_reaches_the_live_controller(tmp_path, capsys):
     assert main(argv) == 0
     capsys.readouterr()
     ns = argparse.Namespace(
-        delay_calibration=calib, t_thresh="tuned", method="gmm", predictor="paper",
-        processing=0.0, gmm=None, perception="yolo",
+        delay_calibration=calib, t_thresh=None, method="gmm", predictor="paper",
+        processing=0.0, gmm=None, perception="yolo", controller=None,
     )  # fmt: skip
-    _, _, ccfg = run_cli._live_configs(ns)
+    ccfg = run_cli._catch_settings(ns).controller_config
     assert ccfg.delay_compensation_s == pytest.approx(0.004, abs=4e-4)
     bad = tmp_path / "bad.toml"
     bad.write_text("[episode]\nactuator_delay_s = 0.01\n")

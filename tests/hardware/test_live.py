@@ -13,7 +13,9 @@ import pytest
 from go1_link import RELAXED_S, board_and_robot, is_damping
 
 from quadcatch.catching.assembly import build_pipeline, log_header
-from quadcatch.catching.episode_log import EpisodeLog, read_log, replay
+from quadcatch.catching.episode_log import EpisodeLog, read_log
+from quadcatch.catching.replay import replay
+from quadcatch.catching.settings import CatchSettings
 from quadcatch.conventions import GRAVITY_M_S2
 from quadcatch.errors import HardwareError, SafetyError
 from quadcatch.hardware.clock import ClockMapperConfig
@@ -28,7 +30,6 @@ from quadcatch.perception.camera import CameraPose
 from quadcatch.perception.measurement import Measurement
 from quadcatch.robot.rig import load_rig
 from quadcatch.robot.safety import SafeRobot, SafetyConfig, SafetyLayer
-from quadcatch.sim.episode import EpisodeConfig
 from quadcatch.sim.go1_board import BoardConfig
 from quadcatch.sim.objects import OBJECT_JOINT, add_object
 from quadcatch.sim.render import CameraConfig, OnboardCamera, camera_extra
@@ -179,12 +180,11 @@ def test_live_loop_catches_over_the_wire(throw_frames, tmp_path):
             pose_at=lambda t: poses[min(poses, key=lambda k: abs(k - t))],
         )
         rig = load_rig()
-        ecfg = EpisodeConfig(method="plane")
-        pcfg, ctl = ecfg.pipeline_config(), ecfg.controller_cfg()
+        settings = CatchSettings(method="plane")
         log_path = tmp_path / "live.jsonl"
         hardware = {"camera": "realsense", "robot": "go1"}
-        elog = EpisodeLog(log_path, log_header({}, pcfg, ctl, rig, seed=None, hardware=hardware))
-        pipeline = build_pipeline(pcfg, ctl, rig, camera, BlueBoxLocator(), log=elog)
+        elog = EpisodeLog(log_path, log_header(settings, rig, seed=None, hardware=hardware))
+        pipeline = build_pipeline(settings, rig, camera, BlueBoxLocator(), log=elog)
         # as `quadcatch run` does: camera, pipeline, then the robot's states, the kneel check and
         # arming right before the loop (a state read long before it would be stale)
         arm_when_kneeling(go1, robot)
@@ -242,10 +242,7 @@ def test_perception_only_emits_measurements_predictions_and_targets(throw_frames
         source=source,
         pose_at=lambda t: poses[round(t, 6)],
     )
-    ecfg = EpisodeConfig(method="plane")
-    pipeline = build_pipeline(
-        ecfg.pipeline_config(), ecfg.controller_cfg(), load_rig(), camera, BlueBoxLocator()
-    )
+    pipeline = build_pipeline(CatchSettings(method="plane"), load_rig(), camera, BlueBoxLocator())
     recs: list[dict] = []
     summary = run_perception(
         pipeline, duration_s=0.7, clock=clock, emit=recs.append, sleep=clock.sleep

@@ -34,12 +34,12 @@ def test_perception_only_records_every_frame_with_its_measurement(throw_frames, 
 
     from quadcatch.catching.assembly import build_pipeline
     from quadcatch.catching.recording import PipelineRecording
+    from quadcatch.catching.settings import CatchSettings
     from quadcatch.hardware.clock import ClockMapperConfig
     from quadcatch.hardware.live import run_perception
     from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig, SoftwareD455
     from quadcatch.perception.camera import CameraPose
     from quadcatch.robot.rig import load_rig
-    from quadcatch.sim.episode import EpisodeConfig
 
     ccfg, frames, _ = throw_frames
     clock = FakeClock()
@@ -51,10 +51,7 @@ def test_perception_only_records_every_frame_with_its_measurement(throw_frames, 
         CameraPose.from_tilt(np.radians(10.0)), clock=clock, source=source,
         pose_at=lambda t: poses[round(t, 6)],
     )  # fmt: skip
-    ecfg = EpisodeConfig(method="plane")
-    pipeline = build_pipeline(
-        ecfg.pipeline_config(), ecfg.controller_cfg(), load_rig(), camera, BlueBoxLocator()
-    )
+    pipeline = build_pipeline(CatchSettings(method="plane"), load_rig(), camera, BlueBoxLocator())
     rrd = tmp_path / "desk.rrd"
     rec = PipelineRecording(rrd)
     rec.attach(pipeline)

@@ -17,7 +17,7 @@ pytestmark = pytest.mark.integration
     ("target", "args", "message"),
     [
         (
-            "quadcatch.catching.pipeline.DEFAULT_GMM_PATH",
+            "quadcatch.catching.reach_gmm.DEFAULT_GMM_PATH",
             ["--perception", "oracle"],
             "quadcatch demos fit",
         ),

@@ -10,8 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from quadcatch.catching.episode_log import read_log, replay
+from quadcatch.catching.episode_log import read_log
 from quadcatch.catching.reach_gmm import ReachGmm
+from quadcatch.catching.replay import replay
 from quadcatch.errors import ConfigError
 from quadcatch.sim.episode import REASONS, EpisodeConfig, get_world, run_episode
 from quadcatch.sim.render import DEFAULT_LATENCY_S
@@ -208,7 +209,7 @@ def test_controller_presets_carry_their_tuned_thresholds():
 def test_each_throw_draws_its_contact_sets_it_on_the_cached_world_and_replays(gmm_file):
     from quadcatch.seeds import episode_streams
     from quadcatch.sim.contact import DEFAULT_RANGES, ContactSample, solref_for
-    from quadcatch.sim.episode import _PAIRS
+    from quadcatch.sim.episode_world import _PAIRS
 
     cfg = _cfg("plane", gmm_file)
     a = run_episode(cfg, seed=5)
@@ -216,7 +217,7 @@ def test_each_throw_draws_its_contact_sets_it_on_the_cached_world_and_replays(gm
     assert a.extra["contact"]["model"] == "ensemble"
     assert ContactSample.from_dict(mats) == DEFAULT_RANGES.draw(episode_streams(5)[3])
     world = get_world(cfg)
-    foot = _PAIRS[id(world)].ids["foot"]
+    foot = _PAIRS[world].ids["foot"]
     expect = solref_for(ContactSample.from_dict(mats).foot, 0.17, world.model.opt.timestep)
     np.testing.assert_allclose(world.model.pair_solref[foot], [expect] * len(foot))
     b = run_episode(cfg, seed=6)

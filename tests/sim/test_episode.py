@@ -12,7 +12,9 @@ from quadcatch.perception.camera import CameraPose, Intrinsics
 from quadcatch.perception.frame import Frame
 from quadcatch.perception.oracle import OracleLocator
 from quadcatch.perception.sensor_model import SensorConfig, SensorModel
-from quadcatch.sim.episode import EpisodeConfig, MiscalibratedCamera, physics_identity
+from quadcatch.sim.episode import EpisodeConfig
+from quadcatch.sim.episode_world import physics_identity
+from quadcatch.sim.perception import MiscalibratedCamera
 
 K = Intrinsics.from_hfov(640, 480, 90.0)
 POSE = CameraPose.from_tilt(0.0, (0.05, 0.0, 0.1))
@@ -66,7 +68,7 @@ def _ticks(t0: float, t1: float) -> np.ndarray:
 
 
 def test_an_early_close_does_not_shorten_the_hold_it_must_survive() -> None:
-    from quadcatch.sim.episode import hold_verdict
+    from quadcatch.sim.episode_result import hold_verdict
 
     t = _ticks(0.0, 2.0)
     t_arrival = 0.8
@@ -81,7 +83,7 @@ def test_an_early_close_does_not_shorten_the_hold_it_must_survive() -> None:
 
 
 def test_hold_verdict_needs_the_whole_window_no_floor_and_the_last_tick() -> None:
-    from quadcatch.sim.episode import hold_verdict
+    from quadcatch.sim.episode_result import hold_verdict
 
     t = _ticks(0.0, 1.7)
     held = t >= 0.9
@@ -99,7 +101,8 @@ def test_hold_verdict_needs_the_whole_window_no_floor_and_the_last_tick() -> Non
 
 def test_a_users_locator_and_controller_preset_plug_in_by_import_path() -> None:
     from quadcatch.catching.presets import controller_config
-    from quadcatch.sim.episode import LOCATORS, run_episode
+    from quadcatch.sim.episode import run_episode
+    from quadcatch.sim.perception import LOCATORS
 
     cfg = EpisodeConfig(
         perception="user_plugins:BlindLocator", controller="user_plugins:soft_preset"
@@ -117,7 +120,7 @@ def test_a_users_locator_and_controller_preset_plug_in_by_import_path() -> None:
 
 def test_the_yolo_face_offset_model_is_an_episode_setting():
     from quadcatch.perception.sensor_model import SensorModel
-    from quadcatch.sim.episode import LOCATORS
+    from quadcatch.sim.perception import LOCATORS
 
     assert EpisodeConfig().face_offset == "size-range"  # calibrated on the simulator's renders
     face_offset = EpisodeConfig(face_offset="size").face_offset
@@ -137,7 +140,7 @@ def test_the_yolo_face_offset_model_is_an_episode_setting():
 
 def test_the_yolo_width_calibration_is_an_episode_setting():
     from quadcatch.perception.sensor_model import SensorModel
-    from quadcatch.sim.episode import LOCATORS
+    from quadcatch.sim.perception import LOCATORS
 
     assert EpisodeConfig().yolo_box_width_ratio == 1.0  # the boxes trusted unless calibrated
     loc = LOCATORS.create("yolo", sensor=SensorModel(), rng=None, box_width_ratio=1.12)

@@ -9,7 +9,8 @@ import numpy as np
 
 from quadcatch.robot.go1_constants import body_name
 from quadcatch.robot.go1_model import FLOOR_GEOM
-from quadcatch.sim.episode import EpisodeConfig, ObjectContacts, get_world
+from quadcatch.sim.episode import EpisodeConfig, get_world
+from quadcatch.sim.object_contacts import ObjectContacts
 
 
 def _data(pairs: list[tuple[int, int]], dists: list[float]) -> SimpleNamespace:

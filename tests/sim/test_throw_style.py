@@ -172,7 +172,7 @@ def test_overrides_replace_the_styles_fields_and_bad_ones_are_named() -> None:
 
 
 def test_the_style_enters_the_physics_identity_and_the_record() -> None:
-    from quadcatch.sim.episode import physics_identity
+    from quadcatch.sim.episode_world import physics_identity
 
     ids = {k: physics_identity(EpisodeConfig(throw_style=k))["throw_style"] for k in THROW_STYLES}
     assert {v["name"] for v in ids.values()} == set(THROW_STYLES)

@@ -22,7 +22,8 @@ from quadcatch.perception.sensor_model import SensorConfig
 from quadcatch.robot import go1_constants as c
 from quadcatch.seeds import episode_streams
 from quadcatch.sim.actuator import ActuatorConfig
-from quadcatch.sim.episode import EpisodeConfig, get_flight, get_world
+from quadcatch.sim.episode import EpisodeConfig, get_world
+from quadcatch.sim.episode_world import get_flight
 from quadcatch.sim.render import CameraConfig
 from quadcatch.sim.thrower import ThrowConfig, plan_throw
 

@@ -1,30 +1,28 @@
-"""The catching pipeline assembled from its configs and a rig — the one way the simulator and
-a real robot build it.
+"""The catching pipeline assembled from its settings and a rig — the one way the simulator and a
+real robot build it.
 
-:func:`build_pipeline` takes the pipeline's settings (:class:`PipelineConfig`: method,
-predictor, processing time, GMM), the controller's (:class:`CatchControllerConfig`) and a
+:func:`build_pipeline` takes the catching settings (:class:`~quadcatch.catching.settings.
+CatchSettings`: method, predictor, controller, threshold, GMM, processing time) and a
 :class:`~quadcatch.robot.rig.Rig` (the catch frame, the workspace, the kneeling hold: the
 simulated world, or the shipped :class:`~quadcatch.robot.rig.ModelRig` on a real Go1), plus the
-camera and the locator. :func:`log_header` is the one episode-log header both write.
+camera and the locator. :func:`log_header` is the one episode-log header both write; it stores
+the settings whole, and ``quadcatch replay`` reads them back.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from quadcatch.catching.controller import CatchController, CatchControllerConfig
+from quadcatch.catching.controller import CatchController
 from quadcatch.catching.episode_log import EpisodeLog
-from quadcatch.catching.pipeline import (
-    CatchEstimator,
-    CatchPipeline,
-    PipelineConfig,
-    build_throw_start,
-    gmm_json,
-    load_gmm,
-)
-from quadcatch.catching.selection import make_selector, search_horizon
+from quadcatch.catching.estimator import CatchEstimator
+from quadcatch.catching.estimator import build_estimator as _estimator
+from quadcatch.catching.pipeline import CatchPipeline, PipelineConfig
+from quadcatch.catching.reach_gmm import gmm_json
+from quadcatch.catching.settings import CatchSettings
 from quadcatch.config import to_dict
-from quadcatch.estimation.ballistic import make_predictor
+from quadcatch.perception.frame import Camera
+from quadcatch.perception.measurement import Locator
 from quadcatch.robot.rig import Rig
 
 
@@ -34,62 +32,54 @@ def ground_z_C(rig: Rig) -> float:
 
 
 def build_estimator(pcfg: PipelineConfig, rig: Rig) -> CatchEstimator:
-    """Predictor + catch-point selector + release trigger of ``pcfg`` on ``rig``'s workspace."""
-    gmm = load_gmm(pcfg.gmm_path) if pcfg.method == "gmm" else None
-    selector = make_selector(
-        pcfg.method,
-        x_offset_m=pcfg.x_offset_m,
-        center_m=tuple(float(v) for v in rig.workspace.nominal_center_C),
-        gmm=gmm,
-        horizon=search_horizon(ground_z_C(rig)),
-    )
-    return CatchEstimator(
-        make_predictor(pcfg.predictor),
-        selector,
-        build_throw_start(pcfg.throw_start_speed_m_s, pcfg.throw_start_confirm_pairs),
-    )
+    """Predictor + catch-point selector + release trigger of ``pcfg`` on ``rig``'s workspace
+    (:func:`quadcatch.catching.estimator.build_estimator` on the rig's centre and floor)."""
+    return _estimator(pcfg, rig.workspace.nominal_center_C, ground_z_C(rig))
 
 
 def build_pipeline(
-    pcfg: PipelineConfig,
-    ccfg: CatchControllerConfig,
+    settings: CatchSettings,
     rig: Rig,
-    camera: Any,
-    locator: Any,
+    camera: Camera,
+    locator: Locator,
     log: EpisodeLog | None = None,
-    estimator: Any = None,
+    estimator: CatchEstimator | None = None,
 ) -> CatchPipeline:
-    """The :class:`CatchPipeline`: ``estimator`` (default :func:`build_estimator`), the
-    controller on the rig's workspace and kneeling hold, the camera and the locator (a YOLO
+    """The :class:`CatchPipeline` of ``settings``: ``estimator`` (default :func:`build_estimator`),
+    the controller on the rig's workspace and kneeling hold, the camera and the locator (a YOLO
     locator gets the estimator's predictor to crop and gate around the predicted pixel)."""
+    pcfg = settings.pipeline
     if estimator is None:
         estimator = build_estimator(pcfg, rig)
-    controller = CatchController(ccfg, rig.workspace, rig.kneel_hold_command)
+    controller = CatchController(settings.controller_config, rig.workspace, rig.kneel_hold_command)
     if hasattr(locator, "predictor") and getattr(estimator, "predictor", None) is not None:
         locator.predictor = estimator.predictor
-    if callable(getattr(locator, "reset", None)):
-        locator.reset()
+    reset = getattr(locator, "reset", None)
+    if callable(reset):
+        reset()
     return CatchPipeline(camera, locator, estimator, controller, pcfg, log=log)
 
 
 def log_header(
-    settings: dict[str, Any],
-    pcfg: PipelineConfig,
-    ccfg: CatchControllerConfig,
+    settings: CatchSettings,
     rig: Rig,
     *,
     seed: int | None,
+    episode: dict[str, Any] | None = None,
     **extra: Any,
 ) -> dict[str, Any]:
     """The episode-log header (what ``quadcatch replay`` needs): the run's settings under
-    ``episode``, the pipeline's and the controller's configs, the nominal centre, the floor's
-    height in C, the GMM; then ``extra`` (the throw of a simulated episode, the hardware of a
-    live run)."""
+    ``episode`` (a simulated episode's whole config; default the catching settings), the
+    catching settings whole under ``catch``, the pipeline's and the controller's configs made
+    from them, the nominal centre, the floor's height in C, the GMM; then ``extra`` (the throw of
+    a simulated episode, the hardware of a live run)."""
+    pcfg = settings.pipeline
     return {
         "seed": None if seed is None else int(seed),
-        "episode": settings,
+        "episode": settings.to_dict() if episode is None else episode,
+        "catch": settings.to_dict(),
         "pipeline": to_dict(pcfg),
-        "controller": to_dict(ccfg),
+        "controller": to_dict(settings.controller_config),
         "center_C_m": rig.workspace.nominal_center_C.tolist(),
         "ground_z_C_m": ground_z_C(rig),
         "gmm": gmm_json(pcfg.gmm_path) if pcfg.method == "gmm" else None,

@@ -21,7 +21,7 @@ Closing: ``t_remain = t_catch − t`` is checked on **every** tick with the late
 the target freezes. The paper found ``t_thresh = 0.15 s`` by experiment on its robot; ours comes
 from the same kind of experiment on our simulated robot (``quadcatch tune t-thresh``, objects A–C)
 and is :data:`quadcatch.catching.presets.T_THRESH_TUNED_S`; the paper's published value stays
-selectable (``parse_t_thresh("published")``).
+selectable (:func:`quadcatch.catching.settings.parse_t_thresh` ``("published")``).
 
 Torques are clamped to the Go1's limits; the rear legs keep the kneeling hold given by a callable
 (the simulator's or the hardware's ``kneel_hold_command``).
@@ -38,12 +38,13 @@ trunk-pose estimate the law uses is :mod:`quadcatch.estimation.trunk_pose`.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from quadcatch.config import require, require_non_negative, require_positive
+from quadcatch.config import coerce_kwargs, require, require_non_negative, require_positive
 from quadcatch.conventions import (
     CONTROL_DT_S,
     GRAVITY_M_S2,
@@ -198,6 +199,12 @@ class CatchControllerConfig:
     hold_relax_after_s: float = 0.03
     hold_relax_ramp_s: float = 0.02
     squeeze_force_cap_n: float = 110.0
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> CatchControllerConfig:
+        """The config from a mapping of its fields (lists become tuples); unknown keys and wrong
+        types raise :class:`~quadcatch.errors.ConfigError` naming them."""
+        return cls(**coerce_kwargs(cls, data))
 
     def __post_init__(self) -> None:
         require_positive("kp_n_m", self.kp_n_m)

@@ -1,4 +1,5 @@
-"""Episode logs (JSON lines) and their replay through estimation and selection.
+"""Episode logs (JSON lines): the writer (:class:`EpisodeLog`) and the reader (:func:`read_log`);
+their replay through estimation and selection is :mod:`quadcatch.catching.replay`.
 
 A log is one JSON object per line, each with a ``"type"``:
 
@@ -13,7 +14,7 @@ A log is one JSON object per line, each with a ``"type"``:
 * ``result`` (last line): the episode's outcome.
 
 Floats are written with Python's shortest round-trip repr, so a replay with the same settings
-reproduces the logged targets exactly (:func:`replay`).
+reproduces the logged targets exactly (:func:`quadcatch.catching.replay.replay`).
 """
 
 from __future__ import annotations
@@ -28,10 +29,11 @@ import numpy as np
 
 from quadcatch.errors import DataError
 from quadcatch.fileio import input_problem
+from quadcatch.perception.measurement import measurement_dict, measurement_from_dict
 
 if TYPE_CHECKING:
     from quadcatch.catching.controller import CatchController
-    from quadcatch.catching.pipeline import FrameOutcome
+    from quadcatch.catching.estimator import FrameOutcome
     from quadcatch.robot.interface import JointCommand
 
 LOG_FORMAT = "quadcatch-episode-log"
@@ -74,8 +76,6 @@ class EpisodeLog:
         self._fh.write(json.dumps(_clean(rec), allow_nan=False) + "\n")
 
     def frame(self, out: FrameOutcome) -> None:
-        from quadcatch.catching.pipeline import measurement_dict
-
         self._write(
             {
                 "type": "frame",
@@ -108,7 +108,12 @@ class EpisodeLog:
         )
 
     def result(self, result: dict[str, Any]) -> None:
-        self._write({"type": "result", **result})
+        """The last line: the outcome (a ``type`` of its own, e.g. a live run's ``"summary"``,
+        is kept as ``kind``: the record stays a ``result`` that :func:`read_log` reads)."""
+        rec = dict(result)
+        if "type" in rec:
+            rec["kind"] = rec.pop("type")
+        self._write({"type": "result", **rec})
 
     def close(self) -> None:
         if self._fh is not None:
@@ -199,8 +204,6 @@ def _read_log(p: Path) -> LoadedLog:
 
 
 def _check_frame(rec: dict[str, Any], p: Path, lineno: int) -> None:
-    from quadcatch.catching.pipeline import measurement_from_dict
-
     try:
         float(rec["t_processed_s"])
         measurement_from_dict(rec["measurement"])
@@ -211,169 +214,3 @@ def _check_frame(rec: dict[str, Any], p: Path, lineno: int) -> None:
         raise DataError(
             f"malformed frame record ({type(exc).__name__}: {exc})", path=str(p), line=lineno
         ) from None
-
-
-@dataclass(frozen=True)
-class ReplayReport:
-    """How the targets of a replay differ from the logged ones.
-
-    Attributes:
-        n_frames: frame records replayed.
-        n_targets_logged / n_targets_replayed: frames with a target in each.
-        max_position_diff_m / max_time_diff_s: largest differences where both had a target.
-        n_presence_diff: frames where exactly one of them had a target.
-        exact: every target identical (position, time, presence) bit for bit.
-        final_logged / final_replayed: the targets at the last frame processed before the feet
-            closed (the one the controller froze), as ``{"position_m", "t_s"}`` or ``None``.
-        per_frame: per frame ``[t_processed_s, |Δp| or None, Δt or None]``.
-    """
-
-    n_frames: int
-    n_targets_logged: int
-    n_targets_replayed: int
-    max_position_diff_m: float
-    max_time_diff_s: float
-    n_presence_diff: int
-    exact: bool
-    final_logged: dict[str, Any] | None
-    final_replayed: dict[str, Any] | None
-    settings: dict[str, Any]
-    per_frame: list[list[float | None]]
-
-    def to_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
-
-
-def _replay_estimator(
-    log: LoadedLog, method: str | None, predictor: str | None, gmm_path: str | None
-) -> tuple[Any, dict[str, str]]:
-    """The estimator a replay re-runs — the logged settings, or ``method`` / ``predictor`` /
-    ``gmm_path`` instead — and the names it used beside the logged ones."""
-    from quadcatch.catching.pipeline import CatchEstimator, PipelineConfig, load_gmm
-
-    h = log.header
-    try:
-        pcfg = h["pipeline"]
-        center = np.asarray(h["center_C_m"], dtype=float)
-        logged_method = str(pcfg["method"])
-        logged_predictor = str(pcfg["predictor"])
-        x_offset = float(pcfg["x_offset_m"])
-        speed = float(pcfg["throw_start_speed_m_s"])
-        pairs = int(pcfg.get("throw_start_confirm_pairs", 1))
-    except (KeyError, TypeError, ValueError) as exc:
-        raise DataError(
-            f"header lacks replay settings ({exc})", path=str(log.path), line=1
-        ) from None
-    m_name = method or logged_method
-    p_name = predictor or logged_predictor
-    PipelineConfig(method=m_name, predictor=p_name)  # validates the names
-    gmm = None
-    if m_name == "gmm":
-        if gmm_path is not None:
-            gmm = load_gmm(gmm_path)
-        elif h.get("gmm") is not None:
-            from quadcatch.catching.reach_gmm import ReachGmm
-
-            gmm = ReachGmm.from_dict(h["gmm"], source=f"{log.path} (header)")
-        else:
-            gmm = load_gmm(None)
-    gz = h.get("ground_z_C_m")
-    from quadcatch.catching.selection import make_selector, search_horizon
-    from quadcatch.estimation.ballistic import make_predictor
-
-    selector = make_selector(
-        m_name,
-        x_offset_m=x_offset,
-        center_m=tuple(float(v) for v in center),
-        gmm=gmm,
-        horizon=search_horizon(None if gz is None else float(gz)),
-    )
-    from quadcatch.catching.pipeline import build_throw_start
-
-    est = CatchEstimator(make_predictor(p_name), selector, build_throw_start(speed, pairs))
-    names = {
-        "method": m_name,
-        "predictor": p_name,
-        "logged_method": logged_method,
-        "logged_predictor": logged_predictor,
-    }
-    return est, names
-
-
-def replay(
-    log: LoadedLog,
-    *,
-    method: str | None = None,
-    predictor: str | None = None,
-    gmm_path: str | None = None,
-) -> ReplayReport:
-    """Re-run throw start, prediction and selection on a logged episode's measurements, at the
-    ticks they were used, and compare the targets with the logged ones.
-
-    With the logged settings (the defaults) the targets are reproduced exactly.
-
-    Raises:
-        DataError: the header lacks what a replay needs, or the log has no result line (an
-            interrupted episode: the close time, and so the target "when the feet closed",
-            is unknown).
-        ConfigError / ArtifactError: an unknown method or predictor, a bad GMM file.
-    """
-    from quadcatch.catching.pipeline import measurement_from_dict
-
-    if log.result is None:
-        raise DataError(
-            "the log has no result line, so the episode did not finish writing it (interrupted "
-            "or cut short); replay needs a complete log — record the throw again with "
-            "`quadcatch catch --log`",
-            path=str(log.path),
-        )
-    est, names = _replay_estimator(log, method, predictor, gmm_path)
-    t_close = None if log.result is None else log.result.get("t_close_s")
-    per: list[list[float | None]] = []
-    n_log = n_rep = n_pres = 0
-    max_dp = max_dt = 0.0
-    exact = True
-    final_l: dict[str, Any] | None = None
-    final_r: dict[str, Any] | None = None
-    for rec in log.frames:
-        m = measurement_from_dict(rec["measurement"])
-        t_now = float(rec["t_processed_s"])
-        out = est.process(m, t_now)
-        lt = rec["target"]
-        lp = None if lt["position_m"] is None else np.asarray(lt["position_m"], dtype=float)
-        rp = out.target_position_C_m
-        dp: float | None = None
-        dt: float | None = None
-        if lp is not None:
-            n_log += 1
-        if rp is not None:
-            n_rep += 1
-        if (lp is None) != (rp is None):
-            n_pres += 1
-            exact = False
-        elif lp is not None and rp is not None:
-            dp = float(np.linalg.norm(lp - rp))
-            dt = float(out.target_t_s) - float(lt["t_s"])
-            max_dp = max(max_dp, dp)
-            max_dt = max(max_dt, abs(dt))
-            if not (np.array_equal(lp, rp) and float(lt["t_s"]) == out.target_t_s):
-                exact = False
-        per.append([t_now, dp, dt])
-        if t_close is None or t_now <= float(t_close):
-            if lp is not None:
-                final_l = {"position_m": lp.tolist(), "t_s": float(lt["t_s"])}
-            if rp is not None:
-                final_r = {"position_m": rp.tolist(), "t_s": out.target_t_s}
-    return ReplayReport(
-        len(log.frames),
-        n_log,
-        n_rep,
-        max_dp,
-        max_dt,
-        n_pres,
-        exact,
-        final_l,
-        final_r,
-        names,
-        per,
-    )

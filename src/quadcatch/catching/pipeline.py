@@ -25,30 +25,26 @@ same :class:`CatchEstimator`).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from quadcatch.catching.controller import CatchController
 from quadcatch.catching.episode_log import EpisodeLog
-from quadcatch.catching.selection import SELECTORS, Selector
+from quadcatch.catching.estimator import CatchEstimator, FrameOutcome
+from quadcatch.catching.selection import SELECTORS
 from quadcatch.config import require, require_at_most, require_non_negative
 from quadcatch.conventions import CATCH_METHODS, THROW_START_SPEED_M_S, X_OFFSET_M
 from quadcatch.estimation.ballistic import PREDICTOR_KINDS
 from quadcatch.estimation.ballistic import PREDICTORS as BALLISTIC_PREDICTORS
-from quadcatch.estimation.protocols import Predictor, ThrowStart
 from quadcatch.perception.frame import Camera
 from quadcatch.perception.measurement import Locator, Measurement
 from quadcatch.robot.interface import JointCommand, RobotState
 
 METHODS: tuple[str, ...] = CATCH_METHODS
 PREDICTORS: tuple[str, ...] = PREDICTOR_KINDS
-DEFAULT_GMM_PATH: Path = Path(__file__).with_name("assets") / "reach_gmm.json"
 
 
 @dataclass(frozen=True)
@@ -109,180 +105,6 @@ class PipelineConfig:
             self.throw_start_confirm_pairs >= 1,
             f"throw_start_confirm_pairs must be ≥ 1, got {self.throw_start_confirm_pairs}",
         )
-
-
-def gmm_json(path: str | Path | None) -> dict[str, Any]:
-    """The reach-GMM file's JSON (for embedding into an episode log), validated by loading it."""
-    load_gmm(path)
-    p = Path(path) if path is not None else DEFAULT_GMM_PATH
-    data: dict[str, Any] = json.loads(p.read_text(encoding="utf-8"))
-    return data
-
-
-def load_gmm(path: str | Path | None) -> Any:
-    """The reach mixture from ``path`` (``None`` = the shipped default).
-
-    Raises:
-        ArtifactError / DataError / ConfigError (all :class:`~quadcatch.errors.InputError`): a
-            missing or malformed file, named with how to fix it.
-    """
-    from quadcatch.catching.reach_gmm import ReachGmm
-    from quadcatch.errors import ArtifactError
-    from quadcatch.fileio import input_problem
-
-    p = Path(path) if path is not None else DEFAULT_GMM_PATH
-    hint = (
-        "run `quadcatch demos collect` then `quadcatch demos fit` to make one"
-        if path is None
-        else "give an existing file written by `quadcatch demos fit`"
-    )
-    problem = input_problem(p)  # a folder, a FIFO, a device, a link to one: named as what it is
-    if problem is not None:
-        raise ArtifactError(f"GMM file {p} {problem}; {hint}")
-    try:
-        return ReachGmm.load(p)
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ArtifactError(
-            f"GMM file {p} is not a valid reach-GMM JSON ({type(exc).__name__}: {exc}); "
-            "regenerate it with `quadcatch demos fit`"
-        ) from None
-
-
-def build_throw_start(speed_m_s: float, confirm_pairs: int = 3) -> Any:
-    """The release trigger (:class:`quadcatch.estimation.throw_start.ThrowStartDetector`)."""
-    from quadcatch.estimation.throw_start import ThrowStartDetector
-
-    return ThrowStartDetector(speed_threshold_m_s=speed_m_s, confirm_pairs=confirm_pairs)
-
-
-@dataclass(frozen=True)
-class FrameOutcome:
-    """What the estimator made of one measurement."""
-
-    measurement: Measurement
-    t_processed_s: float
-    throw_started: bool
-    used: bool
-    prediction: dict[str, Any] | None
-    target_position_C_m: np.ndarray | None
-    target_t_s: float | None
-    target_reason: str | None
-
-    def target_dict(self) -> dict[str, Any]:
-        return {
-            "position_m": None
-            if self.target_position_C_m is None
-            else [float(v) for v in self.target_position_C_m],
-            "t_s": self.target_t_s,
-            "reason": self.target_reason,
-        }
-
-
-class CatchEstimator:
-    """The frame-rate half of the pipeline: throw start → predictor → selector.
-
-    Pure (no clock, no IO): fed measurements in the order they became usable, with the time at
-    which each did, it gives the same targets bit for bit — which is how ``quadcatch replay``
-    reproduces a logged episode.
-
-    When the trigger needs several fast frame pairs in a row (``confirm_pairs`` of the
-    detector), the points that confirmed it — all of them already moving faster than the
-    threshold, the paper's criterion — are fed to the predictor too when it fires, oldest first,
-    so the confirmation costs no data.
-
-    The object's half-width (:attr:`half_width_m`) is the median of the last ``width_frames``
-    measured widths (a detector's box at the object's depth) since the throw started; ``None``
-    when the locator measures none.
-    """
-
-    def __init__(
-        self,
-        predictor: Predictor,
-        selector: Selector,
-        throw_start: ThrowStart,
-        width_frames: int = 3,
-    ) -> None:
-        if width_frames < 1:
-            raise ValueError(f"width_frames must be ≥ 1, got {width_frames}")
-        self.predictor = predictor
-        self.selector = selector
-        self.throw_start = throw_start
-        self.started = False
-        self._recent: list[Measurement] = []
-        self._width_frames = int(width_frames)
-        self._widths: list[float] = []
-        self.half_width_m: float | None = None
-
-    def _note_width(self, m: Measurement) -> None:
-        if m.half_width_m is None:
-            return
-        self._widths = [*self._widths[1 - self._width_frames :], m.half_width_m]
-        w = sorted(self._widths)
-        n = len(w)
-        self.half_width_m = w[n // 2] if n % 2 else 0.5 * (w[n // 2 - 1] + w[n // 2])
-
-    def process(self, m: Measurement, t_now_s: float) -> FrameOutcome:
-        used = False
-        if m.ok and m.p_C_m is not None:
-            if not self.started and self.throw_start.update(m.t_capture_s, m.p_C_m):
-                self.started = True
-                extra = int(getattr(self.throw_start, "confirm_pairs", 1)) - 1
-                for old in self._recent[len(self._recent) - extra :] if extra > 0 else []:
-                    self.predictor.update(old.t_capture_s, old.p_C_m, old.cov_C_m2)
-                self._recent = []
-            if self.started:
-                used = bool(self.predictor.update(m.t_capture_s, m.p_C_m, m.cov_C_m2))
-                self._note_width(m)
-            else:
-                self._recent = [*self._recent[-8:], m]
-        prediction: dict[str, Any] | None = None
-        pos: np.ndarray | None = None
-        t_catch: float | None = None
-        reason: str | None = "no_prediction"
-        if self.started and self.predictor.ready:
-            prediction = {
-                "t0": float(self.predictor.t0),
-                "n_used": int(self.predictor.n_used),
-                "coefficients": {
-                    k: [float(c) for c in v] for k, v in self.predictor.coefficients().items()
-                },
-            }
-            target = self.selector.select(self.predictor, t_now_s)
-            if target:
-                pos = np.asarray(target.position_m, dtype=float).copy()
-                t_catch = float(target.t_s)  # type: ignore[arg-type]  # set when truthy
-                reason = None
-            else:
-                reason = str(getattr(target, "reason", None) or "no_target")
-        return FrameOutcome(m, t_now_s, self.started, used, prediction, pos, t_catch, reason)
-
-
-def measurement_dict(m: Measurement) -> dict[str, Any]:
-    """A measurement as a JSON-able dict (exact floats)."""
-    return {
-        "t_capture_s": float(m.t_capture_s),
-        "t_available_s": float(m.t_available_s),
-        "p_C_m": None if m.p_C_m is None else [float(v) for v in m.p_C_m],
-        "cov_C_m2": None if m.cov_C_m2 is None else [[float(v) for v in r] for r in m.cov_C_m2],
-        "reason": m.reason,
-        "source": m.source,
-        "pixel_uv": None if m.pixel_uv is None else [float(v) for v in m.pixel_uv],
-        "confidence": None if m.confidence is None else float(m.confidence),
-        "half_width_m": None if m.half_width_m is None else float(m.half_width_m),
-    }
-
-
-def measurement_from_dict(d: dict[str, Any]) -> Measurement:
-    """Inverse of :func:`measurement_dict` (raises KeyError/TypeError/ValueError if malformed)."""
-    return Measurement(
-        t_capture_s=float(d["t_capture_s"]),
-        t_available_s=float(d["t_available_s"]),
-        p_C_m=None if d["p_C_m"] is None else np.asarray(d["p_C_m"], dtype=float),
-        cov_C_m2=None if d["cov_C_m2"] is None else np.asarray(d["cov_C_m2"], dtype=float),
-        reason=d["reason"],
-        source=str(d.get("source", "log")),
-        half_width_m=None if d.get("half_width_m") is None else float(d["half_width_m"]),
-    )
 
 
 class CatchPipeline:

@@ -1,66 +1,23 @@
-"""Named controller configurations and closing thresholds: the ``paper``, ``squeeze`` and
-``catch`` presets (the last read from the strategy search's versioned record), the threshold
-presets, and the parser of a ``--t-thresh`` value. The control law itself is
-:mod:`quadcatch.catching.controller`."""
+"""Named controller configurations: the ``paper``, ``squeeze``, ``catch`` (read from the strategy
+search's versioned record) and ``width`` presets, each with the closing threshold tuned for it.
+The control law itself is :mod:`quadcatch.catching.controller`; the named thresholds and the
+parser of a ``--t-thresh`` value are :mod:`quadcatch.catching.settings`'."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from collections.abc import Mapping
 from pathlib import Path
 
 from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S, CatchControllerConfig
-from quadcatch.config import from_mapping, require, require_at_most
-from quadcatch.conventions import KP_CARTESIAN_N_M, T_THRESH_PAPER_S
+from quadcatch.conventions import KP_CARTESIAN_N_M
 from quadcatch.errors import ArtifactError, ConfigError
 from quadcatch.registry import instantiate, is_import_path
 
 #: The closing threshold of the ``squeeze`` controller (late, fast, stiff lateral close), found
 #: the same way on the earlier soft contact (the sweep and its commands: docs/catching.md).
 T_THRESH_SQUEEZE_S: float = 0.03
-
-#: Named closing thresholds: ``published`` — the paper's 0.15 s, found on its real robot;
-#: ``tuned`` (set below) — the default controller's. Not ``paper``: the ``paper`` *controller*
-#: preset closes at its own A–C-tuned :data:`T_THRESH_PAPER_CONTROLLER_S`, and one name must
-#: not mean two thresholds.
-T_THRESH_PRESETS: dict[str, float] = {"published": T_THRESH_PAPER_S}
-
-#: The largest closing threshold accepted [s]: a close that leads the predicted catch by more
-#: than a whole throw's flight (≈ 0.45 s) closes before the object is in the air.
-T_THRESH_MAX_S: float = 1.0
-
-
-def parse_t_thresh(value: str | float) -> float:
-    """A closing threshold from a preset name (``"published"``, ``"tuned"``) or a number [s].
-
-    Raises:
-        ConfigError: an unknown preset (``"paper"`` with the two thresholds it could mean), or
-            a number that is not positive or above :data:`T_THRESH_MAX_S` (ms typed for s named).
-    """
-    if isinstance(value, str):
-        key = value.strip().lower()
-        if key in T_THRESH_PRESETS:
-            return T_THRESH_PRESETS[key]
-        if key == "paper":
-            raise ConfigError(
-                "t_thresh 'paper' is ambiguous: 'published' is the paper's 0.15 s (found on its "
-                f"robot); the paper's controller (--controller paper) closes at "
-                f"{T_THRESH_PAPER_CONTROLLER_S} s, its threshold tuned here on A-C"
-            )
-        try:
-            value = float(key)
-        except ValueError:
-            raise ConfigError(
-                f"t_thresh must be a number of seconds or one of {sorted(T_THRESH_PRESETS)}, "
-                f"got {value!r}"
-            ) from None
-    v = float(value)
-    require(math.isfinite(v) and v > 0, f"t_thresh must be > 0 s, got {v!r}")
-    require_at_most("t_thresh_s", v, T_THRESH_MAX_S, "longer than a throw's whole flight")
-    return v
-
 
 #: Named controller configurations (``EpisodeConfig.controller``, ``--controller``). ``paper``:
 #: the seed paper's law as written (Sec. III-D2) — one Cartesian PD, the gap stepped from
@@ -150,9 +107,8 @@ CONTROLLER_PRESETS["width"] = {
 DEFAULT_CONTROLLER: str = "width"
 
 #: The closing threshold of the default controller (:data:`DEFAULT_CONTROLLER`), also the
-#: ``"tuned"`` preset of :func:`parse_t_thresh`.
+#: ``"tuned"`` threshold of :func:`quadcatch.catching.settings.parse_t_thresh`.
 T_THRESH_TUNED_S: float = float(CONTROLLER_PRESETS[DEFAULT_CONTROLLER]["t_thresh_s"])  # type: ignore[arg-type]
-T_THRESH_PRESETS["tuned"] = T_THRESH_TUNED_S
 
 
 def tuned_t_thresh_s(name: str) -> float:
@@ -180,14 +136,14 @@ def controller_config(name: str, **overrides: object) -> CatchControllerConfig:
                 f"controller preset {name!r} must return a CatchControllerConfig or a mapping of "
                 f"its fields, got {type(obj).__name__}"
             )
-        return from_mapping(CatchControllerConfig, {**base, **overrides})
+        return CatchControllerConfig.from_mapping({**base, **overrides})
     if key not in CONTROLLER_PRESETS:
         raise ConfigError(
             f"unknown controller {name!r}; choose one of {', '.join(sorted(CONTROLLER_PRESETS))} "
             "or give a factory as pkg.module:make_preset"
         )
     kwargs: dict[str, object] = {**CONTROLLER_PRESETS[key], **overrides}
-    return from_mapping(CatchControllerConfig, kwargs)
+    return CatchControllerConfig.from_mapping(kwargs)
 
 
 def is_controller(name: str) -> bool:

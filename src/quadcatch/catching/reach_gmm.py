@@ -27,10 +27,14 @@ import numpy as np
 
 from quadcatch.conventions import GMM_COMPONENTS_MAX
 from quadcatch.errors import ArtifactError, ConfigError, DataError
+from quadcatch.fileio import input_problem
 
 FORMAT: Final[str] = "quadcatch.reach_gmm"
 VERSION: Final[int] = 1
 _LOG2PI: Final[float] = math.log(2.0 * math.pi)
+
+#: The shipped reach mixture (fitted by ``quadcatch demos fit`` to the simulated demonstrations).
+DEFAULT_GMM_PATH: Path = Path(__file__).with_name("assets") / "reach_gmm.json"
 
 
 @dataclass(frozen=True)
@@ -300,3 +304,36 @@ def _check_arrays(w: np.ndarray, m: np.ndarray, c: np.ndarray) -> str | None:
 #: the front feet reach ≈ 0.2 m around C's origin and the camera sees a few metres; a mixture
 #: mean or spread beyond this is in the wrong units (millimetres) or the wrong frame
 MAX_REACH_M = 5.0
+
+
+def gmm_json(path: str | Path | None) -> dict[str, Any]:
+    """The reach-GMM file's JSON (for embedding into an episode log), validated by loading it."""
+    load_gmm(path)
+    p = Path(path) if path is not None else DEFAULT_GMM_PATH
+    data: dict[str, Any] = json.loads(p.read_text(encoding="utf-8"))
+    return data
+
+
+def load_gmm(path: str | Path | None) -> ReachGmm:
+    """The reach mixture from ``path`` (``None`` = the shipped default).
+
+    Raises:
+        ArtifactError / DataError / ConfigError (all :class:`~quadcatch.errors.InputError`): a
+            missing or malformed file, named with how to fix it.
+    """
+    p = Path(path) if path is not None else DEFAULT_GMM_PATH
+    hint = (
+        "run `quadcatch demos collect` then `quadcatch demos fit` to make one"
+        if path is None
+        else "give an existing file written by `quadcatch demos fit`"
+    )
+    problem = input_problem(p)  # a folder, a FIFO, a device, a link to one: named as what it is
+    if problem is not None:
+        raise ArtifactError(f"GMM file {p} {problem}; {hint}")
+    try:
+        return ReachGmm.load(p)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ArtifactError(
+            f"GMM file {p} is not a valid reach-GMM JSON ({type(exc).__name__}: {exc}); "
+            "regenerate it with `quadcatch demos fit`"
+        ) from None

@@ -1,5 +1,7 @@
-"""Tracks of observed positions (``t,x,y,z`` CSV rows) and their replay through the throw-start
-trigger, a predictor and a selector, row by row — the library half of ``quadcatch predict``.
+"""Tracks of observed positions (``t,x,y,z`` CSV rows) and their replay, row by row, through the
+pipeline's own estimator (throw-start trigger with its confirming pairs, predictor, catch-point
+selector; :func:`quadcatch.catching.estimator.build_estimator`) — the library half of
+``quadcatch predict``.
 
 CSV format: one row per observation, ``t,x,y,z`` (absolute seconds on the episode clock,
 metres in C). Blank lines and lines starting with ``#`` are ignored; one header line ``t,x,y,z``
@@ -15,11 +17,13 @@ from typing import Any
 
 import numpy as np
 
+from quadcatch.catching.estimator import CatchEstimator
 from quadcatch.catching.selection import CatchTarget
 from quadcatch.errors import DataError
-from quadcatch.estimation.ballistic import BallisticPredictor, make_predictor
-from quadcatch.estimation.throw_start import ThrowStartDetector
+from quadcatch.estimation.ballistic import BallisticPredictor
+from quadcatch.estimation.protocols import Predictor
 from quadcatch.fileio import input_problem
+from quadcatch.perception.measurement import Measurement
 
 
 @dataclass(frozen=True)
@@ -174,7 +178,7 @@ class TrackReplay:
 
     track: Track
     rows: list[RowResult]
-    predictor: BallisticPredictor
+    predictor: Predictor
     target: CatchTarget
     t_now_s: float
     throw_start_t_s: float | None
@@ -182,9 +186,10 @@ class TrackReplay:
 
     def first_points_predictor(self, n: int = 3) -> BallisticPredictor | None:
         """A predictor of the same kind fitted to the first ``n`` used rows only (the paper's
-        Fig. 5 "from the first 3 points"); None when fewer rows were used."""
+        Fig. 5 "from the first 3 points"); None when fewer rows were used or the predictor is a
+        user's (its settings are its own)."""
         idx = [i for i, u in enumerate(self.used) if u][:n]
-        if len(idx) < n:
+        if len(idx) < n or not isinstance(self.predictor, BallisticPredictor):
             return None
         pred = BallisticPredictor(self.predictor.cfg)
         for i in idx:
@@ -192,34 +197,31 @@ class TrackReplay:
         return pred if pred.ready else None
 
 
-def replay_track(
-    track: Track,
-    selector: Any,
-    predictor: str = "paper",
-    start_speed_m_s: float | None = None,
-) -> TrackReplay:
-    """Feed a track row by row through the throw-start trigger, a predictor and ``selector``.
+def replay_track(track: Track, estimator: CatchEstimator) -> TrackReplay:
+    """Feed a track row by row through ``estimator`` — the pipeline's (:func:`~quadcatch.
+    catching.estimator.build_estimator`), so its trigger waits for the same confirming pairs and
+    feeds the confirming rows to the fit — each row a measurement captured and usable at its
+    time.
 
     "Now" for each row's target is that row's time; the final target is evaluated at the last
     row's time. ``used`` is the final membership of each row in the fit (a row accepted early
     can be dropped later as an outlier).
     """
-    pred = make_predictor(predictor, max_stored_points=max(256, len(track)))
-    trigger = (
-        ThrowStartDetector()
-        if start_speed_m_s is None
-        else ThrowStartDetector(speed_threshold_m_s=start_speed_m_s)
-    )
     rows: list[RowResult] = []
-    started = False
     for t, p in zip(track.t_s, track.p_C_m, strict=True):
-        if not started and trigger.update(float(t), p):
-            started = True
-        used = bool(pred.update(float(t), p)) if started else False
-        target = selector.select(pred, float(t))
-        rows.append(RowResult(float(t), started, used, pred.n_used, target))
+        m = Measurement(float(t), float(t), np.asarray(p, dtype=float), source="csv")
+        out = estimator.process(m, float(t))
+        target = (
+            CatchTarget(out.target_position_C_m, out.target_t_s)
+            if out.target_position_C_m is not None
+            else CatchTarget.none(out.target_reason or "no_prediction")
+        )
+        rows.append(RowResult(float(t), out.throw_started, out.used, estimator.predictor.n_used,
+                              target))  # fmt: skip
     t_now = float(track.t_s[-1])
-    final = selector.select(pred, t_now)
-    in_fit = set(pred.accepted_times())
+    pred = estimator.predictor
+    final = rows[-1].target if rows else CatchTarget.none("no_prediction")
+    in_fit = set(pred.accepted_times()) if hasattr(pred, "accepted_times") else set()
     used_final = [float(t) in in_fit for t in track.t_s]
-    return TrackReplay(track, rows, pred, final, t_now, trigger.t_fired_s, used_final)
+    fired = getattr(estimator.throw_start, "t_fired_s", None)
+    return TrackReplay(track, rows, pred, final, t_now, fired, used_final)

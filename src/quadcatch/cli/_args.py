@@ -135,9 +135,10 @@ def backend(args: argparse.Namespace) -> Any:
 
 def t_thresh(text: str) -> str:
     """A closing threshold (``type=``): a preset name or a number of seconds, checked where it
-    is parsed (:func:`quadcatch.catching.presets.parse_t_thresh`: > 0, at most 1 s, ms typed for
-    s named) and kept as typed (the preset's value is looked up later)."""
-    from quadcatch.catching.presets import parse_t_thresh
+    is parsed (:func:`quadcatch.catching.settings.parse_t_thresh`: > 0, at most 1 s, ms typed for
+    s named) and kept as typed (:class:`~quadcatch.catching.settings.CatchSettings` parses it
+    once more when made, so the value goes down the layers as typed)."""
+    from quadcatch.catching.settings import parse_t_thresh
     from quadcatch.errors import ConfigError
 
     try:

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from quadcatch.catching.presets import CONTROLLER_PRESETS, DEFAULT_CONTROLLER, parse_t_thresh
+from quadcatch.catching.presets import CONTROLLER_PRESETS, DEFAULT_CONTROLLER
 from quadcatch.cli import _args
 from quadcatch.conventions import (
     DEFAULT_THROW_STYLE,
@@ -69,7 +69,7 @@ OPTIONS: dict[str, Option] = {
         Option("--controller", "controller", None, _controller_help()),
         Option("--t-thresh", "t_thresh_s", None,
                "closing threshold [s], published (the paper's 0.15 s) or tuned (default: the "
-               "controller's own)", type=_args.t_thresh, convert=parse_t_thresh),
+               "controller's own)", type=_args.t_thresh),
         Option("--gmm", "gmm_path", None, "reach GMM JSON (default: the shipped one)",
                type=_args.nonempty),
         Option("--latency", "camera_latency_s", None, "camera latency [s] (0 … 0.5)",

@@ -57,7 +57,7 @@ def _catch(args: argparse.Namespace) -> int:
     _args.input_file(args.gmm, option="--gmm", what="reach GMM JSON")
     settings = episode_settings(args, *EPISODE_FLAGS)
     cfg = EpisodeConfig(**settings)
-    validate_sim_config(settings)  # the GMM and the detector there before any file is begun
+    validate_sim_config(cfg)  # the GMM and the detector there before any file is begun
     viewer = open_viewer(args)
     with contextlib.ExitStack() as outputs:  # each file appears under its name once complete
         tmp_log, tmp_video, tmp_rrd = (

@@ -64,7 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _collect(args: argparse.Namespace) -> int:
     from quadcatch.catching.demonstrations import write_csv
-    from quadcatch.catching.presets import parse_t_thresh
+    from quadcatch.catching.settings import parse_t_thresh
     from quadcatch.experiments.demonstrations import OperatorPolicy, collect_demos
     from quadcatch.experiments.tuning import check_objects
 

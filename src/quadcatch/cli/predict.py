@@ -3,9 +3,13 @@ a trajectory predictor and a catch-point method, row by row (the seed paper's Fi
 
 ::
 
-    quadcatch predict TRACK.csv --method {plane,min-distance,gmm} [--gmm FILE] [--x-offset M]
-        [--center X,Y,Z] [--predictor {paper,ols,known-g,weighted}] [--start-speed M_S]
-        [--json] [--plot FILE]
+    quadcatch predict TRACK.csv [--method plane|min-distance|gmm|pkg.module:Class] [--gmm FILE]
+        [--x-offset M] [--center X,Y,Z] [--predictor paper|ols|known-g|weighted|pkg.module:Class]
+        [--start-speed M_S] [--json] [--plot FILE]
+
+The rows go through the pipeline's own estimator (:func:`quadcatch.catching.estimator.
+build_estimator`): the same release trigger — three fast row pairs in a row, the confirming rows
+fed to the fit — and the same catch-point method and predictor as a simulated or live episode.
 """
 
 from __future__ import annotations
@@ -17,12 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from quadcatch.catching.selection import METHODS, CatchTarget, make_selector
+from quadcatch.catching.estimator import CatchEstimator, build_estimator
+from quadcatch.catching.pipeline import PipelineConfig
+from quadcatch.catching.selection import CatchTarget
 from quadcatch.catching.track import TrackReplay, read_track, replay_track
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, parse_vector, print_json
+from quadcatch.cli._episode_options import add_episode_options
 from quadcatch.conventions import THROW_START_SPEED_M_S, X_OFFSET_M
-from quadcatch.estimation.ballistic import PREDICTOR_KINDS
 
 
 def register(subparsers: Any) -> None:
@@ -37,13 +43,7 @@ def register(subparsers: Any) -> None:
         ),
     )
     p.add_argument("track", metavar="TRACK.csv", help="rows t,x,y,z; '#' comments, optional header")
-    p.add_argument("--method", choices=METHODS, required=True, help="catch-point method")
-    p.add_argument(
-        "--gmm",
-        metavar="FILE",
-        help="reach GMM JSON for --method gmm (default: the shipped mixture, fitted by "
-        "`quadcatch demos fit` from 100 demonstrations)",
-    )
+    add_episode_options(p, "--method", "--predictor", "--gmm")
     p.add_argument(
         "--x-offset",
         type=_args.real(-1.0, 1.0, unit="m"),
@@ -57,7 +57,6 @@ def register(subparsers: Any) -> None:
         help="centre for --method min-distance [m, C] (default: the Go1's nominal centre between "
         "the front feet in the kneeling pose)",
     )
-    p.add_argument("--predictor", choices=PREDICTOR_KINDS, default="paper", help="trajectory fit")
     p.add_argument(
         "--start-speed",
         type=_args.real(0.0, 30.0, lo_open=True, unit="m/s"),
@@ -90,15 +89,18 @@ def _center(text: str) -> tuple[float, float, float]:
     return (float(c[0]), float(c[1]), float(c[2]))
 
 
-def _build_selector(args: argparse.Namespace) -> Any:
-    if args.method == "gmm":
-        from quadcatch.catching.pipeline import load_gmm
-
-        return make_selector("gmm", gmm=load_gmm(args.gmm))
-    if args.method == "min-distance":
-        center = _center(args.center) if args.center else nominal_center_C()
-        return make_selector("min-distance", center_m=center)
-    return make_selector("plane", x_offset_m=args.x_offset)
+def _build_estimator(args: argparse.Namespace, n_rows: int) -> CatchEstimator:
+    """The pipeline's estimator with the command's method, predictor, GMM, catch plane and
+    release speed, on the nominal centre (or ``--center``); no floor."""
+    pcfg = PipelineConfig(
+        method=args.method,
+        predictor=args.predictor,
+        gmm_path=args.gmm,
+        x_offset_m=args.x_offset,
+        throw_start_speed_m_s=args.start_speed,
+    )
+    center = _center(args.center) if args.center else nominal_center_C()
+    return build_estimator(pcfg, center, None, max_stored_points=max(256, n_rows))
 
 
 def _target_dict(t: CatchTarget) -> dict[str, Any] | None:
@@ -135,7 +137,7 @@ def result_dict(rep: TrackReplay, args: argparse.Namespace) -> dict[str, Any]:
         ],
         "rejections": [
             {"t": r.t_s, "reason": r.reason, "mahalanobis2": r.mahalanobis2}
-            for r in pred.rejections
+            for r in getattr(pred, "rejections", ())
         ],
     }
 
@@ -209,9 +211,8 @@ def run(args: argparse.Namespace) -> int:
     plot_path = _args.output_file(args, "plot", _args.PLOT)
     _args.input_file(args.track, option="TRACK.csv", what="track CSV")
     _args.input_file(args.gmm, option="--gmm", what="reach GMM JSON")
-    selector = _build_selector(args)
     track = read_track(args.track)
-    rep = replay_track(track, selector, args.predictor, args.start_speed)
+    rep = replay_track(track, _build_estimator(args, len(track)))
     if plot_path is not None:
         plot(rep, str(plot_path), args.method, args.x_offset, args.predictor)  # written atomically
         log(f"plot written to {args.plot}")

@@ -27,7 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from quadcatch.catching.episode_log import read_log, replay
+    from quadcatch.catching.episode_log import read_log
+    from quadcatch.catching.replay import replay
 
     _args.input_file(args.log, option="log", what="episode log")
     _args.input_file(args.gmm, option="--gmm", what="reach GMM JSON")

@@ -34,7 +34,7 @@ RISK_FLAG = "--i-understand-the-risks"
 
 #: the shared episode options of ``quadcatch run`` (cli/_episode_options.py); SIM_FLAGS only
 #: matter with --camera sim
-RUN_FLAGS = ("--method", "--predictor", "--t-thresh", "--gmm", "--processing")
+RUN_FLAGS = ("--method", "--predictor", "--controller", "--t-thresh", "--gmm", "--processing")
 SIM_FLAGS = ("--aim", "--object", "--throw-style")
 
 
@@ -66,7 +66,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="real robot: you have gone through the safety checklist in docs/hardware.md",
     )
-    add_episode_options(p, *RUN_FLAGS, t_thresh="tuned")
+    add_episode_options(p, *RUN_FLAGS)
     p.add_argument(
         "--perception",
         default=None,
@@ -151,11 +151,6 @@ def _camera(text: str) -> str:
     )
 
 
-def _recording(args: argparse.Namespace) -> str | None:
-    """The recording of ``--camera bag:FILE`` (None for a live camera or the simulator)."""
-    return args.camera[4:] if args.camera.startswith("bag:") else None
-
-
 def _episode_config(args: argparse.Namespace) -> Any:
     from quadcatch.sim.episode import EpisodeConfig
 
@@ -165,32 +160,45 @@ def _episode_config(args: argparse.Namespace) -> Any:
     )
 
 
-def _live_configs(args: argparse.Namespace) -> tuple[dict[str, Any], Any, Any]:
-    """(the run's settings for the log, PipelineConfig, the controller's config) of a live run:
-    what ``_episode_config`` would give, without the simulator's episode config."""
-    from quadcatch.catching.pipeline import PipelineConfig
-    from quadcatch.catching.presets import DEFAULT_CONTROLLER, controller_config, parse_t_thresh
+def _catch_settings(args: argparse.Namespace) -> Any:
+    """The live run's :class:`~quadcatch.catching.settings.CatchSettings`: the shared options
+    (the same table, the same defaults as in simulation: ``--controller`` and its own threshold
+    unless ``--t-thresh`` is given) and ``--delay-calibration``'s compensation."""
+    from quadcatch.catching.settings import CatchSettings
 
-    t_thresh = parse_t_thresh(args.t_thresh)
-    pcfg = PipelineConfig(
-        method=args.method,
-        predictor=args.predictor,
-        processing_time_s=args.processing,
-        gmm_path=args.gmm,
-    )
+    fields = episode_settings(args, *RUN_FLAGS)
     comp = _delay_compensation_s(args)
-    ccfg = controller_config(DEFAULT_CONTROLLER, t_thresh_s=t_thresh, delay_compensation_s=comp)
-    settings = {
-        "method": args.method,
-        "predictor": args.predictor,
-        "perception": args.perception or "yolo",
-        "controller": DEFAULT_CONTROLLER,
-        "t_thresh_s": ccfg.t_thresh_s,
-        "delay_compensation_s": ccfg.delay_compensation_s,
-        "gmm_path": args.gmm,
-        "processing_time_s": args.processing,
-    }
-    return settings, pcfg, ccfg
+    if comp:
+        fields["controller_overrides"] = {"delay_compensation_s": comp}
+    return CatchSettings(**fields)
+
+
+def _live_session(args: argparse.Namespace) -> Any:
+    """The :class:`~quadcatch.hardware.session.LiveSession` of the command line."""
+    from quadcatch.hardware.calibration import CameraMount
+    from quadcatch.hardware.session import LiveSession
+
+    if args.calibration is None:
+        raise InputError(
+            "--camera realsense needs --calibration FILE with the camera's mount in C "
+            "([mount] tilt_deg = θ, position_C_m = [x, y, z]); see docs/hardware.md"
+        )
+    return LiveSession(
+        catch=_catch_settings(args),
+        mount=CameraMount.from_toml(args.calibration),
+        camera=args.camera,
+        robot=args.robot,
+        make_robot=None if args.robot == "none" else lambda clock: _raw_robot(args, clock),
+        dry_run=args.dry_run,
+        torque_fraction=args.torque_fraction,
+        duration_s=args.duration,
+        width_px=args.width,
+        height_px=args.height,
+        serial=args.serial,
+        log_path=args.log,
+        command_log=args.command_log,
+        rerun_path=args.rerun,
+    )
 
 
 def _delay_compensation_s(args: argparse.Namespace) -> float:
@@ -330,7 +338,6 @@ def _run_loopback(args: argparse.Namespace) -> int:
 # --camera sim: one simulated episode (exactly `quadcatch catch`), outcomes printed for --robot none
 # ------------------------------------------------------------------------------------------
 def _run_sim(args: argparse.Namespace) -> int:
-    import contextlib
 
     from quadcatch.fileio import atomic_path
     from quadcatch.hardware.live import outcome_record
@@ -384,31 +391,11 @@ def _run_sim(args: argparse.Namespace) -> int:
 
 
 # ------------------------------------------------------------------------------------------
-# --camera realsense: live
+# --camera realsense: live (quadcatch.hardware.session)
 # ------------------------------------------------------------------------------------------
 def _run_hardware(args: argparse.Namespace) -> int:
-    from quadcatch.catching.assembly import build_pipeline, log_header
-    from quadcatch.catching.episode_log import EpisodeLog
-    from quadcatch.hardware.calibration import CameraMount
-    from quadcatch.hardware.clock import EpisodeClock
-    from quadcatch.hardware.live import arm_when_kneeling, run_live, run_perception
-    from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
-    from quadcatch.perception.sensor_model import SensorModel
-    from quadcatch.robot.rig import load_rig
-    from quadcatch.robot.safety import EmergencyStop, SafeRobot, SafetyConfig, SafetyLayer
+    from quadcatch.hardware.session import run_session
 
-    if args.calibration is None:
-        raise InputError(
-            "--camera realsense needs --calibration FILE with the camera's mount in C "
-            "([mount] tilt_deg = θ, position_C_m = [x, y, z]); see docs/hardware.md"
-        )
-    mount = CameraMount.from_toml(args.calibration)
-    if not 0.0 < args.torque_fraction <= 1.0:
-        raise InputError(f"--torque-fraction must be in (0, 1], got {args.torque_fraction}")
-    settings, pcfg, ccfg = _live_configs(args)
-    rig = load_rig()
-    clock = EpisodeClock()
-    estop = EmergencyStop()
     emit_lines = not args.json
 
     def emit(rec: dict[str, Any]) -> None:
@@ -416,109 +403,7 @@ def _run_hardware(args: argparse.Namespace) -> int:
             sys.stdout.write(dumps(rec) + "\n")
             sys.stdout.flush()
 
-    bag = _recording(args)
-    if bag is not None:
-        from quadcatch.hardware.realsense import RecordingSource
-
-        source = RecordingSource(bag)
-        width, height = source.size
-        camera = RealSenseCamera(
-            RealSenseConfig(width=width, height=height), mount, clock=clock, source=source
-        )
-        log(f"replaying {bag} ({width}×{height}) in real time")
-    else:
-        camera = RealSenseCamera(
-            RealSenseConfig(width=args.width, height=args.height, serial=args.serial),
-            mount,
-            clock=clock,
-        )
-    elog = None
-    robot: SafeRobot | None = None
-    go1: Any = None
-    with contextlib.ExitStack() as outputs:  # the recording appears once complete
-        recording: Any = None
-        try:
-            from quadcatch.perception.locate import default_yolo_locator
-
-            locator = default_yolo_locator(SensorModel())
-            if args.log is not None:
-                hardware = {
-                    "camera": args.camera,
-                    "robot": args.robot,
-                    "dry_run": args.dry_run,
-                    "mount": mount.to_toml(),
-                }
-                header = log_header(settings, pcfg, ccfg, rig, seed=None, hardware=hardware)
-                elog = EpisodeLog(args.log, header, ticks=args.robot != "none")
-            pipeline = build_pipeline(pcfg, ccfg, rig, camera, locator, log=elog)
-            on_tick = None
-            if args.rerun is not None:
-                from quadcatch.catching.recording import PipelineRecording
-                from quadcatch.fileio import atomic_path
-
-                tmp = outputs.enter_context(atomic_path(args.rerun))
-                recording = PipelineRecording(tmp, name=f"quadcatch run {args.robot}")
-                outputs.callback(recording.close)
-                recording.attach(pipeline)
-                on_tick = recording.live_hook(
-                    pipeline, None if args.robot == "none" else rig.T_C_trunk0
-                )
-            estop.install_signal_handlers((signal.SIGINT, signal.SIGUSR1))
-            if sys.stdin is not None and sys.stdin.isatty():
-                estop.watch_keys()
-            if args.robot == "none":
-                log("perception only: one JSON line per processed frame; Ctrl-C or Enter stops")
-                summary = run_perception(
-                    pipeline,
-                    duration_s=args.duration,
-                    clock=clock,
-                    emit=emit,
-                    estop=estop,
-                    on_tick=on_tick,
-                    until=lambda: camera.ended,
-                )
-            else:
-                safety = SafetyConfig(
-                    torque_limit_fraction=args.torque_fraction, require_arming=True
-                )
-                raw: Any = _raw_robot(args, clock)
-                go1 = raw if args.robot == "go1" else None
-                layer = SafetyLayer(safety, control_dt_s=raw.control_dt_s, estop=estop)
-                robot = SafeRobot(
-                    raw, layer, dry_run=args.dry_run, wall_clock=clock, log_path=args.command_log
-                )
-                arm_when_kneeling(raw, robot)
-                log(f"armed ({'dry run: nothing is sent' if args.dry_run else 'LIVE'}); Ctrl-C, "
-                    "`kill -USR1` or Enter stops")  # fmt: skip
-                summary = run_live(
-                    pipeline,
-                    robot,
-                    duration_s=args.duration,
-                    clock=clock,
-                    T_C_trunk0=rig.T_C_trunk0,
-                    emit=emit,
-                    on_tick=on_tick,
-                    until=lambda: camera.ended,
-                )
-            if recording is not None:
-                recording.close(summary.to_dict())
-        finally:
-            estop.restore_signal_handlers()
-            if robot is not None:
-                robot.close()
-            if go1 is not None:
-                go1.close()
-            camera.close()
-    d = {"type": "summary", "camera": args.camera, "robot": args.robot, "dry_run": args.dry_run,
-         **summary.to_dict()}  # fmt: skip
-    if bag is not None:
-        d["recording"] = bag
-    if elog is not None:
-        elog.result(d)
-        elog.close()
-    if args.rerun is not None:
-        d["rerun"] = str(args.rerun)
-    print_json(d)
+    print_json(run_session(_live_session(args), emit=emit, log=log))
     return 0
 
 

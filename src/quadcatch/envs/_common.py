@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from quadcatch.config import from_mapping, require, to_dict
+from quadcatch.config import require, to_dict
 from quadcatch.errors import InvalidAction
 from quadcatch.sim.episode import EpisodeConfig
 from quadcatch.sim.episode_result import EpisodeResult
@@ -29,7 +29,7 @@ def episode_config(
         base: dict[str, Any] = to_dict(config)
     else:
         base = dict(config or {})
-    return from_mapping(EpisodeConfig, {**base, **fields})
+    return EpisodeConfig.from_mapping({**base, **fields})
 
 
 def throw_seed(seed: int | None, rng: np.random.Generator) -> int:

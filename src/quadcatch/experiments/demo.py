@@ -105,7 +105,7 @@ def check_parts(cfg: DemoConfig) -> dict[str, str]:
         load_artifact()  # raises ArtifactError with the fix (quadcatch standup --optimize)
         parts["standup"] = str(default_artifact_path())
     if cfg.method == "gmm":
-        from quadcatch.catching.pipeline import DEFAULT_GMM_PATH, load_gmm
+        from quadcatch.catching.reach_gmm import DEFAULT_GMM_PATH, load_gmm
 
         load_gmm(None)
         parts["gmm"] = str(DEFAULT_GMM_PATH)

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from quadcatch.catching.demonstrations import Demo, point3
-from quadcatch.catching.pipeline import FrameOutcome
+from quadcatch.catching.estimator import FrameOutcome
 from quadcatch.config import require, require_non_negative, require_positive
 from quadcatch.conventions import TRAINING_OBJECTS
 from quadcatch.errors import ConfigError

@@ -508,7 +508,7 @@ def figure6(fig_dir: Path) -> tuple[str, Path, str]:
     """The paper's Fig. 6 from the shipped demonstrations and reach GMM (the demonstrations
     module's own plot, :func:`quadcatch.catching.demonstrations.plot_fig6`)."""
     from quadcatch.catching.demonstrations import plot_fig6, read_csv
-    from quadcatch.catching.pipeline import DEFAULT_GMM_PATH, load_gmm
+    from quadcatch.catching.reach_gmm import DEFAULT_GMM_PATH, load_gmm
     from quadcatch.robot.workspace import CatchFrame, Workspace
 
     gmm = load_gmm(None)

@@ -116,11 +116,10 @@ def shipped_params() -> dict[str, float]:
 
 
 def _episode(job: tuple[str, int, dict[str, Any], dict[str, Any]]) -> tuple[bool, str | None]:
-    from quadcatch.config import from_mapping
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
     obj, seed, over, episode = job
-    cfg = from_mapping(EpisodeConfig, {**episode, "object_name": obj, "controller_overrides": over})
+    cfg = EpisodeConfig.from_mapping({**episode, "object_name": obj, "controller_overrides": over})
     r = run_episode(cfg, seed)
     return bool(r.success), r.reason
 

@@ -171,10 +171,9 @@ def sweep_t_thresh(
 
 def _sweep_episode(job: tuple[dict[str, Any], int]) -> tuple[bool, str | None]:
     """One throw of the sweep (a worker's task): (success, failure reason)."""
-    from quadcatch.config import from_mapping
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
-    r = run_episode(from_mapping(EpisodeConfig, job[0]), job[1])
+    r = run_episode(EpisodeConfig.from_mapping(job[0]), job[1])
     return bool(r.success), r.reason
 
 

@@ -28,8 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from quadcatch.catching.pipeline import CatchPipeline, FrameOutcome, measurement_dict
+from quadcatch.catching.estimator import FrameOutcome
+from quadcatch.catching.pipeline import CatchPipeline
 from quadcatch.errors import HardwareError
+from quadcatch.perception.measurement import measurement_dict
 from quadcatch.robot.interface import JointCommand, Robot, RobotState
 from quadcatch.robot.safety import EmergencyStop, SafeRobot
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -109,3 +109,31 @@ class Locator(Protocol):
     def locate(self, frame: Frame) -> Measurement:
         """Locate the object in one frame; never raises for a bad frame, rejects with a reason."""
         ...
+
+
+def measurement_dict(m: Measurement) -> dict[str, Any]:
+    """A measurement as a JSON-able dict (exact floats)."""
+    return {
+        "t_capture_s": float(m.t_capture_s),
+        "t_available_s": float(m.t_available_s),
+        "p_C_m": None if m.p_C_m is None else [float(v) for v in m.p_C_m],
+        "cov_C_m2": None if m.cov_C_m2 is None else [[float(v) for v in r] for r in m.cov_C_m2],
+        "reason": m.reason,
+        "source": m.source,
+        "pixel_uv": None if m.pixel_uv is None else [float(v) for v in m.pixel_uv],
+        "confidence": None if m.confidence is None else float(m.confidence),
+        "half_width_m": None if m.half_width_m is None else float(m.half_width_m),
+    }
+
+
+def measurement_from_dict(d: dict[str, Any]) -> Measurement:
+    """Inverse of :func:`measurement_dict` (raises KeyError/TypeError/ValueError if malformed)."""
+    return Measurement(
+        t_capture_s=float(d["t_capture_s"]),
+        t_available_s=float(d["t_available_s"]),
+        p_C_m=None if d["p_C_m"] is None else np.asarray(d["p_C_m"], dtype=float),
+        cov_C_m2=None if d["cov_C_m2"] is None else np.asarray(d["cov_C_m2"], dtype=float),
+        reason=d["reason"],
+        source=str(d.get("source", "log")),
+        half_width_m=None if d.get("half_width_m") is None else float(d["half_width_m"]),
+    )

@@ -66,277 +66,46 @@ import dataclasses
 import functools
 import math
 import time
-from collections.abc import Callable
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from quadcatch.catching import assembly
 from quadcatch.catching.episode_log import EpisodeLog
 from quadcatch.catching.pipeline import CatchPipeline
 from quadcatch.config import to_dict
-from quadcatch.conventions import (
-    OBJECTS,
-    X_OFFSET_M,
-)
-from quadcatch.errors import ConfigError
-from quadcatch.perception.frame import Frame
-from quadcatch.perception.measurement import Locator
+from quadcatch.conventions import X_OFFSET_M
 from quadcatch.perception.sensor_model import SensorModel
-from quadcatch.registry import Registry
-from quadcatch.robot.go1_constants import LEGS, TRUNK_BODY, body_name, foot_geom
-from quadcatch.robot.go1_model import FLOOR_GEOM
 from quadcatch.robot.interface import Robot, RobotState
 from quadcatch.robot.safety import SafeRobot
 from quadcatch.seeds import episode_streams, fault_stream
-from quadcatch.sim.contact import (
-    CONDIM,
-    IMPEDANCE,
-    LEGACY_FRICTION,
-    LEGACY_SOLIMP,
-    LEGACY_SOLREF,
-    ObjectPairs,
-)
-from quadcatch.sim.episode_config import (  # noqa: F401 - re-exported: the episode's public names
-    DROPPED_MIN_HELD_TICKS,
-    HELD_FRACTION_MIN,
-    OUT_OF_REACH_CLIP_M,
-    PERCEPTIONS,
-    REASONS,
-    STARTS,
-    TIMING_TOLERANCE_S,
-    EpisodeConfig,
-)
-from quadcatch.sim.episode_result import (  # noqa: F401 - re-exported
+from quadcatch.sim.episode_config import REASONS, EpisodeConfig
+from quadcatch.sim.episode_result import (
     EpisodeResult,
     EpisodeTrace,
     TruePath,
-    _closest_on_path,
-    _finite_json,
-    _standup_failed,
     build_result,
-    hold_verdict,
+    standup_failed,
 )
-from quadcatch.sim.faults import CameraWrapper, FaultyCamera, FaultyLocator, MissedCycles
-from quadcatch.sim.objects import OBJECT_GEOM, ObjectConfig, add_object
-from quadcatch.sim.render import CameraConfig, OnboardCamera, camera_extra
+from quadcatch.sim.episode_world import get_flight, get_world, set_contact
+from quadcatch.sim.faults import FaultyCamera, FaultyLocator, MissedCycles
+from quadcatch.sim.object_contacts import ObjectContacts
+from quadcatch.sim.perception import make_perception
 from quadcatch.sim.thrower import FlightModel, Thrower, plan_throw, plane_crossing
-from quadcatch.sim.thrower.style import style_to_dict
 from quadcatch.sim.world import World
 
-# --------------------------------------------------------------------------------------------
-# Cached worlds and flight models (compile once per process and configuration)
-# --------------------------------------------------------------------------------------------
-_WORLDS: dict[tuple[Any, ...], World] = {}
-_PAIRS: dict[int, ObjectPairs] = {}
-_FLIGHTS: dict[tuple[Any, ...], FlightModel] = {}
-
-
-def camera_config(cfg: EpisodeConfig, rendered: bool) -> CameraConfig:
-    """The onboard camera of an episode: the camera model's defaults (640×480, 30 fps, 80 ms
-    latency, 10° tilt); without rendering (oracle) no image is drawn, only pose and truth."""
-    base = CameraConfig()
-    latency = base.latency_s if cfg.camera_latency_s is None else cfg.camera_latency_s
-    return dataclasses.replace(
-        base, latency_s=latency, rgb=rendered, depth=rendered, segmentation=rendered
-    )
-
-
-def _world_key(cfg: EpisodeConfig, rendered: bool) -> tuple[Any, ...]:
-    return (
-        cfg.object_name, cfg.drag, cfg.actuator_delay_s, cfg.actuator_lag_tau_s, cfg.sim_dt_s,
-        cfg.integrator, cfg.joint_armature_kgm2, cfg.joint_damping_nms_rad, rendered,
-    )  # fmt: skip
-
-
-def get_world(cfg: EpisodeConfig, rendered: bool = False) -> World:
-    """The (cached) world for this configuration: the Go1, the object, the onboard camera, and
-    for rendered runs the scene (textures, lights, the thrower's body, external cameras)."""
-    key = _world_key(cfg, rendered)
-    w = _WORLDS.get(key)
-    if w is None:
-        obj = ObjectConfig(name=cfg.object_name, drag=cfg.drag)
-        extras: list[Callable[[mujoco.MjSpec], None]] = [
-            lambda s: add_object(s, obj),
-            camera_extra(camera_config(cfg, rendered)),
-        ]
-        if rendered:
-            from quadcatch.sim.scene import add_scene
-
-            extras.append(lambda s: add_scene(s))
-        w = World(cfg.world_config(), extras=extras)
-        if len(_WORLDS) > 8:
-            _WORLDS.clear()
-            _PAIRS.clear()
-        _WORLDS[key] = w
-        _PAIRS[id(w)] = ObjectPairs.from_model(
-            w.model, OBJECT_GEOM, FLOOR_GEOM, tuple(foot_geom(leg) for leg in LEGS)
-        )
-    return w
-
-
-def physics_identity(cfg: EpisodeConfig) -> dict[str, Any]:
-    """Everything about an episode's physics and controller that its own settings only name:
-    the physics step, the contact model and its ranges, the model's solver and robot contact
-    options, the actuator model and the *contents* of the controller preset. A campaign hashes
-    this into its id, so a resume can never mix old and new physics."""
-    contact: dict[str, Any] = {"model": cfg.contact, "impedance": IMPEDANCE, "condim": CONDIM}
-    if cfg.contact == "legacy":
-        contact.update(solref=LEGACY_SOLREF, solimp=LEGACY_SOLIMP, friction=LEGACY_FRICTION)
-    else:
-        contact["ranges"] = dataclasses.asdict(cfg.contact_ranges_value())
-        contact.update(_friction_settings(cfg))
-    wcfg = cfg.world_config()
-    return _finite_json(
-        {
-            "sim_dt_s": wcfg.sim_dt_s,
-            "control_dt_s": wcfg.control_dt_s,
-            "contact": contact,
-            "model": dataclasses.asdict(wcfg.model_config()),
-            "actuator": dataclasses.asdict(wcfg.actuator),
-            "hold_gains": [wcfg.hold_kp_nm_rad, wcfg.hold_kd_nms_rad],
-            "controller": dataclasses.asdict(cfg.controller_cfg()),
-            "throw_style": style_to_dict(cfg.throw_style_value()),
-            # the YOLO locator's face → centre model (its default changed on 2026-12-24; the
-            # oracle has none, so its campaigns keep their ids)
-            **({"face_offset": cfg.face_offset} if cfg.perception == "yolo" else {}),
-            # ... and its width calibration (since 2026-12-24; 1 = the boxes trusted, as before)
-            **(
-                {"box_width_ratio": cfg.yolo_box_width_ratio}
-                if cfg.perception == "yolo" and cfg.yolo_box_width_ratio != 1.0
-                else {}
-            ),
-        }
-    )
-
-
-def set_contact(world: World, cfg: EpisodeConfig, rng: np.random.Generator) -> dict[str, Any]:
-    """Set this throw's robot–object contact on the (cached) world's model; returns what was set
-    (stored in the result, so the throw replays). ``rng`` is the throw's contact stream: the
-    ensemble draws from it; ``nominal`` and ``legacy`` ignore it."""
-    pairs = _PAIRS.get(id(world))
-    if pairs is None:
-        pairs = _PAIRS[id(world)] = ObjectPairs.from_model(
-            world.model, OBJECT_GEOM, FLOOR_GEOM, tuple(foot_geom(leg) for leg in LEGS)
-        )
-    if cfg.contact == "legacy":
-        pairs.apply_legacy(world.model)
-        return {"model": "legacy"}
-    ranges = cfg.contact_ranges_value()
-    sample = ranges.draw(rng) if cfg.contact == "ensemble" else ranges.nominal()
-    mass = OBJECTS[cfg.object_name].mass_kg
-    pairs.apply(world.model, sample, mass, cfg.friction_response, cfg.friction_time_scale)
-    return {"model": cfg.contact, "materials": sample.to_dict(), **_friction_settings(cfg)}
-
-
-def _friction_settings(cfg: EpisodeConfig) -> dict[str, Any]:
-    """The friction rows' settings where they are not MuJoCo's own (absent for ``normal``, so
-    that the campaign ids and records of the episodes before 2026-12-24, all ``normal``, keep
-    meaning that world, and the ``mindlin`` default's differ from them)."""
-    if cfg.friction_response == "normal":
-        return {}
-    out: dict[str, Any] = {"friction_response": cfg.friction_response}
-    if cfg.friction_time_scale != 1.0:
-        out["friction_time_scale"] = cfg.friction_time_scale
-    return out
-
-
-def get_flight(world: World, cfg: EpisodeConfig) -> FlightModel:
-    opt = world.model.opt
-    key = (cfg.object_name, cfg.drag, float(world.T_world_C[2, 3]), float(opt.timestep),
-           int(opt.integrator))  # fmt: skip
-    f = _FLIGHTS.get(key)
-    if f is None:
-        f = FlightModel.from_world(world, ObjectConfig(name=cfg.object_name, drag=cfg.drag))
-        _FLIGHTS[key] = f
-    return f
-
-
-# --------------------------------------------------------------------------------------------
-# Contacts of the object, by category
-# --------------------------------------------------------------------------------------------
-class ObjectContacts:
-    """Classifies the object's contacts each tick: left / right front calf+foot, floor, any
-    other robot part (trunk, thighs, hips, rear legs)."""
-
-    OTHER, LEFT, RIGHT, FLOOR, ROBOT = 0, 1, 2, 3, 4
-
-    def __init__(self, model: mujoco.MjModel) -> None:
-        self.obj = int(model.geom(OBJECT_GEOM).id)
-        cat = np.zeros(model.ngeom, dtype=np.int8)
-        robot_bodies = {int(model.body(TRUNK_BODY).id)}
-        for leg in LEGS:
-            for kind in ("hip", "thigh", "calf"):
-                robot_bodies.add(int(model.body(body_name(leg, kind)).id))
-        left = int(model.body(body_name("FL", "calf")).id)
-        right = int(model.body(body_name("FR", "calf")).id)
-        for g in range(model.ngeom):
-            b = int(model.geom_bodyid[g])
-            if b == left:
-                cat[g] = self.LEFT
-            elif b == right:
-                cat[g] = self.RIGHT
-            elif b in robot_bodies:
-                cat[g] = self.ROBOT
-        cat[int(model.geom(FLOOR_GEOM).id)] = self.FLOOR
-        self.cat = cat
-
-    def touching(self, data: mujoco.MjData) -> tuple[bool, bool, bool, bool, float]:
-        """(left front calf/foot, right front calf/foot, floor, other robot part, deepest
-        penetration of the object into the robot [m])."""
-        n = data.ncon
-        if n == 0:
-            return False, False, False, False, 0.0
-        con = data.contact
-        g = con.geom[:n]
-        if self.obj not in g.ravel().tolist():  # the common case: only the robot's own contacts
-            return False, False, False, False, 0.0
-        # the object's contacts (an object touching itself has none): category of the partner
-        rows, cols = np.nonzero(g == self.obj)
-        cat = self.cat[g[rows, 1 - cols]]
-        robot = cat != self.FLOOR
-        depth = float(-con.dist[:n][rows][robot].min()) if robot.any() else 0.0
-        cats = cat.tolist()
-        return (
-            self.LEFT in cats,
-            self.RIGHT in cats,
-            self.FLOOR in cats,
-            self.ROBOT in cats,
-            max(depth, 0.0),
-        )
-
-
-# --------------------------------------------------------------------------------------------
-# A camera whose calibrated tilt is wrong (sensitivity studies)
-# --------------------------------------------------------------------------------------------
-class MiscalibratedCamera(CameraWrapper):
-    """Wraps a camera so that the pipeline believes a tilt ``error_rad`` off the true one.
-
-    Each frame's ``T_C_cam`` becomes the believed pose ``T_b = T_true · R_x(error)`` (a rotation
-    about the optical x axis, i.e. a pitch error of the mount). ``truth_p_C_m`` becomes the point
-    that a camera believed at ``T_b`` would report for the true object, ``T_b T_true⁻¹ p``, so that
-    the oracle locator sees the same pixel and depth as the true camera and deprojects them with
-    the wrong pose — exactly what a rendered frame + the detector does with ``T_b``.
-    """
-
-    def __init__(self, camera: Any, error_rad: float) -> None:
-        super().__init__(camera)
-        c, s_ = math.cos(error_rad), math.sin(error_rad)
-        self._E = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, c, -s_, 0.0], [0.0, s_, c, 0.0],
-                            [0.0, 0.0, 0.0, 1.0]])  # fmt: skip
-
-    def frames_until(self, t_s: float) -> list[Frame]:
-        out = []
-        for f in self.camera.frames_until(t_s):
-            T_true = np.asarray(f.T_C_cam, dtype=float)
-            T_b = T_true @ self._E
-            truth = f.truth_p_C_m
-            if truth is not None:
-                p = np.append(np.asarray(truth, dtype=float), 1.0)
-                truth = (T_b @ np.linalg.solve(T_true, p))[:3]
-            out.append(dataclasses.replace(f, T_C_cam=T_b, truth_p_C_m=truth))
-        return out
+#: the names of the episode's interface, importable from here: run it with an
+#: :class:`EpisodeConfig`, get an :class:`EpisodeResult` with one of :data:`REASONS`
+__all__ = [
+    "REASONS",
+    "Episode",
+    "EpisodeConfig",
+    "EpisodeResult",
+    "TickObserver",
+    "build_pipeline",
+    "get_world",
+    "run_episode",
+]
 
 
 # --------------------------------------------------------------------------------------------
@@ -369,76 +138,8 @@ def build_pipeline(
     estimator: Any = None,
 ) -> CatchPipeline:
     """The :class:`CatchPipeline` of an episode: :func:`quadcatch.catching.assembly.build_pipeline`
-    from the episode's pipeline and controller configs, on the world as the rig."""
-    return assembly.build_pipeline(
-        cfg.pipeline_config(), cfg.controller_cfg(), world, camera, locator, log, estimator
-    )
-
-
-def make_perception(
-    cfg: EpisodeConfig,
-    world: World,
-    rng_sensor: np.random.Generator,
-    rendered: bool,
-    t_start_s: float = 0.0,
-) -> tuple[Any, Any]:
-    """(camera, locator) for the episode's perception mode: the onboard camera (rendering only
-    for ``yolo``) and the oracle or YOLO locator, both on the one sensor model."""
-    from quadcatch.perception.sensor_model import SensorConfig
-
-    sensor = SensorModel(SensorConfig(noise_scale=cfg.depth_noise_scale))
-    cam_cfg = dataclasses.replace(camera_config(cfg, rendered), phase_s=t_start_s)
-    camera: OnboardCamera | MiscalibratedCamera = OnboardCamera(
-        world, cam_cfg, sensor, seed=rng_sensor
-    )
-    if cfg.camera_tilt_error_deg != 0.0:
-        camera = MiscalibratedCamera(camera, math.radians(cfg.camera_tilt_error_deg))
-    locator = LOCATORS.create(
-        cfg.perception, sensor=sensor, rng=rng_sensor, face_offset=cfg.face_offset,
-        box_width_ratio=cfg.yolo_box_width_ratio,
-    )  # fmt: skip
-    return camera, locator
-
-
-def _oracle_locator(
-    sensor: SensorModel,
-    rng: np.random.Generator,
-    face_offset: str = "size",
-    box_width_ratio: float = 1.0,
-) -> Locator:
-    """The oracle observes the true centre: it has no face → centre model and measures the
-    true silhouette (``face_offset`` and ``box_width_ratio`` are the YOLO locator's settings,
-    accepted and unused)."""
-    from quadcatch.perception.oracle import OracleLocator
-
-    return OracleLocator(sensor, rng)
-
-
-#: The perception modes by name — ``oracle`` (the sensor model on the truth, no rendering),
-#: ``yolo`` (the shipped detector on rendered frames) — and a user's locator by import path
-#: (``pkg.module:MyLocator``, instantiated without arguments, fed rendered frames; see
-#: :class:`~quadcatch.perception.measurement.Locator`).
-LOCATORS: Registry[Any] = Registry(
-    "perception mode",
-    {
-        "oracle": _oracle_locator,
-        "yolo": lambda sensor, rng, face_offset="size", box_width_ratio=1.0: _yolo_locator(
-            sensor, face_offset, box_width_ratio
-        ),
-    },
-    required=("locate",),
-)
-
-
-def _yolo_locator(sensor: Any, face_offset: str = "size", box_width_ratio: float = 1.0) -> Any:
-    try:
-        from quadcatch.perception.locate import default_yolo_locator
-    except ImportError as exc:
-        raise ConfigError(
-            f"perception 'yolo' needs the detector's locator (quadcatch.perception.locate): "
-            f"{exc}; use --perception oracle"
-        ) from None
-    return default_yolo_locator(sensor, face_offset=face_offset, box_width_ratio=box_width_ratio)
+    from the episode's catching settings, on the world as the rig."""
+    return assembly.build_pipeline(cfg.catch_settings, world, camera, locator, log, estimator)
 
 
 def run_episode(
@@ -524,7 +225,7 @@ class Episode:
             self.standup = _stand_up(world, world_seed, cfg, observer)
             t0 = world.t_s
             if not self.standup["success"]:
-                self._result = _standup_failed(
+                self._result = standup_failed(
                     cfg, seed, self.standup, time.perf_counter() - self._wall0
                 )
                 self.done = True
@@ -765,6 +466,5 @@ def _stand_up(world: World, seed: int, cfg: EpisodeConfig, observer: Any) -> dic
 
 def _log_header(cfg: EpisodeConfig, seed: int, world: World, plan: Any) -> dict[str, Any]:
     return assembly.log_header(
-        to_dict(cfg), cfg.pipeline_config(), cfg.controller_cfg(), world, seed=seed,
-        throw=plan.to_dict(),
-    )  # fmt: skip
+        cfg.catch_settings, world, seed=seed, episode=to_dict(cfg), throw=plan.to_dict()
+    )

@@ -10,15 +10,10 @@ from typing import Any
 
 from quadcatch.catching.controller import CatchControllerConfig
 from quadcatch.catching.pipeline import PipelineConfig
-from quadcatch.catching.presets import (
-    CONTROLLER_PRESETS,
-    DEFAULT_CONTROLLER,
-    T_THRESH_MAX_S,
-    controller_config,
-    is_controller,
-    tuned_t_thresh_s,
-)
+from quadcatch.catching.presets import DEFAULT_CONTROLLER
+from quadcatch.catching.settings import CatchSettings
 from quadcatch.config import (
+    coerce_kwargs,
     from_mapping,
     require,
     require_at_most,
@@ -57,6 +52,12 @@ from quadcatch.sim.faults import FaultConfig
 from quadcatch.sim.thrower import ThrowConfig, resolve_throw_style
 from quadcatch.sim.world import WorldConfig
 
+#: the :class:`~quadcatch.catching.settings.CatchSettings` fields an episode config has (the
+#: release trigger and the catch plane keep the settings' defaults)
+CATCH_FIELDS: tuple[str, ...] = (
+    "method", "predictor", "controller", "t_thresh_s", "controller_overrides", "gmm_path",
+    "processing_time_s", "arrival_offset_s",
+)  # fmt: skip
 PERCEPTIONS: tuple[str, ...] = PERCEPTION_MODES
 STARTS: tuple[str, ...] = EPISODE_STARTS
 REASONS: tuple[str, ...] = (
@@ -100,11 +101,12 @@ class EpisodeConfig:
             ``constant``; :class:`~quadcatch.perception.locate.LocatorConfig`).
         yolo_box_width_ratio: the YOLO locator's width calibration (the detector's half-width
             over the true one; ``LocatorConfig.box_width_ratio``; 1: the boxes trusted).
-        t_thresh_s: closing threshold [s]; ``None`` = the one tuned for ``controller`` (paper
-            controller 0.10 s, squeeze 0.03 s; the paper's own value is 0.15 s).
+        t_thresh_s: closing threshold [s], or ``"published"`` / ``"tuned"`` (parsed to seconds
+            when the config is made); ``None`` = the one tuned for ``controller`` (the paper's
+            own value is 0.15 s).
         controller: named catching-controller configuration (``CONTROLLER_PRESETS`` in
-            ``catching/controller.py``: ``paper`` = the seed paper's PD with a step close,
-            ``squeeze`` = the default: late, fast and stiff lateral close).
+            ``catching/presets.py``: ``width``, the default; ``catch``; ``squeeze``; ``paper`` =
+            the seed paper's PD with a step close) or a user's preset factory.
         processing_time_s: perception processing time [s]; ``None`` = the locator's median.
         arrival_offset_s: a sensitivity knob: every predicted arrival time is handed to the
             controller this much late (< 0: early) [s] (:class:`~quadcatch.catching.pipeline.
@@ -170,7 +172,7 @@ class EpisodeConfig:
     perception: str = "oracle"
     face_offset: str = "size-range"
     yolo_box_width_ratio: float = 1.0
-    t_thresh_s: float | None = None
+    t_thresh_s: float | str | None = None
     controller: str = DEFAULT_CONTROLLER
     processing_time_s: float | None = None
     arrival_offset_s: float = 0.0
@@ -207,8 +209,24 @@ class EpisodeConfig:
     controller_overrides: dict[str, Any] = field(default_factory=dict)
     faults: FaultConfig = field(default_factory=FaultConfig)
 
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> EpisodeConfig:
+        """The config from a mapping of its fields (a campaign's ``[episode]`` table, a
+        manifest's): unknown keys and wrong types raise :class:`~quadcatch.errors.ConfigError`
+        naming them and the valid ones."""
+        return cls(**coerce_kwargs(cls, data))
+
     def __post_init__(self) -> None:
-        self.pipeline_config()  # validates method, predictor, processing time, arrival offset
+        require(
+            isinstance(self.controller_overrides, dict),
+            f"controller_overrides must be a table of controller settings, got "
+            f"{self.controller_overrides!r}",
+        )
+        # method, predictor, processing time, arrival offset, threshold, controller, overrides:
+        # the fields of the catching settings that an episode names (its flat TOML names)
+        catch = CatchSettings(**{name: getattr(self, name) for name in CATCH_FIELDS})
+        object.__setattr__(self, "t_thresh_s", catch.t_thresh_s)  # "published" → 0.15
+        object.__setattr__(self, "_catch", catch)
         check_aim(self.aim)  # a preset or x,y,z near the robot (mm typed for m named)
         require(
             self.face_offset in FACE_OFFSET_MODELS,
@@ -228,14 +246,6 @@ class EpisodeConfig:
             self.perception in PERCEPTIONS or is_import_path(self.perception),
             f"unknown perception {self.perception!r}; choose one of {', '.join(PERCEPTIONS)} or "
             "a locator class as pkg.module:MyLocator",
-        )
-        if self.t_thresh_s is not None:
-            require_positive("t_thresh_s", self.t_thresh_s)
-            require_at_most("t_thresh_s", self.t_thresh_s, T_THRESH_MAX_S, "longer than a flight")
-        require(
-            is_controller(self.controller),
-            f"unknown controller {self.controller!r}; choose one of "
-            f"{', '.join(sorted(CONTROLLER_PRESETS))} or a preset factory as pkg.module:make",
         )
         if self.camera_latency_s is not None:
             require_non_negative("camera_latency_s", self.camera_latency_s)
@@ -278,12 +288,6 @@ class EpisodeConfig:
         if self.contact != "legacy":
             check_resolvable(ranges, (OBJECTS[self.object_name].mass_kg,), self.sim_dt_s)
         self.world_config()  # validates sim_dt_s against the 1 kHz control period, the joints
-        require(
-            isinstance(self.controller_overrides, dict),
-            f"controller_overrides must be a table of controller settings, got "
-            f"{self.controller_overrides!r}",
-        )
-        self.controller_cfg()  # validates the overrides
         if isinstance(self.faults, Mapping):
             faults = from_mapping(FaultConfig, self.faults, prefix="faults.")
             object.__setattr__(self, "faults", faults)
@@ -299,17 +303,20 @@ class EpisodeConfig:
                 f"({latency} s): a frame cannot arrive before it is captured",
             )
 
+    @property
+    def catch_settings(self) -> CatchSettings:
+        """How the pipeline catches (:class:`~quadcatch.catching.settings.CatchSettings`), made
+        once from this config's fields."""
+        return self._catch  # type: ignore[attr-defined]
+
     def controller_cfg(self) -> CatchControllerConfig:
         """The controller's configuration: the preset, the threshold in effect, the overrides."""
-        return controller_config(
-            self.controller,
-            **{"t_thresh_s": self.t_thresh_value_s, **self.controller_overrides},
-        )
+        return self.catch_settings.controller_config
 
     @property
     def t_thresh_value_s(self) -> float:
         """The closing threshold in effect [s]: ``t_thresh_s``, or the controller's tuned one."""
-        return tuned_t_thresh_s(self.controller) if self.t_thresh_s is None else self.t_thresh_s
+        return self.catch_settings.t_thresh_value_s
 
     def throw_style_value(self) -> ThrowStyle:
         """The throw style in effect: ``throw_style`` with the fields set here replacing its."""
@@ -333,13 +340,8 @@ class EpisodeConfig:
         return contact_ranges(self.contact_ranges)
 
     def pipeline_config(self) -> PipelineConfig:
-        return PipelineConfig(
-            method=self.method,
-            predictor=self.predictor,
-            processing_time_s=self.processing_time_s,
-            gmm_path=self.gmm_path,
-            arrival_offset_s=self.arrival_offset_s,
-        )
+        """The pipeline's configuration (:attr:`catch_settings`')."""
+        return self.catch_settings.pipeline
 
     def throw_config(self) -> ThrowConfig:
         return ThrowConfig(

@@ -28,7 +28,8 @@ import numpy as np
 
 from quadcatch.catching.recording import PipelineRecording
 from quadcatch.robot.go1_constants import FRONT_LEGS, foot_geom
-from quadcatch.sim.episode import ObjectContacts, TickObserver
+from quadcatch.sim.episode import TickObserver
+from quadcatch.sim.object_contacts import ObjectContacts
 
 FEET_TRUE = "world/robot/feet/true"
 OBJECT_POSITION = "world/object/position"

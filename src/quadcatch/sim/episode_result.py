@@ -72,11 +72,11 @@ class EpisodeResult:
         """JSON-able (no NaN: missing values are ``None``)."""
         out: dict[str, Any] = {}
         for k, v in self.__dict__.items():
-            out[k] = _finite_json(v)
+            out[k] = finite_json(v)
         return out
 
 
-def _finite_json(v: Any) -> Any:
+def finite_json(v: Any) -> Any:
     return jsonio.plain(v, nonfinite_to_none=True)
 
 
@@ -87,7 +87,7 @@ def _closest_on_path(ts: np.ndarray, ps: np.ndarray, p: np.ndarray) -> tuple[flo
     return float(ts[i]), float(d[i])
 
 
-def _standup_failed(
+def standup_failed(
     cfg: EpisodeConfig, seed: int, standup: dict[str, Any], wall_s: float
 ) -> EpisodeResult:
     return EpisodeResult(

@@ -207,16 +207,16 @@ class CampaignConfig:
 
 def physics_identity(config: CampaignConfig) -> dict[str, Any]:
     """What the default episode function's physics and controller are for this campaign
-    (:func:`quadcatch.sim.episode.physics_identity`: physics step, contact model and ranges,
+    (:func:`quadcatch.sim.episode_world.physics_identity`: physics step, contact model and ranges,
     solver options, actuator model, the controller preset's contents); empty for a user's
     episode function. Part of the campaign id, so a resume never mixes old and new physics."""
     if config.episode_fn != DEFAULT_EPISODE_FN:
         return {}
-    from quadcatch.config import from_mapping
-    from quadcatch.sim import episode
+    from quadcatch.sim.episode_config import EpisodeConfig
+    from quadcatch.sim.episode_world import physics_identity as episode_physics
 
-    cfg = from_mapping(episode.EpisodeConfig, config.episode_config(config.methods[0]))
-    return dict(_canonical_json(episode.physics_identity(cfg)))
+    cfg = EpisodeConfig.from_mapping(config.episode_config(config.methods[0]))
+    return dict(_canonical_json(episode_physics(cfg)))
 
 
 # --- seeds ------------------------------------------------------------------------------------

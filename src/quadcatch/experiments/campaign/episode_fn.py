@@ -17,7 +17,6 @@ def simulate_episode(config: Mapping[str, Any], seed: int) -> dict[str, Any]:
     ``config`` is :meth:`CampaignConfig.episode_config`; its keys are
     :class:`quadcatch.sim.episode.EpisodeConfig` fields (unknown keys are named).
     """
-    from quadcatch.config import from_mapping
 
     try:
         episode = importlib.import_module("quadcatch.sim.episode")
@@ -25,22 +24,25 @@ def simulate_episode(config: Mapping[str, Any], seed: int) -> dict[str, Any]:
         raise QuadcatchError(
             f"the simulated episode quadcatch.sim.episode is missing: {exc}"
         ) from exc
-    cfg = from_mapping(episode.EpisodeConfig, dict(config))
+    cfg = episode.EpisodeConfig.from_mapping(dict(config))
     result = episode.run_episode(cfg, seed)
     out = result.to_dict() if hasattr(result, "to_dict") else result
     return dict(out)
 
 
-def validate_sim_config(config: Mapping[str, Any]) -> None:
-    """Check one method's episode settings before a campaign starts: a valid
-    :class:`~quadcatch.sim.episode.EpisodeConfig` and, where needed, the reach GMM and the
-    detector model present — so a missing part fails at once with its fix, not at throw 1."""
-    from quadcatch.config import from_mapping
-
+def validate_sim_config(config: Mapping[str, Any] | Any) -> None:
+    """Check one method's episode settings (a mapping, or an
+    :class:`~quadcatch.sim.episode_config.EpisodeConfig` already made) before a campaign
+    starts: a valid config and, where needed, the reach GMM and the detector model present — so
+    a missing part fails at once with its fix, not at throw 1."""
     episode = importlib.import_module("quadcatch.sim.episode")
-    cfg = from_mapping(episode.EpisodeConfig, dict(config))
+    cfg = (
+        config
+        if isinstance(config, episode.EpisodeConfig)
+        else episode.EpisodeConfig.from_mapping(dict(config))
+    )
     if cfg.method == "gmm":
-        from quadcatch.catching.pipeline import load_gmm
+        from quadcatch.catching.reach_gmm import load_gmm
 
         load_gmm(cfg.gmm_path)
     if cfg.perception == "yolo":
