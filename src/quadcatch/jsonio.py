@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 from collections.abc import Mapping
 from typing import Any
 
@@ -22,10 +23,12 @@ import numpy as np
 
 def plain(value: Any, *, sort_keys: bool = False, nonfinite_to_none: bool = False) -> Any:
     """``value`` with mappings → dicts (string keys, sorted with ``sort_keys``), tuples, lists and
-    arrays → lists, numpy scalars → Python numbers, and with ``nonfinite_to_none`` NaN/inf →
-    None."""
+    arrays → lists, numpy scalars → Python numbers, paths → strings, and with
+    ``nonfinite_to_none`` NaN/inf → None."""
 
     def conv(v: Any) -> Any:
+        if isinstance(v, os.PathLike):
+            return os.fspath(v)
         if isinstance(v, Mapping):
             keys = sorted(v, key=str) if sort_keys else list(v)
             return {str(k): conv(v[k]) for k in keys}

@@ -7,7 +7,7 @@ Every path builds its pipeline from one: the simulated episode
 (:class:`~quadcatch.sim.episode_config.EpisodeConfig` makes it from its flat fields), the
 Gymnasium environment (through the episode), the hardware session, and ``quadcatch replay``
 (from the episode log's header, which stores it whole). The command line's shared options
-(``cli/_episode_options.py``) map straight onto its fields.
+(``cli/_options.py``) map straight onto its fields.
 
 The closing threshold arrives as typed — a number of seconds, ``"published"`` (the paper's
 0.15 s) or ``"tuned"`` (the default controller's) — and is parsed here, once

@@ -25,6 +25,7 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
+from quadcatch.cli._options import add_option
 from quadcatch.cli._streams import c_stdout_to_stderr
 
 RISK_FLAG = "--i-understand-the-risks"
@@ -82,11 +83,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="write the compensation as an [episode.controller_overrides] config",
     )
     _args.add_force(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(func=run_delay)
+    add_option(p, "--json", help="print one JSON object on stdout")
+    p.set_defaults(func=handle_delay)
 
 
-def run_delay(args: argparse.Namespace) -> int:
+def handle_delay(args: argparse.Namespace) -> int:
     from quadcatch.errors import InputError
     from quadcatch.robot.delay_id import (
         REFERENCE_LATENCY_S,

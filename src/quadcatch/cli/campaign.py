@@ -14,17 +14,16 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from quadcatch.catching.settings import parse_t_thresh
 from quadcatch.cli import _args
 from quadcatch.cli._common import dumps, log, show_progress
-from quadcatch.cli._episode_options import THROW_STYLE_HELP
+from quadcatch.cli._options import THROW_STYLE_HELP, add_option
 from quadcatch.config import load_toml
-from quadcatch.conventions import THROW_STYLES
 from quadcatch.errors import ConfigError
 from quadcatch.experiments.campaign import (
     BUILTIN_METHODS,
     DEFAULT_EPISODE_FN,
     MAX_THROWS,
-    PERCEPTION_MODES,
     CampaignConfig,
     run_campaign,
     summary_markdown,
@@ -53,51 +52,61 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     add_campaign_arguments(p)
-    p.add_argument(
-        "--workers", type=_args.workers, default=1, help="parallel processes (default 1)"
-    )
+    add_option(p, "--workers", default=1, help="parallel processes (default 1)")
     _args.add_backend(p)
     p.add_argument("--out", required=True, help="output folder (manifest, results.jsonl, summary)")
     _args.add_force(p)
-    p.add_argument(
-        "--json", action="store_true", help="JSON lines on stdout: one per throw, then a summary"
-    )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_option(p, "--json", help="JSON lines on stdout: one per throw, then a summary")
+    add_option(p, "--no-progress", help="no progress bar on stderr")
     p.set_defaults(func=handle)
 
 
 def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
     """The options that make a :class:`CampaignConfig` (shared with other commands)."""
-    p.add_argument(
+    add_option(
+        p,
         "--methods",
         help=f"comma-separated: {', '.join(BUILTIN_METHODS)} or user classes by import path "
         "mypkg.module:MyMethod (default: all three)",
     )
-    p.add_argument(
-        "--aim", help="center (default), low, left, right, up, or x,y,z in the catch frame [m]"
+    add_option(
+        p,
+        "--aim",
+        default=None,
+        help="center (default), low, left, right, up, or x,y,z in the catch frame [m]",
     )
-    p.add_argument(
-        "--throws",
-        type=_args.integer(1, MAX_THROWS),
-        help=f"throws per method (default 50; at most {MAX_THROWS})",
+    add_option(p, "--throws", help=f"throws per method (default 50; at most {MAX_THROWS})")
+    add_option(
+        p, "--seed", default=None, help="campaign seed S; throw i uses SeedSequence(S) child i"
     )
-    p.add_argument(
-        "--seed", type=_args.seed, help="campaign seed S; throw i uses SeedSequence(S) child i"
+    # the episode's options (the one table), "not given" here: the TOML's or the campaign's own
+    add_option(
+        p,
+        "--object",
+        default=None,
+        dest="object",
+        help="thrown object A–D (default D, the test object)",
     )
-    p.add_argument("--object", help="thrown object A–D (default D, the test object)")
-    p.add_argument(
-        "--perception", choices=PERCEPTION_MODES, help="yolo (default) or oracle (no rendering)"
+    add_option(p, "--perception", default=None, help="yolo (default) or oracle (no rendering)")
+    add_option(
+        p, "--predictor", default=None, help="trajectory predictor name or mypkg.module:MyPredictor"
     )
-    p.add_argument("--predictor", help="trajectory predictor name or mypkg.module:MyPredictor")
-    p.add_argument(
+    add_option(
+        p,
         "--controller",
-        help="catching controller preset (the episode's default when not given; `paper` runs "
-        "the seed paper's law); sets [episode] controller",
+        default=None,
+        help="catching controller preset (the episode's default when not given; `paper` "
+        "runs the seed paper's law); sets [episode] controller",
     )
-    p.add_argument(
-        "--throw-style",
-        choices=tuple(THROW_STYLES),
-        help=THROW_STYLE_HELP + "; sets [episode] throw_style",
+    add_option(
+        p, "--throw-style", default=None, help=THROW_STYLE_HELP + "; sets [episode] throw_style"
+    )
+    add_option(
+        p,
+        "--t-thresh",
+        default=None,
+        help="closing threshold [s], published or tuned (default: the controller's own); "
+        "sets [episode] t_thresh_s",
     )
     p.add_argument(
         "--config",
@@ -135,10 +144,13 @@ def config_from_args(args: argparse.Namespace) -> CampaignConfig:
         value = getattr(args, opt, None)
         if value is not None:
             data[key] = value
-    for opt in ("controller", "throw_style"):
+    for opt, key in (("controller", "controller"), ("throw_style", "throw_style"),
+                     ("t_thresh", "t_thresh_s")):  # fmt: skip
         value = getattr(args, opt, None)
+        if value is not None and opt == "t_thresh":
+            value = parse_t_thresh(value)  # seconds in the campaign's id, "published" or typed
         if value is not None:
-            data["episode"] = {**dict(data.get("episode") or {}), opt: value}
+            data["episode"] = {**dict(data.get("episode") or {}), key: value}
     return CampaignConfig.from_dict(data)
 
 

@@ -8,10 +8,10 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
-from quadcatch.cli._episode_options import add_episode_options, episode_settings
+from quadcatch.cli._options import add_episode_options, add_option, episode_settings
 from quadcatch.cli._viewer import add_viewer_option, open_viewer
 
-#: the shared episode options of ``quadcatch catch`` (cli/_episode_options.py), in help order
+#: the shared episode options of ``quadcatch catch`` (cli/_options.py), in help order
 EPISODE_FLAGS = (
     "--method", "--predictor", "--aim", "--object", "--perception", "--controller", "--t-thresh",
     "--gmm", "--latency", "--processing", "--contact", "--start", "--throw-style",
@@ -27,25 +27,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         "catch is a result (exit 0), with its reason.",
     )
     add_episode_options(p, *EPISODE_FLAGS[:3])
-    p.add_argument("--seed", type=_args.seed, default=0, help="the throw's seed")
+    add_option(p, "--seed", default=0, help="the throw's seed")
     add_episode_options(p, *EPISODE_FLAGS[3:])
-    p.add_argument(
-        "--log", type=_args.path, default=None, help="write the episode log (JSON lines)"
-    )
-    p.add_argument(
-        "--video",
-        type=_args.path,
-        default=None,
-        help="MP4: external + onboard view, prediction drawn",
-    )
+    add_option(p, "--log", default=None, help="write the episode log (JSON lines)")
+    add_option(p, "--video", default=None, help="MP4: external + onboard view, prediction drawn")
     _args.add_rerun(p)
     add_viewer_option(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_option(p, "--json", help="print one JSON object on stdout")
     _args.add_force(p)
-    p.set_defaults(func=_catch)
+    p.set_defaults(func=handle)
 
 
-def _catch(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from quadcatch.experiments.campaign.episode_fn import validate_sim_config
     from quadcatch.fileio import atomic_path
     from quadcatch.sim.episode import EpisodeConfig, run_episode

@@ -7,6 +7,7 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import ProgressBars, print_json
+from quadcatch.cli._options import add_option
 from quadcatch.errors import InputError
 
 
@@ -31,11 +32,9 @@ def register(sub: Any) -> None:
         default=D.n_images,
         help="images over all splits (default %(default)s)",
     )
-    m.add_argument(
-        "--seed", type=_args.seed, default=D.seed, help="dataset seed (default %(default)s)"
-    )
-    m.add_argument(
-        "--objects", default=",".join(D.objects), help="train/val objects (default %(default)s)"
+    add_option(m, "--seed", default=D.seed, help="dataset seed (default %(default)s)")
+    add_option(
+        m, "--objects", default=",".join(D.objects), help="train/val objects (default %(default)s)"
     )
     m.add_argument(
         "--test-objects",
@@ -73,8 +72,8 @@ def register(sub: Any) -> None:
             default=getattr(D, field),
             help=f"share of {what} (default %(default)s)",
         )
-    m.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    m.set_defaults(func=_make)
+    add_option(m, "--json", help="print the summary as one JSON object")
+    m.set_defaults(func=handle_make)
 
 
 #: the dataset's share options: flag, DatasetConfig field, what the share is of
@@ -105,7 +104,7 @@ def _parse_backgrounds(text: str | None) -> tuple[str, ...] | None:
     return tuple(p.strip().lower() for p in text.split(",") if p.strip())
 
 
-def _make(args: argparse.Namespace) -> int:
+def handle_make(args: argparse.Namespace) -> int:
     from quadcatch.detector_tools.dataset import DatasetConfig, make_dataset, parse_objects
 
     w, h = args.frame_size

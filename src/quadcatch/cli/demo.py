@@ -11,7 +11,7 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
-from quadcatch.cli._episode_options import add_episode_options
+from quadcatch.cli._options import add_episode_options, add_option
 from quadcatch.cli._viewer import add_viewer_option, open_viewer
 from quadcatch.experiments.demo import DemoConfig, run_demo
 from quadcatch.fileio import atomic_path
@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
-    p.add_argument("--seed", type=_args.seed, default=0, help="the throw's seed (default 0)")
+    add_option(p, "--seed", default=0, help="the throw's seed (default 0)")
     add_episode_options(
         p, "--method", "--perception", "--object", "--aim", perception="yolo", object_name="D"
     )
@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     _args.add_rerun(p)
     add_viewer_option(p)
     _args.add_force(p)
-    p.add_argument("--json", action="store_true", help="print the outcome as one JSON object")
+    add_option(p, "--json", help="print the outcome as one JSON object")
     p.set_defaults(func=handle)
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S
 from quadcatch.cli import _args
 from quadcatch.cli._common import ProgressBars, dumps, print_json
+from quadcatch.cli._options import add_option
 from quadcatch.fileio import atomic_path, file_lock
 
 
@@ -28,21 +29,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     c.add_argument("--n", type=_args.integer(1, 100_000), default=100,
                    help="successful demonstrations to keep")  # fmt: skip
-    c.add_argument("--seed", type=_args.seed, default=0, help="collection seed")
+    add_option(c, "--seed", default=0, help="collection seed")
     c.add_argument(
         "--out", type=_args.path, default=Path("out/demos/demos.csv"), help="CSV to write"
     )
-    c.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
+    add_option(c, "--objects", default="A,B,C", help="training objects (default %(default)s)")
     c.add_argument("--preference", type=_args.real(0.0, 0.5, lo_open=True, unit="m"), default=0.05,
                    help="σ of the operator's preference for the nominal centre [m]")  # fmt: skip
-    c.add_argument("--t-thresh", type=_args.t_thresh, default=None,
-                   help="closing threshold [s], published or tuned (default: the paper "
-                   f"controller's own, {T_THRESH_PAPER_CONTROLLER_S} s)")  # fmt: skip
+    add_option(c, "--t-thresh", default=None,
+               help="closing threshold [s], published or tuned (default: the paper "
+               f"controller's own, {T_THRESH_PAPER_CONTROLLER_S} s)")  # fmt: skip
     c.add_argument("--max-attempts", type=_args.integer(1, 1_000_000), default=None,
                    help="stop after this many throws")  # fmt: skip
-    c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_option(c, "--json", help="print one JSON object on stdout")
     _args.add_force(c)
-    c.set_defaults(func=_collect)
+    c.set_defaults(func=handle_collect)
 
     f = dsub.add_parser(
         "fit",
@@ -53,16 +54,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="GMM JSON to write")  # fmt: skip
     f.add_argument("--k-max", type=_args.integer(1, 20), default=None,
                    help="largest K tried (default 6)")  # fmt: skip
-    f.add_argument("--seed", type=_args.seed, default=0, help="EM initialisation seed")
+    add_option(f, "--seed", default=0, help="EM initialisation seed")
     f.add_argument("--position", default="pick", choices=("pick", "catch", "final"),
                    help="which position of each catch to fit (default %(default)s)")  # fmt: skip
-    f.add_argument("--plot", type=_args.path, default=None, help="Fig. 6-like plot (PNG)")
-    f.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_option(f, "--plot", default=None, help="Fig. 6-like plot (PNG)")
+    add_option(f, "--json", help="print one JSON object on stdout")
     _args.add_force(f)
-    f.set_defaults(func=_fit)
+    f.set_defaults(func=handle_fit)
 
 
-def _collect(args: argparse.Namespace) -> int:
+def handle_collect(args: argparse.Namespace) -> int:
     from quadcatch.catching.demonstrations import write_csv
     from quadcatch.catching.settings import parse_t_thresh
     from quadcatch.experiments.demonstrations import OperatorPolicy, collect_demos
@@ -106,7 +107,7 @@ def _collect(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fit(args: argparse.Namespace) -> int:
+def handle_fit(args: argparse.Namespace) -> int:
     from quadcatch.catching.demonstrations import file_sha256, fit_demos, plot_fig6, read_csv
     from quadcatch.conventions import GMM_COMPONENTS_MAX
     from quadcatch.sim.episode import EpisodeConfig, get_world

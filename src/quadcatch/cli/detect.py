@@ -11,6 +11,7 @@ import numpy as np
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import print_json
+from quadcatch.cli._options import add_option
 from quadcatch.errors import InputError
 
 
@@ -22,24 +23,24 @@ def register(sub: Any) -> None:
         "(pixels, x1 y1 x2 y2) with their confidences, best first.",
     )
     p.add_argument("image", help="RGB image file")
-    p.add_argument("--model", default=None, help="ONNX model (default: the shipped one)")
+    add_option(p, "--model", default=None, help="ONNX model (default: the shipped one)")
     p.add_argument(
         "--conf",
         type=_args.real(0.0, 1.0),
         default=0.25,
         help="confidence threshold in 0 … 1 (default 0.25)",
     )
-    p.add_argument(
+    add_option(
+        p,
         "--threads",
-        type=_args.workers,
         default=2,
         help=f"ONNX Runtime threads (default 2; at most {_args.MAX_THREADS})",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=_detect)
+    add_option(p, "--json", help="print one JSON object")
+    p.set_defaults(func=handle)
 
 
-def _detect(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     import imageio.v3 as iio
 
     from quadcatch.perception.detector import DetectorConfig, OnnxYoloDetector, shipped_model_path

@@ -9,6 +9,7 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
+from quadcatch.cli._options import add_option
 from quadcatch.fileio import check_path_length
 
 
@@ -60,7 +61,7 @@ def _register_train(dsub: Any) -> None:
         "best checkpoint to ONNX. Starts from the architecture yaml (no pretrained download) or "
         "a local .pt.",
     )
-    t.add_argument("--data", required=True, help="dataset folder or its data.yaml")
+    add_option(t, "--data", required=True, help="dataset folder or its data.yaml")
     t.add_argument(
         "--add-train",
         nargs="+",
@@ -68,7 +69,7 @@ def _register_train(dsub: Any) -> None:
         metavar="DIR",
         help="more dataset folders whose train splits are added (val/test stay --data's)",
     )
-    t.add_argument("--model", default="yolov8n.yaml", help="yolov8n.yaml, yolov8s.yaml or a .pt")
+    add_option(t, "--model", default="yolov8n.yaml", help="yolov8n.yaml, yolov8s.yaml or a .pt")
     t.add_argument(
         "--epochs", type=_args.integer(1, 10_000), default=100, help="epochs (paper: 100)"
     )
@@ -112,8 +113,8 @@ def _register_train(dsub: Any) -> None:
         default=16,
         help="images per optimizer step (default 16 = every batch)",
     )
-    t.add_argument("--seed", type=_args.seed, default=0, help="training seed (default 0)")
-    t.add_argument("--threads", type=_args.workers, default=2, help="torch threads (default 2)")
+    add_option(t, "--seed", default=0, help="training seed (default 0)")
+    add_option(t, "--threads", default=2, help="torch threads (default 2)")
     t.add_argument("--project", default="runs/detector", help="run folder (default runs/detector)")
     t.add_argument("--name", default="train", help="run name (default train)")
     t.add_argument(
@@ -121,8 +122,8 @@ def _register_train(dsub: Any) -> None:
     )
     t.add_argument("--onnx-out", default=None, help="copy the exported ONNX here")
     t.add_argument("--resume", action="store_true", help="continue an interrupted run")
-    t.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    t.set_defaults(func=_train)
+    add_option(t, "--json", help="print the result as one JSON object")
+    t.set_defaults(func=handle_train)
 
 
 def _register_quantize(dsub: Any) -> None:
@@ -133,8 +134,8 @@ def _register_quantize(dsub: Any) -> None:
         "weights), calibrated on a dataset's training images; the detect head's decode stays "
         "float. About 1.9x faster on a CPU with AVX-512 VNNI.",
     )
-    q.add_argument("--model", required=True, help="float ONNX model (from `detector train`)")
-    q.add_argument("--data", required=True, help="dataset folder whose train images calibrate")
+    add_option(q, "--model", required=True, help="float ONNX model (from `detector train`)")
+    add_option(q, "--data", required=True, help="dataset folder whose train images calibrate")
     q.add_argument("--out", required=True, help="where to write the int8 model")
     q.add_argument(
         "--calib",
@@ -146,7 +147,7 @@ def _register_quantize(dsub: Any) -> None:
         "--input-hw", type=_hw, default=(256, 320), help="calibration input HxW (default 256x320)"
     )
     _args.add_force(q)
-    q.set_defaults(func=_quantize)
+    q.set_defaults(func=handle_quantize)
 
 
 def _register_checkpoint(dsub: Any) -> None:
@@ -158,8 +159,8 @@ def _register_checkpoint(dsub: Any) -> None:
         "fused Conv-BatchNorm pairs get their BatchNorm back from channel statistics over a "
         "dataset's training images. The checkpoint's eval output equals the ONNX model's.",
     )
-    k.add_argument("--model", required=True, help="float ONNX model (not the int8 one)")
-    k.add_argument("--data", required=True, help="dataset folder whose train images calibrate")
+    add_option(k, "--model", required=True, help="float ONNX model (not the int8 one)")
+    add_option(k, "--data", required=True, help="dataset folder whose train images calibrate")
     k.add_argument("--out", required=True, help="where to write the .pt checkpoint")
     k.add_argument(
         "--model-yaml", default="yolov8n.yaml", help="the architecture (default yolov8n.yaml)"
@@ -170,9 +171,9 @@ def _register_checkpoint(dsub: Any) -> None:
         default=64,
         help="calibration images (default 64)",
     )
-    k.add_argument("--json", action="store_true", help="print the check as one JSON object")
+    add_option(k, "--json", help="print the check as one JSON object")
     _args.add_force(k)
-    k.set_defaults(func=_checkpoint)
+    k.set_defaults(func=handle_checkpoint)
 
 
 def _register_eval(dsub: Any) -> None:
@@ -180,10 +181,8 @@ def _register_eval(dsub: Any) -> None:
         "eval",
         help="mAP, recall by range, localisation error and latency on a dataset's test split",
     )
-    e.add_argument(
-        "--data", required=True, help="dataset folder (made by `quadcatch dataset make`)"
-    )
-    e.add_argument("--model", default=None, help="ONNX model (default: the shipped one)")
+    add_option(e, "--data", required=True, help="dataset folder (made by `quadcatch dataset make`)")
+    add_option(e, "--model", default=None, help="ONNX model (default: the shipped one)")
     e.add_argument(
         "--split",
         default="test",
@@ -197,15 +196,13 @@ def _register_eval(dsub: Any) -> None:
     e.add_argument(
         "--noise", action="store_true", help="pass depth through the sensor model (default: off)"
     )
-    e.add_argument("--seed", type=_args.seed, default=0, help="sensor-noise seed (default 0)")
-    e.add_argument(
-        "--threads", type=_args.workers, default=2, help="ONNX Runtime threads (default 2)"
-    )
-    e.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
-    e.set_defaults(func=_eval)
+    add_option(e, "--seed", default=0, help="sensor-noise seed (default 0)")
+    add_option(e, "--threads", default=2, help="ONNX Runtime threads (default 2)")
+    add_option(e, "--json", help="print the metrics as one JSON object")
+    e.set_defaults(func=handle_eval)
 
 
-def _train(args: argparse.Namespace) -> int:
+def handle_train(args: argparse.Namespace) -> int:
     from quadcatch.detector_tools.training import TrainConfig, train
 
     data = _dataset(args.data)
@@ -252,7 +249,7 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _quantize(args: argparse.Namespace) -> int:
+def handle_quantize(args: argparse.Namespace) -> int:
     from quadcatch.detector_tools.training import quantize_int8
 
     _args.input_file(args.model, option="--model", what="float ONNX model")
@@ -263,7 +260,7 @@ def _quantize(args: argparse.Namespace) -> int:
     return 0
 
 
-def _checkpoint(args: argparse.Namespace) -> int:
+def handle_checkpoint(args: argparse.Namespace) -> int:
     from quadcatch.detector_tools.training import checkpoint_from_onnx
 
     _args.input_file(args.model, option="--model", what="float ONNX model")
@@ -284,7 +281,7 @@ def _checkpoint(args: argparse.Namespace) -> int:
     return 0
 
 
-def _eval(args: argparse.Namespace) -> int:
+def handle_eval(args: argparse.Namespace) -> int:
     from quadcatch.detector_tools.evaluate import EvalConfig, evaluate, format_report
 
     _dataset(args.data)

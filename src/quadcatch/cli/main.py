@@ -1,7 +1,9 @@
 """``quadcatch`` — the command-line entry point.
 
 Each module in :mod:`quadcatch.cli` that defines ``register(subparsers)`` adds its command
-group; the module's handlers are thin shells over library functions. Errors map to the exit
+(or command group) with ``subparsers.add_parser``; its handler is ``handle`` (one command) or
+``handle_<subcommand>`` (a group), a thin shell over library functions. An option more than one
+command has is declared once, in :mod:`quadcatch.cli._options`. Errors map to the exit
 statuses of :mod:`quadcatch.conventions`: what the user can fix — an
 :class:`~quadcatch.errors.InputError`, a missing device (:class:`~quadcatch.errors.HardwareError`),
 a robot the safety layer refuses or stops (:class:`~quadcatch.errors.SafetyError`: not kneeling,

@@ -27,7 +27,7 @@ from quadcatch.catching.selection import CatchTarget
 from quadcatch.catching.track import TrackReplay, read_track, replay_track
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, parse_vector, print_json
-from quadcatch.cli._episode_options import add_episode_options
+from quadcatch.cli._options import add_episode_options, add_option
 from quadcatch.conventions import THROW_START_SPEED_M_S, X_OFFSET_M
 
 
@@ -64,10 +64,10 @@ def register(subparsers: Any) -> None:
         metavar="M_S",
         help=f"throw-start speed threshold [m/s] (default {THROW_START_SPEED_M_S})",
     )
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.add_argument("--plot", metavar="FILE", help="write a Fig. 5-style plot (PNG/PDF/SVG)")
+    add_option(p, "--json", help="print one JSON object on stdout")
+    add_option(p, "--plot", help="write a Fig. 5-style plot (PNG/PDF/SVG)")
     _args.add_force(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=handle)
 
 
 @lru_cache(maxsize=1)
@@ -207,7 +207,7 @@ def plot(
     )
 
 
-def run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     plot_path = _args.output_file(args, "plot", _args.PLOT)
     _args.input_file(args.track, option="TRACK.csv", what="track CSV")
     _args.input_file(args.gmm, option="--gmm", what="reach GMM JSON")

@@ -7,6 +7,7 @@ import argparse
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import print_json
+from quadcatch.cli._options import add_option
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,15 +19,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "with the logged ones. With the logged settings the targets are reproduced exactly.",
     )
     p.add_argument("log", type=_args.path, help="episode log written by `quadcatch catch --log`")
-    p.add_argument("--method", default=None, help="catch method (default: the logged one)")
-    p.add_argument("--predictor", default=None, help="predictor (default: the logged one)")
-    p.add_argument("--gmm", default=None, help="reach GMM for --method gmm (default: logged)")
+    add_option(p, "--method", default=None, help="catch method (default: the logged one)")
+    add_option(p, "--predictor", default=None, help="predictor (default: the logged one)")
+    add_option(p, "--gmm", default=None, help="reach GMM for --method gmm (default: logged)")
     p.add_argument("--per-frame", action="store_true", help="include per-frame differences")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(func=_replay)
+    add_option(p, "--json", help="print one JSON object on stdout")
+    p.set_defaults(func=handle)
 
 
-def _replay(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from quadcatch.catching.episode_log import read_log
     from quadcatch.catching.replay import replay
 

@@ -9,13 +9,10 @@ from pathlib import Path
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json, show_progress
-from quadcatch.cli._episode_options import THROW_STYLE_HELP
-from quadcatch.conventions import THROW_STYLES
+from quadcatch.cli._options import THROW_STYLE_HELP, add_option
 from quadcatch.experiments.campaign import (
     BUILTIN_METHODS,
     MANIFEST_NAME,
-    MAX_THROWS,
-    PERCEPTION_MODES,
 )
 from quadcatch.experiments.report import ReproduceConfig, reproduce
 from quadcatch.experiments.studies import ALL_STUDIES
@@ -33,18 +30,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true", help="small version of every study (CI)")
-    p.add_argument("--seed", type=_args.seed, default=0, help="seed shared by every campaign")
-    p.add_argument(
+    add_option(p, "--seed", default=0, help="seed shared by every campaign")
+    add_option(
+        p,
         "--perception",
-        choices=PERCEPTION_MODES,
         default="yolo",
         help="yolo (default: the shipped detector on rendered frames) or oracle",
     )
-    p.add_argument("--workers", type=_args.workers, default=1, help="processes per campaign")
-    p.add_argument(
-        "--throw-style",
-        choices=tuple(THROW_STYLES),
-        help=THROW_STYLE_HELP + "; every campaign of every study throws so",
+    add_option(p, "--workers", default=1, help="processes per campaign")
+    add_option(
+        p, "--throw-style", help=THROW_STYLE_HELP + "; every campaign of every study throws so"
     )
     _args.add_backend(p)
     p.add_argument(
@@ -52,20 +47,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=",".join(ALL_STUDIES),
         help=f"comma-separated subset of: {', '.join(ALL_STUDIES)}",
     )
-    p.add_argument(
+    add_option(
+        p,
         "--methods",
         default=",".join(BUILTIN_METHODS),
         help="methods compared (built-ins or mypkg.module:MyMethod)",
     )
-    p.add_argument(
-        "--throws",
-        type=_args.integer(1, MAX_THROWS),
-        help="throws per method and campaign (overrides presets)",
-    )
+    add_option(p, "--throws", help="throws per method and campaign (overrides presets)")
     _args.add_force(p)
     p.add_argument("--no-paper-figures", action="store_true", help="skip Fig. 5 and Fig. 6")
-    p.add_argument("--json", action="store_true", help="print the summaries as one JSON object")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
+    add_option(p, "--json", help="print the summaries as one JSON object")
+    add_option(p, "--no-progress", help="no progress bars on stderr")
     p.set_defaults(func=handle)
 
 

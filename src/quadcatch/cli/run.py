@@ -22,9 +22,8 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import dumps, log, print_json
-from quadcatch.cli._episode_options import add_episode_options, episode_settings
+from quadcatch.cli._options import add_episode_options, add_option, episode_settings
 from quadcatch.cli._streams import c_stdout_to_stderr
-from quadcatch.conventions import PERCEPTION_MODES
 from quadcatch.errors import InputError
 
 CAMERAS = ("sim", "realsense")
@@ -32,7 +31,7 @@ ROBOTS = ("sim", "go1", "none")
 RISK_FLAG = "--i-understand-the-risks"
 
 
-#: the shared episode options of ``quadcatch run`` (cli/_episode_options.py); SIM_FLAGS only
+#: the shared episode options of ``quadcatch run`` (cli/_options.py); SIM_FLAGS only
 #: matter with --camera sim
 RUN_FLAGS = ("--method", "--predictor", "--controller", "--t-thresh", "--gmm", "--processing")
 SIM_FLAGS = ("--aim", "--object", "--throw-style")
@@ -67,19 +66,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="real robot: you have gone through the safety checklist in docs/hardware.md",
     )
     add_episode_options(p, *RUN_FLAGS)
-    p.add_argument(
+    add_option(
+        p,
         "--perception",
         default=None,
-        choices=PERCEPTION_MODES,
         help="oracle (simulation only) or yolo; default: oracle in simulation, yolo live",
     )
-    p.add_argument(
-        "--log", type=_args.path, default=None, help="write the episode log (JSON lines)"
-    )
+    add_option(p, "--log", default=None, help="write the episode log (JSON lines)")
     _args.add_rerun(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_option(p, "--json", help="print one JSON object on stdout")
     sim = p.add_argument_group("simulation (--camera sim)")
-    sim.add_argument("--seed", type=_args.seed, default=0, help="the throw's seed")
+    add_option(sim, "--seed", default=0, help="the throw's seed")
     add_episode_options(sim, *SIM_FLAGS)
     hw = p.add_argument_group("hardware")
     hw.add_argument(
@@ -127,7 +124,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="JSON lines of every command filtered by the safety layer",
     )
-    p.set_defaults(func=_run)
+    p.set_defaults(func=handle)
 
 
 def _camera(text: str) -> str:
@@ -281,7 +278,7 @@ def _check_combination(args: argparse.Namespace) -> None:
     _args.input_file(args.gmm, option="--gmm", what="reach GMM JSON")
 
 
-def _run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     _check_combination(args)
     if args.robot == "go1":  # the real Go1, or a simulated board on loopback
         with c_stdout_to_stderr():  # the SDK binding prints on fd 1: to stderr

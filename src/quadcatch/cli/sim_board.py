@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
+from quadcatch.cli._options import add_option
 from quadcatch.errors import InputError
 
 if TYPE_CHECKING:
@@ -74,9 +75,9 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--keyframe", choices=("kneel", "home"), default="kneel", help="start pose (kneel)"
     )
-    p.add_argument("--seed", type=_args.seed, default=0, help="world seed (0)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(func=run)
+    add_option(p, "--seed", default=0, help="world seed (0)")
+    add_option(p, "--json", help="print one JSON object on stdout")
+    p.set_defaults(func=handle)
 
 
 def parse_fault(text: str) -> WireFault:
@@ -107,7 +108,7 @@ def parse_fault(text: str) -> WireFault:
         raise InputError(f"--fault {text!r}: {exc}") from None
 
 
-def run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from quadcatch.sim.go1_board import BoardConfig, Go1Board
     from quadcatch.sim.world import World
 

@@ -20,6 +20,7 @@ if "mujoco" not in sys.modules and not (
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
+from quadcatch.cli._options import add_option
 from quadcatch.cli._viewer import add_viewer_option, each_tick, open_viewer
 from quadcatch.fileio import atomic_path
 
@@ -39,16 +40,16 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
         default=10.0,
         help="simulated duration [s] (10; at most 600)",
     )
-    p.add_argument("--video", metavar="FILE", help="write an external-view MP4 (headless)")
+    add_option(p, "--video", help="write an external-view MP4 (headless)")
     add_viewer_option(p)
-    p.add_argument("--seed", type=_args.seed, default=0, help="reset seed (0)")
+    add_option(p, "--seed", default=0, help="reset seed (0)")
     _args.add_actuator(p)
     _args.add_force(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(func=run)
+    add_option(p, "--json", help="print one JSON object on stdout")
+    p.set_defaults(func=handle)
 
 
-def run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
 
     from quadcatch.sim.kneel import run_kneel_hold
     from quadcatch.sim.world import World, WorldConfig

@@ -24,7 +24,7 @@ import contextlib
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
-from quadcatch.cli._episode_options import THROW_STYLE_HELP
+from quadcatch.cli._options import THROW_STYLE_HELP, add_option
 from quadcatch.cli._viewer import add_viewer_option, open_viewer
 from quadcatch.conventions import (
     AIM_PRESETS,
@@ -48,30 +48,30 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
             "the catch frame C). Same seed, same throw, bit for bit."
         ),
     )
-    p.add_argument(
+    add_option(
+        p,
         "--aim",
         default="center",
         help=f"aim preset ({', '.join(AIM_PRESETS)}) or 'x,y,z' in C [m] (default center)",
     )
-    p.add_argument(
-        "--seed", type=_args.seed, default=0, help="seed of the throw and the sensor noise (0)"
+    add_option(p, "--seed", default=0, help="seed of the throw and the sensor noise (0)")
+    add_option(
+        p,
+        "--object",
+        default="B",
+        help=f"object {', '.join(sorted(OBJECTS))} (default B)",
+        dest="object",
     )
-    p.add_argument("--object", default="B", help=f"object {', '.join(sorted(OBJECTS))} (default B)")
     p.add_argument("--no-drag", action="store_true", help="switch air drag off")
     p.add_argument("--exact", action="store_true", help="no scatter, jitter or spin (on the aim)")
-    p.add_argument(
-        "--throw-style",
-        choices=tuple(THROW_STYLES),
-        default=DEFAULT_THROW_STYLE,
-        help=THROW_STYLE_HELP,
-    )
+    add_option(p, "--throw-style", default=DEFAULT_THROW_STYLE, help=THROW_STYLE_HELP)
     p.add_argument(
         "--flight-time",
         type=_args.real(*FLIGHT_TIME_RANGE_S, unit="s"),
         default=None,
         help="mean flight time [s] (0.45; {:g} … {:g})".format(*FLIGHT_TIME_RANGE_S),
     )
-    p.add_argument("--video", metavar="FILE", help="external-view MP4")
+    add_option(p, "--video", help="external-view MP4")
     p.add_argument("--onboard-video", metavar="FILE", help="onboard RGB | depth MP4")
     p.add_argument(
         "--resolution",
@@ -97,11 +97,11 @@ def add_parser(simsub: argparse._SubParsersAction) -> None:
     )
     add_viewer_option(p)
     _args.add_force(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    p.set_defaults(func=run)
+    add_option(p, "--json", help="print one JSON object on stdout")
+    p.set_defaults(func=handle)
 
 
-def run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from quadcatch.sim.render import CameraConfig
     from quadcatch.sim.scene import SceneConfig
     from quadcatch.sim.throw_run import ThrowRunConfig, run_throw, write_track_csv

@@ -22,6 +22,7 @@ if "mujoco" not in sys.modules and not (
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
+from quadcatch.cli._options import add_option
 from quadcatch.cli._viewer import add_viewer_option, each_tick, open_viewer
 from quadcatch.errors import InputError
 from quadcatch.fileio import atomic_path
@@ -52,16 +53,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=10.0,
         help="how long to hold [s] (10; at most 600)",
     )
-    p.add_argument("--seed", type=_args.seed, default=0, help="world seed (0)")
-    p.add_argument("--video", metavar="FILE", help="write an external-view MP4 (headless)")
-    p.add_argument("--plot", metavar="FILE", help="plot the planned trajectory (PNG/PDF/SVG)")
+    add_option(p, "--seed", default=0, help="world seed (0)")
+    add_option(p, "--video", help="write an external-view MP4 (headless)")
+    add_option(p, "--plot", help="plot the planned trajectory (PNG/PDF/SVG)")
     add_viewer_option(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_option(p, "--json", help="print one JSON object on stdout")
     _args.add_force(p)
-    p.set_defaults(func=run)
+    p.set_defaults(func=handle)
 
 
-def run(args: argparse.Namespace) -> int:
+def handle(args: argparse.Namespace) -> int:
     from quadcatch.sim.standup_run import StandupRunConfig, run_standup, solve_standup_measured
     from quadcatch.standup.artifact import interpolate, load_artifact, save_artifact
     from quadcatch.standup.optimize import StandupOptConfig

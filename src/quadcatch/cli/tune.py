@@ -10,10 +10,10 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import ProgressBars, dumps, log, print_json
-from quadcatch.cli._episode_options import add_episode_options, episode_settings
+from quadcatch.cli._options import add_episode_options, add_option, episode_settings
 from quadcatch.fileio import atomic_path, atomic_write_text, file_lock, folder_lock
 
-#: the shared episode options of ``tune t-thresh`` (cli/_episode_options.py)
+#: the shared episode options of ``tune t-thresh`` (cli/_options.py)
 SWEEP_FLAGS = ("--method", "--perception", "--aim", "--gmm", "--controller")
 
 
@@ -39,17 +39,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=10,
         help="throws per object and threshold",
     )
-    p.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
+    add_option(p, "--objects", default="A,B,C", help="training objects (default %(default)s)")
     add_episode_options(p, *SWEEP_FLAGS, method="min-distance")
-    p.add_argument("--workers", type=_args.workers, default=1,
-                   help="processes (default %(default)s: serially here)")  # fmt: skip
+    add_option(p, "--workers", default=1, help="processes (default %(default)s: serially here)")
     _args.add_backend(p)
-    p.add_argument("--seed", type=_args.seed, default=0, help="sweep seed")
+    add_option(p, "--seed", default=0, help="sweep seed")
     p.add_argument("--out", type=_args.path, help="write the sweep as JSON here")
-    p.add_argument("--plot", type=_args.path, help="write the success-vs-t_thresh plot here (PNG)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_option(p, "--plot", help="write the success-vs-t_thresh plot here (PNG)")
+    add_option(p, "--json", help="print one JSON object on stdout")
     _args.add_force(p)
-    p.set_defaults(func=_t_thresh)
+    p.set_defaults(func=handle_t_thresh)
     s = tsub.add_parser(
         "strategy",
         help="search the closing strategy's parameters on A–C with Optuna (never D)",
@@ -62,9 +61,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="trials in all (default %(default)s)")  # fmt: skip
     s.add_argument("--throws", type=_args.integer(2, 10_000), default=20,
                    help="throws per object and trial, even (default %(default)s)")  # fmt: skip
-    s.add_argument("--seed", type=_args.seed, default=1900,
-                   help="search seed (default %(default)s)")  # fmt: skip
-    s.add_argument("--objects", default="A,B,C", help="training objects (default %(default)s)")
+    add_option(s, "--seed", default=1900, help="search seed (default %(default)s)")  # fmt: skip
+    add_option(s, "--objects", default="A,B,C", help="training objects (default %(default)s)")
     s.add_argument(
         "--arrival-offsets-ms", type=_offsets_ms, default=(0.0,), metavar="MS[,MS...]",
         help="catch every throw once per offset of the predicted arrival handed to the "
@@ -80,14 +78,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="enqueue the shipped catch strategy's parameters as the first trial",
     )  # fmt: skip
     add_episode_options(s, "--method", "--perception")
-    s.add_argument("--workers", type=_args.workers, default=2,
-                   help="processes (default %(default)s)")  # fmt: skip
+    add_option(s, "--workers", default=2, help="processes (default %(default)s)")  # fmt: skip
     _args.add_backend(s)
     s.add_argument(
         "--out", type=_args.path, required=True, help="folder for study.db, summary.json"
     )
-    s.add_argument("--json", action="store_true", help="print the summary as JSON")
-    s.set_defaults(func=_strategy)
+    add_option(s, "--json", help="print the summary as JSON")
+    s.set_defaults(func=handle_strategy)
 
 
 def _offsets_ms(text: str) -> tuple[float, ...]:
@@ -102,7 +99,7 @@ def _offsets_ms(text: str) -> tuple[float, ...]:
     return values
 
 
-def _t_thresh(args: argparse.Namespace) -> int:
+def handle_t_thresh(args: argparse.Namespace) -> int:
     from quadcatch.experiments.tuning import check_sweep, parse_values, plot_sweep, sweep_t_thresh
 
     backend = _args.backend(args)
@@ -144,7 +141,7 @@ def _t_thresh(args: argparse.Namespace) -> int:
     return 0
 
 
-def _strategy(args: argparse.Namespace) -> int:
+def handle_strategy(args: argparse.Namespace) -> int:
     from quadcatch.errors import InputError
     from quadcatch.experiments import strategy_search as ss
 

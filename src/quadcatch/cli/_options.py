@@ -1,9 +1,16 @@
-"""The episode options every simulating command shares, declared once.
+"""The command line's options, each declared once: :data:`OPTIONS`.
 
-:func:`add_episode_options` adds the named options to a command's parser (a command may change a
-default); :func:`episode_settings` turns the parsed values into
-:class:`~quadcatch.sim.episode.EpisodeConfig` keyword arguments, leaving out what was not given
-(so the episode's own defaults apply).
+An option used by more than one command is declared here — its flag, its type or action, its
+choices, a default help — and a command adds it by name: :func:`add_episode_options` for the
+episode's settings (``--method``, ``--controller``, ``--t-thresh``, …; a command may change a
+default), :func:`add_option` for one option with the command's own help (``--json``, ``--seed``,
+``--workers``, …). A command states *what* an option means for it (its help, its default, whether
+it is required), never *how* it is parsed. :func:`episode_settings` turns the parsed episode
+options into :class:`~quadcatch.sim.episode_config.EpisodeConfig` (or
+:class:`~quadcatch.catching.settings.CatchSettings`) keyword arguments, leaving out what was not
+given (so the settings' own defaults apply).
+
+Options that only one command has are declared in that command's module.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from quadcatch.conventions import (
     PERCEPTION_MODES,
     THROW_STYLES,
 )
+from quadcatch.experiments.campaign import MAX_THROWS
 
 #: the help text of ``--throw-style`` (campaign, reproduce and sim throw declare it with their own
 #: help or default: there it sets every campaign's, every study's, or the one throw's style)
@@ -33,16 +41,19 @@ THROW_STYLE_HELP = (
 
 @dataclass(frozen=True)
 class Option:
-    """One shared option: its flag, the EpisodeConfig field it sets, how to read it."""
+    """One shared option: its flag, the settings field it sets (``None``: not a setting), how to
+    read it."""
 
     flag: str
-    field: str
+    field: str | None
     default: Any
     help: str
     type: Callable[[str], Any] | None = None
     choices: tuple[str, ...] | None = None
     convert: Callable[[Any], Any] | None = None  # parsed value → the field's value
     dest: str | None = None  # the parsed attribute; default: the flag's name
+    action: str | None = None  # e.g. "store_true" (then no type)
+    metavar: str | None = None
 
 
 def _controller_help() -> str:
@@ -85,6 +96,22 @@ OPTIONS: dict[str, Option] = {
                choices=EPISODE_STARTS),
         Option("--throw-style", "throw_style", None, THROW_STYLE_HELP,
                choices=tuple(THROW_STYLES)),
+        # the options every command of a kind has, not episode settings
+        Option("--json", None, False, "print one JSON object on stdout", action="store_true"),
+        Option("--seed", None, 0, "the seed", type=_args.seed),
+        Option("--workers", None, 1, "parallel processes (default %(default)s)",
+               type=_args.workers),
+        Option("--threads", None, 2, "CPU threads (default %(default)s)", type=_args.workers),
+        Option("--no-progress", None, False, "no progress bar on stderr", action="store_true"),
+        Option("--log", None, None, "write the episode log (JSON lines)", type=_args.path),
+        Option("--objects", None, "A,B,C", "comma-separated objects (default %(default)s)"),
+        Option("--methods", None, None, "comma-separated catch methods"),
+        Option("--data", None, None, "the dataset's data.yaml"),
+        Option("--model", None, None, "the detector model"),
+        Option("--throws", None, None, "throws per method", type=_args.integer(1, MAX_THROWS)),
+        Option("--video", None, None, "write an MP4 here", type=_args.path, metavar="FILE"),
+        Option("--plot", None, None, "write a plot here (PNG/PDF/SVG)", type=_args.path,
+               metavar="FILE"),
     )
 }  # fmt: skip
 
@@ -93,23 +120,45 @@ def _dest(flag: str) -> str:
     return OPTIONS[flag].dest or flag.lstrip("-").replace("-", "_")
 
 
-def add_episode_options(
-    parser: argparse.ArgumentParser | argparse._ArgumentGroup,
-    *flags: str,
-    **defaults: Any,
-) -> None:
+Parser = argparse.ArgumentParser | argparse._ArgumentGroup
+
+#: what a command may say of a shared option: what it means for it, not how it is parsed
+_COMMAND_SAYS = frozenset({"help", "default", "required", "metavar", "dest"})
+
+
+def add_option(parser: Parser, flag: str, **says: Any) -> None:
+    """Add the shared option ``flag`` to ``parser``, with the command's own ``help``, ``default``,
+    ``required``, ``metavar`` or ``dest``; its type, action and choices are the table's.
+
+    Raises:
+        TypeError: anything else (a command that parses an option its own way declares its own
+            option, under its own flag).
+    """
+    wrong = sorted(set(says) - _COMMAND_SAYS)
+    if wrong:
+        raise TypeError(f"{flag}: a command may set {sorted(_COMMAND_SAYS)}, not {wrong}")
+    o = OPTIONS[flag]
+    kw: dict[str, Any] = {"dest": _dest(flag), "help": o.help, "default": o.default}
+    if o.action is not None:
+        kw["action"] = o.action
+    if o.type is not None:
+        kw["type"] = o.type
+    if o.choices is not None:
+        kw["choices"] = o.choices
+    if o.metavar is not None:
+        kw["metavar"] = o.metavar
+    kw.update(says)
+    if "required" in says and "default" not in says:
+        kw.pop("default")
+    parser.add_argument(flag, **kw)
+
+
+def add_episode_options(parser: Parser, *flags: str, **defaults: Any) -> None:
     """Add the shared options ``flags`` (e.g. ``"--method"``) to ``parser``; ``defaults`` change
     a default by destination name (``object_name="D"``, ``method="min-distance"``)."""
     for flag in flags:
-        o = OPTIONS[flag]
         dest = _dest(flag)
-        kw: dict[str, Any] = {"dest": dest, "help": o.help}
-        kw["default"] = defaults.pop(dest, o.default)
-        if o.type is not None:
-            kw["type"] = o.type
-        if o.choices is not None:
-            kw["choices"] = o.choices
-        parser.add_argument(flag, **kw)
+        add_option(parser, flag, **({"default": defaults.pop(dest)} if dest in defaults else {}))
     if defaults:
         raise TypeError(f"defaults for options not added: {sorted(defaults)}")
 
@@ -119,6 +168,8 @@ def episode_settings(args: argparse.Namespace, *flags: str) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for flag in flags:
         o = OPTIONS[flag]
+        if o.field is None:
+            raise TypeError(f"{flag} is not an episode setting")
         value = getattr(args, _dest(flag))
         if value is None:
             continue
