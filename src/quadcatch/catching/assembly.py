@@ -66,7 +66,7 @@ def log_header(
     *,
     seed: int | None,
     episode: dict[str, Any] | None = None,
-    **extra: Any,
+    **extra: object,
 ) -> dict[str, Any]:
     """The episode-log header (what ``quadcatch replay`` needs): the run's settings under
     ``episode`` (a simulated episode's whole config; default the catching settings), the

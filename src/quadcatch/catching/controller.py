@@ -313,7 +313,8 @@ def _position_and_jacobian(
     else the two calls."""
     fpj = getattr(kin, "foot_position_and_jacobian", None)
     if callable(fpj):
-        return fpj
+        result: Callable[[str, np.ndarray], tuple[np.ndarray, np.ndarray]] = fpj
+        return result
 
     def both(leg: str, q_leg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return kin.foot_position(leg, q_leg), kin.foot_jacobian(leg, q_leg)
@@ -513,7 +514,8 @@ class CatchController:
     def feet_around(center_C_m: np.ndarray, gap_m: float) -> np.ndarray:
         """The two desired feet (2, 3) in C, rows FR, FL, ``gap_m`` either side of the centre
         along C's y — exactly what :meth:`step` commands from (center, gap)."""
-        return center_C_m + gap_m * _LATERAL_ROWS
+        result: np.ndarray = center_C_m + gap_m * _LATERAL_ROWS
+        return result
 
     def reset(self, state: RobotState, T_C_trunk0: np.ndarray) -> None:
         """Start an episode: forget targets, anchor the trunk-pose estimate (see
@@ -811,7 +813,8 @@ class CatchController:
         ``match_fall_s`` is off (the default: nothing computed, nothing allocated)."""
         if not self._match_fall:
             return center
-        return center + np.array([0.0, 0.0, self.fall_offset(t_s)[0]])
+        result: np.ndarray = center + np.array([0.0, 0.0, self.fall_offset(t_s)[0]])
+        return result
 
     def t_remain_s(self, t_s: float) -> float | None:
         return None if self._t_catch is None else self._t_catch - t_s

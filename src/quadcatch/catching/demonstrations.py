@@ -35,10 +35,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
+from quadcatch.catching.reach_gmm import ReachGmm
 from quadcatch.conventions import GMM_COMPONENTS_MAX
 from quadcatch.errors import ConfigError, DataError
 from quadcatch.fileio import input_problem
+from quadcatch.robot.workspace import Workspace
 
 CSV_COLUMNS: tuple[str, ...] = (
     "index",
@@ -73,8 +76,8 @@ class Demo:
     final_C_m: tuple[float, float, float]
 
 
-def point3(v: Any) -> tuple[float, float, float]:
-    a = [float(x) for x in v]
+def point3(v: npt.ArrayLike) -> tuple[float, float, float]:
+    a = [float(x) for x in np.asarray(v, dtype=float).ravel()]
     return (a[0], a[1], a[2])
 
 
@@ -169,12 +172,10 @@ class FitReport:
 
 
 def fit_demos(
-    points: np.ndarray, *, k_max: int = GMM_COMPONENTS_MAX, seed: int = 0, workspace: Any = None,
-    source_sha256: str | None = None, position: str = "pick",
+    points: np.ndarray, *, k_max: int = GMM_COMPONENTS_MAX, seed: int = 0,
+    workspace: Workspace | None = None, source_sha256: str | None = None, position: str = "pick",
 ) -> FitReport:  # fmt: skip
     """Fit the reach mixture by EM + BIC (:meth:`ReachGmm.fit`) and measure the coverage."""
-    from quadcatch.catching.reach_gmm import ReachGmm
-
     gmm = ReachGmm.fit(points, k_max=k_max, seed=seed)
     meta = dict(gmm.meta)
     meta.update({"n_points": len(points), "seed": int(seed), "k_max": int(k_max),
@@ -187,7 +188,7 @@ def fit_demos(
     return FitReport(gmm, list(gmm.bic), int(gmm.n_components), len(points), cov)
 
 
-def coverage(points: np.ndarray, workspace: Any, radius_m: float = 0.03) -> dict[str, float]:
+def coverage(points: np.ndarray, workspace: Workspace, radius_m: float = 0.03) -> dict[str, float]:
     """How much of the closed-feet workspace the demonstrations cover.
 
     ``fraction_within_radius``: of the reachable (closed) grid points with x inside the catch
@@ -217,7 +218,9 @@ def file_sha256(path: str | Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def plot_fig6(gmm: Any, points: np.ndarray, path: str | Path, workspace: Any = None) -> None:
+def plot_fig6(
+    gmm: ReachGmm, points: np.ndarray, path: str | Path, workspace: Workspace | None = None
+) -> None:
     """Side (x–z) and front (y–z) views of the mixture's marginal density with the
     demonstrations, like the seed paper's Fig. 6 (workspace outline at the centre's slice)."""
     import matplotlib

@@ -40,7 +40,7 @@ LOG_FORMAT = "quadcatch-episode-log"
 LOG_VERSION = 1
 
 
-def _clean(obj: Any) -> Any:
+def _clean(obj: object) -> object:
     if isinstance(obj, dict):
         return {str(k): _clean(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):

@@ -100,6 +100,7 @@ class CatchEstimator:
                 self.started = True
                 extra = int(getattr(self.throw_start, "confirm_pairs", 1)) - 1
                 for old in self._recent[len(self._recent) - extra :] if extra > 0 else []:
+                    assert old.p_C_m is not None  # only valid measurements are kept
                     self.predictor.update(old.t_capture_s, old.p_C_m, old.cov_C_m2)
                 self._recent = []
             if self.started:

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
+import numpy.typing as npt
 
 from quadcatch.conventions import GMM_COMPONENTS_MAX
 from quadcatch.errors import ArtifactError, ConfigError, DataError
@@ -96,7 +97,7 @@ class ReachGmm:
         return self._log_norm
 
     # --- evaluation ----------------------------------------------------------------------------
-    def logpdf(self, p: Any) -> Any:
+    def logpdf(self, p: npt.ArrayLike) -> float | np.ndarray:
         """log density at (3,) → float, or (N, 3) → (N,) [log 1/m³]."""
         x = np.asarray(p, dtype=float)
         if x.shape[-1] != 3:
@@ -116,7 +117,9 @@ class ReachGmm:
             out = mx + np.log(np.exp(comp).sum(axis=1))
         return float(out[0]) if x.ndim == 1 else out
 
-    def quartics_along(self, P0: Any, P1: Any, P2: Any) -> tuple[np.ndarray, np.ndarray]:
+    def quartics_along(
+        self, P0: npt.ArrayLike, P1: npt.ArrayLike, P2: npt.ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Each component's Mahalanobis² along the parabola r(τ) = P2 τ² + P1 τ + P0.
 
         With y_k(τ) = L_k (r(τ) − μ_k) = A τ² + B τ + C, |y_k|² is the quartic
@@ -135,7 +138,7 @@ class ReachGmm:
         Q = np.array([G[2, 2], 2.0 * G[1, 2], G[1, 1] + 2.0 * G[0, 2], 2.0 * G[0, 1], G[0, 0]])
         return Q, self._log_norm
 
-    def mahalanobis2(self, p: Any, component: int = 0) -> float:
+    def mahalanobis2(self, p: npt.ArrayLike, component: int = 0) -> float:
         """Squared Mahalanobis distance of ``p`` to one component."""
         d = np.asarray(p, dtype=float) - self.means[component]
         y = self._prec_chol[component] @ d
@@ -143,7 +146,7 @@ class ReachGmm:
 
     # --- fitting -------------------------------------------------------------------------------
     @classmethod
-    def fit(cls, points: Any, k_max: int = GMM_COMPONENTS_MAX, seed: int = 0) -> ReachGmm:
+    def fit(cls, points: npt.ArrayLike, k_max: int = GMM_COMPONENTS_MAX, seed: int = 0) -> ReachGmm:
         """EM fits with K = 1..k_max (full covariances), the lowest BIC chosen (paper Sec. III-D1).
 
         Args:
@@ -210,7 +213,7 @@ class ReachGmm:
         return p
 
     @classmethod
-    def from_dict(cls, d: Any, *, source: str = "<dict>") -> ReachGmm:
+    def from_dict(cls, d: object, *, source: str = "<dict>") -> ReachGmm:
         def bad(msg: str) -> ArtifactError:
             return ArtifactError(f"{source}: not a usable reach GMM file: {msg}")
 

@@ -42,12 +42,22 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from quadcatch.errors import ConfigError
+from quadcatch.perception.frame import Frame
+from quadcatch.perception.measurement import Locator, Measurement
 from quadcatch.robot.go1_constants import FRONT_LEGS
+from quadcatch.robot.interface import RobotState
+
+if TYPE_CHECKING:
+    from quadcatch.catching.controller import CatchController
+    from quadcatch.catching.estimator import FrameOutcome
+    from quadcatch.catching.pipeline import CatchPipeline
 
 #: the live loop's per-tick hook (:data:`quadcatch.hardware.live.OnTick`)
 OnTick = Callable[[Any], None]
@@ -71,7 +81,7 @@ _GREEN, _GREY, _RED, _CYAN, _YELLOW, _ORANGE = (
 )  # fmt: skip
 
 
-def import_rerun() -> Any:
+def import_rerun() -> ModuleType:
     """The ``rerun`` module, or :class:`ConfigError` (exit 2) saying how to install it."""
     try:
         import rerun
@@ -83,7 +93,7 @@ def import_rerun() -> Any:
     return rerun
 
 
-def default_blueprint(rr: Any) -> Any:
+def default_blueprint(rr: ModuleType) -> object:
     """The viewer's layout: the 3D view of C beside the onboard camera, the closing over time
     and the events."""
     import rerun.blueprint as rrb
@@ -115,7 +125,9 @@ def covariance_ellipsoid(cov: np.ndarray, sigmas: float = COV_SIGMAS) -> tuple[n
     return half, Rotation.from_matrix(v).as_quat()
 
 
-def predicted_path(prediction: dict[str, Any], t_from_s: float, ahead_s: float = PATH_AHEAD_S):
+def predicted_path(
+    prediction: dict[str, Any], t_from_s: float, ahead_s: float = PATH_AHEAD_S
+) -> np.ndarray:
     """Points (N, 3) of a logged prediction (``FrameOutcome.prediction``: polynomial
     coefficients in τ = t − t0) from ``t_from_s`` for ``ahead_s``, cut where it passes behind
     the body (x < 0) or 0.7 m below C."""
@@ -135,7 +147,7 @@ class _TickColumns:
         self.t: list[float] = []
         self.rows: dict[str, list[Any]] = {}
 
-    def add(self, t_s: float, **rows: Any) -> None:
+    def add(self, t_s: float, **rows: object) -> None:
         self.t.append(t_s)
         for k, v in rows.items():
             self.rows.setdefault(k, []).append(v)
@@ -153,11 +165,11 @@ class _LocatorTap:
     """Passes every frame through to the pipeline's locator and hands (frame, measurement) to
     the recording; everything else is the locator's own."""
 
-    def __init__(self, inner: Any, recording: PipelineRecording) -> None:
+    def __init__(self, inner: Locator, recording: PipelineRecording) -> None:
         self._inner = inner
         self._recording = recording
 
-    def locate(self, frame: Any) -> Any:
+    def locate(self, frame: Frame) -> Measurement:
         m = self._inner.locate(frame)
         self._recording.seen(frame, m)
         return m
@@ -181,7 +193,7 @@ class MeasuredFeet:
         self._T0 = np.asarray(T_C_trunk0, float)
         self._ready = False
 
-    def __call__(self, state: Any) -> np.ndarray:
+    def __call__(self, state: RobotState) -> np.ndarray:
         if not self._ready:
             self._pose.reset(state, self._T0)
             self._ready = True
@@ -206,7 +218,7 @@ class _ControllerView:
     feet: np.ndarray
 
     @classmethod
-    def of(cls, ctl: Any, t_s: float) -> _ControllerView:
+    def of(cls, ctl: CatchController, t_s: float) -> _ControllerView:
         return cls(
             bool(ctl.closed),
             getattr(ctl, "t_close_s", None),
@@ -263,7 +275,7 @@ class PipelineRecording:
         self._switch = 0.005
 
     # ------------------------------------------------------------------ set-up
-    def attach(self, pipeline: Any) -> None:
+    def attach(self, pipeline: CatchPipeline) -> None:
         """Tap ``pipeline``'s locator (frames and their measurements come to :meth:`seen`)."""
         pipeline.locator = _LocatorTap(pipeline.locator, self)
         self._n_out = len(pipeline.outcomes)
@@ -273,7 +285,7 @@ class PipelineRecording:
         self.t_s = float(t_s)
         self.stream.set_time(TIMELINE, duration=self.t_s)
 
-    def log(self, entity: str, *archetypes: Any, static: bool = False) -> None:
+    def log(self, entity: str, *archetypes: object, static: bool = False) -> None:
         """Log ``archetypes`` at ``entity`` (at the current time, or static)."""
         for a in archetypes:
             self.stream.log(entity, a, static=static)
@@ -283,17 +295,17 @@ class PipelineRecording:
         self.at(t_s)
         self.log("events", self.rr.TextLog(text))
 
-    def seen(self, frame: Any, measurement: Any) -> None:
+    def seen(self, frame: Frame, measurement: Measurement) -> None:
         """A frame the locator has just located (kept until the pipeline acts on it)."""
         self._pending[float(frame.t_capture_s)] = frame
 
     # ------------------------------------------------------------------ per tick
-    def style(self, entity: str, colour: Any, radius_m: float = 0.012) -> None:
+    def style(self, entity: str, colour: Sequence[int], radius_m: float = 0.012) -> None:
         """The colour and size of the points a per-tick column ``entity`` holds (static)."""
         self.log(entity, self.rr.Points3D.from_fields(radii=radius_m, colors=[colour]), static=True)
 
     def on_tick(
-        self, t_s: float, pipeline: Any, points: dict[str, np.ndarray] | None = None
+        self, t_s: float, pipeline: CatchPipeline, points: dict[str, np.ndarray] | None = None
     ) -> None:
         """After a control tick at ``t_s``: the new measurements, predictions and catch points
         (logged now), the commanded feet and the closing (buffered); ``points`` maps an entity
@@ -320,13 +332,13 @@ class PipelineRecording:
         if len(self._ticks) >= self.flush_ticks:
             self.flush()
 
-    def log_outcomes(self, pipeline: Any) -> None:
+    def log_outcomes(self, pipeline: CatchPipeline) -> None:
         """Log the pipeline's measurements, predictions and catch points not logged yet."""
         for out in pipeline.outcomes[self._n_out :]:
             self._outcome(out, pipeline.cfg.method)
         self._n_out = len(pipeline.outcomes)
 
-    def live_hook(self, pipeline: Any, T_C_trunk0: np.ndarray | None = None) -> OnTick:
+    def live_hook(self, pipeline: CatchPipeline, T_C_trunk0: np.ndarray | None = None) -> OnTick:
         """The ``on_tick`` hook of :func:`quadcatch.hardware.live.run_live` /
         ``run_perception`` (each tick's state; None: no robot): what :meth:`on_tick` records,
         with the front feet as measured (joint encoders + the IMU and rear-foot pose estimate,
@@ -350,7 +362,7 @@ class PipelineRecording:
         seen = [len(pipeline.outcomes)]
         self._n_out = seen[0]
 
-        def hook(state: Any) -> None:
+        def hook(state: RobotState | None) -> None:
             outs = pipeline.outcomes
             new = outs[seen[0] :] if len(outs) > seen[0] else ()
             seen[0] = len(outs)
@@ -385,7 +397,7 @@ class PipelineRecording:
         if len(self._pre) >= self.flush_ticks:
             self._send(self._pre)
 
-    def _outcome(self, out: Any, method: str) -> None:
+    def _outcome(self, out: FrameOutcome, method: str) -> None:
         rr = self.rr
         t = float(out.t_processed_s)
         self.at(t)
@@ -439,7 +451,7 @@ class PipelineRecording:
         if frame is not None:
             self._camera(frame, m, out)
 
-    def _camera(self, frame: Any, m: Any, out: Any) -> None:
+    def _camera(self, frame: Frame, m: Measurement, out: FrameOutcome | None) -> None:
         rr = self.rr
         K = frame.intrinsics
         T = np.asarray(frame.T_C_cam, float)
@@ -498,7 +510,7 @@ class PipelineRecording:
             )
 
     @staticmethod
-    def _pixels(frame: Any, m: Any) -> list[tuple[tuple[float, float], Any, str]]:
+    def _pixels(frame: Frame, m: Measurement) -> list[tuple[tuple[float, float], Any, str]]:
         """The measured centre (detector pixel, else projected) and the true centre (simulation)
         as pixels of the frame."""
         from quadcatch.perception.camera import project
@@ -506,7 +518,7 @@ class PipelineRecording:
         T = np.asarray(frame.T_C_cam, float)
         out: list[tuple[tuple[float, float], Any, str]] = []
 
-        def proj(p_C: Any) -> tuple[float, float] | None:
+        def proj(p_C: npt.ArrayLike) -> tuple[float, float] | None:
             pc = (np.asarray(p_C, float) - T[:3, 3]) @ T[:3, :3]
             if pc[2] <= 0.05:
                 return None

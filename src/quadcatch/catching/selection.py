@@ -24,10 +24,12 @@ enough).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from quadcatch.config import require, require_positive
 from quadcatch.conventions import CATCH_METHODS, X_OFFSET_M
@@ -131,9 +133,10 @@ class _Traj:
     def P2(self) -> np.ndarray:
         return self._arr()[2]
 
-    def at(self, tau: Any) -> np.ndarray:
+    def at(self, tau: npt.ArrayLike) -> np.ndarray:
         tau = np.asarray(tau, dtype=float)
-        return (tau[..., None] * self.P2 + self.P1) * tau[..., None] + self.P0
+        result: np.ndarray = (tau[..., None] * self.P2 + self.P1) * tau[..., None] + self.P0
+        return result
 
     def point(self, tau: float) -> np.ndarray:
         """r(τ) at one τ, (3,) — :meth:`at` in plain floats (the same operations per axis)."""
@@ -250,13 +253,13 @@ def _real_roots_cubic(a: float, b: float, c: float, d: float) -> list[float]:
     return out
 
 
-def _dot3(a: Any, b: Any) -> float:
+def _dot3(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> float:
     """a · b of two 3-sequences of floats, in ``np.dot``'s order (bit for bit)."""
     return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2]
 
 
 def _min_quadratic_form(
-    tr: _Traj, center: Any, M: np.ndarray | None, lo: float, hi: float
+    tr: _Traj, center: Sequence[float] | np.ndarray, M: np.ndarray | None, lo: float, hi: float
 ) -> tuple[float, float]:
     """argmin over τ ∈ [lo, hi] of q(τ) = (r(τ) − c)ᵀ M (r(τ) − c), exactly: q is a quartic, so
     its minimum is at a real root of the cubic q' or at an end. Returns (τ*, q(τ*)).
@@ -329,7 +332,7 @@ class MinDistanceToCenter:
 
     def __init__(
         self,
-        center_m: Any,
+        center_m: npt.ArrayLike,
         horizon: SearchHorizon | None = None,
         max_distance_m: float | None = None,
     ):
@@ -425,7 +428,8 @@ class GmmMaxLikelihood:
             comp += log_norm
             mx = comp.max(axis=1)
             comp -= mx[:, None]
-            return (mx + np.log(np.exp(comp).sum(axis=1))).reshape(taus.shape)
+            result: np.ndarray = (mx + np.log(np.exp(comp).sum(axis=1))).reshape(taus.shape)
+            return result
 
         taus = lo + (hi - lo) * self._u_dense
         lp = lp_at(taus)
@@ -506,7 +510,7 @@ def search_horizon(ground_z_C_m: float | None = None) -> SearchHorizon:
 
 
 def _min_distance(
-    center_m: Any = None, horizon: SearchHorizon | None = None, **_: Any
+    center_m: npt.ArrayLike | None = None, horizon: SearchHorizon | None = None, **_: object
 ) -> MinDistanceToCenter:
     if center_m is None:
         raise ConfigError("min-distance needs center_m, the nominal centre between the feet")
@@ -514,7 +518,7 @@ def _min_distance(
 
 
 def _gmm(
-    gmm: ReachGmm | None = None, horizon: SearchHorizon | None = None, **_: Any
+    gmm: ReachGmm | None = None, horizon: SearchHorizon | None = None, **_: object
 ) -> GmmMaxLikelihood:
     if gmm is None:
         raise ConfigError("gmm needs a fitted ReachGmm (ReachGmm.load(path))")
@@ -522,7 +526,7 @@ def _gmm(
 
 
 def _plane(
-    x_offset_m: float = X_OFFSET_M, horizon: SearchHorizon | None = None, **_: Any
+    x_offset_m: float = X_OFFSET_M, horizon: SearchHorizon | None = None, **_: object
 ) -> PlaneIntersection:
     return PlaneIntersection(x_offset_m=x_offset_m, horizon=horizon)
 
@@ -540,7 +544,7 @@ def make_selector(
     name: str,
     *,
     x_offset_m: float = X_OFFSET_M,
-    center_m: Any = None,
+    center_m: npt.ArrayLike | None = None,
     gmm: ReachGmm | None = None,
     horizon: SearchHorizon | None = None,
 ) -> Selector:

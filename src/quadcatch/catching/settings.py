@@ -20,7 +20,7 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S, CatchControllerConfig
 from quadcatch.catching.pipeline import PipelineConfig
@@ -140,12 +140,12 @@ class CatchSettings:
     @property
     def pipeline(self) -> PipelineConfig:
         """The pipeline's configuration (made once, with these settings)."""
-        return self._pipeline  # type: ignore[attr-defined]
+        return cast(PipelineConfig, self.__dict__["_pipeline"])
 
     @property
     def controller_config(self) -> CatchControllerConfig:
         """The controller's configuration: the preset, the overrides, the threshold in effect."""
-        return self._controller  # type: ignore[attr-defined]
+        return cast(CatchControllerConfig, self.__dict__["_controller"])
 
     @property
     def t_thresh_value_s(self) -> float:

@@ -13,9 +13,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from quadcatch.catching.estimator import CatchEstimator
 from quadcatch.catching.selection import CatchTarget
@@ -150,7 +150,9 @@ def read_track(path: str | Path) -> Track:
     return parse_track(text, str(p))
 
 
-def write_track(path: str | Path, t_s: Any, p_C_m: Any, header: str = "") -> Path:
+def write_track(
+    path: str | Path, t_s: npt.ArrayLike, p_C_m: npt.ArrayLike, header: str = ""
+) -> Path:
     """Write ``t,x,y,z`` rows (6 decimals: µs and µm), with optional ``#`` comment lines."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)

@@ -26,9 +26,9 @@ object, at the cost of one frame of delay. Gaps longer than
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from quadcatch.config import require, require_positive
 from quadcatch.conventions import THROW_START_SPEED_M_S
@@ -68,7 +68,7 @@ class ThrowStartDetector:
         self.t_fired_s: float | None = None
         self.last_speed_m_s: float | None = None
 
-    def update(self, t_s: float, p_C_m: Any) -> bool:
+    def update(self, t_s: float, p_C_m: npt.ArrayLike) -> bool:
         """Feed one detection; True exactly once, at the detection where the trigger fires.
 
         Non-finite points, and points beyond :data:`MAX_RANGE_M` (no camera sees them: a

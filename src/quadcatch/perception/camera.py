@@ -23,14 +23,32 @@ exactly the paper's three equations of Sec. III-B2::
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Final
+from typing import Any, Final, Protocol
 
 import numpy as np
 
 from quadcatch.config import require
 from quadcatch.conventions import DEPTH_MAX_RANGE_M
 from quadcatch.errors import ConfigError, InvalidMeasurement
+
+
+class RsIntrinsics(Protocol):
+    """What :meth:`Intrinsics.from_rs` reads of a ``pyrealsense2.intrinsics``."""
+
+    fx: float
+    fy: float
+    ppx: float
+    ppy: float
+    width: int
+    height: int
+    model: object
+    coeffs: Sequence[float]
+
+
+#: a coordinate, or an array of them (the distortion models broadcast)
+FloatOrArray = float | np.ndarray
 
 #: The distortion models quadcatch projects/deprojects (the ones a D455 stream reports).
 DISTORTION_MODELS: Final[tuple[str, ...]] = ("none", "brown_conrady", "inverse_brown_conrady")
@@ -96,7 +114,7 @@ class Intrinsics:
         object.__setattr__(self, "coeffs", coeffs)
 
     @classmethod
-    def from_rs(cls, rs_intr: Any) -> Intrinsics:
+    def from_rs(cls, rs_intr: RsIntrinsics) -> Intrinsics:
         """Convert a ``pyrealsense2.intrinsics`` (or anything with its attributes).
 
         Raises:
@@ -111,7 +129,7 @@ class Intrinsics:
             width=int(rs_intr.width),
             height=int(rs_intr.height),
             model=model,
-            coeffs=tuple(float(c) for c in rs_intr.coeffs),  # type: ignore[arg-type]
+            coeffs=tuple(float(c) for c in rs_intr.coeffs),  # type: ignore[arg-type]  # 5 checked
         )
 
     @classmethod
@@ -129,7 +147,10 @@ class Intrinsics:
         """True where ``(u, v)`` lies on the image (``-0.5 ≤ u < width − 0.5``, same for v)."""
         u = np.asarray(u, dtype=float)
         v = np.asarray(v, dtype=float)
-        return (u >= -0.5) & (u < self.width - 0.5) & (v >= -0.5) & (v < self.height - 0.5)
+        result: np.ndarray = (
+            (u >= -0.5) & (u < self.width - 0.5) & (v >= -0.5) & (v < self.height - 0.5)
+        )
+        return result
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -144,7 +165,9 @@ class Intrinsics:
         }
 
 
-def _undistort(K: Intrinsics, x: Any, y: Any) -> tuple[Any, Any]:
+def _undistort(
+    K: Intrinsics, x: FloatOrArray, y: FloatOrArray
+) -> tuple[FloatOrArray, FloatOrArray]:
     """Normalised distorted → undistorted coordinates, as librealsense 2.59 iterates them."""
     k1, k2, p1, p2, k3 = K.coeffs
     if K.model == "none":
@@ -164,7 +187,7 @@ def _undistort(K: Intrinsics, x: Any, y: Any) -> tuple[Any, Any]:
     return x, y
 
 
-def _distort(K: Intrinsics, x: Any, y: Any) -> tuple[Any, Any]:
+def _distort(K: Intrinsics, x: FloatOrArray, y: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray]:
     """Normalised undistorted → distorted coordinates (``rs2_project_point_to_pixel``)."""
     k1, k2, p1, p2, k3 = K.coeffs
     if K.model == "none":
@@ -381,11 +404,13 @@ class CameraPose:
 
     def to_C(self, p_cam: ArrayLike) -> np.ndarray:
         """Optical-frame point(s) (3,) or (N, 3) → C."""
-        return np.asarray(p_cam, dtype=float) @ self.R_C_cam.T + self.p_C_cam
+        result: np.ndarray = np.asarray(p_cam, dtype=float) @ self.R_C_cam.T + self.p_C_cam
+        return result
 
     def to_cam(self, p_C: ArrayLike) -> np.ndarray:
         """C point(s) (3,) or (N, 3) → optical frame."""
-        return (np.asarray(p_C, dtype=float) - self.p_C_cam) @ self.R_C_cam
+        result: np.ndarray = (np.asarray(p_C, dtype=float) - self.p_C_cam) @ self.R_C_cam
+        return result
 
     def pixel_to_C(
         self,

@@ -26,7 +26,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Final, Protocol, runtime_checkable
+from typing import Final, Protocol, runtime_checkable
 
 import cv2
 import numpy as np
@@ -77,6 +77,21 @@ class Detector(Protocol):
     def detect(self, rgb: np.ndarray) -> list[Detection]:
         """Detect objects in one ``(H, W, 3)`` uint8 RGB frame."""
         ...
+
+
+class CroppingDetector(Detector, Protocol):
+    """A detector that can also search a window around a pixel (``supports_crop``; the window
+    ``crop_hw`` scaled by ``roi_scale``), as :class:`OnnxYoloDetector` does."""
+
+    supports_crop: bool
+    crop_hw: tuple[int, int] | None
+
+    def detect(
+        self,
+        rgb: np.ndarray,
+        roi_center_uv: tuple[float, float] | None = None,
+        roi_scale: float = 1.0,
+    ) -> list[Detection]: ...
 
 
 def _default_intra_op_threads() -> int:
@@ -144,7 +159,7 @@ class Letterbox:
         return out
 
 
-def check_rgb(rgb: Any) -> np.ndarray:
+def check_rgb(rgb: object) -> np.ndarray:
     """Return ``rgb`` if it is an ``(H, W, 3)`` uint8 array, else raise :class:`InputError`."""
     if not isinstance(rgb, np.ndarray):
         raise InputError(f"expected an RGB image as a numpy array, got {type(rgb).__name__}")
@@ -192,7 +207,8 @@ def block_mean(img: np.ndarray, k: int) -> np.ndarray:
     if k <= 2:  # the identity, or the 2× bilinear reduction (the same block mean)
         return resize_bilinear(img, (h // k, w // k))
     sums = img.reshape(h // k, k, w // k, k, c).sum(axis=(1, 3), dtype=np.uint32)
-    return ((sums + (k * k) // 2) // (k * k)).astype(np.uint8)
+    result: np.ndarray = ((sums + (k * k) // 2) // (k * k)).astype(np.uint8)
+    return result
 
 
 def letterbox(rgb: np.ndarray, input_hw: tuple[int, int]) -> tuple[np.ndarray, Letterbox]:

@@ -49,7 +49,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Final
+from typing import TYPE_CHECKING, Final, Protocol, cast
 
 import numpy as np
 
@@ -57,13 +57,23 @@ from quadcatch.config import require, require_non_negative, require_positive
 from quadcatch.conventions import OBJECTS, TRAINING_OBJECTS
 from quadcatch.errors import InputError, InvalidMeasurement
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
-from quadcatch.perception.detector import Detection
+from quadcatch.perception.detector import CroppingDetector, Detection, Detector
 from quadcatch.perception.measurement import Measurement, half_width_from_box
 from quadcatch.perception.motion import MotionConfig, MotionProposer
 
 if TYPE_CHECKING:
     from quadcatch.perception.frame import Frame
     from quadcatch.perception.sensor_model import SensorModel
+
+
+class PositionPredictor(Protocol):
+    """What the locator reads of the estimator's predictor to crop and gate around the
+    predicted pixel (:class:`~quadcatch.estimation.protocols.Predictor` has it)."""
+
+    @property
+    def ready(self) -> bool: ...
+
+    def position(self, t_s: float) -> np.ndarray: ...
 
 
 def _training_half_extent() -> tuple[float, float]:
@@ -337,10 +347,10 @@ class YoloLocator:
 
     def __init__(
         self,
-        detector: Any,
+        detector: Detector,
         sensor: SensorModel,
         cfg: LocatorConfig | None = None,
-        predictor: Any = None,
+        predictor: PositionPredictor | None = None,
         processing_time_s: float = YOLO_PROCESSING_TIME_S,
     ) -> None:
         self.detector = detector
@@ -402,10 +412,9 @@ class YoloLocator:
         use_motion = cfg.motion_search and can_crop
         if use_motion:  # every frame, so that a search can compare it with the one before
             self.motion.observe(frame.rgb, frame.T_C_cam)
+        cropper = cast(CroppingDetector, self.detector)  # used only where it can crop
         if pred_uv is not None and can_crop:
-            dets = self.detector.detect(
-                frame.rgb, roi_center_uv=pred_uv, roi_scale=self.crop_scale()
-            )
+            dets = cropper.detect(frame.rgb, roi_center_uv=pred_uv, roi_scale=self.crop_scale())
             if dets:
                 return dets, pred_uv, "crop"
         self._searches_since_whole += 1
@@ -415,7 +424,7 @@ class YoloLocator:
                 scale = 1.0
                 if crop_hw is not None:  # the window covers the whole moved region
                     scale = max(1.0, p.size_wh[1] / crop_hw[0], p.size_wh[0] / crop_hw[1])
-                dets = self.detector.detect(frame.rgb, roi_center_uv=p.center_uv, roi_scale=scale)
+                dets = cropper.detect(frame.rgb, roi_center_uv=p.center_uv, roi_scale=scale)
                 if dets:
                     return dets, pred_uv, "motion"
             return [], pred_uv, "motion" if proposals else "still"
@@ -515,7 +524,7 @@ class YoloLocator:
 
 def default_yolo_locator(
     sensor: SensorModel,
-    predictor: Any = None,
+    predictor: PositionPredictor | None = None,
     face_offset: str = "size",
     box_width_ratio: float = 1.0,
 ) -> YoloLocator:

@@ -31,9 +31,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from quadcatch.config import require, require_non_negative, require_positive
 from quadcatch.conventions import (
@@ -174,24 +174,26 @@ class SensorModel:
         w = self.cfg.depth_width_px if self.cfg.depth_width_px is not None else K.width
         return self.cfg.min_range_1280_m * w / 1280.0
 
-    def depth_sigma_m(self, z_m: Any, K: Intrinsics) -> Any:
+    def depth_sigma_m(self, z_m: npt.ArrayLike, K: Intrinsics) -> np.ndarray:
         """σ_z = z² σ_subpixel / (f B) × noise_scale [m] (0 when disabled)."""
         if not (self.cfg.enabled and self.cfg.depth_noise):
-            return 0.0 * np.asarray(z_m, dtype=float)
+            none: np.ndarray = 0.0 * np.asarray(z_m, dtype=float)
+            return none
         f = self.depth_focal_px(K)
-        return (
+        result: np.ndarray = (
             self.cfg.noise_scale
             * np.asarray(z_m, dtype=float) ** 2
             * self.cfg.subpixel_px
             / (f * self.cfg.baseline_m)
         )
+        return result
 
     def _jitter_px(self) -> float:
         if not (self.cfg.enabled and self.cfg.pixel_jitter):
             return 0.0
         return self.cfg.noise_scale * self.cfg.pixel_jitter_px
 
-    def covariance_cam(self, p_cam: Any, K: Intrinsics) -> np.ndarray:
+    def covariance_cam(self, p_cam: npt.ArrayLike, K: Intrinsics) -> np.ndarray:
         """(3, 3) covariance [m²] of an optical-frame point measured at ``p_cam``.
 
         First-order propagation of the pixel jitter (σ_u = σ_v) and the depth noise (σ_z plus
@@ -209,20 +211,22 @@ class SensorModel:
         cov[0, 0] += (z * s_px / K.fx) ** 2
         cov[1, 1] += (z * s_px / K.fy) ** 2
         cov += _VARIANCE_FLOOR_M2 * np.eye(3)
-        return cov
+        result: np.ndarray = cov
+        return result
 
-    def covariance_C(self, p_C: Any, pose: CameraPose, K: Intrinsics) -> np.ndarray:
+    def covariance_C(self, p_C: npt.ArrayLike, pose: CameraPose, K: Intrinsics) -> np.ndarray:
         """(3, 3) covariance [m²] of a measurement of ``p_C``, expressed in C."""
         p_cam = pose.to_cam(p_C)
         if p_cam[2] <= 0:
             raise InvalidMeasurement("behind_camera", f"point {p_C!r} is behind the camera")
         R = pose.R_C_cam
-        return R @ self.covariance_cam(p_cam, K) @ R.T
+        result: np.ndarray = R @ self.covariance_cam(p_cam, K) @ R.T
+        return result
 
     # --- the oracle ---------------------------------------------------------------------------
     def observe(
         self,
-        p_C_true: Any,
+        p_C_true: npt.ArrayLike,
         pose: CameraPose,
         K: Intrinsics,
         rng: np.random.Generator,
@@ -243,7 +247,7 @@ class SensorModel:
 
     def observe_Rt(
         self,
-        p_C_true: Any,
+        p_C_true: npt.ArrayLike,
         R_C_cam: np.ndarray,
         p_C_cam: np.ndarray,
         K: Intrinsics,
@@ -342,7 +346,8 @@ class SensorModel:
         Ay, AxT, gh, gw = _field_basis(h, w, float(self.cfg.correlation_length_px))
         G = rng.standard_normal((gh, gw), dtype=np.float32)
         if out is None:
-            return (Ay @ G) @ AxT
+            result: np.ndarray = (Ay @ G) @ AxT
+            return result
         return np.matmul(Ay @ G, AxT, out=out)
 
     def corrupt_depth(

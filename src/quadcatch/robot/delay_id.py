@@ -37,7 +37,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -158,7 +157,8 @@ def step_response(
     (``T_m = ∞``: ``g [s − τ_lag (1 − e^{−s/τ_lag})]``; ``τ_lag = 0``:
     ``g T_m (1 − e^{−s/T_m})``)."""
     s = np.maximum(np.asarray(t_s, dtype=float) - delay_s, 0.0)
-    return gain * _unit_response(s, lag_tau_s, mech_tau_s)
+    result: np.ndarray = gain * _unit_response(s, lag_tau_s, mech_tau_s)
+    return result
 
 
 def _unit_response(s: np.ndarray, lag: float, tm: float) -> np.ndarray:
@@ -166,17 +166,22 @@ def _unit_response(s: np.ndarray, lag: float, tm: float) -> np.ndarray:
         return s if lag <= 0.0 else s - lag * -np.expm1(-s / lag)
     ramp_m = tm * -np.expm1(-s / tm)
     if lag <= 0.0:
-        return ramp_m
+        first_order: np.ndarray = ramp_m
+        return first_order
     if abs(tm - lag) < 1e-6 * max(tm, lag):
         # the double root τ_lag = T_m = T: y = g [T (1 − e^{−s/T}) − s e^{−s/T}]
-        return ramp_m - s * np.exp(-s / tm)
+        double_root: np.ndarray = ramp_m - s * np.exp(-s / tm)
+        return double_root
     return _two_pole(s, lag, tm)
 
 
-def _two_pole(s: np.ndarray, lag: Any, tm: Any) -> np.ndarray:
+def _two_pole(s: np.ndarray, lag: float | np.ndarray, tm: float | np.ndarray) -> np.ndarray:
     """The general case (τ_lag ≠ T_m, both finite and positive), broadcasting over arrays of
     time constants: ``T_m (1 − e^{−s/T_m}) − (e^{−s/τ} − e^{−s/T_m}) / (1/T_m − 1/τ)``."""
-    return tm * -np.expm1(-s / tm) - (np.exp(-s / lag) - np.exp(-s / tm)) / (1.0 / tm - 1.0 / lag)
+    result: np.ndarray = tm * -np.expm1(-s / tm) - (np.exp(-s / lag) - np.exp(-s / tm)) / (
+        1.0 / tm - 1.0 / lag
+    )
+    return result
 
 
 def fit_step_response(
@@ -247,7 +252,8 @@ def fit_step_response(
     # refine in (d, τ_lag, 1/T_m, g): the rate 1/T_m is smooth through T_m = ∞
     def resid(x: np.ndarray) -> np.ndarray:
         tm = math.inf if x[2] <= 0.0 else 1.0 / float(x[2])
-        return step_response(t, float(x[0]), float(x[1]), float(x[3]), tm) - y
+        result: np.ndarray = step_response(t, float(x[0]), float(x[1]), float(x[3]), tm) - y
+        return result
 
     lo = np.array([0.0, 0.0, 0.0, 0.0])
     hi = np.array([max_delay_s, max_lag_s, 1000.0, np.inf])

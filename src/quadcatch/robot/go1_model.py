@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Final
+from typing import Final
 
 import mujoco
 import numpy as np
@@ -255,7 +255,7 @@ def _collision_bits(cc: ContactConfig, foot: bool) -> tuple[int, int]:
     return 2, 1
 
 
-def _robot_geom(body: mujoco.MjsBody, cc: ContactConfig, name: str, **kw: Any) -> mujoco.MjsGeom:
+def _robot_geom(body: mujoco.MjsBody, cc: ContactConfig, name: str, **kw: object) -> mujoco.MjsGeom:
     geom = body.add_geom(name=name, **kw)
     geom.contype, geom.conaffinity = _collision_bits(cc, foot=False)
     geom.condim = cc.robot_condim

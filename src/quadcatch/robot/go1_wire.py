@@ -370,4 +370,5 @@ def _checked(data: bytes, dtype: np.dtype, what: str) -> np.void:
     want = crc32_core(data)
     if got != want:
         raise WireError("crc", f"{what} CRC {got:#010x}, the content gives {want:#010x}")
-    return np.frombuffer(data, dtype=dtype, count=1)[0]
+    result: np.void = np.frombuffer(data, dtype=dtype, count=1)[0]
+    return result

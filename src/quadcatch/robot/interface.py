@@ -107,11 +107,12 @@ class JointCommand:
 
     def torque_at(self, q_rad: np.ndarray, dq_rad_s: np.ndarray) -> np.ndarray:
         """The torque this command asks for at the given joint state [N m]."""
-        return (
+        result: np.ndarray = (
             self.kp_nm_rad * (self.q_des_rad - q_rad)
             + self.kd_nms_rad * (self.dq_des_rad_s - dq_rad_s)
             + self.tau_ff_nm
         )
+        return result
 
 
 @runtime_checkable

@@ -190,7 +190,8 @@ def gravity_torque(
     The catching controller adds it so that the feet do not sag under the legs' weight."""
     if leg not in _HIP:
         _check_leg(leg)
-    return gravity_torques((leg,), [_angles(q_leg)], g_trunk_m_s2)[0]
+    result: np.ndarray = gravity_torques((leg,), [_angles(q_leg)], g_trunk_m_s2)[0]
+    return result
 
 
 def gravity_torques(

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from quadcatch.errors import DataError
 from quadcatch.robot.interface import JointCommand, RobotState
@@ -50,7 +51,9 @@ class ModelRig:
         settled_q_rad: the joint angles the hold settles to (12,) [rad].
     """
 
-    def __init__(self, catch_frame: CatchFrame, hold: JointCommand, settled_q_rad: Any) -> None:
+    def __init__(
+        self, catch_frame: CatchFrame, hold: JointCommand, settled_q_rad: npt.ArrayLike
+    ) -> None:
         self.catch_frame = catch_frame
         self.workspace = Workspace(catch_frame)
         self.T_world_C = np.array(catch_frame.T_world_C, dtype=float)

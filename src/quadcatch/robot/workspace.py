@@ -102,17 +102,20 @@ class CatchFrame:
     @property
     def T_C_trunk(self) -> np.ndarray:
         """The kneeling trunk's pose in C, 4×4."""
-        return self.T_C_world @ self.T_world_trunk
+        result: np.ndarray = self.T_C_world @ self.T_world_trunk
+        return result
 
     def to_C(self, p_world_m: np.ndarray) -> np.ndarray:
         """World point(s) (…, 3) → C."""
         T = self.T_C_world
-        return np.asarray(p_world_m) @ T[:3, :3].T + T[:3, 3]
+        result: np.ndarray = np.asarray(p_world_m) @ T[:3, :3].T + T[:3, 3]
+        return result
 
     def to_world(self, p_C_m: np.ndarray) -> np.ndarray:
         """C point(s) (…, 3) → world."""
         T = self.T_world_C
-        return np.asarray(p_C_m) @ T[:3, :3].T + T[:3, 3]
+        result: np.ndarray = np.asarray(p_C_m) @ T[:3, :3].T + T[:3, 3]
+        return result
 
 
 @dataclass(frozen=True)
@@ -164,7 +167,8 @@ def _leg_reachable_vec(leg: str, P: np.ndarray) -> np.ndarray:
     ok &= branch_ok
     beside = np.abs(P[:, 0]) <= BELLY_X_EXTENT_M
     ok &= ~beside | (P[:, 2] <= -BELLY_CLEARANCE_M)
-    return ok
+    result: np.ndarray = ok
+    return result
 
 
 @dataclass(frozen=True)
@@ -224,11 +228,13 @@ class Workspace:
     # -- frames --------------------------------------------------------------------------------
     def trunk_to_C(self, p_trunk: np.ndarray) -> np.ndarray:
         """Kneeling-trunk-frame point(s) (…, 3) → C."""
-        return np.asarray(p_trunk) @ self._R_C_trunk.T + self._p_C_trunk
+        result: np.ndarray = np.asarray(p_trunk) @ self._R_C_trunk.T + self._p_C_trunk
+        return result
 
     def C_to_trunk(self, p_C: np.ndarray) -> np.ndarray:
         """C point(s) (…, 3) → kneeling trunk frame."""
-        return (np.asarray(p_C) - self._p_C_trunk) @ self._R_C_trunk
+        result: np.ndarray = (np.asarray(p_C) - self._p_C_trunk) @ self._R_C_trunk
+        return result
 
     # -- queries -------------------------------------------------------------------------------
     def foot_reachable(self, leg: str, p_foot_C: np.ndarray) -> bool:
@@ -244,9 +250,10 @@ class Workspace:
         P = np.atleast_2d(np.asarray(p_C, dtype=float))
         y = self.y_closed_m if closed else self.y_opened_m
         off = np.array([0.0, y, 0.0])
-        return _leg_reachable_vec("FL", self.C_to_trunk(P + off)) & _leg_reachable_vec(
-            "FR", self.C_to_trunk(P - off)
-        )
+        result: np.ndarray = _leg_reachable_vec(
+            "FL", self.C_to_trunk(P + off)
+        ) & _leg_reachable_vec("FR", self.C_to_trunk(P - off))
+        return result
 
     def reachable(self, p_C: np.ndarray, closed: bool) -> bool:
         """Is the catch point ``p_C`` reachable with the feet open (False) or closed (True)?"""
@@ -286,7 +293,8 @@ class Workspace:
             if d < best_d:
                 best, best_d = inside, d
         assert best is not None  # k ≥ 1 reachable grid points exist (checked at build)
-        return best
+        result: np.ndarray = best
+        return result
 
     def extent_along(self, p_C: np.ndarray, axis: int, closed: bool) -> tuple[float, float]:
         """The reachable interval of coordinate ``axis`` (0 x, 1 y, 2 z) on the line through
@@ -352,7 +360,8 @@ def _build_grid(key: tuple[float, ...]) -> _Grid:
         off = np.array([0.0, y, 0.0])
         left = (G + off - t) @ R
         right = (G - off - t) @ R
-        return _leg_reachable_vec("FL", left) & _leg_reachable_vec("FR", right)
+        result: np.ndarray = _leg_reachable_vec("FL", left) & _leg_reachable_vec("FR", right)
+        return result
 
     open_pts = G[mask(y_open)]
     closed_pts = G[mask(y_closed)]

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import functools
 from dataclasses import replace
-from typing import Any
 
+from quadcatch.config import from_mapping
 from quadcatch.errors import ConfigError
 from quadcatch.estimation.predictors.base import BallisticPredictor
 from quadcatch.estimation.predictors.closed_form import (
@@ -37,6 +37,7 @@ from quadcatch.estimation.predictors.config import (
 )
 from quadcatch.estimation.predictors.points import Rejection
 from quadcatch.estimation.predictors.weighted import WeightedPredictor
+from quadcatch.estimation.protocols import Predictor
 from quadcatch.registry import Registry
 
 __all__ = [
@@ -55,8 +56,8 @@ __all__ = [
 ]
 
 
-def _builtin_predictor(kind: str, **overrides: Any) -> BallisticPredictor:
-    cfg = PredictorConfig(kind=kind, **overrides)
+def _builtin_predictor(kind: str, **overrides: object) -> BallisticPredictor:
+    cfg = from_mapping(PredictorConfig, {"kind": kind, **overrides})  # unknown keys named
     if kind == "ols":
         cfg = replace(cfg, ridge_lambda=0.0)
     return BallisticPredictor(cfg)  # the class of cfg.kind
@@ -65,14 +66,14 @@ def _builtin_predictor(kind: str, **overrides: Any) -> BallisticPredictor:
 #: The predictors by name (:data:`PREDICTOR_KINDS`), and a user's by import path
 #: (``pkg.module:Class``, instantiated without arguments; see
 #: :class:`~quadcatch.estimation.protocols.Predictor`).
-PREDICTORS: Registry[Any] = Registry(
+PREDICTORS: Registry[Predictor] = Registry(
     "predictor",
     {k: functools.partial(_builtin_predictor, k) for k in PREDICTOR_KINDS},
     required=("update", "position", "coefficients"),
 )
 
 
-def make_predictor(name: str = "paper", **overrides: Any) -> Any:
+def make_predictor(name: str = "paper", **overrides: object) -> Predictor:
     """A predictor of kind ``name`` (``paper``, ``ols``, ``known-g``, ``weighted``) with
     :class:`PredictorConfig` ``overrides``, or a user class by import path.
 

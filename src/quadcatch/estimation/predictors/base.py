@@ -25,14 +25,18 @@ residuals when they are larger (σ² = max(model, RSS/(n − p))).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import replace
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
+import numpy.typing as npt
 
 from quadcatch.errors import InvalidMeasurement, NotReadyError
+from quadcatch.estimation.predictors._math import mahalanobis2_3
 from quadcatch.estimation.predictors.config import PredictorConfig, chi2_quantile_999, f_over_chi2
 from quadcatch.estimation.predictors.points import Point, Rejection, Sums
+from quadcatch.estimation.protocols import MeasuredPoint
 
 
 class BallisticPredictor:
@@ -51,7 +55,7 @@ class BallisticPredictor:
     #: the fit of each kind, registered by the subclasses (``class F(..., kind="ols")``)
     by_kind: ClassVar[dict[str, type[BallisticPredictor]]] = {}
 
-    def __init_subclass__(cls, kind: str | None = None, **kw: Any) -> None:
+    def __init_subclass__(cls, kind: str | None = None, **kw: object) -> None:
         super().__init_subclass__(**kw)
         if kind is not None:
             BallisticPredictor.by_kind[kind] = cls
@@ -114,7 +118,7 @@ class BallisticPredictor:
         """Parameters of z(τ) (3: a_z, b_z, c_z; a fit that knows g has 2)."""
         return 3
 
-    def update(self, t_s: float, p_C_m: Any, cov: Any = None) -> bool:
+    def update(self, t_s: float, p_C_m: npt.ArrayLike, cov: npt.ArrayLike | None = None) -> bool:
         """Add one measurement (absolute capture time, point in C, optional 3×3 covariance).
 
         Returns:
@@ -175,9 +179,9 @@ class BallisticPredictor:
             points = self._points  # the check may drop a point (a new list)
         return bool(points) and points[-1] is pt
 
-    def update_measurement(self, m: Any) -> bool:
+    def update_measurement(self, m: MeasuredPoint) -> bool:
         """Convenience: add a :class:`~quadcatch.perception.measurement.Measurement` if valid."""
-        if not m.ok:
+        if not m.ok or m.p_C_m is None:
             return False
         return self.update(m.t_capture_s, m.p_C_m, m.cov_C_m2)
 
@@ -287,7 +291,8 @@ class BallisticPredictor:
         th = self._require()
         if abs(th[0]) < 1e-9:
             return None
-        return self.t0 + (float(x_m) - th[1]) / th[0]
+        result: float | None = self.t0 + (float(x_m) - th[1]) / th[0]
+        return result
 
     def coefficients(self) -> dict[str, list[float]]:
         """``{"x": [a, b], "y": [a, b], "z": [a, b, c]}``, highest power first, τ = t − t0."""
@@ -406,6 +411,32 @@ class BallisticPredictor:
             self._add(q, +1)
             self._points.append(q)
         self._solve()
+
+    def _residual(
+        self, pt: Point, th: Sequence[float] | np.ndarray
+    ) -> tuple[float, float, float, float]:
+        """(τ, the point's residual to the fit θ ``th`` along x, y, z)."""
+        t0 = self._t0
+        assert t0 is not None  # a fit exists
+        tau = pt.t_s - t0
+        x, y, z = pt.xyz
+        r0 = x - (th[0] * tau + th[1])
+        r1 = y - (th[2] * tau + th[3])
+        r2 = z - ((th[4] * tau + th[5]) * tau + th[6])
+        return tau, r0, r1, r2
+
+    def _distance2(
+        self, pt: Point, cov6: tuple[float, ...], r0: float, r1: float, r2: float
+    ) -> float:
+        """rᵀ (prediction covariance ``cov6`` + the point's) ⁻¹ r: the gate's measure."""
+        xx, xy, xz, yy, yz, zz = cov6
+        if pt.c6 is not None:
+            c = pt.c6
+            S = (xx + c[0], xy + c[1], xz + c[2], yy + c[3], yz + c[4], zz + c[5])
+        else:
+            vx, vy, vz = self._sigma2_gate()
+            S = (xx + vx, xy, xz, yy + vy, yz, zz + vz)
+        return mahalanobis2_3(S, r0, r1, r2)
 
     # --- what each fit does its own way ---------------------------------------------------------
     def _reset_fit_state(self) -> None:

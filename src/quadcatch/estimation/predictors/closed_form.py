@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadcatch.estimation.predictors._math import inv3, mahalanobis2_3
+from quadcatch.estimation.predictors._math import inv3
 from quadcatch.estimation.predictors.base import BallisticPredictor
 from quadcatch.estimation.predictors.points import Point, Sums
 
@@ -138,21 +138,9 @@ class ClosedFormPredictor(BallisticPredictor):
     def _mahalanobis2(self, pt: Point) -> float:
         self._solve()
         th = self._th if self._ready else self._require().tolist()  # (raises)
-        t0 = self._t0
-        assert t0 is not None  # a fit exists
-        tau = pt.t_s - t0
-        x, y, z = pt.xyz
-        r0 = x - (th[0] * tau + th[1])
-        r1 = y - (th[2] * tau + th[3])
-        r2 = z - ((th[4] * tau + th[5]) * tau + th[6])
+        tau, r0, r1, r2 = self._residual(pt, th)
         xx, xy, xz, yy, yz, zz = self._cov6_at(tau)
-        if pt.c6 is not None:
-            c = pt.c6
-            S = (xx + c[0], xy + c[1], xz + c[2], yy + c[3], yz + c[4], zz + c[5])
-        else:
-            vx, vy, vz = self._sigma2_gate()
-            S = (xx + vx, xy, xz, yy + vy, yz, zz + vz)
-        return mahalanobis2_3(S, r0, r1, r2)
+        return self._distance2(pt, (xx, xy, xz, yy, yz, zz), r0, r1, r2)
 
 
 class PaperPredictor(ClosedFormPredictor, kind="paper"):

@@ -15,7 +15,6 @@ from quadcatch.estimation.predictors._math import (
     FLAT_ETA,
     FLAT_INFO,
     inv3,
-    mahalanobis2_3,
     observation_matrix,
 )
 from quadcatch.estimation.predictors.base import BallisticPredictor
@@ -152,13 +151,7 @@ class WeightedPredictor(BallisticPredictor, kind="weighted"):
 
     def _mahalanobis2(self, pt: Point) -> float:
         th = self._require().tolist()
-        t0 = self._t0
-        assert t0 is not None  # a fit exists
-        tau = pt.t_s - t0
-        x, y, z = pt.xyz
-        r0 = x - (th[0] * tau + th[1])
-        r1 = y - (th[2] * tau + th[3])
-        r2 = z - ((th[4] * tau + th[5]) * tau + th[6])
+        tau, r0, r1, r2 = self._residual(pt, th)
         if self._rls is not None:
             assert self._P is not None
             H = observation_matrix(tau)
@@ -171,10 +164,4 @@ class WeightedPredictor(BallisticPredictor, kind="weighted"):
             pt.gate_cache = (self._rls, H, PHt, HPH)
         else:
             xx, xy, xz, yy, yz, zz = self._cov6_at(tau)
-        if pt.c6 is not None:
-            c = pt.c6
-            S = (xx + c[0], xy + c[1], xz + c[2], yy + c[3], yz + c[4], zz + c[5])
-        else:
-            vx, vy, vz = self._sigma2_gate()
-            S = (xx + vx, xy, xz, yy + vy, yz, zz + vz)
-        return mahalanobis2_3(S, r0, r1, r2)
+        return self._distance2(pt, (xx, xy, xz, yy, yz, zz), r0, r1, r2)

@@ -107,20 +107,24 @@ class SafetyConfig:
     @property
     def torque_max_nm(self) -> np.ndarray:
         """Per-joint torque limit [N m], (12,)."""
-        return TORQUE_LIMITS_NM * self.torque_limit_fraction
+        result: np.ndarray = TORQUE_LIMITS_NM * self.torque_limit_fraction
+        return result
 
     @property
     def velocity_max_rad_s(self) -> np.ndarray:
         """Per-joint velocity limit [rad/s], (12,)."""
-        return VELOCITY_LIMITS_RAD_S * self.velocity_limit_fraction
+        result: np.ndarray = VELOCITY_LIMITS_RAD_S * self.velocity_limit_fraction
+        return result
 
     @property
     def soft_lower_rad(self) -> np.ndarray:
-        return JOINT_LOWER_RAD + self.soft_limit_margin_rad
+        result: np.ndarray = JOINT_LOWER_RAD + self.soft_limit_margin_rad
+        return result
 
     @property
     def soft_upper_rad(self) -> np.ndarray:
-        return JOINT_UPPER_RAD - self.soft_limit_margin_rad
+        result: np.ndarray = JOINT_UPPER_RAD - self.soft_limit_margin_rad
+        return result
 
     @property
     def target_rate_max_rad_s(self) -> np.ndarray:
