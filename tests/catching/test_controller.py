@@ -11,7 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadcatch.catching.controller import CatchController, CatchControllerConfig
+from quadcatch.catching.controller import CatchController
+from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.catching.presets import controller_config
 from quadcatch.errors import ConfigError
 from quadcatch.estimation.trunk_pose import TrunkPoseEstimator

@@ -11,7 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadcatch.catching.controller import CatchController, CatchControllerConfig
+from quadcatch.catching.controller import CatchController
+from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.catching.episode_log import EpisodeLog, read_log
 from quadcatch.catching.estimator import CatchEstimator, build_throw_start
 from quadcatch.catching.pipeline import CatchPipeline, PipelineConfig

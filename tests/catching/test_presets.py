@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from quadcatch.catching.controller import CatchControllerConfig
+from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.catching.presets import controller_config, is_controller
 from quadcatch.catching.settings import T_THRESH_PRESETS, parse_t_thresh
 from quadcatch.conventions import T_THRESH_PAPER_S

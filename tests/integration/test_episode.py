@@ -193,7 +193,7 @@ def test_controller_presets_carry_their_tuned_thresholds():
     """The default controller is ``width`` at ``catch``'s searched threshold; ``paper`` stays
     selectable with the threshold tuned for it; an explicit t_thresh_s wins; unknown names are
     refused."""
-    from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S
+    from quadcatch.catching.controller_config import T_THRESH_PAPER_CONTROLLER_S
     from quadcatch.catching.presets import DEFAULT_CONTROLLER, T_THRESH_TUNED_S
 
     assert EpisodeConfig().controller == DEFAULT_CONTROLLER == "width"

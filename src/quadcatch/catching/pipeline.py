@@ -163,9 +163,7 @@ class CatchPipeline:
 
     def _velocity_at(self, t_s: float) -> np.ndarray | None:
         """The predicted object velocity at the catch time, handed to the controller with every
-        target (``None`` when the estimator has no ready predictor). Until 2026-12-23 only a
-        controller with a follow phase (``follow_s > 0``) got it; a strategy that needs it got
-        none, silently."""
+        target (``None`` when the estimator has no ready predictor)."""
         pred = getattr(self.estimator, "predictor", None)
         velocity = getattr(pred, "velocity", None)
         if not callable(velocity) or not getattr(pred, "ready", False):

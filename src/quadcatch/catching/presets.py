@@ -10,7 +10,7 @@ import json
 from collections.abc import Mapping
 from pathlib import Path
 
-from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S, CatchControllerConfig
+from quadcatch.catching.controller_config import T_THRESH_PAPER_CONTROLLER_S, CatchControllerConfig
 from quadcatch.conventions import KP_CARTESIAN_N_M
 from quadcatch.errors import ArtifactError, ConfigError
 from quadcatch.registry import instantiate, is_import_path
@@ -86,12 +86,10 @@ CONTROLLER_PRESETS["catch"] = _catch_preset()
 #: predicted contact (the legs' closing response: dead time + travel / speed) reaches the predicted
 #: arrival (``contact_lead_s`` 0) — the same rule for every width, where a fixed threshold closes
 #: late on a narrow object. Margin and lead from a 3 × 3 grid on A–C (docs/catching-research.md "The
-#: measured width"). Without a measured width it is ``catch``. Since 2026-12-24 the open feet
-#: glide to a far target **by a deadline** (60 ms before the predicted arrival, at most 3 m/s)
-#: instead of always at 1 m/s, which was too slow for high throws. The relaxed hold
-#: (``hold_squeeze_n``) was in it for evaluation 3 and taken out after it: with 10 ms of actuator
-#: delay the force-bounded squeeze of the ringing stiff loop drops the box
-#: (docs/catching-research.md, "The hold and the deadline glide").
+#: measured width"). Without a measured width it is ``catch``. The open feet glide to a far target
+#: by a deadline (60 ms before the predicted arrival, at least 1 m/s, at most 3 m/s). How it came
+#: to be, and the relaxed hold it does not have: docs/catching-research.md, "The hold and the
+#: deadline glide"; docs/results-log.md.
 CONTROLLER_PRESETS["width"] = {
     **CONTROLLER_PRESETS["catch"],
     "open_margin_m": 0.02,
@@ -100,10 +98,8 @@ CONTROLLER_PRESETS["width"] = {
 }
 
 #: The controller used when none is named (``EpisodeConfig.controller``, ``--controller``):
-#: ``width`` since 2026-12-24 — ``catch``'s first contact came later the narrower the object
-#: (A, B, C, D: +1.4, +3.8, +5.4, +8.4 ms after the arrival), ``width``'s does not (A–C: +5.1,
-#: +4.9, +6.0 ms) at the same A–C rate (527 against 526 of 600 paired throws);
-#: docs/catching-research.md, "A close that does not depend on the width".
+#: ``width``, whose first contact does not depend on the object's width where ``catch``'s does
+#: (docs/catching-research.md, "A close that does not depend on the width").
 DEFAULT_CONTROLLER: str = "width"
 
 #: The closing threshold of the default controller (:data:`DEFAULT_CONTROLLER`), also the

@@ -22,7 +22,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, cast
 
-from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S, CatchControllerConfig
+from quadcatch.catching.controller_config import T_THRESH_PAPER_CONTROLLER_S, CatchControllerConfig
 from quadcatch.catching.pipeline import PipelineConfig
 from quadcatch.catching.presets import DEFAULT_CONTROLLER, T_THRESH_TUNED_S, controller_config
 from quadcatch.config import coerce_kwargs, require, require_at_most, to_dict
@@ -85,7 +85,7 @@ class CatchSettings:
             or a user's preset factory as ``pkg.mod:make``.
         t_thresh_s: closing threshold: seconds, ``"published"``, ``"tuned"`` (parsed to seconds
             when made), or ``None`` for the preset's own.
-        controller_overrides: :class:`~quadcatch.catching.controller.CatchControllerConfig`
+        controller_overrides: :class:`~quadcatch.catching.controller_config.CatchControllerConfig`
             fields set on top of the preset (a ``t_thresh_s`` there wins over the threshold).
         gmm_path: the reach mixture for ``gmm``; ``None`` = the shipped one.
         processing_time_s: perception processing time [s]; ``None`` = the locator's median.

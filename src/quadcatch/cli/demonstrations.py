@@ -7,7 +7,7 @@ import argparse
 import json
 from pathlib import Path
 
-from quadcatch.catching.controller import T_THRESH_PAPER_CONTROLLER_S
+from quadcatch.catching.controller_config import T_THRESH_PAPER_CONTROLLER_S
 from quadcatch.cli import _args
 from quadcatch.cli._common import ProgressBars, dumps, print_json
 from quadcatch.cli._options import add_option

@@ -38,7 +38,8 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from quadcatch.catching.controller import CatchController, CatchControllerConfig
+from quadcatch.catching.controller import CatchController
+from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.config import require
 from quadcatch.conventions import CONTROL_DT_S
 from quadcatch.envs._common import (

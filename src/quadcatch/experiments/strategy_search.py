@@ -1,6 +1,7 @@
 """A systematic search for the closing strategy's parameters: Optuna's TPE sampler over a few
-physically meaningful knobs of :class:`~quadcatch.catching.controller.CatchControllerConfig`, on
-the training objects A–C only, paired throws, the calibrated contact ensemble.
+physically meaningful knobs of
+:class:`~quadcatch.catching.controller_config.CatchControllerConfig`, on the training objects
+A–C only, paired throws, the calibrated contact ensemble.
 
 Each trial is a controller configuration (:func:`overrides`); it is scored by its successes on
 the same throws — ``throws_per_object`` campaign seeds (:func:`throw_seeds` of the search seed)

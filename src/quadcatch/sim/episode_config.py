@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from quadcatch.catching.controller import CatchControllerConfig
+from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.catching.pipeline import PipelineConfig
 from quadcatch.catching.presets import DEFAULT_CONTROLLER
 from quadcatch.catching.settings import CatchSettings
@@ -94,8 +94,8 @@ class EpisodeConfig:
         aim: aim preset (``center``, ``low``, ``left``, ``right``, ``up``) or ``"x,y,z"`` in C.
         object_name: thrown object A–D.
         perception: ``oracle`` (truth through the sensor model) or ``yolo``.
-        face_offset: the YOLO locator's front face → centre model (``size-range``, the default
-            since 2026-12-24: κ(z)·s calibrated on the simulator's renders of lab throws of A–C
+        face_offset: the YOLO locator's front face → centre model (``size-range``, the default:
+            κ(z)·s calibrated on the simulator's renders of lab throws of A–C
             with the shipped detector, ``scripts/face_offset_calibration.py``; ``size``: κ·s
             from the geometry alone, the live path's default until calibrated on a real camera;
             ``constant``; :class:`~quadcatch.perception.locate.LocatorConfig`).
@@ -143,17 +143,17 @@ class EpisodeConfig:
             sourced ranges (sensitivity studies; a campaign's ``[episode.contact_ranges]``
             table), e.g. ``{"restitution": [0.2, 0.2]}`` pins it while the draw order stays.
         friction_response: how the contacts' friction rows respond
-            (:data:`~quadcatch.sim.contact.FRICTION_RESPONSES`): ``mindlin`` (default since
-            2026-12-24: their own time constant from the patch's tangential stiffness, Coulomb's
-            μN while sliding; :func:`quadcatch.sim.contact.friction_time_s`) or ``normal``
-            (MuJoCo's default and every episode's before: the normal solref's time constant — a
-            lively contact then slides with as little as a quarter of μN; docs/world.md).
+            (:data:`~quadcatch.sim.contact.FRICTION_RESPONSES`): ``mindlin`` (the default: their
+            own time constant from the patch's tangential stiffness, Coulomb's μN while sliding;
+            :func:`quadcatch.sim.contact.friction_time_s`) or ``normal`` (MuJoCo's default: the
+            normal solref's time constant — a lively contact then slides with as little as a
+            quarter of μN; docs/world.md).
         friction_time_scale: with ``mindlin``, the friction rows' time constant × this
             (sensitivity studies: a longer one asks the solver for less friction at once).
         sim_dt_s: physics step [s] (control stays at 1 kHz); must resolve the stiffest contact
             of the ranges (MuJoCo would otherwise clamp it; refused).
         integrator: MuJoCo integrator (:data:`~quadcatch.conventions.CATCH_INTEGRATOR`,
-            ``euler``; ``implicitfast`` was the episodes' integrator until 2026-12-23).
+            ``euler``; ``implicitfast`` for comparisons, docs/world.md).
         joint_armature_kgm2: (hip, thigh, calf) armature of every leg's joints replacing the
             menagerie's 0.01 kg m² (sensitivity studies; ``None`` = the robot constants').
         joint_damping_nms_rad: (hip, thigh, calf) joint damping replacing the menagerie's
