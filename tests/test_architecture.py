@@ -42,3 +42,25 @@ def test_a_wrong_import_breaks_the_layers(tmp_path: Path) -> None:
     proc = _lint(src, tmp_path)
     assert proc.returncode == 1
     assert "quadcatch.hardware.calibration -> quadcatch.sim.world" in proc.stdout
+
+
+def test_the_closing_threshold_walks_down_the_layers() -> None:
+    """``scripts/code_structure.py --walk``: from ``catch --t-thresh`` (and ``run``) to the
+    controller's decision in at most 5 modules, and on no path a call from a lower layer back
+    into a higher one (the definitions: the script's docstring)."""
+    import contextlib
+    import importlib.util
+    import io
+
+    spec = importlib.util.spec_from_file_location(
+        "code_structure", ROOT / "scripts" / "code_structure.py"
+    )
+    assert spec is not None and spec.loader is not None
+    cs = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cs)
+    with contextlib.redirect_stderr(io.StringIO()):
+        walks = cs.walks()
+    for name, w in walks.items():
+        assert w["reached"], name
+        assert w["climbs"] == [], (name, w["climbs"])
+    assert walks["catch"]["n_modules"] <= 5 and walks["run"]["n_modules"] <= 5, walks["catch"]

@@ -133,21 +133,6 @@ def backend(args: argparse.Namespace) -> Any:
     return BackendConfig(args.backend, args.workers, args.ray_address)
 
 
-def t_thresh(text: str) -> str:
-    """A closing threshold (``type=``): a preset name or a number of seconds, checked where it
-    is parsed (:func:`quadcatch.catching.settings.parse_t_thresh`: > 0, at most 1 s, ms typed for
-    s named) and kept as typed (:class:`~quadcatch.catching.settings.CatchSettings` parses it
-    once more when made, so the value goes down the layers as typed)."""
-    from quadcatch.catching.settings import parse_t_thresh
-    from quadcatch.errors import ConfigError
-
-    try:
-        parse_t_thresh(text)
-    except ConfigError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-    return text
-
-
 def names(text: str, option: str, example: str) -> tuple[str, ...]:
     """A comma-separated list of at least one name (which ones a command allows, it checks)."""
     out = tuple(o.strip() for o in text.split(",") if o.strip())

@@ -80,7 +80,7 @@ OPTIONS: dict[str, Option] = {
         Option("--controller", "controller", None, _controller_help()),
         Option("--t-thresh", "t_thresh_s", None,
                "closing threshold [s], published (the paper's 0.15 s) or tuned (default: the "
-               "controller's own)", type=_args.t_thresh),
+               "controller's own)"),  # parsed once, by CatchSettings
         Option("--gmm", "gmm_path", None, "reach GMM JSON (default: the shipped one)",
                type=_args.nonempty),
         Option("--latency", "camera_latency_s", None, "camera latency [s] (0 … 0.5)",
