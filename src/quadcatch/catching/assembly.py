@@ -15,7 +15,7 @@ from typing import Any
 
 from quadcatch.catching.controller import CatchController
 from quadcatch.catching.episode_log import EpisodeLog
-from quadcatch.catching.estimator import CatchEstimator
+from quadcatch.catching.estimator import CatchEstimator, Estimator
 from quadcatch.catching.estimator import build_estimator as _estimator
 from quadcatch.catching.pipeline import CatchPipeline, PipelineConfig
 from quadcatch.catching.reach_gmm import gmm_json
@@ -43,7 +43,7 @@ def build_pipeline(
     camera: Camera,
     locator: Locator,
     log: EpisodeLog | None = None,
-    estimator: CatchEstimator | None = None,
+    estimator: Estimator | None = None,
 ) -> CatchPipeline:
     """The :class:`CatchPipeline` of ``settings``: ``estimator`` (default :func:`build_estimator`),
     the controller on the rig's workspace and kneeling hold, the camera and the locator (a YOLO
@@ -52,8 +52,9 @@ def build_pipeline(
     if estimator is None:
         estimator = build_estimator(pcfg, rig)
     controller = CatchController(settings.controller_config, rig.workspace, rig.kneel_hold_command)
-    if hasattr(locator, "predictor") and getattr(estimator, "predictor", None) is not None:
-        locator.predictor = estimator.predictor
+    predictor = getattr(estimator, "predictor", None)
+    if hasattr(locator, "predictor") and predictor is not None:
+        locator.predictor = predictor
     reset = getattr(locator, "reset", None)
     if callable(reset):
         reset()

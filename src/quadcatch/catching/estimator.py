@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -20,6 +20,14 @@ from quadcatch.perception.measurement import Measurement
 
 if TYPE_CHECKING:
     from quadcatch.catching.pipeline import PipelineConfig
+
+
+class Estimator(Protocol):
+    """The frame-rate half the pipeline runs (:class:`CatchEstimator`, or a stand-in such as
+    the demonstrations' operator): a measurement and the time it became usable in, what it made
+    of it out."""
+
+    def process(self, m: Measurement, t_now_s: float) -> FrameOutcome: ...
 
 
 def build_throw_start(speed_m_s: float, confirm_pairs: int = 3) -> ThrowStartDetector:

@@ -33,7 +33,7 @@ import numpy as np
 
 from quadcatch.catching.controller import CatchController
 from quadcatch.catching.episode_log import EpisodeLog
-from quadcatch.catching.estimator import CatchEstimator, FrameOutcome
+from quadcatch.catching.estimator import Estimator, FrameOutcome
 from quadcatch.catching.selection import SELECTORS
 from quadcatch.config import require, require_at_most, require_non_negative
 from quadcatch.conventions import CATCH_METHODS, THROW_START_SPEED_M_S, X_OFFSET_M
@@ -124,7 +124,7 @@ class CatchPipeline:
         self,
         camera: Camera,
         locator: Locator,
-        estimator: CatchEstimator,
+        estimator: Estimator,
         controller: CatchController,
         cfg: PipelineConfig,
         log: EpisodeLog | None = None,

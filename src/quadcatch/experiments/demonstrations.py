@@ -41,7 +41,9 @@ from quadcatch.config import require, require_non_negative, require_positive
 from quadcatch.conventions import TRAINING_OBJECTS
 from quadcatch.errors import ConfigError
 from quadcatch.perception.measurement import Measurement
+from quadcatch.robot.workspace import Workspace
 from quadcatch.seeds import demonstration_seed
+from quadcatch.sim.thrower import ThrowPlan
 
 
 @dataclass(frozen=True)
@@ -80,7 +82,9 @@ class DemoOperator:
         self.pick_t_s: float | None = None
         self._t_decide = math.inf
 
-    def start(self, plan: Any, path: tuple[np.ndarray, np.ndarray], workspace: Any) -> None:
+    def start(
+        self, plan: ThrowPlan, path: tuple[np.ndarray, np.ndarray], workspace: Workspace
+    ) -> None:
         """Choose the catch point for this throw (called by the episode before the first tick)."""
         ts, ps = path
         t_dec = float(plan.release_t_s) + self.policy.reaction_s

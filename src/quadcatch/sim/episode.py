@@ -66,18 +66,22 @@ import dataclasses
 import functools
 import math
 import time
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from quadcatch.catching import assembly
 from quadcatch.catching.episode_log import EpisodeLog
+from quadcatch.catching.estimator import Estimator
 from quadcatch.catching.pipeline import CatchPipeline
 from quadcatch.config import to_dict
 from quadcatch.conventions import X_OFFSET_M
+from quadcatch.perception.frame import Camera
+from quadcatch.perception.measurement import Locator
 from quadcatch.perception.sensor_model import SensorModel
 from quadcatch.robot.interface import Robot, RobotState
 from quadcatch.robot.safety import SafeRobot
+from quadcatch.robot.workspace import Workspace
 from quadcatch.seeds import episode_streams, fault_stream
 from quadcatch.sim.episode_config import REASONS, EpisodeConfig
 from quadcatch.sim.episode_result import (
@@ -91,7 +95,7 @@ from quadcatch.sim.episode_world import get_flight, get_world, set_contact
 from quadcatch.sim.faults import FaultyCamera, FaultyLocator, MissedCycles
 from quadcatch.sim.object_contacts import ObjectContacts
 from quadcatch.sim.perception import make_perception
-from quadcatch.sim.thrower import FlightModel, Thrower, plan_throw, plane_crossing
+from quadcatch.sim.thrower import FlightModel, Thrower, ThrowPlan, plan_throw, plane_crossing
 from quadcatch.sim.world import World
 
 #: the names of the episode's interface, importable from here: run it with an
@@ -111,6 +115,15 @@ __all__ = [
 # --------------------------------------------------------------------------------------------
 # The episode
 # --------------------------------------------------------------------------------------------
+class Operator(Estimator, Protocol):
+    """A stand-in for the estimator that knows the throw (the demonstrations' operator): told
+    the plan, the true path and the workspace at the start, then it makes the targets."""
+
+    def start(
+        self, plan: ThrowPlan, path: tuple[np.ndarray, np.ndarray], workspace: Workspace
+    ) -> None: ...
+
+
 class TickObserver:
     """Hooks for videos and live views: called after every tick (override what you need)."""
 
@@ -119,7 +132,9 @@ class TickObserver:
     def on_tick(self, world: World, pipeline: CatchPipeline) -> None: ...
 
 
-def _true_path(flight: FlightModel, plan: Any, t_end_s: float) -> tuple[np.ndarray, np.ndarray]:
+def _true_path(
+    flight: FlightModel, plan: ThrowPlan, t_end_s: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The object's contact-free true path after release (the world's own flight dynamics)."""
     n = max(2, math.ceil((t_end_s - plan.release_t_s) / flight.timestep_s) + 1)
     ps, _ = flight.simulate(
@@ -132,10 +147,10 @@ def _true_path(flight: FlightModel, plan: Any, t_end_s: float) -> tuple[np.ndarr
 def build_pipeline(
     cfg: EpisodeConfig,
     world: World,
-    camera: Any,
-    locator: Any,
+    camera: Camera,
+    locator: Locator,
     log: EpisodeLog | None = None,
-    estimator: Any = None,
+    estimator: Estimator | None = None,
 ) -> CatchPipeline:
     """The :class:`CatchPipeline` of an episode: :func:`quadcatch.catching.assembly.build_pipeline`
     from the episode's catching settings, on the world as the rig."""
@@ -149,7 +164,7 @@ def run_episode(
     log_path: str | None = None,
     log_ticks: bool = True,
     observer: TickObserver | None = None,
-    operator: Any = None,
+    operator: Operator | None = None,
     render_scene: bool = False,
 ) -> EpisodeResult:
     """Run one throw and catch (see the module docstring): an :class:`Episode` ticked until it
@@ -205,7 +220,7 @@ class Episode:
         log_path: str | None = None,
         log_ticks: bool = True,
         observer: TickObserver | None = None,
-        operator: Any = None,
+        operator: Operator | None = None,
         render_scene: bool = False,
     ) -> None:
         self.cfg = cfg
@@ -402,7 +417,9 @@ class _Faults:
         return out
 
 
-def _inject_faults(cfg: EpisodeConfig, seed: int, camera: Any, locator: Any, plan: Any) -> _Faults:
+def _inject_faults(
+    cfg: EpisodeConfig, seed: int, camera: Camera, locator: Locator, plan: ThrowPlan
+) -> _Faults:
     """Wrap the camera and the locator in the episode's faults (:mod:`quadcatch.sim.faults`)."""
     fc = cfg.faults
     if not fc.any:
@@ -464,7 +481,7 @@ def _stand_up(world: World, seed: int, cfg: EpisodeConfig, observer: Any) -> dic
     return {k: d[k] for k in keys}
 
 
-def _log_header(cfg: EpisodeConfig, seed: int, world: World, plan: Any) -> dict[str, Any]:
+def _log_header(cfg: EpisodeConfig, seed: int, world: World, plan: ThrowPlan) -> dict[str, Any]:
     return assembly.log_header(
         cfg.catch_settings, world, seed=seed, episode=to_dict(cfg), throw=plan.to_dict()
     )
