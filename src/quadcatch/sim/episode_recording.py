@@ -26,10 +26,13 @@ from typing import Any
 
 import numpy as np
 
+from quadcatch.catching.pipeline import CatchPipeline
 from quadcatch.catching.recording import PipelineRecording
 from quadcatch.robot.go1_constants import FRONT_LEGS, foot_geom
 from quadcatch.sim.episode import TickObserver
 from quadcatch.sim.object_contacts import ObjectContacts
+from quadcatch.sim.thrower import Thrower
+from quadcatch.sim.world import World
 
 FEET_TRUE = "world/robot/feet/true"
 OBJECT_POSITION = "world/object/position"
@@ -46,35 +49,35 @@ class EpisodeRecording(TickObserver):
         rec.style(FEET_TRUE, (60, 120, 255), 0.014)
         rec.style(OBJECT_POSITION, (255, 255, 255), 0.02)
         rec.style(CONTACTS, (255, 0, 255), 0.01)
-        self._world: Any = None
-        self._thrower: Any = None
+        self._world: World | None = None
+        self._thrower: Thrower | None = None
         self._true: list[np.ndarray] = []
 
-    def _bind(self, world: Any) -> None:
+    def _bind(self, world: World) -> None:
         if self._world is world:
             return
         self._world = world
         self._feet = [int(world.model.geom(foot_geom(leg)).id) for leg in FRONT_LEGS]
         self._contacts = ObjectContacts(world.model)
 
-    def _feet_C(self, world: Any) -> np.ndarray:
+    def _feet_C(self, world: World) -> np.ndarray:
         T = world.catch_frame.T_C_world
         P = np.asarray(world.data.geom_xpos[self._feet], float)
         return np.asarray(P @ T[:3, :3].T + T[:3, 3])
 
-    def standup_tick(self, world: Any) -> None:
+    def standup_tick(self, world: World) -> None:
         if self._world is None:
             self.recording.event(float(world.t_s), "stand-up onto the rear legs")
         self._bind(world)
         self.recording.points_only(float(world.t_s), {FEET_TRUE: self._feet_C(world)})
 
-    def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
+    def on_start(self, world: World, pipeline: CatchPipeline, thrower: Thrower) -> None:
         self._bind(world)
         self._thrower = thrower
         self.recording.attach(pipeline)
         self.recording.event(float(world.t_s), "the throw starts (the thrower's hand moves)")
 
-    def on_tick(self, world: Any, pipeline: Any) -> None:
+    def on_tick(self, world: World, pipeline: CatchPipeline) -> None:
         t = float(world.t_s)
         obj = _NONE
         if self._thrower is not None and self._thrower.released:
@@ -91,7 +94,7 @@ class EpisodeRecording(TickObserver):
             },
         )
 
-    def _contact_points(self, world: Any) -> np.ndarray:
+    def _contact_points(self, world: World) -> np.ndarray:
         d = world.data
         n = int(d.ncon)
         if n == 0:
@@ -118,7 +121,7 @@ class EpisodeRecording(TickObserver):
         rec.close(result)
 
 
-def group_observers(observers: list[Any]) -> Any:
+def group_observers(observers: list[TickObserver]) -> TickObserver | None:
     """None, the one observer, or an :class:`ObserverGroup` of them."""
     if len(observers) <= 1:
         return observers[0] if observers else None
@@ -128,18 +131,18 @@ def group_observers(observers: list[Any]) -> Any:
 class ObserverGroup(TickObserver):
     """Hands each observer call (and the stand-up's ``standup_tick``) to every member."""
 
-    def __init__(self, *members: Any) -> None:
+    def __init__(self, *members: TickObserver) -> None:
         self.members = [m for m in members if m is not None]
 
-    def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
+    def on_start(self, world: World, pipeline: CatchPipeline, thrower: Thrower) -> None:
         for m in self.members:
             m.on_start(world, pipeline, thrower)
 
-    def on_tick(self, world: Any, pipeline: Any) -> None:
+    def on_tick(self, world: World, pipeline: CatchPipeline) -> None:
         for m in self.members:
             m.on_tick(world, pipeline)
 
-    def standup_tick(self, world: Any) -> None:
+    def standup_tick(self, world: World) -> None:
         for m in self.members:
             if hasattr(m, "standup_tick"):
                 m.standup_tick(world)

@@ -26,10 +26,13 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from quadcatch.catching.pipeline import CatchPipeline
 from quadcatch.catching.recording import predicted_path
 from quadcatch.geometry import OPTICAL_TO_MUJOCO_CAMERA
 from quadcatch.sim.episode import TickObserver
 from quadcatch.sim.render import ONBOARD_CAMERA
+from quadcatch.sim.thrower import Thrower
+from quadcatch.sim.world import World
 
 
 class EpisodeVideo(TickObserver):
@@ -58,7 +61,7 @@ class EpisodeVideo(TickObserver):
         self._renderer: Any = None
         self._K: Any = None
 
-    def on_start(self, world: Any, pipeline: Any, thrower: Any) -> None:
+    def on_start(self, world: World, pipeline: CatchPipeline, thrower: Thrower) -> None:
         from quadcatch.sim.video import Mp4Writer, require_headless_gl
 
         require_headless_gl()
@@ -79,7 +82,7 @@ class EpisodeVideo(TickObserver):
         K = pipeline.camera.intrinsics
         self._K = K if (K.width, K.height) == (self.width, self.height) else None
 
-    def on_tick(self, world: Any, pipeline: Any) -> None:
+    def on_tick(self, world: World, pipeline: CatchPipeline) -> None:
         d = world.data
         if d.time + 1e-9 < self._next_t or self._renderer is None:
             return
@@ -95,7 +98,7 @@ class EpisodeVideo(TickObserver):
         self.frames_written += 1
 
     # ------------------------------------------------------------------ drawing
-    def _project(self, world: Any, cam_id: int, p_C: np.ndarray) -> np.ndarray:
+    def _project(self, world: World, cam_id: int, p_C: np.ndarray) -> np.ndarray:
         """Pixels (N, 2) of points in C for a MuJoCo camera (NaN behind the camera)."""
         m, d = world.model, world.data
         P_W = np.atleast_2d(p_C) @ self._T_WC[:3, :3].T + self._T_WC[:3, 3]
@@ -115,7 +118,7 @@ class EpisodeVideo(TickObserver):
         return np.stack([u, v], axis=1)
 
     def _overlay(
-        self, img: np.ndarray, world: Any, pipeline: Any, cam_id: int, onboard: bool
+        self, img: np.ndarray, world: World, pipeline: CatchPipeline, cam_id: int, onboard: bool
     ) -> np.ndarray:
         from PIL import Image, ImageDraw
 
