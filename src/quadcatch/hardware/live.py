@@ -73,7 +73,7 @@ class LiveSummary:
         return dict(self.__dict__)
 
 
-def _camera_health(camera: Any) -> dict[str, Any]:
+def _camera_health(camera: object) -> dict[str, Any]:
     health = getattr(camera, "health", None)
     return dict(health().__dict__) if callable(health) else {}
 
@@ -156,7 +156,7 @@ def run_live(
     )
 
 
-def _link_counts(robot: Any) -> dict[str, int]:
+def _link_counts(robot: object) -> dict[str, int]:
     counts = getattr(robot, "link_counts", None)
     return dict(counts()) if callable(counts) else {}
 

@@ -14,6 +14,7 @@ import numpy as np
 from quadcatch import jsonio
 from quadcatch.catching.controller import CatchController
 from quadcatch.catching.pipeline import CatchPipeline
+from quadcatch.robot.interface import RobotState
 from quadcatch.sim.episode_config import (
     DROPPED_MIN_HELD_TICKS,
     HELD_FRACTION_MIN,
@@ -22,6 +23,7 @@ from quadcatch.sim.episode_config import (
     EpisodeConfig,
 )
 from quadcatch.sim.power import summarize_power
+from quadcatch.sim.thrower import ThrowPlan
 from quadcatch.sim.world import World
 
 
@@ -141,7 +143,7 @@ class EpisodeTrace:
     def record(
         self,
         t: float,
-        state: Any,
+        state: RobotState,
         touching: tuple[bool, bool, bool, bool, float],
         released: bool,
         closed: bool,
@@ -177,7 +179,7 @@ class EpisodeTrace:
 def build_result(
     cfg: EpisodeConfig,
     seed: int,
-    plan: Any,
+    plan: ThrowPlan,
     pipeline: CatchPipeline,
     world: World,
     path: TruePath,
