@@ -16,7 +16,8 @@ Options that only one command has are declared in that command's module.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,6 +29,7 @@ from quadcatch.conventions import (
     PERCEPTION_MODES,
     THROW_STYLES,
 )
+from quadcatch.errors import ConfigError, InputError
 from quadcatch.experiments.campaign import MAX_THROWS
 
 #: the help text of ``--throw-style`` (campaign, reproduce and sim throw declare it with their own
@@ -161,6 +163,24 @@ def add_episode_options(parser: Parser, *flags: str, **defaults: Any) -> None:
         add_option(parser, flag, **({"default": defaults.pop(dest)} if dest in defaults else {}))
     if defaults:
         raise TypeError(f"defaults for options not added: {sorted(defaults)}")
+
+
+@contextlib.contextmanager
+def flags_named() -> Iterator[None]:
+    """Around the making of the settings from the options: a :class:`ConfigError` about a field
+    an option sets (``t_thresh_s must be ≤ 1 s …``) names the option, as argparse would
+    (``argument --t-thresh: t_thresh_s must be ≤ 1 s …``). The value itself goes down as typed;
+    only a refusal comes back up."""
+    try:
+        yield
+    except ConfigError as exc:
+        msg = str(exc)
+        for o in OPTIONS.values():
+            if o.field is not None and msg.startswith(
+                (o.field + " ", o.field.removesuffix("_s") + " ")
+            ):
+                raise InputError(f"argument {o.flag}: {msg}") from None
+        raise
 
 
 def episode_settings(args: argparse.Namespace, *flags: str) -> dict[str, Any]:

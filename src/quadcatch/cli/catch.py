@@ -8,7 +8,12 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
-from quadcatch.cli._options import add_episode_options, add_option, episode_settings
+from quadcatch.cli._options import (
+    add_episode_options,
+    add_option,
+    episode_settings,
+    flags_named,
+)
 from quadcatch.cli._viewer import add_viewer_option, open_viewer
 
 #: the shared episode options of ``quadcatch catch`` (cli/_options.py), in help order
@@ -49,7 +54,8 @@ def handle(args: argparse.Namespace) -> int:
     rrd = _args.rerun_file(args)
     _args.input_file(args.gmm, option="--gmm", what="reach GMM JSON")
     settings = episode_settings(args, *EPISODE_FLAGS)
-    cfg = EpisodeConfig(**settings)
+    with flags_named():
+        cfg = EpisodeConfig(**settings)
     validate_sim_config(cfg)  # the GMM and the detector there before any file is begun
     viewer = open_viewer(args)
     with contextlib.ExitStack() as outputs:  # each file appears under its name once complete

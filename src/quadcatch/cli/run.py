@@ -22,7 +22,12 @@ from typing import Any
 
 from quadcatch.cli import _args
 from quadcatch.cli._common import dumps, log, print_json
-from quadcatch.cli._options import add_episode_options, add_option, episode_settings
+from quadcatch.cli._options import (
+    add_episode_options,
+    add_option,
+    episode_settings,
+    flags_named,
+)
 from quadcatch.cli._streams import c_stdout_to_stderr
 from quadcatch.errors import InputError
 
@@ -151,10 +156,11 @@ def _camera(text: str) -> str:
 def _episode_config(args: argparse.Namespace) -> Any:
     from quadcatch.sim.episode import EpisodeConfig
 
-    return EpisodeConfig(
-        **episode_settings(args, *RUN_FLAGS, *SIM_FLAGS),
-        perception=args.perception or ("oracle" if args.camera == "sim" else "yolo"),
-    )
+    with flags_named():
+        return EpisodeConfig(
+            **episode_settings(args, *RUN_FLAGS, *SIM_FLAGS),
+            perception=args.perception or ("oracle" if args.camera == "sim" else "yolo"),
+        )
 
 
 def _catch_settings(args: argparse.Namespace) -> Any:
@@ -167,7 +173,8 @@ def _catch_settings(args: argparse.Namespace) -> Any:
     comp = _delay_compensation_s(args)
     if comp:
         fields["controller_overrides"] = {"delay_compensation_s": comp}
-    return CatchSettings(**fields)
+    with flags_named():
+        return CatchSettings(**fields)
 
 
 def _live_session(args: argparse.Namespace) -> Any:
