@@ -159,6 +159,12 @@ class CatchControllerConfig:
         return cls(**coerce_kwargs(cls, data))
 
     def __post_init__(self) -> None:
+        self._check_the_papers_law()
+        self._check_the_close()
+        self._check_the_squeeze_and_hold()
+
+    def _check_the_papers_law(self) -> None:
+        """The paper's gains, gaps, threshold, and the closed gains and offsets."""
         require_positive("kp_n_m", self.kp_n_m)
         require_non_negative("kd_n_s_m", self.kd_n_s_m)
         require_non_negative("kd_joint_nm_s_rad", self.kd_joint_nm_s_rad)
@@ -196,6 +202,9 @@ class CatchControllerConfig:
             f"{self.hold_offset_C_m!r}",
         )
         require_positive("hold_move_s", self.hold_move_s)
+
+    def _check_the_close(self) -> None:
+        """The closing profile, the follow, the measured width's rule, the approach."""
         require_non_negative("close_duration_s", self.close_duration_s)
         require_non_negative("follow_s", self.follow_s)
         require_non_negative("follow_distance_max_m", self.follow_distance_max_m)
@@ -213,6 +222,10 @@ class CatchControllerConfig:
             f"closed_center_follow must be in [0, 1], got {self.closed_center_follow!r}",
         )
         _require_within("delay_compensation_s", self.delay_compensation_s, 0.1, "s")
+
+    def _check_the_squeeze_and_hold(self) -> None:
+        """The squeeze, the staged close, the contact detection, the fall matching, the
+        deadline glide and the relaxed hold."""
         if self.squeeze_depth_m is not None:
             require(
                 math.isfinite(self.squeeze_depth_m) and 0.0 < self.squeeze_depth_m <= 0.1,

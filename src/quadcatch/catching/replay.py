@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from quadcatch.catching.episode_log import LoadedLog
-from quadcatch.catching.estimator import CatchEstimator, build_estimator
+from quadcatch.catching.estimator import CatchEstimator, FrameOutcome, build_estimator
 from quadcatch.catching.pipeline import PipelineConfig
 from quadcatch.catching.reach_gmm import ReachGmm, load_gmm
 from quadcatch.catching.settings import CatchSettings
@@ -107,6 +107,23 @@ def _replay_estimator(
     return est, names
 
 
+def _target_diff(
+    lt: dict[str, Any], out: FrameOutcome
+) -> tuple[np.ndarray | None, float | None, float | None, bool]:
+    """(the logged target's position, |Δp| [m], Δt [s], identical) of one frame's logged
+    target ``lt`` and replayed outcome ``out``; the differences ``None`` unless both have one."""
+    lp = None if lt["position_m"] is None else np.asarray(lt["position_m"], dtype=float)
+    rp = out.target_position_C_m
+    if (lp is None) != (rp is None):
+        return lp, None, None, False
+    if lp is None or rp is None or out.target_t_s is None:
+        return lp, None, None, True
+    dp = float(np.linalg.norm(lp - rp))
+    dt = float(out.target_t_s) - float(lt["t_s"])
+    same = bool(np.array_equal(lp, rp) and float(lt["t_s"]) == out.target_t_s)
+    return lp, dp, dt, same
+
+
 def replay(
     log: LoadedLog,
     *,
@@ -145,24 +162,15 @@ def replay(
         t_now = float(rec["t_processed_s"])
         out = est.process(m, t_now)
         lt = rec["target"]
-        lp = None if lt["position_m"] is None else np.asarray(lt["position_m"], dtype=float)
+        lp, dp, dt, same = _target_diff(lt, out)
         rp = out.target_position_C_m
-        dp: float | None = None
-        dt: float | None = None
-        if lp is not None:
-            n_log += 1
-        if rp is not None:
-            n_rep += 1
-        if (lp is None) != (rp is None):
-            n_pres += 1
-            exact = False
-        elif lp is not None and rp is not None and out.target_t_s is not None:
-            dp = float(np.linalg.norm(lp - rp))
-            dt = float(out.target_t_s) - float(lt["t_s"])
+        n_log += lp is not None
+        n_rep += rp is not None
+        n_pres += (lp is None) != (rp is None)
+        exact = exact and same
+        if dp is not None and dt is not None:
             max_dp = max(max_dp, dp)
             max_dt = max(max_dt, abs(dt))
-            if not (np.array_equal(lp, rp) and float(lt["t_s"]) == out.target_t_s):
-                exact = False
         per.append([t_now, dp, dt])
         if t_close is None or t_now <= float(t_close):
             if lp is not None:

@@ -83,7 +83,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     sim = p.add_argument_group("simulation (--camera sim)")
     add_option(sim, "--seed", default=0, help="the throw's seed")
     add_episode_options(sim, *SIM_FLAGS)
-    hw = p.add_argument_group("hardware")
+    _add_hardware_options(p.add_argument_group("hardware"))
+    _args.add_force(p)
+    p.set_defaults(func=handle)
+
+
+def _add_hardware_options(hw: argparse._ArgumentGroup) -> None:
+    """The live robot's and camera's options (``--camera realsense|bag:FILE``, ``--robot go1``)."""
     hw.add_argument(
         "--calibration",
         type=_args.path,
@@ -122,14 +128,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="close earlier by the latency `quadcatch calibrate delay --robot go1 --out FILE` "
         "identified (its delay_compensation_s; live robot)",
     )
-    _args.add_force(p)
     hw.add_argument(
         "--command-log",
         type=_args.path,
         default=None,
         help="JSON lines of every command filtered by the safety layer",
     )
-    p.set_defaults(func=handle)
 
 
 def _camera(text: str) -> str:

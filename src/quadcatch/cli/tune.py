@@ -49,6 +49,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_option(p, "--json", help="print one JSON object on stdout")
     _args.add_force(p)
     p.set_defaults(func=handle_t_thresh)
+    _register_strategy(tsub)
+
+
+def _register_strategy(tsub: argparse._SubParsersAction) -> None:
+    """``quadcatch tune strategy``: the Optuna search of the closing strategy on A–C."""
     s = tsub.add_parser(
         "strategy",
         help="search the closing strategy's parameters on A–C with Optuna (never D)",

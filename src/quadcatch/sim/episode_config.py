@@ -228,6 +228,13 @@ class EpisodeConfig:
         object.__setattr__(self, "t_thresh_s", catch.t_thresh_s)  # "published" → 0.15
         object.__setattr__(self, "_catch", catch)
         check_aim(self.aim)  # a preset or x,y,z near the robot (mm typed for m named)
+        self._check_perception()
+        self._check_throw_and_robot()
+        self._check_world()
+        self._check_faults()
+
+    def _check_perception(self) -> None:
+        """The locator's models, the object, the perception mode, the camera model's settings."""
         require(
             self.face_offset in FACE_OFFSET_MODELS,
             f"unknown face_offset {self.face_offset!r}; choose one of "
@@ -254,6 +261,9 @@ class EpisodeConfig:
         require_at_most("depth_noise_scale", self.depth_noise_scale, 100.0, "× the D455's noise")
         require_in_range("camera_tilt_error_deg", self.camera_tilt_error_deg, -45.0, 45.0,
                          "a camera mounted that far off sees no throw")  # fmt: skip
+
+    def _check_throw_and_robot(self) -> None:
+        """The actuator model, the throw, the hold and the episode's length, the start."""
         require_non_negative("actuator_delay_s", self.actuator_delay_s)
         require_at_most("actuator_delay_s", self.actuator_delay_s, MAX_ACTUATOR_S, _FLIGHT)
         require_non_negative("actuator_lag_tau_s", self.actuator_lag_tau_s)
@@ -273,6 +283,9 @@ class EpisodeConfig:
         )
         require_positive("standup_hold_s", self.standup_hold_s)
         require_at_most("standup_hold_s", self.standup_hold_s, 60.0, "a pause, not a long run")
+
+    def _check_world(self) -> None:
+        """The contact model and its ranges against the physics step, the world's settings."""
         require(
             self.contact in CONTACT_MODELS,
             f"unknown contact model {self.contact!r}; choose one of {', '.join(CONTACT_MODELS)}",
@@ -288,6 +301,9 @@ class EpisodeConfig:
         if self.contact != "legacy":
             check_resolvable(ranges, (OBJECTS[self.object_name].mass_kg,), self.sim_dt_s)
         self.world_config()  # validates sim_dt_s against the 1 kHz control period, the joints
+
+    def _check_faults(self) -> None:
+        """The fault table (a mapping becomes a :class:`FaultConfig`) against the latency."""
         if isinstance(self.faults, Mapping):
             faults = from_mapping(FaultConfig, self.faults, prefix="faults.")
             object.__setattr__(self, "faults", faults)
