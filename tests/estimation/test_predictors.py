@@ -88,3 +88,11 @@ def test_a_reexamination_keeps_the_class():
             cov = np.eye(3) * 1e-4 if kind == "weighted" else None
             p.update(t, np.array([1.0 - 3.0 * k / 30, 0.5, 0.2]), cov)
         assert type(p) is cls and p.ready
+
+
+def test_a_fit_without_its_solve_cannot_be_made():
+    class Half(BallisticPredictor):  # the shared part only: no solve, no covariance, no gate
+        pass
+
+    with pytest.raises(TypeError, match="abstract"):
+        Half(PredictorConfig())

@@ -193,7 +193,7 @@ class TrackReplay:
         idx = [i for i, u in enumerate(self.used) if u][:n]
         if len(idx) < n or not isinstance(self.predictor, BallisticPredictor):
             return None
-        pred = BallisticPredictor(self.predictor.cfg)
+        pred = type(self.predictor)(self.predictor.cfg)
         for i in idx:
             pred.update(float(self.track.t_s[i]), self.track.p_C_m[i])
         return pred if pred.ready else None

@@ -60,7 +60,7 @@ def _builtin_predictor(kind: str, **overrides: object) -> BallisticPredictor:
     cfg = from_mapping(PredictorConfig, {"kind": kind, **overrides})  # unknown keys named
     if kind == "ols":
         cfg = replace(cfg, ridge_lambda=0.0)
-    return BallisticPredictor(cfg)  # the class of cfg.kind
+    return BallisticPredictor.by_kind[cfg.kind](cfg)
 
 
 #: The predictors by name (:data:`PREDICTOR_KINDS`), and a user's by import path

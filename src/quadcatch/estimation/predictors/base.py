@@ -24,6 +24,7 @@ residuals when they are larger (σ² = max(model, RSS/(n − p))).
 
 from __future__ import annotations
 
+import abc
 import math
 from collections.abc import Sequence
 from dataclasses import replace
@@ -39,7 +40,7 @@ from quadcatch.estimation.predictors.points import Point, Rejection, Sums
 from quadcatch.estimation.protocols import MeasuredPoint
 
 
-class BallisticPredictor:
+class BallisticPredictor(abc.ABC):
     """Gravity-informed ballistic fit, refined in O(1) per measurement (paper Sec. III-C): what
     every fit shares — the running sums, the points kept, the outlier gate, the early check and
     the re-examination, the queries. How the fit is solved is its subclass's
@@ -438,30 +439,34 @@ class BallisticPredictor:
             S = (xx + vx, xy, xz, yy + vy, yz, zz + vz)
         return mahalanobis2_3(S, r0, r1, r2)
 
-    # --- what each fit does its own way ---------------------------------------------------------
+    # --- what each fit does its own way (the abstract ones: a fit without them cannot be made)
     def _reset_fit_state(self) -> None:
-        """Forget the fit's own state beyond the shared sums (a new throw, a re-examination)."""
+        """Forget the fit's own state beyond the shared sums (a new throw, a re-examination);
+        the closed forms keep none."""
+        return None
 
     def _add_more(self, pt: Point, tau: float, sign: int) -> None:
-        """Add (``sign`` +1) or remove (−1) a point in the fit's own state, after the sums."""
+        """Add (``sign`` +1) or remove (−1) a point in the fit's own state, after the sums; the
+        closed forms solve from the sums alone."""
+        return None
 
+    @abc.abstractmethod
     def _solve_fit(self, s: Sums, n: float, det_t: float) -> None:
         """Solve the fit from the sums ``s`` (n ≥ 3 points, two distinct times: ``det_t`` =
         n Στ² − (Στ)² > 0); set θ, the covariances, χ² and ``_ready``."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def _parameter_covariance(self) -> np.ndarray:
         """(7, 7) covariance of θ, when the solve did not build it."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def _cov6_at(self, tau: float) -> tuple[float, ...]:
         """The prediction's covariance at ``τ = t − t0`` as its 6 upper entries."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def _sigma2_gate(self) -> tuple[float, float, float]:
         """Per-axis variance of a point without a covariance, for the gate."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def _mahalanobis2(self, pt: Point) -> float:
         """The point's squared Mahalanobis distance to the prediction (the gate's measure)."""
-        raise NotImplementedError

@@ -17,6 +17,8 @@ is a handful of float operations on the running sums: O(1) per point.
 
 from __future__ import annotations
 
+import abc
+
 import numpy as np
 
 from quadcatch.estimation.predictors._math import inv3
@@ -96,11 +98,11 @@ class ClosedFormPredictor(BallisticPredictor):
         self._chi2 = rx / mx + ry / my + rz / mz
         self._ready = True
 
+    @abc.abstractmethod
     def _solve_z(
         self, s: Sums, n: float, det_t: float, lin: tuple[float, float, float]
     ) -> ZFit | None:
         """The parabola of z: ``None`` when it cannot be fitted (not ready)."""
-        raise NotImplementedError
 
     def _parameter_covariance(self) -> np.ndarray:
         """(7, 7) covariance of θ: block diagonal, x and y from the line fit, z from the

@@ -137,6 +137,11 @@ class WeightedPredictor(BallisticPredictor, kind="weighted"):
         (a, b, c), (_, d, e), (_, _, f) = (H @ self._P @ H.T).tolist()
         return (a, b, c, d, e, f)
 
+    def _parameter_covariance(self) -> np.ndarray:
+        """(7, 7) covariance of θ: the solve's (Λ⁻¹ scaled by χ²/dof when above 1)."""
+        assert self._P is not None  # every solve sets it
+        return self._P
+
     def _gate_threshold(self) -> float:
         """``gate_chi2``: the covariances are the measurements' own (no estimated scale)."""
         return self.cfg.gate_chi2
