@@ -154,12 +154,7 @@ class CatchSettings:
 
     def to_dict(self) -> dict[str, Any]:
         """The settings as JSON-able values (the episode log's header stores them whole)."""
-        d = to_dict(self)
-        d["controller_overrides"] = {
-            k: list(v) if isinstance(v, tuple) else v
-            for k, v in dict(self.controller_overrides).items()
-        }
-        return d
+        return to_dict(self)
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> CatchSettings:

@@ -1,32 +1,8 @@
 """The ballistic predictors' names where they have always been importable from; the predictors
-themselves are :mod:`quadcatch.estimation.predictors` (one class per fit)."""
+themselves are :mod:`quadcatch.estimation.predictors` (one class per fit), whose ``__all__``
+this module shares."""
 
 from __future__ import annotations
 
-from quadcatch.estimation.predictors import (
-    PREDICTOR_KINDS,
-    PREDICTORS,
-    BallisticPredictor,
-    KnownGPredictor,
-    OlsPredictor,
-    PaperPredictor,
-    PredictorConfig,
-    Rejection,
-    WeightedPredictor,
-    chi2_quantile_999,
-    make_predictor,
-)
-
-__all__ = [
-    "PREDICTORS",
-    "PREDICTOR_KINDS",
-    "BallisticPredictor",
-    "KnownGPredictor",
-    "OlsPredictor",
-    "PaperPredictor",
-    "PredictorConfig",
-    "Rejection",
-    "WeightedPredictor",
-    "chi2_quantile_999",
-    "make_predictor",
-]
+from quadcatch.estimation.predictors import *  # noqa: F403 - the same public names
+from quadcatch.estimation.predictors import __all__ as __all__
