@@ -18,8 +18,8 @@ of a quadcatch module inside a function body (``TYPE_CHECKING`` blocks are modul
 declaration*: a string literal starting with ``--`` as the first argument of ``add_argument`` or
 of the shared option table's ``Option`` in ``cli/``; a flag is duplicated when it has more than
 one. *The walk* (``--walk``): the command ``quadcatch catch --t-thresh 0.0437 …`` (and ``run``,
-``campaign``, the Gymnasium env) is run under ``sys.setprofile`` until the controller's first
-``should_close``; a call of a quadcatch function is on the walk when the value 0.0437 is one of
+``campaign``, the Gymnasium env) is run under ``sys.setprofile`` until the controller's closing
+rule first decides (``ClosingRule.holds``); a call of a quadcatch function is on the walk when the value 0.0437 is one of
 its arguments — directly (a number, the string ``"0.0437"``, an element of a mapping or
 sequence argument) or as a field of an argument object *and* the function's code names
 ``t_thresh`` — and it hands the value on: returns it, stores it (``self`` holds it on return), or
@@ -232,7 +232,8 @@ def analyse(root: Path = ROOT) -> dict[str, object]:
 # --walk: one parameter from the command line to the decision (definitions: the docstring)
 # ------------------------------------------------------------------------------------------
 WALK_VALUE = 0.0437  # a closing threshold no preset has, so every sighting is the one given
-_DECISIONS = ("should_close", "closing_rule")
+#: the functions that decide the close (qualified names): the rule itself and its callers
+_DECISIONS = ("ClosingRule.holds", "CatchController.should_close", "CatchController.closing_rule")
 
 
 class _Reached(BaseException):
@@ -331,7 +332,7 @@ def _walk(run: object) -> list[tuple[str, str, str]]:
         calls.append((caller, mod, code.co_qualname))
         carries.append(False)
         open_frames[id(frame)] = len(calls) - 1
-        if code.co_name in _DECISIONS:
+        if code.co_qualname in _DECISIONS:
             carries[-1] = True
             mark_up(frame)
             raise _Reached
@@ -396,7 +397,7 @@ def walks() -> dict[str, dict[str, object]]:
                 if a.startswith(PKG + ".") and layer.get(_group(b), 99) < layer.get(_group(a), 99)
             })  # fmt: skip
             out[name] = {
-                "reached": bool(calls) and calls[-1][2].split(".")[-1] in _DECISIONS,
+                "reached": bool(calls) and calls[-1][2] in _DECISIONS,
                 "modules": mods,
                 "n_modules": len(mods),
                 "climbs": climbs,

@@ -107,9 +107,9 @@ class Probe:
             and self.history
         ):
             lag = 0 if self.width == "now" else 100
-            ctl._half_width = self.history[max(0, len(self.history) - 1 - lag)]
+            ctl.target.half_width = self.history[max(0, len(self.history) - 1 - lag)]
         if self.pinch_axis is not None and not ctl.closed and pipeline.estimator.started:
-            ctl._lateral_rows = pinch_rows_true(world, horizontal=self.pinch_axis == "yaw")
+            ctl.lateral_rows = pinch_rows_true(world, horizontal=self.pinch_axis == "yaw")
         if not self.thrower.released:
             return
         m, d = world.model, world.data

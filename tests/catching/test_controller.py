@@ -459,7 +459,7 @@ def test_width_aware_opening_waits_a_margin_outside_the_faces():
     c.set_target(np.array([0.25, 0.0, -0.05]), 1.0, half_width_m=0.035)
     assert c.half_width_m == 0.035
     assert c.open_gap_m() == pytest.approx(0.035 + 0.023 + 0.03)
-    assert c.contact_gap_m() == pytest.approx(0.058)
+    assert c.parts.gaps.contact_gap_m(c.target) == pytest.approx(0.058)
     c.set_target(np.array([0.25, 0.0, -0.05]), 1.0, half_width_m=0.2)  # wider than the paper's
     assert c.open_gap_m() == pytest.approx(0.15)
     c.set_target(np.array([0.25, 0.0, -0.05]), 1.0, half_width_m=math.nan)  # ignored
@@ -484,16 +484,20 @@ def test_close_from_time_to_contact_property(half_width, margin, lead, t):
 def test_squeeze_depth_closes_the_feet_that_far_inside_the_faces():
     c = _controller(squeeze_depth_m=0.02, t_thresh_s=0.05)
     c.set_target(np.array([0.25, 0.0, -0.05]), 0.5)
-    assert c.closed_gap_m() == c.cfg.y_closed_m  # no width: the paper's closed gap
+    assert (
+        c.parts.gaps.closed_gap_m(c.target) == c.cfg.y_closed_m
+    )  # no width: the paper's closed gap
     c.set_target(np.array([0.25, 0.0, -0.05]), 0.5, half_width_m=0.035)
-    assert c.closed_gap_m() == pytest.approx(0.035 + 0.023 - 0.02)
+    assert c.parts.gaps.closed_gap_m(c.target) == pytest.approx(0.035 + 0.023 - 0.02)
     c.advance(0.46)  # closes; the gap steps to the closed one and the width is frozen with it
     assert c.closed and c.gap_m(0.47) == pytest.approx(0.038)
     c.set_target(np.array([0.25, 0.0, -0.05]), 0.5, half_width_m=0.05)
     assert c.gap_m(0.48) == pytest.approx(0.038)
     thin = _controller(squeeze_depth_m=0.05)
     thin.set_target(np.array([0.25, 0.0, -0.05]), 0.5, half_width_m=0.02)
-    assert thin.closed_gap_m() == thin.cfg.y_closed_m  # never closer than y_closed
+    assert (
+        thin.parts.gaps.closed_gap_m(thin.target) == thin.cfg.y_closed_m
+    )  # never closer than y_closed
     with pytest.raises(ConfigError, match="squeeze_depth_m"):
         CatchControllerConfig(squeeze_depth_m=0.0)
 
@@ -528,25 +532,35 @@ def test_a_touch_is_an_outward_jump_of_a_feet_acceleration():
     g = c.gap_m(0.47)
     still = np.zeros((2, 3))
     for t in (0.470, 0.471, 0.472):  # at rest at the targets: nothing
-        assert not c.contact_detected(t, c.center_C_m, g, _feet_at(c, g), still, I, o)
+        assert not c.parts.staged.contact_detected(
+            c.target, t, c.center_C_m, g, _feet_at(c, g), still, I, o
+        )
     # decelerating smoothly inward (the PD settling): nothing
     for k, t in enumerate((0.473, 0.474, 0.475)):
         V = np.array([[0.0, 0.01 * k, 0.0], [0.0, -0.01 * k, 0.0]])
-        assert not c.contact_detected(t, c.center_C_m, g, _feet_at(c, g), V, I, o)
+        assert not c.parts.staged.contact_detected(
+            c.target, t, c.center_C_m, g, _feet_at(c, g), V, I, o
+        )
     # FL (the + y side) knocked outward: its velocity jumps by 0.2 m/s in a tick (200 m/s²)
     V = np.array([[0.0, 0.02, 0.0], [0.0, -0.02 + 0.2, 0.0]])
-    assert c.contact_detected(0.476, c.center_C_m, g, _feet_at(c, g), V, I, o)
+    assert c.parts.staged.contact_detected(
+        c.target, 0.476, c.center_C_m, g, _feet_at(c, g), V, I, o
+    )
 
 
 def test_a_slow_push_outward_is_a_touch_once_the_foot_had_arrived():
     c, I, o = _staged(), np.eye(3), np.zeros(3)
     g, still = c.gap_m(0.47), np.zeros((2, 3))
     # still gliding in from 2 cm outside: outside its target, but it has not arrived yet
-    assert not c.contact_detected(0.47, c.center_C_m, g, _feet_at(c, g + 0.02), still, I, o)
-    assert not c.contact_detected(0.471, c.center_C_m, g, _feet_at(c, g), still, I, o)
+    assert not c.parts.staged.contact_detected(
+        c.target, 0.47, c.center_C_m, g, _feet_at(c, g + 0.02), still, I, o
+    )
+    assert not c.parts.staged.contact_detected(
+        c.target, 0.471, c.center_C_m, g, _feet_at(c, g), still, I, o
+    )
     # FR pushed 4 mm out (to −y) after it had arrived
     P = _feet_at(c, g, dy=(-0.004, 0.0))
-    assert c.contact_detected(0.472, c.center_C_m, g, P, still, I, o)
+    assert c.parts.staged.contact_detected(c.target, 0.472, c.center_C_m, g, P, still, I, o)
 
 
 def test_the_staged_close_squeezes_at_the_fallback_without_a_touch():
@@ -575,9 +589,12 @@ def test_the_gliding_stage_closes_on_the_faces_at_the_glide_speed_then_waits():
     assert c.gap_m(0.48) == pytest.approx(contact - 0.01 + 0.4 * 0.01)
     assert c.gap_m(0.49) == pytest.approx(contact - 0.01)
     assert c.gap_m(0.491) == c.gap_m(0.49)  # arrived: it waits there
-    assert c._glide_rate(0.48) == 0.4 and c._glide_rate(0.491) == 0.0
+    assert (
+        c.parts.gaps.glide_rate_m_s(c.target, 0.48) == 0.4
+        and c.parts.gaps.glide_rate_m_s(c.target, 0.491) == 0.0
+    )
     # far from the catch the glide's start is clamped at the open gap (no glide rate there)
-    assert c.gap_m(0.10) == c.open_gap_m() and c._glide_rate(0.10) == 0.0
+    assert c.gap_m(0.10) == c.open_gap_m() and c.parts.gaps.glide_rate_m_s(c.target, 0.10) == 0.0
 
 
 def test_the_gliding_stage_squeezes_before_the_arrival_at_a_negative_fallback():
@@ -593,12 +610,18 @@ def test_a_gliding_foot_that_slows_below_half_the_glide_has_been_touched():
     c, I, o = _gliding(), np.eye(3), np.zeros(3)
     t, g = 0.47, c.gap_m(0.47)
     inward = np.array([[0.0, 0.4, 0.0], [0.0, -0.4, 0.0]])  # FR moves +y, FL −y: inward
-    assert not c.contact_detected(t, c.center_C_m, g, _feet_at(c, g), inward, I, o)
+    assert not c.parts.staged.contact_detected(
+        c.target, t, c.center_C_m, g, _feet_at(c, g), inward, I, o
+    )
     slowed = inward.copy()
     slowed[1, 1] = -0.15  # FL stopped by the object's face
-    assert c.contact_detected(t + 1e-3, c.center_C_m, g, _feet_at(c, g), slowed, I, o)
+    assert c.parts.staged.contact_detected(
+        c.target, t + 1e-3, c.center_C_m, g, _feet_at(c, g), slowed, I, o
+    )
     fresh = _gliding()  # a foot that never glided (still settling) is not read as touched
-    assert not fresh.contact_detected(t, fresh.center_C_m, g, _feet_at(fresh, g), slowed, I, o)
+    assert not fresh.parts.staged.contact_detected(
+        fresh.target, t, fresh.center_C_m, g, _feet_at(fresh, g), slowed, I, o
+    )
 
 
 def test_touches_before_the_contact_window_are_ignored():
@@ -609,12 +632,14 @@ def test_touches_before_the_contact_window_are_ignored():
     # a jump of the FL foot's outward acceleration: a touch, but 30 ms before t_catch
     for k, t in enumerate((0.468, 0.469, 0.470)):
         V = np.array([[0.0, 0.0, 0.0], [0.0, 0.3 * k * k, 0.0]])
-        c._squeeze_on_touch(t, c.center_C_m, c.gap_m(t), P, V, I, o)
+        c.parts.staged.squeeze_on_touch(c.target, t, c.center_C_m, c.gap_m(t), P, V, I, o)
     assert c.t_touch_s is None and c.t_squeeze_s is None
     late = _gliding(contact_window_s=0.04, squeeze_after_touch_s=0.0)
     for k, t in enumerate((0.468, 0.469, 0.470)):
         V = np.array([[0.0, 0.0, 0.0], [0.0, 0.3 * k * k, 0.0]])
-        late._squeeze_on_touch(t, late.center_C_m, late.gap_m(t), P, V, I, o)
+        late.parts.staged.squeeze_on_touch(
+            late.target, t, late.center_C_m, late.gap_m(t), P, V, I, o
+        )
     assert late.t_touch_s == 0.470 and late.t_squeeze_s == 0.470
 
 
@@ -624,7 +649,7 @@ def test_the_stage_lateral_damping_replaces_only_the_lateral_gain_while_waiting(
     dq[:6] = 0.5
     kw = dict(kd_closed_n_s_m=(50.0, 15.0, 50.0), stage_glide_end_s=0.05)
     a, b = _gliding(**kw), _gliding(stage_kd_lateral_n_s_m=60.0, **kw)
-    np.testing.assert_array_equal(b._kd_stage, [50.0, 60.0, 50.0])
+    np.testing.assert_array_equal(b.parts.staged.kd_waiting, [50.0, 60.0, 50.0])
     ta, tb = a.step(_state(0.47, q, dq)).tau_ff_nm, b.step(_state(0.47, q, dq)).tau_ff_nm
     assert not np.allclose(ta[:6], tb[:6])  # the front legs feel the other damping
     np.testing.assert_array_equal(ta[6:], tb[6:])
@@ -667,10 +692,10 @@ def test_approach_speed_limits_the_open_feet_centre():
     for k in range(21):
         c.step(_state(0.001 * k, kneel_q()))
     # after 20 ms at 1 m/s the commanded centre is 2 cm along the way, not at the target
-    np.testing.assert_allclose(c._cmd_center_C - start, [0.0, 0.0, 0.020], atol=1e-9)
+    np.testing.assert_allclose(c.parts.approach.cmd_center_C - start, [0.0, 0.0, 0.020], atol=1e-9)
     for k in range(21, 200):
         c.step(_state(0.001 * k, kneel_q()))
-    np.testing.assert_allclose(c._cmd_center_C, target, atol=1e-12)
+    np.testing.assert_allclose(c.parts.approach.cmd_center_C, target, atol=1e-12)
 
 
 def test_the_deadline_glide_reaches_a_far_target_before_the_deadline():
@@ -684,17 +709,21 @@ def test_the_deadline_glide_reaches_a_far_target_before_the_deadline():
     c.set_target(target, 0.15)
     c.step(_state(0.0, kneel_q()))
     c.step(_state(0.001, kneel_q()))
-    moved = float(np.linalg.norm(c._cmd_center_C - start))
+    moved = float(np.linalg.norm(c.parts.approach.cmd_center_C - start))
     assert moved == pytest.approx(0.2 / 0.099 * 0.001, rel=1e-9)  # d / time left, one tick
     for k in range(2, 101):
         c.step(_state(0.001 * k, kneel_q()))
-    np.testing.assert_allclose(c._cmd_center_C, target, atol=1e-9)  # there by t = 0.1 s
+    np.testing.assert_allclose(
+        c.parts.approach.cmd_center_C, target, atol=1e-9
+    )  # there by t = 0.1 s
     # a near target keeps the slow speed: the same 20 ms move as without the deadline
     near = _controller(approach_speed_m_s=1.0, approach_deadline_s=0.05)
     near.set_target(near.center_C_m + np.array([0.0, 0.0, 0.10]), 5.0)
     for k in range(21):
         near.step(_state(0.001 * k, kneel_q()))
-    np.testing.assert_allclose(near._cmd_center_C - start, [0.0, 0.0, 0.020], atol=1e-9)
+    np.testing.assert_allclose(
+        near.parts.approach.cmd_center_C - start, [0.0, 0.0, 0.020], atol=1e-9
+    )
 
 
 @given(st.floats(0.0, 0.4), st.floats(0.0, 0.3))
@@ -703,8 +732,10 @@ def test_the_deadline_speed_is_bounded(d, left):
     """The deadline glide never goes slower than the slow speed nor faster than its cap."""
     c = _controller(approach_speed_m_s=1.0, approach_deadline_s=0.05, approach_speed_max_m_s=2.5)
     c.set_target(c.center_C_m + np.array([0.0, 0.0, d]), 0.05 + left)
-    dist = float(np.linalg.norm(c.center_C_m - c._cmd_center_C))  # after the workspace clip
-    v = c._deadline_speed(0.0, 0.05, 1.0, dist)
+    dist = float(
+        np.linalg.norm(c.center_C_m - c.parts.approach.cmd_center_C)
+    )  # after the workspace clip
+    v = c.parts.approach.deadline_speed_m_s(c.t_catch_s - 0.05 - 0.0, 1.0, dist)
     assert 1.0 <= v <= 2.5
     if left > 0.0 and dist / left <= 2.5:
         assert v == pytest.approx(max(1.0, dist / left))
