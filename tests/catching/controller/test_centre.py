@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadcatch.catching.controller import CatchControllerConfig, CatchTarget
+from quadcatch.catching.controller import CatchControllerConfig, TargetState
 from quadcatch.catching.controller.centre import ApproachGlide, ClosedCentre, FallMatch
 
 
@@ -16,8 +16,8 @@ def _cfg(**kw: object) -> CatchControllerConfig:
     return CatchControllerConfig(**kw)  # type: ignore[arg-type]
 
 
-def _target(c=(0.25, 0.0, -0.05), **kw: object) -> CatchTarget:
-    return CatchTarget(center_C=np.array(c, float), gap_at_close=0.15, **kw)  # type: ignore[arg-type]
+def _target(c=(0.25, 0.0, -0.05), **kw: object) -> TargetState:
+    return TargetState(center_C=np.array(c, float), gap_at_close=0.15, **kw)  # type: ignore[arg-type]
 
 
 def test_the_glide_needs_a_speed():

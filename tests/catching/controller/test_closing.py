@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadcatch.catching.controller import CatchControllerConfig, CatchTarget
+from quadcatch.catching.controller import CatchControllerConfig, TargetState
 from quadcatch.catching.controller.closing import ClosingRule
 from quadcatch.catching.controller.gaps import GapSchedule
 
@@ -18,8 +18,8 @@ def _rule(**kw: object) -> ClosingRule:
     return ClosingRule(cfg, GapSchedule(cfg))
 
 
-def _target(**kw: object) -> CatchTarget:
-    return CatchTarget(center_C=np.zeros(3), gap_at_close=0.15, **kw)  # type: ignore[arg-type]
+def _target(**kw: object) -> TargetState:
+    return TargetState(center_C=np.zeros(3), gap_at_close=0.15, **kw)  # type: ignore[arg-type]
 
 
 def test_no_catch_time_never_closes():

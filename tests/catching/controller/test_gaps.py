@@ -8,14 +8,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadcatch.catching.controller import CatchControllerConfig, CatchTarget
+from quadcatch.catching.controller import CatchControllerConfig, TargetState
 from quadcatch.catching.controller.gaps import GapSchedule
 
 R_FOOT = 0.023
 
 
-def _target(**kw: object) -> CatchTarget:
-    return CatchTarget(**({"center_C": np.zeros(3), "gap_at_close": 0.15} | kw))  # type: ignore[arg-type]
+def _target(**kw: object) -> TargetState:
+    return TargetState(**({"center_C": np.zeros(3), "gap_at_close": 0.15} | kw))  # type: ignore[arg-type]
 
 
 def _gaps(**kw: object) -> GapSchedule:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadcatch.catching.controller import CatchControllerConfig, CatchTarget
+from quadcatch.catching.controller import CatchControllerConfig, TargetState
 from quadcatch.catching.controller.hold import HoldRelax
 
 
@@ -22,7 +22,7 @@ def test_the_bound_falls_linearly_from_the_cap_to_the_holding_force():
         squeeze_force_cap_n=100.0,
     )
     h = HoldRelax(cfg)
-    tg = CatchTarget(center_C=np.zeros(3), gap_at_close=0.15, t_catch=0.5)
+    tg = TargetState(center_C=np.zeros(3), gap_at_close=0.15, t_catch=0.5)
     assert h.bound_n(tg, 0.6) is None  # open
     tg.closed = True
     assert h.bound_n(tg, 0.549) is None

@@ -9,8 +9,8 @@ import numpy as np
 from quadcatch.catching.controller import (
     CatchController,
     CatchControllerConfig,
-    CatchTarget,
     ControllerParts,
+    TargetState,
 )
 from quadcatch.catching.controller.closing import ClosingRule
 from quadcatch.catching.presets import controller_config
@@ -45,7 +45,7 @@ def test_each_option_switches_on_its_part():
 
 
 class _NeverClose(ClosingRule):
-    def holds(self, target: CatchTarget, t_s: float) -> bool:
+    def holds(self, target: TargetState, t_s: float) -> bool:
         return False
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadcatch.catching.controller import CatchControllerConfig, CatchTarget
+from quadcatch.catching.controller import CatchControllerConfig, TargetState
 from quadcatch.catching.controller.gaps import GapSchedule
 from quadcatch.catching.controller.staged import StagedClose
 
@@ -19,8 +19,8 @@ def _staged(**kw: object) -> StagedClose:
     return StagedClose(cfg, GapSchedule(cfg), 8.0)
 
 
-def _waiting(t_catch: float = 0.5) -> CatchTarget:
-    tg = CatchTarget(center_C=np.zeros(3), gap_at_close=0.15, t_catch=t_catch, half_width=0.03)
+def _waiting(t_catch: float = 0.5) -> TargetState:
+    tg = TargetState(center_C=np.zeros(3), gap_at_close=0.15, t_catch=t_catch, half_width=0.03)
     tg.closed, tg.t_close, tg.waiting = True, 0.4, True
     return tg
 
@@ -33,7 +33,7 @@ def test_the_stage_needs_a_clearance_and_a_width():
     with pytest.raises(ValueError, match="stage_clearance_m"):
         StagedClose(CatchControllerConfig(), GapSchedule(CatchControllerConfig()), 8.0)
     s = _staged()
-    assert s.waits(_waiting()) and not s.waits(CatchTarget(np.zeros(3), 0.15))
+    assert s.waits(_waiting()) and not s.waits(TargetState(np.zeros(3), 0.15))
 
 
 def test_the_waiting_damping_replaces_only_the_lateral_axis():

@@ -49,15 +49,15 @@ threshold presets are in :mod:`quadcatch.catching.presets`; the trunk-pose estim
 is :mod:`quadcatch.estimation.trunk_pose`.
 """
 
-from quadcatch.catching.controller.core import CatchController, ControllerStatus
+from quadcatch.catching.controller.core import CatchController
 from quadcatch.catching.controller.parts import ControllerParts
-from quadcatch.catching.controller.target import CatchTarget
+from quadcatch.catching.controller.target import ControllerStatus, TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 
 __all__ = [
     "CatchController",
     "CatchControllerConfig",
-    "CatchTarget",
     "ControllerParts",
     "ControllerStatus",
+    "TargetState",
 ]

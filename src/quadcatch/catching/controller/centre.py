@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from quadcatch.catching.controller.target import CatchTarget
+from quadcatch.catching.controller.target import TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 
 
@@ -36,7 +36,7 @@ class ApproachGlide:
         self.cmd_center_C = center_C.copy()
         self._t_prev = None
 
-    def centre(self, target: CatchTarget, t_s: float) -> np.ndarray:
+    def centre(self, target: TargetState, t_s: float) -> np.ndarray:
         """The set-point at ``t_s`` [m, C]: ``m + min(1, v dt/‖c − m‖)(c − m)`` for the
         catch point ``c``, the previous set-point ``m`` and the tick ``dt``."""
         dt = 0.0 if self._t_prev is None else max(0.0, t_s - self._t_prev)
@@ -81,7 +81,7 @@ class ClosedCentre:
         self._hold_offset = np.asarray(cfg.hold_offset_C_m, dtype=float)
         self._has_hold = bool(np.any(self._hold_offset != 0.0))
 
-    def centre(self, target: CatchTarget, t_s: float) -> np.ndarray:
+    def centre(self, target: TargetState, t_s: float) -> np.ndarray:
         """The point the feet are placed around at ``t_s`` [m, C] (the catch point while
         open)."""
         if not target.closed or target.center_closed_C is None:
@@ -120,7 +120,7 @@ class FallMatch:
     def __init__(self, cfg: CatchControllerConfig) -> None:
         self.cfg = cfg
 
-    def offset(self, target: CatchTarget, t_s: float) -> tuple[float, float]:
+    def offset(self, target: TargetState, t_s: float) -> tuple[float, float]:
         """(vertical offset [m], its rate [m/s]) of the centre from the catch point at ``t_s``;
         (0, 0) when off, before a target, or without a predicted velocity."""
         T = self.cfg.match_fall_s

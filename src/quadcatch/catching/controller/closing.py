@@ -4,7 +4,7 @@ rule that is the same for every object width (seed paper Sec. III-D2 for the fir
 from __future__ import annotations
 
 from quadcatch.catching.controller.gaps import GapSchedule
-from quadcatch.catching.controller.target import CatchTarget
+from quadcatch.catching.controller.target import TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 
 
@@ -27,7 +27,7 @@ class ClosingRule:
         self.cfg = cfg
         self.gaps = gaps
 
-    def time_to_contact_s(self, target: CatchTarget) -> float | None:
+    def time_to_contact_s(self, target: TargetState) -> float | None:
         """Predicted time from a close command to the feet touching the object's faces [s]
         (``None`` without a measured width)."""
         contact = self.gaps.contact_gap_m(target)
@@ -36,7 +36,7 @@ class ClosingRule:
         travel = max(0.0, self.gaps.open_gap_m(target) - contact)
         return self.cfg.close_dead_time_s + travel / self.cfg.close_speed_m_s
 
-    def holds(self, target: CatchTarget, t_s: float) -> bool:
+    def holds(self, target: TargetState, t_s: float) -> bool:
         """Whether the rule holds at ``t_s`` [s] (``False`` without a predicted catch time)."""
         if target.t_catch is None:
             return False

@@ -4,9 +4,7 @@ feet go and when they close."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -21,24 +19,13 @@ from quadcatch.catching.controller.layout import (
     position_and_jacobian,
 )
 from quadcatch.catching.controller.parts import ControllerParts, closed_gains
-from quadcatch.catching.controller.target import CatchTarget
+from quadcatch.catching.controller.target import ControllerStatus, TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.estimation.trunk_pose import LegKinematics, TrunkPoseEstimator
 from quadcatch.robot.go1_constants import FRONT_LEGS, N_JOINTS, TORQUE_LIMITS_NM
 from quadcatch.robot.interface import JointCommand, RobotState
 from quadcatch.robot.kinematics import gravity_torques
 from quadcatch.robot.workspace import WorkspaceLike
-
-
-@dataclass(frozen=True)
-class ControllerStatus:
-    """What the controller did at its latest tick (for logs and the episode's bookkeeping)."""
-
-    t_s: float
-    closed: bool
-    t_remain_s: float | None
-    center_C_m: np.ndarray
-    feet_des_C_m: dict[str, np.ndarray]
 
 
 class CatchController:
@@ -87,7 +74,7 @@ class CatchController:
     def reset_targets(self) -> None:
         """Forget the episode's target and close (the trunk-pose anchor stays)."""
         center = np.asarray(self.workspace.nominal_center_C, dtype=float).copy()
-        self.target = CatchTarget(center_C=center, gap_at_close=self.cfg.y_opened_m)
+        self.target = TargetState(center_C=center, gap_at_close=self.cfg.y_opened_m)
         #: the feet's directions from the centre, rows FR, FL (C's ∓y)
         self.lateral_rows = LATERAL_ROWS
         self._external_feet: np.ndarray | None = None
@@ -200,26 +187,8 @@ class CatchController:
         Returns:
             True when the target was taken.
         """
-        tg = self.target
-        if tg.closed or position_C_m is None or t_catch_s is None:
-            return False
-        if half_width_m is not None and math.isfinite(half_width_m) and half_width_m > 0.0:
-            tg.half_width = float(half_width_m)
-        p = np.asarray(position_C_m, dtype=float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)) or not math.isfinite(t_catch_s):
-            return False
-        if velocity_C_m_s is not None:
-            v = np.asarray(velocity_C_m_s, dtype=float)
-            tg.velocity_C = v.copy() if v.shape == (3,) and np.all(np.isfinite(v)) else None
-        tg.raw_C = p.copy()
-        if self.cfg.clip_to_workspace:
-            c = np.asarray(self.workspace.nearest_reachable(p, True), dtype=float)
-        else:
-            c = p.copy()
-        tg.clip_distance = float(np.linalg.norm(c - p))
-        tg.center_C = c
-        tg.t_catch = float(t_catch_s)
-        return True
+        clip = self.workspace.nearest_reachable if self.cfg.clip_to_workspace else None
+        return self.target.take(position_C_m, t_catch_s, velocity_C_m_s, half_width_m, clip)
 
     # ------------------------------------------------------------------ the parts, asked
     def open_gap_m(self) -> float:

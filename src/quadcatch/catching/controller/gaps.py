@@ -4,12 +4,12 @@ object's measured width when the configuration uses it."""
 
 from __future__ import annotations
 
-from quadcatch.catching.controller.target import CatchTarget
+from quadcatch.catching.controller.target import TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 
 
 class GapSchedule:
-    """The feet's half-gap [m] as a function of the episode's :class:`CatchTarget` and time.
+    """The feet's half-gap [m] as a function of the episode's :class:`TargetState` and time.
 
     Args:
         cfg: ``y_opened_m``, ``y_closed_m``, ``open_margin_m``, ``squeeze_depth_m``,
@@ -20,7 +20,7 @@ class GapSchedule:
     def __init__(self, cfg: CatchControllerConfig) -> None:
         self.cfg = cfg
 
-    def open_gap_m(self, target: CatchTarget) -> float:
+    def open_gap_m(self, target: TargetState) -> float:
         """The open feet's half-gap [m]: ``y_opened``; with ``open_margin_m`` and a measured
         half-width, ``half_width + foot radius + margin`` (at most ``y_opened``) — the feet wait
         a margin outside the object's faces, so the close only travels that far."""
@@ -30,13 +30,13 @@ class GapSchedule:
         want = target.half_width + cfg.foot_radius_m + cfg.open_margin_m
         return min(cfg.y_opened_m, max(want, cfg.y_closed_m + 1e-3))
 
-    def contact_gap_m(self, target: CatchTarget) -> float | None:
+    def contact_gap_m(self, target: TargetState) -> float | None:
         """The half-gap at which the feet touch the object's faces [m] (``None``: unknown)."""
         if target.half_width is None:
             return None
         return target.half_width + self.cfg.foot_radius_m
 
-    def closed_gap_m(self, target: CatchTarget) -> float:
+    def closed_gap_m(self, target: TargetState) -> float:
         """The closed feet's half-gap [m]: ``y_closed``; with ``squeeze_depth_m`` and a measured
         width, ``half_width + foot radius − squeeze_depth`` (at least ``y_closed``)."""
         cfg = self.cfg
@@ -45,7 +45,7 @@ class GapSchedule:
             return cfg.y_closed_m
         return max(cfg.y_closed_m, contact - cfg.squeeze_depth_m)
 
-    def stage_gap_m(self, target: CatchTarget, t_s: float | None = None) -> float:
+    def stage_gap_m(self, target: TargetState, t_s: float | None = None) -> float:
         """The staged close's waiting half-gap [m]: ``half_width + foot radius + clearance``,
         with ``stage_glide_m_s`` plus ``glide · (t_catch − glide_end − t)`` (closing on the
         faces), between the closed gap and the open one."""
@@ -59,7 +59,7 @@ class GapSchedule:
             want += glide * max(0.0, target.t_catch - self.cfg.stage_glide_end_s - t_s)
         return min(self.open_gap_m(target), max(self.closed_gap_m(target), want))
 
-    def glide_rate_m_s(self, target: CatchTarget, t_s: float) -> float:
+    def glide_rate_m_s(self, target: TargetState, t_s: float) -> float:
         """|d(stage gap)/dt| [m/s] while the staged gap glides (0 when clamped or off)."""
         glide = self.cfg.stage_glide_m_s
         if glide is None:
@@ -71,7 +71,7 @@ class GapSchedule:
             return 0.0
         return glide
 
-    def gap_m(self, target: CatchTarget, t_s: float) -> float:
+    def gap_m(self, target: TargetState, t_s: float) -> float:
         """The desired feet's half-gap at ``t_s`` [m]: :meth:`open_gap_m` while open, the
         stage gap while the staged close waits, then :meth:`closed_gap_m` (a step, the paper's
         rule) or, with ``close_duration_s = T > 0``, a smoothstep from the gap at the close,

@@ -4,7 +4,7 @@ whose winding losses (∝ τ²) dominate the electrical power."""
 
 from __future__ import annotations
 
-from quadcatch.catching.controller.target import CatchTarget
+from quadcatch.catching.controller.target import TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 
 
@@ -23,7 +23,7 @@ class HoldRelax:
         self.cfg = cfg
         self.hold_n: float = cfg.hold_squeeze_n
 
-    def bound_n(self, target: CatchTarget, t_s: float) -> float | None:
+    def bound_n(self, target: TargetState, t_s: float) -> float | None:
         """The lateral force bound at ``t_s`` [N]; ``None`` while the squeeze is unbounded
         (open, staged and waiting, or before the relaxation starts)."""
         if not target.closed or target.waiting or target.t_catch is None:

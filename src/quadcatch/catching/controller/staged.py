@@ -8,7 +8,7 @@ import numpy as np
 
 from quadcatch.catching.controller.gaps import GapSchedule
 from quadcatch.catching.controller.layout import LATERAL_SIGN
-from quadcatch.catching.controller.target import CatchTarget
+from quadcatch.catching.controller.target import TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.robot.go1_constants import FRONT_LEGS
 
@@ -47,13 +47,13 @@ class StagedClose:
         #: when the waiting feet were first touched [s] (``None``: not yet)
         self.t_touch_s: float | None = None
 
-    def waits(self, target: CatchTarget) -> bool:
+    def waits(self, target: TargetState) -> bool:
         """Whether a close now waits at the faces: it needs a measured width."""
         return target.half_width is not None
 
     def squeeze_on_touch(
         self,
-        target: CatchTarget,
+        target: TargetState,
         t_s: float,
         center_C: np.ndarray,
         gap_m: float,
@@ -88,7 +88,7 @@ class StagedClose:
 
     def contact_detected(
         self,
-        target: CatchTarget,
+        target: TargetState,
         t_s: float,
         center_C: np.ndarray,
         gap_m: float,
