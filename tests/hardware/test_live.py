@@ -25,7 +25,8 @@ from quadcatch.hardware.live import (
     run_live,
     run_perception,
 )
-from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig, SoftwareD455
+from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
+from quadcatch.hardware.software_d455 import SoftwareD455
 from quadcatch.perception.camera import CameraPose
 from quadcatch.perception.measurement import Measurement
 from quadcatch.robot.rig import load_rig

@@ -37,7 +37,8 @@ def test_perception_only_records_every_frame_with_its_measurement(throw_frames, 
     from quadcatch.catching.settings import CatchSettings
     from quadcatch.hardware.clock import ClockMapperConfig
     from quadcatch.hardware.live import run_perception
-    from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig, SoftwareD455
+    from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
+    from quadcatch.hardware.software_d455 import SoftwareD455
     from quadcatch.perception.camera import CameraPose
     from quadcatch.robot.rig import load_rig
 

@@ -13,12 +13,9 @@ import pytest
 from quadcatch.errors import ConfigError, HardwareError
 from quadcatch.hardware.calibration import CameraMount
 from quadcatch.hardware.clock import ClockMapperConfig
-from quadcatch.hardware.realsense import (
-    RealSenseCamera,
-    RealSenseConfig,
-    SoftwareD455,
-    import_realsense,
-)
+from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
+from quadcatch.hardware.realsense_sources import import_realsense
+from quadcatch.hardware.software_d455 import SoftwareD455
 from quadcatch.perception.camera import CameraPose, Intrinsics
 from quadcatch.perception.sensor_model import SensorModel
 from quadcatch.sim.objects import OBJECT_JOINT, add_object

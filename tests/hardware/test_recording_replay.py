@@ -16,12 +16,9 @@ import pytest
 from quadcatch.cli.main import main
 from quadcatch.errors import HardwareError
 from quadcatch.hardware.clock import ClockMapperConfig, EpisodeClock
-from quadcatch.hardware.realsense import (
-    RealSenseCamera,
-    RealSenseConfig,
-    RecordingSource,
-    SoftwareD455,
-)
+from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
+from quadcatch.hardware.realsense_sources import RecordingSource
+from quadcatch.hardware.software_d455 import SoftwareD455
 from quadcatch.perception.camera import CameraPose
 from quadcatch.perception.sensor_model import SensorModel
 from quadcatch.sim.objects import OBJECT_JOINT, add_object

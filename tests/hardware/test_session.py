@@ -19,8 +19,9 @@ from quadcatch.catching.settings import CatchSettings
 from quadcatch.errors import InputError
 from quadcatch.hardware.calibration import CameraMount
 from quadcatch.hardware.clock import ClockMapperConfig
-from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig, SoftwareD455
+from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
 from quadcatch.hardware.session import LiveSession, run_session
+from quadcatch.hardware.software_d455 import SoftwareD455
 from quadcatch.perception.camera import CameraPose
 from quadcatch.robot.safety import SafetyConfig
 from quadcatch.sim.go1_board import BoardConfig

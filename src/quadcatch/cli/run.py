@@ -142,7 +142,7 @@ def _camera(text: str) -> str:
     if text in CAMERAS:
         return text
     if text.startswith("bag:"):  # a RealSense recording (librealsense reads these)
-        from quadcatch.hardware.realsense import RECORDING_SUFFIXES
+        from quadcatch.hardware.realsense_sources import RECORDING_SUFFIXES
 
         path = Path(text[4:])
         if path.suffix.lower() not in RECORDING_SUFFIXES:

@@ -10,13 +10,9 @@ it is missing. See ``docs/hardware.md``.
 from quadcatch.hardware.calibration import CameraMount
 from quadcatch.hardware.clock import ClockMapper, ClockMapperConfig, EpisodeClock
 from quadcatch.hardware.go1_lowlevel import Go1Config, Go1LowLevelRobot
-from quadcatch.hardware.realsense import (
-    CameraHealth,
-    RealSenseCamera,
-    RealSenseConfig,
-    RecordingSource,
-    SoftwareD455,
-)
+from quadcatch.hardware.realsense import CameraHealth, RealSenseCamera, RealSenseConfig
+from quadcatch.hardware.realsense_sources import RecordingSource
+from quadcatch.hardware.software_d455 import SoftwareD455
 
 __all__ = [
     "CameraHealth",

@@ -24,54 +24,35 @@ librealsense (``pyrealsense2``, imported only when a camera is opened):
   (:class:`~quadcatch.hardware.calibration.CameraMount`), or a callable giving ``T_C_cam`` at a
   capture time (the trunk's estimated pose × the mount).
 
-:class:`SoftwareD455` is a librealsense ``software_device`` shaped like a D455 (a depth and a
-colour sensor, depth units, extrinsics): frames pushed into it come out of librealsense's own
-software sensors as real framesets and go through the very same processing (alignment,
-intrinsics, units, timestamps). The tests feed it rendered simulator frames; with ``record_to``
-librealsense's recorder writes what is pushed to a file.
+:class:`~quadcatch.hardware.software_d455.SoftwareD455` is a librealsense ``software_device``
+shaped like a D455: frames pushed into it go through the very same processing (the tests feed it
+rendered simulator frames).
 
-:class:`RecordingSource` plays a RealSense recording (``rs.config.enable_device_from_file``, in
-real time, once) through the same processing: its frames keep their recorded hardware
-timestamps (mapped to the episode clock as a live camera's), its recorded intrinsics and depth
-units. librealsense 2.59 reads ROS1 ``.bag`` files (the RealSense Viewer's and older SDKs'
-recordings) and ROS2 ``.db3`` files, and records only ``.db3``.
+:class:`~quadcatch.hardware.realsense_sources.RecordingSource` plays a RealSense recording
+(``rs.config.enable_device_from_file``, in real time, once) through the same processing: its
+frames keep their recorded hardware timestamps (mapped to the episode clock as a live camera's),
+its recorded intrinsics and depth units.
 """
 
 from __future__ import annotations
 
-import contextlib
-import importlib
 import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from types import ModuleType
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from quadcatch.config import require, require_positive
-from quadcatch.conventions import CAMERA_FPS, DEPTH_QUANTUM_M
+from quadcatch.conventions import CAMERA_FPS
 from quadcatch.errors import HardwareError
 from quadcatch.hardware.clock import ClockMapper, ClockMapperConfig, EpisodeClock
+from quadcatch.hardware.realsense_sources import FramesetSource, PipelineSource, import_realsense
 from quadcatch.perception.camera import CameraPose, Intrinsics
 from quadcatch.perception.frame import Frame
 
 log = logging.getLogger(__name__)
-
-INSTALL_HINT = (
-    "pyrealsense2 is not importable; install it with `pip install 'quadcatch[realsense]'` "
-    "(wheels exist for x86-64 Linux/Windows; on the Jetson/ARM build librealsense with "
-    "-DBUILD_PYTHON_BINDINGS=ON). On Linux the camera also needs libusb-1.0 and Intel's udev rules."
-)
-
-
-def import_realsense() -> ModuleType:
-    """Import ``pyrealsense2`` or raise :class:`HardwareError` saying how to install it."""
-    try:
-        return importlib.import_module("pyrealsense2")
-    except ImportError as exc:
-        raise HardwareError(f"{INSTALL_HINT} (import error: {exc})") from None
 
 
 @dataclass(frozen=True)
@@ -134,143 +115,6 @@ class RealSenseConfig:
         if self.depth_width is None or self.depth_height is None:
             return self.width, self.height
         return self.depth_width, self.depth_height
-
-
-class FramesetSource(Protocol):
-    """Where framesets come from: a real device's pipeline or a :class:`SoftwareD455`."""
-
-    @property
-    def depth_scale_m(self) -> float:
-        """The depth sensor's depth unit [m]."""
-        ...
-
-    def poll(self) -> list[Any]:
-        """Every frameset available now, oldest first, without blocking."""
-        ...
-
-    @property
-    def ended(self) -> bool:
-        """No frameset will come any more (a recording played to its end; never for a live
-        camera or a :class:`SoftwareD455`)."""
-        ...
-
-    def stop(self) -> None: ...
-
-
-class PipelineSource:
-    """A D455 through ``rs.pipeline`` (the hardware path)."""
-
-    def __init__(self, cfg: RealSenseConfig) -> None:
-        rs = import_realsense()
-        conf = rs.config()
-        if cfg.serial:
-            conf.enable_device(cfg.serial)
-        dw, dh = cfg.depth_size
-        conf.enable_stream(rs.stream.depth, dw, dh, rs.format.z16, cfg.fps)
-        conf.enable_stream(rs.stream.color, cfg.width, cfg.height, rs.format.rgb8, cfg.fps)
-        dev = self._start(
-            rs,
-            conf,
-            lambda exc: (
-                f"could not start the RealSense streams (colour {cfg.width}×{cfg.height}, "
-                f"depth {dw}×{dh}, {cfg.fps} fps): {exc}. Is a D455 connected over USB 3 "
-                "(`rs-enumerate-devices`), and is the profile one it supports?"
-            ),
-        )
-        for sensor in dev.query_sensors():
-            # Raw hardware timestamps: quadcatch maps them itself (ClockMapper).
-            if sensor.supports(rs.option.global_time_enabled):
-                sensor.set_option(rs.option.global_time_enabled, 0.0)
-
-    def _start(self, rs: ModuleType, conf: Any, failed: Callable[[RuntimeError], str]) -> Any:
-        """Start the pipeline on ``conf``; its device (``failed`` words the HardwareError)."""
-        self._rs = rs
-        self._pipe = rs.pipeline()
-        try:
-            self._profile = self._pipe.start(conf)
-        except RuntimeError as exc:
-            raise HardwareError(failed(exc)) from None
-        dev = self._profile.get_device()
-        self._depth_scale = float(dev.first_depth_sensor().get_depth_scale())
-        return dev
-
-    @property
-    def depth_scale_m(self) -> float:
-        return self._depth_scale
-
-    @property
-    def ended(self) -> bool:
-        return False
-
-    def poll(self) -> list[Any]:
-        out: list[Any] = []
-        while True:
-            fs = self._pipe.poll_for_frames()
-            if not fs:
-                return out
-            out.append(fs)
-
-    def stop(self) -> None:
-        self._pipe.stop()
-
-
-#: the files ``RecordingSource`` plays (``quadcatch run --camera bag:FILE``)
-RECORDING_SUFFIXES: tuple[str, ...] = (".bag", ".db3")
-
-
-class RecordingSource(PipelineSource):
-    """A RealSense recording played back in real time, once (a :class:`FramesetSource`).
-
-    Args:
-        path: a ``.bag`` (ROS1) or ``.db3`` (ROS2) file recorded with colour and depth.
-
-    Raises:
-        HardwareError: librealsense cannot open or play it (the reason it gives is named).
-    """
-
-    def __init__(self, path: str) -> None:
-        rs = import_realsense()
-        self.path = str(path)
-        conf = rs.config()
-        conf.enable_device_from_file(self.path, repeat_playback=False)
-        conf.enable_stream(rs.stream.depth)
-        conf.enable_stream(rs.stream.color)
-        dev = self._start(
-            rs,
-            conf,
-            lambda exc: (
-                f"could not play the RealSense recording {self.path}: {exc}. It needs a "
-                "colour and a depth stream (record with the RealSense Viewer or rs.recorder)"
-            ),
-        )
-        self._playback = dev.as_playback()
-        self._playback.set_real_time(True)
-        self._playback.pause()  # until the first poll: no frame is lost while the camera sets up
-        self._resumed = False
-        color = self._profile.get_stream(rs.stream.color).as_video_stream_profile()
-        self.size = (int(color.width()), int(color.height()))
-        self._ended = False
-        self._played = False  # the status reads "stopped" before the first frame, too
-
-    @property
-    def ended(self) -> bool:
-        """The recording has played to its end (and every frameset was polled)."""
-        return self._ended
-
-    def poll(self) -> list[Any]:
-        if not self._resumed:
-            self._playback.resume()
-            self._resumed = True
-        out = super().poll()
-        self._played = self._played or bool(out)
-        stopped = self._playback.current_status() == self._rs.playback_status.stopped
-        if not out and self._played and stopped:
-            self._ended = True
-        return out
-
-    def stop(self) -> None:
-        with contextlib.suppress(RuntimeError):  # already stopped at the end of the file
-            super().stop()
 
 
 @dataclass(frozen=True)
@@ -516,150 +360,3 @@ def _same_geometry(depth_profile: Any, color_profile: Any) -> bool:
         np.asarray(ext.translation), 0.0, atol=1e-9
     )
     return bool(same_K and identity)
-
-
-class SoftwareD455:
-    """A librealsense ``software_device`` shaped like a D455, fed frame by frame.
-
-    Args:
-        color_K: colour intrinsics.
-        depth_K: depth intrinsics (``None`` = the colour ones: depth already in colour pixels,
-            which is what the simulator renders).
-        depth_to_color_m: translation from the depth to the colour optical frame [m] (a D455's
-            extrinsics: the colour imager sits beside the left IR imager); rotation identity.
-        depth_units_m: the depth unit of the z16 data (1 mm, the D455 default).
-        fps: stream rate announced to librealsense.
-        record_to: also record every pushed frame to this ``.db3`` file (librealsense's
-            ``rs.recorder``; the file is complete after :meth:`stop`).
-    """
-
-    def __init__(
-        self,
-        color_K: Intrinsics,
-        depth_K: Intrinsics | None = None,
-        *,
-        depth_to_color_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
-        depth_units_m: float = DEPTH_QUANTUM_M,
-        fps: int = int(CAMERA_FPS),
-        record_to: str | None = None,
-    ) -> None:
-        rs = import_realsense()
-        self._rs = rs
-        self.color_K = color_K
-        self.depth_K = depth_K if depth_K is not None else color_K
-        self._units = float(depth_units_m)
-        dev = rs.software_device()
-        self._dev = dev
-        self._depth_sensor = dev.add_sensor("Stereo Module")
-        self._color_sensor = dev.add_sensor("RGB Camera")
-        self._depth_sensor.add_read_only_option(rs.option.depth_units, self._units)
-        self._depth_profile = self._add_stream(
-            self._depth_sensor, rs.stream.depth, rs.format.z16, 2, self.depth_K, 0, fps
-        )
-        self._color_profile = self._add_stream(
-            self._color_sensor, rs.stream.color, rs.format.rgb8, 3, color_K, 1, fps
-        )
-        ext = rs.extrinsics()
-        ext.rotation = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
-        ext.translation = [float(v) for v in depth_to_color_m]
-        self._depth_profile.register_extrinsics_to(self._color_profile, ext)
-        # Each sensor delivers into its own queue; push() pairs the two frames into one frameset
-        # with a processing block (librealsense's syncer pairs by timestamp with a 1/fps
-        # tolerance, which 1 ms-grid sim timestamps (33 or 34 ms apart) sometimes miss).
-        self._depth_q = rs.frame_queue(4, True)
-        self._color_q = rs.frame_queue(4, True)
-        self._pair: list[Any] = []
-        self._composer = rs.processing_block(self._compose)
-        self._out_q = rs.frame_queue(64, True)
-        self._composer.start(self._out_q)
-        self._ready: list[Any] = []
-        dev.register_info(rs.camera_info.name, "quadcatch SoftwareD455")
-        dev.register_info(rs.camera_info.serial_number, "0")
-        self._recorder: Any = None
-        depth_s, color_s = self._depth_sensor, self._color_sensor
-        if record_to is not None:
-            self._recorder = rs.recorder(str(record_to), dev)
-            depth_s, color_s = self._recorder.query_sensors()  # the same two, recorded
-        self._streaming: tuple[Any, ...] = (depth_s, color_s)
-        depth_s.open(self._depth_profile)
-        color_s.open(self._color_profile)
-        depth_s.start(self._depth_q)
-        color_s.start(self._color_q)
-        self._keep: list[np.ndarray] = []  # librealsense reads the pixels after push returns
-
-    def _add_stream(
-        self, sensor: Any, stream: Any, fmt: Any, bpp: int, K: Intrinsics, uid: int, fps: int
-    ) -> Any:
-        rs = self._rs
-        intr = rs.intrinsics()
-        intr.width, intr.height = K.width, K.height
-        intr.fx, intr.fy, intr.ppx, intr.ppy = K.fx, K.fy, K.ppx, K.ppy
-        intr.model = getattr(rs.distortion, K.model)
-        intr.coeffs = list(K.coeffs)
-        vs = rs.video_stream()
-        vs.type, vs.index, vs.uid = stream, 0, uid
-        vs.width, vs.height, vs.fps, vs.bpp, vs.fmt = K.width, K.height, fps, bpp, fmt
-        vs.intrinsics = intr
-        return sensor.add_video_stream(vs).as_video_stream_profile()
-
-    def _compose(self, _frame: Any, source: Any) -> None:
-        source.frame_ready(source.allocate_composite_frame(self._pair))
-
-    @property
-    def depth_scale_m(self) -> float:
-        return float(self._depth_sensor.as_depth_sensor().get_depth_scale())
-
-    def push(
-        self, frame_number: int, timestamp_ms: float, rgb: np.ndarray, depth_m: np.ndarray
-    ) -> None:
-        """Feed one colour + depth pair, as the device would produce it (``hardware_clock``).
-
-        ``depth_m`` [m] is quantised to the depth unit (z16, 0 = no data).
-        """
-        rs = self._rs
-        K, Kd = self.color_K, self.depth_K
-        if rgb.shape != (K.height, K.width, 3) or rgb.dtype != np.uint8:
-            raise ValueError(
-                f"rgb must be uint8 ({K.height}, {K.width}, 3), got {rgb.dtype} {rgb.shape}"
-            )
-        if depth_m.shape != (Kd.height, Kd.width):
-            raise ValueError(f"depth must be ({Kd.height}, {Kd.width}), got {depth_m.shape}")
-        z16 = np.clip(np.rint(np.nan_to_num(depth_m) / self._units), 0, 65535).astype(np.uint16)
-        rgb_c = np.ascontiguousarray(rgb)
-        self._keep = [z16, rgb_c]
-        for sensor, profile, pixels, bpp, width in (
-            (self._depth_sensor, self._depth_profile, z16, 2, Kd.width),
-            (self._color_sensor, self._color_profile, rgb_c, 3, K.width),
-        ):
-            f = rs.software_video_frame()
-            f.pixels = pixels
-            f.bpp = bpp
-            f.stride = width * bpp
-            f.timestamp = float(timestamp_ms)
-            f.domain = rs.timestamp_domain.hardware_clock
-            f.frame_number = int(frame_number)
-            f.profile = profile
-            if bpp == 2:
-                f.depth_units = self._units
-            sensor.on_video_frame(f)
-        depth = self._depth_q.wait_for_frame(1000)
-        color = self._color_q.wait_for_frame(1000)
-        self._pair = [depth, color]
-        self._composer.invoke(depth)
-        self._ready.append(self._out_q.wait_for_frame(1000).as_frameset())
-        self._pair = []
-
-    def poll(self) -> list[Any]:
-        out, self._ready = self._ready, []
-        return out
-
-    @property
-    def ended(self) -> bool:
-        return False  # fed for as long as frames are pushed
-
-    def stop(self) -> None:
-        for s in self._streaming:
-            s.stop()
-            s.close()
-        self._streaming = ()
-        self._recorder = None  # librealsense finishes the file when the recorder goes

@@ -29,7 +29,8 @@ from quadcatch.errors import InputError
 from quadcatch.hardware.calibration import CameraMount
 from quadcatch.hardware.clock import EpisodeClock
 from quadcatch.hardware.live import LiveSummary, arm_when_kneeling, run_live, run_perception
-from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig, RecordingSource
+from quadcatch.hardware.realsense import RealSenseCamera, RealSenseConfig
+from quadcatch.hardware.realsense_sources import RecordingSource
 from quadcatch.perception.frame import Camera
 from quadcatch.perception.locate import default_yolo_locator
 from quadcatch.perception.measurement import Locator
