@@ -18,10 +18,10 @@ of a quadcatch module inside a function body (``TYPE_CHECKING`` blocks are modul
 declaration*: a string literal starting with ``--`` as the first argument of ``add_argument`` or
 of the shared option table's ``Option`` in ``cli/``; a flag is duplicated when it has more than
 one. *The walk* (``--walk``): the command ``quadcatch catch --t-thresh 0.0437 …`` (and ``run``,
-``campaign``, the Gymnasium env) is run under ``sys.setprofile`` until the controller's closing
-rule first decides (``ClosingRule.holds``); a call of a quadcatch function is on the walk when the value 0.0437 is one of
-its arguments — directly (a number, the string ``"0.0437"``, an element of a mapping or
-sequence argument) or as a field of an argument object *and* the function's code names
+``campaign``, the Gymnasium env) is run under ``sys.setprofile`` until the controller's closing rule
+first decides (``ClosingRule.holds``); a call of a quadcatch function is on the walk when the value
+0.0437 is one of its arguments — directly (a number, the string ``"0.0437"``, an element of a
+mapping or sequence argument) or as a field of an argument object *and* the function's code names
 ``t_thresh`` — and it hands the value on: returns it, stores it (``self`` holds it on return), or
 makes a call on the walk (a check that only reads it, ``require_positive``, is not on it). The
 walk's modules are the distinct modules of those calls, in order; a *climb* is a call on the walk

@@ -208,7 +208,8 @@ def test_controller_presets_carry_their_tuned_thresholds():
 
 def test_each_throw_draws_its_contact_sets_it_on_the_cached_world_and_replays(gmm_file):
     from quadcatch.seeds import episode_streams
-    from quadcatch.sim.contact import DEFAULT_RANGES, ContactSample, solref_for
+    from quadcatch.sim.contact import DEFAULT_RANGES, ContactSample
+    from quadcatch.sim.contact_pairs import solref_for
     from quadcatch.sim.episode_world import _PAIRS
 
     cfg = _cfg("plane", gmm_file)

@@ -27,13 +27,15 @@ from quadcatch.sim.contact import (
     ContactMaterial,
     ContactRanges,
     ContactSample,
-    ObjectPairs,
     _impact_unit,
-    check_resolvable,
     damping_ratio_for_restitution,
-    friction_time_s,
     predict_impact,
     smallest_restitution,
+)
+from quadcatch.sim.contact_pairs import (
+    ObjectPairs,
+    check_resolvable,
+    friction_time_s,
     solref_for,
     solreffriction_for,
     tangential_stiffness_n_m,

@@ -42,13 +42,10 @@ from quadcatch.sim.contact import (
     CONDIM,
     DEFAULT_FRICTION_RESPONSE,
     ContactMaterial,
-    pair_friction,
-    pair_solimp,
     predict_impact,
-    solref_for,
-    solreffriction_for,
     static_penetration_m,
 )
+from quadcatch.sim.contact_pairs import pair_friction, pair_solimp, solref_for, solreffriction_for
 
 #: A contact force below this counts as none [N] (the solver leaves ~1e-9 N on parting bodies).
 FORCE_EPS_N = 1e-3
@@ -481,7 +478,8 @@ def slide(
     damped carriage pressing with ``force_n``) and its speed is read ``window_s`` later — short
     enough that it still slides (Coulomb: Δv = 2 μ F window / m < speed). Coulomb's law with the
     material's μ decelerates it at 2 μ F / m whatever the restitution; what MuJoCo realises
-    depends on the friction rows' time constant (:func:`~quadcatch.sim.contact.solreffriction_for`).
+    depends on the friction rows' time constant
+    (:func:`~quadcatch.sim.contact_pairs.solreffriction_for`).
     """
     obj = OBJECTS[object_name]
     m = _pinch_rig(

@@ -45,9 +45,9 @@ from quadcatch.sim.contact import (
     DEFAULT_FRICTION_RESPONSE,
     FRICTION_RESPONSES,
     ContactRanges,
-    check_resolvable,
     contact_ranges,
 )
+from quadcatch.sim.contact_pairs import check_resolvable
 from quadcatch.sim.faults import FaultConfig
 from quadcatch.sim.thrower import ThrowConfig, resolve_throw_style
 from quadcatch.sim.world import WorldConfig
@@ -145,8 +145,8 @@ class EpisodeConfig:
         friction_response: how the contacts' friction rows respond
             (:data:`~quadcatch.sim.contact.FRICTION_RESPONSES`): ``mindlin`` (the default: their
             own time constant from the patch's tangential stiffness, Coulomb's μN while sliding;
-            :func:`quadcatch.sim.contact.friction_time_s`) or ``normal`` (MuJoCo's default: the
-            normal solref's time constant — a lively contact then slides with as little as a
+            :func:`quadcatch.sim.contact_pairs.friction_time_s`) or ``normal`` (MuJoCo's default:
+            the normal solref's time constant — a lively contact then slides with as little as a
             quarter of μN; docs/world.md).
         friction_time_scale: with ``mindlin``, the friction rows' time constant × this
             (sensitivity studies: a longer one asks the solver for less friction at once).

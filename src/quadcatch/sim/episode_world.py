@@ -17,14 +17,8 @@ import numpy as np
 from quadcatch.conventions import OBJECTS
 from quadcatch.robot.go1_constants import LEGS, foot_geom
 from quadcatch.robot.go1_model import FLOOR_GEOM
-from quadcatch.sim.contact import (
-    CONDIM,
-    IMPEDANCE,
-    LEGACY_FRICTION,
-    LEGACY_SOLIMP,
-    LEGACY_SOLREF,
-    ObjectPairs,
-)
+from quadcatch.sim.contact import CONDIM, IMPEDANCE, LEGACY_FRICTION, LEGACY_SOLIMP, LEGACY_SOLREF
+from quadcatch.sim.contact_pairs import ObjectPairs
 from quadcatch.sim.episode_config import EpisodeConfig
 from quadcatch.sim.episode_result import finite_json
 from quadcatch.sim.objects import OBJECT_GEOM, ObjectConfig, add_object

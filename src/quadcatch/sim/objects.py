@@ -45,7 +45,8 @@ from quadcatch.conventions import AIR_DENSITY_KG_M3, AIR_VISCOSITY_PA_S, OBJECTS
 from quadcatch.errors import ConfigError
 from quadcatch.robot.go1_constants import LEGS, foot_geom
 from quadcatch.robot.go1_model import FLOOR_GEOM
-from quadcatch.sim.contact import DEFAULT_RANGES, ContactSample, add_object_pairs
+from quadcatch.sim.contact import DEFAULT_RANGES, ContactSample
+from quadcatch.sim.contact_pairs import add_object_pairs
 
 OBJECT_BODY: Final[str] = "object"
 OBJECT_JOINT: Final[str] = "object_free"
@@ -113,7 +114,7 @@ def add_object(spec: mujoco.MjSpec, cfg: ObjectConfig | str = "B") -> mujoco.Mjs
         cfg: an :class:`ObjectConfig`, or just the object's name.
 
     When ``spec`` holds the robot (its floor geom exists), one explicit pair per robot geom and
-    the floor carries the object's contacts (:func:`quadcatch.sim.contact.add_object_pairs`):
+    the floor carries the object's contacts (:func:`quadcatch.sim.contact_pairs.add_object_pairs`):
     add the object after the robot's geoms.
 
     Returns:
