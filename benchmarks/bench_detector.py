@@ -28,7 +28,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
-from quadcatch.detector_tools.render import TEST_BACKGROUNDS, RenderConfig, ThrowScene
+from quadcatch.detector_tools.appearance import TEST_BACKGROUNDS
+from quadcatch.detector_tools.render import RenderConfig, ThrowScene
 from quadcatch.perception.detector import (
     DetectorConfig,
     OnnxYoloDetector,

@@ -27,7 +27,8 @@ import numpy as np
 from bench_detector import CONFIGS, cpu_model
 
 from numpy_resize_reference import letterbox_numpy
-from quadcatch.detector_tools.render import TEST_BACKGROUNDS, RenderConfig, ThrowScene
+from quadcatch.detector_tools.appearance import TEST_BACKGROUNDS
+from quadcatch.detector_tools.render import RenderConfig, ThrowScene
 from quadcatch.perception import detector as detector_module
 from quadcatch.perception.detector import SHIPPED_INPUT_HW, DetectorConfig, letterbox
 

@@ -13,6 +13,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadcatch.conventions import OBJECTS
+from quadcatch.detector_tools.appearance import (
+    ALL_TRAIN_BACKGROUNDS,
+    EXTRA_TRAIN_BACKGROUNDS,
+    SCENE_BACKGROUND,
+    TEST_BACKGROUNDS,
+    TRAIN_BACKGROUNDS,
+    camouflage_patch,
+    procedural_texture,
+)
 from quadcatch.detector_tools.dataset import (
     DatasetConfig,
     label_from_mask,
@@ -22,16 +31,7 @@ from quadcatch.detector_tools.dataset import (
     read_meta,
     yolo_line,
 )
-from quadcatch.detector_tools.render import (
-    ALL_TRAIN_BACKGROUNDS,
-    EXTRA_TRAIN_BACKGROUNDS,
-    SCENE_BACKGROUND,
-    TEST_BACKGROUNDS,
-    TRAIN_BACKGROUNDS,
-    camouflage_patch,
-    procedural_texture,
-    silhouette_area_px,
-)
+from quadcatch.detector_tools.render import silhouette_area_px
 from quadcatch.errors import ConfigError, DataError, InputError
 from quadcatch.perception.camera import Intrinsics
 
@@ -321,7 +321,7 @@ def test_scene_fraction_sets_the_share_of_scenes_keeping_their_own_textures(tmp_
 
 
 def test_blur_and_exposure_post_processing():
-    from quadcatch.detector_tools.render import gaussian_blur, post_process
+    from quadcatch.detector_tools.appearance import gaussian_blur, post_process
 
     flat = np.full((20, 30, 3), 90, np.uint8)
     assert np.array_equal(gaussian_blur(flat, 1.2), flat)  # a blur keeps a constant image

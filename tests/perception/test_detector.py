@@ -293,7 +293,8 @@ def test_detector_boxes_are_unchanged_by_the_opencv_letterbox(monkeypatch):
     throws the float model's best box moves by < 0.1 px (measured: ≤ 0.07 px on 31 frames); the
     shipped int8 model's integer activations turn that into up to a few pixels on a few frames
     (measured on 34 frames: median 0.4 px, 29 of 34 under 1 px, largest 3.2 px, IoU ≥ 0.84)."""
-    from quadcatch.detector_tools.render import TEST_BACKGROUNDS, RenderConfig, ThrowScene
+    from quadcatch.detector_tools.appearance import TEST_BACKGROUNDS
+    from quadcatch.detector_tools.render import RenderConfig, ThrowScene
     from quadcatch.perception.detector import float_model_path, load_shipped_detector
 
     frames = []

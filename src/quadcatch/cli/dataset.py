@@ -62,8 +62,8 @@ def register(sub: Any) -> None:
         "--backgrounds",
         default=None,
         help="comma-separated training families for the re-textured train/val scenes, or 'all' "
-        "(default: the nine of dataset_render.TRAIN_BACKGROUNDS; 'all' adds grid, sectors, "
-        "zigzag, hexagons, mixture); the test split always draws the held-out families",
+        "(default: the nine of detector_tools.appearance.TRAIN_BACKGROUNDS; 'all' adds grid, "
+        "sectors, zigzag, hexagons, mixture); the test split always draws the held-out families",
     )
     for flag, field, what in _SHARES:
         m.add_argument(
@@ -98,7 +98,7 @@ def _parse_backgrounds(text: str | None) -> tuple[str, ...] | None:
     if text is None:
         return None
     if text.strip().lower() == "all":
-        from quadcatch.detector_tools.render import ALL_TRAIN_BACKGROUNDS, SCENE_BACKGROUND
+        from quadcatch.detector_tools.appearance import ALL_TRAIN_BACKGROUNDS, SCENE_BACKGROUND
 
         return tuple(f for f in ALL_TRAIN_BACKGROUNDS if f != SCENE_BACKGROUND)
     return tuple(p.strip().lower() for p in text.split(",") if p.strip())

@@ -78,12 +78,12 @@ class DatasetConfig:
             rest are re-textured with a training background family); test scenes always draw a
             held-out family.
         backgrounds: the training families that re-texture the other train/val scenes; ``None``
-            → ``dataset_render.TRAIN_BACKGROUNDS`` (the default draw); any of
-            ``dataset_render.ALL_TRAIN_BACKGROUNDS`` but never a held-out test family.
+            → ``appearance.TRAIN_BACKGROUNDS`` (the default draw); any of
+            ``appearance.ALL_TRAIN_BACKGROUNDS`` but never a held-out test family.
         object_camouflage_fraction: share of re-textured train/val scenes whose object is
             printed with a patch of its own floor or wall texture
-            (``dataset_render.camouflage_patch``); 0 by default, so that recorded commands
-            render what they rendered.
+            (``appearance.camouflage_patch``); 0 by default, so that recorded commands render
+            what they rendered.
         moving_empty_fraction: share of the empty frames (train/val) whose thrower's arm is
             posed mid-throw, hand empty, instead of at rest; 0 by default, likewise.
         frames_per_throw: frames rendered per randomised scene and throw.
@@ -158,7 +158,7 @@ class DatasetConfig:
             require(0.0 <= v <= 1.0, f"{name} must be in [0, 1], got {v}")  # (NaN fails too)
         require(self.empty_fraction < 1.0, "empty_fraction must leave room for the object")
         if self.backgrounds is not None:
-            from quadcatch.detector_tools.render import (
+            from quadcatch.detector_tools.appearance import (
                 ALL_TRAIN_BACKGROUNDS,
                 SCENE_BACKGROUND,
                 TEST_BACKGROUNDS,
@@ -338,7 +338,7 @@ def _frame_times(
 
 def _split_draws(cfg: DatasetConfig, split: str) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """(objects, background families) a split draws from: the held-out ones for ``test``."""
-    from quadcatch.detector_tools.render import (
+    from quadcatch.detector_tools.appearance import (
         SCENE_BACKGROUND,
         TEST_BACKGROUNDS,
         TRAIN_BACKGROUNDS,
@@ -493,13 +493,8 @@ def make_dataset(
 def _render_dataset(
     cfg: DatasetConfig, out: Path, progress: Callable[[str, int, int], None] | None
 ) -> dict[str, Any]:
-    from quadcatch.detector_tools.render import (
-        SCENE_BACKGROUND,
-        RenderConfig,
-        ThrowScene,
-        gaussian_blur,
-        post_process,
-    )
+    from quadcatch.detector_tools.appearance import SCENE_BACKGROUND, gaussian_blur, post_process
+    from quadcatch.detector_tools.render import RenderConfig, ThrowScene
 
     for sub in ("images", "labels"):
         for split in SPLITS:

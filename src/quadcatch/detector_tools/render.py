@@ -17,9 +17,9 @@ kneeling pose, tilted by a random θ about the horizontal, seed paper Sec. III-B
 are exact and account for occlusion by the hand or the legs. Exposure, white balance, gamma and
 sensor noise are applied to the RGB afterwards.
 
-Backgrounds come in *families*: :data:`TRAIN_BACKGROUNDS` for the train/val splits,
-:data:`TEST_BACKGROUNDS` (held out) for the test split, as the issue's "backgrounds not seen in
-training" asks.
+Backgrounds come in *families* (:mod:`quadcatch.detector_tools.appearance`, with the textures
+and the post-processing): ``TRAIN_BACKGROUNDS`` for the train/val splits, ``TEST_BACKGROUNDS``
+(held out) for the test split — backgrounds not seen in training.
 """
 
 from __future__ import annotations
@@ -40,6 +40,14 @@ from quadcatch.conventions import (
     HAND_PHASE_S,
     OBJECTS,
 )
+from quadcatch.detector_tools.appearance import (
+    LABEL_FAMILIES,
+    SCENE_BACKGROUND,
+    TEST_BACKGROUNDS,
+    camouflage_patch,
+    procedural_texture,
+    random_colour,
+)
 from quadcatch.geometry import OPTICAL_TO_MUJOCO_CAMERA
 from quadcatch.perception.camera import CameraPose, Intrinsics, silhouette_area_px
 from quadcatch.robot import go1_constants as c
@@ -57,45 +65,9 @@ from quadcatch.sim.thrower import (
     random_quat,
 )
 
-#: train/val backgrounds: the scene's own randomised draw (sim.scene's texture kinds: noise,
-#: stripes, tiles, checker, flat) or one of this module's families; the test split's families are
-#: held out (never in training)
-SCENE_BACKGROUND: Final[str] = "scene"  # the scene's own randomised draw (SceneConfig.randomized)
-TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (
-    SCENE_BACKGROUND,
-    "gradient",
-    "stripes",
-    "checker",
-    "clouds",
-    "cells",
-    "dots",
-    "rectangles",
-    "lines",
-    "waves",
-)
-TEST_BACKGROUNDS: Final[tuple[str, ...]] = ("rings", "plaid", "blobs", "bricks")
-#: further training families, off by default so that the default draw (and with it every
-#: recorded ``dataset make`` command) stays as it was; ``--backgrounds`` turns them on. Tilings,
-#: polar and folded patterns, and ``mixture``: two of the training families composited through a
-#: random noise mask, with floor and walls each drawing their own pair.
-EXTRA_TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (
-    "grid",
-    "sectors",
-    "zigzag",
-    "hexagons",
-    "mixture",
-)
-#: every family ``--backgrounds`` may name (never a held-out one)
-ALL_TRAIN_BACKGROUNDS: Final[tuple[str, ...]] = (*TRAIN_BACKGROUNDS, *EXTRA_TRAIN_BACKGROUNDS)
-#: what a ``mixture`` composites
-_MIX_FAMILIES: Final[tuple[str, ...]] = tuple(
-    f for f in ALL_TRAIN_BACKGROUNDS if f not in (SCENE_BACKGROUND, "mixture")
-)
-_LABEL_FAMILIES: Final[tuple[str, ...]] = ("checker", "stripes", "gradient")
 #: share of training scenes (train/val backgrounds only) whose thrower wears the object's colour:
 #: the camouflaged-in-the-hand frames that the held-out test split showed to be the hardest
 CAMOUFLAGE_FRACTION: Final[float] = 0.15
-TEXTURE_PX: Final[int] = 128
 CAMERA_NAME: Final[str] = "dataset_cam"
 
 
@@ -170,167 +142,6 @@ class RenderedFrame:
     extra: dict[str, float] = field(default_factory=dict)
 
 
-# --- procedural textures ---------------------------------------------------------------------
-def _colour(rng: np.random.Generator) -> np.ndarray:
-    return rng.uniform(0.0, 1.0, 3)
-
-
-def _value_noise(rng: np.random.Generator, xx: np.ndarray, yy: np.ndarray) -> np.ndarray:
-    """Fractal value noise in [0, 1]: 3 octaves of bilinearly upsampled random grids."""
-    acc = np.zeros(xx.shape)
-    for octave in range(3):
-        n = 2 ** (octave + int(rng.integers(1, 3)))
-        grid = rng.uniform(0, 1, (n + 1, n + 1))
-        gx, gy = xx * n, yy * n
-        i, j = np.floor(gx).astype(int), np.floor(gy).astype(int)
-        fx, fy = gx - i, gy - j
-        v = (
-            grid[j, i] * (1 - fx) * (1 - fy)
-            + grid[j, i + 1] * fx * (1 - fy)
-            + grid[j + 1, i] * (1 - fx) * fy
-            + grid[j + 1, i + 1] * fx * fy
-        )
-        acc += v / 2**octave
-    return np.asarray((acc - acc.min()) / max(np.ptp(acc), 1e-9))
-
-
-def procedural_texture(family: str, rng: np.random.Generator, px: int = TEXTURE_PX) -> np.ndarray:
-    """A ``(px, px, 3)`` uint8 texture of the given family, with random colours and scales."""
-    yy, xx = np.mgrid[0:px, 0:px].astype(np.float64) / px
-    c1, c2, c3 = _colour(rng), _colour(rng), _colour(rng)
-    if family == "flat":
-        img = np.broadcast_to(c1, (px, px, 3)) + rng.normal(0, 0.02, (px, px, 1))
-    elif family == "checker":
-        n_cells = int(rng.integers(2, 10))
-        k = ((np.floor(xx * n_cells) + np.floor(yy * n_cells)) % 2)[..., None]
-        img = k * c1 + (1 - k) * c2
-    elif family == "gradient":
-        a = rng.uniform(0, 2 * np.pi)
-        s = (np.cos(a) * xx + np.sin(a) * yy)[..., None]
-        s = (s - s.min()) / max(np.ptp(s), 1e-9)
-        img = s * c1 + (1 - s) * c2
-    elif family == "stripes":
-        a = rng.uniform(0, np.pi)
-        freq = rng.uniform(2, 12)
-        k = (np.sin(2 * np.pi * freq * (np.cos(a) * xx + np.sin(a) * yy)) > 0)[..., None]
-        img = k * c1 + (1 - k) * c2
-    elif family == "blobs":
-        img = np.broadcast_to(c1, (px, px, 3)).copy()
-        for _ in range(int(rng.integers(3, 9))):
-            cx, cy, r = rng.uniform(0, 1), rng.uniform(0, 1), rng.uniform(0.05, 0.3)
-            w = np.exp(-((xx - cx) ** 2 + (yy - cy) ** 2) / (2 * r**2))[..., None]
-            img = img * (1 - w) + w * _colour(rng)
-    elif family == "clouds":  # fractal value noise: 3 octaves of bilinearly upsampled grids
-        k = _value_noise(rng, xx, yy)[..., None]
-        img = k * c1 + (1 - k) * c2
-    elif family == "cells":  # Voronoi cells, each a mix of the two colours
-        seeds = rng.uniform(0, 1, (int(rng.integers(6, 40)), 2))
-        d2 = (xx[..., None] - seeds[:, 0]) ** 2 + (yy[..., None] - seeds[:, 1]) ** 2
-        w = rng.uniform(0, 1, len(seeds))[np.argmin(d2, axis=-1)][..., None]
-        img = w * c1 + (1 - w) * c2
-    elif family == "dots":  # hard-edged dots on a jittered lattice
-        n = int(rng.integers(3, 12))
-        r = rng.uniform(0.15, 0.45) / n
-        cx = (np.floor(xx * n) + 0.5) / n
-        cy = (np.floor(yy * n) + 0.5) / n
-        k = (np.hypot(xx - cx, yy - cy) < r)[..., None]
-        img = k * c1 + (1 - k) * c2
-    elif family == "rectangles":  # overlapping axis-aligned rectangles
-        img = np.broadcast_to(c1, (px, px, 3)).copy()
-        for _ in range(int(rng.integers(4, 16))):
-            x0, y0 = rng.uniform(0, 1, 2)
-            w_, h_ = rng.uniform(0.05, 0.5, 2)
-            m = ((xx >= x0) & (xx < x0 + w_) & (yy >= y0) & (yy < y0 + h_))[..., None]
-            img = np.where(m, _colour(rng), img)
-    elif family == "lines":  # random straight strokes
-        img = np.broadcast_to(c1, (px, px, 3)).copy()
-        for _ in range(int(rng.integers(5, 25))):
-            p0, p1 = rng.uniform(0, 1, 2), rng.uniform(0, 1, 2)
-            d = p1 - p0
-            t = np.clip(((xx - p0[0]) * d[0] + (yy - p0[1]) * d[1]) / max(d @ d, 1e-9), 0, 1)
-            dist = np.hypot(xx - p0[0] - t * d[0], yy - p0[1] - t * d[1])
-            img = np.where((dist < rng.uniform(0.005, 0.03))[..., None], _colour(rng), img)
-    elif family == "waves":  # wavy bands, continuous shading
-        f1, f2, amp = rng.uniform(1, 6), rng.uniform(1, 6), rng.uniform(0.05, 0.3)
-        k = (0.5 + 0.5 * np.sin(2 * np.pi * (f1 * xx + amp * np.sin(2 * np.pi * f2 * yy))))[
-            ..., None
-        ]
-        img = k * c1 + (1 - k) * c2
-    elif family == "grid":  # thin lines along both axes, each with its own period and colour
-        fx, fy = int(rng.integers(2, 12)), int(rng.integers(2, 12))
-        wx, wy = rng.uniform(0.05, 0.3, 2)
-        img = np.broadcast_to(c1, (px, px, 3)).copy()
-        img = np.where((((xx * fx) % 1) < wx)[..., None], c2, img)
-        img = np.where((((yy * fy) % 1) < wy)[..., None], c3, img)
-    elif family == "sectors":  # angular wedges about a random centre
-        n = int(rng.integers(3, 13))
-        cx, cy = rng.uniform(0, 1, 2)
-        ang = np.arctan2(yy - cy, xx - cx) + rng.uniform(0, 2 * np.pi)
-        k = (np.floor(ang / (2 * np.pi) * 2 * n) % 2)[..., None]
-        img = k * c1 + (1 - k) * c2
-    elif family == "zigzag":  # bands folded by a triangle wave
-        f, period, amp = rng.uniform(2, 10), rng.uniform(2, 10), rng.uniform(0.05, 0.25)
-        tri = np.abs((xx * f) % 1 - 0.5)
-        k = (((yy + amp * tri) * period) % 1 < 0.5)[..., None]
-        img = k * c1 + (1 - k) * c2
-    elif family == "hexagons":  # a hexagonal tiling with grout, each tile its own shade
-        n = int(rng.integers(3, 10))
-        sx, sy = np.meshgrid(np.arange(-1, n + 2), np.arange(-1, n + 2))
-        seeds = np.stack([(sx + 0.5 * (sy % 2)) / n, sy * (np.sqrt(3) / 2) / n], -1).reshape(-1, 2)
-        d = np.sqrt((xx[..., None] - seeds[:, 0]) ** 2 + (yy[..., None] - seeds[:, 1]) ** 2)
-        two = np.partition(d, 1, axis=-1)[..., :2]
-        grout = (two[..., 1] - two[..., 0]) < rng.uniform(0.02, 0.1) / n
-        shade = rng.uniform(0.6, 1.0, len(seeds))[np.argmin(d, axis=-1)][..., None]
-        img = np.where(grout[..., None], c2, shade * c1)
-    elif family == "mixture":  # two training families composited through a noise mask
-        fam_a, fam_b = (str(f) for f in rng.choice(_MIX_FAMILIES, 2, replace=False))
-        tex_a = procedural_texture(fam_a, rng, px).astype(np.float64) / 255.0
-        tex_b = procedural_texture(fam_b, rng, px).astype(np.float64) / 255.0
-        mask = (_value_noise(rng, xx, yy) > rng.uniform(0.3, 0.7))[..., None]
-        img = np.where(mask, tex_a, tex_b)
-    elif family == "rings":  # held out
-        freq = rng.uniform(3, 12)
-        cx, cy = rng.uniform(0, 1, 2)
-        k = (np.sin(2 * np.pi * freq * np.hypot(xx - cx, yy - cy)) > 0)[..., None]
-        img = k * c1 + (1 - k) * c2
-    elif family == "plaid":  # held out
-        freq = rng.uniform(2, 8)
-        kx = (np.sin(2 * np.pi * freq * xx) > 0.3)[..., None]
-        ky = (np.sin(2 * np.pi * freq * yy) > 0.3)[..., None]
-        img = c1 * 0.5 + kx * c2 * 0.5 + ky * c3 * 0.5
-    elif family == "bricks":  # held out
-        rows = int(rng.integers(4, 12))
-        cols = rows // 2 + 1
-        r = np.floor(yy * rows)
-        shift = (r % 2) * 0.5 / cols
-        fx = (xx + shift) * cols
-        mortar = (((yy * rows) % 1) < 0.1) | ((fx % 1) < 0.06)
-        img = np.where(mortar[..., None], c2 * 0.3 + 0.6, c1 * rng.uniform(0.8, 1.0, (px, px, 1)))
-    else:
-        raise ValueError(f"unknown background family {family!r}")
-    return np.clip(np.asarray(img) * 255.0, 0, 255).astype(np.uint8)
-
-
-def camouflage_patch(
-    texture: np.ndarray,
-    rng: np.random.Generator,
-    px: int = 32,
-    share_range: tuple[float, float] = (0.25, 0.6),
-) -> np.ndarray:
-    """A ``(px, px, 3)`` patch of ``texture`` for printing on the object (camouflage).
-
-    A random square window covering ``share_range`` of the texture's side, resampled to
-    ``px`` (nearest neighbour: the pattern's edges stay hard, as on the wall), so that the box
-    wears the colours and pattern of the surface behind it.
-    """
-    h, w = texture.shape[:2]
-    side = max(2, round(float(min(h, w) * rng.uniform(*share_range))))
-    y0 = int(rng.integers(0, h - side + 1))
-    x0 = int(rng.integers(0, w - side + 1))
-    idx = (np.arange(px) * side) // px
-    return np.ascontiguousarray(texture[y0 + idx][:, x0 + idx])
-
-
 def _add_textured_material(
     spec: mujoco.MjSpec, name: str, img: np.ndarray, repeat: tuple[float, float]
 ) -> str:
@@ -368,12 +179,13 @@ class ThrowScene:
         cfg: :class:`RenderConfig`.
         rng: the scene's generator (every draw comes from it).
         object_name: ``"A"``–``"D"``.
-        background: a family of :data:`TRAIN_BACKGROUNDS` or :data:`TEST_BACKGROUNDS`.
-        object_camouflage: probability that a re-textured training scene prints the object
-            with a patch of its own wall or floor texture (see :func:`camouflage_patch`), so
-            that the network must find the box by its edges and shading rather than by its
-            contrast with the background; 0 (the default) draws nothing, and the scene is the
-            one earlier releases rendered from the same generator.
+        background: a background family (``appearance.ALL_TRAIN_BACKGROUNDS`` or a held-out one).
+        object_camouflage: probability that a re-textured training scene prints the object with a
+            patch of its own wall or floor texture (see
+            :func:`~quadcatch.detector_tools.appearance.camouflage_patch`), so that the network must
+            find the box by its edges and shading rather than by its contrast with the background; 0
+            (the default) draws nothing, and the scene is the one earlier releases rendered from the
+            same generator.
     """
 
     def __init__(
@@ -479,7 +291,7 @@ class ThrowScene:
                     rng.uniform(-2.5, 2.5),
                     rng.uniform(0, 1.5),
                 ],
-                rgba=[*_colour(rng), 1.0],
+                rgba=[*random_colour(rng), 1.0],
                 contype=0,
                 conaffinity=0,
             )
@@ -500,7 +312,7 @@ class ThrowScene:
             geom.rgba = [1, 1, 1, 1]
         elif rng.random() < 0.3:
             geom.material = _add_textured_material(
-                spec, "label", procedural_texture(str(rng.choice(_LABEL_FAMILIES)), rng, 32), (1, 1)
+                spec, "label", procedural_texture(str(rng.choice(LABEL_FAMILIES)), rng, 32), (1, 1)
             )
             geom.rgba = [1, 1, 1, 1]
         else:
@@ -649,26 +461,3 @@ class ThrowScene:
 
     def close(self) -> None:
         self.renderer.close()
-
-
-def post_process(rgb: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Exposure gain, white balance, gamma and sensor noise on a rendered RGB frame."""
-    x = rgb.astype(np.float32) / 255.0
-    x = x * rng.uniform(0.65, 1.4) * rng.uniform(0.9, 1.1, 3)
-    x = np.clip(x, 0.0, 1.0) ** rng.uniform(0.8, 1.25)
-    sigma = rng.uniform(0.0, 0.03)
-    if sigma > 0:
-        x = x + rng.normal(0.0, sigma, x.shape).astype(np.float32)
-    return np.clip(x * 255.0 + 0.5, 0, 255).astype(np.uint8)
-
-
-def gaussian_blur(rgb: np.ndarray, sigma_px: float) -> np.ndarray:
-    """Separable Gaussian blur (the paper's blur augmentation, applied offline)."""
-    r = max(1, math.ceil(3 * sigma_px))
-    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma_px) ** 2)
-    k /= k.sum()
-    x = rgb.astype(np.float32)
-    pad = np.pad(x, ((r, r), (r, r), (0, 0)), mode="edge")
-    tmp = np.asarray(sum(k[i] * pad[:, i : i + x.shape[1]] for i in range(2 * r + 1)))
-    out = sum(k[i] * tmp[i : i + x.shape[0]] for i in range(2 * r + 1))
-    return np.clip(np.asarray(out) + 0.5, 0, 255).astype(np.uint8)
