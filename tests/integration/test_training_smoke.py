@@ -122,7 +122,7 @@ def test_combined_data_yaml_adds_train_splits_keeps_val_test(tmp_path):
 
 
 def test_quantize_rejects_missing_inputs(tmp_path):
-    from quadcatch.detector_tools.training import quantize_int8
+    from quadcatch.detector_tools.onnx_model import quantize_int8
 
     with pytest.raises(InputError, match="not found"):
         quantize_int8(tmp_path / "m.onnx", tmp_path, tmp_path / "q.onnx")

@@ -250,7 +250,7 @@ def handle_train(args: argparse.Namespace) -> int:
 
 
 def handle_quantize(args: argparse.Namespace) -> int:
-    from quadcatch.detector_tools.training import quantize_int8
+    from quadcatch.detector_tools.onnx_model import quantize_int8
 
     _args.input_file(args.model, option="--model", what="float ONNX model")
     _dataset(args.data)
@@ -261,7 +261,7 @@ def handle_quantize(args: argparse.Namespace) -> int:
 
 
 def handle_checkpoint(args: argparse.Namespace) -> int:
-    from quadcatch.detector_tools.training import checkpoint_from_onnx
+    from quadcatch.detector_tools.onnx_model import checkpoint_from_onnx
 
     _args.input_file(args.model, option="--model", what="float ONNX model")
     _dataset(args.data)
