@@ -22,15 +22,8 @@ from quadcatch.detector_tools.appearance import (
     camouflage_patch,
     procedural_texture,
 )
-from quadcatch.detector_tools.dataset import (
-    DatasetConfig,
-    label_from_mask,
-    make_dataset,
-    parse_objects,
-    parse_yolo_labels,
-    read_meta,
-    yolo_line,
-)
+from quadcatch.detector_tools.dataset import DatasetConfig, make_dataset, parse_objects
+from quadcatch.detector_tools.labels import label_from_mask, parse_yolo_labels, read_meta, yolo_line
 from quadcatch.detector_tools.render import silhouette_area_px
 from quadcatch.errors import ConfigError, DataError, InputError
 from quadcatch.perception.camera import Intrinsics

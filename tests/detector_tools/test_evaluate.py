@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from onnx_fixtures import constant_model, head
-from quadcatch.detector_tools.dataset import write_data_yaml, yolo_line
 from quadcatch.detector_tools.evaluate import (
     EvalConfig,
     average_precision,
@@ -20,6 +19,7 @@ from quadcatch.detector_tools.evaluate import (
     evaluate,
     format_report,
 )
+from quadcatch.detector_tools.labels import write_data_yaml, yolo_line
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.locate import FACE_OFFSET_RATIO
 

@@ -105,7 +105,7 @@ def test_one_epoch_train_export_load_run(tmp_path):
 def test_combined_data_yaml_adds_train_splits_keeps_val_test(tmp_path):
     import yaml
 
-    from quadcatch.detector_tools.dataset import write_data_yaml
+    from quadcatch.detector_tools.labels import write_data_yaml
     from quadcatch.detector_tools.training import combined_data_yaml
 
     a, b = tmp_path / "a", tmp_path / "b"

@@ -1,7 +1,8 @@
 """Synthetic YOLO-format datasets of thrown boxes, rendered from the simulator's onboard camera.
 
 The seed paper fine-tunes YOLOv8 on 389 annotated images of thrown boxes (Sec. III-B1); here the
-images are rendered (:mod:`quadcatch.detector_tools.render`) and the labels are exact:
+images are rendered (:mod:`quadcatch.detector_tools.render`) and the labels are exact
+(:mod:`quadcatch.detector_tools.labels`):
 
 * **Labels from segmentation.** The box is the tight box of the object's *visible* pixels in the
   segmentation render, so the thrower's hand or the robot's legs hiding part of it shrink the box
@@ -43,21 +44,26 @@ import json
 import os
 import shutil
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Final
+from typing import IO, Any, Final
 
 import numpy as np
 
 from quadcatch.config import require
 from quadcatch.conventions import OBJECTS, TEST_OBJECT, TRAINING_OBJECTS
-from quadcatch.errors import ConfigError, DataError, InputError
+from quadcatch.detector_tools.labels import (
+    SPLITS,
+    Label,
+    label_from_mask,
+    write_data_yaml,
+    yolo_line,
+)
+from quadcatch.errors import ConfigError, InputError
 from quadcatch.fileio import LOCK_NAME, folder_lock
 from quadcatch.perception.detector import resize_bilinear
 
-SPLITS: Final[tuple[str, ...]] = ("train", "val", "test")
-CLASS_NAME: Final[str] = "box"
 DEPTH_SCALE_M: Final[float] = 0.001  # depth PNGs in millimetres (librealsense's depth unit)
 
 
@@ -191,133 +197,6 @@ class DatasetConfig:
         n_test = max(n_test, 1) if self.split_fractions[2] > 0 else 0
         n_val = min(n_val, self.n_images - n_test)
         return {"train": self.n_images - n_val - n_test, "val": n_val, "test": n_test}
-
-
-# --- labels ----------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Label:
-    """The label decision for one rendered frame.
-
-    Attributes:
-        kind: ``"box"``, ``"empty"`` or ``"ambiguous"``.
-        xyxy: visible-pixel box in frame pixels (continuous coordinates), for ``"box"``.
-        n_visible_px: object pixels visible in the frame.
-        visible_fraction: visible pixels / unoccluded unclipped silhouette area.
-    """
-
-    kind: str
-    xyxy: tuple[float, float, float, float] | None
-    n_visible_px: int
-    visible_fraction: float
-
-
-def label_from_mask(
-    mask: np.ndarray,
-    silhouette_area_px: float,
-    *,
-    scale: float = 1.0,
-    min_visible_fraction: float = 0.3,
-    min_box_px: float = 2.0,
-) -> Label:
-    """Decide a frame's label from the object's visible-pixel mask.
-
-    Args:
-        mask: (H, W) bool, the object's visible pixels.
-        silhouette_area_px: area of the object's whole silhouette [px²] (unoccluded, unclipped).
-        scale: stored image size / frame size (the box must be ``min_box_px`` after scaling).
-        min_visible_fraction: below this visible share the frame is ambiguous.
-        min_box_px: the box's shorter side in the stored image below which it is ambiguous.
-
-    Returns:
-        the :class:`Label`.
-    """
-    mask = np.asarray(mask, dtype=bool)
-    n = int(mask.sum())
-    if n == 0:
-        return Label("empty", None, 0, 0.0)
-    rows = np.flatnonzero(mask.any(axis=1))
-    cols = np.flatnonzero(mask.any(axis=0))
-    xyxy = (float(cols[0]), float(rows[0]), float(cols[-1] + 1), float(rows[-1] + 1))
-    frac = min(1.0, n / silhouette_area_px) if silhouette_area_px > 0 else 0.0
-    short = min(xyxy[2] - xyxy[0], xyxy[3] - xyxy[1]) * scale
-    if frac < min_visible_fraction or short < min_box_px:
-        return Label("ambiguous", xyxy, n, frac)
-    return Label("box", xyxy, n, frac)
-
-
-def yolo_line(xyxy: Sequence[float], width: int, height: int) -> str:
-    """One YOLO label line ``0 cx cy w h`` (normalised to the image)."""
-    x1, y1, x2, y2 = (float(v) for v in xyxy)
-    cx, cy = 0.5 * (x1 + x2) / width, 0.5 * (y1 + y2) / height
-    return f"0 {cx:.6f} {cy:.6f} {(x2 - x1) / width:.6f} {(y2 - y1) / height:.6f}"
-
-
-def parse_yolo_labels(text: str, width: int, height: int, path: str = "") -> np.ndarray:
-    """YOLO label text → ``(N, 4)`` xyxy boxes in pixels.
-
-    Raises:
-        DataError: a line is not ``class cx cy w h`` with normalised numbers.
-    """
-    boxes = []
-    for i, line in enumerate(text.splitlines(), start=1):
-        if not line.strip():
-            continue
-        parts = line.split()
-        try:
-            vals = [float(p) for p in parts]
-        except ValueError:
-            raise DataError(f"label line is not numbers: {line!r}", path=path, line=i) from None
-        if len(vals) != 5 or not all(0.0 <= v <= 1.0 for v in vals[1:]):
-            raise DataError(
-                f"expected 'class cx cy w h' with normalised values, got {line!r}",
-                path=path,
-                line=i,
-            )
-        _, cx, cy, w, h = vals
-        boxes.append(
-            [
-                (cx - w / 2) * width,
-                (cy - h / 2) * height,
-                (cx + w / 2) * width,
-                (cy + h / 2) * height,
-            ]
-        )
-    return np.asarray(boxes, dtype=float).reshape(-1, 4)
-
-
-def write_data_yaml(out_dir: Path) -> Path:
-    """The ultralytics dataset yaml (absolute ``path``, one class ``box``)."""
-    path = out_dir / "data.yaml"
-    path.write_text(
-        f"path: {out_dir.resolve()}\n"
-        "train: images/train\nval: images/val\ntest: images/test\n"
-        f"nc: 1\nnames:\n  0: {CLASS_NAME}\n"
-    )
-    return path
-
-
-def read_meta(data_dir: str | Path, split: str) -> list[dict[str, Any]]:
-    """The per-image records of one split (``meta/<split>.jsonl``).
-
-    Raises:
-        InputError: the folder is not a dataset written by :func:`make_dataset`.
-        DataError: a line is not JSON.
-    """
-    if split not in SPLITS:
-        raise InputError(f"unknown split {split!r}; choose one of {', '.join(SPLITS)}")
-    path = Path(data_dir) / "meta" / f"{split}.jsonl"
-    if not path.is_file():
-        raise InputError(
-            f"{path} not found: {data_dir} is not a dataset made by `quadcatch dataset make`"
-        )
-    out = []
-    for i, line in enumerate(path.read_text().splitlines(), start=1):
-        if line.strip():
-            try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError as exc:
-                raise DataError(f"not JSON: {exc}", path=str(path), line=i) from None
-    return out
 
 
 # --- the writer ------------------------------------------------------------------------------
@@ -493,138 +372,183 @@ def make_dataset(
 def _render_dataset(
     cfg: DatasetConfig, out: Path, progress: Callable[[str, int, int], None] | None
 ) -> dict[str, Any]:
-    from quadcatch.detector_tools.appearance import SCENE_BACKGROUND, gaussian_blur, post_process
-    from quadcatch.detector_tools.render import RenderConfig, ThrowScene
+    """Render every split into ``out`` (images, labels, meta, the test split's depth) and write
+    ``data.yaml`` and ``dataset.json``; returns the summary."""
+    from quadcatch.detector_tools.render import RenderConfig
 
     for sub in ("images", "labels"):
         for split in SPLITS:
             (out / sub / split).mkdir(parents=True, exist_ok=True)
     (out / "meta").mkdir(parents=True, exist_ok=True)
     (out / "depth" / "test").mkdir(parents=True, exist_ok=True)
-    import imageio.v3 as iio
-
     rcfg = RenderConfig(width=cfg.width, height=cfg.height)
     t0 = time.perf_counter()
     counts = cfg.split_counts()
     summary: dict[str, Any] = {"splits": {}, "config": _cfg_dict(cfg), "versions": _versions()}
     seqs = np.random.SeedSequence(cfg.seed).spawn(len(SPLITS))
     for split, seq in zip(SPLITS, seqs, strict=True):
-        rng = np.random.default_rng(seq)
-        n_total = counts[split]
-        if n_total == 0:
-            (out / "meta" / f"{split}.jsonl").write_text("")
-            summary["splits"][split] = {"images": 0, "with_object": 0, "empty": 0}
-            continue
-        n_empty_target = round(n_total * cfg.empty_fraction)
-        n_box_target = n_total - n_empty_target
-        objects, families = _split_draws(cfg, split)
-        stored_w = cfg.width if split == "test" else cfg.imgsz
-        scale = stored_w / cfg.width
-        stored_h = round(cfg.height * scale)
-        n_box = n_empty = n_ambiguous = n_rendered = 0
-        n_throws = 0
-        meta_f = (out / "meta" / f"{split}.jsonl").open("w")
-        while n_box < n_box_target or n_empty < n_empty_target:
-            if n_throws > 20 * n_total + 50:
-                raise RuntimeError(f"{split}: could not fill the split after {n_throws} throws")
-            n_throws += 1
-            obj = str(rng.choice(objects))
-            if split == "test":
-                fam = str(rng.choice(families))
-            else:
-                keep_scene = rng.random() < cfg.scene_fraction
-                fam = SCENE_BACKGROUND if keep_scene else str(rng.choice(families[1:]))
-            scene = ThrowScene(
-                rcfg,
-                np.random.default_rng(rng.integers(2**63)),
-                obj,
-                fam,
-                object_camouflage=cfg.object_camouflage_fraction,  # (never on held-out scenes)
-            )
-            try:
-                times = _frame_times(cfg, rng, scene.flight_s, scene.hand_phase_s)
-                if n_box >= n_box_target:
-                    times = [None]
-                for t in times:
-                    # (drawn only when asked for: the default datasets stay as they were)
-                    arm_t = None
-                    if (
-                        t is None
-                        and split != "test"
-                        and cfg.moving_empty_fraction > 0.0
-                        and rng.random() < cfg.moving_empty_fraction
-                    ):
-                        arm_t = float(rng.uniform(-scene.hand_phase_s, scene.flight_s))
-                    frame = scene.render(t, arm_t_s=arm_t)
-                    n_rendered += 1
-                    lab = label_from_mask(
-                        frame.mask,
-                        frame.hull_area_px,
-                        scale=scale,
-                        min_visible_fraction=cfg.min_visible_fraction,
-                        min_box_px=cfg.min_box_px,
-                    )
-                    if lab.kind == "ambiguous":
-                        n_ambiguous += 1
-                        continue
-                    if lab.kind == "box" and n_box >= n_box_target:
-                        continue
-                    if lab.kind == "empty" and n_empty >= n_empty_target:
-                        continue
-                    idx = n_box + n_empty
-                    name = f"{split}_{idx:05d}"
-                    rgb = post_process(frame.rgb, rng)
-                    K = frame.intrinsics
-                    box = lab.xyxy
-                    img, box, K, mode = _fit_to_stored(
-                        rgb, lab.kind, box, K, cfg, split, rng, (stored_h, stored_w), scale
-                    )
-                    blur = 0.0
-                    if split == "train" and rng.random() < cfg.blur_fraction:
-                        blur = float(rng.uniform(*cfg.blur_sigma_px_range))
-                        img = gaussian_blur(img, blur)
-                    iio.imwrite(out / "images" / split / f"{name}.png", img)
-                    label_text = (
-                        yolo_line(box, img.shape[1], img.shape[0]) + "\n"
-                        if lab.kind == "box" and box is not None
-                        else ""
-                    )
-                    (out / "labels" / split / f"{name}.txt").write_text(label_text)
-                    record = _frame_record(
-                        (split, name, obj, fam), (mode, blur, arm_t), lab, box, t, frame, scene,
-                        K, cfg,
-                    )  # fmt: skip
-                    if split == "test":
-                        depth_mm = np.clip(np.round(frame.depth_m / DEPTH_SCALE_M), 0, 65535)
-                        iio.imwrite(
-                            out / "depth" / split / f"{name}.png", depth_mm.astype(np.uint16)
-                        )
-                        record["depth"] = f"depth/{split}/{name}.png"
-                    meta_f.write(json.dumps(record) + "\n")
-                    if lab.kind == "box":
-                        n_box += 1
-                    else:
-                        n_empty += 1
-                    if progress is not None:
-                        progress(split, n_box + n_empty, n_total)
-            finally:
-                scene.close()
-        meta_f.close()
-        summary["splits"][split] = {
-            "images": n_box + n_empty,
-            "with_object": n_box,
-            "empty": n_empty,
-            "ambiguous_skipped": n_ambiguous,
-            "rendered": n_rendered,
-            "throws": n_throws,
-            "objects": list(objects),
-            "backgrounds": list(families),
-        }
+        writer = _SplitWriter(cfg, split, out, counts[split], progress)
+        summary["splits"][split] = writer.render(np.random.default_rng(seq), rcfg)
     write_data_yaml(out)
     summary["seconds"] = time.perf_counter() - t0
     summary["data_yaml"] = str((out / "data.yaml").resolve())
     (out / "dataset.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+class _SplitWriter:
+    """One split's rendering: throws drawn until its box and empty frames are filled, each
+    accepted frame written as an image, a YOLO label, a meta row (and, for the test split, a
+    depth PNG)."""
+
+    def __init__(
+        self,
+        cfg: DatasetConfig,
+        split: str,
+        out: Path,
+        n_total: int,
+        progress: Callable[[str, int, int], None] | None,
+    ) -> None:
+        self.cfg, self.split, self.out, self.n_total = cfg, split, out, n_total
+        self.progress = progress
+        self.n_empty_target = round(n_total * cfg.empty_fraction)
+        self.n_box_target = n_total - self.n_empty_target
+        self.stored_w = cfg.width if split == "test" else cfg.imgsz
+        self.scale = self.stored_w / cfg.width
+        self.stored_h = round(cfg.height * self.scale)
+        self.n_box = self.n_empty = self.n_ambiguous = self.n_rendered = self.n_throws = 0
+
+    def render(self, rng: np.random.Generator, rcfg: Any) -> dict[str, Any]:
+        """Fill the split from ``rng``; returns its summary row."""
+        from quadcatch.detector_tools.appearance import SCENE_BACKGROUND
+        from quadcatch.detector_tools.render import ThrowScene
+
+        cfg, split = self.cfg, self.split
+        meta_path = self.out / "meta" / f"{split}.jsonl"
+        if self.n_total == 0:
+            meta_path.write_text("")
+            return {"images": 0, "with_object": 0, "empty": 0}
+        objects, families = _split_draws(cfg, split)
+        with meta_path.open("w") as meta_f:
+            while self.n_box < self.n_box_target or self.n_empty < self.n_empty_target:
+                if self.n_throws > 20 * self.n_total + 50:
+                    raise RuntimeError(
+                        f"{split}: could not fill the split after {self.n_throws} throws"
+                    )
+                self.n_throws += 1
+                obj = str(rng.choice(objects))
+                if split == "test":
+                    fam = str(rng.choice(families))
+                else:
+                    keep_scene = rng.random() < cfg.scene_fraction
+                    fam = SCENE_BACKGROUND if keep_scene else str(rng.choice(families[1:]))
+                scene = ThrowScene(
+                    rcfg,
+                    np.random.default_rng(rng.integers(2**63)),
+                    obj,
+                    fam,
+                    object_camouflage=cfg.object_camouflage_fraction,  # (never on held-out scenes)
+                )
+                try:
+                    self._throw(rng, scene, obj, fam, meta_f)
+                finally:
+                    scene.close()
+        return {
+            "images": self.n_box + self.n_empty,
+            "with_object": self.n_box,
+            "empty": self.n_empty,
+            "ambiguous_skipped": self.n_ambiguous,
+            "rendered": self.n_rendered,
+            "throws": self.n_throws,
+            "objects": list(objects),
+            "backgrounds": list(families),
+        }
+
+    def _throw(
+        self, rng: np.random.Generator, scene: Any, obj: str, fam: str, meta_f: IO[str]
+    ) -> None:
+        """The frames of one throw: rendered at the drawn times, labelled, kept while their
+        kind is still wanted."""
+        cfg, split = self.cfg, self.split
+        times = _frame_times(cfg, rng, scene.flight_s, scene.hand_phase_s)
+        if self.n_box >= self.n_box_target:
+            times = [None]
+        for t in times:
+            # (drawn only when asked for: the default datasets stay as they were)
+            arm_t = None
+            if (
+                t is None
+                and split != "test"
+                and cfg.moving_empty_fraction > 0.0
+                and rng.random() < cfg.moving_empty_fraction
+            ):
+                arm_t = float(rng.uniform(-scene.hand_phase_s, scene.flight_s))
+            frame = scene.render(t, arm_t_s=arm_t)
+            self.n_rendered += 1
+            lab = label_from_mask(
+                frame.mask,
+                frame.hull_area_px,
+                scale=self.scale,
+                min_visible_fraction=cfg.min_visible_fraction,
+                min_box_px=cfg.min_box_px,
+            )
+            if lab.kind == "ambiguous":
+                self.n_ambiguous += 1
+                continue
+            if lab.kind == "box" and self.n_box >= self.n_box_target:
+                continue
+            if lab.kind == "empty" and self.n_empty >= self.n_empty_target:
+                continue
+            meta_f.write(json.dumps(self._store(rng, frame, lab, scene, (obj, fam), t, arm_t)))
+            meta_f.write("\n")
+            if lab.kind == "box":
+                self.n_box += 1
+            else:
+                self.n_empty += 1
+            if self.progress is not None:
+                self.progress(split, self.n_box + self.n_empty, self.n_total)
+
+    def _store(
+        self,
+        rng: np.random.Generator,
+        frame: Any,
+        lab: Label,
+        scene: Any,
+        obj_fam: tuple[str, str],
+        t: float | None,
+        arm_t: float | None,
+    ) -> dict[str, Any]:
+        """Write one accepted frame's image, label (and test depth); returns its meta row."""
+        import imageio.v3 as iio
+
+        from quadcatch.detector_tools.appearance import gaussian_blur, post_process
+
+        cfg, split, out = self.cfg, self.split, self.out
+        name = f"{split}_{self.n_box + self.n_empty:05d}"
+        rgb = post_process(frame.rgb, rng)
+        img, box, K, mode = _fit_to_stored(
+            rgb, lab.kind, lab.xyxy, frame.intrinsics, cfg, split, rng,
+            (self.stored_h, self.stored_w), self.scale,
+        )  # fmt: skip
+        blur = 0.0
+        if split == "train" and rng.random() < cfg.blur_fraction:
+            blur = float(rng.uniform(*cfg.blur_sigma_px_range))
+            img = gaussian_blur(img, blur)
+        iio.imwrite(out / "images" / split / f"{name}.png", img)
+        label_text = (
+            yolo_line(box, img.shape[1], img.shape[0]) + "\n"
+            if lab.kind == "box" and box is not None
+            else ""
+        )
+        (out / "labels" / split / f"{name}.txt").write_text(label_text)
+        record = _frame_record(
+            (split, name, *obj_fam), (mode, blur, arm_t), lab, box, t, frame, scene, K, cfg
+        )
+        if split == "test":
+            depth_mm = np.clip(np.round(frame.depth_m / DEPTH_SCALE_M), 0, 65535)
+            iio.imwrite(out / "depth" / split / f"{name}.png", depth_mm.astype(np.uint16))
+            record["depth"] = f"depth/{split}/{name}.png"
+        return record
 
 
 def _versions() -> dict[str, str]:

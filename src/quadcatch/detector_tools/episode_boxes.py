@@ -4,7 +4,7 @@ as the dataset labels its own, and the most confident box's IoU on them.
 Issue 6's per-frame criterion (IoU ≥ 0.7 on ≥ 95 % of the frames where the object is at least
 12 px in the model input) is checked on these episodes by ``tests/integration/
 test_shipped_detector.py``, and ``scripts/closed_loop_boxes.py`` scores several models on the
-same recorded frames. A frame counts when :func:`~quadcatch.detector_tools.dataset.label_from_mask`
+same recorded frames. A frame counts when :func:`~quadcatch.detector_tools.labels.label_from_mask`
 (with the dataset's ``min_visible_fraction``) calls it a box: a sliver of the object behind the
 robot's foot is *ambiguous* in the dataset, neither taught nor scored, and is not scored here
 either.
@@ -23,8 +23,9 @@ from typing import Any, Final
 
 import numpy as np
 
-from quadcatch.detector_tools.dataset import DatasetConfig, label_from_mask
+from quadcatch.detector_tools.dataset import DatasetConfig
 from quadcatch.detector_tools.evaluate import LARGE_PX
+from quadcatch.detector_tools.labels import label_from_mask
 from quadcatch.perception.detector import OnnxYoloDetector, box_iou, letterbox
 from quadcatch.sim.episode import EpisodeConfig, TickObserver, run_episode
 

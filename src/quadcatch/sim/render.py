@@ -441,7 +441,7 @@ class OnboardCamera:
         front of the camera).
 
         With :meth:`object_mask` of the frame captured in this state it gives the dataset's
-        visible fraction, so that :func:`quadcatch.detector_tools.dataset.label_from_mask` labels an
+        visible fraction, so that :func:`quadcatch.detector_tools.labels.label_from_mask` labels an
         episode's frames exactly as ``quadcatch dataset make`` labels its own (a sliver of the
         object behind the robot's leg is *ambiguous*, not a box).
         """
