@@ -48,8 +48,7 @@ from typing import Any, Final
 import numpy as np
 
 from quadcatch.config import require
-from quadcatch.detector_tools.dataset import DEPTH_SCALE_M
-from quadcatch.detector_tools.labels import parse_yolo_labels, read_meta
+from quadcatch.detector_tools.labels import DEPTH_SCALE_M, parse_yolo_labels, read_meta
 from quadcatch.errors import InputError
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.detector import (

@@ -19,6 +19,8 @@ from quadcatch.errors import DataError, InputError
 SPLITS: Final[tuple[str, ...]] = ("train", "val", "test")
 #: the detector's one class
 CLASS_NAME: Final[str] = "box"
+#: the depth PNGs' unit [m]: millimetres (librealsense's depth unit)
+DEPTH_SCALE_M: Final[float] = 0.001
 
 
 @dataclass(frozen=True)
