@@ -74,7 +74,7 @@ def test_predict_and_the_demo_draw_the_same_plot(tmp_path, monkeypatch, capsys):
     argv = ["predict", str(SAMPLE), "--method", "plane", "--plot", str(tmp_path / "a.png")]
     assert main(argv) == 0
     capsys.readouterr()
-    from quadcatch.experiments.report import plot_episode_prediction
+    from quadcatch.experiments.paper_figures import plot_episode_prediction
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
     log = tmp_path / "ep.jsonl"

@@ -343,7 +343,7 @@ def run_demo(out: str | Path, cfg: DemoConfig | None = None, observer: Any = Non
     Raises:
         ArtifactError: a part is missing (:func:`check_parts`).
     """
-    from quadcatch.experiments.report import plot_episode_prediction
+    from quadcatch.experiments.paper_figures import plot_episode_prediction
     from quadcatch.sim.episode import EpisodeConfig, run_episode
 
     cfg = cfg if cfg is not None else DemoConfig()
