@@ -22,8 +22,9 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from quadcatch.detector_tools.evaluate import LARGE_PX, average_precision, detect_labelled
+from quadcatch.detector_tools.evaluate import LARGE_PX, detect_labelled
 from quadcatch.detector_tools.labels import read_meta
+from quadcatch.detector_tools.metrics import average_precision
 from quadcatch.perception.detector import DetectorConfig, OnnxYoloDetector, box_iou
 
 

@@ -11,15 +11,9 @@ import numpy as np
 import pytest
 
 from onnx_fixtures import constant_model, head
-from quadcatch.detector_tools.evaluate import (
-    EvalConfig,
-    average_precision,
-    average_precision_ci,
-    detect_labelled,
-    evaluate,
-    format_report,
-)
+from quadcatch.detector_tools.evaluate import EvalConfig, detect_labelled, evaluate, format_report
 from quadcatch.detector_tools.labels import write_data_yaml, yolo_line
+from quadcatch.detector_tools.metrics import average_precision, average_precision_ci
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.locate import FACE_OFFSET_RATIO
 

@@ -5,7 +5,7 @@ Metrics (``quadcatch detector eval``):
 * ``map50``, ``map50_95`` — COCO average precision (101-point interpolated precision–recall
   area) at IoU 0.5 and averaged over IoU 0.50:0.05:0.95, from detections at a 0.001 confidence
   floor (as ultralytics' validator). It is pycocotools' ``COCOeval`` number, kept here to run
-  without it and on per-image arrays (the bootstrap of :func:`average_precision_ci`):
+  without it and on per-image arrays (:mod:`quadcatch.detector_tools.metrics`):
   ``tests/detector_tools/test_evaluate.py`` checks it equal to 1e-12 at every IoU threshold on
   synthetic splits (ties, duplicates, ignored objects), the same greedy matching and envelope;
   ultralytics' own mAP integrates the interpolated curve with ``np.trapz`` instead and reads a
@@ -15,7 +15,7 @@ Metrics (``quadcatch detector eval``):
   *ignored* as COCO's area ranges do: a detection matching one is neither true nor false (COCO's
   area range [large_px², ∞), tested against pycocotools as well).
 * ``map50_large_ci95`` — its 95 % percentile-bootstrap interval (1000 resamples of the split's
-  images, :func:`average_precision_ci`): with a few dozen objects one miss moves the figure by
+  images, :mod:`quadcatch.detector_tools.metrics`): with a few dozen objects one miss moves the figure by
   ≈ 0.02–0.03.
 * ``top_iou70_large`` — share of the objects at least ``large_px`` in the model input whose most
   confident box at the operating threshold (what the locator takes without a prediction) has
@@ -49,6 +49,7 @@ import numpy as np
 
 from quadcatch.config import require
 from quadcatch.detector_tools.labels import DEPTH_SCALE_M, parse_yolo_labels, read_meta
+from quadcatch.detector_tools.metrics import average_precision, average_precision_ci
 from quadcatch.errors import InputError
 from quadcatch.perception.camera import CameraPose, Intrinsics, project
 from quadcatch.perception.detector import (
@@ -94,144 +95,6 @@ class EvalConfig:
     def __post_init__(self) -> None:
         require(self.threads >= 1, f"threads must be ≥ 1, got {self.threads}")
         require(self.large_px > 0, f"large_px must be > 0, got {self.large_px}")
-
-
-def match_detections(
-    per_image: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
-    iou_threshold: float,
-    min_det_size_px: float = 0.0,
-) -> list[tuple[np.ndarray, np.ndarray, int]]:
-    """Each image's detections scored as true or false positives (the matching of
-    :func:`average_precision`, which is per image).
-
-    Returns:
-        per image ``(scores (K,), true_positive (K,) bool, n_gt)``: the confidences of the
-        detections that count, whether each matched a non-ignored object, and the number of
-        non-ignored objects.
-    """
-    out: list[tuple[np.ndarray, np.ndarray, int]] = []
-    for det, conf, gt, ignore in per_image:
-        ignore = np.asarray(ignore, dtype=bool)
-        matched = np.zeros(len(gt), dtype=bool)
-        ious = box_iou(det, gt) if len(gt) else np.zeros((len(det), 0))
-        scores: list[float] = []
-        tps: list[bool] = []
-        for i in np.argsort(-conf, kind="stable"):
-            j_best = -1
-            for want_ignored in (False, True):
-                cand = np.flatnonzero((~matched) & (ignore == want_ignored))
-                cand = cand[ious[i, cand] >= iou_threshold]
-                if cand.size:
-                    j_best = int(cand[np.argmax(ious[i, cand])])
-                    break
-            if j_best >= 0:
-                matched[j_best] = True
-                if not ignore[j_best]:
-                    scores.append(float(conf[i]))
-                    tps.append(True)
-                continue
-            w, h = det[i, 2] - det[i, 0], det[i, 3] - det[i, 1]
-            if math.sqrt(max(w, 0.0) * max(h, 0.0)) < min_det_size_px:
-                continue
-            scores.append(float(conf[i]))
-            tps.append(False)
-        out.append((np.asarray(scores, dtype=float), np.asarray(tps, dtype=bool),
-                    int((~ignore).sum())))  # fmt: skip
-    return out
-
-
-def _ap_from_matches(scores: np.ndarray, tps: np.ndarray, n_gt: int) -> float:
-    """101-point interpolated area under the precision–recall curve of scored detections."""
-    if n_gt == 0:
-        return float("nan")
-    if not scores.size:
-        return 0.0
-    order = np.argsort(-scores, kind="stable")
-    tp = tps[order].astype(float)
-    ctp, cfp = np.cumsum(tp), np.cumsum(1.0 - tp)
-    recall = ctp / n_gt
-    precision = ctp / np.maximum(ctp + cfp, 1e-12)
-    # precision envelope (non-increasing from the right), sampled at 101 recall levels
-    envelope = np.maximum.accumulate(precision[::-1])[::-1]
-    grid = np.linspace(0.0, 1.0, 101)
-    idx = np.searchsorted(recall, grid, side="left")
-    sampled = np.where(idx < len(envelope), envelope[np.minimum(idx, len(envelope) - 1)], 0.0)
-    return float(sampled.mean())
-
-
-def average_precision(
-    per_image: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
-    iou_threshold: float,
-    min_det_size_px: float = 0.0,
-) -> float:
-    """COCO-style average precision over images.
-
-    Args:
-        per_image: per image ``(det_xyxy (N, 4), det_conf (N,), gt_xyxy (M, 4), gt_ignore (M,))``.
-        iou_threshold: IoU for a true positive.
-        min_det_size_px: unmatched detections smaller than this (√(w·h)) are ignored instead
-            of counted as false positives (COCO's area-range rule; 0 = count all).
-
-    Detections are matched greedily in descending confidence to the unmatched ground truth of
-    highest IoU ≥ the threshold, non-ignored ground truth first; a detection matched to an
-    ignored one is dropped.
-
-    Returns:
-        the 101-point interpolated area under the precision–recall curve; ``nan`` without any
-        non-ignored ground truth.
-    """
-    m = match_detections(per_image, iou_threshold, min_det_size_px)
-    if not m:
-        return float("nan")
-    return _ap_from_matches(
-        np.concatenate([s for s, _, _ in m]), np.concatenate([t for _, t, _ in m]),
-        sum(n for _, _, n in m),
-    )  # fmt: skip
-
-
-def average_precision_ci(
-    per_image: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
-    iou_threshold: float,
-    min_det_size_px: float = 0.0,
-    *,
-    n_boot: int = 1000,
-    level: float = 0.95,
-    seed: int = 0,
-) -> tuple[float, float]:
-    """Percentile-bootstrap confidence interval of :func:`average_precision`, resampling images.
-
-    A split's objects are few (36 at least 12 px in the test split of ``runs/data_v2``), so
-    one object found or missed moves AP by ≈ 0.02–0.03; the interval says how far a figure can
-    be trusted. Images are drawn with replacement (``n_boot`` resamples, ``seed``), each
-    keeping its own matching, so the objects and false positives of a frame stay together.
-
-    Returns:
-        ``(low, high)``; ``(nan, nan)`` without any non-ignored ground truth.
-    """
-    require(0.0 < level < 1.0, f"level must be in (0, 1), got {level}")
-    require(n_boot >= 1, f"n_boot must be ≥ 1, got {n_boot}")
-    m = match_detections(per_image, iou_threshold, min_det_size_px)
-    if not m or sum(n for _, _, n in m) == 0:
-        return float("nan"), float("nan")
-    sizes = np.array([len(s) for s, _, _ in m])
-    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    scores = np.concatenate([s for s, _, _ in m])
-    tps = np.concatenate([t for _, t, _ in m])
-    n_gt = np.array([n for _, _, n in m])
-    rng = np.random.default_rng(seed)
-    aps = np.empty(n_boot)
-    for b in range(n_boot):
-        pick = rng.integers(len(m), size=len(m))
-        lens = sizes[pick]
-        # the picked images' detections, in order: each image's start, then 0, 1, … within it
-        offsets = np.repeat(starts[pick] - (np.cumsum(lens) - lens), lens)
-        idx = offsets + np.arange(int(lens.sum()))
-        aps[b] = _ap_from_matches(scores[idx], tps[idx], int(n_gt[pick].sum()))
-    aps = aps[np.isfinite(aps)]
-    if not aps.size:
-        return float("nan"), float("nan")
-    lo, hi = np.percentile(aps, [50 * (1 - level), 50 * (1 + level)])
-    return float(lo), float(hi)
 
 
 def _range_bin(d: float) -> str | None:
