@@ -15,8 +15,8 @@ Metrics (``quadcatch detector eval``):
   *ignored* as COCO's area ranges do: a detection matching one is neither true nor false (COCO's
   area range [large_px², ∞), tested against pycocotools as well).
 * ``map50_large_ci95`` — its 95 % percentile-bootstrap interval (1000 resamples of the split's
-  images, :mod:`quadcatch.detector_tools.metrics`): with a few dozen objects one miss moves the figure by
-  ≈ 0.02–0.03.
+  images, :mod:`quadcatch.detector_tools.metrics`): with a few dozen objects one miss moves the
+  figure by ≈ 0.02–0.03.
 * ``top_iou70_large`` — share of the objects at least ``large_px`` in the model input whose most
   confident box at the operating threshold (what the locator takes without a prediction) has
   IoU ≥ 0.7 with the label (issue 6's per-frame criterion, over a whole split);
