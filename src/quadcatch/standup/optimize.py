@@ -330,6 +330,32 @@ def solve_standup(
     """
     cfg = cfg if cfg is not None else StandupOptConfig()
     t_start = time.perf_counter()
+    cfg, model = _config_and_model(cfg, model)
+    _check_warm_start(cfg, warm_start)
+    tr = _Transcription(cfg, model)
+    tr.add_intervals()
+    tr.add_bounds()
+    tr.add_terminal()
+    tr.set_initial(_guess(model, cfg, warm_start))
+    tr.opti.solver(
+        "ipopt",
+        {"expand": True, "print_time": cfg.print_level > 0},
+        _ipopt_options(cfg, warm_start),
+    )
+    try:
+        sol: Any = tr.opti.solve()
+        success = True
+    except RuntimeError:
+        sol = tr.opti.debug
+        success = False
+    return tr.trajectory(sol, _solver_report(tr.opti, sol, success, t_start))
+
+
+def _config_and_model(
+    cfg: StandupOptConfig, model: PlanarModel | None
+) -> tuple[StandupOptConfig, PlanarModel]:
+    """The model (from the constants and ``cfg.foot_sink_m`` when not given) and the config
+    carrying the model's foot sink."""
     if model is None:
         if cfg.foot_sink_m is None:
             raise ConfigError(
@@ -337,12 +363,13 @@ def solve_standup(
                 "quadcatch.sim.standup_run.solve_standup_measured(cfg), which measures the feet's "
                 "sink in the simulation model first"
             )
-        model = PlanarModel(PlanarParams.from_constants(foot_sink_m=cfg.foot_sink_m))
-    else:
-        cfg = dataclasses.replace(cfg, foot_sink_m=model.params.foot_sink_m)
-    n, n1, h = cfg.n_intervals, cfg.n_all_feet, cfg.dt_s
-    n2 = n1 + cfg.n_rear_feet  # node at which the knees touch down
-    mu, fmin = cfg.friction_mu, cfg.min_normal_force_n
+        return cfg, PlanarModel(PlanarParams.from_constants(foot_sink_m=cfg.foot_sink_m))
+    return dataclasses.replace(cfg, foot_sink_m=model.params.foot_sink_m), model
+
+
+def _check_warm_start(cfg: StandupOptConfig, warm_start: PlanarTrajectory | None) -> None:
+    """A warm start must be on ``cfg``'s grid (intervals and four-feet nodes)."""
+    n, n1 = cfg.n_intervals, cfg.n_all_feet
     if warm_start is not None and (
         warm_start.q.shape != (n + 1, NQ) or int(np.sum(warm_start.phase == 0)) != n1
     ):
@@ -352,128 +379,161 @@ def solve_standup(
             f"{n} / {n1}. Use a solution made with the same t_all_feet_s, t_rear_feet_s, dt_s"
         )
 
-    q0 = model.home_pose()
-    rear_x0 = float(model.contact_point("rear_foot", q0)[0])
-    q_kneel = model.kneel_pose(rear_x0)
-    q_key = model.kneel_keyframe(rear_x0)
-    p_front0 = model.contact_point("front_foot", q0)
-    p_rear0 = model.contact_point("rear_foot", q0)
-    tau_max = model.torque_limits() * cfg.torque_fraction
-    v_max = model.velocity_limits()
-    q_lo, q_hi = model.joint_ranges()
-    joints = list(JOINT_COORDS)
 
-    opti = ca.Opti()
-    Q = opti.variable(NQ, n + 1)
-    V = opti.variable(NQ, n + 1)
-    TAU = opti.variable(NU, n + 1)
-    FF = opti.variable(2, n1)  # front feet, intervals 0..n1-1
-    FR = opti.variable(2, n + 1)  # rear feet, intervals 0..n-1 and the terminal equilibrium
-    FK = opti.variable(2, n + 1 - n2)  # rear knees, intervals n2..n-1 and the terminal one
+class _Transcription:
+    """The stand-up's direct transcription in a CasADi ``Opti``: per node the generalised
+    coordinates ``Q``, velocities ``V`` and torques ``TAU``; the contact forces of the front
+    feet (intervals ``0..n1−1``), the rear feet (every interval and the terminal equilibrium)
+    and the rear knees (from node ``n2`` on). Semi-implicit Euler dynamics
+    ``M(q_k)(v_{k+1} − v_k) = h (S τ_k + τ_f(v_k) − b(q_k, v_k) + Σ Jᵀ f)``, friction cones,
+    the contacts' positions, and the cost (torque effort, joint speed, torque rate; terminal
+    height and pitch)."""
 
-    S = ca.DM(model.S)
-    Jf, Jr, Jk = (model.contact_jac[c] for c in ("front_foot", "rear_foot", "rear_knee"))
-    pf, pr, pk = (model.contact_pos[c] for c in ("front_foot", "rear_foot", "rear_knee"))
+    def __init__(self, cfg: StandupOptConfig, model: PlanarModel) -> None:
+        self.cfg, self.model = cfg, model
+        n, n1, self.h = cfg.n_intervals, cfg.n_all_feet, cfg.dt_s
+        self.n, self.n1 = n, n1
+        self.n2 = n1 + cfg.n_rear_feet  # node at which the knees touch down
+        self.q0 = model.home_pose()
+        rear_x0 = float(model.contact_point("rear_foot", self.q0)[0])
+        self.q_kneel = model.kneel_pose(rear_x0)
+        self.q_key = model.kneel_keyframe(rear_x0)
+        self.p_front0 = model.contact_point("front_foot", self.q0)
+        self.p_rear0 = model.contact_point("rear_foot", self.q0)
+        self.tau_max = model.torque_limits() * cfg.torque_fraction
+        self.joints = list(JOINT_COORDS)
+        opti = self.opti = ca.Opti()
+        self.Q = opti.variable(NQ, n + 1)
+        self.V = opti.variable(NQ, n + 1)
+        self.TAU = opti.variable(NU, n + 1)
+        self.FF = opti.variable(2, n1)  # front feet, intervals 0..n1-1
+        self.FR = opti.variable(2, n + 1)  # rear feet, intervals 0..n-1 and the terminal one
+        self.FK = opti.variable(2, n + 1 - self.n2)  # rear knees, n2..n-1 and the terminal one
+        self.S = ca.DM(model.S)
+        self.cost: Any = 0
 
-    def cone(f: Any) -> None:
-        opti.subject_to(f[1] >= fmin)
-        opti.subject_to(opti.bounded(-mu * f[1], f[0], mu * f[1]))
+    def cone(self, f: Any) -> None:
+        """``f`` (tangential, normal) inside the friction cone, the normal force ≥ the minimum."""
+        self.opti.subject_to(f[1] >= self.cfg.min_normal_force_n)
+        mu = self.cfg.friction_mu
+        self.opti.subject_to(self.opti.bounded(-mu * f[1], f[0], mu * f[1]))
 
-    opti.subject_to(Q[:, 0] == q0)
-    opti.subject_to(V[:, 0] == 0)
-    knee_x = pk(Q[:, n2])[0]
-    cost: Any = 0
-    for k in range(n):
-        qk, vk = Q[:, k], V[:, k]
-        gen = S @ TAU[:, k] + model.tau_f(vk) - model.bias(qk, vk) + Jr(qk).T @ FR[:, k]
-        cone(FR[:, k])
-        if k < n1:
-            gen += Jf(qk).T @ FF[:, k]
-            cone(FF[:, k])
-        if k >= n2:
-            gen += Jk(qk).T @ FK[:, k - n2]
-            cone(FK[:, k - n2])
-        opti.subject_to(model.M(qk) @ (V[:, k + 1] - vk) == h * gen)
-        opti.subject_to(Q[:, k + 1] == qk + h * V[:, k + 1])
-        qn = Q[:, k + 1]
-        opti.subject_to(pr(qn) == p_rear0)
-        if k + 1 <= n1:
-            opti.subject_to(pf(qn) == p_front0)
-        else:
-            ramp = min(1.0, (k + 1 - n1) * h / 0.1)
-            opti.subject_to(pf(qn)[1] >= p_front0[1] + ramp * cfg.front_clearance_m)
-        if k + 1 >= n1 + round(cfg.com_behind_after_s / h):
-            opti.subject_to(model.com(qn)[0] - pr(qn)[0] <= -cfg.com_behind_m)
-        if k + 1 < n2:
-            opti.subject_to(pk(qn)[1] >= 0.0)
-        elif k + 1 == n2:
-            opti.subject_to(pk(qn)[1] == 0.0)
-            vz = (Jk(qn) @ V[:, k + 1])[1]
-            opti.subject_to(vz >= -cfg.knee_touchdown_speed_m_s)
-        else:
-            opti.subject_to(pk(qn)[1] == 0.0)
-            opti.subject_to(pk(qn)[0] == knee_x)
+    def add_intervals(self) -> None:
+        """The start at rest in the home pose, then per interval the dynamics, the contacts'
+        cones and positions for its phase, the CoM behind the rear feet, and the running cost."""
+        cfg, model, opti, h = self.cfg, self.model, self.opti, self.h
+        Q, V, TAU, FF, FR, FK = self.Q, self.V, self.TAU, self.FF, self.FR, self.FK
+        n, n1, n2 = self.n, self.n1, self.n2
+        Jf, Jr, Jk = (model.contact_jac[c] for c in ("front_foot", "rear_foot", "rear_knee"))
+        pf, pr, pk = (model.contact_pos[c] for c in ("front_foot", "rear_foot", "rear_knee"))
+        opti.subject_to(Q[:, 0] == self.q0)
+        opti.subject_to(V[:, 0] == 0)
+        knee_x = pk(Q[:, n2])[0]
+        for k in range(n):
+            qk, vk = Q[:, k], V[:, k]
+            gen = self.S @ TAU[:, k] + model.tau_f(vk) - model.bias(qk, vk) + Jr(qk).T @ FR[:, k]
+            self.cone(FR[:, k])
+            if k < n1:
+                gen += Jf(qk).T @ FF[:, k]
+                self.cone(FF[:, k])
+            if k >= n2:
+                gen += Jk(qk).T @ FK[:, k - n2]
+                self.cone(FK[:, k - n2])
+            opti.subject_to(model.M(qk) @ (V[:, k + 1] - vk) == h * gen)
+            opti.subject_to(Q[:, k + 1] == qk + h * V[:, k + 1])
+            qn = Q[:, k + 1]
+            opti.subject_to(pr(qn) == self.p_rear0)
+            if k + 1 <= n1:
+                opti.subject_to(pf(qn) == self.p_front0)
+            else:
+                ramp = min(1.0, (k + 1 - n1) * h / 0.1)
+                opti.subject_to(pf(qn)[1] >= self.p_front0[1] + ramp * cfg.front_clearance_m)
+            if k + 1 >= n1 + round(cfg.com_behind_after_s / h):
+                opti.subject_to(model.com(qn)[0] - pr(qn)[0] <= -cfg.com_behind_m)
+            if k + 1 < n2:
+                opti.subject_to(pk(qn)[1] >= 0.0)
+            elif k + 1 == n2:
+                opti.subject_to(pk(qn)[1] == 0.0)
+                vz = (Jk(qn) @ V[:, k + 1])[1]
+                opti.subject_to(vz >= -cfg.knee_touchdown_speed_m_s)
+            else:
+                opti.subject_to(pk(qn)[1] == 0.0)
+                opti.subject_to(pk(qn)[0] == knee_x)
+            self._running_cost(k)
+
+    def _running_cost(self, k: int) -> None:
+        """Interval ``k``'s cost: torque effort, joint speed and (but the last) torque rate."""
+        cfg, h, TAU, tau_max = self.cfg, self.h, self.TAU, self.tau_max
         tn = TAU[:, k] / tau_max
-        cost += h * cfg.w_energy * ca.sumsqr(tn)
-        cost += h * cfg.w_velocity * ca.sumsqr(vk[joints])
-        if k + 1 < n:
+        self.cost += h * cfg.w_energy * ca.sumsqr(tn)
+        self.cost += h * cfg.w_velocity * ca.sumsqr(self.V[:, k][self.joints])
+        if k + 1 < self.n:
             dtn = (TAU[:, k + 1] - TAU[:, k]) / tau_max / h
-            cost += h * cfg.w_torque_rate * 1e-4 * ca.sumsqr(dtn)
-    for k in range(n + 1):
-        opti.subject_to(opti.bounded(q_lo, Q[joints, k], q_hi))
-        opti.subject_to(opti.bounded(-v_max, V[joints, k], v_max))
-        opti.subject_to(opti.bounded(-tau_max, TAU[:, k], tau_max))
+            self.cost += h * cfg.w_torque_rate * 1e-4 * ca.sumsqr(dtn)
 
-    # Terminal: kneeling joints, at rest, static equilibrium on rear feet and knees.
-    qN = Q[:, n]
-    opti.subject_to(Q[joints, n] == q_kneel[joints])
-    opti.subject_to(V[:, n] == 0)
-    cone(FR[:, n])
-    cone(FK[:, -1])
-    opti.subject_to(model.g(qN) == S @ TAU[:, n] + Jr(qN).T @ FR[:, n] + Jk(qN).T @ FK[:, -1])
-    cost += cfg.w_height * (qN[IZ] - q_key[IZ]) ** 2 + cfg.w_pitch * (qN[ITH] - q_key[ITH]) ** 2
-    cost += h * cfg.w_energy * ca.sumsqr(TAU[:, n] / tau_max)
-    opti.minimize(cost)
+    def add_bounds(self) -> None:
+        """Joint ranges, joint speed and torque limits at every node."""
+        q_lo, q_hi = self.model.joint_ranges()
+        v_max = self.model.velocity_limits()
+        opti, joints = self.opti, self.joints
+        for k in range(self.n + 1):
+            opti.subject_to(opti.bounded(q_lo, self.Q[joints, k], q_hi))
+            opti.subject_to(opti.bounded(-v_max, self.V[joints, k], v_max))
+            opti.subject_to(opti.bounded(-self.tau_max, self.TAU[:, k], self.tau_max))
 
-    guess = _guess(model, cfg, warm_start)
-    opti.set_initial(Q, guess["q"].T)
-    opti.set_initial(V, guess["v"].T)
-    opti.set_initial(TAU, guess["tau"].T)
-    opti.set_initial(FF, guess["f_front"][:n1].T)
-    opti.set_initial(FR, guess["f_rear"].T)
-    opti.set_initial(FK, guess["f_knee"][n2:].T)
+    def add_terminal(self) -> None:
+        """Kneeling joints, at rest, static equilibrium on rear feet and knees; the terminal
+        height and pitch cost; then the objective is set."""
+        cfg, model, opti, n = self.cfg, self.model, self.opti, self.n
+        Q, TAU, FR, FK = self.Q, self.TAU, self.FR, self.FK
+        Jr, Jk = model.contact_jac["rear_foot"], model.contact_jac["rear_knee"]
+        qN = Q[:, n]
+        opti.subject_to(Q[self.joints, n] == self.q_kneel[self.joints])
+        opti.subject_to(self.V[:, n] == 0)
+        self.cone(FR[:, n])
+        self.cone(FK[:, -1])
+        opti.subject_to(
+            model.g(qN) == self.S @ TAU[:, n] + Jr(qN).T @ FR[:, n] + Jk(qN).T @ FK[:, -1]
+        )
+        q_key = self.q_key
+        self.cost += (
+            cfg.w_height * (qN[IZ] - q_key[IZ]) ** 2 + cfg.w_pitch * (qN[ITH] - q_key[ITH]) ** 2
+        )
+        self.cost += self.h * cfg.w_energy * ca.sumsqr(TAU[:, n] / self.tau_max)
+        opti.minimize(self.cost)
 
-    opti.solver(
-        "ipopt",
-        {"expand": True, "print_time": cfg.print_level > 0},
-        _ipopt_options(cfg, warm_start),
-    )
-    try:
-        sol: Any = opti.solve()
-        success = True
-    except RuntimeError:
-        sol = opti.debug
-        success = False
-    report = _solver_report(opti, sol, success, t_start)
-    f_front = np.zeros((n + 1, 2))
-    f_front[:n1] = np.asarray(sol.value(FF)).T
-    f_knee = np.zeros((n + 1, 2))
-    f_knee[n2:] = np.asarray(sol.value(FK)).T
-    phase = np.full(n + 1, PHASE_REAR_FEET)
-    phase[:n1] = PHASE_ALL_FEET
-    phase[n2:] = PHASE_KNEEL
-    return PlanarTrajectory(
-        t_s=np.arange(n + 1) * h,
-        q=np.asarray(sol.value(Q)).T,
-        v=np.asarray(sol.value(V)).T,
-        tau_nm=np.asarray(sol.value(TAU)).T,
-        f_front_n=f_front,
-        f_rear_n=np.asarray(sol.value(FR)).T,
-        f_knee_n=f_knee,
-        phase=phase,
-        report=report,
-        config=cfg,
-    )
+    def set_initial(self, guess: dict[str, np.ndarray]) -> None:
+        """The initial guess (:func:`initial_guess` or a warm start's values)."""
+        opti, n1, n2 = self.opti, self.n1, self.n2
+        opti.set_initial(self.Q, guess["q"].T)
+        opti.set_initial(self.V, guess["v"].T)
+        opti.set_initial(self.TAU, guess["tau"].T)
+        opti.set_initial(self.FF, guess["f_front"][:n1].T)
+        opti.set_initial(self.FR, guess["f_rear"].T)
+        opti.set_initial(self.FK, guess["f_knee"][n2:].T)
+
+    def trajectory(self, sol: Any, report: SolverReport) -> PlanarTrajectory:
+        """The solution's values as a :class:`PlanarTrajectory` on the node grid."""
+        n, n1, n2 = self.n, self.n1, self.n2
+        f_front = np.zeros((n + 1, 2))
+        f_front[:n1] = np.asarray(sol.value(self.FF)).T
+        f_knee = np.zeros((n + 1, 2))
+        f_knee[n2:] = np.asarray(sol.value(self.FK)).T
+        phase = np.full(n + 1, PHASE_REAR_FEET)
+        phase[:n1] = PHASE_ALL_FEET
+        phase[n2:] = PHASE_KNEEL
+        return PlanarTrajectory(
+            t_s=np.arange(n + 1) * self.h,
+            q=np.asarray(sol.value(self.Q)).T,
+            v=np.asarray(sol.value(self.V)).T,
+            tau_nm=np.asarray(sol.value(self.TAU)).T,
+            f_front_n=f_front,
+            f_rear_n=np.asarray(sol.value(self.FR)).T,
+            f_knee_n=f_knee,
+            phase=phase,
+            report=report,
+            config=self.cfg,
+        )
 
 
 def final_errors(traj: PlanarTrajectory, model: PlanarModel | None = None) -> dict[str, float]:
