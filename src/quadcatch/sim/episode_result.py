@@ -192,32 +192,16 @@ def build_result(
     ctl = pipeline.controller
     n_ticks = trace.n
     t, tau, dq = trace.t[:n_ticks], trace.tau[:n_ticks], trace.dq[:n_ticks]
-    held = trace.held[:n_ticks]
-    ts_true, ps_true, t_arrival = path.ts, path.ps, path.t_arrival_s
-    arrival_point = path.arrival_point
-    floor_contact, t_floor = trace.floor_contact, trace.t_floor
+    t_arrival, arrival_point = path.t_arrival_s, path.arrival_point
     first_capture, first_held, catch_pos = trace.first_capture, trace.first_held, trace.catch_pos
-    split_s = (trace.ctl_s, trace.cmd_s, trace.step_s)
     closed = ctl.closed and ctl.t_close_s is not None
     t_close = ctl.t_close_s if closed else None
-    held_fraction: float | None = None
-    success = False
     target = ctl.center_C_m if closed else None
-    err = path_dist = time_err = None
-    if closed and t_close is not None and target is not None:
-        success, held_fraction = hold_verdict(
-            t, held, t_arrival, cfg.hold_s, floor_contact and t_floor is not None, t_floor
-        )
-        t_catch = ctl.t_catch_s
-        if t_catch is not None:
-            p_true = np.array([np.interp(t_catch, ts_true, ps_true[:, i]) for i in range(3)])
-            err = float(np.linalg.norm(p_true - target))
-        t_near, path_dist = _closest_on_path(ts_true, ps_true, target)
-        time_err = None if t_catch is None else float(t_catch - t_near)
+    v = _Verdict.judge(cfg, ctl, trace, path, target)
     reason: str | None = None
-    if not success:
+    if not v.success:
         reason = _reason(
-            closed, ctl, world, ts_true, ps_true, target, trace.first_front_contact,
+            closed, ctl, world, path.ts, path.ps, target, trace.first_front_contact,
             trace.robot_contact_before_close, trace.max_run,
         )  # fmt: skip
     power = None
@@ -228,7 +212,7 @@ def build_result(
     n_used = sum(1 for o in pipeline.outcomes if o.used)
     return EpisodeResult(
         seed=int(seed),
-        success=success,
+        success=v.success,
         reason=reason,
         method=cfg.method,
         predictor=cfg.predictor,
@@ -241,9 +225,9 @@ def build_result(
         mean_power_elec_w=None if power is None else power.mean_power_elec_w,
         power_elec_range_w=None if power is None else power.elec_range_w,
         power_window_coverage=0.0 if power is None else power.coverage,
-        target_err_at_close_m=err,
-        target_path_dist_m=path_dist,
-        target_time_err_s=time_err,
+        target_err_at_close_m=v.err,
+        target_path_dist_m=v.path_dist,
+        target_time_err_s=v.time_err,
         clip_distance_m=ctl.clip_distance_m if closed else None,
         t_close_s=t_close,
         t_catch_s=ctl.t_catch_s if closed else None,
@@ -255,29 +239,81 @@ def build_result(
         first_held_t_s=first_held,
         catch_position_C_m=None if catch_pos is None else catch_pos.tolist(),
         final_position_C_m=final_pos.tolist(),
-        held_fraction=held_fraction,
+        held_fraction=v.held_fraction,
         n_frames=len(pipeline.outcomes),
         n_used=n_used,
         release_t_s=plan.release_t_s,
-        throw={
-            "aim_C": plan.aim_C.tolist(),
-            "target_C": plan.target_C.tolist(),
-            "flight_time_s": plan.flight_time_s,
-            "release_pos_C": plan.release_pos_C.tolist(),
-            "release_vel_C": plan.release_vel_C.tolist(),
-            "spin_C_rad_s": plan.spin_C_rad_s.tolist(),
-            "release_quat_C": plan.release_quat_C.tolist(),
-            "style": plan.style,
-        },
-        timings={
-            "wall_s": wall_s,
-            "sim_s": float(t[-1] + world.cfg.control_dt_s) if len(t) else 0.0,
-            "ticks": float(n_ticks),
-            "pipeline_us_per_tick": 1e6 * split_s[0] / max(n_ticks, 1),
-            "command_us_per_tick": 1e6 * split_s[1] / max(n_ticks, 1),
-            "physics_us_per_tick": 1e6 * split_s[2] / max(n_ticks, 1),
-        },
+        throw=_throw_record(plan),
+        timings=_timings(trace, world, wall_s),
     )
+
+
+@dataclass(frozen=True)
+class _Verdict:
+    """Success by the hold rule and the target's errors against the true path (``None`` when
+    the feet never closed)."""
+
+    success: bool = False
+    held_fraction: float | None = None
+    err: float | None = None
+    path_dist: float | None = None
+    time_err: float | None = None
+
+    @classmethod
+    def judge(
+        cls,
+        cfg: EpisodeConfig,
+        ctl: CatchController,
+        trace: EpisodeTrace,
+        path: TruePath,
+        target: np.ndarray | None,
+    ) -> _Verdict:
+        """The verdict of a run whose feet closed around ``target`` [m, C] (else the default)."""
+        if target is None or ctl.t_close_s is None:
+            return cls()
+        n_ticks = trace.n
+        t, held = trace.t[:n_ticks], trace.held[:n_ticks]
+        floor = trace.floor_contact and trace.t_floor is not None
+        success, held_fraction = hold_verdict(
+            t, held, path.t_arrival_s, cfg.hold_s, floor, trace.t_floor
+        )
+        ts_true, ps_true = path.ts, path.ps
+        t_catch = ctl.t_catch_s
+        err = None
+        if t_catch is not None:
+            p_true = np.array([np.interp(t_catch, ts_true, ps_true[:, i]) for i in range(3)])
+            err = float(np.linalg.norm(p_true - target))
+        t_near, path_dist = _closest_on_path(ts_true, ps_true, target)
+        time_err = None if t_catch is None else float(t_catch - t_near)
+        return cls(success, held_fraction, err, path_dist, time_err)
+
+
+def _throw_record(plan: ThrowPlan) -> dict[str, Any]:
+    """The throw as the result records it (C frame)."""
+    return {
+        "aim_C": plan.aim_C.tolist(),
+        "target_C": plan.target_C.tolist(),
+        "flight_time_s": plan.flight_time_s,
+        "release_pos_C": plan.release_pos_C.tolist(),
+        "release_vel_C": plan.release_vel_C.tolist(),
+        "spin_C_rad_s": plan.spin_C_rad_s.tolist(),
+        "release_quat_C": plan.release_quat_C.tolist(),
+        "style": plan.style,
+    }
+
+
+def _timings(trace: EpisodeTrace, world: World, wall_s: float) -> dict[str, float]:
+    """Wall and simulated time, ticks, and the per-tick split (pipeline, command, physics) [µs]."""
+    n_ticks = trace.n
+    t = trace.t[:n_ticks]
+    return {
+        "wall_s": wall_s,
+        "sim_s": float(t[-1] + world.cfg.control_dt_s) if len(t) else 0.0,
+        "ticks": float(n_ticks),
+        "pipeline_us_per_tick": 1e6 * trace.ctl_s / max(n_ticks, 1),
+        "command_us_per_tick": 1e6 * trace.cmd_s / max(n_ticks, 1),
+        "physics_us_per_tick": 1e6 * trace.step_s / max(n_ticks, 1),
+    }
 
 
 def hold_verdict(
