@@ -97,93 +97,14 @@ def checkpoint_from_onnx(
     graph = onnx.load(str(onnx_path)).graph
     if any(n.op_type in ("QuantizeLinear", "DequantizeLinear") for n in graph.node):
         raise ModelError(f"{onnx_path} is quantised; convert the float model it was made from")
-    arrays = {i.name: numpy_helper.to_array(i) for i in graph.initializer}
-    # each convolution's weight and bias by its module's name, read from the Conv node's scope
-    # ("/model.22/cv2.2/cv2.2.2/Conv" -> model.22.cv2.2.2): the simplifier may rename or merge
-    # identical initializers (an untrained head's equal biases), so their names are not kept
-    inits: dict[str, Any] = {}
-    for node in graph.node:
-        if node.op_type != "Conv" or not node.name.endswith("/Conv"):
-            continue
-        parts: list[str] = []
-        for seg in node.name.strip("/").split("/")[:-1]:
-            if parts and seg.startswith(parts[-1] + "."):
-                parts[-1] = seg  # a container's child, named relative to the same parent
-            else:
-                parts.append(seg)
-        module = ".".join(parts)
-        for suffix, inp in zip(("weight", "bias"), node.input[1:3], strict=False):
-            if inp in arrays:
-                inits[f"{module}.{suffix}"] = arrays[inp]
     model = DetectionModel(cfg=model_yaml, nc=1, verbose=False)
     model.names = {0: "box"}
-
-    used: set[str] = set()
-
-    def take(name: str, like: Any) -> Any:
-        used.add(name)
-        if name not in inits:
-            raise ModelError(f"{onnx_path} has no tensor {name}: not a {model_yaml} export")
-        arr = inits[name]
-        if tuple(arr.shape) != tuple(like.shape):
-            raise ModelError(
-                f"{onnx_path}: {name} has shape {arr.shape}, {model_yaml} needs "
-                f"{tuple(like.shape)}; pass the model's own --model-yaml"
-            )
-        return torch.from_numpy(arr.copy()).to(like.dtype)
-
-    convs: dict[str, Any] = {}  # Conv-BN blocks: name -> (module, fused bias)
-    done: set[str] = set()
-    with torch.no_grad():
-        for name, mod in model.named_modules():
-            if isinstance(mod, Conv) and isinstance(mod.bn, torch.nn.BatchNorm2d):
-                mod.conv.weight.copy_(take(f"{name}.conv.weight", mod.conv.weight))
-                bias = take(f"{name}.conv.bias", mod.bn.bias)
-                bn = mod.bn
-                bn.weight.fill_(1.0)
-                bn.bias.copy_(bias)
-                assert bn.running_mean is not None and bn.running_var is not None
-                bn.running_mean.zero_()
-                bn.running_var.fill_(1.0 - bn.eps)  # eval: (y - 0) / sqrt(1) + b
-                convs[name] = (mod, bias)
-                done.add(f"{name}.conv")
-        for name, mod in model.named_modules():
-            if isinstance(mod, torch.nn.Conv2d) and name not in done:
-                mod.weight.copy_(take(f"{name}.weight", mod.weight))
-                if mod.bias is not None:
-                    mod.bias.copy_(take(f"{name}.bias", mod.bias))
+    loader = _FusedLoader(_conv_tensors(graph, numpy_helper), f"{onnx_path}", model_yaml)
+    convs = loader.load(model, torch, Conv)
     model.eval()
-
-    # channel statistics of every convolution's raw output y = W' * x, the exported network's
-    sums: dict[str, list[Any]] = {n: [0.0, 0.0, 0] for n in convs}
-
-    def hook(name: str) -> Any:
-        def record(_m: Any, _inp: Any, y: Any) -> None:
-            s = sums[name]
-            s[0] = s[0] + y.sum(dim=(0, 2, 3)).double()
-            s[1] = s[1] + (y.double() ** 2).sum(dim=(0, 2, 3))
-            s[2] += y.shape[0] * y.shape[2] * y.shape[3]
-
-        return record
-
-    handles = [mod.conv.register_forward_hook(hook(n)) for n, (mod, _) in convs.items()]
     batch = [_calibration_tensor(f, input_hw) for f in picks]
-    x = torch.from_numpy(np.concatenate(batch))
-    with torch.no_grad():
-        for i in range(0, len(x), 16):
-            model(x[i : i + 16])
-    for h in handles:
-        h.remove()
-    with torch.no_grad():
-        for name, (mod, bias) in convs.items():
-            s0, s1, n = sums[name]
-            mean = s0 / n
-            var = (s1 / n - mean**2).clamp(min=0.0)
-            bn = mod.bn
-            bn.running_mean.copy_(mean.float())
-            bn.running_var.copy_(var.float())
-            bn.weight.copy_(torch.sqrt(var + bn.eps).float())
-            bn.bias.copy_((mean + bias.double()).float())
+    _calibrate_batchnorm(model, convs, np.concatenate(batch), torch)
+    used = loader.used
 
     # the checkpoint must compute what the ONNX model computes
     sess = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
@@ -208,6 +129,110 @@ def checkpoint_from_onnx(
         "max_abs": float(np.abs(ref).max()),
         "tensors": float(len(used)),
     }
+
+
+def _conv_tensors(graph: Any, numpy_helper: Any) -> dict[str, Any]:
+    """Each convolution's weight and bias by its module's name, read from the Conv node's scope
+    (``/model.22/cv2.2/cv2.2.2/Conv`` → ``model.22.cv2.2.2``): the simplifier may rename or merge
+    identical initializers (an untrained head's equal biases), so their names are not kept."""
+    arrays = {i.name: numpy_helper.to_array(i) for i in graph.initializer}
+    inits: dict[str, Any] = {}
+    for node in graph.node:
+        if node.op_type != "Conv" or not node.name.endswith("/Conv"):
+            continue
+        parts: list[str] = []
+        for seg in node.name.strip("/").split("/")[:-1]:
+            if parts and seg.startswith(parts[-1] + "."):
+                parts[-1] = seg  # a container's child, named relative to the same parent
+            else:
+                parts.append(seg)
+        module = ".".join(parts)
+        for suffix, inp in zip(("weight", "bias"), node.input[1:3], strict=False):
+            if inp in arrays:
+                inits[f"{module}.{suffix}"] = arrays[inp]
+    return inits
+
+
+class _FusedLoader:
+    """Copies an export's fused convolution tensors into a fresh ultralytics model: each Conv–BN
+    block gets its fused weight, its BatchNorm the identity in eval mode with the fused bias as
+    its shift; plain convolutions their weight and bias. ``used`` names every tensor taken."""
+
+    def __init__(self, inits: dict[str, Any], source: str, model_yaml: str) -> None:
+        self.inits, self.source, self.model_yaml = inits, source, model_yaml
+        self.used: set[str] = set()
+
+    def take(self, name: str, like: Any, torch: Any) -> Any:
+        """The tensor ``name`` shaped and typed as ``like`` (refused when missing or mismatched)."""
+        self.used.add(name)
+        if name not in self.inits:
+            raise ModelError(f"{self.source} has no tensor {name}: not a {self.model_yaml} export")
+        arr = self.inits[name]
+        if tuple(arr.shape) != tuple(like.shape):
+            raise ModelError(
+                f"{self.source}: {name} has shape {arr.shape}, {self.model_yaml} needs "
+                f"{tuple(like.shape)}; pass the model's own --model-yaml"
+            )
+        return torch.from_numpy(arr.copy()).to(like.dtype)
+
+    def load(self, model: Any, torch: Any, conv_type: Any) -> dict[str, Any]:
+        """Load every convolution; returns the Conv–BN blocks, name → (module, fused bias)."""
+        convs: dict[str, Any] = {}
+        done: set[str] = set()
+        with torch.no_grad():
+            for name, mod in model.named_modules():
+                if isinstance(mod, conv_type) and isinstance(mod.bn, torch.nn.BatchNorm2d):
+                    mod.conv.weight.copy_(self.take(f"{name}.conv.weight", mod.conv.weight, torch))
+                    bias = self.take(f"{name}.conv.bias", mod.bn.bias, torch)
+                    bn = mod.bn
+                    bn.weight.fill_(1.0)
+                    bn.bias.copy_(bias)
+                    assert bn.running_mean is not None and bn.running_var is not None
+                    bn.running_mean.zero_()
+                    bn.running_var.fill_(1.0 - bn.eps)  # eval: (y - 0) / sqrt(1) + b
+                    convs[name] = (mod, bias)
+                    done.add(f"{name}.conv")
+            for name, mod in model.named_modules():
+                if isinstance(mod, torch.nn.Conv2d) and name not in done:
+                    mod.weight.copy_(self.take(f"{name}.weight", mod.weight, torch))
+                    if mod.bias is not None:
+                        mod.bias.copy_(self.take(f"{name}.bias", mod.bias, torch))
+        return convs
+
+
+def _calibrate_batchnorm(model: Any, convs: dict[str, Any], images: Any, torch: Any) -> None:
+    """Set each Conv–BN block's BatchNorm from the channel statistics ``μ, σ²`` of its
+    convolution's raw output ``y = W' * x`` over ``images`` (N, 3, H, W): running mean μ,
+    running variance σ², scale ``sqrt(σ² + eps)``, shift ``μ + b`` — eval mode computes ``y + b``
+    exactly, the exported network."""
+    sums: dict[str, list[Any]] = {n: [0.0, 0.0, 0] for n in convs}
+
+    def hook(name: str) -> Any:
+        def record(_m: Any, _inp: Any, y: Any) -> None:
+            s = sums[name]
+            s[0] = s[0] + y.sum(dim=(0, 2, 3)).double()
+            s[1] = s[1] + (y.double() ** 2).sum(dim=(0, 2, 3))
+            s[2] += y.shape[0] * y.shape[2] * y.shape[3]
+
+        return record
+
+    handles = [mod.conv.register_forward_hook(hook(n)) for n, (mod, _) in convs.items()]
+    x = torch.from_numpy(images)
+    with torch.no_grad():
+        for i in range(0, len(x), 16):
+            model(x[i : i + 16])
+    for h in handles:
+        h.remove()
+    with torch.no_grad():
+        for name, (mod, bias) in convs.items():
+            s0, s1, n = sums[name]
+            mean = s0 / n
+            var = (s1 / n - mean**2).clamp(min=0.0)
+            bn = mod.bn
+            bn.running_mean.copy_(mean.float())
+            bn.running_var.copy_(var.float())
+            bn.weight.copy_(torch.sqrt(var + bn.eps).float())
+            bn.bias.copy_((mean + bias.double()).float())
 
 
 def _detect_head_prefix(model: Any) -> str | None:
