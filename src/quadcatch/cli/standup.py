@@ -14,6 +14,7 @@ import dataclasses
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 if "mujoco" not in sys.modules and not (
     os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
@@ -26,6 +27,12 @@ from quadcatch.cli._options import add_option
 from quadcatch.cli._viewer import add_viewer_option, each_tick, open_viewer
 from quadcatch.errors import InputError
 from quadcatch.fileio import atomic_path
+
+if TYPE_CHECKING:
+    from quadcatch.sim.standup_run import StandupRunConfig
+    from quadcatch.sim.video import VideoRecorder
+    from quadcatch.sim.world import World
+    from quadcatch.standup.optimize import PlanarTrajectory
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -63,9 +70,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def handle(args: argparse.Namespace) -> int:
-    from quadcatch.sim.standup_run import StandupRunConfig, run_standup, solve_standup_measured
-    from quadcatch.standup.artifact import interpolate, load_artifact, save_artifact
-    from quadcatch.standup.optimize import StandupOptConfig
+    from quadcatch.sim.standup_run import StandupRunConfig, run_standup
+    from quadcatch.standup.artifact import interpolate
     from quadcatch.standup.tracking import TrackingConfig
 
     if args.save and not args.optimize:
@@ -79,30 +85,7 @@ def handle(args: argparse.Namespace) -> int:
     if args.artifact is not None and Path(args.artifact).suffix.lower() != ".npz":
         raise InputError(f"--artifact {args.artifact}: a stand-up artifact is an .npz file")
     viewer = open_viewer(args)
-    out: dict[str, object] = {}
-    if args.optimize:
-        cfg = StandupOptConfig()
-        if args.mu is not None:
-            cfg = dataclasses.replace(cfg, friction_mu=args.mu)
-        log("solving the stand-up trajectory with IPOPT …")
-        traj = solve_standup_measured(cfg)
-        rep = traj.report
-        log(
-            f"IPOPT: {rep.status}, {rep.iterations} iterations, {rep.solve_time_s:.1f} s, "
-            f"max constraint violation {rep.max_constraint_violation:.2e}"
-        )
-        out["solver"] = rep.to_dict()
-        if not rep.success:
-            log("the solver did not converge; tracking its last iterate anyway")
-        if args.save:
-            path = save_artifact(traj, args.save)
-            log(f"artifact written: {path} (+ {Path(path).with_suffix('.json').name})")
-            out["artifact"] = str(path)
-    else:
-        art = load_artifact(args.artifact)
-        traj = art.trajectory
-        out["artifact"] = str(art.path)
-        out["solver"] = traj.report.to_dict()
+    traj, out = _plan(args)
     if args.plot:
         from quadcatch.standup.plot import plot_plan
 
@@ -110,24 +93,8 @@ def handle(args: argparse.Namespace) -> int:
     run_cfg = StandupRunConfig(
         hold_s=float(args.hold_s), tracking=TrackingConfig(feedforward=not args.pd_only)
     )
-    recorder = None
-    world = None
     outputs = contextlib.ExitStack()  # the video appears under its name once complete
-    if video is not None:
-        from quadcatch.sim.video import ExternalViewConfig, VideoRecorder
-        from quadcatch.sim.world import World
-
-        world = World(run_cfg.world)
-        view = ExternalViewConfig(
-            lookat_world_m=(-0.15, 0.0, 0.25),
-            distance_m=1.6,
-            azimuth_deg=100.0,
-            elevation_deg=-10.0,
-        )
-        tmp = outputs.enter_context(atomic_path(video))
-        recorder = outputs.enter_context(
-            contextlib.closing(VideoRecorder(world.model, str(tmp), view))
-        )
+    world, recorder = _video(outputs, video, run_cfg)
     if viewer is not None:
         outputs.enter_context(contextlib.closing(viewer))
     on_tick = each_tick(recorder, viewer)
@@ -148,3 +115,55 @@ def handle(args: argparse.Namespace) -> int:
             f"{res.max_torque_ratio:.2f}"
         )
     return 0
+
+
+def _plan(args: argparse.Namespace) -> tuple[PlanarTrajectory, dict[str, object]]:
+    """The trajectory to track — solved now (``--optimize``, saved with ``--save``) or the
+    ``--artifact``'s — and what the result records about it."""
+    from quadcatch.sim.standup_run import solve_standup_measured
+    from quadcatch.standup.artifact import load_artifact, save_artifact
+    from quadcatch.standup.optimize import StandupOptConfig
+
+    out: dict[str, object] = {}
+    if not args.optimize:
+        art = load_artifact(args.artifact)
+        out["artifact"] = str(art.path)
+        out["solver"] = art.trajectory.report.to_dict()
+        return art.trajectory, out
+    cfg = StandupOptConfig()
+    if args.mu is not None:
+        cfg = dataclasses.replace(cfg, friction_mu=args.mu)
+    log("solving the stand-up trajectory with IPOPT …")
+    traj = solve_standup_measured(cfg)
+    rep = traj.report
+    log(
+        f"IPOPT: {rep.status}, {rep.iterations} iterations, {rep.solve_time_s:.1f} s, "
+        f"max constraint violation {rep.max_constraint_violation:.2e}"
+    )
+    out["solver"] = rep.to_dict()
+    if not rep.success:
+        log("the solver did not converge; tracking its last iterate anyway")
+    if args.save:
+        path = save_artifact(traj, args.save)
+        log(f"artifact written: {path} (+ {Path(path).with_suffix('.json').name})")
+        out["artifact"] = str(path)
+    return traj, out
+
+
+def _video(
+    outputs: contextlib.ExitStack, video: Path | None, run_cfg: StandupRunConfig
+) -> tuple[World | None, VideoRecorder | None]:
+    """The world and the recorder of ``--video`` (entered into ``outputs``: the file appears
+    under its name once complete), or (None, None)."""
+    if video is None:
+        return None, None
+    from quadcatch.sim.video import ExternalViewConfig, VideoRecorder
+    from quadcatch.sim.world import World
+
+    world = World(run_cfg.world)
+    view = ExternalViewConfig(
+        lookat_world_m=(-0.15, 0.0, 0.25), distance_m=1.6, azimuth_deg=100.0, elevation_deg=-10.0
+    )
+    tmp = outputs.enter_context(atomic_path(video))
+    recorder = outputs.enter_context(contextlib.closing(VideoRecorder(world.model, str(tmp), view)))
+    return world, recorder
