@@ -13,7 +13,7 @@ from quadcatch.cli import _args
 from quadcatch.cli._common import log, print_json
 from quadcatch.cli._options import add_episode_options, add_option
 from quadcatch.cli._viewer import add_viewer_option, open_viewer
-from quadcatch.experiments.demo import DemoConfig, run_demo
+from quadcatch.experiments.demo import DemoConfig, DemoResult, run_demo
 from quadcatch.fileio import atomic_path
 
 
@@ -106,7 +106,23 @@ def handle(args: argparse.Namespace) -> int:
         if recording is not None:
             recording.close(res.episode)
     ep = res.episode
-    outcome = {
+    outcome = _outcome(res, rrd)
+    if args.json:
+        print_json(outcome)
+        return 0
+    _print_outcome(res, rrd)
+    log(
+        f"replay the catch: quadcatch catch --method {ep['method']} --aim {args.aim} --object "
+        f"{ep['object_name']} --perception {ep['perception']} --seed {ep['seed']}"
+        + ("" if args.no_standup else " --start standup")
+    )
+    return 0
+
+
+def _outcome(res: DemoResult, rrd: Path | None) -> dict[str, Any]:
+    """The demo's outcome as ``--json`` prints it."""
+    ep = res.episode
+    return {
         "success": ep["success"],
         "reason": ep["reason"],
         "method": ep["method"],
@@ -124,9 +140,11 @@ def handle(args: argparse.Namespace) -> int:
         "video_frames": res.frames,
         "rerun": None if rrd is None else str(rrd),
     }
-    if args.json:
-        print_json(outcome)
-        return 0
+
+
+def _print_outcome(res: DemoResult, rrd: Path | None) -> None:
+    """The demo's outcome in words: the stand-up, the catch, the files."""
+    ep = res.episode
     if res.standup is not None:
         st = res.standup
         print(
@@ -149,9 +167,3 @@ def handle(args: argparse.Namespace) -> int:
     )
     print(f"video: {res.video} ({res.frames} frames); plot: {res.plot}; log: {res.log}"
           + ("" if rrd is None else f"; recording: {rrd}"))  # fmt: skip
-    log(
-        f"replay the catch: quadcatch catch --method {ep['method']} --aim {args.aim} --object "
-        f"{ep['object_name']} --perception {ep['perception']} --seed {ep['seed']}"
-        + ("" if args.no_standup else " --start standup")
-    )
-    return 0
