@@ -28,6 +28,11 @@ from quadcatch.perception.detector import resize_bilinear
 
 if TYPE_CHECKING:
     from quadcatch.detector_tools.dataset import DatasetConfig
+    from quadcatch.detector_tools.render import RenderConfig, RenderedFrame, ThrowScene
+    from quadcatch.perception.camera import Intrinsics
+
+#: a box (x0, y0, x1, y1) [px]
+Box = tuple[float, float, float, float]
 
 
 # --- the writer ------------------------------------------------------------------------------
@@ -67,14 +72,14 @@ def _split_draws(cfg: DatasetConfig, split: str) -> tuple[tuple[str, ...], tuple
 def _fit_to_stored(
     rgb: np.ndarray,
     kind: str,
-    box: Any,
-    K: Any,
+    box: Box | None,
+    K: Intrinsics,
     cfg: DatasetConfig,
     split: str,
     rng: np.random.Generator,
     stored_hw: tuple[int, int],
     scale: float,
-) -> tuple[np.ndarray, Any, Any, str]:
+) -> tuple[np.ndarray, Box | None, Intrinsics, str]:
     """(image, box, intrinsics, mode) as stored: the full frame for ``test``; else a
     full-resolution crop around the box (``crop_fraction`` of the boxes that fit) or the frame
     resized to the training width — the box and the intrinsics follow."""
@@ -103,7 +108,7 @@ def _fit_to_stored(
     else:
         img = resize_bilinear(rgb, (stored_h, stored_w))
         if box is not None:
-            box = tuple(v * scale for v in box)
+            box = (box[0] * scale, box[1] * scale, box[2] * scale, box[3] * scale)
         K = dataclasses.replace(
             K,
             fx=K.fx * scale,
@@ -119,12 +124,12 @@ def _fit_to_stored(
 def _frame_record(
     where: tuple[str, str, str, str],
     how: tuple[str, float, float | None],
-    lab: Any,
-    box: Any,
+    lab: Label,
+    box: Box | None,
     t: float | None,
-    frame: Any,
-    scene: Any,
-    K: Any,
+    frame: RenderedFrame,
+    scene: ThrowScene,
+    K: Intrinsics,
     cfg: DatasetConfig,
 ) -> dict[str, Any]:
     """The frame's line in ``meta/<split>.jsonl``: ``where`` = (split, name, object, background),
@@ -207,7 +212,7 @@ class _SplitWriter:
         self.stored_h = round(cfg.height * self.scale)
         self.n_box = self.n_empty = self.n_ambiguous = self.n_rendered = self.n_throws = 0
 
-    def render(self, rng: np.random.Generator, rcfg: Any) -> dict[str, Any]:
+    def render(self, rng: np.random.Generator, rcfg: RenderConfig) -> dict[str, Any]:
         """Fill the split from ``rng``; returns its summary row."""
         from quadcatch.detector_tools.appearance import SCENE_BACKGROUND
         from quadcatch.detector_tools.render import ThrowScene
@@ -254,7 +259,7 @@ class _SplitWriter:
         }
 
     def _throw(
-        self, rng: np.random.Generator, scene: Any, obj: str, fam: str, meta_f: IO[str]
+        self, rng: np.random.Generator, scene: ThrowScene, obj: str, fam: str, meta_f: IO[str]
     ) -> None:
         """The frames of one throw: rendered at the drawn times, labelled, kept while their
         kind is still wanted."""
@@ -300,9 +305,9 @@ class _SplitWriter:
     def _store(
         self,
         rng: np.random.Generator,
-        frame: Any,
+        frame: RenderedFrame,
         lab: Label,
-        scene: Any,
+        scene: ThrowScene,
         obj_fam: tuple[str, str],
         t: float | None,
         arm_t: float | None,

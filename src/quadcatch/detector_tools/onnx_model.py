@@ -7,11 +7,18 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from quadcatch.detector_tools.training import TRAIN_EXTRA_HINT, import_ultralytics
 from quadcatch.errors import ConfigError, InputError, ModelError
+
+if TYPE_CHECKING:
+    import numpy as np
+    import onnx
+    import torch
+    from ultralytics.nn.modules.conv import Conv
 
 
 def _calibration_images(data_dir: str | os.PathLike[str], n: int) -> list[Path]:
@@ -88,8 +95,6 @@ def checkpoint_from_onnx(
     try:
         import onnx
         import torch
-        from onnx import numpy_helper
-        from ultralytics.nn.modules.conv import Conv
         from ultralytics.nn.tasks import DetectionModel
     except ImportError as exc:
         raise ModelError(f"{TRAIN_EXTRA_HINT} ({exc})") from exc
@@ -99,11 +104,11 @@ def checkpoint_from_onnx(
         raise ModelError(f"{onnx_path} is quantised; convert the float model it was made from")
     model = DetectionModel(cfg=model_yaml, nc=1, verbose=False)
     model.names = {0: "box"}
-    loader = _FusedLoader(_conv_tensors(graph, numpy_helper), f"{onnx_path}", model_yaml)
-    convs = loader.load(model, torch, Conv)
+    loader = _FusedLoader(_conv_tensors(graph), f"{onnx_path}", model_yaml)
+    convs = loader.load(model)
     model.eval()
     batch = [_calibration_tensor(f, input_hw) for f in picks]
-    _calibrate_batchnorm(model, convs, np.concatenate(batch), torch)
+    _calibrate_batchnorm(model, convs, np.concatenate(batch))
     used = loader.used
 
     # the checkpoint must compute what the ONNX model computes
@@ -131,12 +136,14 @@ def checkpoint_from_onnx(
     }
 
 
-def _conv_tensors(graph: Any, numpy_helper: Any) -> dict[str, Any]:
+def _conv_tensors(graph: onnx.GraphProto) -> dict[str, np.ndarray]:
     """Each convolution's weight and bias by its module's name, read from the Conv node's scope
     (``/model.22/cv2.2/cv2.2.2/Conv`` → ``model.22.cv2.2.2``): the simplifier may rename or merge
     identical initializers (an untrained head's equal biases), so their names are not kept."""
+    from onnx import numpy_helper
+
     arrays = {i.name: numpy_helper.to_array(i) for i in graph.initializer}
-    inits: dict[str, Any] = {}
+    inits: dict[str, np.ndarray] = {}
     for node in graph.node:
         if node.op_type != "Conv" or not node.name.endswith("/Conv"):
             continue
@@ -158,12 +165,14 @@ class _FusedLoader:
     block gets its fused weight, its BatchNorm the identity in eval mode with the fused bias as
     its shift; plain convolutions their weight and bias. ``used`` names every tensor taken."""
 
-    def __init__(self, inits: dict[str, Any], source: str, model_yaml: str) -> None:
+    def __init__(self, inits: dict[str, np.ndarray], source: str, model_yaml: str) -> None:
         self.inits, self.source, self.model_yaml = inits, source, model_yaml
         self.used: set[str] = set()
 
-    def take(self, name: str, like: Any, torch: Any) -> Any:
+    def take(self, name: str, like: torch.Tensor) -> torch.Tensor:
         """The tensor ``name`` shaped and typed as ``like`` (refused when missing or mismatched)."""
+        import torch
+
         self.used.add(name)
         if name not in self.inits:
             raise ModelError(f"{self.source} has no tensor {name}: not a {self.model_yaml} export")
@@ -175,15 +184,18 @@ class _FusedLoader:
             )
         return torch.from_numpy(arr.copy()).to(like.dtype)
 
-    def load(self, model: Any, torch: Any, conv_type: Any) -> dict[str, Any]:
+    def load(self, model: torch.nn.Module) -> dict[str, tuple[Conv, torch.Tensor]]:
         """Load every convolution; returns the Conv–BN blocks, name → (module, fused bias)."""
-        convs: dict[str, Any] = {}
+        import torch
+        from ultralytics.nn.modules.conv import Conv
+
+        convs: dict[str, tuple[Conv, torch.Tensor]] = {}
         done: set[str] = set()
         with torch.no_grad():
             for name, mod in model.named_modules():
-                if isinstance(mod, conv_type) and isinstance(mod.bn, torch.nn.BatchNorm2d):
-                    mod.conv.weight.copy_(self.take(f"{name}.conv.weight", mod.conv.weight, torch))
-                    bias = self.take(f"{name}.conv.bias", mod.bn.bias, torch)
+                if isinstance(mod, Conv) and isinstance(mod.bn, torch.nn.BatchNorm2d):
+                    mod.conv.weight.copy_(self.take(f"{name}.conv.weight", mod.conv.weight))
+                    bias = self.take(f"{name}.conv.bias", mod.bn.bias)
                     bn = mod.bn
                     bn.weight.fill_(1.0)
                     bn.bias.copy_(bias)
@@ -194,21 +206,25 @@ class _FusedLoader:
                     done.add(f"{name}.conv")
             for name, mod in model.named_modules():
                 if isinstance(mod, torch.nn.Conv2d) and name not in done:
-                    mod.weight.copy_(self.take(f"{name}.weight", mod.weight, torch))
+                    mod.weight.copy_(self.take(f"{name}.weight", mod.weight))
                     if mod.bias is not None:
-                        mod.bias.copy_(self.take(f"{name}.bias", mod.bias, torch))
+                        mod.bias.copy_(self.take(f"{name}.bias", mod.bias))
         return convs
 
 
-def _calibrate_batchnorm(model: Any, convs: dict[str, Any], images: Any, torch: Any) -> None:
+def _calibrate_batchnorm(
+    model: torch.nn.Module, convs: dict[str, tuple[Conv, torch.Tensor]], images: np.ndarray
+) -> None:
     """Set each Conv–BN block's BatchNorm from the channel statistics ``μ, σ²`` of its
     convolution's raw output ``y = W' * x`` over ``images`` (N, 3, H, W): running mean μ,
     running variance σ², scale ``sqrt(σ² + eps)``, shift ``μ + b`` — eval mode computes ``y + b``
     exactly, the exported network."""
+    import torch
+
     sums: dict[str, list[Any]] = {n: [0.0, 0.0, 0] for n in convs}
 
-    def hook(name: str) -> Any:
-        def record(_m: Any, _inp: Any, y: Any) -> None:
+    def hook(name: str) -> Callable[[object, object, torch.Tensor], None]:
+        def record(_m: object, _inp: object, y: torch.Tensor) -> None:
             s = sums[name]
             s[0] = s[0] + y.sum(dim=(0, 2, 3)).double()
             s[1] = s[1] + (y.double() ** 2).sum(dim=(0, 2, 3))
@@ -229,6 +245,7 @@ def _calibrate_batchnorm(model: Any, convs: dict[str, Any], images: Any, torch: 
             mean = s0 / n
             var = (s1 / n - mean**2).clamp(min=0.0)
             bn = mod.bn
+            assert bn.running_mean is not None and bn.running_var is not None
             bn.running_mean.copy_(mean.float())
             bn.running_var.copy_(var.float())
             bn.weight.copy_(torch.sqrt(var + bn.eps).float())
@@ -268,8 +285,6 @@ def quantize_int8(
         ModelError: the ``onnx`` package (the [train] extra) is not installed.
     """
     import tempfile
-
-    import numpy as np
 
     model_path, out_path = Path(model_path), Path(out_path)
     if not model_path.is_file():
