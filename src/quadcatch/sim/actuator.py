@@ -100,6 +100,7 @@ class ActuatorModel:
         self._step = 0
         self._rows_of: np.ndarray | None = None  # the command _rows are made of
         self._rows: list[list[float]] = []
+        self._schedule_cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @staticmethod
     def _pack(cmd: JointCommand) -> np.ndarray:
@@ -119,6 +120,7 @@ class ActuatorModel:
         self._pending.clear()
         self._step = 0
         self._rows_of = None
+        self._schedule_cache = None  # (reset writes the active command in place)
         self._tau_stale = False
         if initial is None:
             self._active[:] = 0.0
@@ -186,6 +188,46 @@ class ActuatorModel:
         self._tau_l = cmd
         self._tau_stale = True
         return cmd
+
+    def schedule(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """The commands active during the next ``n`` physics steps, as (cmds (k, 5, 12),
+        starts (k,)) — each from its start index on — and the delay line advanced by ``n``
+        steps, as ``n`` calls of :meth:`torque_floats` would (the compiled tick's input,
+        :mod:`quadcatch.sim.compiled_tick`; it then advances the lag state in
+        :meth:`lag_state`)."""
+        pending = self._pending
+        step = self._step
+        while pending and pending[0][0] <= step:
+            self._active = pending.popleft()[1]
+        cmds, starts = [self._active], [0]
+        for i in range(1, n):
+            while pending and pending[0][0] <= step + i:
+                self._active = pending.popleft()[1]
+                if starts[-1] == i:
+                    cmds[-1] = self._active
+                else:
+                    cmds.append(self._active)
+                    starts.append(i)
+        self._step = step + n
+        if len(cmds) == 1:
+            cached = self._schedule_cache
+            if cached is None or cached[0] is not cmds[0]:
+                cached = (cmds[0], cmds[0][None].copy(), np.zeros(1, dtype=np.int64))
+                self._schedule_cache = cached
+            return cached[1], cached[2]
+        return np.array(cmds), np.array(starts, dtype=np.int64)
+
+    def lag_state(self) -> np.ndarray:
+        """The lag state as the array a compiled step advances in place; call
+        :meth:`lag_state_changed` after it did."""
+        if self._tau_stale:
+            self._tau[:] = self._tau_l
+            self._tau_stale = False
+        return self._tau
+
+    def lag_state_changed(self) -> None:
+        """The array of :meth:`lag_state` was advanced: the floats follow it."""
+        self._tau_l = self._tau.tolist()
 
     @property
     def applied_nm(self) -> np.ndarray:

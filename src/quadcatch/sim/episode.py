@@ -377,6 +377,7 @@ class Episode:
             cfg, seed, self.plan, self.pipeline, self.world, path, trace, final_pos, sim_wall
         )
         result.extra["contact"] = self.contact_info
+        result.extra["tick_path"] = self.world.tick_path
         result.extra["first_front_contact_t_s"] = trace.first_front_contact
         result.extra["first_contact_minus_arrival_s"] = (
             None

@@ -163,6 +163,10 @@ class EpisodeConfig:
             ablations; a campaign's ``[episode.controller_overrides]`` table).
         faults: camera, perception and command-loop faults (:class:`~quadcatch.sim.faults.
             FaultConfig`, all off by default; a campaign's ``[episode.faults]`` table).
+        tick_path: ``compiled`` (default: each tick's physics steps and actuator model in one
+            compiled call, :mod:`quadcatch.sim.compiled_tick`; the reference where numba is
+            missing) or ``reference`` (the Python loop). The same bits; the path that ran is in
+            the campaign id and each result's ``extra["tick_path"]``.
     """
 
     method: str = "gmm"
@@ -208,6 +212,7 @@ class EpisodeConfig:
     joint_damping_nms_rad: tuple[float, float, float] | None = None
     controller_overrides: dict[str, Any] = field(default_factory=dict)
     faults: FaultConfig = field(default_factory=FaultConfig)
+    tick_path: str = "compiled"
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> EpisodeConfig:
@@ -381,4 +386,5 @@ class EpisodeConfig:
             actuator=ActuatorConfig(
                 delay_s=self.actuator_delay_s, lag_tau_s=self.actuator_lag_tau_s
             ),
+            tick_path=self.tick_path,
         )

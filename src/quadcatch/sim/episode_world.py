@@ -17,6 +17,7 @@ import numpy as np
 from quadcatch.conventions import OBJECTS
 from quadcatch.robot.go1_constants import LEGS, foot_geom
 from quadcatch.robot.go1_model import FLOOR_GEOM
+from quadcatch.sim.compiled_tick import resolve_tick_path
 from quadcatch.sim.contact import CONDIM, IMPEDANCE, LEGACY_FRICTION, LEGACY_SOLIMP, LEGACY_SOLREF
 from quadcatch.sim.contact_pairs import ObjectPairs
 from quadcatch.sim.episode_config import EpisodeConfig
@@ -49,7 +50,7 @@ def camera_config(cfg: EpisodeConfig, rendered: bool) -> CameraConfig:
 def _world_key(cfg: EpisodeConfig, rendered: bool) -> tuple[Any, ...]:
     return (
         cfg.object_name, cfg.drag, cfg.actuator_delay_s, cfg.actuator_lag_tau_s, cfg.sim_dt_s,
-        cfg.integrator, cfg.joint_armature_kgm2, cfg.joint_damping_nms_rad, rendered,
+        cfg.integrator, cfg.joint_armature_kgm2, cfg.joint_damping_nms_rad, rendered, cfg.tick_path,
     )  # fmt: skip
 
 
@@ -104,6 +105,8 @@ def physics_identity(cfg: EpisodeConfig) -> dict[str, Any]:
             "model": dataclasses.asdict(wcfg.model_config()),
             "actuator": dataclasses.asdict(wcfg.actuator),
             "hold_gains": [wcfg.hold_kp_nm_rad, wcfg.hold_kd_nms_rad],
+            # the tick path that runs here (the same bits; recorded so that a replay can say)
+            "tick_path": resolve_tick_path(wcfg.tick_path),
             "controller": dataclasses.asdict(cfg.controller_cfg()),
             "throw_style": style_to_dict(cfg.throw_style_value()),
             # the YOLO locator's face → centre model (its default changed on 2026-12-24; the

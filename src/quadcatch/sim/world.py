@@ -46,6 +46,7 @@ from quadcatch.robot.go1_model import (
 from quadcatch.robot.interface import JointCommand, RobotState
 from quadcatch.robot.workspace import CatchFrame, Workspace
 from quadcatch.sim.actuator import ActuatorConfig, ActuatorModel
+from quadcatch.sim.compiled_tick import TICK_PATHS, resolve_tick_path, run_substeps
 
 Extra = Callable[[mujoco.MjSpec], None]
 KEYFRAMES = ("kneel", "home")
@@ -70,6 +71,9 @@ class WorldConfig:
         kneel_trunk_quat_wxyz: trunk orientation of the kneeling keyframe (go1_constants).
         reset_at_hold_equilibrium: a "kneel" reset puts the joints where the hold settles
             (:class:`KneelFeedforward`) rather than exactly at the keyframe angles.
+        tick_path: ``"compiled"`` (a control tick's physics steps and actuator model in one
+            compiled call, :mod:`quadcatch.sim.compiled_tick`; the reference where numba is
+            missing) or ``"reference"`` (the Python loop); the same bits.
     """
 
     sim_dt_s: float = SIM_DT_S
@@ -84,10 +88,15 @@ class WorldConfig:
     kneel_trunk_pos_m: tuple[float, float, float] = c.KNEEL_TRUNK_POS_M
     kneel_trunk_quat_wxyz: tuple[float, float, float, float] = c.KNEEL_TRUNK_QUAT
     reset_at_hold_equilibrium: bool = True
+    tick_path: str = "compiled"
 
     def __post_init__(self) -> None:
         require_positive("WorldConfig.sim_dt_s", self.sim_dt_s)
         require_positive("WorldConfig.control_dt_s", self.control_dt_s)
+        require(
+            self.tick_path in TICK_PATHS,
+            f"WorldConfig.tick_path must be one of {', '.join(TICK_PATHS)}, got {self.tick_path!r}",
+        )
         self.n_substeps  # noqa: B018 - validates the ratio
         require(
             self.hold_kp_nm_rad >= 50.0,
@@ -330,6 +339,10 @@ class World:
         self._s_acc = sensor_slice(IMU_ACC_SENSOR)
         self._bind_views()
         self.actuator = ActuatorModel(self.cfg.actuator, self.cfg.sim_dt_s)
+        #: the tick path this world runs (``cfg.tick_path``, or the reference where the compiled
+        #: one is not available: :mod:`quadcatch.sim.compiled_tick`)
+        self.tick_path = resolve_tick_path(self.cfg.tick_path)
+        self._limits = (self.actuator.limit_nm, -self.actuator.limit_nm)
         self._kneel_trunk: KneelPose = (
             self.cfg.kneel_trunk_pos_m,
             self.cfg.kneel_trunk_quat_wxyz,
@@ -427,6 +440,12 @@ class World:
             for _ in range(self.n_substeps):
                 ctrl_all[csl] = torque(qpos[qsl], qvel[vsl])
                 step(m, d)
+        elif self.tick_path == "compiled":
+            act = self.actuator
+            n = self.n_substeps
+            tau = act.lag_state()
+            run_substeps(m, d, n, (q, v, ctrl), act.schedule(n), self._limits, tau, act.alpha)
+            act.lag_state_changed()
         else:
             torque_floats = self.actuator.torque_floats
             for _ in range(self.n_substeps):
