@@ -4,7 +4,8 @@ Runs ``--n`` centre throws (min-distance, object B, oracle perception, no render
 after one warm-up episode that compiles the world, in this single process (one core), and prints
 the median wall time per episode, the throughput, and the median per-tick split in the
 thread's CPU time (on a shared machine the wall clock also counts waiting for a core): the whole
-tick loop, the physics alone (the time inside ``mujoco.mj_step``, timed by a thin wrapper) and
+tick loop, the physics alone (the time inside ``mujoco.mj_step``, timed by a thin wrapper; with
+the compiled tick, the time inside its call, which holds the physics steps) and
 the rest — the Python around the physics (pipeline, controller, safety layer, actuator model,
 thrower, contacts, trace) — with the physics' share of a tick (Amdahl: the loop can get at most
 1 / share faster without touching the physics). Also the episode's own split (pipeline /
@@ -56,9 +57,11 @@ def oracle_cost_us(n: int = 2000) -> float:
 
 
 def digest(result: Any) -> str:
-    """SHA-256 of the result's JSON without its wall-clock timings (what must not change)."""
+    """SHA-256 of the result's JSON without its wall-clock timings and the tick path's name
+    (what must not change between trees and paths)."""
     d = result.to_dict()
     d.pop("timings", None)
+    d.get("extra", {}).pop("tick_path", None)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
 
@@ -80,12 +83,26 @@ def episodes(n: int, seed0: int) -> dict[str, Any]:
         bare_step(m, d, *a, **k)
         acc["physics"] += clock() - t0
 
+    # the compiled tick (quadcatch.sim.compiled_tick, since issue 33) calls mj_step from compiled
+    # code: its whole call counts as physics (the actuator arithmetic inside it is ~0.1 µs a step)
+    import quadcatch.sim.world as world_mod
+
+    bare_substeps = getattr(world_mod, "run_substeps", None)
+
+    def timed_substeps(*a: Any, **k: Any) -> None:
+        t0 = clock()
+        assert bare_substeps is not None
+        bare_substeps(*a, **k)
+        acc["physics"] += clock() - t0
+
     # the tick loop is timed from its start to its end, and mj_step only inside it (the throw
     # planner steps a flight model): before the steppable Episode (68709d8) the loop was the
     # function ``_tick_loop``; since, it runs between ``Episode.__init__`` and ``finish``
     def loop_begins() -> None:
         acc["physics"] = 0.0
         mujoco.mj_step = timed_step
+        if bare_substeps is not None:
+            world_mod.run_substeps = timed_substeps  # type: ignore[attr-defined]
         acc["w0"] = time.perf_counter()
         acc["t0"] = clock()
 
@@ -94,6 +111,8 @@ def episodes(n: int, seed0: int) -> dict[str, Any]:
             acc["loop"] = clock() - acc["t0"]
             acc["loop_wall"] = time.perf_counter() - acc["w0"]
             mujoco.mj_step = bare_step
+            if bare_substeps is not None:
+                world_mod.run_substeps = bare_substeps  # type: ignore[attr-defined]
 
     patched: list[tuple[Any, str, Any]] = []
     if hasattr(ep, "_tick_loop"):
@@ -146,6 +165,8 @@ def episodes(n: int, seed0: int) -> dict[str, Any]:
             )
     finally:
         mujoco.mj_step = bare_step
+        if bare_substeps is not None:
+            world_mod.run_substeps = bare_substeps  # type: ignore[attr-defined]
         for owner, name, bare in patched:
             setattr(owner, name, bare)
     for row in rows:

@@ -68,7 +68,7 @@ def test_a_world_says_which_path_it_runs() -> None:
 
 
 def test_the_reference_runs_where_the_compiled_tick_cannot(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(compiled_tick, "_KERNEL", None)
+    monkeypatch.setattr(compiled_tick, "_kernel", lambda: None)
     assert not compiled_tick.available()
     assert compiled_tick.resolve_tick_path("compiled") == "reference"
     assert World(WorldConfig(tick_path="compiled")).tick_path == "reference"

@@ -63,9 +63,10 @@ def _mj_step_address() -> int | None:
     return None
 
 
-def _build_kernel() -> Callable[..., None] | None:
-    """The compiled substep loop (module level, so that numba caches it on disk), or ``None``
-    without numba."""
+@functools.lru_cache(maxsize=1)
+def _kernel() -> Callable[..., None] | None:
+    """The compiled substep loop (numba caches its machine code on disk), or ``None`` without
+    numba; built at first use, so that importing the simulator does not import numba."""
     try:
         import numba
         from llvmlite import ir
@@ -128,12 +129,9 @@ def _build_kernel() -> Callable[..., None] | None:
     return result
 
 
-_KERNEL = _build_kernel()
-
-
 def available() -> bool:
     """Whether the compiled tick can run here (numba importable, MuJoCo's library found)."""
-    return _KERNEL is not None and _mj_step_address() is not None
+    return _kernel() is not None and _mj_step_address() is not None
 
 
 def resolve_tick_path(requested: str) -> str:
@@ -168,11 +166,11 @@ def run_substeps(
         tau: the lag state [N m], advanced in place.
         alpha: the lag's step factor (1: no lag).
     """
-    address = _mj_step_address()
-    if _KERNEL is None or address is None:
+    kernel, address = _kernel(), _mj_step_address()
+    if kernel is None or address is None:
         raise RuntimeError("the compiled tick is not available here (numba or MuJoCo's library)")
     q, v, ctrl = views
     cmds, starts = schedule
     hi, lo = limits
-    _KERNEL(address, model._address, data._address, n, q, v, ctrl, cmds, starts, hi, lo, tau,
+    kernel(address, model._address, data._address, n, q, v, ctrl, cmds, starts, hi, lo, tau,
             alpha, alpha == 1.0)  # fmt: skip
