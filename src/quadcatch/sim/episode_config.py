@@ -158,6 +158,12 @@ class EpisodeConfig:
             menagerie's 0.01 kg m² (sensitivity studies; ``None`` = the robot constants').
         joint_damping_nms_rad: (hip, thigh, calf) joint damping replacing the menagerie's
             1 / 2 / 2 N m s/rad (``None`` = the robot constants').
+        noslip_iterations: MuJoCo's no-slip post-solver iterations
+            (:data:`~quadcatch.conventions.CATCH_NOSLIP_ITERATIONS`; 0 = off) — for comparisons
+            of the solver's cost (``benchmarks/bench_mj_step.py``, docs/architecture.md).
+        impratio: MuJoCo's friction-to-normal impedance ratio of the elliptic cones (10, the
+            model's; larger makes the friction rows harder, MuJoCo's remedy for creep besides
+            the no-slip pass) — for the same comparisons.
         controller_overrides: fields of :class:`~quadcatch.catching.controller.
             CatchControllerConfig` set on top of the ``controller`` preset (strategy searches,
             ablations; a campaign's ``[episode.controller_overrides]`` table).
@@ -210,6 +216,8 @@ class EpisodeConfig:
     integrator: str = CATCH_INTEGRATOR
     joint_armature_kgm2: tuple[float, float, float] | None = None
     joint_damping_nms_rad: tuple[float, float, float] | None = None
+    noslip_iterations: int = CATCH_NOSLIP_ITERATIONS
+    impratio: float = 10.0
     controller_overrides: dict[str, Any] = field(default_factory=dict)
     faults: FaultConfig = field(default_factory=FaultConfig)
     tick_path: str = "compiled"
@@ -379,7 +387,8 @@ class EpisodeConfig:
             sim_dt_s=self.sim_dt_s,
             model=Go1ModelConfig(
                 integrator=self.integrator,
-                noslip_iterations=CATCH_NOSLIP_ITERATIONS,
+                noslip_iterations=self.noslip_iterations,
+                impratio=self.impratio,
                 joint_armature_kgm2=self.joint_armature_kgm2,
                 joint_damping_nms_rad=self.joint_damping_nms_rad,
             ),

@@ -51,6 +51,7 @@ def _world_key(cfg: EpisodeConfig, rendered: bool) -> tuple[Any, ...]:
     return (
         cfg.object_name, cfg.drag, cfg.actuator_delay_s, cfg.actuator_lag_tau_s, cfg.sim_dt_s,
         cfg.integrator, cfg.joint_armature_kgm2, cfg.joint_damping_nms_rad, rendered, cfg.tick_path,
+        cfg.noslip_iterations, cfg.impratio,
     )  # fmt: skip
 
 
