@@ -131,6 +131,10 @@ def _print(res: dict[str, object]) -> None:
           f"{res['worst_ratio_error']:.3f}; worst |restitution error|: "
           f"{res['worst_restitution_error']:.3f}; every impact within 20 % and ±0.03 and every "
           f"centred pinch held: {res['pass']}")  # fmt: skip
+    twist = max(float(p["offcentre_rotation_deg"]) for p in res["pinches"])  # type: ignore[attr-defined]
+    held = all(p["offcentre_held"] for p in res["pinches"])  # type: ignore[attr-defined]
+    print(f"1 cm off-centre pinches under the ±2 g shake: all held {held}, largest twist "
+          f"{twist:.3f}° (the no-slip pass keeps it; docs/architecture.md)")  # fmt: skip
 
 
 def _slide(dt_s: float, as_json: bool, scales: list[float]) -> None:
@@ -173,7 +177,24 @@ def main() -> None:
         "--time-scale", type=float, nargs="+", default=[1.0], metavar="S",
         help="with --slide: the mindlin rows' friction time constant × each S",
     )  # fmt: skip
+    ap.add_argument(
+        "--noslip", type=int, default=None, metavar="N",
+        help="the rigs' no-slip iterations instead of the episodes' (a solver comparison)",
+    )  # fmt: skip
+    ap.add_argument(
+        "--impratio", type=float, default=None, metavar="R",
+        help="the rigs' friction-to-normal impedance ratio instead of the episodes' 10",
+    )  # fmt: skip
     args = ap.parse_args()
+    changes = {k: v for k, v in (("noslip_iterations", args.noslip), ("impratio", args.impratio))
+               if v is not None}  # fmt: skip
+    with bench.solver(**changes) as cfg:
+        if changes:
+            print(f"solver: noslip_iterations {cfg.noslip_iterations}, impratio {cfg.impratio:g}")
+        _main(args)
+
+
+def _main(args: argparse.Namespace) -> None:
     if args.slide:
         _slide(args.dt_ms[0] * 1e-3, args.json, args.time_scale)
         return

@@ -23,8 +23,12 @@ Expected values come from the unilateral spring–damper
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import math
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -127,9 +131,29 @@ class PinchMeasurement:
         return asdict(self)
 
 
+#: the solver every rig is built with: the catch episode's (EpisodeConfig.world_config's model at
+#: its defaults); :func:`solver` swaps it for a comparison
+_SOLVER: list[Go1ModelConfig] = [
+    Go1ModelConfig(integrator=CATCH_INTEGRATOR, noslip_iterations=CATCH_NOSLIP_ITERATIONS)
+]
+
+
+@contextlib.contextmanager
+def solver(**changes: Any) -> Iterator[Go1ModelConfig]:
+    """Build the rigs with the episodes' solver changed by ``changes`` (fields of
+    :class:`~quadcatch.robot.go1_model.Go1ModelConfig`, e.g. ``noslip_iterations=0,
+    impratio=1000.0``) inside the ``with`` block — the bench's answer to whether a cheaper
+    solver setting changes the contact."""
+    cfg = dataclasses.replace(_SOLVER[0], **changes)
+    _SOLVER.insert(0, cfg)
+    try:
+        yield cfg
+    finally:
+        _SOLVER.remove(cfg)
+
+
 def _options(spec: mujoco.MjSpec, timestep_s: float, gravity: bool) -> None:
-    # the catch episode's solver (EpisodeConfig.world_config's model at its defaults)
-    mc = Go1ModelConfig(integrator=CATCH_INTEGRATOR, noslip_iterations=CATCH_NOSLIP_ITERATIONS)
+    mc = _SOLVER[0]
     spec.option.timestep = timestep_s
     spec.option.integrator = mujoco_integrator(mc.integrator)
     spec.option.cone = mujoco_cone(mc.cone)
