@@ -34,10 +34,16 @@ MATRIX: list[tuple[str, str, dict[str, Any]]] = [
 
 #: fields of a throw's result that measure the machine, not the episode
 _WALL_CLOCK = ("timings",)
+#: ... and the name of the tick path that ran (``extra["tick_path"]``: the compiled tick and the
+#: reference give the same bits, and the fingerprints of trees before it have no such field)
+_PATH_NAME = "tick_path"
 
 
 def _fingerprint(record: dict[str, Any]) -> dict[str, Any]:
     result = {k: v for k, v in record["result"].items() if k not in _WALL_CLOCK}
+    extra = result.get("extra")
+    if isinstance(extra, dict) and _PATH_NAME in extra:
+        result["extra"] = {k: v for k, v in extra.items() if k != _PATH_NAME}
     text = json.dumps(result, sort_keys=True, separators=(",", ":"))
     return {
         "index": record["index"],
