@@ -60,10 +60,14 @@ def median_us(fn: Any, n: int, repeats: int = 7, warmup: int = 50) -> float:
 
 
 def run_once(script: str, src: str, args: Sequence[str]) -> dict[str, Any]:
-    """One run of ``script --json args`` with PYTHONPATH at ``src``'s tree; its JSON object."""
-    env = dict(os.environ, PYTHONPATH=str(tree_src(src)), OMP_NUM_THREADS="1")
+    """One run of ``script --json args`` with PYTHONPATH at ``src``'s tree; its JSON object.
+    ``TREE@SETTINGS`` runs ``TREE`` with ``--set SETTINGS`` added (a benchmark that takes
+    settings: the same tree under two settings, interleaved)."""
+    tree, _, settings = src.partition("@")
+    extra = ["--set", settings] if settings else []
+    env = dict(os.environ, PYTHONPATH=str(tree_src(tree)), OMP_NUM_THREADS="1")
     proc = subprocess.run(
-        [sys.executable, script, "--json", *args], env=env, capture_output=True, text=True
+        [sys.executable, script, "--json", *args, *extra], env=env, capture_output=True, text=True
     )
     if proc.returncode != 0:
         raise SystemExit(f"{script} on {src} failed:\n{proc.stderr[-3000:]}")

@@ -14,6 +14,8 @@ command / step, ``result.timings``) and the oracle locator's median cost per fra
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_episode.py [--n 20] [--seed0 0]
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_episode.py --compare /tmp/perf-base . \\
         [--rounds 3] [--n 8]
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_episode.py --compare . \\
+        .@noslip_iterations=0,impratio=1000      # the same tree under other episode settings
 
 ``--compare`` runs the same episodes on each tree (``benchmarks/_compare.py``: interleaved
 rounds, medians) and says on how many seeds the results (``result.to_dict()`` without its
@@ -65,13 +67,29 @@ def digest(result: Any) -> str:
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
 
-def episodes(n: int, seed0: int) -> dict[str, Any]:
+def parse_settings(text: str) -> dict[str, Any]:
+    """``key=value,key=value`` → episode settings (values as JSON where they parse: numbers,
+    booleans; else strings)."""
+    out: dict[str, Any] = {}
+    for item in filter(None, (p.strip() for p in text.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--set {text!r}: {item!r} is not key=value")
+        try:
+            out[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key.strip()] = value.strip()
+    return out
+
+
+def episodes(n: int, seed0: int, settings: dict[str, Any] | None = None) -> dict[str, Any]:
     """Run the warm-up and ``n`` episodes with the tick loop and ``mj_step`` timed."""
     import mujoco
 
     import quadcatch.sim.episode as ep
 
-    cfg = ep.EpisodeConfig(method="min-distance", object_name="B", perception="oracle")
+    base = {"method": "min-distance", "object_name": "B", "perception": "oracle"}
+    cfg = ep.EpisodeConfig.from_mapping({**base, **(settings or {})})
     ep.run_episode(cfg, 10_000)  # warm-up: compiles and caches the world
     acc = {"physics": 0.0, "loop": 0.0, "loop_wall": 0.0}
     bare_step = mujoco.mj_step
@@ -246,11 +264,16 @@ def main() -> None:
     ap.add_argument("--json", action="store_true", help="one JSON object (for --compare)")
     ap.add_argument("--compare", nargs="+", metavar="SRC", help="checkouts to compare ('.' = this)")
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument(
+        "--set", default="", metavar="KEY=VALUE,…",
+        help="episode settings (EpisodeConfig fields); with --compare, SRC@KEY=VALUE,… runs SRC "
+        "with them (e.g. --compare . .@noslip_iterations=0,impratio=1000)",
+    )  # fmt: skip
     args = ap.parse_args()
     if args.compare:
         compare(args.compare, args.rounds, args.n, args.seed0)
         return
-    res = episodes(args.n, args.seed0)
+    res = episodes(args.n, args.seed0, parse_settings(args.set))
     if args.json:
         print(json.dumps(res))
         return
