@@ -46,6 +46,8 @@ def _mj_step_address() -> int | None:
     when it cannot be found)."""
     import mujoco
 
+    if not hasattr(mujoco.MjData, "_address"):  # the bindings expose the structs' addresses
+        return None
     here = os.path.dirname(mujoco.__file__)
     names = [
         *glob.glob(os.path.join(here, "libmujoco.so*")),
