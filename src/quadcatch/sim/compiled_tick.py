@@ -31,10 +31,16 @@ import ctypes
 import functools
 import glob
 import os
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import mujoco
+    from llvmlite import ir as llvm_ir
+    from numba.core.base import BaseContext
+    from numba.core.typing.templates import Signature
 
 #: the tick paths a world can run: the compiled one, the Python reference
 TICK_PATHS: tuple[str, ...] = ("compiled", "reference")
@@ -78,12 +84,19 @@ def _kernel() -> Callable[..., None] | None:
         return None
 
     @intrinsic
-    def call_step(typingctx: Any, fn: Any, model: Any, data: Any) -> Any:
+    def call_step(
+        typingctx: object, fn: object, model: object, data: object
+    ) -> tuple[Signature, Callable[..., llvm_ir.Value]]:
         """``fn(model, data)`` for a C function ``void (*)(const mjModel*, mjData*)`` given as
         addresses (a call through a pointer, so the compiled code holds no address)."""
         sig = types.void(types.intp, types.intp, types.intp)
 
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        def codegen(
+            context: BaseContext,
+            builder: llvm_ir.IRBuilder,
+            signature: Signature,
+            args: Sequence[llvm_ir.Value],
+        ) -> llvm_ir.Value:
             fnptr, m, d = args
             voidptr = ir.IntType(8).as_pointer()
             fnty = ir.FunctionType(ir.VoidType(), [voidptr, voidptr])
@@ -147,8 +160,8 @@ def resolve_tick_path(requested: str) -> str:
 
 
 def run_substeps(
-    model: Any,
-    data: Any,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
     n: int,
     views: tuple[np.ndarray, np.ndarray, np.ndarray],
     schedule: tuple[np.ndarray, np.ndarray],
