@@ -180,6 +180,19 @@ def _moment(
     return ((a1 * r2 - a2 * r1) * f0 + (a2 * r0 - a0 * r2) * f1) + (a0 * r1 - a1 * r0) * f2
 
 
+def link_tables(legs: Sequence[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The constants :func:`gravity_torques` uses, as arrays for compiled code: per leg the hip
+    position (n, 3) [m], the five vectors the link frames rotate (n, 5, 3) — the thigh joint's
+    lateral offset, the calf's length along −z, the hip, thigh and calf centres of mass [m] — and
+    the three link masses (n, 3) [kg]."""
+    for leg in legs:
+        _check_leg(leg)
+    hips = np.array([_HIP[leg] for leg in legs])
+    vecs = np.array([_FRAME_VECTORS[leg][:, :, 0] for leg in legs])
+    masses = np.array([_MASSES[leg] for leg in legs])
+    return hips, vecs, masses
+
+
 def gravity_torque(
     leg: str, q_leg: np.ndarray | Sequence[float], g_trunk_m_s2: np.ndarray
 ) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 
 from quadcatch.catching.controller import (
     CatchController,
@@ -63,3 +64,24 @@ def test_a_part_of_ones_own_replaces_the_configured_one():
         for k in range(200):
             c.step(_state(0.001 * k))
     assert paper.closed and not mine.closed
+
+
+def test_the_compiled_gravity_compensation_matches_numpys_to_rounding():
+    """``compiled = True``: the controller's commands within 1e-9 N m of numpy's over a close."""
+    from quadcatch.robot import kinematics_compiled
+
+    if not kinematics_compiled.available():
+        pytest.skip("numba missing")
+    hold = JointCommand.pd(kneel_q(), 50.0, 1.0)
+    cfgs = [CatchControllerConfig(t_thresh_s=0.1, gravity_compensation=True, compiled=c)
+            for c in (False, True)]  # fmt: skip
+    ctls = [CatchController(cfg, _Box(), lambda s: hold) for cfg in cfgs]
+    rng = np.random.default_rng(2)
+    for c in ctls:
+        c.reset(_state(0.0), np.eye(4))
+        c.set_target(np.array([0.25, 0.0, -0.05]), 0.15)
+    for k in range(200):
+        q = kneel_q() + rng.normal(0.0, 0.05, 12)
+        st = dataclasses.replace(_state(0.001 * k), q_rad=q)
+        a, b = (c.step(st).tau_ff_nm for c in ctls)
+        np.testing.assert_allclose(b, a, rtol=0.0, atol=1e-9)

@@ -15,7 +15,9 @@ from quadcatch.catching.controller.layout import (
     LATERAL_ROWS,
     LATERAL_SIGN,
     ModuleKinematics,
+    compiled_gravity,
     fast_joint_command,
+    numpy_gravity,
     position_and_jacobian,
 )
 from quadcatch.catching.controller.parts import ControllerParts, closed_gains
@@ -24,7 +26,6 @@ from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.estimation.trunk_pose import LegKinematics, TrunkPoseEstimator
 from quadcatch.robot.go1_constants import FRONT_LEGS, N_JOINTS, TORQUE_LIMITS_NM
 from quadcatch.robot.interface import JointCommand, RobotState
-from quadcatch.robot.kinematics import gravity_torques
 from quadcatch.robot.workspace import WorkspaceLike
 
 
@@ -68,6 +69,7 @@ class CatchController:
         self._closed_offset = np.asarray(cfg.closed_offset_C_m, dtype=float)
         self._rear = RearHold(hold_command)
         self._guard = JointLimitGuard()
+        self._gravity = compiled_gravity() if cfg.compiled else numpy_gravity
         self.reset_targets()
 
     # ------------------------------------------------------------------ state
@@ -94,12 +96,10 @@ class CatchController:
 
     def drive_externally(self, feet_C_m: np.ndarray, close: bool) -> None:
         """Take the front feet's targets from outside (a learning agent, :mod:`quadcatch.envs`)
-        from now until the next reset: ``feet_C_m`` (2, 3) are the desired FR and FL feet in C
-        [m] (rows in ``FRONT_LEGS`` order) in place of the catch point ± the gap, and the feet
-        close at the first tick at which ``close`` is true instead of by the closing rule (the
-        closed gains from then on; closing is irreversible). The targets, their freezing at
-        the close and the clipping bookkeeping go on as before, so an episode's judgement reads
-        the same fields. The torque law, the limits and the rear legs' hold are unchanged."""
+        until the next reset: ``feet_C_m`` (2, 3), the FR and FL feet in C [m], replace the catch
+        point ± the gap, and the feet close at the first tick with ``close`` true (irreversibly,
+        the closed gains from then on) instead of by the closing rule; targets, their freeze and
+        the clipping bookkeeping go on, the torque law, limits and rear hold are unchanged."""
         feet = np.array(feet_C_m, dtype=float)
         if feet.shape != (2, 3) or not np.all(np.isfinite(feet)):
             raise ValueError(f"feet_C_m must be a finite (2, 3) array, got {feet_C_m!r}")
@@ -301,7 +301,7 @@ class CatchController:
         np.subtract((force.reshape(2, 1, 3) @ J).reshape(6), self._kdj * dq6, out=tau[:6])
         if self.cfg.gravity_compensation:
             g_trunk = R_C_trunk.T @ GRAVITY_C
-            tau[:6] += gravity_torques(FRONT_LEGS, (ql[0:3], ql[3:6]), g_trunk).reshape(6)
+            tau[:6] += self._gravity(q, ql, g_trunk)
         rear = self._rear
         rear.update(state)
         tau[6:] = rear.tau

@@ -1,0 +1,43 @@
+"""The compiled gravity kernel against the reference kinematics: the same torques to rounding,
+and a clear error where numba is missing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from quadcatch.errors import ConfigError
+from quadcatch.robot import kinematics_compiled
+from quadcatch.robot.kinematics import gravity_torques, link_tables
+
+needs_numba = pytest.mark.skipif(not kinematics_compiled.available(), reason="numba missing")
+angle = st.floats(-2.5, 2.5)
+accel = st.floats(-30.0, 30.0)
+
+
+@needs_numba
+@given(st.lists(angle, min_size=6, max_size=6), st.lists(accel, min_size=3, max_size=3))
+@settings(max_examples=200, deadline=None)
+def test_the_compiled_gravity_torques_are_the_references_to_rounding(q, g):
+    q6, g3 = np.array(q), np.array(g)
+    ref = gravity_torques(("FR", "FL"), (q[0:3], q[3:6]), g3).reshape(6)
+    got = kinematics_compiled.FrontGravity()(q6, g3)
+    np.testing.assert_allclose(got, ref, rtol=0.0, atol=1e-12)
+
+
+def test_the_link_tables_are_the_constants_of_both_legs():
+    hips, vecs, masses = link_tables(("FR", "FL"))
+    assert hips.shape == (2, 3) and vecs.shape == (2, 5, 3) and masses.shape == (2, 3)
+    assert hips[0, 1] < 0.0 < hips[1, 1]  # FR on the right, FL on the left
+    assert np.all(masses > 0.0)
+    with pytest.raises(ValueError, match="unknown leg"):
+        link_tables(("XX",))
+
+
+def test_without_numba_the_compiled_kernel_is_refused_by_name(monkeypatch):
+    monkeypatch.setattr(kinematics_compiled, "_kernel", lambda: None)
+    assert not kinematics_compiled.available()
+    with pytest.raises(ConfigError, match="numba"):
+        kinematics_compiled.FrontGravity()
