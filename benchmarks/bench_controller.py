@@ -11,6 +11,7 @@ Cartesian PD of seed paper Sec. III-D2 with the legs' gravity compensation (the 
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import sys
 import time
@@ -32,8 +33,11 @@ def measure(blocks: int = 30, per_block: int = 500) -> dict[str, float]:
     world = World()
     state = world.robot.state()
     out: dict[str, float] = {}
-    for name in ("paper", "catch"):
-        cfg = controller_config(name)
+    variants: list[tuple[str, dict[str, object]]] = [("paper", {}), ("catch", {})]
+    if "compiled" in {f.name for f in dataclasses.fields(controller_config("catch"))}:
+        variants.append(("catch", {"compiled": True}))  # the compiled gravity (issue 33)
+    for name, overrides in variants:
+        cfg = controller_config(name, **overrides)
         ctl = CatchController(cfg, world.workspace, world.kneel_hold_command)
         ctl.reset(state, world.catch_frame.T_C_trunk)
         ctl.set_target(np.array([0.25, 0.01, -0.06]), 10.0)
@@ -45,7 +49,8 @@ def measure(blocks: int = 30, per_block: int = 500) -> dict[str, float]:
             for _ in range(per_block):
                 ctl.step(state)
             step_us.append((time.thread_time() - t0) / per_block * 1e6)
-        out[f"step_{name}_us"] = statistics.median(step_us)
+        key = f"step_{name}{'_compiled' if overrides else ''}_us"
+        out[key] = statistics.median(step_us)
     z = np.zeros(12)
     cmd_us = []
     for _ in range(blocks):
@@ -60,6 +65,7 @@ def measure(blocks: int = 30, per_block: int = 500) -> dict[str, float]:
 ROWS = [
     ("controller step, 'catch' preset (gravity compensation) [µs]", "step_catch_us", ".1f"),
     ("controller step, 'paper' preset [µs]", "step_paper_us", ".1f"),
+    ("controller step, 'catch', compiled gravity [µs]", "step_catch_compiled_us", ".1f"),
     ("reference: one validated JointCommand(...) [µs]", "joint_command_us", ".1f"),
 ]
 
@@ -68,6 +74,9 @@ def report(res: dict[str, float]) -> None:
     print(f"controller step, 'catch' preset (both front legs + gravity compensation + rear hold): "
           f"median {res['step_catch_us']:.1f} us (target <= 50 us)")  # fmt: skip
     print(f"controller step, 'paper' preset: median {res['step_paper_us']:.1f} us")
+    if "step_catch_compiled_us" in res:
+        print(f"controller step, 'catch' with the compiled gravity compensation: median "
+              f"{res['step_catch_compiled_us']:.1f} us")  # fmt: skip
     print(f"reference: one validated JointCommand(...) construction: "
           f"median {res['joint_command_us']:.1f} us")  # fmt: skip
     print(f"load reference: sum(range(1000)) takes {load_reference_us():.1f} us here")
