@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadcatch.catching.controller import CatchController
+from quadcatch.catching.controller.target import FeetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.catching.presets import controller_config
 from quadcatch.errors import ConfigError
@@ -533,18 +534,18 @@ def test_a_touch_is_an_outward_jump_of_a_feet_acceleration():
     still = np.zeros((2, 3))
     for t in (0.470, 0.471, 0.472):  # at rest at the targets: nothing
         assert not c.parts.staged.contact_detected(
-            c.target, t, c.center_C_m, g, _feet_at(c, g), still, I, o
+            c.target, t, c.center_C_m, g, FeetState(_feet_at(c, g), still, I, o)
         )
     # decelerating smoothly inward (the PD settling): nothing
     for k, t in enumerate((0.473, 0.474, 0.475)):
         V = np.array([[0.0, 0.01 * k, 0.0], [0.0, -0.01 * k, 0.0]])
         assert not c.parts.staged.contact_detected(
-            c.target, t, c.center_C_m, g, _feet_at(c, g), V, I, o
+            c.target, t, c.center_C_m, g, FeetState(_feet_at(c, g), V, I, o)
         )
     # FL (the + y side) knocked outward: its velocity jumps by 0.2 m/s in a tick (200 m/s²)
     V = np.array([[0.0, 0.02, 0.0], [0.0, -0.02 + 0.2, 0.0]])
     assert c.parts.staged.contact_detected(
-        c.target, 0.476, c.center_C_m, g, _feet_at(c, g), V, I, o
+        c.target, 0.476, c.center_C_m, g, FeetState(_feet_at(c, g), V, I, o)
     )
 
 
@@ -553,14 +554,16 @@ def test_a_slow_push_outward_is_a_touch_once_the_foot_had_arrived():
     g, still = c.gap_m(0.47), np.zeros((2, 3))
     # still gliding in from 2 cm outside: outside its target, but it has not arrived yet
     assert not c.parts.staged.contact_detected(
-        c.target, 0.47, c.center_C_m, g, _feet_at(c, g + 0.02), still, I, o
+        c.target, 0.47, c.center_C_m, g, FeetState(_feet_at(c, g + 0.02), still, I, o)
     )
     assert not c.parts.staged.contact_detected(
-        c.target, 0.471, c.center_C_m, g, _feet_at(c, g), still, I, o
+        c.target, 0.471, c.center_C_m, g, FeetState(_feet_at(c, g), still, I, o)
     )
     # FR pushed 4 mm out (to −y) after it had arrived
     P = _feet_at(c, g, dy=(-0.004, 0.0))
-    assert c.parts.staged.contact_detected(c.target, 0.472, c.center_C_m, g, P, still, I, o)
+    assert c.parts.staged.contact_detected(
+        c.target, 0.472, c.center_C_m, g, FeetState(P, still, I, o)
+    )
 
 
 def test_the_staged_close_squeezes_at_the_fallback_without_a_touch():
@@ -611,16 +614,16 @@ def test_a_gliding_foot_that_slows_below_half_the_glide_has_been_touched():
     t, g = 0.47, c.gap_m(0.47)
     inward = np.array([[0.0, 0.4, 0.0], [0.0, -0.4, 0.0]])  # FR moves +y, FL −y: inward
     assert not c.parts.staged.contact_detected(
-        c.target, t, c.center_C_m, g, _feet_at(c, g), inward, I, o
+        c.target, t, c.center_C_m, g, FeetState(_feet_at(c, g), inward, I, o)
     )
     slowed = inward.copy()
     slowed[1, 1] = -0.15  # FL stopped by the object's face
     assert c.parts.staged.contact_detected(
-        c.target, t + 1e-3, c.center_C_m, g, _feet_at(c, g), slowed, I, o
+        c.target, t + 1e-3, c.center_C_m, g, FeetState(_feet_at(c, g), slowed, I, o)
     )
     fresh = _gliding()  # a foot that never glided (still settling) is not read as touched
     assert not fresh.parts.staged.contact_detected(
-        fresh.target, t, fresh.center_C_m, g, _feet_at(fresh, g), slowed, I, o
+        fresh.target, t, fresh.center_C_m, g, FeetState(_feet_at(fresh, g), slowed, I, o)
     )
 
 
@@ -632,13 +635,15 @@ def test_touches_before_the_contact_window_are_ignored():
     # a jump of the FL foot's outward acceleration: a touch, but 30 ms before t_catch
     for k, t in enumerate((0.468, 0.469, 0.470)):
         V = np.array([[0.0, 0.0, 0.0], [0.0, 0.3 * k * k, 0.0]])
-        c.parts.staged.squeeze_on_touch(c.target, t, c.center_C_m, c.gap_m(t), P, V, I, o)
+        c.parts.staged.squeeze_on_touch(
+            c.target, t, c.center_C_m, c.gap_m(t), FeetState(P, V, I, o)
+        )
     assert c.t_touch_s is None and c.t_squeeze_s is None
     late = _gliding(contact_window_s=0.04, squeeze_after_touch_s=0.0)
     for k, t in enumerate((0.468, 0.469, 0.470)):
         V = np.array([[0.0, 0.0, 0.0], [0.0, 0.3 * k * k, 0.0]])
         late.parts.staged.squeeze_on_touch(
-            late.target, t, late.center_C_m, late.gap_m(t), P, V, I, o
+            late.target, t, late.center_C_m, late.gap_m(t), FeetState(P, V, I, o)
         )
     assert late.t_touch_s == 0.470 and late.t_squeeze_s == 0.470
 

@@ -12,12 +12,10 @@ from quadcatch.errors import ConfigError
 from quadcatch.robot import kinematics_compiled
 from quadcatch.robot.kinematics import gravity_torques, link_tables
 
-needs_numba = pytest.mark.skipif(not kinematics_compiled.available(), reason="numba missing")
 angle = st.floats(-2.5, 2.5)
 accel = st.floats(-30.0, 30.0)
 
 
-@needs_numba
 @given(st.lists(angle, min_size=6, max_size=6), st.lists(accel, min_size=3, max_size=3))
 @settings(max_examples=200, deadline=None)
 def test_the_compiled_gravity_torques_are_the_references_to_rounding(q, g):

@@ -18,10 +18,6 @@ from quadcatch.sim.episode_config import EpisodeConfig
 from quadcatch.sim.episode_world import physics_identity
 from quadcatch.sim.world import World, WorldConfig
 
-needs_compiled = pytest.mark.skipif(
-    not compiled_tick.available(), reason="numba is not installed (the [fast] path)"
-)
-
 
 def _run(path: str, actuator: ActuatorConfig, ticks: int = 300, resets: int = 2) -> str:
     """SHA-256 of the joint state and the motor torques over ``ticks`` ticks (five 0.2 ms physics
@@ -29,6 +25,7 @@ def _run(path: str, actuator: ActuatorConfig, ticks: int = 300, resets: int = 2)
     change every 7 ticks, with ``resets`` resets in between (the actuator's reset rewrites its
     active command in place)."""
     w = World(WorldConfig(sim_dt_s=0.0002, tick_path=path, actuator=actuator, seed=0))
+    assert w.tick_path == path  # the path asked for is the one that runs
     rng = np.random.default_rng(3)
     hold = w.kneel_hold_command()
     h = hashlib.sha256()
@@ -46,7 +43,6 @@ def _run(path: str, actuator: ActuatorConfig, ticks: int = 300, resets: int = 2)
     return h.hexdigest()
 
 
-@needs_compiled
 @pytest.mark.parametrize(
     "actuator",
     [
@@ -58,10 +54,11 @@ def _run(path: str, actuator: ActuatorConfig, ticks: int = 300, resets: int = 2)
     ids=["default", "mid-tick", "ideal", "derated"],
 )
 def test_the_compiled_tick_gives_the_references_bits(actuator: ActuatorConfig) -> None:
+    # numba is a runtime dependency: the compiled tick must be there to be compared
+    assert compiled_tick.available()
     assert _run("compiled", actuator) == _run("reference", actuator)
 
 
-@needs_compiled
 def test_a_world_says_which_path_it_runs() -> None:
     assert World(WorldConfig(tick_path="compiled")).tick_path == "compiled"
     assert World(WorldConfig(tick_path="reference")).tick_path == "reference"

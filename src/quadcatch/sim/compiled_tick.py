@@ -36,6 +36,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from quadcatch.errors import ConfigError
+
 if TYPE_CHECKING:
     import mujoco
     from llvmlite import ir as llvm_ir
@@ -102,7 +104,7 @@ def _kernel() -> Callable[..., None] | None:
             fnty = ir.FunctionType(ir.VoidType(), [voidptr, voidptr])
             f = builder.inttoptr(fnptr, fnty.as_pointer())
             builder.call(f, [builder.inttoptr(m, voidptr), builder.inttoptr(d, voidptr)])
-            return context.get_dummy_value()
+            return context.get_dummy_value()  # numba's value of a ``void`` result
 
         return sig, codegen
 
@@ -153,8 +155,6 @@ def resolve_tick_path(requested: str) -> str:
     """The path a world runs for ``requested`` (``"compiled"`` falls back to ``"reference"``
     where it is not :func:`available`)."""
     if requested not in TICK_PATHS:
-        from quadcatch.errors import ConfigError
-
         raise ConfigError(f"tick_path must be one of {', '.join(TICK_PATHS)}, got {requested!r}")
     return "compiled" if requested == "compiled" and available() else "reference"
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import pytest
 
 from quadcatch.catching.controller import (
     CatchController,
@@ -68,10 +67,6 @@ def test_a_part_of_ones_own_replaces_the_configured_one():
 
 def test_the_compiled_gravity_compensation_matches_numpys_to_rounding():
     """``compiled = True``: the controller's commands within 1e-9 N m of numpy's over a close."""
-    from quadcatch.robot import kinematics_compiled
-
-    if not kinematics_compiled.available():
-        pytest.skip("numba missing")
     hold = JointCommand.pd(kneel_q(), 50.0, 1.0)
     cfgs = [CatchControllerConfig(t_thresh_s=0.1, gravity_compensation=True, compiled=c)
             for c in (False, True)]  # fmt: skip

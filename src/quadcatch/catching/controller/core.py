@@ -21,7 +21,7 @@ from quadcatch.catching.controller.layout import (
     position_and_jacobian,
 )
 from quadcatch.catching.controller.parts import ControllerParts, closed_gains
-from quadcatch.catching.controller.target import ControllerStatus, TargetState
+from quadcatch.catching.controller.target import ControllerStatus, FeetState, TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.estimation.trunk_pose import LegKinematics, TrunkPoseEstimator
 from quadcatch.robot.go1_constants import FRONT_LEGS, N_JOINTS, TORQUE_LIMITS_NM
@@ -331,7 +331,9 @@ class CatchController:
         glide_rate = 0.0
         staged = parts.staged
         if tg.waiting and staged is not None:  # squeeze at the first touch (or the fallback)
-            gap = staged.squeeze_on_touch(tg, t_s, center, gap, P, V, R_C_trunk, p_C_trunk)
+            gap = staged.squeeze_on_touch(
+                tg, t_s, center, gap, FeetState(P, V, R_C_trunk, p_C_trunk)
+            )
             if tg.waiting and staged.kd_waiting is not None:
                 kd = staged.kd_waiting
             glide_rate = parts.gaps.glide_rate_m_s(tg, t_s) if tg.waiting else 0.0
@@ -379,8 +381,7 @@ class CatchController:
         return ControllerStatus(t_s, self.target.closed, self.t_remain_s(t_s), center, feet)
 
     def front_torques(self, state: RobotState) -> np.ndarray:
-        """The front legs' Cartesian-PD torques (6,) at this state, unclamped, without the
-        closing check and the parts' shaping but the hold's bound (for tests and analysis)."""
+        """The front legs' PD torques (6,) now, unclamped, only the hold's bound (for analysis)."""
         R_C_trunk, p_C_trunk = self._pose.pose(state)
         out = []
         closed = self.target.closed

@@ -8,7 +8,7 @@ import numpy as np
 
 from quadcatch.catching.controller.gaps import GapSchedule
 from quadcatch.catching.controller.layout import LATERAL_SIGN
-from quadcatch.catching.controller.target import TargetState
+from quadcatch.catching.controller.target import FeetState, TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
 from quadcatch.robot.go1_constants import FRONT_LEGS
 
@@ -52,15 +52,7 @@ class StagedClose:
         return target.half_width is not None
 
     def squeeze_on_touch(
-        self,
-        target: TargetState,
-        t_s: float,
-        center_C: np.ndarray,
-        gap_m: float,
-        P: np.ndarray,
-        V: np.ndarray,
-        R_C_trunk: np.ndarray,
-        p_C_trunk: np.ndarray,
+        self, target: TargetState, t_s: float, center_C: np.ndarray, gap_m: float, feet: FeetState
     ) -> float:
         """One tick while the feet wait: note the first touch (:meth:`contact_detected`), start
         the squeeze ``squeeze_after_touch_s`` after it or at the predicted arrival +
@@ -75,7 +67,7 @@ class StagedClose:
         if (
             after is not None
             and self.t_touch_s is None
-            and self.contact_detected(target, t_s, center_C, gap_m, P, V, R_C_trunk, p_C_trunk)
+            and self.contact_detected(target, t_s, center_C, gap_m, feet)
             and not early
         ):
             self.t_touch_s = t_s
@@ -87,15 +79,7 @@ class StagedClose:
         return self.gaps.gap_m(target, t_s)
 
     def contact_detected(
-        self,
-        target: TargetState,
-        t_s: float,
-        center_C: np.ndarray,
-        gap_m: float,
-        P: np.ndarray,
-        V: np.ndarray,
-        R_C_trunk: np.ndarray,
-        p_C_trunk: np.ndarray,
+        self, target: TargetState, t_s: float, center_C: np.ndarray, gap_m: float, feet: FeetState
     ) -> bool:
         """Whether a waiting foot has been touched, from the legs' own state (call once a tick):
         its lateral acceleration in C jumping outward by more than ``contact_detect_jump_m_s2``
@@ -108,11 +92,10 @@ class StagedClose:
             target: the episode's target (the glide's timing).
             t_s: the tick's time [s].
             center_C: the feet's centre [m, C]; gap_m: their target half-gap [m].
-            P, V: the front feet's positions [m] and velocities [m/s] in the trunk frame (2, 3),
-                rows FR, FL.
-            R_C_trunk, p_C_trunk: the trunk's pose in C.
+            feet: the front feet's positions and velocities in the trunk frame, the trunk's pose.
         """
         cfg = self.cfg
+        P, V, R_C_trunk, p_C_trunk = feet
         y = (P @ R_C_trunk.T + p_C_trunk)[:, 1].tolist()
         vy = (V @ R_C_trunk.T)[:, 1].tolist()
         prev, self._lateral_prev = self._lateral_prev, None

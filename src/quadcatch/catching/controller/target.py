@@ -1,13 +1,24 @@
 """The catch controller's episode state that its parts read — the latest target from the
-selector and where the close stands — and the status it reports each tick."""
+selector and where the close stands, the measured feet — and the status it reports each tick."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+
+
+class FeetState(NamedTuple):
+    """The front feet at a tick, measured: positions ``P`` [m] and velocities ``V`` [m/s] in the
+    trunk frame (2, 3), rows FR, FL, and the trunk's pose in C (``R_C_trunk``, ``p_C_trunk``)."""
+
+    P: np.ndarray
+    V: np.ndarray
+    R_C_trunk: np.ndarray
+    p_C_trunk: np.ndarray
 
 
 @dataclass(frozen=True)
