@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from quadcatch.experiments.campaign import CampaignConfig, run_campaign
+from quadcatch.sim.episode_result import behaviour
 
 #: (name, perception, episode settings)
 MATRIX: list[tuple[str, str, dict[str, Any]]] = [
@@ -32,18 +33,9 @@ MATRIX: list[tuple[str, str, dict[str, Any]]] = [
     for controller in ("width", "catch", "paper")
 ]
 
-#: fields of a throw's result that measure the machine, not the episode
-_WALL_CLOCK = ("timings",)
-#: ... and the name of the tick path that ran (``extra["tick_path"]``: the compiled tick and the
-#: reference give the same bits, and the fingerprints of trees before it have no such field)
-_PATH_NAME = "tick_path"
-
 
 def _fingerprint(record: dict[str, Any]) -> dict[str, Any]:
-    result = {k: v for k, v in record["result"].items() if k not in _WALL_CLOCK}
-    extra = result.get("extra")
-    if isinstance(extra, dict) and _PATH_NAME in extra:
-        result["extra"] = {k: v for k, v in extra.items() if k != _PATH_NAME}
+    result = behaviour(record["result"])  # without the timings and the tick path's name
     text = json.dumps(result, sort_keys=True, separators=(",", ":"))
     return {
         "index": record["index"],

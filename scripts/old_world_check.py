@@ -26,6 +26,7 @@ from typing import Any
 
 from quadcatch.experiments.campaign import RESULTS_NAME, CampaignConfig, run_campaign
 from quadcatch.sim.contact import UNSOURCED_RANGES
+from quadcatch.sim.episode_result import behaviour
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from paired_campaigns import load
@@ -45,10 +46,11 @@ CAMPAIGNS = [(obj, ctl) for obj in ("B", "C") for ctl in ("catch", "paper")]
 
 
 def _records(folder: Path) -> dict[int, dict[str, Any]]:
-    """seed → result (GMM), without the wall-clock timings and this tree's new throw keys."""
+    """seed → result (GMM), without the wall-clock timings, the tick path's name and this tree's
+    new throw keys."""
     out = {}
     for seed, res in load(folder, "gmm").items():
-        res = {k: v for k, v in res.items() if k != "timings"}
+        res = behaviour(res)
         res["throw"] = {k: v for k, v in res["throw"].items() if k not in NEW_THROW_KEYS}
         out[seed] = res
     return out

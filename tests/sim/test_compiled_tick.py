@@ -15,6 +15,7 @@ from quadcatch.sim import compiled_tick
 from quadcatch.sim.actuator import ActuatorConfig
 from quadcatch.sim.episode import run_episode
 from quadcatch.sim.episode_config import EpisodeConfig
+from quadcatch.sim.episode_result import behaviour
 from quadcatch.sim.episode_world import physics_identity
 from quadcatch.sim.world import World, WorldConfig
 
@@ -91,6 +92,10 @@ def test_the_path_enters_the_campaign_id_and_the_record() -> None:
     )
     r = run_episode(EpisodeConfig(tick_path="reference"), seed=0)
     assert r.extra["tick_path"] == "reference"
+    # ... and what two paths must agree on leaves it (and the timings) out
+    kept = behaviour(r.to_dict())
+    assert "timings" not in kept and "tick_path" not in kept["extra"]
+    assert kept["extra"]["contact"] == r.to_dict()["extra"]["contact"]
 
 
 def test_the_schedule_hands_over_each_command_at_its_step() -> None:

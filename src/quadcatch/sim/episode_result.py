@@ -5,7 +5,7 @@ the target's errors and the power."""
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -76,6 +76,18 @@ class EpisodeResult:
         for k, v in self.__dict__.items():
             out[k] = finite_json(v)
         return out
+
+
+def behaviour(result: Mapping[str, Any]) -> dict[str, Any]:
+    """A result's dict (:meth:`EpisodeResult.to_dict`, a campaign record's ``result``) without
+    what measures the machine — the wall-clock ``timings`` — or names the tick path that ran —
+    ``extra["tick_path"]``, the same bits either way: what must not change between two trees or
+    two paths on the same seed."""
+    out = {k: v for k, v in result.items() if k != "timings"}
+    extra = out.get("extra")
+    if isinstance(extra, dict) and "tick_path" in extra:
+        out["extra"] = {k: v for k, v in extra.items() if k != "tick_path"}
+    return out
 
 
 def finite_json(v: Any) -> Any:
