@@ -14,13 +14,18 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
+from collections.abc import Iterator
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from quadcatch.catching.controller import CatchController, CatchControllerConfig
 from quadcatch.catching.presets import CONTROLLER_PRESETS, controller_config
 from quadcatch.sim.world import World
+
+#: one tick of :func:`drive`: the command's and status's arrays, the discrete fields
+Tick = tuple[tuple[np.ndarray, ...], tuple[Any, ...]]
 
 
 def configurations() -> dict[str, CatchControllerConfig]:
@@ -49,13 +54,14 @@ def configurations() -> dict[str, CatchControllerConfig]:
     return cfgs
 
 
-def fingerprint(cfg: CatchControllerConfig, world: World, external: bool) -> str:
-    """SHA-256 (16 hex digits) of 600 ticks of one configuration."""
+def drive(cfg: CatchControllerConfig, world: World, external: bool) -> Iterator[Tick]:
+    """600 synthetic ticks of one configuration: per tick the command, the status and the
+    controller's discrete fields (seeded joint noise, a target every 33 ticks; with
+    ``external`` an external driver's feet and close)."""
     s0 = world.robot.state()
     rng = np.random.default_rng(7)
     ctl = CatchController(cfg, world.workspace, world.kneel_hold_command)
     ctl.reset(s0, world.catch_frame.T_C_trunk)
-    h = hashlib.sha256()
     t_catch = 0.35
     for k in range(600):
         t = k * 0.001
@@ -73,10 +79,17 @@ def fingerprint(cfg: CatchControllerConfig, world: World, external: bool) -> str
         status = ctl.status(t)
         arrays = (cmd.tau_ff_nm, cmd.q_des_rad, cmd.kp_nm_rad, cmd.kd_nms_rad, cmd.dq_des_rad_s,
                   status.center_C_m, *status.feet_des_C_m.values())  # fmt: skip
-        for a in arrays:
-            h.update(np.ascontiguousarray(a, dtype=float).tobytes())
         fields = (status.closed, status.t_remain_s, ctl.t_close_s, ctl.t_catch_s,
                   ctl.clip_distance_m, ctl.t_touch_s, ctl.t_squeeze_s, ctl.gap_m(t))  # fmt: skip
+        yield arrays, fields
+
+
+def fingerprint(cfg: CatchControllerConfig, world: World, external: bool) -> str:
+    """SHA-256 (16 hex digits) of :func:`drive`'s 600 ticks of one configuration."""
+    h = hashlib.sha256()
+    for arrays, fields in drive(cfg, world, external):
+        for a in arrays:
+            h.update(np.ascontiguousarray(a, dtype=float).tobytes())
         h.update(repr(fields).encode())
     return h.hexdigest()[:16]
 

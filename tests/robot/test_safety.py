@@ -532,3 +532,41 @@ def test_watchdog_trip_in_the_simulator_brings_a_damped_stop(world):
         speeds.append(float(np.abs(robot.step().dq_rad_s[:3]).max()))
     assert is_damped_stop(robot.last_sent, robot.layer.cfg)
     assert max(speeds[-20:]) < 1.0
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    cmds=st.lists(commands, min_size=1, max_size=6),
+    fracs=st.lists(unit, min_size=1, max_size=6),
+    dq=speeds,
+    scales=st.lists(st.sampled_from([0.0, 1e-4, 1e-3, 1e-2, 1.0]), min_size=1, max_size=6),
+)
+def test_the_compiled_check_gives_the_same_bits_as_the_python_loop(cmds, fracs, dq, scales):
+    """``SafetyLayer(compiled=True)`` (the compiled tick path's): every result the same, bit
+    for bit, over sequences of commands that pass and commands that are limited (the previous
+    targets carried from tick to tick either way)."""
+    ref, fast = SafetyLayer(control_dt_s=DT), SafetyLayer(control_dt_s=DT, compiled=True)
+    for i, c in enumerate(cmds):
+        frac, scale = fracs[i % len(fracs)], scales[i % len(scales)]
+        q = JOINT_LOWER_RAD + np.clip(frac, 0.0, 1.0) * (JOINT_UPPER_RAD - JOINT_LOWER_RAD)
+        state = make_state(q, dq * scale, t_s=i * DT)
+        cmd = JointCommand(
+            q + (c.q_des_rad - q) * scale * 1e-3, c.dq_des_rad_s * scale, c.kp_nm_rad * scale,
+            c.kd_nms_rad * scale, c.tau_ff_nm * scale,
+        )  # fmt: skip
+        a, b = ref.filter(cmd, state), fast.filter(cmd, state)
+        assert a.limited == b.limited and a.stopped == b.stopped
+        assert a.torque_nm.tobytes() == b.torque_nm.tobytes()
+        for name in ("q_des_rad", "dq_des_rad_s", "kp_nm_rad", "kd_nms_rad", "tau_ff_nm"):
+            assert getattr(a.command, name).tobytes() == getattr(b.command, name).tobytes()
+    assert ref.n_fast == fast.n_fast
+
+
+def test_the_compiled_check_refuses_a_nan_state_as_the_python_loop_does():
+    q = kneel_q()
+    for compiled in (False, True):
+        layer = SafetyLayer(control_dt_s=DT, compiled=compiled)
+        bad = q.copy()
+        bad[4] = np.nan
+        res = layer.filter(JointCommand.pd(q, 20.0, 1.0), make_state(bad))
+        assert layer.n_fast == 0 and res.stopped and "non-finite" in str(res.stop_reason)

@@ -55,8 +55,16 @@ class TrunkPoseEstimator:
         self._anchors = {
             leg: self._p0 + R0 @ self._kin.foot_position(leg, _leg_q(q, leg)) for leg in REAR_LEGS
         }
-        self._anchor_mean = sum(self._anchors.values()) / len(REAR_LEGS)
+        self._anchor_mean: np.ndarray = np.asarray(sum(self._anchors.values()) / len(REAR_LEGS))
         self._ready = True
+
+    def anchors(self) -> tuple[np.ndarray, np.ndarray, bool]:
+        """What :meth:`pose` computes from: ``(R_C_imuworld (3, 3), p_ref (3,) [m], use_rear)``
+        with ``p_ref`` the rear feet's mean anchor (or the start position without them) — for
+        a compiled pose (:mod:`quadcatch.catching.controller.law_kernels`)."""
+        if not self._ready:
+            raise RuntimeError("TrunkPoseEstimator.reset() must be called first")
+        return self._R_C_w, (self._anchor_mean if self._use_rear else self._p0), self._use_rear
 
     def pose(self, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
         """(R_C_trunk (3,3), p_C_trunk (3,)) at this state."""

@@ -80,7 +80,7 @@ from quadcatch.perception.frame import Camera
 from quadcatch.perception.measurement import Locator
 from quadcatch.perception.sensor_model import SensorModel
 from quadcatch.robot.interface import Robot, RobotState
-from quadcatch.robot.safety import SafeRobot
+from quadcatch.robot.safety import SafeRobot, SafetyLayer
 from quadcatch.robot.workspace import Workspace
 from quadcatch.seeds import episode_streams, fault_stream
 from quadcatch.sim.episode_config import REASONS, EpisodeConfig
@@ -261,7 +261,10 @@ class Episode:
         self.pipeline = build_pipeline(cfg, world, self.camera, locator, self.log, operator)
         self.robot: Robot = world.robot
         if cfg.safety:
-            self.robot = SafeRobot(world.robot)
+            # the compiled tick path checks commands compiled too (the same bits)
+            compiled = world.tick_path == "compiled"
+            layer = SafetyLayer(control_dt_s=world.robot.control_dt_s, compiled=compiled)
+            self.robot = SafeRobot(world.robot, layer)
         self.state: RobotState = self.robot.state()
         # the trunk's actual pose in C now (= the keyframe's pose after a reset; after the
         # stand-up, wherever the stand-up ended); the controller's pose estimate starts from it

@@ -36,6 +36,7 @@ class ObjectContacts:
                 cat[g] = self.ROBOT
         cat[int(model.geom(FLOOR_GEOM).id)] = self.FLOOR
         self.cat = cat
+        self.cat_list: list[int] = cat.tolist()
 
     def touching(self, data: mujoco.MjData) -> tuple[bool, bool, bool, bool, float]:
         """(left front calf/foot, right front calf/foot, floor, other robot part, deepest
@@ -44,19 +45,34 @@ class ObjectContacts:
         if n == 0:
             return False, False, False, False, 0.0
         con = data.contact
-        g = con.geom[:n]
-        if self.obj not in g.ravel().tolist():  # the common case: only the robot's own contacts
+        flat = con.geom[:n].ravel().tolist()
+        obj = self.obj
+        if obj not in flat:  # the common case: only the robot's own contacts
             return False, False, False, False, 0.0
-        # the object's contacts (an object touching itself has none): category of the partner
-        rows, cols = np.nonzero(g == self.obj)
-        cat = self.cat[g[rows, 1 - cols]]
-        robot = cat != self.FLOOR
-        depth = float(-con.dist[:n][rows][robot].min()) if robot.any() else 0.0
-        cats = cat.tolist()
+        # the object's contacts (an object touching itself has none), joint by joint in floats
+        # (a dozen numpy calls on a few contacts cost more): the category of the partner, the
+        # deepest penetration into anything but the floor
+        cat, dist = self.cat_list, con.dist[:n].tolist()
+        seen = [False] * 5
+        deepest: float | None = None
+        for i in range(n):
+            a, b = flat[2 * i], flat[2 * i + 1]
+            if a == obj:
+                c = cat[b]
+            elif b == obj:
+                c = cat[a]
+            else:
+                continue
+            seen[c] = True
+            if c != self.FLOOR:
+                d = -dist[i]
+                if deepest is None or d > deepest:
+                    deepest = d
+        depth = 0.0 if deepest is None else deepest
         return (
-            self.LEFT in cats,
-            self.RIGHT in cats,
-            self.FLOOR in cats,
-            self.ROBOT in cats,
+            seen[self.LEFT],
+            seen[self.RIGHT],
+            seen[self.FLOOR],
+            seen[self.ROBOT],
             max(depth, 0.0),
         )

@@ -8,6 +8,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from quadcatch.catching.controller.compiled_law import CompiledLaw
 from quadcatch.catching.controller.joints import JointLimitGuard, RearHold
 from quadcatch.catching.controller.layout import (
     FRONT_SLICES,
@@ -15,21 +16,22 @@ from quadcatch.catching.controller.layout import (
     LATERAL_ROWS,
     LATERAL_SIGN,
     ModuleKinematics,
-    compiled_gravity,
     fast_joint_command,
     numpy_gravity,
     position_and_jacobian,
 )
 from quadcatch.catching.controller.parts import ControllerParts, closed_gains
+from quadcatch.catching.controller.readouts import ControllerReadouts
 from quadcatch.catching.controller.target import ControllerStatus, FeetState, TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
+from quadcatch.errors import ConfigError
 from quadcatch.estimation.trunk_pose import LegKinematics, TrunkPoseEstimator
 from quadcatch.robot.go1_constants import FRONT_LEGS, N_JOINTS, TORQUE_LIMITS_NM
 from quadcatch.robot.interface import JointCommand, RobotState
 from quadcatch.robot.workspace import WorkspaceLike
 
 
-class CatchController:
+class CatchController(ControllerReadouts):
     """Cartesian PD of the front feet around the catch point, with the closing rule.
 
     Args:
@@ -69,7 +71,17 @@ class CatchController:
         self._closed_offset = np.asarray(cfg.closed_offset_C_m, dtype=float)
         self._rear = RearHold(hold_command)
         self._guard = JointLimitGuard()
-        self._gravity = compiled_gravity() if cfg.compiled else numpy_gravity
+        self._gravity = numpy_gravity
+        self._law: CompiledLaw | None = None
+        if cfg.compiled:
+            if kinematics is not None and not isinstance(kinematics, ModuleKinematics):
+                raise ConfigError(
+                    "the compiled control law (compiled = true) computes the project's own "
+                    "kinematics; with other kinematics set compiled = false"
+                )
+            self._law = CompiledLaw(
+                self._kdj, self._tau_max, self._guard.front_band, cfg.gravity_compensation
+            )
         self.reset_targets()
 
     # ------------------------------------------------------------------ state
@@ -113,58 +125,6 @@ class CatchController:
         result: np.ndarray = center_C_m + gap_m * LATERAL_ROWS
         return result
 
-    @property
-    def closed(self) -> bool:
-        return self.target.closed
-
-    @property
-    def t_close_s(self) -> float | None:
-        """When the feet were told to close [s], or ``None``."""
-        return self.target.t_close
-
-    @property
-    def t_catch_s(self) -> float | None:
-        """The latest (or frozen) predicted catch time [s]."""
-        return self.target.t_catch
-
-    @property
-    def center_C_m(self) -> np.ndarray:
-        """The catch point the feet are placed around, after clipping [m, C]."""
-        return self.target.center_C.copy()
-
-    @property
-    def raw_target_C_m(self) -> np.ndarray | None:
-        """The latest target as the selector gave it, before clipping [m, C]."""
-        raw = self.target.raw_C
-        return None if raw is None else raw.copy()
-
-    @property
-    def velocity_C_m_s(self) -> np.ndarray | None:
-        """The object's latest predicted velocity at the catch time [m/s, C] (``None``: none)."""
-        v = self.target.velocity_C
-        return None if v is None else v.copy()
-
-    @property
-    def clip_distance_m(self) -> float:
-        """How far clipping moved the latest (or frozen) target [m]."""
-        return self.target.clip_distance
-
-    @property
-    def half_width_m(self) -> float | None:
-        """The object's lateral half-extent the controller works with [m] (``None``: unknown)."""
-        return self.target.half_width
-
-    @property
-    def t_touch_s(self) -> float | None:
-        """When the staged close's waiting feet were first touched [s]; ``None`` before."""
-        return None if self.parts.staged is None else self.parts.staged.t_touch_s
-
-    @property
-    def t_squeeze_s(self) -> float | None:
-        """When the squeeze started [s]: the close itself, or with the staged close the first
-        contact or the fallback; ``None`` before."""
-        return self.target.t_squeeze
-
     # ------------------------------------------------------------------ inputs
     def set_target(
         self,
@@ -190,25 +150,6 @@ class CatchController:
         clip = self.workspace.nearest_reachable if self.cfg.clip_to_workspace else None
         return self.target.take(position_C_m, t_catch_s, velocity_C_m_s, half_width_m, clip)
 
-    # ------------------------------------------------------------------ the parts, asked
-    def open_gap_m(self) -> float:
-        """The open feet's lateral half-gap [m] (:meth:`GapSchedule.open_gap_m`)."""
-        return self.parts.gaps.open_gap_m(self.target)
-
-    def gap_m(self, t_s: float) -> float:
-        """The desired feet's lateral half-gap at ``t_s`` [m] (:meth:`GapSchedule.gap_m`)."""
-        return self.parts.gaps.gap_m(self.target, t_s)
-
-    def time_to_contact_s(self) -> float | None:
-        """From a close command to the feet at the faces [s] (:class:`ClosingRule`)."""
-        return self.parts.closing.time_to_contact_s(self.target)
-
-    def closing_rule(self, t_s: float) -> bool:
-        """Whether the closing rule (:class:`ClosingRule`) holds at ``t_s`` with the current
-        target, whoever drives the feet (a learning agent shifts it by evaluating it at
-        ``t_s + δ``: the rule fires δ earlier)."""
-        return self.parts.closing.holds(self.target, t_s)
-
     def should_close(self, t_s: float) -> bool:
         """Whether the feet close at this tick: the closing rule, or the external driver's
         ``close`` (:meth:`drive_externally`); never again once closed."""
@@ -217,20 +158,6 @@ class CatchController:
         if self.target.closed:
             return False
         return self.closing_rule(t_s)
-
-    def center_desired_C(self, t_s: float) -> np.ndarray:
-        """The point the feet are placed around at ``t_s`` [m, C] (:class:`ClosedCentre`)."""
-        return self.parts.closed_centre.centre(self.target, t_s)
-
-    def fall_offset(self, t_s: float) -> tuple[float, float]:
-        """(vertical offset [m], rate [m/s]) of the centre at ``t_s`` (:class:`FallMatch`)."""
-        fall = self.parts.fall
-        return (0.0, 0.0) if fall is None else fall.offset(self.target, t_s)
-
-    def hold_force_bound_n(self, t_s: float) -> float | None:
-        """The bound on each foot's lateral force at ``t_s`` [N] (:class:`HoldRelax`)."""
-        relax = self.parts.hold_relax
-        return None if relax is None else relax.bound_n(self.target, t_s)
 
     def feet_desired_C(self, t_s: float | None = None) -> dict[str, np.ndarray]:
         """Desired foot positions in C for the current mode [m] (at ``t_s``; the closing time
@@ -286,6 +213,8 @@ class CatchController:
         """One 1 kHz tick: the closing check, then the torques for all 12 joints, per front leg
         ``τ = Jᵀ [K_p (p_d − p) − K_d J q̇] − K_d,joint q̇`` in the trunk frame, clamped to the
         torque limits and kept inside the joint limits."""
+        if self._law is not None:
+            return self._step_compiled(state)
         t = float(state.t_s)
         center, gap = self.advance(t)
         R_C_trunk, p_C_trunk = self._pose.pose(state)
@@ -295,7 +224,7 @@ class CatchController:
         P, J = self._front_feet(q, ql)  # (2, 3) foot positions, (2, 3, 3) Jacobians (FR, FL)
         dq6 = dq[:6]
         V = (J @ dq6.reshape(2, 3, 1)).reshape(2, 3)  # the feet's velocities, trunk frame
-        force = self._feet_force(t, center, gap, P, V, R_C_trunk, p_C_trunk)
+        force = self._feet_force(t, center, gap, FeetState(P, V, R_C_trunk, p_C_trunk))
         # both legs in batched products (the same matrix–vector products as leg by leg)
         tau = np.empty(N_JOINTS)
         np.subtract((force.reshape(2, 1, 3) @ J).reshape(6), self._kdj * dq6, out=tau[:6])
@@ -312,31 +241,62 @@ class CatchController:
         self._guard.respect(q, dq, q_des, tau, rear, ql)
         return fast_joint_command(q_des, rear.dq_des, rear.kp, rear.kd, tau)
 
-    def _feet_force(
-        self,
-        t_s: float,
-        center: np.ndarray,
-        gap: float,
-        P: np.ndarray,
-        V: np.ndarray,
-        R_C_trunk: np.ndarray,
-        p_C_trunk: np.ndarray,
-    ) -> np.ndarray:
-        """The Cartesian PD forces (2, 3) of the front feet in the trunk frame [N],
-        ``K_p (p_d − p) − K_d v`` with ``p_d = R_C_trunkᵀ (p_d,C − p_C_trunk)``, and the
-        parts' shaping: the staged close's gap and damping, the self-centring pinch, the glide's
-        and the fall's velocity references, the hold's lateral bound."""
+    def _step_compiled(self, state: RobotState) -> JointCommand:
+        """:meth:`step` by the compiled law (:mod:`.compiled_law`): the same law, the parts
+        asked in the same order, the arithmetic in two numba calls."""
+        t = float(state.t_s)
+        center, gap = self.advance(t)
+        law = self._law
+        assert law is not None
+        law.measure(state, *self._pose.anchors())
+        feet = FeetState(law.P, law.V, law.R, law.p)
+        gap, kp, kd, glide_rate, bound = self._shaping(t, center, gap, feet)
+        feet_C = self._external_feet
+        follow = 0.0
+        if feet_C is None:
+            feet_C = center + gap * self.lateral_rows
+            if self.target.closed:
+                follow = self.cfg.closed_center_follow
+        rear = self._rear
+        rear.update(state)
+        tau, outside = law.torques(
+            state, feet_C, follow, law.gain3(kp), law.gain3(kd), glide_rate, self._vz_des,
+            bound, rear.tau,
+        )  # fmt: skip
+        q = state.q_rad
+        q_des = rear.q_des.copy()
+        q_des[:6] = q[:6]
+        self._guard.respect(q, state.dq_rad_s, q_des, tau, rear, front_outside=outside)
+        return fast_joint_command(q_des, rear.dq_des, rear.kp, rear.kd, tau)
+
+    def _shaping(
+        self, t_s: float, center: np.ndarray, gap: float, feet: FeetState
+    ) -> tuple[float, float | np.ndarray, float | np.ndarray, float, float | None]:
+        """What the parts make of the tick's PD: ``(gap [m], K_p [N/m], K_d [N s/m], the glide's
+        lateral rate [m/s], the hold's lateral bound [N] or None)`` — the staged close's gap and
+        damping (its touch detection reads the measured ``feet``), the glide, the relaxed hold."""
         tg, parts = self.target, self.parts
         kp, kd = (self._kp_closed, self._kd_closed) if tg.closed else (self._kp, self._kd)
         glide_rate = 0.0
         staged = parts.staged
         if tg.waiting and staged is not None:  # squeeze at the first touch (or the fallback)
-            gap = staged.squeeze_on_touch(
-                tg, t_s, center, gap, FeetState(P, V, R_C_trunk, p_C_trunk)
-            )
+            gap = staged.squeeze_on_touch(tg, t_s, center, gap, feet)
             if tg.waiting and staged.kd_waiting is not None:
                 kd = staged.kd_waiting
             glide_rate = parts.gaps.glide_rate_m_s(tg, t_s) if tg.waiting else 0.0
+        bound = None if parts.hold_relax is None else parts.hold_relax.bound_n(tg, t_s)
+        return gap, kp, kd, glide_rate, bound
+
+    def _feet_force(
+        self, t_s: float, center: np.ndarray, gap: float, feet: FeetState
+    ) -> np.ndarray:
+        """The Cartesian PD forces (2, 3) of the front feet in the trunk frame [N],
+        ``K_p (p_d − p) − K_d v`` with ``p_d = R_C_trunkᵀ (p_d,C − p_C_trunk)``, and the
+        parts' shaping (:meth:`_shaping`): the staged close's gap and damping, the self-centring
+        pinch, the glide's and the fall's velocity references, the hold's lateral bound."""
+        tg = self.target
+        gap, kp, kd, glide_rate, bound = self._shaping(t_s, center, gap, feet)
+        P, V, R_C_trunk, p_C_trunk = feet
         beta = self.cfg.closed_center_follow
         if tg.closed and beta > 0.0:
             # self-centring pinch: the pair's lateral centre follows the feet's own midpoint, so
@@ -354,7 +314,6 @@ class CatchController:
             # the gliding feet's lateral velocity as the damping's reference (no lag behind
             # the moving gap, which the touch detector would read as a push)
             force = force + kd * (glide_rate * (-LATERAL_ROWS @ R_C_trunk))
-        bound = None if parts.hold_relax is None else parts.hold_relax.bound_n(tg, t_s)
         if bound is not None:
             np.clip(force[:, 1], -bound, bound, out=force[:, 1])
         if self._vz_des != 0.0:

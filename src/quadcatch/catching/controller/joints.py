@@ -71,6 +71,8 @@ class JointLimitGuard:
                 strict=True,
             )
         )
+        #: the front joints' band (6, 3): mid, half-width [rad], velocity limit [rad/s]
+        self.front_band = np.array(self._rows6)
         self.reset()
 
     def reset(self) -> None:
@@ -87,16 +89,21 @@ class JointLimitGuard:
         tau: np.ndarray,
         rear: RearHold,
         ql: list[float] | None = None,
+        front_outside: bool | None = None,
     ) -> None:
         """Bound ``tau`` (12,) [N m] and ``q_des`` (12,) [rad] in place for the measured ``q``
         [rad], ``dq`` [rad/s] (``ql``: ``q`` as floats, when the caller has it); ``rear`` gives
-        which joints are position-controlled and their hold target."""
-        qf = q[:6].tolist() if ql is None else ql[:6]
-        for qj, dqj, (mid, half, vmax) in zip(qf, dq[:6].tolist(), self._rows6, strict=True):
-            if abs(qj - mid) > half or abs(dqj) > vmax:
-                lo, hi = torque_bounds(self.limits, q, dq)
-                np.clip(tau[:6], lo[:6], hi[:6], out=tau[:6])
-                break
+        which joints are position-controlled and their hold target; ``front_outside``: whether
+        a front joint is outside :attr:`front_band`, when the caller checked already (the
+        compiled law does)."""
+        if front_outside is None:
+            qf = q[:6].tolist() if ql is None else ql[:6]
+            rows = zip(qf, dq[:6].tolist(), self._rows6, strict=True)
+            front_outside = any(abs(qj - mid) > half or abs(dqj) > vmax
+                                for qj, dqj, (mid, half, vmax) in rows)  # fmt: skip
+        if front_outside:
+            lo, hi = torque_bounds(self.limits, q, dq)
+            np.clip(tau[:6], lo[:6], hi[:6], out=tau[:6])
         if self._settled is rear.q_des:
             return  # the rear targets reached their (unchanged) hold target: nothing to rate
         active = rear.kp > 0

@@ -13,7 +13,6 @@ from quadcatch.estimation.trunk_pose import LegKinematics
 from quadcatch.robot import kinematics
 from quadcatch.robot.go1_constants import FRONT_LEGS, LEGS, N_JOINTS, REAR_LEGS
 from quadcatch.robot.interface import JointCommand
-from quadcatch.robot.kinematics_compiled import FrontGravity
 
 GRAVITY_C = np.array([0.0, 0.0, -GRAVITY_M_S2])
 FRONT_SLICES = {leg: slice(LEGS.index(leg) * 3, LEGS.index(leg) * 3 + 3) for leg in FRONT_LEGS}
@@ -72,17 +71,6 @@ def numpy_gravity(q: np.ndarray, ql: list[float], g_trunk: np.ndarray) -> np.nda
     """The front legs' gravity torques by the reference kinematics (numpy's products)."""
     result: np.ndarray = kinematics.gravity_torques(FRONT_LEGS, (ql[0:3], ql[3:6]), g_trunk)
     return result.reshape(6)
-
-
-def compiled_gravity() -> Gravity:
-    """The same from the compiled kernel (:mod:`quadcatch.robot.kinematics_compiled`: ≈ 1e-15
-    N m from the reference, not the same bits)."""
-    front = FrontGravity()
-
-    def gravity(q: np.ndarray, ql: list[float], g_trunk: np.ndarray) -> np.ndarray:
-        return front(q[:6], g_trunk)
-
-    return gravity
 
 
 def frozen(a: np.ndarray) -> np.ndarray:

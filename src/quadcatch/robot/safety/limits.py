@@ -5,12 +5,13 @@ kneeling check that arms a live run."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from quadcatch.config import require, require_non_negative, require_positive
-from quadcatch.errors import SafetyError
+from quadcatch.errors import ConfigError, SafetyError
 from quadcatch.robot.go1_constants import (
     JOINT_LOWER_RAD,
     JOINT_NAMES,
@@ -190,6 +191,8 @@ class SafetyLayer:
         cfg: the limits.
         control_dt_s: control period [s] (for the target rate limit).
         estop: an :class:`EmergencyStop` shared with signal/key handlers; a private one if None.
+        compiled: the fast path (a command inside every limit) by the compiled kernel
+            (:mod:`quadcatch.robot.safety.pass_kernel`, numba; the same bits).
     """
 
     def __init__(
@@ -198,6 +201,7 @@ class SafetyLayer:
         *,
         control_dt_s: float,
         estop: EmergencyStop | None = None,
+        compiled: bool = False,
     ) -> None:
         self.cfg = cfg if cfg is not None else SafetyConfig()
         require_positive("control_dt_s", control_dt_s)
@@ -206,9 +210,9 @@ class SafetyLayer:
         self._armed = not self.cfg.require_arming
         self._stop_reason: str | None = None
         # the previous tick's targets and which joints were under PD, as Python floats and
-        # bools: the fast path reads them joint by joint
-        self._prev_q_des: list[float] | None = None
-        self._prev_kp_active: list[bool] = [False] * N_JOINTS
+        # bools: the fast path reads them joint by joint (the compiled one: as arrays)
+        self._prev_q_des: list[float] | np.ndarray | None = None
+        self._prev_kp_active: list[bool] | np.ndarray = [False] * N_JOINTS
         self._last_tick_wall_s: float | None = None
         self.counts: dict[str, int] = dict.fromkeys(LIMIT_NAMES, 0)
         self.n_filtered = 0
@@ -231,6 +235,19 @@ class SafetyLayer:
                 strict=True,
             )
         )
+        #: whether the fast path runs compiled (:mod:`quadcatch.robot.safety.pass_kernel`)
+        self.compiled = bool(compiled)
+        self._pass_kernel: Callable[..., bool] | None = None
+        if self.compiled:
+            try:
+                from quadcatch.robot.safety.pass_kernel import passes
+            except ImportError:
+                raise ConfigError(
+                    "the compiled safety check needs numba (pip install numba); without it "
+                    "use SafetyLayer(compiled=False) (the episode's tick_path = reference)"
+                ) from None
+            self._pass_kernel = passes
+            self._limits_arr = np.array(self._limits)
 
     # -- state --------------------------------------------------------------------------------
     @property
@@ -332,7 +349,11 @@ class SafetyLayer:
         q = state.q_rad
         dq = state.dq_rad_s
         if self.stop_reason is None:
-            tau = self._passes(cmd, q, dq)
+            tau = (
+                self._passes(cmd, q, dq)
+                if self._pass_kernel is None
+                else self._passes_compiled(cmd, q, dq)
+            )
             if tau is not None:
                 self.n_fast += 1
                 return FilterResult(cmd, tau, (), False, None)
@@ -387,6 +408,25 @@ class SafetyLayer:
         self._prev_q_des = new_prev
         self._prev_kp_active = active
         return np.array(taus)
+
+    def _passes_compiled(
+        self, cmd: JointCommand, q: np.ndarray, dq: np.ndarray
+    ) -> np.ndarray | None:
+        """:meth:`_passes` by the compiled kernel (the same bits); the previous targets are
+        arrays between ticks."""
+        assert self._pass_kernel is not None
+        prev = self._prev_q_des
+        tau, new_prev, new_on = np.empty(N_JOINTS), np.empty(N_JOINTS), np.empty(N_JOINTS, bool)
+        ok = self._pass_kernel(
+            q, dq, cmd.kp_nm_rad, cmd.kd_nms_rad, cmd.tau_ff_nm, cmd.q_des_rad, cmd.dq_des_rad_s,
+            self._limits_arr, self._kp_max, self._kd_max, q if prev is None else prev,
+            np.asarray(self._prev_kp_active, dtype=bool), tau, new_prev, new_on,
+        )  # fmt: skip
+        if not ok:
+            return None
+        self._prev_q_des = new_prev
+        self._prev_kp_active = new_on
+        return tau
 
     def _limit(self, cmd: JointCommand, q: np.ndarray, dq: np.ndarray) -> FilterResult:
         cfg = self.cfg
@@ -444,8 +484,11 @@ class SafetyLayer:
             kd = np.where(pure, 0.0, kd)
             tau_ff = np.where(pure, tau_safe, tau_ff)
         active = kp > 0
-        self._prev_q_des = np.where(active, q_des, q).tolist()
-        self._prev_kp_active = active.tolist()
+        prev_q_des = np.where(active, q_des, q)
+        if self.compiled:  # the compiled fast path keeps them as arrays
+            self._prev_q_des, self._prev_kp_active = prev_q_des, active
+        else:
+            self._prev_q_des, self._prev_kp_active = prev_q_des.tolist(), active.tolist()
         out = JointCommand(q_des, dq_des, kp, kd, tau_ff)
         for name in limited:
             self.counts[name] += 1
