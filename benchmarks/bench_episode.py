@@ -61,9 +61,14 @@ def oracle_cost_us(n: int = 2000) -> float:
 def digest(result: Any) -> str:
     """SHA-256 of the result's JSON without its wall-clock timings and the tick path's name
     (what must not change between trees and paths)."""
-    from quadcatch.sim.episode_result import behaviour
-
-    d = behaviour(result.to_dict())
+    try:
+        from quadcatch.sim.episode_result import behaviour
+    except ImportError:  # a tree before 8fa45d4 (--compare): the same fields left out by hand
+        d = result.to_dict()
+        d.pop("timings", None)
+        d.get("extra", {}).pop("tick_path", None)
+    else:
+        d = behaviour(result.to_dict())
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
 

@@ -293,3 +293,24 @@ def test_plane_crossing_closed_form():
     assert tc == pytest.approx(1.5)
     np.testing.assert_allclose(pc, [0.25, 1.5, 0])
     assert plane_crossing(t, p[::-1], 0.25) is None  # moving away (+x) is not an arrival
+
+
+def test_the_simulated_flight_is_mj_step_by_step_bit_for_bit():
+    """:meth:`FlightModel.simulate` runs MuJoCo's C rollout: the same states as stepping the
+    flight model one ``mj_step`` at a time (drag and spin on: object A)."""
+    import mujoco
+
+    from quadcatch.sim.thrower.flight import set_free_state
+
+    fm = flight("A")
+    plan = plan_throw(ThrowConfig(object="A").exact(), np.random.default_rng(1), WS, "center",
+                      flight=fm)  # fmt: skip
+    args = (plan.release_pos_C, plan.release_vel_C, plan.release_quat_C, plan.spin_C_rad_s)
+    ps, vs = fm.simulate(*args, 300)
+    m, d = fm._sim()
+    mujoco.mj_resetData(m, d)
+    set_free_state(d, 0, 0, args[0], args[2], args[1], args[3])
+    for k in range(1, 301):
+        mujoco.mj_step(m, d)
+        assert ps[k].tobytes() == d.qpos[:3].tobytes() and vs[k].tobytes() == d.qvel[:3].tobytes()
+    assert fm.simulate(*args, 0)[0].shape == (1, 3)

@@ -9,6 +9,7 @@ from typing import Any, Final
 
 import mujoco
 import numpy as np
+from mujoco import rollout
 
 from quadcatch.config import require, require_positive
 from quadcatch.conventions import (
@@ -107,10 +108,15 @@ class FlightModel:
         ps = np.empty((n_steps + 1, 3))
         vs = np.empty((n_steps + 1, 3))
         ps[0], vs[0] = p0, v0
-        for k in range(1, n_steps + 1):
-            mujoco.mj_step(m, d)
-            ps[k] = d.qpos[:3]
-            vs[k] = d.qvel[:3]
+        if n_steps > 0:
+            # the steps in MuJoCo's C rollout (the same mj_step, without a Python call per step)
+            spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+            state0 = np.empty(mujoco.mj_stateSize(m, spec))
+            mujoco.mj_getState(m, d, state0, spec)
+            traj, _ = rollout.rollout(m, d, state0[None], nstep=n_steps)
+            # the full physics state: time, qpos (nq), qvel (nv), ...
+            ps[1:] = traj[0, :, 1:4]
+            vs[1:] = traj[0, :, 1 + m.nq : 4 + m.nq]
         return ps, vs
 
     def simulate_attitude(
