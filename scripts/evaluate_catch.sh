@@ -9,7 +9,9 @@
 # own throws: `--object X --seed SEED` throws SeedSequence(SEED) children, the pairing within D is
 # by that seed); THROWS (default 200) per figure; Table I keeps the paper's 50 per method (seed
 # SEED). Then `.venv/bin/python scripts/evaluate_catch_report.py OUT` prints the table with the
-# targets, and `scripts/ablation.py --remove --seed SEED` the ablation.
+# targets, and `scripts/ablation.py --remove --seed SEED` the ablation. TABLE1=0 runs the figures
+# only (Table I's campaigns left out; the YOLO figure stays): the paired re-baseline of a tree
+# before a change (PYTHONPATH=<that checkout>/src).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${1:?usage: evaluate_catch.sh OUT [SEED] [THROWS] [WORKERS]}"
@@ -60,6 +62,7 @@ printf '[episode]\nt_thresh_s = 0.15\n' > "$OUT/published.toml"
 for style_perception in lab/oracle casual/oracle tumbling/oracle lab/yolo; do
   style=${style_perception%/*} perception=${style_perception#*/}
   [ "$perception" = yolo ] && run D-center-yolo --object D --aim center --perception yolo
+  [ "${TABLE1:-1}" = 0 ] && continue  # TABLE1=0: the figures only (a paired re-baseline)
   ctls="width paper"
   [ "$style_perception" = lab/oracle ] && ctls="width paper paper-published"
   for ctl in $ctls; do

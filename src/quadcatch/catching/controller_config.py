@@ -105,9 +105,11 @@ class CatchControllerConfig:
         hold_relax_ramp_s: how long the bound takes to fall to ``hold_squeeze_n`` [s].
         squeeze_force_cap_n: the bound the relaxation starts from: the lateral force the
             hip-abduction torque limit allows at the closed feet (23.7 N m over ≈ 0.22 m) [N].
-        compiled: the gravity compensation from the compiled kernel
-            (:mod:`quadcatch.robot.kinematics_compiled`, numba) instead of numpy's — the same
-            torques to ≈ 1e-15 N m but not the same bits, so an opt-in (issue 33).
+        compiled: the per-tick law (trunk pose, the feet's kinematics, the PD with the parts'
+            shaping, gravity compensation, clamp) by the compiled kernels
+            (:mod:`quadcatch.catching.controller.compiled_law`, numba) — the default since
+            issue 33; ``False``: the numpy reference (the same torques to ≈ 1e-13 N m, not the
+            same bits).
     """
 
     kp_n_m: float = KP_CARTESIAN_N_M
@@ -154,7 +156,7 @@ class CatchControllerConfig:
     hold_relax_after_s: float = 0.03
     hold_relax_ramp_s: float = 0.02
     squeeze_force_cap_n: float = 110.0
-    compiled: bool = False
+    compiled: bool = True
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> CatchControllerConfig:

@@ -35,6 +35,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from quadcatch.conventions import (
+    CATCH_IMPRATIO,
     CATCH_INTEGRATOR,
     CATCH_NOSLIP_ITERATIONS,
     GRAVITY_M_S2,
@@ -134,7 +135,11 @@ class PinchMeasurement:
 #: the solver every rig is built with: the catch episode's (EpisodeConfig.world_config's model at
 #: its defaults); :func:`solver` swaps it for a comparison
 _SOLVER: list[Go1ModelConfig] = [
-    Go1ModelConfig(integrator=CATCH_INTEGRATOR, noslip_iterations=CATCH_NOSLIP_ITERATIONS)
+    Go1ModelConfig(
+        integrator=CATCH_INTEGRATOR,
+        noslip_iterations=CATCH_NOSLIP_ITERATIONS,
+        impratio=CATCH_IMPRATIO,
+    )
 ]
 
 

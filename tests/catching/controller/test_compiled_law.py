@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from quadcatch.catching.controller import CatchController, CatchControllerConfig
-from quadcatch.errors import ConfigError
 from quadcatch.robot.go1_constants import kneel_q
 from quadcatch.robot.interface import JointCommand, RobotState
 from quadcatch.sim.world import World
@@ -72,18 +71,29 @@ def test_a_zero_quaternion_is_refused_as_the_reference_refuses_it(world):
             ctl.step(_state((0.0, 0.0, 0.0, 0.0)))
 
 
-def test_the_compiled_law_refuses_kinematics_it_does_not_compute(world):
+def test_other_kinematics_run_the_numpy_law(world):
+    """The compiled law computes the project's own kinematics; a controller given other
+    kinematics (a user's robot) runs them on the numpy path, and says so."""
     from quadcatch.robot import kinematics
+
+    calls = []
 
     class Mine:
         def foot_position(self, leg: str, q_leg: np.ndarray) -> np.ndarray:
+            calls.append(leg)
             return kinematics.foot_position(leg, q_leg)
 
         def foot_jacobian(self, leg: str, q_leg: np.ndarray) -> np.ndarray:
             return kinematics.foot_jacobian(leg, q_leg)
 
     hold = JointCommand.pd(kneel_q(), 50.0, 1.0)
-    with pytest.raises(ConfigError, match="kinematics"):
-        CatchController(CatchControllerConfig(compiled=True), world.workspace, lambda s: hold,
-                        kinematics=Mine())  # fmt: skip
-    CatchController(CatchControllerConfig(), world.workspace, lambda s: hold, kinematics=Mine())
+    mine = CatchController(
+        CatchControllerConfig(), world.workspace, lambda s: hold, kinematics=Mine()
+    )
+    own = CatchController(CatchControllerConfig(), world.workspace, lambda s: hold)
+    assert CatchControllerConfig().compiled and own.compiled and not mine.compiled
+    s0 = _state((1.0, 0.0, 0.0, 0.0))
+    mine.reset(s0, np.eye(4))
+    calls.clear()
+    mine.step(s0)
+    assert calls  # the user's kinematics ran

@@ -24,7 +24,6 @@ from quadcatch.catching.controller.parts import ControllerParts, closed_gains
 from quadcatch.catching.controller.readouts import ControllerReadouts
 from quadcatch.catching.controller.target import ControllerStatus, FeetState, TargetState
 from quadcatch.catching.controller_config import CatchControllerConfig
-from quadcatch.errors import ConfigError
 from quadcatch.estimation.trunk_pose import LegKinematics, TrunkPoseEstimator
 from quadcatch.robot.go1_constants import FRONT_LEGS, N_JOINTS, TORQUE_LIMITS_NM
 from quadcatch.robot.interface import JointCommand, RobotState
@@ -73,12 +72,9 @@ class CatchController(ControllerReadouts):
         self._guard = JointLimitGuard()
         self._gravity = numpy_gravity
         self._law: CompiledLaw | None = None
-        if cfg.compiled:
-            if kinematics is not None and not isinstance(kinematics, ModuleKinematics):
-                raise ConfigError(
-                    "the compiled control law (compiled = true) computes the project's own "
-                    "kinematics; with other kinematics set compiled = false"
-                )
+        # the compiled law computes the project's own kinematics: with another one (a user's
+        # model of their robot) the numpy path runs it
+        if cfg.compiled and isinstance(self._kin, ModuleKinematics):
             self._law = CompiledLaw(
                 self._kdj, self._tau_max, self._guard.front_band, cfg.gravity_compensation
             )
@@ -117,6 +113,11 @@ class CatchController(ControllerReadouts):
             raise ValueError(f"feet_C_m must be a finite (2, 3) array, got {feet_C_m!r}")
         self._external_feet = feet
         self._external_close = bool(close)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the compiled law runs (``cfg.compiled`` with the project's own kinematics)."""
+        return self._law is not None
 
     @staticmethod
     def feet_around(center_C_m: np.ndarray, gap_m: float) -> np.ndarray:
