@@ -206,6 +206,77 @@ def episodes(n: int, seed0: int, settings: dict[str, Any] | None = None) -> dict
     return {"median": med, "episodes": rows}
 
 
+#: the per-tick components ``--components`` times: (label, module, class, methods); the time
+#: inside each method per tick (wall clock, ``perf_counter``: two cheap calls per wrapped call;
+#: run it on a quiet machine), the physics tick including the actuator model
+COMPONENTS: tuple[tuple[str, str, str, tuple[str, ...]], ...] = (
+    ("perception + estimation", "quadcatch.catching.pipeline", "CatchPipeline", ("perceive",)),
+    ("controller", "quadcatch.catching.controller.core", "CatchController", ("step",)),
+    ("safety layer", "quadcatch.robot.safety.wrapper", "SafeRobot", ("command",)),
+    ("physics tick (actuator + mj_step)", "quadcatch.sim.world", "World", ("step_control",)),
+    ("measured state", "quadcatch.sim.world", "World", ("measured_state",)),
+    ("contact check", "quadcatch.sim.object_contacts", "ObjectContacts", ("touching",)),
+    ("thrower", "quadcatch.sim.thrower.hand", "Thrower", ("before_step", "after_step")),
+    ("trace", "quadcatch.sim.episode_result", "EpisodeTrace", ("record",)),
+)
+
+
+def components(n: int, seed0: int, settings: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The per-tick cost of each of :data:`COMPONENTS` [µs] (medians over ``n`` episodes), and
+    the episode's setup (world reset, throw plan, perception, pipeline) and finish per episode
+    [ms] (what a campaign pays besides the ticks)."""
+    import importlib
+
+    import quadcatch.sim.episode as ep
+
+    base = {"method": "min-distance", "object_name": "B", "perception": "oracle"}
+    cfg = ep.EpisodeConfig.from_mapping({**base, **(settings or {})})
+    ep.run_episode(cfg, 10_000)  # warm-up
+    clock = time.perf_counter
+    acc: dict[str, float] = {}
+    patched: list[tuple[Any, str, Any]] = []
+
+    def timed(label: str, bare: Any) -> Any:
+        def call(*a: Any, **k: Any) -> Any:
+            t0 = clock()
+            try:
+                return bare(*a, **k)
+            finally:
+                acc[label] += clock() - t0
+
+        return call
+
+    for label, module, cls_name, methods in COMPONENTS:
+        owner = getattr(importlib.import_module(module), cls_name)
+        for name in methods:
+            bare = getattr(owner, name)
+            patched.append((owner, name, bare))
+            setattr(owner, name, timed(label, bare))
+    rows = []
+    try:
+        for seed in range(seed0, seed0 + n):
+            acc.update(dict.fromkeys((c[0] for c in COMPONENTS), 0.0))
+            t0 = clock()
+            e = ep.Episode(cfg, seed)
+            t1 = clock()
+            while not e.tick():
+                pass
+            t2 = clock()
+            r = e.finish()
+            t3 = clock()
+            ticks = r.timings["ticks"]
+            row = {label: 1e6 * v / ticks for label, v in acc.items()}
+            row["the ticks, whole [µs]"] = 1e6 * (t2 - t1) / ticks
+            row["setup [ms per episode]"] = 1e3 * (t1 - t0)
+            row["finish [ms per episode]"] = 1e3 * (t3 - t2)
+            rows.append(row)
+    finally:
+        for owner, name, bare in patched:
+            setattr(owner, name, bare)
+    med = {k: statistics.median(row[k] for row in rows) for k in rows[0]}
+    return {"median": med, "episodes": rows}
+
+
 def print_single(res: dict[str, Any]) -> None:
     m = res["median"]
     print(f"oracle episodes: n={m['n']}, median wall {m['wall_s']:.3f} s per episode, "
@@ -219,6 +290,23 @@ def print_single(res: dict[str, Any]) -> None:
           f"layer + actuator input) {m['command_us']:.0f} us, step (actuator model + physics + "
           f"state) {m['step_us']:.0f} us")  # fmt: skip
     print(f"oracle locator: median {m['oracle_us']:.0f} us per frame")
+
+
+def compare_components(srcs: list[str], rounds: int, n: int, seed0: int) -> None:
+    """:func:`components` on each tree, interleaved: a table of every component's median."""
+    runs: dict[str, list[dict[str, Any]]] = {s: [] for s in srcs}
+    for r in range(rounds):
+        args = ["--components", "--n", str(n), "--seed0", str(seed0 + r * n)]
+        order = srcs if r % 2 == 0 else list(reversed(srcs))
+        one = interleaved(__file__, order, args, 1)
+        for s in srcs:
+            runs[s].extend(row for run in one[s] for row in run["episodes"])
+    keys = [c[0] for c in COMPONENTS] + [
+        "the ticks, whole [µs]", "setup [ms per episode]", "finish [ms per episode]"
+    ]  # fmt: skip
+    print(f"CPU: {cpu_name()}; {rounds} rounds × {n} oracle episodes per tree, interleaved\n")
+    print(table(runs, [(k if "[" in k else f"{k} [µs]", k, ".1f") for k in keys],
+                "median per tick (wall clock)"))  # fmt: skip
 
 
 def compare(srcs: list[str], rounds: int, n: int, seed0: int) -> None:
@@ -274,9 +362,23 @@ def main() -> None:
         help="episode settings (EpisodeConfig fields); with --compare, SRC@KEY=VALUE,… runs SRC "
         "with them (e.g. --compare . .@noslip_iterations=0,impratio=1000)",
     )  # fmt: skip
+    ap.add_argument(
+        "--components", action="store_true",
+        help="the per-tick cost of each component (pipeline, controller, safety layer, physics "
+        "tick, measured state, contact check, thrower, trace) and the setup per episode",
+    )  # fmt: skip
     args = ap.parse_args()
     if args.compare:
-        compare(args.compare, args.rounds, args.n, args.seed0)
+        run = compare_components if args.components else compare
+        run(args.compare, args.rounds, args.n, args.seed0)
+        return
+    if args.components:
+        res = components(args.n, args.seed0, parse_settings(args.set))
+        if args.json:
+            print(json.dumps(res))
+        else:
+            for k, v in res["median"].items():
+                print(f"{k:40s} {v:8.1f}" + ("" if "[" in k else " us per tick"))
         return
     res = episodes(args.n, args.seed0, parse_settings(args.set))
     if args.json:

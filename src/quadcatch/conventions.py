@@ -47,18 +47,16 @@ SIM_DT_S: Final[float] = 0.001  # physics step; CONTROL_DT_S / SIM_DT_S must be 
 # (0.25 ms resolves only e ≥ 0.15; benchmarks/bench_contact.py); control stays at 1 kHz
 # (5 physics steps per tick).
 CATCH_SIM_DT_S: Final[float] = 0.0002
-# How catch episodes keep a soft friction constraint from creeping under a steady load (a box
-# pinched 1 cm off its centre turned 6.4° in a 2 g shake with neither remedy, although its
-# torsional friction held it; benchmarks/bench_contact.py --noslip 0 --impratio 10). MuJoCo
-# offers two (its docs, "Computation: constraint model", impratio): the no-slip post-solver
-# (3 iterations: 0.002°, but 43 % of a physics step, benchmarks/bench_mj_step.py) or a large
-# friction-to-normal impedance ratio of the elliptic cones, which makes the friction rows
-# stiffer than the normal ones — impratio 1000 without the post-solver: 0.065°, the same
-# impacts, pinches and Coulomb slide on the bench, 0.71× the step's cost, and the same success
-# on 210 paired throws (docs/architecture.md, "The compiled per-tick path"). Since issue 33 the
-# episodes use the second (the no-slip pass stays selectable: EpisodeConfig.noslip_iterations).
-CATCH_NOSLIP_ITERATIONS: Final[int] = 0
-CATCH_IMPRATIO: Final[float] = 1000.0
+# MuJoCo's no-slip post-solver in catch episodes: without it a soft friction constraint creeps
+# under a steady load (a box pinched 1 cm off its centre turned 6.4° in a 2 g shake although its
+# torsional friction held it; with 3 iterations 0.002°, benchmarks/bench_contact.py --noslip N).
+# MuJoCo's other remedy (its docs, the impratio option): friction rows stiffer than the normal
+# ones, impratio 1000 without the pass — 0.065° on the same bench, 0.6x the physics' cost — lost
+# held-out throws (D centre, 200 paired throws: -3.5 points [-6.4, -0.6], McNemar p = 0.039,
+# 4 more dropped, 4 more knocked away; docs/architecture.md, "The compiled per-tick path"), so
+# the pass stays; impratio stays the model's 10.
+CATCH_NOSLIP_ITERATIONS: Final[int] = 3
+CATCH_IMPRATIO: Final[float] = 10.0
 # MuJoCo integrator of catch episodes: semi-implicit Euler, which MuJoCo integrates with the
 # joint damping implicit (eulerdamp); implicitfast adds the analytic derivatives of the velocity-
 # dependent forces, and with air on every body of the model (the fluid model is global) those of

@@ -160,12 +160,12 @@ class EpisodeConfig:
         joint_damping_nms_rad: (hip, thigh, calf) joint damping replacing the menagerie's
             1 / 2 / 2 N m s/rad (``None`` = the robot constants').
         noslip_iterations: MuJoCo's no-slip post-solver iterations
-            (:data:`~quadcatch.conventions.CATCH_NOSLIP_ITERATIONS`, 0 = off: the episodes'
-            creep remedy is ``impratio``; 3 was the default before issue 33).
+            (:data:`~quadcatch.conventions.CATCH_NOSLIP_ITERATIONS`; 0 = off) — for comparisons
+            of the solver's cost (``benchmarks/bench_mj_step.py``, docs/architecture.md).
         impratio: MuJoCo's friction-to-normal impedance ratio of the elliptic cones
-            (:data:`~quadcatch.conventions.CATCH_IMPRATIO`, 1000: the friction rows much
-            stiffer than the normal ones, MuJoCo's remedy for creep besides the no-slip pass;
-            10, the model's own, before issue 33).
+            (:data:`~quadcatch.conventions.CATCH_IMPRATIO`, 10, the model's; larger makes the
+            friction rows harder, MuJoCo's remedy for creep besides the no-slip pass) — for the
+            same comparisons.
         controller_overrides: fields of :class:`~quadcatch.catching.controller.
             CatchControllerConfig` set on top of the ``controller`` preset (strategy searches,
             ablations; a campaign's ``[episode.controller_overrides]`` table).
