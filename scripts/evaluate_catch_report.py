@@ -5,8 +5,13 @@ arrival offsets against the same throws unshifted, McNemar's exact p), the works
 limits, the power over catches and Table I for both controllers.
 
     .venv/bin/python scripts/evaluate_catch_report.py OUT [--json]
+    .venv/bin/python scripts/evaluate_catch_report.py OUT --before OUT_BEFORE   # a re-baseline
 
 A figure whose campaign has not run (or not finished) is reported as missing, not left out.
+``--before`` compares every figure's campaign with the same one in ``OUT_BEFORE`` (the same
+script and seed on the tree before a change that alters bits): per figure both rates, the throws
+caught by one only, McNemar's exact p, the paired difference with its 95 % interval (whether it
+lies within ±5 points) and both failure mixes.
 """
 
 from __future__ import annotations
@@ -260,11 +265,72 @@ def _markdown(rep: dict[str, Any]) -> str:
     return "\n".join([*lines, "", *rep["table1"]])
 
 
+#: the figures' campaign folders, in the report's order (``--before``)
+FIGURES: tuple[str, ...] = (
+    "D-center", "D-center-yolo", "D-low", "D-left", "D-right", "D-up", "D-center-casual",
+    "D-center-tumbling", "A-center", "B-center", "C-center",
+    *(f"D-delay-{d}ms{told}" for told in ("", "-told") for d in (0, 5, 10)),
+    "D-offset-10ms", "D-offset10ms",
+)  # fmt: skip
+
+
+def rebaseline(out: Path, before: Path) -> list[dict[str, Any]]:
+    """Every figure of ``out`` against the same campaign in ``before``, paired by seed."""
+    rows = []
+    for name in FIGURES:
+        a, b = _results(before, name), _results(out, name)
+        seeds = sorted(set(a) & set(b))
+        if not seeds:
+            rows.append({"figure": name, "throws": 0})
+            continue
+        p = paired(a, b, seeds)
+        ka = sum(bool(a[s]["success"]) for s in seeds)
+        kb = sum(bool(b[s]["success"]) for s in seeds)
+        lo, hi = p["diff_ci95"]
+        rows.append({
+            "figure": name, "throws": len(seeds), "before": _rate(ka, len(seeds)),
+            "after": _rate(kb, len(seeds)), "before_only": p["a_only"], "after_only": p["b_only"],
+            "mcnemar_p": p["mcnemar_p"], "diff_points": 100 * p["diff_b_minus_a"],
+            "diff_ci95_points": [100 * lo, 100 * hi], "within_5": bool(lo >= -0.05 and hi <= 0.05),
+            "failures_before": _mix([a[s] for s in seeds]),
+            "failures_after": _mix([b[s] for s in seeds]),
+        })  # fmt: skip
+    return rows
+
+
+def _rebaseline_markdown(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| figure | before | after | caught by one only (before / after) | McNemar p | "
+        "paired difference [95 %] | within ±5 | failures before → after |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if not r["throws"]:
+            lines.append(f"| {r['figure']} | not run | | | | | | |")
+            continue
+        lo, hi = r["diff_ci95_points"]
+        lines.append(
+            f"| {r['figure']} | {r['before']} | {r['after']} | {r['before_only']} / "
+            f"{r['after_only']} | {r['mcnemar_p']:.2g} | {r['diff_points']:+.1f} "
+            f"[{lo:+.1f}, {hi:+.1f}] | {'yes' if r['within_5'] else '**no**'} | "
+            f"{r['failures_before']} → {r['failures_after']} |"
+        )
+    return "\n".join(lines)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--before", type=Path, help="the same script's OUT on the tree before")
     args = ap.parse_args()
+    if args.before is not None:
+        if not args.before.is_dir():
+            print(f"error: --before {args.before} is not a folder", file=sys.stderr)
+            return 2
+        rows = rebaseline(args.out, args.before)
+        print(json.dumps(rows, indent=1) if args.json else _rebaseline_markdown(rows))
+        return 0
     try:
         rep = report(args.out)
     except InputError as exc:

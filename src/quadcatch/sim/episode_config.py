@@ -163,9 +163,8 @@ class EpisodeConfig:
             (:data:`~quadcatch.conventions.CATCH_NOSLIP_ITERATIONS`; 0 = off) — for comparisons
             of the solver's cost (``benchmarks/bench_mj_step.py``, docs/architecture.md).
         impratio: MuJoCo's friction-to-normal impedance ratio of the elliptic cones
-            (:data:`~quadcatch.conventions.CATCH_IMPRATIO`, 10, the model's; larger makes the
-            friction rows harder, MuJoCo's remedy for creep besides the no-slip pass) — for the
-            same comparisons.
+            (:data:`~quadcatch.conventions.CATCH_IMPRATIO`; larger makes the friction rows
+            harder, MuJoCo's other remedy for creep) — for the same comparisons.
         controller_overrides: fields of :class:`~quadcatch.catching.controller.
             CatchControllerConfig` set on top of the ``controller`` preset (strategy searches,
             ablations; a campaign's ``[episode.controller_overrides]`` table).
