@@ -3,7 +3,8 @@
 One tick = trunk pose from IMU + rear-foot odometry, FK + Jacobian of both front legs, the
 Cartesian PD of seed paper Sec. III-D2 with the legs' gravity compensation (the default
 ``catch`` preset's), the rear-leg hold, the torque clamp, the limit keeping and the
-``JointCommand``. Prints the median over repeated blocks (thread CPU time). Run:
+``JointCommand``; by the compiled law (the default since issue 33) and by the numpy reference
+(``compiled = false``). Prints the median over repeated blocks (thread CPU time). Run:
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_controller.py
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_controller.py --compare /tmp/perf-base .
@@ -35,7 +36,11 @@ def measure(blocks: int = 30, per_block: int = 500) -> dict[str, float]:
     out: dict[str, float] = {}
     variants: list[tuple[str, dict[str, object]]] = [("paper", {}), ("catch", {})]
     if "compiled" in {f.name for f in dataclasses.fields(controller_config("catch"))}:
-        variants.append(("catch", {"compiled": True}))  # the compiled gravity (issue 33)
+        # the numpy reference beside the default (the compiled law since issue 33; on a tree
+        # of the issue's first part the default is the reference and this its compiled gravity)
+        default_compiled = controller_config("catch").compiled
+        variants.append(("catch", {"compiled": not default_compiled}))
+        variants.append(("paper", {"compiled": not default_compiled}))
     for name, overrides in variants:
         cfg = controller_config(name, **overrides)
         ctl = CatchController(cfg, world.workspace, world.kneel_hold_command)
@@ -49,7 +54,7 @@ def measure(blocks: int = 30, per_block: int = 500) -> dict[str, float]:
             for _ in range(per_block):
                 ctl.step(state)
             step_us.append((time.thread_time() - t0) / per_block * 1e6)
-        key = f"step_{name}{'_compiled' if overrides else ''}_us"
+        key = f"step_{name}{'_other' if overrides else ''}_us"
         out[key] = statistics.median(step_us)
     z = np.zeros(12)
     cmd_us = []
@@ -65,7 +70,12 @@ def measure(blocks: int = 30, per_block: int = 500) -> dict[str, float]:
 ROWS = [
     ("controller step, 'catch' preset (gravity compensation) [µs]", "step_catch_us", ".1f"),
     ("controller step, 'paper' preset [µs]", "step_paper_us", ".1f"),
-    ("controller step, 'catch', compiled gravity [µs]", "step_catch_compiled_us", ".1f"),
+    (
+        "controller step, 'catch', the other path (numpy / compiled) [µs]",
+        "step_catch_other_us",
+        ".1f",
+    ),
+    ("controller step, 'paper', the other path [µs]", "step_paper_other_us", ".1f"),
     ("reference: one validated JointCommand(...) [µs]", "joint_command_us", ".1f"),
 ]
 
@@ -74,9 +84,10 @@ def report(res: dict[str, float]) -> None:
     print(f"controller step, 'catch' preset (both front legs + gravity compensation + rear hold): "
           f"median {res['step_catch_us']:.1f} us (target <= 50 us)")  # fmt: skip
     print(f"controller step, 'paper' preset: median {res['step_paper_us']:.1f} us")
-    if "step_catch_compiled_us" in res:
-        print(f"controller step, 'catch' with the compiled gravity compensation: median "
-              f"{res['step_catch_compiled_us']:.1f} us")  # fmt: skip
+    if "step_catch_other_us" in res:
+        print(f"the same steps on the other path (the numpy reference, compiled = false): "
+              f"'catch' {res['step_catch_other_us']:.1f} us, 'paper' "
+              f"{res['step_paper_other_us']:.1f} us")  # fmt: skip
     print(f"reference: one validated JointCommand(...) construction: "
           f"median {res['joint_command_us']:.1f} us")  # fmt: skip
     print(f"load reference: sum(range(1000)) takes {load_reference_us():.1f} us here")
