@@ -64,6 +64,20 @@ class CompiledLaw:
         self.J = np.empty((2, 3, 3))
         self.V = np.empty((2, 3))
         self._gains3: dict[int, tuple[float | np.ndarray, np.ndarray]] = {}
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Call both kernels once on the types of a tick, so that numba compiles them (or loads
+        them from its disk cache) here and not in the first control tick — on a robot the
+        first tick must not stall."""
+        z12, quat = np.zeros(12), np.array([1.0, 0.0, 0.0, 0.0])
+        self._measure(z12, z12, quat, np.eye(3), np.zeros(3), True, self._legs, L1, L2,
+                      self.R, self.p, self.P, self.J, self.V)  # fmt: skip
+        self._torques(
+            np.zeros((2, 3)), 0.0, np.zeros(3), np.zeros(3), 0.0, 0.0, math.inf, self.R, self.p,
+            self.P, self.J, self.V, z12, z12, self._kdj, self._gravity, self._g_C, self._hips,
+            self._vecs, self._masses, self._tau_max, np.zeros(6), self._guard, np.empty(12),
+        )  # fmt: skip
 
     def gain3(self, gain: float | np.ndarray) -> np.ndarray:
         """``gain`` per axis (3,), cached per gain object (the controller's gains are its
@@ -88,8 +102,8 @@ class CompiledLaw:
             ValueError: the IMU quaternion is zero or not finite.
         """
         ok = self._measure(
-            _f64(state.q_rad), _f64(state.dq_rad_s), _f64(state.imu_quat_wxyz), R_C_w, p_ref,
-            use_rear, self._legs, L1, L2, self.R, self.p, self.P, self.J, self.V,
+            _f64(state.q_rad), _f64(state.dq_rad_s), _f64(state.imu_quat_wxyz), _f64(R_C_w),
+            _f64(p_ref), bool(use_rear), self._legs, L1, L2, self.R, self.p, self.P, self.J, self.V,
         )  # fmt: skip
         if not ok:
             raise ValueError(f"not a quaternion: {state.imu_quat_wxyz!r}")
@@ -111,7 +125,7 @@ class CompiledLaw:
         :func:`~quadcatch.catching.controller.law_kernels.torques`)."""
         tau = np.empty(12)
         outside = self._torques(
-            feet_C, follow, kp, kd, glide_rate_m_s, vz_des_m_s,
+            feet_C, float(follow), kp, kd, float(glide_rate_m_s), float(vz_des_m_s),
             math.inf if bound_n is None else float(bound_n), self.R, self.p, self.P, self.J,
             self.V, _f64(state.q_rad), _f64(state.dq_rad_s), self._kdj, self._gravity,
             self._g_C, self._hips, self._vecs, self._masses, self._tau_max, rear_tau,

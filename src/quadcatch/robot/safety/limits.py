@@ -248,6 +248,14 @@ class SafetyLayer:
                 ) from None
             self._pass_kernel = passes
             self._limits_arr = np.array(self._limits)
+            # compiled (or loaded from numba's cache) now, not in a tick: for writable command
+            # arrays and for the catch controller's, whose hold gains are read-only
+            z, ro = np.zeros(N_JOINTS), np.zeros(N_JOINTS)
+            ro.setflags(write=False)
+            for kp, kd, dqd in ((z, z, z), (ro, ro, ro)):
+                passes(z, z, kp, kd, z, z, dqd, self._limits_arr, self._kp_max, self._kd_max, z,
+                       np.zeros(N_JOINTS, bool), np.empty(N_JOINTS), np.empty(N_JOINTS),
+                       np.empty(N_JOINTS, bool))  # fmt: skip
 
     # -- state --------------------------------------------------------------------------------
     @property
