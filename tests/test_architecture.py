@@ -49,15 +49,11 @@ def test_the_closing_threshold_walks_down_the_layers() -> None:
     controller's decision in at most 5 modules, and on no path a call from a lower layer back
     into a higher one (the definitions: the script's docstring)."""
     import contextlib
-    import importlib.util
     import io
 
-    spec = importlib.util.spec_from_file_location(
-        "code_structure", ROOT / "scripts" / "code_structure.py"
-    )
-    assert spec is not None and spec.loader is not None
-    cs = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(cs)
+    from script_loading import load_script
+
+    cs = load_script("code_structure")
     with contextlib.redirect_stderr(io.StringIO()):
         walks = cs.walks()
     for name, w in walks.items():

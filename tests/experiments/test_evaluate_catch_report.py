@@ -3,26 +3,13 @@ before, on hand-made campaign folders with known discordant throws."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
-from types import ModuleType
 
 import pytest
 
 from quadcatch.experiments.campaign import RESULTS_NAME
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location(
-        "evaluate_catch_report", ROOT / "scripts" / "evaluate_catch_report.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from script_loading import load_script
 
 
 def _campaign(folder: Path, outcomes: list[bool]) -> None:
@@ -36,7 +23,7 @@ def _campaign(folder: Path, outcomes: list[bool]) -> None:
 
 
 def test_the_rebaseline_pairs_each_figure_by_seed(tmp_path: Path) -> None:
-    report = _script()
+    report = load_script("evaluate_catch_report")
     before, after = tmp_path / "before", tmp_path / "after"
     # D-center: 2 caught only before, 1 only after, of 10; A-center identical
     _campaign(before / "D-center", [True] * 8 + [False, True])

@@ -193,6 +193,14 @@ def link_tables(legs: Sequence[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return hips, vecs, masses
 
 
+def leg_table(legs: Sequence[str]) -> np.ndarray:
+    """Per leg ``(h_x, h_y, h_z, s·d)`` (n, 4) [m]: the abduction joint in the trunk frame and
+    the thigh joint's signed lateral offset — what the compiled foot kinematics
+    (:mod:`quadcatch.robot.kinematics_kernels`) read."""
+    hips, vecs, _ = link_tables(legs)
+    return np.ascontiguousarray(np.column_stack([hips, vecs[:, 0, 1]]))
+
+
 def gravity_torque(
     leg: str, q_leg: np.ndarray | Sequence[float], g_trunk_m_s2: np.ndarray
 ) -> np.ndarray:

@@ -1,10 +1,11 @@
 """The leg kinematics as numba kernels (module level, so that numba caches them on disk): the
 foot position and Jacobian of one leg and the front legs' gravity torques, in plain float
-arithmetic. Imported only where numba is installed (:mod:`quadcatch.robot.kinematics_compiled`
-and the compiled control law import it lazily); the reference is
-:mod:`quadcatch.robot.kinematics`.
+arithmetic. Imported only where numba is installed (the compiled control law,
+:mod:`quadcatch.catching.controller.compiled_law`, imports it lazily); the reference is
+:mod:`quadcatch.robot.kinematics`, whose 3×3 products are BLAS kernels with fused multiply-adds —
+the two agree to ≈ 1e-15 N m, not bit for bit (``tests/robot/test_kinematics_compiled.py``).
 
-The leg tables (:func:`quadcatch.robot.kinematics_compiled.leg_table`) hold per leg
+The leg tables (:func:`quadcatch.robot.kinematics.leg_table`) hold per leg
 ``(h_x, h_y, h_z, s·d)``: the abduction joint's position in the trunk frame [m] and the thigh
 joint's signed lateral offset [m]; the formulas are those of :mod:`quadcatch.robot.kinematics`.
 """

@@ -104,7 +104,9 @@ def _kernel() -> Callable[..., None] | None:
             fnty = ir.FunctionType(ir.VoidType(), [voidptr, voidptr])
             f = builder.inttoptr(fnptr, fnty.as_pointer())
             builder.call(f, [builder.inttoptr(m, voidptr), builder.inttoptr(d, voidptr)])
-            return context.get_dummy_value()  # numba's value of a ``void`` result
+            # the C function returns nothing; numba's codegen must still hand back an LLVM
+            # value, and for a ``void`` signature that is its dummy value (numba's API for it)
+            return context.get_dummy_value()
 
         return sig, codegen
 

@@ -6,9 +6,6 @@ touch, squeeze) at the same ticks; and the clear errors."""
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
-from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 import pytest
@@ -17,21 +14,9 @@ from quadcatch.catching.controller import CatchController, CatchControllerConfig
 from quadcatch.robot.go1_constants import kneel_q
 from quadcatch.robot.interface import JointCommand, RobotState
 from quadcatch.sim.world import World
+from script_loading import load_script
 
-ROOT = Path(__file__).resolve().parents[3]
-
-
-def _fingerprint_script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location(
-        "controller_fingerprint", ROOT / "scripts" / "controller_fingerprint.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-FP = _fingerprint_script()
+FP = load_script("controller_fingerprint")
 CONFIGS = FP.configurations()
 
 

@@ -20,8 +20,7 @@ from quadcatch.catching.controller.layout import GRAVITY_C
 from quadcatch.errors import ConfigError
 from quadcatch.robot.go1_constants import FRONT_LEGS, LEGS
 from quadcatch.robot.interface import RobotState
-from quadcatch.robot.kinematics import L1, L2, link_tables
-from quadcatch.robot.kinematics_compiled import leg_table
+from quadcatch.robot.kinematics import L1, L2, leg_table, link_tables
 
 
 def _kernels() -> Any:

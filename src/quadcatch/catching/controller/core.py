@@ -70,7 +70,6 @@ class CatchController(ControllerReadouts):
         self._closed_offset = np.asarray(cfg.closed_offset_C_m, dtype=float)
         self._rear = RearHold(hold_command)
         self._guard = JointLimitGuard()
-        self._gravity = numpy_gravity
         self._law: CompiledLaw | None = None
         # the compiled law computes the project's own kinematics: with another one (a user's
         # model of their robot) the numpy path runs it
@@ -231,7 +230,7 @@ class CatchController(ControllerReadouts):
         np.subtract((force.reshape(2, 1, 3) @ J).reshape(6), self._kdj * dq6, out=tau[:6])
         if self.cfg.gravity_compensation:
             g_trunk = R_C_trunk.T @ GRAVITY_C
-            tau[:6] += self._gravity(q, ql, g_trunk)
+            tau[:6] += numpy_gravity(q, ql, g_trunk)
         rear = self._rear
         rear.update(state)
         tau[6:] = rear.tau

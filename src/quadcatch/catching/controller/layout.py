@@ -62,11 +62,6 @@ class ModuleKinematics:
         return np.asarray(self._fj(leg, q_leg), dtype=float)
 
 
-#: the front legs' gravity torques (6,) [N m] from (q (12,) [rad], q as floats, g in the trunk
-#: frame [m/s²])
-Gravity = Callable[[np.ndarray, list[float], np.ndarray], np.ndarray]
-
-
 def numpy_gravity(q: np.ndarray, ql: list[float], g_trunk: np.ndarray) -> np.ndarray:
     """The front legs' gravity torques by the reference kinematics (numpy's products)."""
     result: np.ndarray = kinematics.gravity_torques(FRONT_LEGS, (ql[0:3], ql[3:6]), g_trunk)
