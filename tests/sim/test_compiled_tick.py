@@ -65,6 +65,26 @@ def test_a_world_says_which_path_it_runs() -> None:
     assert World(WorldConfig(tick_path="reference")).tick_path == "reference"
 
 
+def test_a_world_compiles_its_tick_when_built_not_in_its_first_tick() -> None:
+    from quadcatch.sim import tick_kernel
+
+    w = World(WorldConfig(tick_path="compiled"))
+    built = tick_kernel.run_kernel.signatures
+    assert built  # compiled (or loaded from the cache) by the constructor
+    ref = World(WorldConfig(tick_path="reference"))  # not warmed up
+    for a, b in [
+        (w.data.qpos, ref.data.qpos),
+        (w.data.qvel, ref.data.qvel),
+        (w.data.ctrl, ref.data.ctrl),
+        (w.actuator.applied_nm, ref.actuator.applied_nm),
+    ]:
+        assert a.tobytes() == b.tobytes()  # the warm-up stepped and wrote nothing
+    assert w.data.time == ref.data.time == 0.0
+    w.actuator.send(w.kneel_hold_command())
+    w.step_control()
+    assert tick_kernel.run_kernel.signatures == built  # the tick ran what was built
+
+
 def test_the_reference_runs_where_the_compiled_tick_cannot(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(compiled_tick, "_kernel", lambda: None)
     assert not compiled_tick.available()

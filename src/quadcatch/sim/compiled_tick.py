@@ -16,8 +16,9 @@ line stays in Python (:meth:`~quadcatch.sim.actuator.ActuatorModel.schedule`): i
 kernel the commands active during the tick and the substeps at which each starts.
 
 Why numba: the work per call is a dozen float operations per joint and one C call, where the
-Python around them cost more than the physics; numba compiles it at first use (cached on disk,
-``cache=True``) from a wheel on PyPI — no compiler step for a user — and its absence only costs
+Python around them cost more than the physics; numba compiles it once (cached on disk,
+``cache=True``; :mod:`quadcatch.sim.tick_kernel`, loaded when a world is built, :func:`warm_up`)
+from a wheel on PyPI — no compiler step for a user — and its absence only costs
 speed (``available()`` is False and the world runs the reference path, recorded as such).
 
 What it does not do: MuJoCo's Python binding turns a MuJoCo *error* (``mju_error``, e.g. an
@@ -31,7 +32,7 @@ import ctypes
 import functools
 import glob
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,9 +41,6 @@ from quadcatch.errors import ConfigError
 
 if TYPE_CHECKING:
     import mujoco
-    from llvmlite import ir as llvm_ir
-    from numba.core.base import BaseContext
-    from numba.core.typing.templates import Signature
 
 #: the tick paths a world can run: the compiled one, the Python reference
 TICK_PATHS: tuple[str, ...] = ("compiled", "reference")
@@ -75,76 +73,14 @@ def _mj_step_address() -> int | None:
 
 @functools.lru_cache(maxsize=1)
 def _kernel() -> Callable[..., None] | None:
-    """The compiled substep loop (numba caches its machine code on disk), or ``None`` without
-    numba; built at first use, so that importing the simulator does not import numba."""
+    """The compiled substep loop (:func:`quadcatch.sim.tick_kernel.run_kernel`; numba caches its
+    machine code on disk), or ``None`` without numba; imported at first use, so that importing
+    the simulator does not import numba."""
     try:
-        import numba
-        from llvmlite import ir
-        from numba import types
-        from numba.extending import intrinsic
+        from quadcatch.sim import tick_kernel
     except ImportError:
         return None
-
-    @intrinsic
-    def call_step(
-        typingctx: object, fn: object, model: object, data: object
-    ) -> tuple[Signature, Callable[..., llvm_ir.Value]]:
-        """``fn(model, data)`` for a C function ``void (*)(const mjModel*, mjData*)`` given as
-        addresses (a call through a pointer, so the compiled code holds no address)."""
-        sig = types.void(types.intp, types.intp, types.intp)
-
-        def codegen(
-            context: BaseContext,
-            builder: llvm_ir.IRBuilder,
-            signature: Signature,
-            args: Sequence[llvm_ir.Value],
-        ) -> llvm_ir.Value:
-            fnptr, m, d = args
-            voidptr = ir.IntType(8).as_pointer()
-            fnty = ir.FunctionType(ir.VoidType(), [voidptr, voidptr])
-            f = builder.inttoptr(fnptr, fnty.as_pointer())
-            builder.call(f, [builder.inttoptr(m, voidptr), builder.inttoptr(d, voidptr)])
-            # the C function returns nothing; numba's codegen must still hand back an LLVM
-            # value, and for a ``void`` signature that is its dummy value (numba's API for it)
-            return context.get_dummy_value()
-
-        return sig, codegen
-
-    @numba.njit(cache=True, nogil=True)
-    def run_kernel(  # pragma: no cover - compiled; tested through World.step_control
-        step_fn: int,
-        model_ptr: int,
-        data_ptr: int,
-        n: int,
-        q: np.ndarray,
-        v: np.ndarray,
-        ctrl: np.ndarray,
-        cmds: np.ndarray,
-        starts: np.ndarray,
-        hi: np.ndarray,
-        lo: np.ndarray,
-        tau: np.ndarray,
-        alpha: float,
-        ideal: bool,
-    ) -> None:
-        k = 0
-        for i in range(n):
-            while k + 1 < starts.shape[0] and starts[k + 1] <= i:
-                k += 1
-            for j in range(tau.shape[0]):
-                c = (
-                    (cmds[k, 0, j] - q[j]) * cmds[k, 2, j]
-                    + (cmds[k, 1, j] - v[j]) * cmds[k, 3, j]
-                    + cmds[k, 4, j]
-                )
-                c = hi[j] if c > hi[j] else (lo[j] if c < lo[j] else c)
-                if not ideal:
-                    c = tau[j] + (c - tau[j]) * alpha
-                tau[j] = c
-                ctrl[j] = c
-            call_step(step_fn, model_ptr, data_ptr)  # type: ignore[call-arg]
-
-    result: Callable[..., None] = run_kernel
+    result: Callable[..., None] = tick_kernel.run_kernel
     return result
 
 
@@ -191,3 +127,20 @@ def run_substeps(
     hi, lo = limits
     kernel(address, model._address, data._address, n, q, v, ctrl, cmds, starts, hi, lo, tau,
             alpha, alpha == 1.0)  # fmt: skip
+
+
+def warm_up(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    views: tuple[np.ndarray, np.ndarray, np.ndarray],
+    limits: tuple[np.ndarray, np.ndarray],
+    tau: np.ndarray,
+    alpha: float,
+) -> None:
+    """Compile the kernel (or load it from numba's disk cache) for the types of this world's
+    arrays, by a call of no steps — nothing is read or written. A world calls it when it is
+    built, so that its first control tick does not stall (a simulated robot board's first
+    state would be hundreds of milliseconds late, and the live loop's watchdog stops it)."""
+    n_joints = tau.shape[0]
+    schedule = (np.zeros((1, 5, n_joints)), np.zeros(1, dtype=np.int64))
+    run_substeps(model, data, 0, views, schedule, limits, tau, alpha)

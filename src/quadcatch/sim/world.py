@@ -46,7 +46,7 @@ from quadcatch.robot.go1_model import (
 from quadcatch.robot.interface import JointCommand, RobotState
 from quadcatch.robot.workspace import CatchFrame, Workspace
 from quadcatch.sim.actuator import ActuatorConfig, ActuatorModel
-from quadcatch.sim.compiled_tick import TICK_PATHS, resolve_tick_path, run_substeps
+from quadcatch.sim.compiled_tick import TICK_PATHS, resolve_tick_path, run_substeps, warm_up
 
 Extra = Callable[[mujoco.MjSpec], None]
 KEYFRAMES = ("kneel", "home")
@@ -343,6 +343,11 @@ class World:
         #: one is not available: :mod:`quadcatch.sim.compiled_tick`)
         self.tick_path = resolve_tick_path(self.cfg.tick_path)
         self._limits = (self.actuator.limit_nm, -self.actuator.limit_nm)
+        q, v, ctrl = self._q_view, self._v_view, self._ctrl_view
+        if self.tick_path == "compiled" and q is not None and v is not None and ctrl is not None:
+            # compiled (or loaded from numba's cache) now, not in the first control tick
+            act = self.actuator
+            warm_up(m, self.data, (q, v, ctrl), self._limits, act.lag_state(), act.alpha)
         self._kneel_trunk: KneelPose = (
             self.cfg.kneel_trunk_pos_m,
             self.cfg.kneel_trunk_quat_wxyz,
