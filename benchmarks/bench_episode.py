@@ -342,6 +342,14 @@ def compare(srcs: list[str], rounds: int, n: int, seed0: int) -> None:
         caught = sum(r["success"] for r in rows)
         print(f"\n{s}: physics share of a tick {share:.2f} (Amdahl bound {1 / share:.2f}x); "
               f"{caught}/{len(rows)} caught")  # fmt: skip
+    wall0 = statistics.median(r["wall_s"] for r in flat[srcs[0]])
+    for s in srcs[1:]:
+        wall = statistics.median(r["wall_s"] for r in flat[s])
+        # the episode with every non-physics microsecond of its ticks gone (the setup kept): how
+        # far making the rest cheaper alone can take the throughput
+        floor = statistics.median(r["wall_s"] - r["ticks"] * r["other_us"] * 1e-6 for r in flat[s])
+        print(f"episodes per minute, {s} / {srcs[0]}: {wall0 / wall:.2f}x; with the rest of its "
+              f"ticks at zero (setup kept): at most {wall0 / floor:.2f}x")  # fmt: skip
     base = {r["seed"]: r["digest"] for r in flat[srcs[0]]}
     for s in srcs[1:]:
         same = sum(base.get(r["seed"]) == r["digest"] for r in flat[s])
