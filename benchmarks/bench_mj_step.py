@@ -76,9 +76,26 @@ def step_cost_us(model: Any, states: list[State]) -> float:
     return 1e6 * (total - (clock() - t0)) / len(states)
 
 
+def kneel_contacts(model: Any, state: State) -> None:
+    """The contacts at the first captured state (the kneel, before the throw): each one's
+    geoms, penetration and normal force — the robot's own support, which the step solves every
+    tick."""
+    d = mujoco.MjData(model)
+    d.qpos[:], d.qvel[:], d.act[:], d.ctrl[:], d.time = state
+    mujoco.mj_forward(model, d)
+    f = np.zeros(6)
+    print(f"contacts at the kneel (t = {d.time:.3f} s):")
+    for i in range(d.ncon):
+        c = d.contact[i]
+        mujoco.mj_contactForce(model, d, i, f)
+        g1, g2 = model.geom(c.geom1).name, model.geom(c.geom2).name
+        print(f"  {g1}–{g2}: condim {c.dim}, at x {c.pos[0]:+.3f} m, penetration "
+              f"{-1e3 * c.dist:.1f} mm, normal force {f[0]:.1f} N")  # fmt: skip
+
+
 def variants(model: Any) -> list[tuple[str, Any]]:
     """The episodes' model and the variants, each a copy with one option changed."""
-    dis = mujoco.mjtDisableBit
+    dis, en = mujoco.mjtDisableBit, mujoco.mjtEnableBit
     changes: list[tuple[str, dict[str, int | float]]] = [
         ("the episodes' options", {}),
         ("no-slip pass off (noslip_iterations 0)", {"noslip_iterations": 0}),
@@ -90,9 +107,16 @@ def variants(model: Any) -> list[tuple[str, Any]]:
         ("line search iterations 5 (from 20)", {"ls_iterations": 5}),
         ("tolerance 1e-6 (from 1e-8)", {"tolerance": 1e-6}),
         ("pyramidal friction cones", {"cone": int(mujoco.mjtCone.mjCONE_PYRAMIDAL)}),
+        ("no-slip tolerance 1e-3 (from 1e-6)", {"noslip_tolerance": 1e-3}),
+        ("primal no-slip (mjENBL_PRIMALNOSLIP)", {"enableflags": int(en.mjENBL_PRIMALNOSLIP)}),
+        ("sleeping islands (mjENBL_SLEEP)", {"enableflags": int(en.mjENBL_SLEEP)}),
+        ("no constraint islands", {"disableflags": int(dis.mjDSBL_ISLAND)}),
+        ("no mid-phase (BVH) collision", {"disableflags": int(dis.mjDSBL_MIDPHASE)}),
+        ("no implicit joint damping in Euler", {"disableflags": int(dis.mjDSBL_EULERDAMP)}),
         ("no warm start", {"disableflags": int(dis.mjDSBL_WARMSTART)}),
         ("no joint friction loss", {"disableflags": int(dis.mjDSBL_FRICTIONLOSS)}),
         ("no joint limits", {"disableflags": int(dis.mjDSBL_LIMIT)}),
+        ("no robot–floor contacts (a floor; the object's kept)", {"robot_floor": 0}),
         ("no contacts at all (a floor)", {"disableflags": int(dis.mjDSBL_CONTACT)}),
         ("no constraints at all (a floor)", {"disableflags": int(dis.mjDSBL_CONSTRAINT)}),
     ]
@@ -100,8 +124,14 @@ def variants(model: Any) -> list[tuple[str, Any]]:
     for name, change in changes:
         m = copy.deepcopy(model)
         for key, value in change.items():
-            if key == "disableflags":
+            if key == "robot_floor":  # the floor collides by contype/affinity only with the
+                # robot; the object's floor contact is an explicit pair, kept
+                floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+                m.geom_contype[floor] = m.geom_conaffinity[floor] = 0
+            elif key == "disableflags":
                 m.opt.disableflags |= int(value)
+            elif key == "enableflags":
+                m.opt.enableflags |= int(value)
             else:
                 setattr(m.opt, key, value)
         out.append((name, m))
@@ -137,6 +167,7 @@ def main() -> None:
         pairs.update(cap.pairs)
     print("body pairs in contact (ticks):",
           ", ".join(f"{a}–{b} {n}" for (a, b), n in pairs.most_common(8)))  # fmt: skip
+    kneel_contacts(model, states[0])
     models = variants(model)
     costs: dict[str, list[float]] = {name: [] for name, _ in models}
     for r in range(args.rounds):
