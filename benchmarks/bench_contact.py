@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from typing import Any
 
 from quadcatch.conventions import OBJECTS
 from quadcatch.sim import contact_bench as bench
@@ -185,12 +186,22 @@ def main() -> None:
         "--impratio", type=float, default=None, metavar="R",
         help="the rigs' friction-to-normal impedance ratio instead of the episodes' 10",
     )  # fmt: skip
+    ap.add_argument(
+        "--primal", action="store_true",
+        help="the no-slip remedy inside MuJoCo's Newton solver (primalnoslip; --noslip N passes)",
+    )  # fmt: skip
     args = ap.parse_args()
-    changes = {k: v for k, v in (("noslip_iterations", args.noslip), ("impratio", args.impratio))
-               if v is not None}  # fmt: skip
+    changes: dict[str, Any] = {
+        k: v for k, v in (("noslip_iterations", args.noslip), ("impratio", args.impratio))
+        if v is not None
+    }  # fmt: skip
+    if args.primal:
+        changes["noslip_primal"] = True
     with bench.solver(**changes) as cfg:
         if changes:
-            print(f"solver: noslip_iterations {cfg.noslip_iterations}, impratio {cfg.impratio:g}")
+            kind = " (primal passes)" if cfg.noslip_primal else ""
+            print(f"solver: noslip_iterations {cfg.noslip_iterations}{kind}, "
+                  f"impratio {cfg.impratio:g}")  # fmt: skip
         _main(args)
 
 

@@ -96,6 +96,7 @@ def kneel_contacts(model: Any, state: State) -> None:
 def variants(model: Any) -> list[tuple[str, Any]]:
     """The episodes' model and the variants, each a copy with one option changed."""
     dis, en = mujoco.mjtDisableBit, mujoco.mjtEnableBit
+    primal = int(en.mjENBL_PRIMALNOSLIP)
     changes: list[tuple[str, dict[str, int | float]]] = [
         ("the episodes' options", {}),
         ("no-slip pass off (noslip_iterations 0)", {"noslip_iterations": 0}),
@@ -108,7 +109,9 @@ def variants(model: Any) -> list[tuple[str, Any]]:
         ("tolerance 1e-6 (from 1e-8)", {"tolerance": 1e-6}),
         ("pyramidal friction cones", {"cone": int(mujoco.mjtCone.mjCONE_PYRAMIDAL)}),
         ("no-slip tolerance 1e-3 (from 1e-6)", {"noslip_tolerance": 1e-3}),
-        ("primal no-slip (mjENBL_PRIMALNOSLIP)", {"enableflags": int(en.mjENBL_PRIMALNOSLIP)}),
+        ("primal no-slip (mjENBL_PRIMALNOSLIP)", {"enableflags": primal}),
+        ("primal no-slip, 2 passes", {"enableflags": primal, "noslip_iterations": 2}),
+        ("primal no-slip, 1 pass", {"enableflags": primal, "noslip_iterations": 1}),
         ("sleeping islands (mjENBL_SLEEP)", {"enableflags": int(en.mjENBL_SLEEP)}),
         ("no constraint islands", {"disableflags": int(dis.mjDSBL_ISLAND)}),
         ("no mid-phase (BVH) collision", {"disableflags": int(dis.mjDSBL_MIDPHASE)}),

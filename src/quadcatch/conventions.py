@@ -56,6 +56,12 @@ CATCH_SIM_DT_S: Final[float] = 0.0002
 # 4 more dropped, 4 more knocked away; docs/architecture.md, "The compiled per-tick path"), so
 # the pass stays; impratio stays the model's 10.
 CATCH_NOSLIP_ITERATIONS: Final[int] = 3
+# ... as MuJoCo's post-processing PGS sweeps (False), not inside the Newton solver (its
+# primalnoslip flag, MuJoCo 4.2: 0.66-0.77x the step's cost for 1-3 passes, bench_mj_step.py),
+# which holds the 1 cm off-centre pinch's torsional creep far worse — 2.6 / 1.4 / 0.80 degrees
+# for 1 / 2 / 3 passes against 0.002 (bench_contact.py --primal --noslip N), as MuJoCo's docs say
+# of small torsional and rolling friction coefficients.
+CATCH_NOSLIP_PRIMAL: Final[bool] = False
 CATCH_IMPRATIO: Final[float] = 10.0
 # MuJoCo integrator of catch episodes: semi-implicit Euler, which MuJoCo integrates with the
 # joint damping implicit (eulerdamp); implicitfast adds the analytic derivatives of the velocity-

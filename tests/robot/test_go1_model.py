@@ -158,6 +158,13 @@ def test_bad_model_config_fails_clearly(kwargs: dict, match: str) -> None:
         Go1ModelConfig(**kwargs)
 
 
+def test_the_no_slip_solver_options_reach_the_compiled_model() -> None:
+    primal = int(mujoco.mjtEnableBit.mjENBL_PRIMALNOSLIP)
+    m = compile_go1(Go1ModelConfig(noslip_iterations=2, noslip_primal=True, impratio=100.0))
+    assert m.opt.noslip_iterations == 2 and m.opt.enableflags & primal and m.opt.impratio == 100.0
+    assert not compile_go1(Go1ModelConfig(noslip_iterations=2)).opt.enableflags & primal
+
+
 def test_mass_scale_scales_total_mass() -> None:
     m = compile_go1(Go1ModelConfig(mass_scale=1.1))
     assert float(np.sum(m.body_mass)) == pytest.approx(1.1 * c.TOTAL_MASS_KG)

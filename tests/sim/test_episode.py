@@ -151,3 +151,16 @@ def test_the_yolo_width_calibration_is_an_episode_setting():
     base = physics_identity(EpisodeConfig(perception="yolo"))
     cal = physics_identity(EpisodeConfig(perception="yolo", yolo_box_width_ratio=1.12))
     assert "box_width_ratio" not in base and cal["box_width_ratio"] == 1.12
+
+
+def test_the_no_slip_solver_is_an_episode_setting_in_the_campaign_id() -> None:
+    import mujoco
+
+    from quadcatch.sim.episode_world import get_world
+
+    primal = EpisodeConfig(noslip_primal=True)
+    assert physics_identity(primal)["model"]["noslip_primal"] is True
+    assert physics_identity(primal) != physics_identity(EpisodeConfig())
+    flag = int(mujoco.mjtEnableBit.mjENBL_PRIMALNOSLIP)
+    assert get_world(primal).model.opt.enableflags & flag
+    assert not get_world(EpisodeConfig()).model.opt.enableflags & flag

@@ -146,6 +146,10 @@ class Go1ModelConfig:
             the creep that soft friction constraints allow under a sustained tangential load
             (catch episodes turn it on: a pinched box must not turn in the feet while its
             torsional friction holds, ``benchmarks/bench_contact.py``).
+        noslip_primal: run the no-slip remedy inside the Newton solver (MuJoCo's
+            ``primalnoslip`` flag, 4.2: the method of multipliers on the friction rows, each of
+            ``noslip_iterations`` passes a warm-started re-solve) instead of as PGS sweeps after
+            it; False = MuJoCo's default, the post-processing pass.
         mass_scale: multiplies every body mass and inertia (robustness studies; 1 = nominal).
         joint_armature_kgm2: (hip, thigh, calf) armature replacing the menagerie's 0.01 kg m²
             (sensitivity studies; None = the constants' values).
@@ -162,6 +166,7 @@ class Go1ModelConfig:
     iterations: int = 50
     ls_iterations: int = 20
     noslip_iterations: int = 0
+    noslip_primal: bool = False
     mass_scale: float = 1.0
     joint_armature_kgm2: tuple[float, float, float] | None = None
     joint_damping_nms_rad: tuple[float, float, float] | None = None
@@ -388,6 +393,8 @@ def build_go1_spec(cfg: Go1ModelConfig | None = None) -> mujoco.MjSpec:
     spec.option.iterations = cfg.iterations
     spec.option.ls_iterations = cfg.ls_iterations
     spec.option.noslip_iterations = cfg.noslip_iterations
+    if cfg.noslip_primal:
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_PRIMALNOSLIP)
     spec.visual.quality.shadowsize = 1024
     spec.visual.global_.offwidth = 1280  # off-screen buffer for videos / onboard frames
     spec.visual.global_.offheight = 720

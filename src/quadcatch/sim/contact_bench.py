@@ -38,6 +38,7 @@ from quadcatch.conventions import (
     CATCH_IMPRATIO,
     CATCH_INTEGRATOR,
     CATCH_NOSLIP_ITERATIONS,
+    CATCH_NOSLIP_PRIMAL,
     GRAVITY_M_S2,
     OBJECTS,
 )
@@ -138,6 +139,7 @@ _SOLVER: list[Go1ModelConfig] = [
     Go1ModelConfig(
         integrator=CATCH_INTEGRATOR,
         noslip_iterations=CATCH_NOSLIP_ITERATIONS,
+        noslip_primal=CATCH_NOSLIP_PRIMAL,
         impratio=CATCH_IMPRATIO,
     )
 ]
@@ -166,6 +168,8 @@ def _options(spec: mujoco.MjSpec, timestep_s: float, gravity: bool) -> None:
     spec.option.iterations = mc.iterations
     spec.option.ls_iterations = mc.ls_iterations
     spec.option.noslip_iterations = mc.noslip_iterations
+    if mc.noslip_primal:
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_PRIMALNOSLIP)
     spec.option.gravity = [0.0, 0.0, -GRAVITY_M_S2 if gravity else 0.0]
 
 

@@ -26,6 +26,7 @@ from quadcatch.conventions import (
     CATCH_IMPRATIO,
     CATCH_INTEGRATOR,
     CATCH_NOSLIP_ITERATIONS,
+    CATCH_NOSLIP_PRIMAL,
     CATCH_SIM_DT_S,
     DEFAULT_THROW_STYLE,
     EPISODE_STARTS,
@@ -162,6 +163,9 @@ class EpisodeConfig:
         noslip_iterations: MuJoCo's no-slip post-solver iterations
             (:data:`~quadcatch.conventions.CATCH_NOSLIP_ITERATIONS`; 0 = off) — for comparisons
             of the solver's cost (``benchmarks/bench_mj_step.py``, docs/architecture.md).
+        noslip_primal: the no-slip remedy inside MuJoCo's Newton solver (its ``primalnoslip``
+            flag; :data:`~quadcatch.conventions.CATCH_NOSLIP_PRIMAL`) instead of the PGS sweeps
+            after it — for the same comparisons.
         impratio: MuJoCo's friction-to-normal impedance ratio of the elliptic cones
             (:data:`~quadcatch.conventions.CATCH_IMPRATIO`; larger makes the friction rows
             harder, MuJoCo's other remedy for creep) — for the same comparisons.
@@ -218,6 +222,7 @@ class EpisodeConfig:
     joint_armature_kgm2: tuple[float, float, float] | None = None
     joint_damping_nms_rad: tuple[float, float, float] | None = None
     noslip_iterations: int = CATCH_NOSLIP_ITERATIONS
+    noslip_primal: bool = CATCH_NOSLIP_PRIMAL
     impratio: float = CATCH_IMPRATIO
     controller_overrides: dict[str, Any] = field(default_factory=dict)
     faults: FaultConfig = field(default_factory=FaultConfig)
@@ -389,6 +394,7 @@ class EpisodeConfig:
             model=Go1ModelConfig(
                 integrator=self.integrator,
                 noslip_iterations=self.noslip_iterations,
+                noslip_primal=self.noslip_primal,
                 impratio=self.impratio,
                 joint_armature_kgm2=self.joint_armature_kgm2,
                 joint_damping_nms_rad=self.joint_damping_nms_rad,

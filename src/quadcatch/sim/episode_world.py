@@ -51,7 +51,7 @@ def _world_key(cfg: EpisodeConfig, rendered: bool) -> tuple[Any, ...]:
     return (
         cfg.object_name, cfg.drag, cfg.actuator_delay_s, cfg.actuator_lag_tau_s, cfg.sim_dt_s,
         cfg.integrator, cfg.joint_armature_kgm2, cfg.joint_damping_nms_rad, rendered, cfg.tick_path,
-        cfg.noslip_iterations, cfg.impratio,
+        cfg.noslip_iterations, cfg.noslip_primal, cfg.impratio,
     )  # fmt: skip
 
 
@@ -98,12 +98,15 @@ def physics_identity(cfg: EpisodeConfig) -> dict[str, Any]:
         contact["ranges"] = dataclasses.asdict(cfg.contact_ranges_value())
         contact.update(_friction_settings(cfg))
     wcfg = cfg.world_config()
+    model = dataclasses.asdict(wcfg.model_config())
+    if not model["noslip_primal"]:  # added 2026-12-24; off, the campaigns keep their ids
+        del model["noslip_primal"]
     return finite_json(
         {
             "sim_dt_s": wcfg.sim_dt_s,
             "control_dt_s": wcfg.control_dt_s,
             "contact": contact,
-            "model": dataclasses.asdict(wcfg.model_config()),
+            "model": model,
             "actuator": dataclasses.asdict(wcfg.actuator),
             "hold_gains": [wcfg.hold_kp_nm_rad, wcfg.hold_kd_nms_rad],
             # the tick path that runs here (the same bits; recorded so that a replay can say)
