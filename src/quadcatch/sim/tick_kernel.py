@@ -1,6 +1,6 @@
 """The compiled physics tick's kernel (module level, so that numba's disk cache finds it again in
 the next process: a function defined inside another one, with an intrinsic in its closure, gets
-a new cache key every process and was compiled afresh each time, ≈ 0.8 s in the first tick);
+a new cache key every process and was compiled afresh in each one's first tick);
 imported only by :func:`quadcatch.sim.compiled_tick._kernel`, where numba is installed. What it
 computes, and why in numba: :mod:`quadcatch.sim.compiled_tick`.
 """
