@@ -161,6 +161,8 @@ def test_the_no_slip_solver_is_an_episode_setting_in_the_campaign_id() -> None:
     primal = EpisodeConfig(noslip_primal=True)
     assert physics_identity(primal)["model"]["noslip_primal"] is True
     assert physics_identity(primal) != physics_identity(EpisodeConfig())
+    # off (the default) it is left out, so the campaigns from before the setting keep their ids
+    assert "noslip_primal" not in physics_identity(EpisodeConfig())["model"]
     flag = int(mujoco.mjtEnableBit.mjENBL_PRIMALNOSLIP)
     assert get_world(primal).model.opt.enableflags & flag
     assert not get_world(EpisodeConfig()).model.opt.enableflags & flag
