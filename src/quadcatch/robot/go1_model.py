@@ -218,14 +218,18 @@ _CONES: Final[dict[str, int]] = {
 }
 
 
-def mujoco_integrator(name: str) -> int:
-    """MuJoCo's ``mjtIntegrator`` value of a :attr:`Go1ModelConfig.integrator` name."""
-    return _INTEGRATORS[name]
-
-
-def mujoco_cone(name: str) -> int:
-    """MuJoCo's ``mjtCone`` value of a :attr:`Go1ModelConfig.cone` name."""
-    return _CONES[name]
+def apply_solver(option: mujoco.MjOption, cfg: Go1ModelConfig) -> None:
+    """Set ``cfg``'s integrator and solver options (cone, impratio, iterations, line search,
+    the no-slip pass and its kind) on a spec's ``option`` — the robot's model and every
+    contact-bench rig share them; the timestep and gravity are the caller's."""
+    option.integrator = _INTEGRATORS[cfg.integrator]
+    option.cone = _CONES[cfg.cone]
+    option.impratio = cfg.impratio
+    option.iterations = cfg.iterations
+    option.ls_iterations = cfg.ls_iterations
+    option.noslip_iterations = cfg.noslip_iterations
+    if cfg.noslip_primal:
+        option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_PRIMALNOSLIP)
 
 
 _CAP = mujoco.mjtGeom.mjGEOM_CAPSULE
@@ -387,14 +391,7 @@ def build_go1_spec(cfg: Go1ModelConfig | None = None) -> mujoco.MjSpec:
     spec.modelname = "quadcatch_go1"
     spec.compiler.degree = False
     spec.option.timestep = cfg.timestep_s
-    spec.option.integrator = _INTEGRATORS[cfg.integrator]
-    spec.option.cone = _CONES[cfg.cone]
-    spec.option.impratio = cfg.impratio
-    spec.option.iterations = cfg.iterations
-    spec.option.ls_iterations = cfg.ls_iterations
-    spec.option.noslip_iterations = cfg.noslip_iterations
-    if cfg.noslip_primal:
-        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_PRIMALNOSLIP)
+    apply_solver(spec.option, cfg)
     spec.visual.quality.shadowsize = 1024
     spec.visual.global_.offwidth = 1280  # off-screen buffer for videos / onboard frames
     spec.visual.global_.offheight = 720

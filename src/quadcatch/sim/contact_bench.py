@@ -43,7 +43,7 @@ from quadcatch.conventions import (
     OBJECTS,
 )
 from quadcatch.robot.go1_constants import FOOT_RADIUS_M
-from quadcatch.robot.go1_model import Go1ModelConfig, mujoco_cone, mujoco_integrator
+from quadcatch.robot.go1_model import Go1ModelConfig, apply_solver
 from quadcatch.sim.contact import (
     CONDIM,
     DEFAULT_FRICTION_RESPONSE,
@@ -162,14 +162,7 @@ def solver(**changes: Any) -> Iterator[Go1ModelConfig]:
 def _options(spec: mujoco.MjSpec, timestep_s: float, gravity: bool) -> None:
     mc = _SOLVER[0]
     spec.option.timestep = timestep_s
-    spec.option.integrator = mujoco_integrator(mc.integrator)
-    spec.option.cone = mujoco_cone(mc.cone)
-    spec.option.impratio = mc.impratio
-    spec.option.iterations = mc.iterations
-    spec.option.ls_iterations = mc.ls_iterations
-    spec.option.noslip_iterations = mc.noslip_iterations
-    if mc.noslip_primal:
-        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_PRIMALNOSLIP)
+    apply_solver(spec.option, mc)
     spec.option.gravity = [0.0, 0.0, -GRAVITY_M_S2 if gravity else 0.0]
 
 
