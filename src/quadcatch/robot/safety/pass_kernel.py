@@ -2,7 +2,7 @@
 as a numba kernel, for the compiled per-tick path (``SafetyLayer(compiled=True)``; the episode's
 ``tick_path = "compiled"``). The same comparisons and the same torque arithmetic,
 ``τ = k_p (q_d − q) + k_d (q̇_d − q̇) + τ_ff``, joint by joint in the same order: the same bits as
-the Python loop (``tests/robot/safety/test_pass_kernel.py``). Imported only where numba is
+the Python loop (``tests/robot/test_safety.py``). Imported only where numba is
 installed."""
 
 from __future__ import annotations
